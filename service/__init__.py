@@ -1,0 +1,1 @@
+"""graspopt REST service: a thin FastAPI layer over :mod:`solver`."""

@@ -1,0 +1,76 @@
+"""``analyse``: the subspaces of a grasp, cached by geometry (DESIGN.md §6.4 ``analysis``)."""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+
+from .decomposition import Decomposition, decompose
+from .matrices import grasp_matrices
+from .spec import GraspSpec, parse_spec
+
+#: Spec fields that determine G, J, K and hence the decomposition.
+GEOMETRY_FIELDS = {"reference_point", "joints", "contacts", "stiffness_matrix", "matrices", "rank_tolerance"}
+
+_CACHE_SIZE = 256
+_cache: OrderedDict[str, Decomposition] = OrderedDict()
+_lock = threading.Lock()
+
+
+def decomposition_of(spec: GraspSpec) -> Decomposition:
+    """The decomposition of a validated spec, reused when the geometry repeats."""
+    key = spec.model_dump_json(include=GEOMETRY_FIELDS)
+    with _lock:
+        hit = _cache.get(key)
+        if hit is not None:
+            _cache.move_to_end(key)
+            return hit
+    d = decompose(grasp_matrices(spec), spec.rank_tolerance)
+    with _lock:
+        _cache[key] = d
+        while len(_cache) > _CACHE_SIZE:
+            _cache.popitem(last=False)
+    return d
+
+
+def rows(m: np.ndarray) -> list[list[float]]:
+    """A matrix as a JSON list of rows."""
+    return np.asarray(m, dtype=float).tolist()
+
+
+def analysis_of(d: Decomposition, spec: GraspSpec) -> dict[str, Any]:
+    """The ``analysis`` block of a result."""
+    w = np.array([*spec.load.force, *spec.load.moment])
+    unbalanced = d.unbalanced_load(w)
+    l, q = d.matrices.J.shape
+    return {
+        "l": l,
+        "q": q,
+        "rank_G": d.rank_G,
+        "h": d.h,
+        "e": d.e,
+        "p": d.p,
+        "E": rows(d.E),
+        "P": rows(d.P),
+        "rank_tolerance": d.tolerance,
+        "length_scale": d.matrices.length_scale,
+        "unresisted_object_motions": rows(d.unresisted.T),
+        "load_balanced": not unbalanced.any(),
+        "unbalanced_load": unbalanced.tolist(),
+        "joint_names": spec.joint_names,
+    }
+
+
+def analyse(spec: GraspSpec | dict[str, Any] | str | bytes) -> dict[str, Any]:
+    """Analyse a grasp: ``l, q, rank_G, h, e, p, E, P`` and more (see DESIGN.md §6.4).
+
+    Raises
+    ------
+    SpecError
+        When the spec is malformed, naming the field.
+    """
+    s = parse_spec(spec)
+    return analysis_of(decomposition_of(s), s)

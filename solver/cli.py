@@ -1,0 +1,110 @@
+"""``graspopt`` command line: JSON grasp specs in, JSON (or a table) out.
+
+Errors never show a traceback: a bad spec or file prints one line naming the
+field and exits 2; anything unexpected prints one line and exits 70.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from typing import Any
+
+from .analysis import analyse
+from .errors import GraspoptError, SpecError
+from .examples import example, example_names
+from .report import analysis_table
+from .spec import GraspSpec, parse_spec
+
+EXIT_USAGE = 2
+EXIT_INTERNAL = 70
+
+
+class CliError(GraspoptError):
+    """A command-line input problem (file, JSON) reported in one line."""
+
+
+def read_spec(path: str) -> GraspSpec:
+    """Read and validate a spec from a file, or from stdin when ``path`` is ``-``."""
+    try:
+        text = sys.stdin.read() if path == "-" else open(path, encoding="utf-8").read()
+    except OSError as exc:
+        raise CliError(f"{path}: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise CliError(f"{path}: not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
+    return parse_spec(data)
+
+
+def _dump(obj: Any) -> str:
+    return json.dumps(obj, indent=2, allow_nan=False)
+
+
+def cmd_analyse(args: argparse.Namespace) -> str:
+    spec = read_spec(args.spec)
+    a = analyse(spec)
+    return analysis_table(spec, a) if args.format == "table" else _dump(a)
+
+
+def cmd_example(args: argparse.Namespace) -> str:
+    if args.name is None:
+        return "\n".join(example_names())
+    return _dump(example(args.name))
+
+
+def cmd_serve(args: argparse.Namespace) -> str:
+    # Imported here so that the numerical package never loads the web stack.
+    from service.main import run
+
+    run(host=args.host, port=args.port, workers=args.workers)
+    return ""
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="graspopt", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def add(name: str, fn: Callable[[argparse.Namespace], str], help: str) -> argparse.ArgumentParser:
+        sp = sub.add_parser(name, help=help, description=help)
+        sp.set_defaults(fn=fn)
+        return sp
+
+    sp = add("analyse", cmd_analyse, "active/preload decomposition of a grasp spec")
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
+
+    sp = add("example", cmd_example, "print a shipped example spec (no name: list them)")
+    sp.add_argument("name", nargs="?")
+
+    sp = add("serve", cmd_serve, "run the REST service (uvicorn)")
+    sp.add_argument("--host", default=None, help="default: GRASPOPT_HOST or 127.0.0.1")
+    sp.add_argument("--port", type=int, default=None, help="default: GRASPOPT_PORT or 8000")
+    sp.add_argument("--workers", type=int, default=None, help="default: GRASPOPT_WORKERS or 1")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        out = args.fn(args)
+    except SpecError as exc:
+        print(f"graspopt: invalid spec: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except GraspoptError as exc:
+        print(f"graspopt: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:  # noqa: BLE001 - the promise is: never a traceback
+        print(f"graspopt: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_INTERNAL
+    if out:
+        print(out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

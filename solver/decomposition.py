@@ -1,0 +1,175 @@
+"""Active and preload internal forces (DESIGN.md §3, Bicchi's Propositions 1–2).
+
+All rank decisions are taken in *scaled* coordinates, where a contact-force
+vector ``t`` becomes ``t~ = S^{-1} t`` with ``S = diag(1 on forces, L on
+moments)`` and a wrench ``w~ = S_w^{-1} w`` with ``S_w = diag(1, 1, 1, L, L,
+L)``; ``L`` is the grasp's length scale. In these coordinates every row of
+``Q = [A, −KJ, KG^T]`` is in newtons, so equilibrating its columns makes the
+blocks comparable, and the result does not depend on the unit of length.
+
+Bases returned are in physical units: ``E = S E~`` and ``P = S P~`` where
+``E~`` and ``P~`` have orthonormal columns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .linalg import Array, left_null_space, null_space, pinv, range_space, unit_columns
+from .matrices import GraspMatrices
+
+
+@dataclass(frozen=True)
+class Decomposition:
+    """The subspaces of one grasp and the maps between them.
+
+    Attributes
+    ----------
+    A : (l, h) basis of the internal forces N(G).
+    E : (l, e) basis of the active internal forces.
+    P : (l, p) basis of the preload (passive) internal forces.
+    GK_pinv : (l, 6) K-weighted pseudo-inverse ``K G^T (G K G^T)^+``.
+    active_to_joints : (q, e) ``Δq = active_to_joints @ Δy`` [rad or m per N].
+    active_to_object : (6, e) ``Δu = active_to_object @ Δy`` (``Δr`` [m], ``Δφ`` [rad]).
+    unresisted : (6, k) object twists no contact resists (columns, max entry 1).
+    range_G : (6, rank_G) orthonormal basis of R(G) in scaled wrench coordinates.
+    """
+
+    rank_G: int
+    A: Array
+    E: Array
+    P: Array
+    GK_pinv: Array
+    active_to_joints: Array
+    active_to_object: Array
+    unresisted: Array
+    range_G: Array
+    tolerance: float
+    matrices: GraspMatrices
+
+    @property
+    def h(self) -> int:
+        return self.A.shape[1]
+
+    @property
+    def e(self) -> int:
+        return self.E.shape[1]
+
+    @property
+    def p(self) -> int:
+        return self.P.shape[1]
+
+    def _wrench_scale(self) -> Array:
+        L = self.matrices.length_scale
+        return np.array([1.0, 1.0, 1.0, L, L, L])
+
+    def load_part(self, w: Array) -> Array:
+        """``−G_K^+ w`` [N, N·m]: the load sharing with the joints held still."""
+        return -self.GK_pinv @ w
+
+    def unbalanced_load(self, w: Array) -> Array:
+        """Component of the load ``w`` outside R(G) [N, N·m] (zero when it balances)."""
+        sw = self._wrench_scale()
+        ws = w / sw
+        res = ws - self.range_G @ (self.range_G.T @ ws)
+        if np.linalg.norm(res) <= self.tolerance * max(np.linalg.norm(ws), 1e-300):
+            return np.zeros(6)
+        return res * sw
+
+    def _coordinates(self, basis: Array, t: Array) -> Array:
+        """Coefficients of the K^{-1}-orthogonal projection of ``t`` onto ``basis``."""
+        cb = self.matrices.compliance @ basis
+        return np.linalg.solve(basis.T @ cb, cb.T @ t)
+
+    def active_coordinates(self, t: Array) -> Array:
+        """``y`` such that ``E y`` is the active part of ``t``."""
+        return self._coordinates(self.E, t)
+
+    def preload_coordinates(self, t: Array) -> Array:
+        """``s`` such that ``P s`` is the preload part of ``t``."""
+        return self._coordinates(self.P, t)
+
+    def split(self, t: Array) -> tuple[Array, Array, Array]:
+        """Unique split of ``t`` into (load, active, preload) parts [N, N·m].
+
+        The parts lie in R(KG^T), R(E), R(P), which are mutually orthogonal in
+        the compliance metric, so each is a K^{-1}-orthogonal projection.
+        """
+        load = self.GK_pinv @ (self.matrices.G @ t)
+        active = self.E @ self.active_coordinates(t)
+        preload = self.P @ self.preload_coordinates(t)
+        return load, active, preload
+
+
+def _scaled(m: GraspMatrices) -> tuple[Array, Array]:
+    L = m.length_scale
+    s = np.where(m.is_moment, L, 1.0)
+    return s, np.array([1.0, 1.0, 1.0, L, L, L])
+
+
+def _canonical_signs(basis: Array) -> Array:
+    """Flip columns so that each one's largest entry is positive (stable output)."""
+    if basis.size == 0:
+        return basis
+    top = basis[np.argmax(np.abs(basis), axis=0), np.arange(basis.shape[1])]
+    return basis * np.where(top < 0.0, -1.0, 1.0)
+
+
+def _k_weighted_pinv(m: GraspMatrices, sw: Array, rank: int) -> Array:
+    """``K G^T (G K G^T)^+``, the inverse cut at rank G in scaled wrench units."""
+    kg = (m.K @ m.G.T) / sw
+    w, v = np.linalg.eigh((m.G / sw[:, None]) @ kg)
+    keep = np.argsort(w)[::-1][:rank]
+    return kg @ ((v[:, keep] / w[keep]) @ v[:, keep].T) / sw
+
+
+def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
+    """Active/preload decomposition of a grasp (eq. 10 and Proposition 2).
+
+    Parameters
+    ----------
+    m
+        The grasp's matrices.
+    tol
+        Rank tolerance: relative for the equilibrated ``G``, ``Q``, ``J^T``
+        and ``Q0``; absolute for the orthonormal products ``A B1``, ``A B01``.
+    """
+    l, q = m.J.shape
+    s, sw = _scaled(m)
+    Gs = (m.G / sw[:, None]) * s
+    A_s = null_space(Gs, tol)
+    h = A_s.shape[1]
+    rank_G = l - h
+
+    # Proposition 1, eq. 10, in scaled rows with unit columns.
+    Q, d = unit_columns(np.hstack([A_s, -(m.K @ m.J) / s[:, None], (m.K @ m.G.T) / s[:, None]]))
+    B = null_space(Q, tol) / d[:, None]
+    B1, B2, B3 = B[:h], B[h : h + q], B[h + q :]
+    AB1 = A_s @ B1
+    E_s = _canonical_signs(range_space(AB1, tol))
+    lift = pinv(AB1, tol) @ E_s  # coefficients in N(Q) giving each column of E~
+
+    # Proposition 2: N(G) ∩ N(J^T), both bases orthonormal.
+    JTs, _ = unit_columns((m.J.T * s).T)
+    C_s = null_space(JTs.T, tol)
+    B0 = null_space(np.hstack([A_s, -C_s]), tol)
+    P_s = _canonical_signs(range_space(A_s @ B0[:h], tol))
+
+    unresisted = left_null_space(Gs, tol) / sw[:, None]
+    if unresisted.size:
+        unresisted = unresisted / np.abs(unresisted).max(axis=0)
+    return Decomposition(
+        rank_G=rank_G,
+        A=A_s * s[:, None],
+        E=E_s * s[:, None],
+        P=P_s * s[:, None],
+        GK_pinv=_k_weighted_pinv(m, sw, rank_G),
+        active_to_joints=B2 @ lift,
+        active_to_object=B3 @ lift,
+        unresisted=unresisted,
+        range_G=range_space(Gs, tol, relative=True),
+        tolerance=tol,
+        matrices=m,
+    )

@@ -1,0 +1,34 @@
+"""One exception tree for the whole package.
+
+Every failure a caller can provoke is a :class:`GraspoptError`; the CLI and the
+service map these (and only these) to user-facing errors.
+"""
+
+from __future__ import annotations
+
+
+class GraspoptError(Exception):
+    """Base of every error raised on purpose by graspopt."""
+
+
+class SpecError(GraspoptError, ValueError):
+    """A grasp spec is malformed.
+
+    Parameters
+    ----------
+    errors
+        ``(field, message)`` pairs; ``field`` is a path such as
+        ``contacts[2].normal`` (empty for the spec as a whole).
+    """
+
+    def __init__(self, errors: list[tuple[str, str]]):
+        self.errors = list(errors)
+        super().__init__("; ".join(f"{f}: {m}" if f else m for f, m in self.errors))
+
+
+class SolverNotFound(GraspoptError):
+    """The requested backend is unknown or not installed."""
+
+
+class SolverError(GraspoptError):
+    """A backend failed in a way that is not a property of the grasp."""

@@ -1,0 +1,30 @@
+"""The paper's examples (DESIGN.md §5), shipped as JSON specs in SI units."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from typing import Any
+
+from .errors import GraspoptError
+
+
+class UnknownExample(GraspoptError, KeyError):
+    """No example of that name ships with graspopt."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def example_names() -> list[str]:
+    """Names of the shipped examples, sorted."""
+    files = resources.files("solver.data").iterdir()
+    return sorted(f.name[: -len(".json")] for f in files if f.name.endswith(".json"))
+
+
+def example(name: str) -> dict[str, Any]:
+    """The spec of a shipped example, as a dict (a fresh copy each call)."""
+    if name not in example_names():
+        raise UnknownExample(f"unknown example {name!r}; known: {', '.join(example_names())}")
+    text = resources.files("solver.data").joinpath(f"{name}.json").read_text()
+    return json.loads(text)

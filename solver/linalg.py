@@ -1,0 +1,60 @@
+"""Rank-revealing helpers: every rank decided from singular values, tolerance stated.
+
+Two kinds of tolerance are used (DESIGN.md §3): *relative* to the largest
+singular value, for matrices whose columns were equilibrated first; and
+*absolute*, for products of orthonormal factors, whose singular values lie in
+[0, 1] so that a relative cut would promote round-off to a direction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+def _svd(m: Array) -> tuple[Array, Array, Array]:
+    if m.size == 0:
+        r, c = m.shape
+        return np.eye(r), np.zeros(0), np.eye(c)
+    return np.linalg.svd(m, full_matrices=True)
+
+
+def _rank(s: Array, tol: float, relative: bool) -> int:
+    if s.size == 0:
+        return 0
+    cut = tol * s[0] if relative else tol
+    return int(np.count_nonzero(s > cut))
+
+
+def null_space(m: Array, tol: float, relative: bool = True) -> Array:
+    """Orthonormal basis (columns) of the null space of ``m``."""
+    _, s, vt = _svd(m)
+    return vt[_rank(s, tol, relative):].T.copy()
+
+
+def range_space(m: Array, tol: float, relative: bool = False) -> Array:
+    """Orthonormal basis (columns) of the range of ``m``."""
+    u, s, _ = _svd(m)
+    return u[:, : _rank(s, tol, relative)].copy()
+
+
+def left_null_space(m: Array, tol: float, relative: bool = True) -> Array:
+    """Orthonormal basis (columns) of the null space of ``m.T``."""
+    u, s, _ = _svd(m)
+    return u[:, _rank(s, tol, relative):].copy()
+
+
+def pinv(m: Array, tol: float, relative: bool = False) -> Array:
+    """Moore–Penrose inverse keeping the singular values above the cut."""
+    u, s, vt = _svd(m)
+    k = _rank(s, tol, relative)
+    return (vt[:k].T / s[:k]) @ u[:, :k].T
+
+
+def unit_columns(m: Array) -> tuple[Array, Array]:
+    """``m`` with columns scaled to unit norm, and the norms (zero columns kept, norm 1)."""
+    d = np.linalg.norm(m, axis=0)
+    d[d == 0.0] = 1.0
+    return m / d, d

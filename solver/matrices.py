@@ -1,0 +1,216 @@
+"""Grasp matrix ``G``, hand Jacobian ``J`` and stiffness ``K`` (DESIGN.md §2).
+
+A contact's block of ``t`` is picked out of its full wrench ``(f, m)`` (world
+frame) by a selection ``S_i`` (6×b): ``[n; 0]`` for frictionless, ``[I; 0]``
+for a hard finger, ``[[I, 0], [0, n]]`` for a soft finger, ``I`` for complete.
+Then ``G_i = W_i S_i`` with ``W_i = [[I, 0], [[c_i − p]×, I]]`` and
+``J_i = S_i^T D_i`` with ``D_i`` the 6×q displacement of the link point at
+``c_i``; hence ``G^T Δu`` and ``J Δq`` are the same kind of quantity.
+
+Tangent rule: ``o1 = unit(n × e_k)`` with ``e_k`` the world axis least aligned
+with ``n`` (the first such axis on a tie), ``o2 = n × o1``; ``(o1, o2, n)`` is
+right-handed. The tangents only orient the friction cones; ``t`` is in the
+world frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .linalg import Array
+from .spec import BLOCK_SIZE, Contact, GraspSpec, Joint
+
+
+def tangent_basis(n: Array) -> tuple[Array, Array]:
+    """Deterministic tangents ``(o1, o2)`` of a unit normal ``n`` (rule above)."""
+    e = np.zeros(3)
+    e[int(np.argmin(np.abs(n)))] = 1.0
+    o1 = np.cross(n, e)
+    o1 /= np.linalg.norm(o1)
+    return o1, np.cross(n, o1)
+
+
+def skew(v: Array) -> Array:
+    """``[v]×`` such that ``skew(v) @ x == cross(v, x)``."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def selection(model: str, n: Array) -> Array:
+    """``S_i`` (6×b): the components of ``(f, m)`` a contact model transmits."""
+    s = np.zeros((6, BLOCK_SIZE[model]))
+    if model == "frictionless":
+        s[:3, 0] = n
+    elif model == "hard_finger":
+        s[:3, :3] = np.eye(3)
+    elif model == "soft_finger":
+        s[:3, :3] = np.eye(3)
+        s[3:, 3] = n
+    else:
+        s[:, :] = np.eye(6)
+    return s
+
+
+def grasp_matrix(contacts: list[Contact], reference_point: Array) -> Array:
+    """``G`` (6×l): contact wrench on the object ``= G t``, moments about ``p``."""
+    cols = []
+    for c in contacts:
+        w = np.eye(6)
+        w[3:, :3] = skew(np.asarray(c.position) - reference_point)
+        cols.append(w @ selection(c.model, np.asarray(c.normal)))
+    return np.hstack(cols)
+
+
+def _ancestors(joints: list[Joint]) -> dict[str, list[int]]:
+    """For each joint name, the indices of the joints from the base to it."""
+    index = {j.name: i for i, j in enumerate(joints)}
+    out: dict[str, list[int]] = {}
+    for j in joints:
+        path, k = [], j
+        while True:
+            path.append(index[k.name])
+            if k.parent is None:
+                break
+            k = joints[index[k.parent]]
+        out[j.name] = path[::-1]
+    return out
+
+
+def link_point_jacobian(joints: list[Joint], path: list[int], point: Array) -> Array:
+    """``D`` (6×q): (linear [m], angular [rad]) displacement of a link point per joint."""
+    d = np.zeros((6, len(joints)))
+    for k in path:
+        j = joints[k]
+        s = np.asarray(j.axis)
+        if j.type == "revolute":
+            d[:3, k] = np.cross(s, point - np.asarray(j.origin))
+            d[3:, k] = s
+        else:
+            d[:3, k] = s
+    return d
+
+
+def hand_jacobian(contacts: list[Contact], joints: list[Joint]) -> Array:
+    """``J`` (l×q): contact-frame displacement on the links ``= J Δq``."""
+    paths = _ancestors(joints)
+    rows = []
+    for c in contacts:
+        path = paths[c.link] if c.link is not None else []
+        d = link_point_jacobian(joints, path, np.asarray(c.position))
+        rows.append(selection(c.model, np.asarray(c.normal)).T @ d)
+    return np.vstack(rows)
+
+
+def structural_compliance(contacts: list[Contact]) -> Array:
+    """``C_s`` (l×l, diagonal): linear [m/N] on forces, angular [rad/(N·m)] on moments."""
+    diag = []
+    for c in contacts:
+        assert c.compliance is not None  # guaranteed by the spec check
+        lin, ang = c.compliance.linear, c.compliance.angular
+        diag += {
+            "frictionless": [lin],
+            "hard_finger": [lin] * 3,
+            "soft_finger": [lin] * 3 + [ang],
+            "complete": [lin] * 3 + [ang] * 3,
+        }[c.model]
+    return np.diag(diag)
+
+
+@dataclass(frozen=True)
+class GraspMatrices:
+    """The matrices of one grasp and the per-contact data the cones need.
+
+    Attributes
+    ----------
+    G : (6, l) grasp matrix.
+    J : (l, q) hand Jacobian.
+    K : (l, l) stiffness [N/m, N·m/rad].
+    compliance : (l, l) ``K^{-1}`` [m/N, rad/(N·m)].
+    blocks : slice of ``t`` for each contact.
+    normals : (n_contacts, 3) unit normals; ``tangents`` (n_contacts, 2, 3).
+    is_moment : (l,) True where a component of ``t`` is a moment [N·m].
+    length_scale : L [m], the largest moment arm; scales moments to forces.
+    """
+
+    G: Array
+    J: Array
+    K: Array
+    compliance: Array
+    blocks: tuple[slice, ...]
+    models: tuple[str, ...]
+    normals: Array
+    tangents: Array
+    is_moment: Array
+    length_scale: float
+
+
+def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
+    out, start = [], 0
+    for c in contacts:
+        out.append(slice(start, start + BLOCK_SIZE[c.model]))
+        start += BLOCK_SIZE[c.model]
+    return tuple(out)
+
+
+def _moment_mask(contacts: list[Contact]) -> Array:
+    mask = {
+        "frictionless": [False],
+        "hard_finger": [False] * 3,
+        "soft_finger": [False] * 3 + [True],
+        "complete": [False] * 3 + [True] * 3,
+    }
+    return np.array(sum((mask[c.model] for c in contacts), []), dtype=bool)
+
+
+def length_scale(G: Array, is_moment: Array) -> float:
+    """Largest moment arm seen in ``G`` [m]; 1 when every arm is zero.
+
+    Read off ``G`` so that both spec forms scale the same way.
+    """
+    arms = np.linalg.norm(G[3:, ~is_moment], axis=0)
+    top = float(arms.max(initial=0.0))
+    return top if top > 0.0 else 1.0
+
+
+def _inverse_spd(m: Array) -> Array:
+    c = np.linalg.cholesky(m)
+    ci = np.linalg.solve(c, np.eye(len(m)))
+    return ci.T @ ci
+
+
+def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
+    """Build (or take) ``G``, ``J``, ``K`` for a validated spec."""
+    contacts = spec.contacts
+    normals = np.array([c.normal for c in contacts], dtype=float)
+    is_moment = _moment_mask(contacts)
+    if spec.matrices is not None:
+        G = np.asarray(spec.matrices.G, dtype=float)
+        J = np.asarray(spec.matrices.J, dtype=float).reshape(spec.l, spec.q)
+        K = np.asarray(spec.matrices.K, dtype=float)
+        K = 0.5 * (K + K.T)
+        compliance = _inverse_spd(K)
+    else:
+        G = grasp_matrix(contacts, np.asarray(spec.reference_point, dtype=float))
+        J = hand_jacobian(contacts, spec.joints)
+        if spec.stiffness_matrix is not None:
+            K = np.asarray(spec.stiffness_matrix, dtype=float)
+            K = 0.5 * (K + K.T)
+            compliance = _inverse_spd(K)
+        else:
+            # every joint has a stiffness here: the spec check requires it
+            servo = np.array([1.0 / float(j.stiffness or 0.0) for j in spec.joints])
+            compliance = structural_compliance(contacts) + (J * servo) @ J.T
+            K = _inverse_spd(compliance)
+    return GraspMatrices(
+        G=G,
+        J=J,
+        K=K,
+        compliance=compliance,
+        blocks=_blocks(contacts),
+        models=tuple(c.model for c in contacts),
+        normals=normals,
+        tangents=np.array([np.stack(tangent_basis(n)) for n in normals]),
+        is_moment=is_moment,
+        length_scale=length_scale(G, is_moment),
+    )

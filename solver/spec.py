@@ -1,0 +1,371 @@
+"""The grasp spec: the one JSON document every surface reads (DESIGN.md §6).
+
+Two forms share these models:
+
+* geometry form: ``joints`` (a tree) and contact ``position``/``link``; ``G``,
+  ``J`` and ``K`` are built from them (:mod:`solver.matrices`);
+* matrix form: ``matrices = {G, J, K}`` given directly; contacts still give
+  ``model``, ``normal`` and friction so that the cones can be built.
+
+Everything is checked here, at the boundary. Per-field rules (finite numbers,
+unit vectors, positive coefficients, sizes) are pydantic constraints;
+cross-field rules (names, references, shapes, positive-definiteness) are in
+:func:`_cross_errors`, whose errors carry the exact field path so that a
+message reads ``contacts[2].link: unknown joint 'j9'``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PositiveFloat,
+    StringConstraints,
+    ValidationError,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from .errors import SpecError
+
+MAX_CONTACTS = 256
+MAX_JOINTS = 256
+MAX_COMPONENTS = 6 * MAX_CONTACTS
+
+ContactModel = Literal["frictionless", "hard_finger", "soft_finger", "complete"]
+
+#: Size of a contact's block of ``t`` (DESIGN.md §2).
+BLOCK_SIZE: dict[str, int] = {
+    "frictionless": 1,
+    "hard_finger": 3,
+    "soft_finger": 4,
+    "complete": 6,
+}
+
+#: Backends a spec may name; whether one is installed is checked at solve time.
+KNOWN_SOLVERS = ("clarabel", "cvxpy", "osqp", "highs", "scs", "qpsolvers-clarabel")
+
+
+def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    n = float(np.linalg.norm(v))
+    if not n > 1e-12:
+        raise PydanticCustomError("zero_vector", "must be a non-zero vector")
+    return (v[0] / n, v[1] / n, v[2] / n)
+
+
+Name = Annotated[str, StringConstraints(min_length=1, max_length=64)]
+Vec3 = tuple[float, float, float]
+UnitVec3 = Annotated[Vec3, AfterValidator(_unit)]
+Row = Annotated[list[float], Field(max_length=MAX_COMPONENTS)]
+Matrix = Annotated[list[Row], Field(max_length=MAX_COMPONENTS)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class Compliance(_Model):
+    """Structural compliance of a contact (diagonal virtual springs)."""
+
+    linear: PositiveFloat = Field(description="Translational compliance [m/N].")
+    angular: PositiveFloat = Field(description="Rotational compliance [rad/(N·m)].")
+
+
+class Joint(_Model):
+    """One joint of the limb tree; its child link is named by the joint's name."""
+
+    name: Name
+    type: Literal["revolute", "prismatic"] = "revolute"
+    axis: UnitVec3 = Field(description="Joint axis in the base frame (normalised).")
+    origin: Vec3 = Field((0.0, 0.0, 0.0), description="A point on the axis [m].")
+    parent: Name | None = Field(None, description="Parent joint; null = the base.")
+    stiffness: PositiveFloat | None = Field(
+        None, description="Servo stiffness [N·m/rad] (revolute) or [N/m] (prismatic)."
+    )
+
+
+class Contact(_Model):
+    """One contact between a limb (or the base) and the object."""
+
+    name: Name
+    link: Name | None = Field(None, description="Joint whose child link touches; null = base.")
+    position: Vec3 | None = Field(None, description="Contact point [m] (geometry form).")
+    normal: UnitVec3 = Field(description="Unit normal into the object (normalised).")
+    model: ContactModel = "hard_finger"
+    friction: PositiveFloat | None = Field(None, description="Coulomb coefficient μ [-].")
+    torsional_friction: PositiveFloat | None = Field(
+        None, description="Soft finger γ [m]: |m_n| ≤ γ f_n with no tangential force."
+    )
+    compliance: Compliance | None = None
+
+
+class Load(_Model):
+    """External wrench on the object, moment about the reference point."""
+
+    force: Vec3 = Field((0.0, 0.0, 0.0), description="[N]")
+    moment: Vec3 = Field((0.0, 0.0, 0.0), description="[N·m]")
+
+
+def _scalar_to_list(v: Any) -> Any:
+    return [v] if isinstance(v, int | float) and not isinstance(v, bool) else v
+
+
+class Limits(_Model):
+    """Hard limits of the optimisation."""
+
+    normal_force: tuple[float, float | None] = Field(
+        (0.0, None), description="[f_min, f_max] on every normal force [N]; null = no upper bound."
+    )
+    joint_torque: Annotated[
+        Annotated[list[PositiveFloat], Field(max_length=MAX_JOINTS)] | None,
+        BeforeValidator(_scalar_to_list),
+    ] = Field(
+        None,
+        description="|τ_j| bound [N·m or N]: one number for all joints, or one per joint.",
+    )
+
+
+class Objective(_Model):
+    """What the optimiser minimises (DESIGN.md §4)."""
+
+    kind: Literal["max_margin", "min_force", "min_effort", "min_change"] = "max_margin"
+    margin: float | None = Field(
+        None, description="Required friction margin [N]: min_force needs it, others default 0."
+    )
+    norm: Literal["normal_sum", "squared"] = Field(
+        "normal_sum", description="min_force: Σ f_n (normal_sum) or ‖t‖² (squared)."
+    )
+
+
+class FrictionModel(_Model):
+    kind: Literal["cone", "pyramid"] = "cone"
+    facets: int = Field(8, ge=3, le=64, description="Pyramid facets (inscribed).")
+
+
+class Matrices(_Model):
+    """Matrix form: ``G`` (6×l), ``J`` (l×q), ``K`` (l×l, symmetric positive definite)."""
+
+    G: Matrix
+    J: Matrix
+    K: Matrix
+    joint_names: list[Name] | None = Field(None, max_length=MAX_JOINTS)
+
+
+class GraspSpec(_Model):
+    """A grasp to analyse or optimise (DESIGN.md §6.1–6.2)."""
+
+    name: Annotated[str, StringConstraints(max_length=128)] = "grasp"
+    description: Annotated[str, StringConstraints(max_length=2000)] | None = None
+    reference_point: Vec3 = Field((0.0, 0.0, 0.0), description="Moment reference p [m].")
+    joints: list[Joint] = Field(default_factory=list, max_length=MAX_JOINTS)
+    contacts: list[Contact] = Field(min_length=1, max_length=MAX_CONTACTS)
+    load: Load = Field(default_factory=Load)
+    current_forces: list[float] | None = Field(
+        None, max_length=MAX_COMPONENTS, description="Current t (l), e.g. measured [N, N·m]."
+    )
+    limits: Limits = Field(default_factory=Limits)
+    objective: Objective = Field(default_factory=Objective)
+    friction_model: FrictionModel = Field(default_factory=FrictionModel)
+    solver: str = Field("clarabel", description=f"Backend: one of {', '.join(KNOWN_SOLVERS)}.")
+    stiffness_matrix: Matrix | None = Field(None, description="K (l×l) instead of compliances.")
+    matrices: Matrices | None = None
+    rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, description="Rank decisions [-].")
+
+    @property
+    def l(self) -> int:  # noqa: E743 - the paper's name for the size of t
+        return sum(BLOCK_SIZE[c.model] for c in self.contacts)
+
+    @property
+    def q(self) -> int:
+        return len(self.matrices.J[0]) if self.matrices else len(self.joints)
+
+    @property
+    def joint_names(self) -> list[str]:
+        if self.matrices is None:
+            return [j.name for j in self.joints]
+        return self.matrices.joint_names or [f"j{i + 1}" for i in range(self.q)]
+
+    @model_validator(mode="after")
+    def _check(self) -> GraspSpec:
+        errors = _cross_errors(self)
+        if errors:
+            raise PydanticCustomError(
+                "invalid_spec",
+                "; ".join(f"{f}: {m}" for f, m in errors),
+                {"errors": [list(e) for e in errors]},
+            )
+        return self
+
+
+# --- cross-field checks ------------------------------------------------------
+
+
+def _duplicates(names: list[str], where: str) -> list[tuple[str, str]]:
+    seen: set[str] = set()
+    out = []
+    for i, n in enumerate(names):
+        if n in seen:
+            out.append((f"{where}[{i}].name", f"duplicate name {n!r}"))
+        seen.add(n)
+    return out
+
+
+def _joint_tree_errors(joints: list[Joint]) -> list[tuple[str, str]]:
+    index = {j.name: i for i, j in enumerate(joints)}
+    for i, j in enumerate(joints):
+        if j.parent is not None and j.parent not in index:
+            return [(f"joints[{i}].parent", f"unknown joint {j.parent!r}")]
+    for i, j in enumerate(joints):
+        seen, k = {i}, j
+        while k.parent is not None:
+            p = index[k.parent]
+            if p in seen:
+                return [(f"joints[{i}].parent", f"joint tree has a cycle through {j.name!r}")]
+            seen.add(p)
+            k = joints[p]
+    return []
+
+
+def _matrix_errors(m: list[list[float]], shape: tuple[int, int], field: str) -> list[tuple[str, str]]:
+    rows, cols = shape
+    if len(m) != rows:
+        return [(field, f"expected {rows} rows, got {len(m)}")]
+    for i, r in enumerate(m):
+        if len(r) != cols:
+            return [(f"{field}[{i}]", f"expected {cols} columns, got {len(r)}")]
+    return []
+
+
+def _spd_errors(m: list[list[float]], field: str) -> list[tuple[str, str]]:
+    k = np.asarray(m, dtype=float)
+    scale = float(np.abs(k).max(initial=0.0))
+    if not np.allclose(k, k.T, rtol=0.0, atol=1e-9 * scale):
+        return [(field, "must be symmetric")]
+    try:
+        np.linalg.cholesky(k)
+    except np.linalg.LinAlgError:
+        return [(field, "must be positive definite")]
+    return []
+
+
+def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+    joints = {j.name for j in spec.joints}
+    geometry = spec.matrices is None
+    out = []
+    for i, c in enumerate(spec.contacts):
+        at = f"contacts[{i}]"
+        if c.model in ("hard_finger", "soft_finger") and c.friction is None:
+            out.append((f"{at}.friction", f"required for a {c.model} contact"))
+        if c.model == "soft_finger" and c.torsional_friction is None:
+            out.append((f"{at}.torsional_friction", "required for a soft_finger contact"))
+        if not geometry:
+            continue
+        if c.position is None:
+            out.append((f"{at}.position", "required in the geometry form"))
+        if c.link is not None and c.link not in joints:
+            out.append((f"{at}.link", f"unknown joint {c.link!r}"))
+        if spec.stiffness_matrix is None and c.compliance is None:
+            out.append((f"{at}.compliance", "required unless stiffness_matrix is given"))
+    return out
+
+
+def _form_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+    l = spec.l  # noqa: E741
+    if spec.matrices is None:
+        out = []
+        if spec.stiffness_matrix is None:
+            out += [
+                (f"joints[{i}].stiffness", "required unless stiffness_matrix is given")
+                for i, j in enumerate(spec.joints)
+                if j.stiffness is None
+            ]
+        else:
+            out += _matrix_errors(spec.stiffness_matrix, (l, l), "stiffness_matrix")
+            if not out:
+                out += _spd_errors(spec.stiffness_matrix, "stiffness_matrix")
+        return out
+    m = spec.matrices
+    if spec.joints:
+        return [("joints", "not allowed with matrices (use matrices.joint_names)")]
+    if spec.stiffness_matrix is not None:
+        return [("stiffness_matrix", "not allowed with matrices (give matrices.K)")]
+    q = len(m.J[0]) if m.J else 0
+    if q > MAX_JOINTS:
+        return [("matrices.J", f"at most {MAX_JOINTS} columns, got {q}")]
+    out = _matrix_errors(m.G, (6, l), "matrices.G")
+    out += _matrix_errors(m.J, (l, q), "matrices.J")
+    out += _matrix_errors(m.K, (l, l), "matrices.K")
+    if not out:
+        out += _spd_errors(m.K, "matrices.K")
+    if m.joint_names is not None and len(m.joint_names) != q:
+        out.append(("matrices.joint_names", f"expected {q} names (columns of J), got {len(m.joint_names)}"))
+    return out
+
+
+def _cross_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+    out = _duplicates([j.name for j in spec.joints], "joints")
+    out += _duplicates([c.name for c in spec.contacts], "contacts")
+    out += _joint_tree_errors(spec.joints)
+    out += _contact_errors(spec)
+    out += _form_errors(spec)
+    if out:
+        return out
+    if spec.current_forces is not None and len(spec.current_forces) != spec.l:
+        out.append(("current_forces", f"expected {spec.l} components (l), got {len(spec.current_forces)}"))
+    lo, hi = spec.limits.normal_force
+    if hi is not None and hi < lo:
+        out.append(("limits.normal_force", f"upper bound {hi} is below lower bound {lo}"))
+    tau = spec.limits.joint_torque
+    if tau is not None and len(tau) not in (1, spec.q):
+        out.append(("limits.joint_torque", f"expected 1 or {spec.q} bounds, got {len(tau)}"))
+    if spec.objective.kind == "min_force" and spec.objective.margin is None:
+        out.append(("objective.margin", "required for min_force"))
+    if spec.solver not in KNOWN_SOLVERS:
+        out.append(("solver", f"unknown solver {spec.solver!r}; known: {', '.join(KNOWN_SOLVERS)}"))
+    return out
+
+
+# --- parsing -----------------------------------------------------------------
+
+
+def field_path(loc: tuple[Any, ...]) -> str:
+    """Render a pydantic location as ``contacts[2].normal[0]``."""
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def spec_errors(exc: ValidationError) -> list[tuple[str, str]]:
+    """``(field, message)`` pairs of a validation error, cross-field ones unpacked."""
+    out: list[tuple[str, str]] = []
+    for err in exc.errors(include_url=False):
+        if err["type"] == "invalid_spec":
+            out += [(f, m) for f, m in err["ctx"]["errors"]]
+        else:
+            out.append((field_path(err["loc"]) or "spec", err["msg"]))
+    return out
+
+
+def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
+    """Validate a spec given as a model, a dict or JSON text.
+
+    Raises
+    ------
+    SpecError
+        Naming every offending field.
+    """
+    if isinstance(data, GraspSpec):
+        return data
+    try:
+        if isinstance(data, str | bytes):
+            return GraspSpec.model_validate_json(data)
+        return GraspSpec.model_validate(data)
+    except ValidationError as exc:
+        raise SpecError(spec_errors(exc)) from None
