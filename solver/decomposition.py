@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .linalg import Array, left_null_space, null_space, pinv, range_space, unit_columns
+from .linalg import Array, leading, left_null_space, null_space, range_space, unit_columns
 from .matrices import GraspMatrices
 
 
@@ -109,12 +109,12 @@ def _scaled(m: GraspMatrices) -> tuple[Array, Array]:
     return s, np.array([1.0, 1.0, 1.0, L, L, L])
 
 
-def _canonical_signs(basis: Array) -> Array:
-    """Flip columns so that each one's largest entry is positive (stable output)."""
+def _sign_flips(basis: Array) -> Array:
+    """±1 per column, making each column's largest entry positive (stable output)."""
     if basis.size == 0:
-        return basis
+        return np.ones(basis.shape[1])
     top = basis[np.argmax(np.abs(basis), axis=0), np.arange(basis.shape[1])]
-    return basis * np.where(top < 0.0, -1.0, 1.0)
+    return np.where(top < 0.0, -1.0, 1.0)
 
 
 def _k_weighted_pinv(m: GraspMatrices, sw: Array, rank: int) -> Array:
@@ -133,8 +133,9 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
     m
         The grasp's matrices.
     tol
-        Rank tolerance: relative for the equilibrated ``G``, ``Q``, ``J^T``
-        and ``Q0``; absolute for the orthonormal products ``A B1``, ``A B01``.
+        Rank tolerance: relative for the scaled ``G`` and the column-equilibrated
+        ``Q``, ``J^T`` and ``Q0``; absolute for ``A B01``, a product of
+        orthonormal factors. ``e = h − p`` then follows (see below).
     """
     l, q = m.J.shape
     s, sw = _scaled(m)
@@ -143,20 +144,27 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
     h = A_s.shape[1]
     rank_G = l - h
 
-    # Proposition 1, eq. 10, in scaled rows with unit columns.
-    Q, d = unit_columns(np.hstack([A_s, -(m.K @ m.J) / s[:, None], (m.K @ m.G.T) / s[:, None]]))
-    B = null_space(Q, tol) / d[:, None]
-    B1, B2, B3 = B[:h], B[h : h + q], B[h + q :]
-    AB1 = A_s @ B1
-    E_s = _canonical_signs(range_space(AB1, tol))
-    lift = pinv(AB1, tol) @ E_s  # coefficients in N(Q) giving each column of E~
-
     # Proposition 2: N(G) ∩ N(J^T), both bases orthonormal.
-    JTs, _ = unit_columns((m.J.T * s).T)
+    JTs, _ = unit_columns((m.J.T * s).T, tol)
     C_s = null_space(JTs.T, tol)
     B0 = null_space(np.hstack([A_s, -C_s]), tol)
-    P_s = _canonical_signs(range_space(A_s @ B0[:h], tol))
+    P_s = range_space(A_s @ B0[:h], tol)
+    P_s = P_s * _sign_flips(P_s)
+    p = P_s.shape[1]
 
+    # Proposition 1, eq. 10, in scaled rows with unit columns. R(E) is the
+    # K^{-1}-orthogonal complement of R(P) in N(G), so e = h − p exactly; taking
+    # the h − p leading directions of A B1 keeps the two decisions consistent
+    # (deciding both ranks separately can count a borderline direction twice).
+    KJ, dq = unit_columns(-(m.K @ m.J) / s[:, None], tol)
+    KG, du = unit_columns((m.K @ (m.G.T / sw)) / s[:, None], tol)
+    d = np.concatenate([np.ones(h), dq, du])
+    B = null_space(np.hstack([A_s, KJ, KG]), tol) / d[:, None]
+    B1, B2, B3 = B[:h], B[h : h + q], B[h + q :]
+    U, sv, V = leading(A_s @ B1, h - p)
+    flips = _sign_flips(U)
+    E_s = U * flips
+    lift = V / sv * flips  # coefficients in N(Q) giving each column of E~: A B1 lift = E~
     unresisted = left_null_space(Gs, tol) / sw[:, None]
     if unresisted.size:
         unresisted = unresisted / np.abs(unresisted).max(axis=0)
@@ -167,7 +175,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
         P=P_s * s[:, None],
         GK_pinv=_k_weighted_pinv(m, sw, rank_G),
         active_to_joints=B2 @ lift,
-        active_to_object=B3 @ lift,
+        active_to_object=(B3 @ lift) / sw[:, None],
         unresisted=unresisted,
         range_G=range_space(Gs, tol, relative=True),
         tolerance=tol,

@@ -31,7 +31,7 @@ def _rank(s: Array, tol: float, relative: bool) -> int:
 def null_space(m: Array, tol: float, relative: bool = True) -> Array:
     """Orthonormal basis (columns) of the null space of ``m``."""
     _, s, vt = _svd(m)
-    return vt[_rank(s, tol, relative):].T.copy()
+    return vt[_rank(s, tol, relative) :].T.copy()
 
 
 def range_space(m: Array, tol: float, relative: bool = False) -> Array:
@@ -43,7 +43,13 @@ def range_space(m: Array, tol: float, relative: bool = False) -> Array:
 def left_null_space(m: Array, tol: float, relative: bool = True) -> Array:
     """Orthonormal basis (columns) of the null space of ``m.T``."""
     u, s, _ = _svd(m)
-    return u[:, _rank(s, tol, relative):].copy()
+    return u[:, _rank(s, tol, relative) :].copy()
+
+
+def leading(m: Array, k: int) -> tuple[Array, Array, Array]:
+    """The ``k`` leading singular triplets ``(U_k, s_k, V_k)`` of ``m``."""
+    u, s, vt = _svd(m)
+    return u[:, :k].copy(), s[:k].copy(), vt[:k].T.copy()
 
 
 def pinv(m: Array, tol: float, relative: bool = False) -> Array:
@@ -53,8 +59,13 @@ def pinv(m: Array, tol: float, relative: bool = False) -> Array:
     return (vt[:k].T / s[:k]) @ u[:, :k].T
 
 
-def unit_columns(m: Array) -> tuple[Array, Array]:
-    """``m`` with columns scaled to unit norm, and the norms (zero columns kept, norm 1)."""
+def unit_columns(m: Array, tol: float = 0.0) -> tuple[Array, Array]:
+    """``m`` with columns scaled to unit norm, and the norms used.
+
+    Columns whose norm is at most ``tol`` times the largest are set to zero
+    (norm 1): scaling them up would promote round-off to a direction.
+    """
     d = np.linalg.norm(m, axis=0)
-    d[d == 0.0] = 1.0
-    return m / d, d
+    negligible = d <= tol * d.max(initial=0.0)
+    d[negligible] = 1.0
+    return np.where(negligible, 0.0, m / d), d

@@ -163,13 +163,20 @@ def _moment_mask(contacts: list[Contact]) -> Array:
     return np.array(sum((mask[c.model] for c in contacts), []), dtype=bool)
 
 
-def length_scale(G: Array, is_moment: Array) -> float:
-    """Largest moment arm seen in ``G`` [m]; 1 when every arm is zero.
+def length_scale(G: Array, is_moment: Array, compliance: Array) -> float:
+    """Length L [m] that makes moments comparable to forces (``m / L`` in N).
 
-    Read off ``G`` so that both spec forms scale the same way.
+    The larger of the longest moment arm in ``G`` and, when some component is
+    a moment, the compliance ratio ``sqrt(c_linear / c_angular)``; the second
+    keeps L sensible when every contact sits at the reference point. Both are
+    read off the matrices, so that both spec forms scale the same way; 1 when
+    neither is defined.
     """
     arms = np.linalg.norm(G[3:, ~is_moment], axis=0)
     top = float(arms.max(initial=0.0))
+    c = np.diag(compliance)
+    if is_moment.any() and (~is_moment).any():
+        top = max(top, float(np.sqrt(c[~is_moment].mean() / c[is_moment].mean())))
     return top if top > 0.0 else 1.0
 
 
@@ -212,5 +219,5 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         normals=normals,
         tangents=np.array([np.stack(tangent_basis(n)) for n in normals]),
         is_moment=is_moment,
-        length_scale=length_scale(G, is_moment),
+        length_scale=length_scale(G, is_moment, compliance),
     )

@@ -19,6 +19,10 @@ def component_labels(spec: GraspSpec) -> list[str]:
     return [f"{c.name}.{k}" for c in spec.contacts for k in _COMPONENTS[c.model]]
 
 
+def _vec(v: list[float]) -> str:
+    return "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
+
+
 def _num(x: float) -> str:
     # round-off below 1e-12 prints as 0 so that the structure of a basis shows
     return f"{0.0 if abs(x) < 1e-12 else x:10.4g}"
@@ -41,14 +45,12 @@ def analysis_table(spec: GraspSpec, a: dict[str, Any]) -> str:
     out = [
         f"grasp {spec.name}",
         f"  l = {a['l']:<4} q = {a['q']:<4} rank G = {a['rank_G']}",
-        f"  h = {a['h']:<4} e = {a['e']:<4} p = {a['p']}"
-        "   (internal, active, preload dimensions)",
+        f"  h = {a['h']:<4} e = {a['e']:<4} p = {a['p']}   (internal, active, preload dimensions)",
         f"  rank tolerance {a['rank_tolerance']:g}, length scale {a['length_scale']:.4g} m",
-        "  load: balanced by the contacts" if a["load_balanced"]
-        else "  load: NOT balanced, component outside range(G) "
-        + "[" + ", ".join(f"{v:.4g}" for v in a["unbalanced_load"]) + "] [N, N·m]",
-        "  unresisted object motions: "
-        + ("none" if not motions else "; ".join("(" + ", ".join(f"{v:.3g}" for v in m) + ")" for m in motions)),
+        "  load: balanced by the contacts"
+        if a["load_balanced"]
+        else f"  load: NOT balanced, component outside range(G) {_vec(a['unbalanced_load'])} [N, N·m]",
+        "  unresisted object motions: " + ("; ".join(_vec(m) for m in motions) or "none"),
     ]
     out += matrix_table("E (active internal forces, by column)", labels, a["E"])
     out += matrix_table("P (preload internal forces, by column)", labels, a["P"])

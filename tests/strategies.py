@@ -1,0 +1,121 @@
+"""Hypothesis strategies: random grasps with random limb trees, and scene transforms."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+from hypothesis import strategies as st
+
+MODELS = ["frictionless", "hard_finger", "soft_finger", "complete"]
+
+
+def _vec(draw: st.DrawFn, lo: float, hi: float) -> list[float]:
+    # On a 1/1000 grid of the range: realistic data, and no values that sit on the
+    # rank tolerance (1e-9 arms, 1e-162 offsets), whose rank is a matter of taste.
+    return [lo + (hi - lo) * draw(st.integers(0, 1000)) / 1000 for _ in range(3)]
+
+
+def _direction(draw: st.DrawFn) -> list[float]:
+    while True:
+        v = _vec(draw, -1.0, 1.0)
+        if np.linalg.norm(v) > 0.2:
+            return v
+
+
+def _log_uniform(draw: st.DrawFn, lo: float, hi: float) -> float:
+    return float(lo * (hi / lo) ** (draw(st.integers(0, 100)) / 100))
+
+
+@st.composite
+def grasp_specs(draw: st.DrawFn, max_contacts: int = 6, max_joints: int = 6) -> dict[str, Any]:
+    """A geometry-form spec: a random joint forest and contacts on random links or the base."""
+    n_joints = draw(st.integers(0, max_joints))
+    joints = []
+    for i in range(n_joints):
+        parent = draw(st.sampled_from([None] + [f"j{k}" for k in range(i)]))
+        kind = draw(st.sampled_from(["revolute", "revolute", "prismatic"]))
+        joints.append(
+            {
+                "name": f"j{i}",
+                "type": kind,
+                "axis": _direction(draw),
+                "origin": _vec(draw, -0.1, 0.1),
+                "parent": parent,
+                "stiffness": _log_uniform(draw, 1.0, 100.0) * (1.0 if kind == "revolute" else 1000.0),
+            }
+        )
+    contacts = []
+    for i in range(draw(st.integers(1, max_contacts))):
+        model = draw(st.sampled_from(MODELS))
+        contacts.append(
+            {
+                "name": f"c{i}",
+                "link": draw(st.sampled_from([None] + [j["name"] for j in joints])),
+                "position": _vec(draw, -0.05, 0.05),
+                "normal": _direction(draw),
+                "model": model,
+                "friction": _log_uniform(draw, 0.2, 1.0),
+                "torsional_friction": _log_uniform(draw, 0.001, 0.01),
+                "compliance": {
+                    "linear": _log_uniform(draw, 1e-5, 1e-4),
+                    "angular": _log_uniform(draw, 0.05, 0.5),
+                },
+            }
+        )
+    return {
+        "name": "random",
+        "reference_point": _vec(draw, -0.02, 0.02),
+        "joints": joints,
+        "contacts": contacts,
+        "load": {"force": _vec(draw, -10.0, 10.0), "moment": _vec(draw, -0.1, 0.1)},
+    }
+
+
+def in_millimetres(spec: dict[str, Any]) -> dict[str, Any]:
+    """The same scene with every length in mm (so moments in N·mm)."""
+    s = copy.deepcopy(spec)
+    k = 1000.0
+    s["reference_point"] = [k * x for x in s["reference_point"]]
+    for j in s["joints"]:
+        j["origin"] = [k * x for x in j["origin"]]
+        j["stiffness"] *= k if j["type"] == "revolute" else 1.0 / k
+    for c in s["contacts"]:
+        c["position"] = [k * x for x in c["position"]]
+        c["torsional_friction"] *= k
+        c["compliance"] = {"linear": c["compliance"]["linear"] * k, "angular": c["compliance"]["angular"] / k}
+    s["load"]["moment"] = [k * x for x in s["load"]["moment"]]
+    return s
+
+
+def rotated(spec: dict[str, Any], R: np.ndarray) -> dict[str, Any]:
+    """The same scene rotated by ``R`` about the world origin."""
+    s = copy.deepcopy(spec)
+
+    def rot(v: list[float]) -> list[float]:
+        return (R @ np.asarray(v)).tolist()
+
+    s["reference_point"] = rot(s["reference_point"])
+    for j in s["joints"]:
+        j["origin"], j["axis"] = rot(j["origin"]), rot(j["axis"])
+    for c in s["contacts"]:
+        c["position"], c["normal"] = rot(c["position"]), rot(c["normal"])
+    s["load"] = {"force": rot(s["load"]["force"]), "moment": rot(s["load"]["moment"])}
+    return s
+
+
+@st.composite
+def rotations(draw: st.DrawFn) -> np.ndarray:
+    """A random proper rotation matrix."""
+    q = np.array([draw(st.floats(-1.0, 1.0, allow_subnormal=False)) for _ in range(4)])
+    if np.linalg.norm(q) < 0.1:
+        q = np.array([1.0, 0.0, 0.0, 0.0])
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )

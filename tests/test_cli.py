@@ -1,0 +1,89 @@
+"""The ``graspopt`` command: real processes, real files, real stdin."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from solver.examples import example
+
+
+def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "solver.cli", *args], input=stdin, capture_output=True, text=True, timeout=120
+    )
+
+
+def test_example_lists_and_prints_specs():
+    r = graspopt("example")
+    assert r.returncode == 0
+    assert r.stdout.split() == ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
+    r = graspopt("example", "paper-4.4")
+    assert json.loads(r.stdout) == example("paper-4.4")
+
+
+def test_analyse_a_file_and_stdin_agree(tmp_path):
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(example("paper-4.4")))
+    from_file = json.loads(graspopt("analyse", str(path)).stdout)
+    from_stdin = json.loads(graspopt("analyse", "-", stdin=path.read_text()).stdout)
+    assert from_file == from_stdin
+    assert (from_file["e"], from_file["p"]) == (3, 3)
+    assert set(from_file) >= {
+        "l",
+        "q",
+        "rank_G",
+        "h",
+        "e",
+        "p",
+        "E",
+        "P",
+        "rank_tolerance",
+        "unresisted_object_motions",
+    }
+
+
+def test_analyse_table_is_readable():
+    r = graspopt("analyse", "-", "--format", "table", stdin=json.dumps(example("paper-4.1")))
+    assert r.returncode == 0
+    assert "h = 6    e = 1    p = 5" in r.stdout
+    assert "c3.mn" in r.stdout
+
+
+def _bad_spec() -> str:
+    spec = example("paper-4.1")
+    spec["contacts"][2]["normal"] = [0, 0, 0]
+    return json.dumps(spec)
+
+
+@pytest.mark.parametrize(
+    ("args", "stdin", "message"),
+    [
+        (("analyse", "-"), _bad_spec(), "graspopt: invalid spec: contacts[2].normal: must be a non-zero vector"),
+        (
+            ("analyse", "-"),
+            "{oops",
+            "graspopt: error: -: not valid JSON: Expecting property name enclosed in double quotes (line 1, column 2)",
+        ),
+        (("analyse", "/no/such/spec.json"), None, "graspopt: error: /no/such/spec.json: No such file or directory"),
+        (
+            ("example", "paper-9.9"),
+            None,
+            "graspopt: error: unknown example 'paper-9.9'; known: paper-4.1, paper-4.2, paper-4.3, paper-4.4",
+        ),
+    ],
+)
+def test_errors_are_one_line_and_exit_non_zero(args, stdin, message):
+    r = graspopt(*args, stdin=stdin)
+    assert r.returncode == 2
+    assert r.stdout == ""
+    assert r.stderr.splitlines() == [message]
+
+
+def test_solver_package_imports_no_web_stack():
+    code = "import sys, solver, solver.cli; print(sorted(m for m in ('fastapi', 'starlette', 'uvicorn') if m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.stdout.strip() == "[]"

@@ -1,0 +1,163 @@
+"""DESIGN.md §3 invariants on hundreds of random grasps, and the direct formula for E."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.linalg import block_diag, orth
+
+from solver import decompose, grasp_matrices, parse_spec
+from solver.decomposition import Decomposition
+from tests.strategies import grasp_specs, in_millimetres, rotated, rotations
+
+SETTINGS = settings(max_examples=300)
+
+
+def decomposition(spec: dict) -> Decomposition:
+    return decompose(grasp_matrices(parse_spec(spec)))
+
+
+def scaled(d: Decomposition, m: np.ndarray) -> np.ndarray:
+    """Rows of a t-indexed matrix with moments divided by the length scale (all in N)."""
+    s = np.where(d.matrices.is_moment, d.matrices.length_scale, 1.0)
+    return m / s[:, None]
+
+
+def span(d: Decomposition, m: np.ndarray) -> np.ndarray:
+    """A basis of R(m) (physical units), orthonormal in the scaled coordinates."""
+    s = np.where(d.matrices.is_moment, d.matrices.length_scale, 1.0)
+    return orth(m / s[:, None], rcond=1e-9) * s[:, None] if m.size else m
+
+
+def assert_same_span(x: np.ndarray, y: np.ndarray, tol: float = 1e-6) -> None:
+    assert x.shape[1] == y.shape[1], f"dimensions differ: {x.shape[1]} vs {y.shape[1]}"
+    if x.shape[1] == 0:
+        return
+    qx = orth(x)
+    residual = y - qx @ (qx.T @ y)
+    assert np.linalg.norm(residual) <= tol * np.linalg.norm(y)
+
+
+@SETTINGS
+@given(grasp_specs())
+def test_subspace_invariants(spec):
+    d = decomposition(spec)
+    m = d.matrices
+    l, q = m.J.shape
+    G, K, Kinv = m.G, m.K, m.compliance
+    scale = np.linalg.norm(G) * np.linalg.norm(K)
+
+    assert np.linalg.norm(G @ d.A) <= 1e-9 * np.linalg.norm(G) * np.linalg.norm(d.A)
+    assert d.h == l - d.rank_G
+    assert d.e <= min(d.h, q)
+    # R(E) ⊕ R(P) = N(G)
+    assert d.e + d.p == d.h
+    assert_same_span(scaled(d, d.A), scaled(d, np.hstack([d.E, d.P])))
+    # mutual K^{-1}-orthogonality of R(K G^T), R(E), R(P)
+    bases = [span(d, K @ G.T), span(d, d.E), span(d, d.P)]
+    for i, j in [(0, 1), (0, 2), (1, 2)]:
+        a, b = bases[i], bases[j]
+        if a.size and b.size:
+            na = np.sqrt(np.einsum("ij,ik,kj->j", a, Kinv, a))
+            nb = np.sqrt(np.einsum("ij,ik,kj->j", b, Kinv, b))
+            assert np.abs((a.T @ Kinv @ b) / np.outer(na, nb)).max() < 1e-7
+    # eq. 11: the joint and object displacements produce the active change
+    dy = np.linspace(1.0, 2.0, d.e)
+    dq, du = d.active_to_joints @ dy, d.active_to_object @ dy
+    assert np.allclose(K @ (m.J @ dq - G.T @ du), d.E @ dy, rtol=0, atol=1e-7 * max(1.0, scale))
+
+
+@SETTINGS
+@given(grasp_specs(), st.lists(st.floats(-10, 10), min_size=36, max_size=36))
+def test_split_adds_up_and_is_unique(spec, values):
+    d = decomposition(spec)
+    l = d.matrices.J.shape[0]
+    t = np.resize(np.array(values), l)
+    load, active, preload = d.split(t)
+    assert np.allclose(load + active + preload, t, atol=1e-8 * max(1.0, np.abs(t).max()))
+    # each part lies in its subspace: splitting a part returns it
+    assert np.allclose(d.split(active)[1], active, atol=1e-8 * max(1.0, np.abs(t).max()))
+    assert np.allclose(
+        d.matrices.G @ (active + preload), 0.0, atol=1e-8 * np.linalg.norm(d.matrices.G) * max(1, np.abs(t).max())
+    )
+
+
+@SETTINGS
+@given(grasp_specs())
+def test_active_subspace_equals_the_direct_formula(spec):
+    """R(E) = R((I − G_K^+ G) K J), the proof of Proposition 1 computed literally."""
+    d = decomposition(spec)
+    m = d.matrices
+    G, K, J = m.G, m.K, m.J
+    gk = K @ G.T @ np.linalg.pinv(G @ K @ G.T, rcond=1e-10, hermitian=True)
+    direct = scaled(d, (np.eye(len(K)) - gk @ G) @ K @ J)
+    s = np.linalg.svd(direct, compute_uv=False) if direct.size else np.zeros(0)
+    # relative to ‖KJ‖, not to the product itself: the product may be pure round-off
+    rank = int(np.count_nonzero(s > 1e-7 * np.linalg.norm(scaled(d, K @ J))))
+    assert rank == d.e
+    # every column of the direct product lies in R(E)
+    if d.e:
+        qe = orth(scaled(d, d.E))
+        assert np.linalg.norm(direct - qe @ (qe.T @ direct)) <= 1e-6 * np.linalg.norm(direct)
+
+
+@settings(max_examples=100)
+@given(grasp_specs())
+def test_subspaces_do_not_depend_on_the_unit_of_length(spec):
+    d_m, d_mm = decomposition(spec), decomposition(in_millimetres(spec))
+    assert (d_m.rank_G, d_m.e, d_m.p) == (d_mm.rank_G, d_mm.e, d_mm.p)
+    # t in N·mm is D t in N·m, and D is absorbed by the moment scaling
+    assert_same_span(scaled(d_m, d_m.E), scaled(d_mm, d_mm.E))
+    assert_same_span(scaled(d_m, d_m.P), scaled(d_mm, d_mm.P))
+
+
+def _component_rotation(spec: dict, R: np.ndarray) -> np.ndarray:
+    blocks = {"frictionless": [np.eye(1)], "hard_finger": [R], "soft_finger": [R, np.eye(1)], "complete": [R, R]}
+    return block_diag(*[b for c in spec["contacts"] for b in blocks[c["model"]]])
+
+
+@settings(max_examples=100)
+@given(grasp_specs(), rotations())
+def test_subspaces_rotate_with_the_scene(spec, R):
+    d, d_rot = decomposition(spec), decomposition(rotated(spec, R))
+    T = _component_rotation(spec, R)
+    assert (d.rank_G, d.e, d.p) == (d_rot.rank_G, d_rot.e, d_rot.p)
+    assert_same_span(scaled(d_rot, T @ d.E), scaled(d_rot, d_rot.E))
+    assert_same_span(scaled(d_rot, T @ d.P), scaled(d_rot, d_rot.P))
+
+
+def _two_opposed_frictionless() -> dict:
+    comp = {"linear": 1e-4, "angular": 0.1}
+    return {
+        "contacts": [
+            {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0], "model": "frictionless", "compliance": comp},
+            {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0], "model": "frictionless", "compliance": comp},
+        ],
+        "load": {"force": [0, 0, -9.81]},
+    }
+
+
+def test_unresisted_motions_and_unbalanced_load_are_reported():
+    spec = _two_opposed_frictionless()
+    d = decomposition(spec)
+    assert (d.rank_G, d.h) == (1, 1)
+    assert d.unresisted.shape == (6, 5)
+    # every reported twist is free: G^T Δu = 0, and the y translation is not among them
+    assert np.allclose(d.matrices.G.T @ d.unresisted, 0.0)
+    assert np.linalg.matrix_rank(np.hstack([d.unresisted, [[0], [1], [0], [0], [0], [0]]])) == 6
+    w = np.array([0, 0, -9.81, 0, 0, 0])
+    assert np.allclose(d.unbalanced_load(w), w)
+    assert not d.unbalanced_load(np.array([0, 3.0, 0, 0, 0, 0])).any()
+
+
+@pytest.mark.parametrize("tol", [1e-12, 1e-9, 1e-6])
+def test_rank_tolerance_is_reported_and_used(tol):
+    from solver import analyse
+    from solver.examples import example
+
+    spec = example("paper-4.3") | {"rank_tolerance": tol}
+    a = analyse(spec)
+    assert a["rank_tolerance"] == tol
+    assert (a["e"], a["p"]) == (2, 4)
