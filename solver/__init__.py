@@ -8,6 +8,7 @@ from .analysis import analyse, analysis_of
 from .decomposition import Decomposition, decompose
 from .errors import GraspoptError, SolverError, SolverNotFound, SpecError
 from .matrices import GraspMatrices, grasp_matrices
+from .solve import solve
 from .spec import GraspSpec, parse_spec
 
 __all__ = [
@@ -23,4 +24,5 @@ __all__ = [
     "decompose",
     "grasp_matrices",
     "parse_spec",
+    "solve",
 ]

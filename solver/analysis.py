@@ -41,10 +41,10 @@ def rows(m: np.ndarray) -> list[list[float]]:
     return np.asarray(m, dtype=float).tolist()
 
 
-def analysis_of(d: Decomposition, spec: GraspSpec) -> dict[str, Any]:
-    """The ``analysis`` block of a result."""
-    w = np.array([*spec.load.force, *spec.load.moment])
-    unbalanced = d.unbalanced_load(w)
+def analysis_of(d: Decomposition, spec: GraspSpec, unbalanced: np.ndarray | None = None) -> dict[str, Any]:
+    """The ``analysis`` block of a result (``unbalanced``: the load's part outside R(G), if known)."""
+    if unbalanced is None:
+        unbalanced = d.unbalanced_load(spec.wrench())
     l, q = d.matrices.J.shape
     return {
         "l": l,

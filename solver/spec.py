@@ -16,6 +16,7 @@ message reads ``contacts[2].link: unknown joint 'j9'``.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -53,7 +54,7 @@ KNOWN_SOLVERS = ("clarabel", "cvxpy", "osqp", "highs", "scs", "qpsolvers-clarabe
 
 
 def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
-    n = float(np.linalg.norm(v))
+    n = math.hypot(*v)  # not numpy: this runs per vector of every spec
     if not n > 1e-12:
         raise PydanticCustomError("zero_vector", "must be a non-zero vector")
     return (v[0] / n, v[1] / n, v[2] / n)
@@ -184,6 +185,10 @@ class GraspSpec(_Model):
     @property
     def q(self) -> int:
         return len(self.matrices.J[0]) if self.matrices else len(self.joints)
+
+    def wrench(self) -> np.ndarray:
+        """The load ``w = (force, moment)`` [N, N·m]."""
+        return np.array([*self.load.force, *self.load.moment])
 
     @property
     def joint_names(self) -> list[str]:

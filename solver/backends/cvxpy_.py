@@ -1,0 +1,100 @@
+"""The reference formulation, written the way the mathematics reads, in cvxpy.
+
+It states DESIGN.md §4 from the :class:`GraspProblem` directly (``t = t0 + E y``,
+one cone per contact), independently of the array assembly in
+:mod:`solver.program`: tests hold the fast path against it, and it is the
+place to try an objective before it is assembled by hand. Rebuilt per call.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import cvxpy as cp
+import numpy as np
+
+from ..errors import SolverError
+from ..problem import Affine, ContactTerms, GraspProblem
+from . import Solution
+
+_STATUS = {
+    cp.OPTIMAL: "optimal",
+    cp.OPTIMAL_INACCURATE: "optimal",
+    cp.INFEASIBLE: "infeasible",
+    cp.INFEASIBLE_INACCURATE: "infeasible",
+    cp.UNBOUNDED: "unbounded",
+    cp.UNBOUNDED_INACCURATE: "unbounded",
+}
+
+
+def _margin_constraint(c: ContactTerms, at: Callable, s: cp.Expression, facets: int | None) -> list:
+    fn = at(c.normal)
+    if c.model == "frictionless":
+        return [fn >= s]
+    u = at(c.cone)  # (f·o1, f·o2[, (μ/γ) m_n])
+    if facets is None:
+        return [cp.norm(u) <= c.friction * fn - s]
+    # inscribed pyramid: every facet of the m-gon, plus the torsion term for soft fingers
+    th = (2 * np.arange(facets) + 1) * np.pi / facets
+    cos = np.cos(np.pi / facets)
+    tangential = np.cos(th)[:, None] * u[0] + np.sin(th)[:, None] * u[1]
+    torsion = cp.abs(u[2]) if c.model == "soft_finger" else 0.0
+    return [tangential + cos * torsion <= cos * (c.friction * fn - s)]
+
+
+def _sum_squares(v: cp.Expression | np.ndarray) -> cp.Expression | float:
+    # with e = 0 an "expression" is a constant array, possibly empty
+    return float(np.sum(np.square(v))) if isinstance(v, np.ndarray) else cp.sum_squares(v)
+
+
+def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]:
+    """The cvxpy problem, its ``y`` and (for ``max_margin``) its margin variable."""
+    y = cp.Variable(max(p.e, 1))  # cvxpy has no empty variables; with e = 0 it stays unused
+
+    def at(f: Affine) -> cp.Expression:
+        """An affine function of y, as a cvxpy expression."""
+        return f.c + (f.a @ y[: p.e] if p.e else 0.0)
+
+    sl = p.slack
+    s = cp.Variable() if p.maximises_margin else p.margin - (sl.margin if sl else 0.0)
+    cons = []
+    for c in p.margin_contacts:
+        cons += _margin_constraint(c, at, s, p.pyramid_facets)
+    for i, c in enumerate(p.contacts):
+        fn = at(c.normal)
+        if c.model != "complete":
+            cons.append(fn >= p.f_min - (sl.lower[i] if sl else 0.0))
+        if p.f_max is not None:
+            cons.append(fn <= p.f_max + (sl.upper[i] if sl else 0.0))
+    if p.torque_bound is not None:
+        tau = at(p.torque)
+        cons.append(cp.abs(tau) <= p.torque_bound + (sl.torque if sl else 0.0))
+    if p.maximises_margin:
+        objective = cp.Maximize(s)
+    elif p.kind == "min_force" and p.norm == "normal_sum":
+        objective = cp.Minimize(sum(at(c.normal) for c in p.contacts))
+    elif p.kind == "min_force":
+        objective = cp.Minimize(_sum_squares(at(Affine(p.E, p.t0))))  # ‖t‖²
+    elif p.kind == "min_effort":
+        objective = cp.Minimize(_sum_squares(at(p.torque)))  # ‖J^T t‖²
+    else:
+        objective = cp.Minimize(_sum_squares(at(Affine(np.eye(p.e), -p.y0))))  # ‖y − y0‖²
+    return cp.Problem(objective, cons), y, s if isinstance(s, cp.Variable) else None
+
+
+def solve(problem: GraspProblem) -> Solution:
+    start = time.perf_counter()
+    prob, y, s = build(problem)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.SolverError as exc:
+        raise SolverError(f"cvxpy failed: {exc}") from exc
+    status = _STATUS.get(prob.status, "solver_error")
+    stats = prob.solver_stats
+    found = status == "optimal" and (problem.e == 0 or y.value is not None)
+    yv = np.asarray(y.value)[: problem.e] if found and problem.e else (np.zeros(0) if found else None)
+    value = (float(s.value) if s is not None else float(prob.value)) if found else None
+    iterations = stats.num_iters if stats is not None else None
+    solve_time = stats.solve_time if stats is not None and stats.solve_time else time.perf_counter() - start
+    return Solution(status, yv, value, iterations, solve_time, "cvxpy", str(prob.status))

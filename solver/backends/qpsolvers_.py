@@ -1,0 +1,45 @@
+"""qpsolvers' LP/QP solvers (OSQP, HiGHS, SCS, …) on the linearised (pyramid) program."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import qpsolvers
+from scipy import sparse
+
+from ..errors import SolverError, SolverNotFound
+from ..problem import GraspProblem
+from ..program import cone_program
+from . import Solution
+from .clarabel_ import solve_program
+
+
+def solve(problem: GraspProblem, solver: str) -> Solution:
+    """Solve with qpsolvers' ``solver``; needs every constraint linear (``friction_model: pyramid``)."""
+    if solver not in qpsolvers.available_solvers:
+        raise SolverNotFound(f"qpsolvers has no {solver!r} here; available: {', '.join(qpsolvers.available_solvers)}")
+    program = cone_program(problem)
+    if not program.is_linear:
+        raise SolverError(
+            f"solver {solver!r} takes linear constraints only: "
+            "use friction_model {'kind': 'pyramid'}, or solver 'clarabel' for the exact cones"
+        )
+    n = len(program.q)
+    P = sparse.csc_matrix(program.P) if program.P is not None else sparse.csc_matrix((n, n))
+    qp = qpsolvers.Problem(P, program.q, sparse.csc_matrix(program.A), program.b)
+    start = time.perf_counter()
+    try:
+        sol = qpsolvers.solve_problem(qp, solver=solver)
+    except Exception as exc:  # noqa: BLE001 - third-party failure, re-raised as ours
+        raise SolverError(f"{solver} failed: {exc}") from exc
+    elapsed = time.perf_counter() - start
+    name = f"qpsolvers:{solver}"
+    if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
+        x = np.asarray(sol.x)
+        value = float(x[program.margin_index]) if program.margin_index is not None else float(sol.obj) + program.offset
+        return Solution("optimal", x[: program.n_y], value, None, elapsed, name, "found")
+    # qpsolvers does not say why; an interior-point solver's certificate does
+    status = solve_program(program).status
+    why = status if status in ("infeasible", "unbounded") else "solver_error"
+    return Solution(why, None, None, None, elapsed, name, "not found")

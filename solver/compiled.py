@@ -1,0 +1,54 @@
+"""What a solve can reuse: everything that depends on geometry, limits and objective only.
+
+A planner re-solves the same grasp with a new load or new measured forces
+many times a second. Those change only ``t0`` and ``y0``; the decomposition,
+the cone program's matrix and a set-up Clarabel solver are built once per
+:class:`CompiledGrasp` and kept in a small LRU cache.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass
+
+from .analysis import decomposition_of
+from .backends.clarabel_ import PersistentSolver
+from .decomposition import Decomposition
+from .problem import build_problem
+from .program import parametric_program
+from .spec import GraspSpec
+
+#: Spec fields that vary between calls on the same grasp: not part of the key.
+PER_CALL_FIELDS = {"name", "description", "load", "current_forces", "solver"}
+
+_CACHE_SIZE = 256
+_cache: OrderedDict[str, CompiledGrasp] = OrderedDict()
+_lock = threading.Lock()
+
+
+@dataclass(frozen=True)
+class CompiledGrasp:
+    """A grasp's decomposition and its set-up fast-path solver."""
+
+    decomposition: Decomposition
+    subspace: str
+    clarabel: PersistentSolver
+
+
+def compiled_of(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
+    """The compiled grasp of a validated spec, reused when only the load or the forces change."""
+    key = subspace + spec.model_dump_json(exclude=PER_CALL_FIELDS)
+    with _lock:
+        hit = _cache.get(key)
+        if hit is not None:
+            _cache.move_to_end(key)
+            return hit
+    d = decomposition_of(spec)
+    parametric = parametric_program(build_problem(spec, d, subspace, parametric=True))
+    compiled = CompiledGrasp(d, subspace, PersistentSolver(parametric))
+    with _lock:
+        _cache[key] = compiled
+        while len(_cache) > _CACHE_SIZE:
+            _cache.popitem(last=False)
+    return compiled

@@ -1,0 +1,203 @@
+"""The force-optimisation problem over the active coordinates ``y`` (DESIGN.md §4).
+
+    t(y) = t0 + E y,   t0 = −G_K^+ w + P s0
+
+Every quantity a constraint or objective needs is an affine function of ``y``,
+kept here as ``(a, c)`` with value ``a @ y + c``. This module is pure numpy:
+it states the problem once; :mod:`solver.program` assembles it for Clarabel
+and qpsolvers, :mod:`solver.backends.cvxpy_` writes it readably in cvxpy.
+
+Objectives (``kind``)
+---------------------
+``max_margin``  maximise ``s`` with ``margin_i(t) ≥ s`` for every contact with a
+                margin (§6.3): the robust grasp.
+``min_force``   minimise ``Σ_i f_n,i`` (``norm = normal_sum``) or ``‖t‖²``
+                (``squared``) with every margin ``≥ m``.
+``min_effort``  minimise ``‖J^T t‖²`` (joint torques) with every margin ``≥ m``.
+``min_change``  minimise ``‖y − y0‖²`` with every margin ``≥ m``: the smallest
+                correction of the current grasp.
+
+``m`` is ``objective.margin`` (0 when not given). Hard limits: ``f_min ≤ f_n ≤
+f_max`` (a ``complete`` contact is bonded and may pull: only ``f_max`` applies
+to it) and ``|τ_j| ≤ τ_max,j``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .decomposition import Decomposition
+from .linalg import Array
+from .spec import GraspSpec
+
+
+@dataclass(frozen=True)
+class Affine:
+    """``a @ y + c``: ``a`` (k, e) and ``c`` (k,), or (e,) and a scalar."""
+
+    a: Array
+    c: Array
+
+    def __call__(self, y: Array) -> Array:
+        return self.a @ y + self.c
+
+
+@dataclass(frozen=True)
+class ContactTerms:
+    """One contact's normal force, tangential force and normal moment as functions of y.
+
+    ``cone`` stacks the vector bounded by ``μ f_n − s``: ``(f·o1, f·o2)`` for a
+    hard finger, ``(f·o1, f·o2, (μ/γ) m_n)`` for a soft finger; empty otherwise.
+    """
+
+    name: str
+    model: str
+    friction: float
+    normal: Affine
+    cone: Affine
+
+    @property
+    def has_margin(self) -> bool:
+        return self.model != "complete"
+
+
+@dataclass(frozen=True)
+class Slack:
+    """Widening of the hard limits, found when they cannot all hold [N, N·m]."""
+
+    lower: Array  # per contact, on f_min
+    upper: Array  # per contact, on f_max
+    torque: Array  # per joint
+    margin: float = 0.0  # on the required margin
+
+
+@dataclass(frozen=True)
+class GraspProblem:
+    """The whole problem over ``y`` (see the module docstring)."""
+
+    e: int
+    t0: Array  # (l,) [N, N·m]
+    E: Array  # (l, e)
+    y0: Array  # (e,) active coordinates of the current forces
+    contacts: tuple[ContactTerms, ...]
+    f_min: float
+    f_max: float | None
+    torque: Affine  # τ = J^T t as a function of y, (q, e) and (q,)
+    torque_bound: Array | None  # (q,) [N·m or N]
+    kind: str
+    margin: float  # required margin m [N] (objectives other than max_margin)
+    norm: str
+    pyramid_facets: int | None  # None: exact cones
+    length_scale: float
+    slack: Slack | None = field(default=None)
+    n_param: int = 0  # parametric form: the affine maps have n_param more columns, for t0
+
+    @property
+    def width(self) -> int:
+        """Columns of every affine map: ``e``, plus ``l`` in the parametric form."""
+        return self.e + self.n_param
+
+    @property
+    def margin_contacts(self) -> tuple[ContactTerms, ...]:
+        return tuple(c for c in self.contacts if c.has_margin)
+
+    @property
+    def maximises_margin(self) -> bool:
+        """``max_margin`` with at least one contact that has a margin."""
+        return self.kind == "max_margin" and bool(self.margin_contacts)
+
+    def relaxed(self, slack: Slack) -> GraspProblem:
+        return replace(self, slack=slack)
+
+    def t(self, y: Array) -> Array:
+        return self.t0 + self.E[:, : self.e] @ y
+
+
+def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -> tuple[ContactTerms, ...]:
+    m = d.matrices
+    out = []
+    for i, c in enumerate(spec.contacts):
+        blk, n = m.blocks[i], m.normals[i]
+        Eb, tb = basis[blk], t0[blk]
+        if c.model == "frictionless":
+            normal = Affine(Eb[0], tb[0])
+            cone = Affine(np.zeros((0, basis.shape[1])), np.zeros(0))
+        else:
+            normal = Affine(n @ Eb[:3], n @ tb[:3])
+            rows = m.tangents[i] if c.model != "complete" else np.zeros((0, 3))
+            cone = Affine(rows @ Eb[:3], rows @ tb[:3])
+            if c.model == "soft_finger":
+                k = c.friction / c.torsional_friction  # type: ignore[operator]
+                cone = Affine(np.vstack([cone.a, k * Eb[3]]), np.append(cone.c, k * tb[3]))
+        out.append(ContactTerms(c.name, c.model, c.friction or 0.0, normal, cone))
+    return tuple(out)
+
+
+def current_coordinates(spec: GraspSpec, d: Decomposition) -> tuple[Array, Array]:
+    """``(y0, s0)``: active and preload coordinates of ``current_forces`` (zeros if none)."""
+    if spec.current_forces is None:
+        return np.zeros(d.e), np.zeros(d.p)
+    t = np.asarray(spec.current_forces, dtype=float)
+    return d.active_coordinates(t), d.preload_coordinates(t)
+
+
+def subspace_basis(d: Decomposition, subspace: str) -> Array:
+    """``E`` for ``"active"``, ``A`` (all internal forces) for ``"internal"``."""
+    return d.A if subspace == "internal" else d.E
+
+
+def parameters(spec: GraspSpec, d: Decomposition, subspace: str) -> tuple[Array, Array]:
+    """``(t0, y0)``: the fixed part ``−G_K^+ w + P s0`` [N, N·m] and the current ``y``."""
+    w = spec.wrench()
+    if subspace == "internal":
+        return d.load_part(w), np.zeros(d.h)
+    y0, s0 = current_coordinates(spec, d)
+    return d.load_part(w) + d.P @ s0, y0
+
+
+def build_problem(
+    spec: GraspSpec, d: Decomposition, subspace: str = "active", parametric: bool = False
+) -> GraspProblem:
+    """State the optimisation of a validated spec over its active coordinates.
+
+    Parameters
+    ----------
+    subspace
+        ``"active"`` (the method: only ``E`` moves, preload held) or
+        ``"internal"`` (all of ``N(G)`` moves, as if every internal force were
+        controllable: the answer a non-defective analysis would give).
+    parametric
+        State it with ``t0`` as ``l`` extra columns (and ``t0 = 0``, ``y0 = 0``)
+        for :func:`solver.program.parametric_program`.
+    """
+    m = d.matrices
+    basis = subspace_basis(d, subspace)
+    l, e = basis.shape
+    if parametric:
+        t0, y0 = np.zeros(l), np.zeros(e)
+        basis = np.hstack([basis, np.eye(l)])
+    else:
+        t0, y0 = parameters(spec, d, subspace)
+    JT = m.J.T
+    tau = spec.limits.joint_torque
+    bound = None if tau is None else np.resize(np.asarray(tau, dtype=float), m.J.shape[1])
+    obj = spec.objective
+    return GraspProblem(
+        e=e,
+        t0=t0,
+        E=basis,
+        y0=y0,
+        contacts=_contact_terms(spec, d, basis, t0),
+        f_min=spec.limits.normal_force[0],
+        f_max=spec.limits.normal_force[1],
+        torque=Affine(JT @ basis, JT @ t0),
+        torque_bound=bound,
+        kind=obj.kind,
+        margin=obj.margin or 0.0,
+        norm=obj.norm,
+        pyramid_facets=spec.friction_model.facets if spec.friction_model.kind == "pyramid" else None,
+        length_scale=m.length_scale,
+        n_param=l if parametric else 0,
+    )

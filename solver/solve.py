@@ -1,0 +1,159 @@
+"""``solve``: the best contact forces the joints can reach, and how to reach them (DESIGN.md §4, §6.4)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from .analysis import analysis_of
+from .backends import Solution, backend
+from .compiled import CompiledGrasp, compiled_of
+from .diagnosis import diagnose
+from .linalg import Array
+from .margins import contact_forces, grasp_margin
+from .problem import build_problem, parameters, subspace_basis
+from .spec import GraspSpec, parse_spec
+
+#: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
+HOLD_TOLERANCE = 1e-7
+
+
+def _optimise(
+    spec: GraspSpec, compiled: CompiledGrasp, t0: Array, y0: Array
+) -> tuple[Solution, Array, list[dict[str, Any]]]:
+    """Run the backend; when the limits cannot hold, diagnose and solve the widened problem.
+
+    Clarabel runs on the compiled program (only ``q`` and ``b`` change); the other
+    backends, the diagnosis and the widened problem state the problem afresh.
+    """
+    d, subspace = compiled.decomposition, compiled.subspace
+    if spec.solver == "clarabel":
+        sol = compiled.clarabel.solve(t0, y0)
+    else:
+        sol = backend(spec.solver)(build_problem(spec, d, subspace))
+    if sol.status == "optimal" and sol.y is not None:
+        return sol, sol.y, []
+    if sol.status != "infeasible":
+        return sol, y0, []
+    problem = build_problem(spec, d, subspace)
+    slack, report = diagnose(problem, spec.joint_names)
+    best = backend(spec.solver)(problem.relaxed(slack))
+    return sol, (best.y if best.y is not None else y0), report
+
+
+def _message(status: str, holds: bool, margin: float | None, weakest: str | None, report: list[dict]) -> str:
+    if status == "infeasible":
+        return "the hard limits cannot all hold: " + "; ".join(r["message"] for r in report)
+    if status == "unbounded":
+        return "the objective is unbounded: bound limits.normal_force from above, or the joint torques"
+    if status == "solver_error":
+        return "the solver failed; the forces shown are the current ones"
+    if margin is None:
+        return "no contact has a friction limit (all are complete contacts)"
+    if holds:
+        return f"the grasp holds: worst margin {margin:.4g} N, at {weakest}"
+    return f"the grasp slips: {weakest} slips first (margin {margin:.4g} N)"
+
+
+def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
+    d, subspace = compiled.decomposition, compiled.subspace
+    w = spec.wrench()
+    t0, y0 = parameters(spec, d, subspace)
+    basis = subspace_basis(d, subspace)
+    sol, y, report = _optimise(spec, compiled, t0, y0)
+    unbalanced = d.unbalanced_load(w)
+    status = sol.status
+    if unbalanced.any():
+        status = "infeasible"
+        report.insert(
+            0,
+            {
+                "constraint": "load",
+                "kind": "equilibrium",
+                "violation": float(np.linalg.norm(unbalanced)),
+                "unit": "N, N·m",
+                "message": "the load has a component no contact can balance "
+                f"{np.round(unbalanced, 6).tolist()} [N, N·m]",
+            },
+        )
+    t = t0 + basis @ y
+    forces = contact_forces(spec, d.matrices, t)
+    margin, weakest = grasp_margin(forces)
+    holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
+    active = subspace == "active"
+    dy = y - y0
+    return {
+        "name": spec.name,
+        "status": status,
+        "holds": holds,
+        "margin": margin,
+        "weakest_contact": weakest,
+        "slips_first": None if holds or margin is None or margin >= 0 else weakest,
+        "message": _message(status, holds, margin, weakest, report),
+        "infeasibility": report,
+        "analysis": analysis_of(d, spec, unbalanced),
+        "t": t.tolist(),
+        "parts": {
+            "load": d.load_part(w).tolist(),
+            "active": (basis @ y).tolist(),
+            "preload": (t0 - d.load_part(w)).tolist(),
+        },
+        "y": y.tolist(),
+        "y0": y0.tolist(),
+        "contacts": [
+            {
+                "name": c.name,
+                "force": c.force.tolist(),
+                "moment": c.moment.tolist(),
+                "normal_force": c.normal_force,
+                "tangential_force": c.tangential_force,
+                "normal_moment": c.normal_moment,
+                "margin": c.margin,
+            }
+            for c in forces
+        ],
+        "joint_displacement": (d.active_to_joints @ dy).tolist() if active else None,
+        "object_displacement": (d.active_to_object @ dy).tolist() if active else None,
+        "joint_torques": (d.matrices.J.T @ t).tolist(),
+        "objective": {"kind": spec.objective.kind, "value": sol.value},
+        "solver": {
+            "backend": sol.backend,
+            "status": sol.raw_status,
+            "iterations": sol.iterations,
+            "solve_time_s": sol.solve_time,
+        },
+    }
+
+
+def solve(spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active") -> dict[str, Any]:
+    """Optimise the contact forces of a grasp over its active internal forces.
+
+    Parameters
+    ----------
+    spec
+        A grasp spec (dict, JSON text or :class:`GraspSpec`).
+    subspace
+        ``"active"`` (default: only what the joints control moves, the preload
+        is held) or ``"internal"`` (every internal force moves: what an
+        analysis that ignores the hand's defectivity would promise; no ``Δq``).
+
+    Returns
+    -------
+    The result of DESIGN.md §6.4 as a JSON-ready dict.
+
+    Raises
+    ------
+    SpecError
+        A malformed spec, naming the field.
+    SolverNotFound, SolverError
+        The backend is missing, or failed for reasons not of the grasp.
+    """
+    start = time.perf_counter()
+    if subspace not in ("active", "internal"):
+        raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
+    s = parse_spec(spec)
+    result = _result(s, compiled_of(s, subspace))
+    result["solver"]["total_time_s"] = time.perf_counter() - start
+    return result
