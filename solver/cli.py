@@ -15,7 +15,8 @@ from typing import Any
 from .analysis import analyse
 from .errors import GraspoptError, SpecError
 from .examples import example, example_names
-from .report import analysis_table
+from .report import analysis_table, solve_table
+from .solve import solve
 from .spec import GraspSpec, parse_spec
 
 EXIT_USAGE = 2
@@ -49,6 +50,12 @@ def cmd_analyse(args: argparse.Namespace) -> str:
     return analysis_table(spec, a) if args.format == "table" else _dump(a)
 
 
+def cmd_solve(args: argparse.Namespace) -> str:
+    spec = read_spec(args.spec)
+    r = solve(spec)
+    return solve_table(spec, r) if args.format == "table" else _dump(r)
+
+
 def cmd_example(args: argparse.Namespace) -> str:
     if args.name is None:
         return "\n".join(example_names())
@@ -73,6 +80,10 @@ def _parser() -> argparse.ArgumentParser:
         return sp
 
     sp = add("analyse", cmd_analyse, "active/preload decomposition of a grasp spec")
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
+
+    sp = add("solve", cmd_solve, "optimise the contact forces over the active subspace")
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
     sp.add_argument("--format", choices=["json", "table"], default="json")
 

@@ -143,6 +143,11 @@ def current_coordinates(spec: GraspSpec, d: Decomposition) -> tuple[Array, Array
     return d.active_coordinates(t), d.preload_coordinates(t)
 
 
+def _chop(m: Array, scale: float) -> Array:
+    """Zero the entries of a product that are round-off of its factors' size."""
+    return np.where(np.abs(m) <= 1e-13 * scale, 0.0, m)
+
+
 def subspace_basis(d: Decomposition, subspace: str) -> Array:
     """``E`` for ``"active"``, ``A`` (all internal forces) for ``"internal"``."""
     return d.A if subspace == "internal" else d.E
@@ -181,6 +186,7 @@ def build_problem(
     else:
         t0, y0 = parameters(spec, d, subspace)
     JT = m.J.T
+    torque_map = _chop(JT @ basis, np.linalg.norm(JT) * np.linalg.norm(basis))
     tau = spec.limits.joint_torque
     bound = None if tau is None else np.resize(np.asarray(tau, dtype=float), m.J.shape[1])
     obj = spec.objective
@@ -192,7 +198,7 @@ def build_problem(
         contacts=_contact_terms(spec, d, basis, t0),
         f_min=spec.limits.normal_force[0],
         f_max=spec.limits.normal_force[1],
-        torque=Affine(JT @ basis, JT @ t0),
+        torque=Affine(torque_map, JT @ t0),
         torque_bound=bound,
         kind=obj.kind,
         margin=obj.margin or 0.0,

@@ -20,7 +20,7 @@ def component_labels(spec: GraspSpec) -> list[str]:
 
 
 def _vec(v: list[float]) -> str:
-    return "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
+    return "(" + ", ".join(f"{0.0 if abs(x) < 1e-12 else x:.4g}" for x in v) + ")"
 
 
 def _num(x: float) -> str:
@@ -54,4 +54,44 @@ def analysis_table(spec: GraspSpec, a: dict[str, Any]) -> str:
     ]
     out += matrix_table("E (active internal forces, by column)", labels, a["E"])
     out += matrix_table("P (preload internal forces, by column)", labels, a["P"])
+    return "\n".join(out)
+
+
+def _opt(x: float | None, fmt: str = "10.4g") -> str:
+    # below 1e-9 (N, N·m, rad) is round-off: print 0 so that the numbers that matter show
+    return f"{'-':>10}" if x is None else format(0.0 if abs(x) < 1e-9 else x, fmt)
+
+
+def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
+    """A solve result as text."""
+    a = r["analysis"]
+    verdict = "holds" if r["holds"] else "does NOT hold"
+    out = [
+        f"grasp {spec.name}: {r['status']}, {verdict}",
+        f"  {r['message']}",
+        f"  e = {a['e']}, p = {a['p']}; objective {r['objective']['kind']} = {_opt(r['objective']['value'], '.4g')}",
+    ]
+    for entry in r["infeasibility"]:
+        out.append(f"  ! {entry['message']}")
+    out.append(f"  {'contact':<10} {'f_n [N]':>10} {'f_t [N]':>10} {'m_n [N·m]':>10} {'margin [N]':>10}")
+    for c in r["contacts"]:
+        flag = "  <- slips first" if c["name"] == r["slips_first"] else ""
+        out.append(
+            f"  {c['name']:<10} {_opt(c['normal_force'])} {_opt(c['tangential_force'])}"
+            f" {_opt(c['normal_moment'])} {_opt(c['margin'])}{flag}"
+        )
+    dq = r["joint_displacement"] or [None] * len(a["joint_names"])
+    if a["joint_names"]:
+        out.append(f"  {'joint':<10} {'Δq [rad|m]':>10} {'τ [N·m|N]':>10}")
+        out += [
+            f"  {n:<10} {_opt(q)} {_opt(tau)}" for n, q, tau in zip(a["joint_names"], dq, r["joint_torques"], strict=True)
+        ]
+    if r["object_displacement"] is not None:
+        out.append(f"  object displacement Δu [m, rad]: {_vec(r['object_displacement'])}")
+    s = r["solver"]
+    iters = "" if s["iterations"] is None else f", {s['iterations']} iterations"
+    out.append(
+        f"  solver {s['backend']} ({s['status']}{iters}): solve {s['solve_time_s'] * 1e6:.0f} µs,"
+        f" total {s['total_time_s'] * 1e6:.0f} µs"
+    )
     return "\n".join(out)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -35,12 +36,17 @@ def _optimise(
         sol = backend(spec.solver)(build_problem(spec, d, subspace))
     if sol.status == "optimal" and sol.y is not None:
         return sol, sol.y, []
-    if sol.status != "infeasible":
+    if sol.status == "unbounded":
         return sol, y0, []
+    # infeasible, or a numerical failure that may be an uncertified infeasibility:
+    # the violation program (a well-posed LP) tells which limits block
     problem = build_problem(spec, d, subspace)
     slack, report = diagnose(problem, spec.joint_names)
+    if not report:
+        return sol, y0, []
     best = backend(spec.solver)(problem.relaxed(slack))
-    return sol, (best.y if best.y is not None else y0), report
+    status = dataclasses.replace(sol, status="infeasible")
+    return status, (best.y if best.y is not None else y0), report
 
 
 def _message(status: str, holds: bool, margin: float | None, weakest: str | None, report: list[dict]) -> str:

@@ -119,3 +119,23 @@ def rotations(draw: st.DrawFn) -> np.ndarray:
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
     )
+
+
+@st.composite
+def solve_specs(draw: st.DrawFn, max_contacts: int = 6) -> dict[str, Any]:
+    """A random grasp with random limits, objective and friction model."""
+    spec = draw(grasp_specs(max_contacts=max_contacts))
+    q = len(spec["joints"])
+    spec["limits"] = {
+        "normal_force": [0.0, draw(st.sampled_from([20.0, 100.0]))],
+        "joint_torque": draw(st.sampled_from([None, 5.0])) if q else None,
+    }
+    kind = draw(st.sampled_from(["max_margin", "min_force", "min_effort", "min_change"]))
+    spec["objective"] = {"kind": kind}
+    if kind != "max_margin":
+        spec["objective"]["margin"] = draw(st.sampled_from([0.0, 0.5]))
+    if kind == "min_force":
+        spec["objective"]["norm"] = draw(st.sampled_from(["normal_sum", "squared"]))
+    if draw(st.booleans()):
+        spec["friction_model"] = {"kind": "pyramid", "facets": draw(st.sampled_from([4, 8]))}
+    return spec

@@ -87,3 +87,33 @@ def test_solver_package_imports_no_web_stack():
     code = "import sys, solver, solver.cli; print(sorted(m for m in ('fastapi', 'starlette', 'uvicorn') if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "[]"
+
+
+def test_solve_gives_the_python_apis_answer():
+    import solver
+
+    spec = example("paper-4.4")
+    r = graspopt("solve", "-", stdin=json.dumps(spec))
+    assert r.returncode == 0
+    cli = json.loads(r.stdout)
+    api = solver.solve(spec)
+    assert cli["status"] == api["status"] == "optimal"
+    assert cli["t"] == pytest.approx(api["t"], abs=1e-6)
+    assert cli["margin"] == pytest.approx(api["margin"], abs=1e-6)
+
+
+def test_solve_table_names_the_contact_that_slips():
+    r = graspopt("solve", "-", "--format", "table", stdin=json.dumps(example("paper-4.1")))
+    assert r.returncode == 0
+    assert "does NOT hold" in r.stdout
+    assert "<- slips first" in r.stdout
+
+
+def test_solve_with_an_unusable_backend_is_one_line():
+    spec = example("paper-4.1") | {"solver": "osqp"}
+    r = graspopt("solve", "-", stdin=json.dumps(spec))
+    assert r.returncode == 2
+    assert r.stderr.splitlines() == [
+        "graspopt: error: solver 'osqp' takes linear constraints only: "
+        "use friction_model {'kind': 'pyramid'}, or solver 'clarabel' for the exact cones"
+    ]

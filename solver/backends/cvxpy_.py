@@ -14,7 +14,6 @@ from collections.abc import Callable
 import cvxpy as cp
 import numpy as np
 
-from ..errors import SolverError
 from ..problem import Affine, ContactTerms, GraspProblem
 from . import Solution
 
@@ -43,9 +42,8 @@ def _margin_constraint(c: ContactTerms, at: Callable, s: cp.Expression, facets: 
     return [tangential + cos * torsion <= cos * (c.friction * fn - s)]
 
 
-def _sum_squares(v: cp.Expression | np.ndarray) -> cp.Expression | float:
-    # with e = 0 an "expression" is a constant array, possibly empty
-    return float(np.sum(np.square(v))) if isinstance(v, np.ndarray) else cp.sum_squares(v)
+def _sum_squares(v: cp.Expression) -> cp.Expression | float:
+    return 0.0 if v.size == 0 else cp.sum_squares(v)  # with e = 0 a term may be empty
 
 
 def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]:
@@ -54,7 +52,7 @@ def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]
 
     def at(f: Affine) -> cp.Expression:
         """An affine function of y, as a cvxpy expression."""
-        return f.c + (f.a @ y[: p.e] if p.e else 0.0)
+        return f.a @ y[: p.e] + f.c if p.e else cp.Constant(f.c)
 
     sl = p.slack
     s = cp.Variable() if p.maximises_margin else p.margin - (sl.margin if sl else 0.0)
@@ -88,8 +86,8 @@ def solve(problem: GraspProblem) -> Solution:
     prob, y, s = build(problem)
     try:
         prob.solve(solver=cp.CLARABEL)
-    except cp.SolverError as exc:
-        raise SolverError(f"cvxpy failed: {exc}") from exc
+    except cp.SolverError as exc:  # a numerical failure is a status, not an exception
+        return Solution("solver_error", None, None, None, time.perf_counter() - start, "cvxpy", str(exc))
     status = _STATUS.get(prob.status, "solver_error")
     stats = prob.solver_stats
     found = status == "optimal" and (problem.e == 0 or y.value is not None)

@@ -1,0 +1,273 @@
+"""The optimiser (DESIGN.md §4): fast path against the cvxpy reference, and the result's invariants."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import solver
+from solver import SolverError, decompose, grasp_matrices, parse_spec
+from solver.diagnosis import diagnose
+from solver.examples import example
+from solver.problem import build_problem
+from tests.strategies import solve_specs
+
+
+def _decomposition(spec: dict):
+    return decompose(grasp_matrices(parse_spec(spec)))
+
+
+def _at_the_boundary(spec: dict) -> bool:
+    """True when the limits are feasible only by a hair (statuses may then differ)."""
+    s = parse_spec(spec)
+    _, report = diagnose(build_problem(s, _decomposition(spec)), s.joint_names)
+    return all(r["violation"] < 1e-4 for r in report)
+
+
+@settings(max_examples=150)
+@given(solve_specs())
+def test_fast_path_agrees_with_the_cvxpy_reference(spec):
+    fast = solver.solve(spec)
+    ref = solver.solve(spec | {"solver": "cvxpy"})
+    assert fast["solver"]["backend"] == "clarabel" and ref["solver"]["backend"] == "cvxpy"
+    if fast["status"] != ref["status"]:
+        assert _at_the_boundary(spec), (fast["status"], ref["status"])
+        return
+    if fast["status"] == "optimal":
+        a, b = fast["objective"]["value"], ref["objective"]["value"]
+        assert a == pytest.approx(b, rel=1e-4, abs=1e-4)
+
+
+@settings(max_examples=150)
+@given(solve_specs(), st.lists(st.floats(-5, 5), min_size=36, max_size=36), st.booleans())
+def test_result_invariants(spec, values, with_current):
+    d = _decomposition(spec)
+    m = d.matrices
+    l = m.J.shape[0]
+    current = np.resize(np.array(values), l)
+    if with_current:
+        spec = spec | {"current_forces": current.tolist()}
+    r = solver.solve(spec)
+    t = np.array(r["t"])
+    w = np.array([*spec["load"]["force"], *spec["load"]["moment"]])
+    scale = 1.0 + np.abs(t).max() + np.abs(w).max()
+    parts = {k: np.array(v) for k, v in r["parts"].items()}
+    # the parts add up to t, and each one is what the unique split says it is
+    assert np.allclose(parts["load"] + parts["active"] + parts["preload"], t, atol=1e-9 * scale)
+    load, active, preload = d.split(t)
+    assert np.allclose(parts["preload"], preload, atol=1e-6 * scale)
+    assert np.allclose(parts["load"], load, atol=1e-6 * scale)
+    # the preload is held: it is the given one
+    expected = d.split(current)[2] if with_current else np.zeros(l)
+    assert np.allclose(parts["preload"], expected, atol=1e-6 * scale)
+    # equilibrium, when the load can be balanced
+    if r["analysis"]["load_balanced"]:
+        assert np.allclose(m.G @ t, -w, atol=1e-6 * scale)
+    # eq. 11: the joint and object displacements produce the active change
+    dy = np.array(r["y"]) - np.array(r["y0"])
+    dq, du = np.array(r["joint_displacement"]), np.array(r["object_displacement"])
+    assert np.allclose(m.K @ (m.J @ dq - m.G.T @ du), d.E @ dy, atol=1e-6 * scale * max(1.0, np.abs(m.K).max()))
+    assert np.allclose(r["joint_torques"], m.J.T @ t, atol=1e-9 * scale)
+    # every margin recomputes from t
+    for i, c in enumerate(parse_spec(spec).contacts):
+        rc = r["contacts"][i]
+        tb = t[m.blocks[i]]
+        n = np.array(c.normal)
+        f = tb[0] * n if c.model == "frictionless" else tb[:3]
+        fn = f @ n
+        ft = np.linalg.norm(f - fn * n)
+        mn = tb[3] if c.model == "soft_finger" else (tb[3:] @ n if c.model == "complete" else 0.0)
+        expected_margin = {
+            "frictionless": fn,
+            "hard_finger": (c.friction or 0) * fn - ft,
+            "soft_finger": (c.friction or 0) * fn - np.hypot(ft, (c.friction or 0) / (c.torsional_friction or 1) * mn),
+            "complete": None,
+        }[c.model]
+        assert rc["normal_force"] == pytest.approx(fn, abs=1e-9 * scale)
+        if expected_margin is None:
+            assert rc["margin"] is None
+        else:
+            assert rc["margin"] == pytest.approx(expected_margin, abs=1e-9 * scale)
+    margins = [c["margin"] for c in r["contacts"] if c["margin"] is not None]
+    assert r["margin"] == (min(margins) if margins else None)
+    if r["status"] == "optimal" and r["objective"]["kind"] == "max_margin" and margins:
+        assert r["objective"]["value"] == pytest.approx(r["margin"], abs=1e-5 * scale) or (
+            parse_spec(spec).friction_model.kind == "pyramid" and r["objective"]["value"] <= r["margin"] + 1e-6 * scale
+        )
+
+
+@settings(max_examples=100)
+@given(solve_specs())
+def test_pyramid_optimum_never_exceeds_the_cone_optimum(spec):
+    spec = spec | {"objective": {"kind": "max_margin"}}
+    cone = solver.solve(spec | {"friction_model": {"kind": "cone"}})
+    pyr = solver.solve(spec | {"friction_model": {"kind": "pyramid", "facets": 6}})
+    if cone["status"] == pyr["status"] == "optimal" and cone["margin"] is not None:
+        assert pyr["objective"]["value"] <= cone["objective"]["value"] + 1e-6 * (1 + abs(cone["objective"]["value"]))
+        # the margin of the pyramid's forces, measured on the true cones, is no better either
+        assert pyr["margin"] <= cone["margin"] + 1e-6 * (1 + abs(cone["margin"]))
+
+
+# --- the paper's point --------------------------------------------------------
+
+
+def test_the_gripper_cannot_hold_what_an_all_internal_forces_optimiser_promises():
+    spec = example("paper-4.1")
+    active = solver.solve(spec)
+    internal = solver.solve(spec, subspace="internal")
+    assert active["status"] == internal["status"] == "optimal"
+    assert not active["holds"] and active["margin"] < 0
+    assert active["slips_first"] is not None
+    assert internal["holds"] and internal["margin"] > 0
+    # with the preload of that promised grasp in the hand, the joint can finish the job
+    held = solver.solve(spec | {"current_forces": internal["t"]})
+    assert held["holds"]
+    assert held["margin"] >= internal["margin"] - 1e-6
+
+
+@pytest.mark.parametrize(("name", "holds"), [("paper-4.1", False), ("paper-4.2", False), ("paper-4.3", True), ("paper-4.4", True)])
+def test_paper_examples_under_their_own_weight(name, holds):
+    r = solver.solve(example(name))
+    assert r["status"] == "optimal"
+    assert r["holds"] is holds
+    assert r["analysis"]["e"] == len(r["y"])
+
+
+# --- infeasibility is explained -----------------------------------------------
+
+
+def _opposed_frictionless(load_y: float) -> dict:
+    comp = {"linear": 1e-4, "angular": 0.1}
+    return {
+        "contacts": [
+            {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0], "model": "frictionless", "compliance": comp},
+            {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0], "model": "frictionless", "compliance": comp},
+        ],
+        "load": {"force": [0, load_y, 0]},
+    }
+
+
+def test_a_contact_that_would_have_to_pull_is_named():
+    # a load along +y stretches the spring at a (y < 0): with no joints the squeeze
+    # is preload (zero), so a would have to pull half the load
+    r = solver.solve(_opposed_frictionless(5.0))
+    assert r["status"] == "infeasible" and not r["holds"]
+    (entry,) = r["infeasibility"]
+    assert entry["kind"] == "normal_force_min" and entry["contact"] == "a"
+    assert entry["violation"] == pytest.approx(2.5, rel=1e-4)
+    assert entry["message"] == "contact a would have to pull with 2.5 N"
+    assert "contact a would have to pull with 2.5 N" in r["message"]
+
+
+def test_a_force_limit_that_blocks_is_named_with_the_amount():
+    # the gripper's load sharing alone needs ~7 N at c1: a 2 N cap cannot hold
+    spec = example("paper-4.1") | {"limits": {"normal_force": [0.0, 2.0]}}
+    r = solver.solve(spec)
+    assert r["status"] == "infeasible" and not r["holds"]
+    kinds = {(e["kind"], e["contact"]) for e in r["infeasibility"]}
+    assert ("normal_force_max", "c3") in kinds
+    # the reported best grasp respects the limits widened by exactly the reported amounts
+    total = sum(e["violation"] for e in r["infeasibility"])
+    over = sum(max(c["normal_force"] - 2.0, 0.0) + max(-c["normal_force"], 0.0) for c in r["contacts"])
+    assert over == pytest.approx(total, rel=1e-4, abs=1e-5)
+
+
+def test_a_torque_bound_that_blocks_names_the_joint():
+    spec = example("paper-4.4") | {"limits": {"normal_force": [1.0, 100.0], "joint_torque": 1e-4}}
+    r = solver.solve(spec)
+    assert r["status"] == "infeasible"
+    assert any(e["kind"].startswith("joint_torque") and e["joint"] in ("j1", "j2", "j3") for e in r["infeasibility"])
+
+
+def test_a_required_margin_that_cannot_be_met_says_the_best_reachable():
+    spec = example("paper-4.1") | {"objective": {"kind": "min_force", "margin": 1.0}}
+    r = solver.solve(spec)
+    assert r["status"] == "infeasible"
+    (entry,) = r["infeasibility"]
+    assert entry["kind"] == "margin"
+    best = solver.solve(example("paper-4.1"))["margin"]
+    assert entry["violation"] == pytest.approx(1.0 - best, rel=1e-4)
+
+
+def test_an_unbalanced_load_is_reported_not_projected_away():
+    spec = _opposed_frictionless(0.0) | {"load": {"force": [0, 0, -9.81]}}
+    r = solver.solve(spec)
+    assert r["status"] == "infeasible" and not r["holds"]
+    assert r["infeasibility"][0]["kind"] == "equilibrium"
+    assert r["analysis"]["unbalanced_load"] == pytest.approx([0, 0, -9.81, 0, 0, 0])
+
+
+def test_unbounded_margin_is_a_status_with_advice():
+    spec = example("paper-4.4") | {"limits": {"normal_force": [0.0, None]}}
+    r = solver.solve(spec)
+    assert r["status"] == "unbounded"
+    assert r["message"] == "the objective is unbounded: bound limits.normal_force from above, or the joint torques"
+    assert not r["holds"]
+
+
+# --- objectives ---------------------------------------------------------------
+
+
+def test_min_force_meets_its_margin_with_less_force_than_max_margin():
+    base = example("paper-4.4")
+    robust = solver.solve(base)
+    light = solver.solve(base | {"objective": {"kind": "min_force", "margin": 1.0}})
+    assert light["status"] == "optimal"
+    assert light["margin"] == pytest.approx(1.0, abs=1e-5)
+    assert sum(c["normal_force"] for c in light["contacts"]) < sum(c["normal_force"] for c in robust["contacts"])
+    assert light["objective"]["value"] == pytest.approx(sum(c["normal_force"] for c in light["contacts"]), rel=1e-6)
+
+
+def test_min_change_keeps_a_grasp_that_already_holds():
+    base = example("paper-4.4")
+    held = solver.solve(base)  # strictly inside the wider limits below
+    wider = {"normal_force": [0.0, 150.0]}
+    r = solver.solve(base | {"objective": {"kind": "min_change"}, "current_forces": held["t"], "limits": wider})
+    assert r["status"] == "optimal" and r["holds"]
+    assert np.allclose(r["y"], r["y0"], atol=1e-6)
+    assert np.allclose(r["joint_displacement"], 0.0, atol=1e-6)
+
+
+def test_min_effort_needs_no_more_torque_than_max_margin():
+    base = example("paper-4.4")
+    effort = solver.solve(base | {"objective": {"kind": "min_effort"}})
+    robust = solver.solve(base)
+    assert effort["status"] == "optimal" and effort["holds"]
+    assert np.linalg.norm(effort["joint_torques"]) <= np.linalg.norm(robust["joint_torques"]) + 1e-9
+    assert effort["objective"]["value"] == pytest.approx(np.sum(np.square(effort["joint_torques"])), rel=1e-5, abs=1e-9)
+
+
+# --- backends -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("backend", ["osqp", "highs", "scs", "qpsolvers-clarabel", "cvxpy"])
+def test_pyramid_backends_agree(backend):
+    spec = example("paper-4.4") | {"friction_model": {"kind": "pyramid", "facets": 8}}
+    ref = solver.solve(spec)
+    r = solver.solve(spec | {"solver": backend})
+    assert r["status"] == "optimal"
+    tol = 1e-2 if backend in ("osqp", "scs") else 1e-5  # first-order methods stop earlier
+    assert r["objective"]["value"] == pytest.approx(ref["objective"]["value"], rel=tol, abs=tol)
+
+
+def test_a_linear_backend_refuses_the_exact_cones_clearly():
+    with pytest.raises(SolverError, match="solver 'osqp' takes linear constraints only: use friction_model"):
+        solver.solve(example("paper-4.4") | {"solver": "osqp"})
+
+
+def test_the_persistent_solver_matches_a_fresh_one_when_the_load_changes():
+    from solver.backends.clarabel_ import solve as fresh
+
+    base = example("paper-4.4")
+    for fz in (-9.81, -20.0, -3.0, 5.0):
+        spec = copy.deepcopy(base)
+        spec["load"]["force"] = [1.0, 0.5, fz]
+        r = solver.solve(spec)
+        s = parse_spec(spec)
+        ref = fresh(build_problem(s, _decomposition(spec)))
+        assert r["objective"]["value"] == pytest.approx(ref.value, rel=1e-6, abs=1e-8)
+        assert np.allclose(r["y"], ref.y, atol=1e-5)
