@@ -15,8 +15,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 test: venv
-	$(BIN)/ruff check solver service tests
-	$(BIN)/ruff format --check solver service tests
+	$(BIN)/ruff check solver service tests benchmarks
+	$(BIN)/ruff format --check solver service tests benchmarks
 	$(BIN)/python -m pytest
 
 serve: venv

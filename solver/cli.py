@@ -62,6 +62,15 @@ def cmd_example(args: argparse.Namespace) -> str:
     return _dump(example(args.name))
 
 
+def cmd_bench(args: argparse.Namespace) -> str:
+    from pathlib import Path
+
+    from . import bench
+
+    rows = bench.run(sizes=args.sizes, out_dir=Path(args.out), budget=args.budget)
+    return bench.table(rows) + f"\nwrote {args.out}/solve.csv and {args.out}/solve.png"
+
+
 def cmd_serve(args: argparse.Namespace) -> str:
     # Imported here so that the numerical package never loads the web stack.
     from service.main import run
@@ -89,6 +98,11 @@ def _parser() -> argparse.ArgumentParser:
 
     sp = add("example", cmd_example, "print a shipped example spec (no name: list them)")
     sp.add_argument("name", nargs="?")
+
+    sp = add("bench", cmd_bench, "time the fast path against the straightforward alternative")
+    sp.add_argument("--sizes", type=int, nargs="+", default=[3, 8, 16, 32, 64], help="random grasp sizes")
+    sp.add_argument("--out", default="benchmarks/results", help="folder for the CSV and the plot")
+    sp.add_argument("--budget", type=float, default=0.4, help="seconds of repetitions per method and case")
 
     sp = add("serve", cmd_serve, "run the REST service (uvicorn)")
     sp.add_argument("--host", default=None, help="default: GRASPOPT_HOST or 127.0.0.1")

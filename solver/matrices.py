@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import block_diag
 
 from .linalg import Array
 from .spec import BLOCK_SIZE, Contact, GraspSpec, Joint
@@ -131,6 +132,9 @@ class GraspMatrices:
     normals : (n_contacts, 3) unit normals; ``tangents`` (n_contacts, 2, 3).
     is_moment : (l,) True where a component of ``t`` is a moment [N·m].
     length_scale : L [m], the largest moment arm; scales moments to forces.
+    wrench_map : (6 n_contacts, l) block-diagonal ``S_i``: each contact's world
+        ``(f, m)`` from its block of ``t``.
+    friction, torsion : (n_contacts,) μ and μ/γ [1/m] (0 where they do not apply).
     """
 
     G: Array
@@ -143,6 +147,9 @@ class GraspMatrices:
     tangents: Array
     is_moment: Array
     length_scale: float
+    wrench_map: Array
+    friction: Array
+    torsion: Array
 
 
 def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
@@ -218,6 +225,9 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         models=tuple(c.model for c in contacts),
         normals=normals,
         tangents=np.array([np.stack(tangent_basis(n)) for n in normals]),
+        wrench_map=block_diag(*[selection(c.model, np.asarray(c.normal)) for c in contacts]),
+        friction=np.array([c.friction if c.model in ("hard_finger", "soft_finger") else 0.0 for c in contacts]),
+        torsion=np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
         is_moment=is_moment,
         length_scale=length_scale(G, is_moment, compliance),
     )

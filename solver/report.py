@@ -84,7 +84,8 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
     if a["joint_names"]:
         out.append(f"  {'joint':<10} {'Δq [rad|m]':>10} {'τ [N·m|N]':>10}")
         out += [
-            f"  {n:<10} {_opt(q)} {_opt(tau)}" for n, q, tau in zip(a["joint_names"], dq, r["joint_torques"], strict=True)
+            f"  {n:<10} {_opt(q)} {_opt(tau)}"
+            for n, q, tau in zip(a["joint_names"], dq, r["joint_torques"], strict=True)
         ]
     if r["object_displacement"] is not None:
         out.append(f"  object displacement Δu [m, rad]: {_vec(r['object_displacement'])}")

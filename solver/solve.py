@@ -13,7 +13,7 @@ from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
 from .diagnosis import diagnose
 from .linalg import Array
-from .margins import contact_forces, grasp_margin
+from .margins import ContactForces, contact_forces, grasp_margin
 from .problem import build_problem, parameters, subspace_basis
 from .spec import GraspSpec, parse_spec
 
@@ -63,6 +63,22 @@ def _message(status: str, holds: bool, margin: float | None, weakest: str | None
     return f"the grasp slips: {weakest} slips first (margin {margin:.4g} N)"
 
 
+def _contacts(names: list[str], c: ContactForces) -> list[dict[str, Any]]:
+    margins = [None if np.isnan(v) else v for v in c.margin.tolist()]
+    rows = zip(
+        names,
+        c.force.tolist(),
+        c.moment.tolist(),
+        c.normal_force.tolist(),
+        c.tangential_force.tolist(),
+        c.normal_moment.tolist(),
+        margins,
+        strict=True,
+    )
+    keys = ("name", "force", "moment", "normal_force", "tangential_force", "normal_moment", "margin")
+    return [dict(zip(keys, row, strict=True)) for row in rows]
+
+
 def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
     d, subspace = compiled.decomposition, compiled.subspace
     w = spec.wrench()
@@ -85,8 +101,9 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
             },
         )
     t = t0 + basis @ y
-    forces = contact_forces(spec, d.matrices, t)
-    margin, weakest = grasp_margin(forces)
+    forces = contact_forces(d.matrices, t)
+    names = [c.name for c in spec.contacts]
+    margin, weakest = grasp_margin(names, forces)
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
     active = subspace == "active"
     dy = y - y0
@@ -108,18 +125,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
         },
         "y": y.tolist(),
         "y0": y0.tolist(),
-        "contacts": [
-            {
-                "name": c.name,
-                "force": c.force.tolist(),
-                "moment": c.moment.tolist(),
-                "normal_force": c.normal_force,
-                "tangential_force": c.tangential_force,
-                "normal_moment": c.normal_moment,
-                "margin": c.margin,
-            }
-            for c in forces
-        ],
+        "contacts": _contacts(names, forces),
         "joint_displacement": (d.active_to_joints @ dy).tolist() if active else None,
         "object_displacement": (d.active_to_object @ dy).tolist() if active else None,
         "joint_torques": (d.matrices.J.T @ t).tolist(),

@@ -129,7 +129,9 @@ def test_the_gripper_cannot_hold_what_an_all_internal_forces_optimiser_promises(
     assert held["margin"] >= internal["margin"] - 1e-6
 
 
-@pytest.mark.parametrize(("name", "holds"), [("paper-4.1", False), ("paper-4.2", False), ("paper-4.3", True), ("paper-4.4", True)])
+@pytest.mark.parametrize(
+    ("name", "holds"), [("paper-4.1", False), ("paper-4.2", False), ("paper-4.3", True), ("paper-4.4", True)]
+)
 def test_paper_examples_under_their_own_weight(name, holds):
     r = solver.solve(example(name))
     assert r["status"] == "optimal"
@@ -260,8 +262,10 @@ def test_a_linear_backend_refuses_the_exact_cones_clearly():
 
 
 def test_the_persistent_solver_matches_a_fresh_one_when_the_load_changes():
+    from solver import compiled
     from solver.backends.clarabel_ import solve as fresh
 
+    compiled._cache.clear()  # the first call sets the persistent solver up, the others update it
     base = example("paper-4.4")
     for fz in (-9.81, -20.0, -3.0, 5.0):
         spec = copy.deepcopy(base)

@@ -108,14 +108,12 @@ class PersistentSolver:
 
     def solve(self, t0: Array, y0: Array) -> Solution:
         q, b, offset = self.parametric.data(t0, y0)
-        program = dataclasses.replace(self.parametric.program, q=q, b=b, offset=offset)
-        if len(q) == 0:
-            return _solution(program, None, offset)
-        if not self._lock.acquire(blocking=False):
-            return solve_program(program)
+        program = self.parametric.program  # its n_y and margin_index hold; q, b are per call
+        if len(q) == 0 or not self._lock.acquire(blocking=False):
+            return solve_program(dataclasses.replace(program, q=q, b=b, offset=offset))
         try:
             if self._solver is None:
-                self._solver = _new_solver(program, persistent=True)
+                self._solver = _new_solver(dataclasses.replace(program, q=q, b=b), persistent=True)
             else:
                 self._solver.update(q=q, b=b)
             return _solution(program, self._solver.solve(), offset)

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
 import time
+import warnings
 
 import numpy as np
 import qpsolvers
@@ -13,6 +16,32 @@ from ..problem import GraspProblem
 from ..program import cone_program
 from . import Solution
 from .clarabel_ import solve_program
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence what C++ code prints on file descriptor 1 (our stdout carries JSON)."""
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _silence_highs_banner() -> None:
+    # HiGHS prints a banner on its first instance in a process, whatever its options
+    try:
+        import highspy
+    except ImportError:
+        return
+    with _quiet_stdout():
+        highspy.Highs()
+
+
+_silence_highs_banner()
 
 
 def solve(problem: GraspProblem, solver: str) -> Solution:
@@ -30,16 +59,19 @@ def solve(problem: GraspProblem, solver: str) -> Solution:
     qp = qpsolvers.Problem(P, program.q, sparse.csc_matrix(program.A), program.b)
     start = time.perf_counter()
     try:
-        sol = qpsolvers.solve_problem(qp, solver=solver)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            sol = qpsolvers.solve_problem(qp, solver=solver)
     except Exception as exc:  # noqa: BLE001 - third-party failure, re-raised as ours
         raise SolverError(f"{solver} failed: {exc}") from exc
     elapsed = time.perf_counter() - start
     name = f"qpsolvers:{solver}"
+    said = "; ".join(str(w.message) for w in caught) or "found"  # e.g. OSQP's inaccurate exits
     if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
         x = np.asarray(sol.x)
         value = float(x[program.margin_index]) if program.margin_index is not None else float(sol.obj) + program.offset
-        return Solution("optimal", x[: program.n_y], value, None, elapsed, name, "found")
+        return Solution("optimal", x[: program.n_y], value, None, elapsed, name, said)
     # qpsolvers does not say why; an interior-point solver's certificate does
     status = solve_program(program).status
     why = status if status in ("infeasible", "unbounded") else "solver_error"
-    return Solution(why, None, None, None, elapsed, name, "not found")
+    return Solution(why, None, None, None, elapsed, name, said if caught else "not found")

@@ -1,0 +1,201 @@
+"""The solve benchmark: the fast path against the straightforward alternative, side by side.
+
+For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
+
+``fast``      ``solver.solve(spec)`` re-solving the same geometry with a new load
+              each call (decomposition, program and Clarabel set-up reused);
+``cold``      the same with every cache cleared: the first solve of a new geometry;
+``cvxpy``     ``solver.solve`` with ``solver: cvxpy`` (decomposition reused, the
+              reference formulation rebuilt per call);
+``baseline``  the straightforward alternative: decompose, then write the same
+              program in cvxpy and solve it, per call;
+``osqp``, ``highs``  the linearised (8-facet pyramid) program through qpsolvers.
+
+Reported: medians, each method's ratio to ``fast``, Clarabel's own solve time,
+and whether ``fast`` and ``baseline`` agree. Absolute times on shared machines
+are noisy; the ratios, measured in the same run, are the result.
+"""
+
+from __future__ import annotations
+
+import csv
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import analysis, compiled
+from .backends import cvxpy_
+from .decomposition import decompose
+from .examples import example
+from .matrices import grasp_matrices
+from .problem import build_problem
+from .solve import solve
+from .spec import parse_spec
+
+PAPER = ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
+SIZES = [3, 8, 16, 32, 64]
+METHODS = ["fast", "cold", "cvxpy", "baseline", "osqp", "highs"]
+
+
+def random_grasp(n_contacts: int, seed: int = 0) -> dict[str, Any]:
+    """Fingers of three revolute joints around a sphere (r = 50 mm), soft and hard
+    fingertip and phalanx contacts, some on the palm; the object's weight as load."""
+    rng = np.random.default_rng(seed)
+    n_fingers = max(1, n_contacts // 3)
+    joints = []
+    for f in range(n_fingers):
+        axis = rng.normal(size=3)
+        base = 0.09 * rng.normal(size=3) / 1.7
+        for k in range(3):
+            joints.append(
+                {
+                    "name": f"f{f}j{k}",
+                    "axis": axis.tolist(),
+                    "origin": (base * (1 - 0.25 * k)).tolist(),
+                    "parent": f"f{f}j{k - 1}" if k else None,
+                    "stiffness": 5.73,
+                }
+            )
+    contacts = []
+    for i in range(n_contacts):
+        p = rng.normal(size=3)
+        p *= 0.05 / np.linalg.norm(p)
+        link = None if i % 5 == 4 else f"f{i % n_fingers}j{min(2, i // n_fingers)}"
+        contacts.append(
+            {
+                "name": f"c{i}",
+                "link": link,
+                "position": p.tolist(),
+                "normal": (-p / 0.05).tolist(),
+                "model": "soft_finger" if i % 2 else "hard_finger",
+                "friction": 0.6,
+                "torsional_friction": 0.005,
+                "compliance": {"linear": 5e-5, "angular": 0.17},
+            }
+        )
+    return {
+        "name": f"random-{n_contacts}",
+        "joints": joints,
+        "contacts": contacts,
+        "load": {"force": [0.0, 0.0, -9.81]},
+        "limits": {"normal_force": [0.0, 100.0]},
+    }
+
+
+def _clear_caches() -> None:
+    analysis._cache.clear()
+    compiled._cache.clear()
+
+
+def _baseline(spec: dict[str, Any]) -> float | None:
+    """Decompose afresh, then state and solve the program in cvxpy."""
+    s = parse_spec(spec)
+    d = decompose(grasp_matrices(s), s.rank_tolerance)
+    return cvxpy_.solve(build_problem(s, d)).value
+
+
+def _time(fn: Callable[[int], Any], budget: float, max_reps: int) -> list[float]:
+    fn(0)  # warm: imports, caches where the method keeps them
+    times: list[float] = []
+    start = time.perf_counter()
+    while len(times) < 3 or (time.perf_counter() - start < budget and len(times) < max_reps):
+        t = time.perf_counter()
+        fn(len(times) + 1)
+        times.append(time.perf_counter() - t)
+    return times
+
+
+def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:
+    """The spec with the k-th load of a small deterministic sequence (a planner's new load)."""
+    return spec | {"load": {"force": [0.3 * np.sin(k), 0.3 * np.cos(k), -9.81 - 0.1 * (k % 7)]}}
+
+
+def bench_case(name: str, spec: dict[str, Any], budget: float = 0.4, max_reps: int = 400) -> dict[str, Any]:
+    """Time every method on one grasp; return a row of medians [s] and checks."""
+    pyramid = spec | {"friction_model": {"kind": "pyramid", "facets": 8}}
+    runs: dict[str, Callable[[int], Any]] = {
+        "fast": lambda k: solve(_with_load(spec, k)),
+        "cold": lambda k: (_clear_caches(), solve(_with_load(spec, k))),
+        "cvxpy": lambda k: solve(_with_load(spec, k) | {"solver": "cvxpy"}),
+        "baseline": lambda k: _baseline(_with_load(spec, k)),
+        "osqp": lambda k: solve(_with_load(pyramid, k) | {"solver": "osqp"}),
+        "highs": lambda k: solve(_with_load(pyramid, k) | {"solver": "highs"}),
+    }
+    row: dict[str, Any] = {"case": name, "contacts": len(spec["contacts"])}
+    for method, fn in runs.items():
+        row[method] = statistics.median(_time(fn, budget, max_reps))
+    fast = [solve(_with_load(spec, k)) for k in range(1, 21)]
+    row["clarabel_solve"] = statistics.median(r["solver"]["solve_time_s"] for r in fast)
+    row["fast_total"] = statistics.median(r["solver"]["total_time_s"] for r in fast)
+    row["e"] = fast[0]["analysis"]["e"]
+    same = [
+        abs((r["objective"]["value"] or 0.0) - (_baseline(_with_load(spec, k)) or 0.0))
+        <= 1e-4 * (1 + abs(r["objective"]["value"] or 0.0))
+        for k, r in zip(range(1, 4), fast, strict=False)
+    ]
+    row["agree"] = all(same)
+    return row
+
+
+def run(sizes: list[int] = SIZES, out_dir: Path | None = None, budget: float = 0.4) -> list[dict[str, Any]]:
+    """Run the benchmark; write CSV (and a plot, when matplotlib is there) to ``out_dir``."""
+    cases = [(n, example(n)) for n in PAPER] + [(f"random-{n}", random_grasp(n, seed=n)) for n in sizes]
+    rows = [bench_case(name, spec, budget) for name, spec in cases]
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        write_csv(rows, out_dir / "solve.csv")
+        plot(rows, out_dir / "solve.png")
+    return rows
+
+
+def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    """Medians in µs and the ratio of each method to ``fast``."""
+    head = f"{'case':<11} {'n':>3} {'e':>3} " + " ".join(f"{m:>14}" for m in METHODS)
+    head += f" {'clarabel':>9} {'total/cl':>8} {'agree':>5}"
+    out = [head, "-" * len(head)]
+    for r in rows:
+        cells = [f"{r[m] * 1e6:7.0f} ({r[m] / r['fast']:4.0f}x)" for m in METHODS]
+        out.append(
+            f"{r['case']:<11} {r['contacts']:>3} {r['e']:>3} "
+            + " ".join(f"{c:>14}" for c in cells)
+            + f" {r['clarabel_solve'] * 1e6:9.0f} {r['fast_total'] / r['clarabel_solve']:8.1f} {str(r['agree']):>5}"
+        )
+    out.append("times: median µs per solve (ratio to fast); clarabel: Clarabel's own solve time, µs;")
+    out.append("total/cl: solve()'s own total time over Clarabel's solve time; agree: fast == baseline optimum")
+    return "\n".join(out)
+
+
+def plot(rows: list[dict[str, Any]], path: Path) -> bool:
+    """Time against the number of contacts, one line per method (False without matplotlib)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    rnd = [r for r in rows if r["case"].startswith("random")]
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for m in METHODS:
+        ax.loglog([r["contacts"] for r in rnd], [r[m] * 1e3 for r in rnd], marker="o", label=m)
+    ax.loglog([r["contacts"] for r in rnd], [r["clarabel_solve"] * 1e3 for r in rnd], "k--", label="Clarabel's solve")
+    ax.set_xlabel("contacts")
+    ax.set_ylabel("time per solve [ms]")
+    ax.set_title("graspopt solve: median time per call")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return True
