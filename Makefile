@@ -11,7 +11,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	touch $(STAMP)
 
 test: venv
@@ -19,11 +19,16 @@ test: venv
 	$(BIN)/ruff format --check solver service tests benchmarks
 	$(BIN)/python -m pytest
 
+# Exactly what the Dockerfile runs; host, port and workers come from GRASPOPT_* (default 127.0.0.1:8000).
 serve: venv
-	$(BIN)/graspopt serve --host 127.0.0.1 --port 8000
+	$(BIN)/graspopt serve
 
 bench: venv
 	$(BIN)/graspopt bench
+	$(BIN)/python benchmarks/load_test.py
+
+openapi: venv
+	$(BIN)/python -m service.openapi
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info

@@ -1,18 +1,20 @@
-"""Run the service with uvicorn: what ``graspopt serve`` and ``make serve`` run."""
+"""Run the service with uvicorn: what ``graspopt serve``, ``make serve`` and the Dockerfile run."""
 
 from __future__ import annotations
 
 import uvicorn
 
-from .settings import settings
+from .settings import get_settings
 
 
 def run(host: str | None = None, port: int | None = None, workers: int | None = None) -> None:
-    """Serve ``service.app:app``; unset arguments come from the settings."""
+    """Serve ``service.app:app``; arguments left out come from the settings (environment)."""
+    s = get_settings()
     uvicorn.run(
         "service.app:app",
-        host=host or settings.host,
-        port=port or settings.port,
-        workers=workers or settings.workers,
-        log_level=settings.log_level,
+        host=host or s.host,
+        port=port or s.port,
+        workers=workers or s.workers,
+        log_level=s.log_level,
+        access_log=False,  # ours is structured: service.middleware.AccessLog
     )

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .decomposition import Decomposition, decompose
+from .errors import SolverError
 from .matrices import grasp_matrices
 from .spec import GraspSpec, parse_spec
 
@@ -73,4 +74,7 @@ def analyse(spec: GraspSpec | dict[str, Any] | str | bytes) -> dict[str, Any]:
         When the spec is malformed, naming the field.
     """
     s = parse_spec(spec)
-    return analysis_of(decomposition_of(s), s)
+    try:
+        return analysis_of(decomposition_of(s), s)
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc

@@ -19,10 +19,14 @@ class SpecError(GraspoptError, ValueError):
     errors
         ``(field, message)`` pairs; ``field`` is a path such as
         ``contacts[2].normal`` (empty for the spec as a whole).
+    oversized
+        True when a size limit was exceeded (too many contacts, joints, rows):
+        the spec is refused rather than computed.
     """
 
-    def __init__(self, errors: list[tuple[str, str]]):
+    def __init__(self, errors: list[tuple[str, str]], oversized: bool = False):
         self.errors = list(errors)
+        self.oversized = oversized
         super().__init__("; ".join(f"{f}: {m}" if f else m for f, m in self.errors))
 
 
@@ -31,4 +35,12 @@ class SolverNotFound(GraspoptError):
 
 
 class SolverError(GraspoptError):
-    """A backend failed in a way that is not a property of the grasp."""
+    """A backend cannot take this problem, or the numerics failed.
+
+    ``field`` names what the caller could change: ``solver`` (another backend)
+    or ``spec`` (the grasp itself, e.g. numbers too ill-conditioned to factor).
+    """
+
+    def __init__(self, message: str, field: str = "solver"):
+        super().__init__(message)
+        self.field = field

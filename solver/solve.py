@@ -12,6 +12,7 @@ from .analysis import analysis_of
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
 from .diagnosis import diagnose
+from .errors import SolverError
 from .linalg import Array
 from .margins import ContactForces, contact_forces, grasp_margin
 from .problem import build_problem, parameters, subspace_basis
@@ -166,6 +167,9 @@ def solve(spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "activ
     if subspace not in ("active", "internal"):
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     s = parse_spec(spec)
-    result = _result(s, compiled_of(s, subspace))
+    try:
+        result = _result(s, compiled_of(s, subspace))
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     result["solver"]["total_time_s"] = time.perf_counter() - start
     return result

@@ -26,7 +26,6 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
-    PositiveFloat,
     StringConstraints,
     ValidationError,
     model_validator,
@@ -61,9 +60,16 @@ def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
 
 
 Name = Annotated[str, StringConstraints(min_length=1, max_length=64)]
-Vec3 = tuple[float, float, float]
+# Bounds keep every number far from overflow in the linear algebra (a spec in
+# metres and newtons never comes near them); they are part of the schema.
+Number = Annotated[float, Field(ge=-1e9, le=1e9)]
+Vec3 = tuple[Number, Number, Number]
 UnitVec3 = Annotated[Vec3, AfterValidator(_unit)]
-Row = Annotated[list[float], Field(max_length=MAX_COMPONENTS)]
+Entry = Annotated[float, Field(ge=-1e15, le=1e15)]
+Row = Annotated[list[Entry], Field(max_length=MAX_COMPONENTS)]
+Stiffness = Annotated[float, Field(ge=1e-9, le=1e12)]
+Compliance_ = Annotated[float, Field(ge=1e-15, le=1e6)]
+Coefficient = Annotated[float, Field(gt=0.0, le=1e3)]
 Matrix = Annotated[list[Row], Field(max_length=MAX_COMPONENTS)]
 
 
@@ -74,8 +80,8 @@ class _Model(BaseModel):
 class Compliance(_Model):
     """Structural compliance of a contact (diagonal virtual springs)."""
 
-    linear: PositiveFloat = Field(description="Translational compliance [m/N].")
-    angular: PositiveFloat = Field(description="Rotational compliance [rad/(N·m)].")
+    linear: Compliance_ = Field(description="Translational compliance [m/N].")
+    angular: Compliance_ = Field(description="Rotational compliance [rad/(N·m)].")
 
 
 class Joint(_Model):
@@ -86,9 +92,7 @@ class Joint(_Model):
     axis: UnitVec3 = Field(description="Joint axis in the base frame (normalised).")
     origin: Vec3 = Field((0.0, 0.0, 0.0), description="A point on the axis [m].")
     parent: Name | None = Field(None, description="Parent joint; null = the base.")
-    stiffness: PositiveFloat | None = Field(
-        None, description="Servo stiffness [N·m/rad] (revolute) or [N/m] (prismatic)."
-    )
+    stiffness: Stiffness | None = Field(None, description="Servo stiffness [N·m/rad] (revolute) or [N/m] (prismatic).")
 
 
 class Contact(_Model):
@@ -99,8 +103,8 @@ class Contact(_Model):
     position: Vec3 | None = Field(None, description="Contact point [m] (geometry form).")
     normal: UnitVec3 = Field(description="Unit normal into the object (normalised).")
     model: ContactModel = "hard_finger"
-    friction: PositiveFloat | None = Field(None, description="Coulomb coefficient μ [-].")
-    torsional_friction: PositiveFloat | None = Field(
+    friction: Coefficient | None = Field(None, description="Coulomb coefficient μ [-].")
+    torsional_friction: Coefficient | None = Field(
         None, description="Soft finger γ [m]: |m_n| ≤ γ f_n with no tangential force."
     )
     compliance: Compliance | None = None
@@ -120,11 +124,11 @@ def _scalar_to_list(v: Any) -> Any:
 class Limits(_Model):
     """Hard limits of the optimisation."""
 
-    normal_force: tuple[float, float | None] = Field(
+    normal_force: tuple[Number, Number | None] = Field(
         (0.0, None), description="[f_min, f_max] on every normal force [N]; null = no upper bound."
     )
     joint_torque: Annotated[
-        Annotated[list[PositiveFloat], Field(max_length=MAX_JOINTS)] | None,
+        Annotated[list[Annotated[float, Field(gt=0.0, le=1e9)]], Field(max_length=MAX_JOINTS)] | None,
         BeforeValidator(_scalar_to_list),
     ] = Field(
         None,
@@ -136,7 +140,7 @@ class Objective(_Model):
     """What the optimiser minimises (DESIGN.md §4)."""
 
     kind: Literal["max_margin", "min_force", "min_effort", "min_change"] = "max_margin"
-    margin: float | None = Field(
+    margin: Number | None = Field(
         None, description="Required friction margin [N]: min_force needs it, others default 0."
     )
     norm: Literal["normal_sum", "squared"] = Field(
@@ -167,7 +171,7 @@ class GraspSpec(_Model):
     joints: list[Joint] = Field(default_factory=list, max_length=MAX_JOINTS)
     contacts: list[Contact] = Field(min_length=1, max_length=MAX_CONTACTS)
     load: Load = Field(default_factory=Load)
-    current_forces: list[float] | None = Field(
+    current_forces: list[Number] | None = Field(
         None, max_length=MAX_COMPONENTS, description="Current t (l), e.g. measured [N, N·m]."
     )
     limits: Limits = Field(default_factory=Limits)
@@ -373,4 +377,10 @@ def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
             return GraspSpec.model_validate_json(data)
         return GraspSpec.model_validate(data)
     except ValidationError as exc:
-        raise SpecError(spec_errors(exc)) from None
+        raise spec_error(exc) from None
+
+
+def spec_error(exc: ValidationError) -> SpecError:
+    """Our error for pydantic's, marking size-limit violations as oversized."""
+    oversized = any(e["type"] == "too_long" for e in exc.errors(include_url=False))
+    return SpecError(spec_errors(exc), oversized=oversized)

@@ -53,7 +53,12 @@ def edit(path: str, value) -> dict:
         ("contacts.0.position", None, r"contacts\[0\]\.position: required in the geometry form"),
         ("contacts.0.model", "sticky", r"contacts\[0\]\.model: Input should be 'frictionless'"),
         ("joints.0.stiffness", None, r"joints\[0\]\.stiffness: required unless stiffness_matrix"),
-        ("joints.0.stiffness", -1.0, r"joints\[0\]\.stiffness: Input should be greater than 0"),
+        ("joints.0.stiffness", -1.0, r"joints\[0\]\.stiffness: Input should be greater than or equal to 0.000000001"),
+        (
+            "contacts.0.position",
+            [0, 1e12, 0],
+            r"contacts\[0\]\.position\[1\]: Input should be less than or equal to 1000000000",
+        ),
         ("joints.0.type", "spherical", r"joints\[0\]\.type: Input should be 'revolute' or 'prismatic'"),
         ("current_forces", [0.0] * 11, r"current_forces: expected 12 components \(l\), got 11"),
         ("limits.normal_force", [5.0, 1.0], r"limits.normal_force: upper bound 1.0 is below lower bound 5.0"),

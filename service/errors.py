@@ -1,0 +1,102 @@
+"""The one mapping from graspopt's exceptions to HTTP answers.
+
+Malformed spec → 422 naming each field; oversized body or spec → 413;
+unknown example → 404; an unusable solver choice → 422 on ``solver``.
+Every error body is ``{"message": "...", "errors": [{"field": ..., "message": ...}]}``.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from pydantic import BaseModel
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from solver.errors import SolverError, SolverNotFound, SpecError
+from solver.examples import UnknownExample
+from solver.spec import field_path
+
+log = logging.getLogger("graspopt.service")
+
+
+class FieldError(BaseModel):
+    field: str
+    message: str
+
+
+class ErrorBody(BaseModel):
+    """What every 4xx answer carries."""
+
+    message: str
+    errors: list[FieldError]
+
+
+def error_response(status: int, errors: list[tuple[str, str]]) -> JSONResponse:
+    body = ErrorBody(
+        message="; ".join(f"{f}: {m}" if f else m for f, m in errors),
+        errors=[FieldError(field=f, message=m) for f, m in errors],
+    )
+    return JSONResponse(status_code=status, content=body.model_dump())
+
+
+def spec_error_response(exc: SpecError) -> JSONResponse:
+    return error_response(413 if exc.oversized else 422, exc.errors)
+
+
+def _request_errors(exc: RequestValidationError) -> tuple[list[tuple[str, str]], bool]:
+    """Field paths without FastAPI's leading ``body``, cross-field errors unpacked."""
+    out: list[tuple[str, str]] = []
+    oversized = False
+    for err in exc.errors():
+        if err.get("type") == "invalid_spec":
+            out += [(f, m) for f, m in err["ctx"]["errors"]]
+            continue
+        oversized |= err.get("type") == "too_long"
+        loc = tuple(err.get("loc", ()))
+        if err.get("type") == "json_invalid":  # loc holds the character position, not a field
+            where = f" at character {loc[1]}" if len(loc) > 1 else ""
+            out.append(("body", f"not valid JSON: {err.get('ctx', {}).get('error', 'decode error')}{where}"))
+            continue
+        loc = loc[1:] if loc[:1] == ("body",) else loc
+        out.append((field_path(loc) or "body", str(err.get("msg", "invalid"))))
+    return out, oversized
+
+
+def install(app: FastAPI) -> None:
+    """Register the handlers on ``app``."""
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        if exc.status_code == 400:  # FastAPI could not read the body at all (not UTF-8, …)
+            return error_response(422, [("body", "not valid JSON: the body could not be read as text")])
+        return error_response(exc.status_code, [("", str(exc.detail))])
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
+        errors, oversized = _request_errors(exc)
+        return error_response(413 if oversized else 422, errors)
+
+    @app.exception_handler(SpecError)
+    async def _spec(request: Request, exc: SpecError) -> JSONResponse:
+        return spec_error_response(exc)
+
+    @app.exception_handler(UnknownExample)
+    async def _example(request: Request, exc: UnknownExample) -> JSONResponse:
+        return error_response(404, [("name", str(exc))])
+
+    @app.exception_handler(SolverNotFound)
+    async def _no_solver(request: Request, exc: SolverNotFound) -> JSONResponse:
+        return error_response(422, [("solver", str(exc))])
+
+    @app.exception_handler(SolverError)
+    async def _solver(request: Request, exc: SolverError) -> JSONResponse:
+        return error_response(422, [(exc.field, str(exc))])
+
+    @app.exception_handler(Exception)
+    async def _bug(request: Request, exc: Exception) -> JSONResponse:
+        # not the client's doing: log it whole, answer without internals
+        log.exception("unhandled error on %s %s", request.method, request.url.path)
+        return JSONResponse(status_code=500, content={"message": "internal error", "errors": []})

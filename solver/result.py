@@ -1,0 +1,108 @@
+"""Models of the results (DESIGN.md §6.4), for the OpenAPI document and for validation.
+
+``solve`` and ``analyse`` return plain dicts (JSON-ready, fast); these models
+say what is in them, field by field, with units, and tests hold the dicts to them.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Vector = list[float]
+Matrix = list[list[float]]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Analysis(_Model):
+    """The subspaces of a grasp (DESIGN.md §3)."""
+
+    l: int = Field(description="Components of t (contact-force vector).")
+    q: int = Field(description="Joints.")
+    rank_G: int = Field(description="Rank of the grasp matrix G.")
+    h: int = Field(description="Dimension of the internal forces N(G): l − rank G.")
+    e: int = Field(description="Dimension of the active internal forces (joints control them).")
+    p: int = Field(description="Dimension of the preload internal forces (joints cannot change them).")
+    E: Matrix = Field(description="Basis of the active internal forces, l × e, list of rows [N, N·m].")
+    P: Matrix = Field(description="Basis of the preload internal forces, l × p, list of rows [N, N·m].")
+    rank_tolerance: float = Field(description="Tolerance of every rank decision [-].")
+    length_scale: float = Field(description="L [m]: moments divided by L compare with forces.")
+    unresisted_object_motions: Matrix = Field(
+        description="Object twists (Δr [m], Δφ [rad]) that no contact resists, one per row (max entry 1)."
+    )
+    load_balanced: bool = Field(description="False when the load has a component outside range(G).")
+    unbalanced_load: Vector = Field(description="That component (force [N], moment [N·m]); zeros when balanced.")
+    joint_names: list[str] = Field(description="Joint order of q, Δq and τ.")
+
+
+class Parts(_Model):
+    """The unique split of t (DESIGN.md §3), each a vector like t [N, N·m]."""
+
+    load: Vector = Field(description="−G_K^+ w: the load sharing with the joints held still.")
+    active: Vector = Field(description="E y: what the joints set.")
+    preload: Vector = Field(description="P s0: held from the current forces.")
+
+
+class ContactResult(_Model):
+    name: str
+    force: Vector = Field(description="Contact force on the object, world frame [N].")
+    moment: Vector = Field(description="Contact moment on the object, world frame [N·m].")
+    normal_force: float = Field(description="f_n = f · n [N] (negative: the contact pulls).")
+    tangential_force: float = Field(description="‖f_t‖ [N].")
+    normal_moment: float = Field(description="m_n = m · n [N·m].")
+    margin: float | None = Field(description="Friction margin [N] (DESIGN.md §6.3); null for complete contacts.")
+
+
+class InfeasibilityEntry(_Model):
+    """One limit that cannot hold, and by how much it would have to give."""
+
+    constraint: str = Field(description="The spec field of the limit.")
+    kind: Literal[
+        "normal_force_min", "normal_force_max", "joint_torque_max", "joint_torque_min", "margin", "equilibrium"
+    ]
+    contact: str | None = None
+    joint: str | None = None
+    violation: float = Field(description="How far the best reachable grasp is beyond the limit.")
+    unit: str
+    message: str
+
+
+class ObjectiveValue(_Model):
+    kind: str
+    value: float | None = Field(description="max_margin: the worst margin [N]; otherwise the minimised value.")
+
+
+class SolverInfo(_Model):
+    backend: str
+    status: str = Field(description="The backend's own word for how it ended.")
+    iterations: int | None
+    solve_time_s: float = Field(description="The backend's own solve time [s].")
+    total_time_s: float = Field(description="Wall time of the whole solve call [s].")
+
+
+class SolveResult(_Model):
+    """The best contact forces the joints can reach, and how to reach them."""
+
+    name: str
+    status: Literal["optimal", "infeasible", "unbounded", "solver_error"]
+    holds: bool = Field(description="The limits hold and every margin is ≥ 0.")
+    margin: float | None = Field(description="The smallest friction margin [N].")
+    weakest_contact: str | None
+    slips_first: str | None = Field(description="The contact with the most negative margin, when the grasp slips.")
+    message: str
+    infeasibility: list[InfeasibilityEntry]
+    analysis: Analysis
+    t: Vector = Field(description="Contact forces and moments, contact by contact [N, N·m].")
+    parts: Parts
+    y: Vector = Field(description="Active coordinates: t = −G_K^+ w + E y + P s0.")
+    y0: Vector = Field(description="Active coordinates of current_forces (zeros if none).")
+    contacts: list[ContactResult]
+    joint_displacement: Vector | None = Field(description="Δq: joint reference change [rad or m].")
+    object_displacement: Vector | None = Field(description="Δu: object twist (Δr [m], Δφ [rad]).")
+    joint_torques: Vector = Field(description="τ = J^T t [N·m or N].")
+    objective: ObjectiveValue
+    solver: SolverInfo

@@ -1,0 +1,269 @@
+"""The REST service: TestClient for the contract, a real uvicorn for HTTP, schemathesis for the rest."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+import solver
+from service.app import app, create_app
+from service.settings import Settings
+from solver.examples import example
+from solver.result import Analysis, SolveResult
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[TestClient]:
+    with TestClient(app) as c:
+        yield c
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[str]:
+    """A real ``graspopt serve`` on a free loopback port."""
+    port = _free_port()
+    env = os.environ | {"GRASPOPT_ACCESS_LOG": "false"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "solver.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
+                break
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    else:
+        proc.kill()
+        raise RuntimeError(f"server did not start: {proc.stderr.read().decode() if proc.stderr else ''}")
+    yield url
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+def _bad(path: str, value) -> dict:
+    spec = copy.deepcopy(example("paper-4.4"))
+    node = spec
+    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = value
+    return spec
+
+
+# --- the contract (TestClient) --------------------------------------------------
+
+
+def test_healthz(client):
+    r = client.get("/healthz")
+    assert r.status_code == 200
+    assert r.json()["status"] == "ok"
+
+
+def test_solve_answers_what_the_python_api_answers(client):
+    spec = example("paper-4.4")
+    r = client.post("/v1/solve", json=spec)
+    assert r.status_code == 200
+    body = r.json()
+    SolveResult.model_validate(body)
+    api = solver.solve(spec)
+    assert body["status"] == api["status"] == "optimal"
+    assert body["t"] == pytest.approx(api["t"], abs=1e-7)
+
+
+def test_analyse_and_examples(client):
+    r = client.post("/v1/analyse", json=example("paper-4.3"))
+    assert r.status_code == 200
+    a = Analysis.model_validate(r.json())
+    assert (a.e, a.p) == (2, 4)
+    assert client.get("/v1/examples").json() == ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
+    assert client.get("/v1/examples/paper-4.1").json() == example("paper-4.1")
+    r = client.get("/v1/examples/paper-9")
+    assert r.status_code == 404
+    assert r.json()["errors"][0]["field"] == "name"
+
+
+def test_a_larger_grasp_goes_through_the_thread_pool_and_answers(client):
+    from solver.bench import random_grasp
+
+    spec = random_grasp(20, seed=3)  # over inline_max_contacts
+    r = client.post("/v1/solve", json=spec)
+    assert r.status_code == 200
+    assert r.json()["analysis"]["l"] == sum(3 if c["model"] == "hard_finger" else 4 for c in spec["contacts"])
+
+
+def test_solver_states_are_results_not_errors(client):
+    r = client.post("/v1/solve", json=example("paper-4.1"))
+    assert r.status_code == 200 and r.json()["holds"] is False
+    r = client.post("/v1/solve", json=example("paper-4.1") | {"limits": {"normal_force": [0.0, 2.0]}})
+    assert r.status_code == 200 and r.json()["status"] == "infeasible"
+
+
+def _cycle() -> dict:
+    spec = _bad("joints.0.parent", "j3")
+    return spec
+
+
+def _huge() -> dict:
+    spec = example("paper-4.4")
+    spec["contacts"] = [spec["contacts"][0] | {"name": f"c{i}"} for i in range(3000)]
+    return spec
+
+
+def _nonpd() -> dict:
+    spec = example("paper-4.4")
+    spec["stiffness_matrix"] = (-np.eye(12)).tolist()
+    return spec
+
+
+@pytest.mark.parametrize(
+    ("spec", "status", "field", "message"),
+    [
+        (_bad("contacts.0.normal", [0, 0, 0]), 422, "contacts[0].normal", "must be a non-zero vector"),
+        (_bad("contacts.1.link", "thumb"), 422, "contacts[1].link", "unknown joint 'thumb'"),
+        (_cycle(), 422, "joints[0].parent", "joint tree has a cycle through 'j1'"),
+        (_nonpd(), 422, "stiffness_matrix", "must be positive definite"),
+        (_bad("current_forces", [0.0] * 5), 422, "current_forces", "expected 12 components (l), got 5"),
+        (_huge(), 413, "contacts", "List should have at most 256 items after validation, not 3000"),
+        (example("paper-4.4") | {"solver": "osqp"}, 422, "solver", "solver 'osqp' takes linear constraints only"),
+    ],
+)
+def test_malformed_specs_get_4xx_naming_the_field(client, spec, status, field, message):
+    r = client.post("/v1/solve", json=spec)
+    assert r.status_code == status
+    errors = r.json()["errors"]
+    assert any(e["field"] == field and e["message"].startswith(message) for e in errors), errors
+    assert client.get("/healthz").status_code == 200
+
+
+@pytest.mark.parametrize("token", ["NaN", "Infinity", "-Infinity"])
+def test_non_finite_numbers_get_422(client, token):
+    text = json.dumps(example("paper-4.4")).replace('"force": [0, 0, -9.81]', f'"force": [0, 0, {token}]')
+    r = client.post("/v1/solve", content=text, headers={"content-type": "application/json"})
+    assert r.status_code == 422
+    assert r.json()["errors"][0] == {"field": "load.force[2]", "message": "Input should be a finite number"}
+
+
+def test_a_body_that_is_not_json_gets_422(client):
+    r = client.post("/v1/solve", content=b"{not json", headers={"content-type": "application/json"})
+    assert r.status_code == 422
+    (err,) = r.json()["errors"]
+    assert err["field"] == "body" and err["message"].startswith("not valid JSON")
+
+
+def test_an_oversized_body_gets_413_and_the_service_keeps_answering():
+    with TestClient(create_app(Settings(max_body_bytes=1024, access_log=False))) as small:
+        r = small.post("/v1/solve", json=example("paper-4.4"))  # ~1.4 kB
+        assert r.status_code == 413
+        assert r.json()["errors"][0] == {"field": "body", "message": "larger than 1024 bytes"}
+        # streamed without a Content-Length, the limit holds as the body arrives
+        chunks = iter([json.dumps(example("paper-4.4")).encode()[i : i + 256] for i in range(0, 1600, 256)])
+        r = small.post("/v1/solve", content=chunks, headers={"content-type": "application/json"})
+        assert r.status_code == 413
+        assert small.get("/healthz").status_code == 200
+
+
+def test_batch_of_fifty_mixed_specs(client):
+    good = [example(n) for n in ("paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4")]
+    bad = [_bad("contacts.0.normal", [0, 0, 0]), {"contacts": []}, {"nonsense": 1}]
+    specs = [(good + bad)[i % 7] for i in range(50)]
+    r = client.post("/v1/solve/batch", json={"specs": specs})
+    assert r.status_code == 200
+    results = r.json()["results"]
+    assert len(results) == 50
+    for i, entry in enumerate(results):
+        if i % 7 < 4:
+            assert SolveResult.model_validate(entry).name == good[i % 7]["name"]
+        else:
+            assert entry["status_code"] == 422 and entry["error"]["errors"]
+
+
+def test_batch_size_is_limited():
+    with TestClient(create_app(Settings(max_batch=3, access_log=False))) as c:
+        r = c.post("/v1/solve/batch", json={"specs": [example("paper-4.1")] * 4})
+        assert r.status_code == 413
+        assert r.json()["errors"] == [{"field": "specs", "message": "at most 3 specs, got 4"}]
+
+
+def test_committed_openapi_is_what_the_app_serves(client):
+    committed = json.loads((ROOT / "openapi" / "openapi.json").read_text())
+    assert committed == client.get("/openapi.json").json(), "run `make openapi` and commit the result"
+
+
+# --- over real HTTP ----------------------------------------------------------------
+
+
+def test_real_server_gives_the_clis_answer(server):
+    spec = example("paper-4.2")
+    http = httpx.post(f"{server}/v1/solve", json=spec, timeout=30).json()
+    cli = subprocess.run(
+        [sys.executable, "-m", "solver.cli", "solve", "-"],
+        input=json.dumps(spec),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    cli_result = json.loads(cli.stdout)
+    assert http["status"] == cli_result["status"]
+    assert http["t"] == pytest.approx(cli_result["t"], abs=1e-7)
+    assert http["joint_displacement"] == pytest.approx(cli_result["joint_displacement"], abs=1e-7)
+
+
+def test_real_server_batch_and_errors(server):
+    specs = [example("paper-4.4"), {"contacts": "no"}] * 25
+    r = httpx.post(f"{server}/v1/solve/batch", json={"specs": specs}, timeout=60)
+    assert r.status_code == 200 and len(r.json()["results"]) == 50
+    r = httpx.post(f"{server}/v1/solve", content=b"\x00\x01", headers={"content-type": "application/json"})
+    assert r.status_code == 422
+    assert httpx.get(f"{server}/healthz").status_code == 200
+
+
+# --- fuzzing against the committed document -------------------------------------------
+
+schemathesis = pytest.importorskip("schemathesis")
+from hypothesis import HealthCheck, settings  # noqa: E402
+from schemathesis.checks import not_a_server_error  # noqa: E402
+from schemathesis.specs.openapi.checks import (  # noqa: E402
+    content_type_conformance,
+    response_schema_conformance,
+    status_code_conformance,
+)
+
+schema = schemathesis.openapi.from_path(ROOT / "openapi" / "openapi.json")
+
+
+@schema.parametrize()
+@settings(
+    max_examples=int(os.environ.get("GRASPOPT_FUZZ_EXAMPLES", "25")),
+    deadline=None,
+    suppress_health_check=list(HealthCheck),
+)
+def test_fuzz_no_5xx_and_responses_match_the_schema(case, server):
+    case.call_and_validate(
+        base_url=server,
+        checks=[not_a_server_error, status_code_conformance, content_type_conformance, response_schema_conformance],
+    )
