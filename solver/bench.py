@@ -12,8 +12,10 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
 ``osqp``, ``highs``  the linearised (8-facet pyramid) program through qpsolvers.
 
 Reported: medians, each method's ratio to ``fast``, Clarabel's own solve time,
-and whether ``fast`` and ``baseline`` agree. Absolute times on shared machines
-are noisy; the ratios, measured in the same run, are the result.
+and whether ``fast`` and ``baseline`` agree. The methods are timed in turn, in
+blocks, round after round (see :func:`_interleaved`), so that the machine's
+noise falls on all of them alike: absolute times on shared machines are noisy;
+the ratios are the result.
 """
 
 from __future__ import annotations
@@ -98,14 +100,32 @@ def _baseline(spec: dict[str, Any]) -> float | None:
     return cvxpy_.solve(build_problem(s, d)).value
 
 
-def _time(fn: Callable[[int], Any], budget: float, max_reps: int) -> list[float]:
-    fn(0)  # warm: imports, caches where the method keeps them
-    times: list[float] = []
-    start = time.perf_counter()
-    while len(times) < 3 or (time.perf_counter() - start < budget and len(times) < max_reps):
+def _interleaved(runs: dict[str, Callable[[int], Any]], budget: float, max_rounds: int) -> dict[str, list[float]]:
+    """Time the methods in turn, a block of calls each (~20 ms), round after round.
+
+    Blocks keep each method in its steady state (as a planner calling it in a
+    loop sees it), the rounds spread the machine's noise over every method alike.
+    The first call of a block is not counted: it pays for the previous method's
+    cold caches.
+    """
+    block = {}
+    for method, fn in runs.items():
+        fn(0)  # warm: imports, and the caches of the methods that keep them
         t = time.perf_counter()
-        fn(len(times) + 1)
-        times.append(time.perf_counter() - t)
+        fn(0)
+        block[method] = max(1, min(200, int(0.02 / max(time.perf_counter() - t, 1e-6))))
+    times: dict[str, list[float]] = {m: [] for m in runs}
+    start, k = time.perf_counter(), 0
+    for _ in range(max_rounds):
+        for method, fn in runs.items():
+            for j in range(block[method] + (1 if block[method] > 1 else 0)):
+                k += 1
+                t = time.perf_counter()
+                fn(k)
+                if j or block[method] == 1:
+                    times[method].append(time.perf_counter() - t)
+        if min(len(v) for v in times.values()) >= 5 and time.perf_counter() - start > budget:
+            break
     return times
 
 
@@ -114,7 +134,7 @@ def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:
     return spec | {"load": {"force": [0.3 * np.sin(k), 0.3 * np.cos(k), -9.81 - 0.1 * (k % 7)]}}
 
 
-def bench_case(name: str, spec: dict[str, Any], budget: float = 0.4, max_reps: int = 400) -> dict[str, Any]:
+def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds: int = 200) -> dict[str, Any]:
     """Time every method on one grasp; return a row of medians [s] and checks."""
     pyramid = spec | {"friction_model": {"kind": "pyramid", "facets": 8}}
     runs: dict[str, Callable[[int], Any]] = {
@@ -126,8 +146,8 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 0.4, max_reps: i
         "highs": lambda k: solve(_with_load(pyramid, k) | {"solver": "highs"}),
     }
     row: dict[str, Any] = {"case": name, "contacts": len(spec["contacts"])}
-    for method, fn in runs.items():
-        row[method] = statistics.median(_time(fn, budget, max_reps))
+    for method, times in _interleaved(runs, budget, max_rounds).items():
+        row[method] = statistics.median(times)
     fast = [solve(_with_load(spec, k)) for k in range(1, 21)]
     row["clarabel_solve"] = statistics.median(r["solver"]["solve_time_s"] for r in fast)
     row["fast_total"] = statistics.median(r["solver"]["total_time_s"] for r in fast)
@@ -141,7 +161,7 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 0.4, max_reps: i
     return row
 
 
-def run(sizes: list[int] = SIZES, out_dir: Path | None = None, budget: float = 0.4) -> list[dict[str, Any]]:
+def run(sizes: list[int] = SIZES, out_dir: Path | None = None, budget: float = 2.0) -> list[dict[str, Any]]:
     """Run the benchmark; write CSV (and a plot, when matplotlib is there) to ``out_dir``."""
     cases = [(n, example(n)) for n in PAPER] + [(f"random-{n}", random_grasp(n, seed=n)) for n in sizes]
     rows = [bench_case(name, spec, budget) for name, spec in cases]

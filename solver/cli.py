@@ -102,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
     sp = add("bench", cmd_bench, "time the fast path against the straightforward alternative")
     sp.add_argument("--sizes", type=int, nargs="+", default=[3, 8, 16, 32, 64], help="random grasp sizes")
     sp.add_argument("--out", default="benchmarks/results", help="folder for the CSV and the plot")
-    sp.add_argument("--budget", type=float, default=0.4, help="seconds of repetitions per method and case")
+    sp.add_argument("--budget", type=float, default=2.0, help="seconds of interleaved rounds per case")
 
     sp = add("serve", cmd_serve, "run the REST service (uvicorn)")
     sp.add_argument("--host", default=None, help="default: GRASPOPT_HOST or 127.0.0.1")

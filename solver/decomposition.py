@@ -74,7 +74,7 @@ class Decomposition:
         sw = self._wrench_scale()
         ws = w / sw
         res = ws - self.range_G @ (self.range_G.T @ ws)
-        if np.linalg.norm(res) <= self.tolerance * max(np.linalg.norm(ws), 1e-300):
+        if res @ res <= self.tolerance**2 * max(ws @ ws, 1e-300):
             return np.zeros(6)
         return res * sw
 

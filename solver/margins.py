@@ -33,18 +33,21 @@ class ContactForces:
 def contact_forces(m: GraspMatrices, t: Array) -> ContactForces:
     wrench = (m.wrench_map @ t).reshape(-1, 6)
     force, moment = wrench[:, :3], wrench[:, 3:]
-    fn = np.einsum("ij,ij->i", force, m.normals)
-    ft = np.linalg.norm(force - fn[:, None] * m.normals, axis=1)
-    mn = np.einsum("ij,ij->i", moment, m.normals)
+    # row-wise dot products and norms written out: einsum and norm cost more at this size
+    fn = (force * m.normals).sum(axis=1)
+    tangential = force - fn[:, None] * m.normals
+    ft = np.sqrt((tangential * tangential).sum(axis=1))
+    mn = (moment * m.normals).sum(axis=1)
     cone = m.friction * fn - np.hypot(ft, m.torsion * mn)  # hard fingers have torsion 0
     margin = np.where(m.friction > 0.0, cone, fn)
-    margin = np.where(np.array([k == "complete" for k in m.models]), np.nan, margin)
+    margin[m.bonded] = np.nan
     return ContactForces(force, moment, fn, ft, mn, margin)
 
 
 def grasp_margin(names: list[str], c: ContactForces) -> tuple[float | None, str | None]:
     """The smallest margin and the contact that has it (None when no contact has a margin)."""
-    if np.isnan(c.margin).all():
+    margins = np.where(np.isnan(c.margin), np.inf, c.margin)
+    i = int(np.argmin(margins))
+    if margins[i] == np.inf:
         return None, None
-    i = int(np.nanargmin(c.margin))
-    return float(c.margin[i]), names[i]
+    return float(margins[i]), names[i]

@@ -135,6 +135,7 @@ class GraspMatrices:
     wrench_map : (6 n_contacts, l) block-diagonal ``S_i``: each contact's world
         ``(f, m)`` from its block of ``t``.
     friction, torsion : (n_contacts,) μ and μ/γ [1/m] (0 where they do not apply).
+    bonded : (n_contacts,) True for complete contacts (no friction limit, no margin).
     """
 
     G: Array
@@ -150,6 +151,7 @@ class GraspMatrices:
     wrench_map: Array
     friction: Array
     torsion: Array
+    bonded: Array
 
 
 def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
@@ -228,6 +230,7 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         wrench_map=block_diag(*[selection(c.model, np.asarray(c.normal)) for c in contacts]),
         friction=np.array([c.friction if c.model in ("hard_finger", "soft_finger") else 0.0 for c in contacts]),
         torsion=np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
+        bonded=np.array([c.model == "complete" for c in contacts]),
         is_moment=is_moment,
         length_scale=length_scale(G, is_moment, compliance),
     )

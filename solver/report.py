@@ -69,7 +69,8 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
     out = [
         f"grasp {spec.name}: {r['status']}, {verdict}",
         f"  {r['message']}",
-        f"  e = {a['e']}, p = {a['p']}; objective {r['objective']['kind']} = {_opt(r['objective']['value'], '.4g')}",
+        f"  e = {a['e']}, p = {a['p']}; objective {r['objective']['kind']} = "
+        + ("-" if r["objective"]["value"] is None else f"{r['objective']['value']:.4g}"),
     ]
     for entry in r["infeasibility"]:
         out.append(f"  ! {entry['message']}")

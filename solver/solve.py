@@ -45,9 +45,11 @@ def _optimise(
     slack, report = diagnose(problem, spec.joint_names)
     if not report:
         return sol, y0, []
+    # the objective and solver fields then describe the widened problem's solve
     best = backend(spec.solver)(problem.relaxed(slack))
-    status = dataclasses.replace(sol, status="infeasible")
-    return status, (best.y if best.y is not None else y0), report
+    if best.y is None:
+        return dataclasses.replace(sol, status="infeasible"), y0, report
+    return dataclasses.replace(best, status="infeasible"), best.y, report
 
 
 def _message(status: str, holds: bool, margin: float | None, weakest: str | None, report: list[dict]) -> str:
