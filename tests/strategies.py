@@ -11,6 +11,17 @@ from hypothesis import strategies as st
 MODELS = ["frictionless", "hard_finger", "soft_finger", "complete"]
 
 
+def edited(spec: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
+    """A copy of ``spec`` with one field replaced; ``path`` like ``contacts.1.normal``."""
+    out = copy.deepcopy(spec)
+    node = out
+    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = value
+    return out
+
+
 def _vec(draw: st.DrawFn, lo: float, hi: float) -> list[float]:
     # On a 1/1000 grid of the range: realistic data, and no values that sit on the
     # rank tolerance (1e-9 arms, 1e-162 offsets), whose rank is a matter of taste.

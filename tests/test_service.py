@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import json
 import os
 import socket
@@ -22,6 +21,7 @@ from service.app import app, create_app
 from service.settings import Settings
 from solver.examples import example
 from solver.result import Analysis, SolveResult
+from tests.strategies import edited
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -66,13 +66,7 @@ def server() -> Iterator[str]:
 
 
 def _bad(path: str, value) -> dict:
-    spec = copy.deepcopy(example("paper-4.4"))
-    node = spec
-    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
-    for k in keys[:-1]:
-        node = node[k]
-    node[keys[-1]] = value
-    return spec
+    return edited(example("paper-4.4"), path, value)
 
 
 # --- the contract (TestClient) --------------------------------------------------

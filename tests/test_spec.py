@@ -10,6 +10,7 @@ import pytest
 
 from solver import SpecError, analyse, parse_spec
 from solver.examples import example
+from tests.strategies import edited
 
 
 def base() -> dict:
@@ -24,13 +25,7 @@ def refused(spec: dict | str) -> str:
 
 def edit(path: str, value) -> dict:
     """The 4.2 spec with one field replaced; ``path`` like ``contacts.1.normal``."""
-    spec = base()
-    node = spec
-    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
-    for k in keys[:-1]:
-        node = node[k]
-    node[keys[-1]] = value
-    return spec
+    return edited(base(), path, value)
 
 
 @pytest.mark.parametrize(
