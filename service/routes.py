@@ -14,15 +14,16 @@ test suite (not each request) holds the results to those models.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Request
+from fastapi import APIRouter, Depends, Request, Response
 from pydantic import BaseModel, Field
 from starlette.concurrency import run_in_threadpool
 
 import solver
 from solver.errors import SolverError, SolverNotFound, SpecError
 from solver.examples import example, example_names
+from solver.plot import FORMATS, plot_grasp
 from solver.result import Analysis, SolveResult
 from solver.spec import GraspSpec
 
@@ -98,6 +99,24 @@ def solve_batch(batch: BatchRequest, settings: SettingsDep) -> JSONResponse:
     if len(batch.specs) > settings.max_batch:
         return error_response(413, [("specs", f"at most {settings.max_batch} specs, got {len(batch.specs)}")])
     return JSONResponse({"results": [_batch_entry(s) for s in batch.specs]})
+
+
+_IMAGES = {
+    "image/svg+xml": {"schema": {"type": "string"}},
+    "image/png": {"schema": {"type": "string", "format": "binary"}},
+}
+
+
+@router.post(
+    "/plot",
+    operation_id="plot",
+    response_class=Response,
+    responses={200: {"content": _IMAGES, "description": "The picture."}, **_ERRORS},
+)
+def plot(spec: GraspSpec, format: Literal["svg", "png"] = "svg") -> Response:
+    """A picture of the solved grasp: contacts, friction cones, joints, and the load /
+    active / preload parts of the optimal forces (geometry form only)."""
+    return Response(plot_grasp(spec, format), media_type=FORMATS[format])
 
 
 @router.get("/examples", response_model=list[str], operation_id="list_examples")

@@ -196,20 +196,32 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
+def read_csv(path: Path) -> list[dict[str, Any]]:
+    """Rows written by :func:`write_csv`, numbers as numbers."""
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k, v in r.items():
+            if k not in ("case", "agree"):
+                r[k] = float(v)
+    return rows
+
+
 def plot(rows: list[dict[str, Any]], path: Path) -> bool:
     """Time against the number of contacts, one line per method (False without matplotlib)."""
     try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
     except ImportError:
         return False
-    rnd = [r for r in rows if r["case"].startswith("random")]
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    rnd = [r for r in rows if str(r["case"]).startswith("random")]
+    fig = Figure(figsize=(6.4, 4.2))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    n = [r["contacts"] for r in rnd]
     for m in METHODS:
-        ax.loglog([r["contacts"] for r in rnd], [r[m] * 1e3 for r in rnd], marker="o", label=m)
-    ax.loglog([r["contacts"] for r in rnd], [r["clarabel_solve"] * 1e3 for r in rnd], "k--", label="Clarabel's solve")
+        ax.loglog(n, [r[m] * 1e3 for r in rnd], marker="o", label=m)
+    ax.loglog(n, [r["clarabel_solve"] * 1e3 for r in rnd], "k--", label="Clarabel's solve")
     ax.set_xlabel("contacts")
     ax.set_ylabel("time per solve [ms]")
     ax.set_title("graspopt solve: median time per call")
@@ -217,5 +229,4 @@ def plot(rows: list[dict[str, Any]], path: Path) -> bool:
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return True

@@ -71,6 +71,30 @@ def cmd_bench(args: argparse.Namespace) -> str:
     return bench.table(rows) + f"\nwrote {args.out}/solve.csv and {args.out}/solve.png"
 
 
+def cmd_plot(args: argparse.Namespace) -> str:
+    from pathlib import Path
+
+    out = Path(args.output)
+    fmt = args.format or out.suffix.lstrip(".").lower()
+    if args.bench:
+        from . import bench
+
+        if out.suffix.lower() != ".png":
+            raise CliError(f"{out}: the benchmark figure is written as .png")
+        bench.plot(bench.read_csv(Path(args.bench)), out)
+        return f"wrote {out}"
+    if args.spec is None:
+        raise CliError("plot: give a SPEC (or --bench results.csv)")
+    from .plot import plot_grasp
+
+    data = plot_grasp(read_spec(args.spec), fmt)
+    try:
+        out.write_bytes(data)
+    except OSError as exc:
+        raise CliError(f"{out}: {exc.strerror or exc}") from None
+    return f"wrote {out} ({len(data)} bytes)"
+
+
 def cmd_serve(args: argparse.Namespace) -> str:
     # Imported here so that the numerical package never loads the web stack.
     from service.main import run
@@ -98,6 +122,12 @@ def _parser() -> argparse.ArgumentParser:
 
     sp = add("example", cmd_example, "print a shipped example spec (no name: list them)")
     sp.add_argument("name", nargs="?")
+
+    sp = add("plot", cmd_plot, "draw a grasp (contacts, cones, force parts) or the benchmark figure")
+    sp.add_argument("spec", nargs="?", help="grasp spec JSON file, or - for stdin")
+    sp.add_argument("-o", "--output", required=True, help="grasp.png or grasp.svg")
+    sp.add_argument("--format", choices=["png", "svg"], default=None, help="default: from the output's suffix")
+    sp.add_argument("--bench", metavar="CSV", help="draw the benchmark's time-against-contacts figure instead")
 
     sp = add("bench", cmd_bench, "time the fast path against the straightforward alternative")
     sp.add_argument("--sizes", type=int, nargs="+", default=[3, 8, 16, 32, 64], help="random grasp sizes")
