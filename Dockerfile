@@ -10,11 +10,11 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
 WORKDIR /app
 RUN useradd --create-home --uid 10001 graspopt
 
-# Dependencies and the project, from pyproject.toml alone (no test or bench extras).
+# Dependencies and the project, from pyproject.toml alone, with the URDF form (pinocchio).
 COPY pyproject.toml README.md ./
 COPY solver ./solver
 COPY service ./service
-RUN pip install .
+RUN pip install ".[urdf]"
 
 USER graspopt
 ENV GRASPOPT_HOST=0.0.0.0 \

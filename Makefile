@@ -11,12 +11,12 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,urdf]'
 	touch $(STAMP)
 
 test: venv
-	$(BIN)/ruff check solver service tests benchmarks
-	$(BIN)/ruff format --check solver service tests benchmarks
+	$(BIN)/ruff check solver service tests benchmarks examples
+	$(BIN)/ruff format --check solver service tests benchmarks examples
 	$(BIN)/python -m pytest
 
 # Exactly what the Dockerfile runs; host, port and workers come from GRASPOPT_* (default 127.0.0.1:8000).

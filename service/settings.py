@@ -18,6 +18,9 @@ class Settings(BaseSettings):
     access_log: bool = Field(True, description="one JSON line per request on stderr")
     max_body_bytes: int = Field(4_000_000, ge=1024, description="larger request bodies get 413")
     max_batch: int = Field(256, ge=1, description="specs per /v1/solve/batch request")
+    urdf_paths: bool = Field(
+        False, description="let robot.urdf name files on the server (off: text and shipped robots)"
+    )
     inline_max_contacts: int = Field(
         16, ge=0, description="specs with at most this many contacts are solved on the event loop"
     )

@@ -13,8 +13,9 @@ from .errors import SolverError
 from .matrices import grasp_matrices
 from .spec import GraspSpec, parse_spec
 
-#: Spec fields that determine G, J, K and hence the decomposition.
-GEOMETRY_FIELDS = {"reference_point", "joints", "contacts", "stiffness_matrix", "matrices", "rank_tolerance"}
+#: Spec fields that do not change G, J, K (so not the decomposition). Listed by
+#: exclusion: a field added later counts as geometry until said otherwise.
+NOT_GEOMETRY = {"name", "description", "load", "current_forces", "limits", "objective", "friction_model", "solver"}
 
 _CACHE_SIZE = 256
 _cache: OrderedDict[str, Decomposition] = OrderedDict()
@@ -23,7 +24,7 @@ _lock = threading.Lock()
 
 def decomposition_of(spec: GraspSpec) -> Decomposition:
     """The decomposition of a validated spec, reused when the geometry repeats."""
-    key = spec.model_dump_json(include=GEOMETRY_FIELDS)
+    key = spec.model_dump_json(exclude=NOT_GEOMETRY)
     with _lock:
         hit = _cache.get(key)
         if hit is not None:

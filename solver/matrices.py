@@ -195,29 +195,52 @@ def _inverse_spd(m: Array) -> Array:
     return ci.T @ ci
 
 
+def _symmetric_and_inverse(k: list[list[float]]) -> tuple[Array, Array]:
+    K = np.asarray(k, dtype=float)
+    K = 0.5 * (K + K.T)  # checked symmetric to round-off at the boundary
+    return K, _inverse_spd(K)
+
+
+def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array]:
+    """``(K, K^{-1})``: the given stiffness matrix, or ``(C_s + J C_q J^T)^{-1}``."""
+    if spec.stiffness_matrix is not None:
+        return _symmetric_and_inverse(spec.stiffness_matrix)
+    compliance = structural_compliance(spec.contacts) + (J * servo) @ J.T
+    return _inverse_spd(compliance), compliance
+
+
+def _robot_matrices(spec: GraspSpec) -> tuple[Array, Array, Array, Array]:
+    """``G``, ``J``, ``K``, ``K^{-1}`` of the URDF form (kinematics by pinocchio)."""
+    from . import urdf
+
+    assert spec.robot is not None
+    kin = spec._kinematics
+    G = grasp_matrix(spec.contacts, np.asarray(spec.reference_point, dtype=float))
+    D = urdf.link_point_jacobians(spec, kin)
+    J = np.vstack([selection(c.model, np.asarray(c.normal)).T @ d for c, d in zip(spec.contacts, D, strict=True)])
+    if spec.robot.joint_stiffness is None:
+        return (G, J, *_stiffness(spec, J, np.zeros(0)))
+    servo = 1.0 / urdf.joint_stiffness(spec.robot, kin.joint_names)
+    return (G, J, *_stiffness(spec, J, servo))
+
+
 def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     """Build (or take) ``G``, ``J``, ``K`` for a validated spec."""
     contacts = spec.contacts
     normals = np.array([c.normal for c in contacts], dtype=float)
     is_moment = _moment_mask(contacts)
-    if spec.matrices is not None:
+    if spec.robot is not None:
+        G, J, K, compliance = _robot_matrices(spec)
+    elif spec.matrices is not None:
         G = np.asarray(spec.matrices.G, dtype=float)
         J = np.asarray(spec.matrices.J, dtype=float).reshape(spec.l, spec.q)
-        K = np.asarray(spec.matrices.K, dtype=float)
-        K = 0.5 * (K + K.T)
-        compliance = _inverse_spd(K)
+        K, compliance = _symmetric_and_inverse(spec.matrices.K)
     else:
         G = grasp_matrix(contacts, np.asarray(spec.reference_point, dtype=float))
         J = hand_jacobian(contacts, spec.joints)
-        if spec.stiffness_matrix is not None:
-            K = np.asarray(spec.stiffness_matrix, dtype=float)
-            K = 0.5 * (K + K.T)
-            compliance = _inverse_spd(K)
-        else:
-            # every joint has a stiffness here: the spec check requires it
-            servo = np.array([1.0 / float(j.stiffness or 0.0) for j in spec.joints])
-            compliance = structural_compliance(contacts) + (J * servo) @ J.T
-            K = _inverse_spd(compliance)
+        # with no stiffness matrix every joint has a stiffness: the spec check requires it
+        servo = [] if spec.stiffness_matrix is not None else [1.0 / float(j.stiffness or 0.0) for j in spec.joints]
+        K, compliance = _stiffness(spec, J, np.array(servo))
     return GraspMatrices(
         G=G,
         J=J,

@@ -80,8 +80,8 @@ def _joints(ax: Any, spec: GraspSpec, m: GraspMatrices, scale: float) -> None:
         ax.text(*(o + 0.05 * scale), j.name, fontsize=7, color="k")
         if j.parent is not None:
             ax.plot(*np.stack([np.asarray(spec.joints[index[j.parent]].origin), o]).T, color="0.3", lw=2.5, alpha=0.5)
-    for c in spec.contacts:
-        if c.link is not None and c.position is not None:
+    for c in spec.contacts:  # (URDF-form links are not joints: no chain drawn for them)
+        if c.link in index and c.position is not None:
             o = np.asarray(spec.joints[index[c.link]].origin)
             ax.plot(*np.stack([o, np.asarray(c.position)]).T, color="0.3", lw=1.2, alpha=0.5)
 

@@ -26,6 +26,7 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    PrivateAttr,
     StringConstraints,
     ValidationError,
     model_validator,
@@ -162,6 +163,26 @@ class Matrices(_Model):
     joint_names: list[Name] | None = Field(None, max_length=MAX_JOINTS)
 
 
+class Robot(_Model):
+    """URDF form: the hand as planners hold it (kinematics by pinocchio, ``graspopt[urdf]``)."""
+
+    urdf: Annotated[str, StringConstraints(min_length=1, max_length=4_000_000)] = Field(
+        description="The URDF text, a shipped robot as graspopt:NAME, or (CLI and Python only) a file path."
+    )
+    configuration: dict[Name, Number] = Field(
+        default_factory=dict, description="Joint values [rad or m]; joints left out are at 0."
+    )
+    base_link: Name | None = Field(
+        None, description="Frame of positions and normals (a link fixed to the root); null = the root."
+    )
+    joint_stiffness: Stiffness | dict[Name, Stiffness] | None = Field(
+        None, description="Servo stiffness [N·m/rad or N/m]: one for all actuated joints, or one per joint."
+    )
+    actuated: list[Name] | None = Field(
+        None, max_length=MAX_JOINTS, description="Joints the servos drive (the rest held rigid); null = all."
+    )
+
+
 class GraspSpec(_Model):
     """A grasp to analyse or optimise (DESIGN.md §6.1–6.2)."""
 
@@ -180,6 +201,8 @@ class GraspSpec(_Model):
     solver: str = Field("clarabel", description=f"Backend: one of {', '.join(KNOWN_SOLVERS)}.")
     stiffness_matrix: Matrix | None = Field(None, description="K (l×l) instead of compliances.")
     matrices: Matrices | None = None
+    robot: Robot | None = None
+    _kinematics: Any = PrivateAttr(None)  # the URDF form's, set when the spec is checked
     rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, description="Rank decisions [-].")
 
     @property
@@ -188,7 +211,7 @@ class GraspSpec(_Model):
 
     @property
     def q(self) -> int:
-        return len(self.matrices.J[0]) if self.matrices else len(self.joints)
+        return len(self.joint_names)
 
     def wrench(self) -> np.ndarray:
         """The load ``w = (force, moment)`` [N, N·m]."""
@@ -196,9 +219,12 @@ class GraspSpec(_Model):
 
     @property
     def joint_names(self) -> list[str]:
+        if self.robot is not None:
+            return list(self._kinematics.joint_names) if self._kinematics else []
         if self.matrices is None:
             return [j.name for j in self.joints]
-        return self.matrices.joint_names or [f"j{i + 1}" for i in range(self.q)]
+        q = len(self.matrices.J[0])
+        return self.matrices.joint_names or [f"j{i + 1}" for i in range(q)]
 
     @model_validator(mode="after")
     def _check(self) -> GraspSpec:
@@ -277,15 +303,43 @@ def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
             continue
         if c.position is None:
             out.append((f"{at}.position", "required in the geometry form"))
-        if c.link is not None and c.link not in joints:
+        if spec.robot is None and c.link is not None and c.link not in joints:
             out.append((f"{at}.link", f"unknown joint {c.link!r}"))
         if spec.stiffness_matrix is None and c.compliance is None:
             out.append((f"{at}.compliance", "required unless stiffness_matrix is given"))
     return out
 
 
+def _robot_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+    """Check the URDF form against its URDF (and keep the kinematics on the spec)."""
+    from . import urdf
+
+    robot = spec.robot
+    assert robot is not None
+    if spec.joints or spec.matrices is not None:
+        return [("robot", "give joints, matrices or robot, not several")]
+    try:
+        kin = urdf.kinematics(robot, urdf.allow_paths)
+        for i, c in enumerate(spec.contacts):
+            if c.link is not None:
+                urdf.link_frame(kin.model, c.link, f"contacts[{i}].link")
+    except urdf.URDFError as exc:
+        return [(exc.field, str(exc))]
+    if robot.joint_stiffness is None and spec.stiffness_matrix is None:
+        return [("robot.joint_stiffness", "required unless stiffness_matrix is given")]
+    spec._kinematics = kin
+    return []
+
+
 def _form_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     l = spec.l  # noqa: E741
+    if spec.robot is not None:
+        out = _robot_errors(spec)
+        if not out and spec.stiffness_matrix is not None:
+            out += _matrix_errors(spec.stiffness_matrix, (l, l), "stiffness_matrix")
+            if not out:
+                out += _spd_errors(spec.stiffness_matrix, "stiffness_matrix")
+        return out
     if spec.matrices is None:
         out = []
         if spec.stiffness_matrix is None:

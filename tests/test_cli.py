@@ -20,7 +20,14 @@ def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProces
 def test_example_lists_and_prints_specs():
     r = graspopt("example")
     assert r.returncode == 0
-    assert r.stdout.split() == ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
+    assert r.stdout.split() == [
+        "allegro-fingertip",
+        "allegro-power",
+        "paper-4.1",
+        "paper-4.2",
+        "paper-4.3",
+        "paper-4.4",
+    ]
     r = graspopt("example", "paper-4.4")
     assert json.loads(r.stdout) == example("paper-4.4")
 
@@ -72,7 +79,7 @@ def _bad_spec() -> str:
         (
             ("example", "paper-9.9"),
             None,
-            "graspopt: error: unknown example 'paper-9.9'; known: paper-4.1, paper-4.2, paper-4.3, paper-4.4",
+            "graspopt: error: unknown example 'paper-9.9'; known: allegro-fingertip, allegro-power, paper-4.1, paper-4.2, paper-4.3, paper-4.4",
         ),
     ],
 )

@@ -54,6 +54,6 @@ def test_three_joint_finger_rotating_about_joint_1_changes_no_force():
 
 
 def test_examples_are_all_listed_and_valid():
-    assert example_names() == ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
+    assert example_names() == ["allegro-fingertip", "allegro-power", "paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
     for name in example_names():
         parse_spec(example(name))

@@ -94,7 +94,14 @@ def test_analyse_and_examples(client):
     assert r.status_code == 200
     a = Analysis.model_validate(r.json())
     assert (a.e, a.p) == (2, 4)
-    assert client.get("/v1/examples").json() == ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
+    assert client.get("/v1/examples").json() == [
+        "allegro-fingertip",
+        "allegro-power",
+        "paper-4.1",
+        "paper-4.2",
+        "paper-4.3",
+        "paper-4.4",
+    ]
     assert client.get("/v1/examples/paper-4.1").json() == example("paper-4.1")
     r = client.get("/v1/examples/paper-9")
     assert r.status_code == 404

@@ -1,0 +1,184 @@
+"""The URDF form of a spec: the hand Jacobian from pinocchio (optional: ``graspopt[urdf]``).
+
+A spec gives ``robot = {urdf, configuration, base_link, joint_stiffness,
+actuated}`` and contacts that name URDF links, with positions and normals in
+the base frame at that configuration. ``J`` has the rows of DESIGN.md §2: for a
+contact on link ``L`` at ``c``, the link point's displacement per joint is
+``(v_L − (c − o_L) × ω_L, ω_L)`` from ``L``'s frame Jacobian (world-aligned),
+reduced by the contact model's selection, so the URDF form feeds the same
+decomposition and optimiser as the geometry form.
+
+``urdf`` is the URDF text, a file path, or ``graspopt:NAME`` for a robot shipped
+in ``solver/data/robots`` (the service accepts only the text and shipped robots).
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from dataclasses import dataclass
+from importlib import resources
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .linalg import Array
+
+if TYPE_CHECKING:
+    from .spec import GraspSpec, Robot
+
+SHIPPED = "graspopt:"
+
+#: Whether ``robot.urdf`` may be a file path; the service turns it off.
+allow_paths = True
+SUPPORTED = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
+SUPPORTED |= {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+SUPPORTED |= {"JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned"}
+
+
+class URDFError(ValueError):
+    """A URDF problem, with the spec field it concerns."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(message)
+        self.field = field
+
+
+def _pinocchio() -> Any:
+    try:
+        import pinocchio
+    except ImportError:
+        raise URDFError("robot", "the URDF form needs pinocchio: pip install 'graspopt[urdf]'") from None
+    return pinocchio
+
+
+def urdf_text(urdf: str, allow_paths: bool = True) -> str:
+    """The URDF text of ``robot.urdf`` (text, ``graspopt:NAME`` or, if allowed, a path)."""
+    if "<robot" in urdf:
+        return urdf
+    if urdf.startswith(SHIPPED):
+        name = urdf[len(SHIPPED) :]
+        res = resources.files("solver.data").joinpath("robots", f"{name}.urdf")
+        if not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or not res.is_file():
+            raise URDFError("robot.urdf", f"no shipped robot {name!r}; shipped: {', '.join(shipped_robots())}")
+        return res.read_text()
+    if not allow_paths:
+        raise URDFError("robot.urdf", "give the URDF text or a shipped robot (graspopt:NAME), not a file path")
+    try:
+        return open(urdf, encoding="utf-8").read()
+    except OSError as exc:
+        raise URDFError("robot.urdf", f"{urdf}: {exc.strerror or exc}") from None
+
+
+def shipped_robots() -> list[str]:
+    files = resources.files("solver.data").joinpath("robots").iterdir()
+    return sorted(f.name[:-5] for f in files if f.name.endswith(".urdf"))
+
+
+@functools.lru_cache(maxsize=32)
+def model_of(text: str) -> Any:
+    """The pinocchio model of a URDF text (cached: parsing costs milliseconds)."""
+    pin = _pinocchio()
+    mimic = re.findall(r'<joint\s+name="([^"]+)"[^>]*>(?:(?!</joint>).)*<mimic', text, flags=re.S)
+    if mimic:
+        raise URDFError("robot.urdf", f"mimic joints are not supported: {', '.join(mimic)}")
+    try:
+        model = pin.buildModelFromXML(text)
+    except Exception as exc:  # noqa: BLE001 - the parser's failures are the URDF's
+        if not str(exc).strip():
+            raise URDFError("robot.urdf", "not a valid URDF") from None
+        raise URDFError("robot.urdf", f"not a valid URDF: {str(exc).strip().splitlines()[0]}") from None
+    for i in range(1, model.njoints):
+        kind = model.joints[i].shortname()
+        if kind not in SUPPORTED:
+            raise URDFError(
+                "robot.urdf", f"joint {model.names[i]!r} is {kind}: only revolute, continuous and prismatic"
+            )
+    return model
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """What the spec needs of the robot: names, and the link-point displacement maps."""
+
+    model: Any
+    joint_names: tuple[str, ...]  # actuated, in model order
+    columns: Array  # their velocity indices
+    q: Array
+
+
+def link_frame(model: Any, link: str, field: str) -> int:
+    pin = _pinocchio()
+    if not model.existFrame(link, pin.FrameType.BODY):
+        raise URDFError(field, f"no link {link!r} in the URDF")
+    return model.getFrameId(link, pin.FrameType.BODY)
+
+
+def kinematics(robot: Robot, allow_paths: bool = True) -> Kinematics:
+    """Check the robot part of a spec against its URDF and set the configuration."""
+    pin = _pinocchio()
+    model = model_of(urdf_text(robot.urdf, allow_paths))
+    movable = [model.names[i] for i in range(1, model.njoints)]
+    q = pin.neutral(model)
+    for name, value in robot.configuration.items():
+        if not model.existJointName(name):
+            raise URDFError(f"robot.configuration.{name}", f"no joint {name!r} in the URDF")
+        j = model.joints[model.getJointId(name)]
+        if j.nq == 2:  # continuous: (cos, sin)
+            q[j.idx_q : j.idx_q + 2] = np.cos(value), np.sin(value)
+        else:
+            q[j.idx_q] = value
+    actuated = robot.actuated if robot.actuated is not None else movable
+    for i, name in enumerate(actuated):
+        if name not in movable:
+            raise URDFError(f"robot.actuated[{i}]", f"no movable joint {name!r} in the URDF")
+    if isinstance(robot.joint_stiffness, dict):
+        for name in robot.joint_stiffness:
+            if name not in actuated:
+                raise URDFError(f"robot.joint_stiffness.{name}", f"{name!r} is not an actuated joint")
+        missing = [n for n in actuated if n not in robot.joint_stiffness]
+        if missing:
+            raise URDFError("robot.joint_stiffness", f"no stiffness for {', '.join(missing)}")
+    ordered = tuple(n for n in movable if n in set(actuated))
+    columns = np.array([model.joints[model.getJointId(n)].idx_v for n in ordered], dtype=int)
+    if robot.base_link is not None:
+        fid = link_frame(model, robot.base_link, "robot.base_link")
+        if model.frames[fid].parentJoint != 0:
+            raise URDFError(
+                "robot.base_link", f"{robot.base_link!r} moves with the joints: give a link fixed to the root"
+            )
+    return Kinematics(model, ordered, columns, q)
+
+
+def link_point_jacobians(spec: GraspSpec, kin: Kinematics) -> list[Array]:
+    """``D_i`` (6 × q) per contact, in the base frame: (linear [m], angular [rad]) per joint."""
+    pin = _pinocchio()
+    model = kin.model
+    data = model.createData()
+    pin.computeJointJacobians(model, data, kin.q)
+    pin.updateFramePlacements(model, data)
+    R = np.eye(3)
+    origin = np.zeros(3)
+    if spec.robot is not None and spec.robot.base_link is not None:
+        base = data.oMf[model.getFrameId(spec.robot.base_link, pin.FrameType.BODY)]
+        R, origin = base.rotation, base.translation
+    out = []
+    for i, c in enumerate(spec.contacts):
+        if c.link is None:
+            out.append(np.zeros((6, len(kin.columns))))
+            continue
+        fid = link_frame(model, c.link, f"contacts[{i}].link")
+        J6 = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:, kin.columns]
+        point = origin + R @ np.asarray(c.position)  # world
+        arm = point - data.oMf[fid].translation
+        lin = J6[:3] - np.cross(arm, J6[3:].T).T  # v − (c − o) × ω, column by column
+        out.append(np.vstack([R.T @ lin, R.T @ J6[3:]]))
+    return out
+
+
+def joint_stiffness(robot: Robot, names: tuple[str, ...]) -> Array:
+    """Servo stiffness per actuated joint [N·m/rad or N/m]."""
+    k = robot.joint_stiffness
+    if isinstance(k, dict):
+        return np.array([k[n] for n in names], dtype=float)
+    return np.full(len(names), float(k))  # type: ignore[arg-type]

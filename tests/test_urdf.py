@@ -1,0 +1,199 @@
+"""The URDF form: kinematics by pinocchio, checked against finite differences and the geometry form."""
+
+from __future__ import annotations
+
+import copy
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio")
+
+import solver  # noqa: E402
+from solver import SpecError, parse_spec  # noqa: E402
+from solver.examples import example  # noqa: E402
+from solver.matrices import grasp_matrices, selection  # noqa: E402
+from solver.urdf import link_point_jacobians  # noqa: E402
+
+A = 0.01
+
+
+def _joint(name: str, parent: str, child: str, xyz: tuple[float, float, float], kind: str = "revolute") -> str:
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}"/><axis xyz="1 0 0"/>'
+        '<limit lower="-3" upper="3" effort="10" velocity="1"/></joint>'
+    )
+
+
+PAPER_44 = (
+    '<robot name="paper44"><link name="palm"/><link name="l1"/><link name="l2"/><link name="l3"/>'
+    + _joint("j1", "palm", "l1", (0, 0, 3 * A))
+    + _joint("j2", "l1", "l2", (0, 3 * A, 0))
+    + _joint("j3", "l2", "l3", (0, 0, -3 * A))
+    + "</robot>"
+)
+
+
+def paper_44_as_urdf() -> dict:
+    """The paper's 4.4, joints written as a URDF (same axes, same origins)."""
+    geo = example("paper-4.4")
+    spec = {k: v for k, v in geo.items() if k != "joints"}
+    spec["robot"] = {"urdf": PAPER_44, "joint_stiffness": geo["joints"][0]["stiffness"]}
+    spec["contacts"] = [c | {"link": {None: None, "j1": "l1", "j3": "l3"}[c["link"]]} for c in geo["contacts"]]
+    return spec
+
+
+def test_urdf_form_equals_the_geometry_form():
+    geo, urdf = solver.solve(example("paper-4.4")), solver.solve(paper_44_as_urdf())
+    for key in ("l", "q", "rank_G", "h", "e", "p"):
+        assert geo["analysis"][key] == urdf["analysis"][key]
+    assert np.allclose(geo["analysis"]["E"], urdf["analysis"]["E"], atol=1e-9)
+    assert np.allclose(geo["analysis"]["P"], urdf["analysis"]["P"], atol=1e-9)
+    assert urdf["margin"] == pytest.approx(geo["margin"], abs=1e-7)
+    assert np.allclose(geo["t"], urdf["t"], atol=1e-6)
+    assert urdf["analysis"]["joint_names"] == ["j1", "j2", "j3"]
+
+
+def _material_points_after(spec, model, q0: np.ndarray, k: int, eps: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """World position and rotation of each contact's link point after moving velocity index k by eps."""
+    data = model.createData()
+    dq = np.zeros(model.nv)
+    dq[k] = eps
+    pin.framesForwardKinematics(model, data, q0)
+    before = {c.link: data.oMf[model.getFrameId(c.link)].copy() for c in spec.contacts if c.link}
+    pin.framesForwardKinematics(model, data, pin.integrate(model, q0, dq))
+    out = []
+    for c in spec.contacts:
+        if c.link is None:
+            out.append((np.asarray(c.position), np.eye(3)))
+            continue
+        f0, f1 = before[c.link], data.oMf[model.getFrameId(c.link)]
+        local = f0.actInv(np.asarray(c.position))
+        out.append((f1.act(local), f1.rotation @ f0.rotation.T))
+    return out
+
+
+@pytest.mark.parametrize("name", ["allegro-power", "allegro-fingertip"])
+def test_jacobian_equals_finite_differences_of_forward_kinematics(name):
+    spec = parse_spec(example(name))
+    kin = spec._kinematics
+    D = link_point_jacobians(spec, kin)
+    eps = 1e-6
+    for col, v in enumerate(kin.columns):
+        moved = _material_points_after(spec, kin.model, kin.q, int(v), eps)
+        for i, c in enumerate(spec.contacts):
+            p1, R = moved[i]
+            lin = (p1 - np.asarray(c.position)) / eps
+            ang = pin.log3(R) / eps
+            assert np.allclose(D[i][:3, col], lin, atol=1e-5), (c.name, kin.joint_names[col])
+            assert np.allclose(D[i][3:, col], ang, atol=1e-5), (c.name, kin.joint_names[col])
+    # and J is those rows reduced by the contact models, in DESIGN.md §2 order
+    m = grasp_matrices(spec)
+    J = np.vstack([selection(c.model, np.asarray(c.normal)).T @ d for c, d in zip(spec.contacts, D, strict=True)])
+    assert np.allclose(m.J, J)
+
+
+def test_power_grasp_is_defective_and_fingertip_grasp_is_not():
+    power, tips = solver.analyse(example("allegro-power")), solver.analyse(example("allegro-fingertip"))
+    assert power["p"] > 0 and power["e"] + power["p"] == power["h"]
+    assert tips["p"] == 0 and tips["e"] == tips["h"] == 6
+    assert power["q"] == tips["q"] == 16
+    assert power["joint_names"][0] == "joint_0.0"
+
+
+def test_the_hand_examples_solve_and_name_joints_by_their_urdf_names():
+    r = solver.solve(example("allegro-power"))
+    assert r["status"] == "optimal" and r["holds"]
+    assert len(r["joint_displacement"]) == 16
+    assert r["analysis"]["joint_names"] == [
+        f"joint_{k}.0" for k in (0, 1, 2, 3, 12, 13, 14, 15, 4, 5, 6, 7, 8, 9, 10, 11)
+    ]
+
+
+def test_actuated_subset_and_per_joint_stiffness():
+    spec = example("allegro-fingertip")
+    names = [f"joint_{k}.0" for k in range(16)]
+    spec["robot"] = spec["robot"] | {
+        "actuated": names[:8],
+        "joint_stiffness": {n: 2.0 + i for i, n in enumerate(names[:8])},
+    }
+    a = solver.analyse(spec)
+    assert a["q"] == 8
+    # the ring finger (8–11) and the thumb (12–15) held rigid: their tips can no longer squeeze
+    assert a["p"] > 0
+
+
+def _edit(name: str, path: str, value) -> dict:
+    spec = copy.deepcopy(example(name))
+    node = spec
+    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = value
+    return spec
+
+
+@pytest.mark.parametrize(
+    ("spec", "field", "message"),
+    [
+        (_edit("allegro-power", "contacts.0.link", "link_99.0"), "contacts[0].link", "no link 'link_99.0' in the URDF"),
+        (
+            _edit("allegro-power", "robot.configuration", {"joint_77.0": 0.1}),
+            "robot.configuration.joint_77.0",
+            "no joint 'joint_77.0' in the URDF",
+        ),
+        (_edit("allegro-power", "robot.urdf", "<robot name='x'><link></robot>"), "robot.urdf", "not a valid URDF"),
+        (_edit("allegro-power", "robot.urdf", "graspopt:shadow_hand"), "robot.urdf", "no shipped robot 'shadow_hand'"),
+        (_edit("allegro-power", "robot.base_link", "link_3.0"), "robot.base_link", "'link_3.0' moves with the joints"),
+        (
+            _edit("allegro-power", "robot.actuated", ["joint_0.0", "nope"]),
+            "robot.actuated[1]",
+            "no movable joint 'nope'",
+        ),
+        (_edit("allegro-power", "robot.joint_stiffness", None), "robot.joint_stiffness", "required unless"),
+    ],
+)
+def test_urdf_errors_name_the_field(spec, field, message):
+    with pytest.raises(SpecError) as info:
+        parse_spec(spec)
+    assert any(f == field and message in m for f, m in info.value.errors), info.value.errors
+
+
+def test_mimic_joints_are_refused_clearly():
+    urdf = PAPER_44.replace("</robot>", "") + (
+        '<link name="l4"/><joint name="j4" type="revolute"><parent link="l3"/><child link="l4"/>'
+        '<axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="j3"/></joint></robot>'
+    )
+    spec = paper_44_as_urdf()
+    spec["robot"]["urdf"] = urdf
+    with pytest.raises(SpecError, match=r"robot.urdf: mimic joints are not supported: j4"):
+        parse_spec(spec)
+
+
+def test_cli_reads_a_urdf_file_and_the_service_refuses_paths(tmp_path):
+    path = tmp_path / "p44.urdf"
+    path.write_text(PAPER_44)
+    spec = paper_44_as_urdf()
+    spec["robot"]["urdf"] = str(path)
+    r = subprocess.run(
+        [sys.executable, "-m", "solver.cli", "analyse", "-"], input=json.dumps(spec), capture_output=True, text=True
+    )
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["e"] == 3
+
+    from fastapi.testclient import TestClient
+
+    from service.app import create_app
+    from service.settings import Settings
+
+    with TestClient(create_app(Settings(access_log=False))) as c:
+        res = c.post("/v1/solve", json=spec)
+        assert res.status_code == 422
+        assert res.json()["errors"][0]["field"] == "robot.urdf"
+        assert "not a file path" in res.json()["errors"][0]["message"]
+        assert c.post("/v1/solve", json=example("allegro-power")).status_code == 200
+        assert c.post("/v1/solve", json=paper_44_as_urdf()).status_code == 200
