@@ -17,6 +17,7 @@ $(STAMP): pyproject.toml
 test: venv
 	$(BIN)/ruff check solver service tests benchmarks examples
 	$(BIN)/ruff format --check solver service tests benchmarks examples
+	$(BIN)/mypy
 	$(BIN)/python -m pytest
 
 # Exactly what the Dockerfile runs; host, port and workers come from GRASPOPT_* (default 127.0.0.1:8000).

@@ -34,12 +34,15 @@ class ErrorBody(BaseModel):
     errors: list[FieldError]
 
 
-def error_response(status: int, errors: list[tuple[str, str]]) -> JSONResponse:
-    body = ErrorBody(
+def error_body(errors: list[tuple[str, str]]) -> ErrorBody:
+    return ErrorBody(
         message="; ".join(f"{f}: {m}" if f else m for f, m in errors),
         errors=[FieldError(field=f, message=m) for f, m in errors],
     )
-    return JSONResponse(status_code=status, content=body.model_dump())
+
+
+def error_response(status: int, errors: list[tuple[str, str]]) -> JSONResponse:
+    return JSONResponse(status_code=status, content=error_body(errors).model_dump())
 
 
 def spec_error_response(exc: SpecError) -> JSONResponse:

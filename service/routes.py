@@ -27,7 +27,7 @@ from solver.plot import FORMATS, plot_grasp
 from solver.result import Analysis, SolveResult
 from solver.spec import GraspSpec
 
-from .errors import ErrorBody, error_response
+from .errors import ErrorBody, error_body, error_response
 from .responses import JSONResponse
 from .settings import Settings
 
@@ -89,12 +89,11 @@ def _batch_entry(spec: dict[str, Any]) -> dict[str, Any]:
         status, errors = 422, [("solver", str(exc))]
     except SolverError as exc:
         status, errors = 422, [(exc.field, str(exc))]
-    body = error_response(status, errors).body
-    return {"status_code": status, "error": ErrorBody.model_validate_json(body).model_dump()}
+    return {"status_code": status, "error": error_body(errors).model_dump()}
 
 
 @router.post("/solve/batch", response_model=BatchResponse, operation_id="solve_batch", responses=_ERRORS)
-def solve_batch(batch: BatchRequest, settings: SettingsDep) -> JSONResponse:
+def solve_batch(batch: BatchRequest, settings: SettingsDep) -> Response:
     """Solve several specs; a bad one gets its error entry and spoils nothing else."""
     if len(batch.specs) > settings.max_batch:
         return error_response(413, [("specs", f"at most {settings.max_batch} specs, got {len(batch.specs)}")])

@@ -93,6 +93,12 @@ def _clear_caches() -> None:
     compiled._cache.clear()
 
 
+def _cold(spec: dict[str, Any], k: int) -> dict[str, Any]:
+    """The first solve of a new geometry: nothing cached."""
+    _clear_caches()
+    return solve(_with_load(spec, k))
+
+
 def _baseline(spec: dict[str, Any]) -> float | None:
     """Decompose afresh, then state and solve the program in cvxpy."""
     s = parse_spec(spec)
@@ -139,7 +145,7 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
     pyramid = spec | {"friction_model": {"kind": "pyramid", "facets": 8}}
     runs: dict[str, Callable[[int], Any]] = {
         "fast": lambda k: solve(_with_load(spec, k)),
-        "cold": lambda k: (_clear_caches(), solve(_with_load(spec, k))),
+        "cold": lambda k: _cold(spec, k),
         "cvxpy": lambda k: solve(_with_load(spec, k) | {"solver": "cvxpy"}),
         "baseline": lambda k: _baseline(_with_load(spec, k)),
         "osqp": lambda k: solve(_with_load(pyramid, k) | {"solver": "osqp"}),

@@ -74,14 +74,14 @@ class Decomposition:
         sw = self._wrench_scale()
         ws = w / sw
         res = ws - self.range_G @ (self.range_G.T @ ws)
-        if res @ res <= self.tolerance**2 * max(ws @ ws, 1e-300):
+        if float(res @ res) <= self.tolerance**2 * max(float(ws @ ws), 1e-300):
             return np.zeros(6)
         return res * sw
 
     def _coordinates(self, basis: Array, t: Array) -> Array:
         """Coefficients of the K^{-1}-orthogonal projection of ``t`` onto ``basis``."""
         cb = self.matrices.compliance @ basis
-        return np.linalg.solve(basis.T @ cb, cb.T @ t)
+        return np.asarray(np.linalg.solve(basis.T @ cb, cb.T @ t), dtype=float)
 
     def active_coordinates(self, t: Array) -> Array:
         """``y`` such that ``E y`` is the active part of ``t``."""

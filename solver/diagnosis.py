@@ -48,7 +48,8 @@ def _entry(p: GraspProblem, kind: str, index: int, v: float, joint_names: list[s
     elif kind == "normal_force_min":
         entry["message"] = f"contact {name} reaches only {p.f_min - v:.4g} N of the minimum {p.f_min:.4g} N"
     else:
-        entry["message"] = f"contact {name} would need {p.f_max + v:.4g} N, above the maximum {p.f_max:.4g} N"
+        f_max = p.f_max or 0.0  # this limit exists only when f_max is given
+        entry["message"] = f"contact {name} would need {f_max + v:.4g} N, above the maximum {f_max:.4g} N"
     return entry
 
 

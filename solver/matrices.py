@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import block_diag
 
-from .linalg import Array
+from .linalg import Array, Mask
 from .spec import BLOCK_SIZE, Contact, GraspSpec, Joint
 
 
@@ -146,12 +146,12 @@ class GraspMatrices:
     models: tuple[str, ...]
     normals: Array
     tangents: Array
-    is_moment: Array
+    is_moment: Mask
     length_scale: float
     wrench_map: Array
     friction: Array
     torsion: Array
-    bonded: Array
+    bonded: Mask
 
 
 def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
@@ -162,7 +162,7 @@ def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
     return tuple(out)
 
 
-def _moment_mask(contacts: list[Contact]) -> Array:
+def _moment_mask(contacts: list[Contact]) -> Mask:
     mask = {
         "frictionless": [False],
         "hard_finger": [False] * 3,
@@ -172,7 +172,7 @@ def _moment_mask(contacts: list[Contact]) -> Array:
     return np.array(sum((mask[c.model] for c in contacts), []), dtype=bool)
 
 
-def length_scale(G: Array, is_moment: Array, compliance: Array) -> float:
+def length_scale(G: Array, is_moment: Mask, compliance: Array) -> float:
     """Length L [m] that makes moments comparable to forces (``m / L`` in N).
 
     The larger of the longest moment arm in ``G`` and, when some component is

@@ -101,7 +101,7 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
 
     fig = Figure(figsize=(8.4, 6.0))
     FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.0, 0.08, 0.74, 0.86), projection="3d")
+    ax: Any = fig.add_axes((0.0, 0.08, 0.74, 0.86), projection="3d")  # Axes3D: untyped in the stubs
     out = GraspFigure(fig)
     view = view_direction(points)
     ax.view_init(

@@ -186,7 +186,7 @@ def build_problem(
     else:
         t0, y0 = parameters(spec, d, subspace)
     JT = m.J.T
-    torque_map = _chop(JT @ basis, np.linalg.norm(JT) * np.linalg.norm(basis))
+    torque_map = _chop(JT @ basis, float(np.linalg.norm(JT) * np.linalg.norm(basis)))
     tau = spec.limits.joint_torque
     bound = None if tau is None else np.resize(np.asarray(tau, dtype=float), m.J.shape[1])
     obj = spec.objective

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from solver.examples import example
+from solver.examples import example, example_names
 
 
 def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
@@ -20,14 +20,7 @@ def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProces
 def test_example_lists_and_prints_specs():
     r = graspopt("example")
     assert r.returncode == 0
-    assert r.stdout.split() == [
-        "allegro-fingertip",
-        "allegro-power",
-        "paper-4.1",
-        "paper-4.2",
-        "paper-4.3",
-        "paper-4.4",
-    ]
+    assert r.stdout.split() == example_names()
     r = graspopt("example", "paper-4.4")
     assert json.loads(r.stdout) == example("paper-4.4")
 

@@ -19,7 +19,7 @@ from fastapi.testclient import TestClient
 import solver
 from service.app import app, create_app
 from service.settings import Settings
-from solver.examples import example
+from solver.examples import example, example_names
 from solver.result import Analysis, SolveResult
 from tests.strategies import edited
 
@@ -94,14 +94,7 @@ def test_analyse_and_examples(client):
     assert r.status_code == 200
     a = Analysis.model_validate(r.json())
     assert (a.e, a.p) == (2, 4)
-    assert client.get("/v1/examples").json() == [
-        "allegro-fingertip",
-        "allegro-power",
-        "paper-4.1",
-        "paper-4.2",
-        "paper-4.3",
-        "paper-4.4",
-    ]
+    assert client.get("/v1/examples").json() == example_names()
     assert client.get("/v1/examples/paper-4.1").json() == example("paper-4.1")
     r = client.get("/v1/examples/paper-9")
     assert r.status_code == 404

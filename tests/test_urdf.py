@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import json
 import subprocess
 import sys
@@ -17,6 +16,7 @@ from solver import SpecError, parse_spec  # noqa: E402
 from solver.examples import example  # noqa: E402
 from solver.matrices import grasp_matrices, selection  # noqa: E402
 from solver.urdf import link_point_jacobians  # noqa: E402
+from tests.strategies import edited  # noqa: E402
 
 A = 0.01
 
@@ -128,13 +128,7 @@ def test_actuated_subset_and_per_joint_stiffness():
 
 
 def _edit(name: str, path: str, value) -> dict:
-    spec = copy.deepcopy(example(name))
-    node = spec
-    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
-    for k in keys[:-1]:
-        node = node[k]
-    node[keys[-1]] = value
-    return spec
+    return edited(example(name), path, value)
 
 
 @pytest.mark.parametrize(

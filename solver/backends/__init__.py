@@ -68,20 +68,3 @@ def backend(name: str) -> Backend:
         raise SolverNotFound(f"solver {name!r} is not installed ({exc.name}): pip install {exc.name}") from None
     fn = mod.solve
     return (lambda p: fn(p, **kwargs)) if kwargs else fn
-
-
-def available() -> list[str]:
-    """Names of the backends that can run here."""
-    out = []
-    for name in _REGISTRY:
-        try:
-            backend(name)
-        except SolverNotFound:
-            continue
-        if _REGISTRY[name][0] == "qpsolvers_":
-            import qpsolvers
-
-            if _REGISTRY[name][1]["solver"] not in qpsolvers.available_solvers:
-                continue
-        out.append(name)
-    return out

@@ -27,7 +27,7 @@ _STATUS = {
 }
 
 
-def _margin_constraint(c: ContactTerms, at: Callable, s: cp.Expression, facets: int | None) -> list:
+def _margin_constraint(c: ContactTerms, at: Callable, s: cp.Expression | float, facets: int | None) -> list:
     fn = at(c.normal)
     if c.model == "frictionless":
         return [fn >= s]
@@ -68,6 +68,7 @@ def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]
     if p.torque_bound is not None:
         tau = at(p.torque)
         cons.append(cp.abs(tau) <= p.torque_bound + (sl.torque if sl else 0.0))
+    objective: cp.Maximize | cp.Minimize
     if p.maximises_margin:
         objective = cp.Maximize(s)
     elif p.kind == "min_force" and p.norm == "normal_sum":
@@ -92,7 +93,7 @@ def solve(problem: GraspProblem) -> Solution:
     stats = prob.solver_stats
     found = status == "optimal" and (problem.e == 0 or y.value is not None)
     yv = np.asarray(y.value)[: problem.e] if found and problem.e else (np.zeros(0) if found else None)
-    value = (float(s.value) if s is not None else float(prob.value)) if found else None
+    value = (float(s.value) if s is not None else float(prob.value)) if found else None  # type: ignore[arg-type]
     iterations = stats.num_iters if stats is not None else None
     solve_time = stats.solve_time if stats is not None and stats.solve_time else time.perf_counter() - start
     return Solution(status, yv, value, iterations, solve_time, "cvxpy", str(prob.status))

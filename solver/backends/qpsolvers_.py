@@ -69,7 +69,8 @@ def solve(problem: GraspProblem, solver: str) -> Solution:
     said = "; ".join(str(w.message) for w in caught) or "found"  # e.g. OSQP's inaccurate exits
     if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
         x = np.asarray(sol.x)
-        value = float(x[program.margin_index]) if program.margin_index is not None else float(sol.obj) + program.offset
+        mi = program.margin_index
+        value = float(x[mi]) if mi is not None else float(sol.obj or 0.0) + program.offset
         return Solution("optimal", x[: program.n_y], value, None, elapsed, name, said)
     # qpsolvers does not say why; an interior-point solver's certificate does
     status = solve_program(program).status
