@@ -7,8 +7,6 @@ import sys
 
 from fastapi import FastAPI
 
-from solver import urdf
-
 from . import errors
 from .middleware import AccessLog, BodyLimit
 from .routes import router
@@ -39,7 +37,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         "reference displacements that produce them. SI units throughout.",
     )
     app.state.settings = settings
-    urdf.allow_paths = settings.urdf_paths  # a client must not make the server read its files
     app.include_router(router)
     errors.install(app)
 

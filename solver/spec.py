@@ -29,6 +29,7 @@ from pydantic import (
     PrivateAttr,
     StringConstraints,
     ValidationError,
+    ValidationInfo,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
@@ -227,8 +228,9 @@ class GraspSpec(_Model):
         return self.matrices.joint_names or [f"j{i + 1}" for i in range(q)]
 
     @model_validator(mode="after")
-    def _check(self) -> GraspSpec:
-        errors = _cross_errors(self)
+    def _check(self, info: ValidationInfo) -> GraspSpec:
+        # robot.urdf may name a file only when the caller says so (parse_spec does)
+        errors = _cross_errors(self, bool((info.context or {}).get("urdf_paths")))
         if errors:
             raise PydanticCustomError(
                 "invalid_spec",
@@ -310,7 +312,7 @@ def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     return out
 
 
-def _robot_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+def _robot_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
     """Check the URDF form against its URDF (and keep the kinematics on the spec)."""
     from . import urdf
 
@@ -319,7 +321,7 @@ def _robot_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     if spec.joints or spec.matrices is not None:
         return [("robot", "give joints, matrices or robot, not several")]
     try:
-        kin = urdf.kinematics(robot, urdf.allow_paths)
+        kin = urdf.kinematics(robot, urdf_paths)
         for i, c in enumerate(spec.contacts):
             if c.link is not None:
                 urdf.link_frame(kin.model, c.link, f"contacts[{i}].link")
@@ -331,10 +333,10 @@ def _robot_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     return []
 
 
-def _form_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+def _form_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
     l = spec.l  # noqa: E741
     if spec.robot is not None:
-        out = _robot_errors(spec)
+        out = _robot_errors(spec, urdf_paths)
         if not out and spec.stiffness_matrix is not None:
             out += _matrix_errors(spec.stiffness_matrix, (l, l), "stiffness_matrix")
             if not out:
@@ -371,12 +373,12 @@ def _form_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     return out
 
 
-def _cross_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+def _cross_errors(spec: GraspSpec, urdf_paths: bool = False) -> list[tuple[str, str]]:
     out = _duplicates([j.name for j in spec.joints], "joints")
     out += _duplicates([c.name for c in spec.contacts], "contacts")
     out += _joint_tree_errors(spec.joints)
     out += _contact_errors(spec)
-    out += _form_errors(spec)
+    out += _form_errors(spec, urdf_paths)
     if out:
         return out
     if spec.current_forces is not None and len(spec.current_forces) != spec.l:
@@ -417,7 +419,8 @@ def spec_errors(exc: ValidationError) -> list[tuple[str, str]]:
 
 
 def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
-    """Validate a spec given as a model, a dict or JSON text.
+    """Validate a spec given as a model, a dict or JSON text (as a local caller:
+    ``robot.urdf`` may be a file path).
 
     Raises
     ------
@@ -426,10 +429,11 @@ def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
     """
     if isinstance(data, GraspSpec):
         return data
+    local = {"urdf_paths": True}  # a local caller may name URDF files
     try:
         if isinstance(data, str | bytes):
-            return GraspSpec.model_validate_json(data)
-        return GraspSpec.model_validate(data)
+            return GraspSpec.model_validate_json(data, context=local)
+        return GraspSpec.model_validate(data, context=local)
     except ValidationError as exc:
         raise spec_error(exc) from None
 

@@ -8,8 +8,10 @@ contact on link ``L`` at ``c``, the link point's displacement per joint is
 reduced by the contact model's selection, so the URDF form feeds the same
 decomposition and optimiser as the geometry form.
 
-``urdf`` is the URDF text, a file path, or ``graspopt:NAME`` for a robot shipped
-in ``solver/data/robots`` (the service accepts only the text and shipped robots).
+``urdf`` is the URDF text, ``graspopt:NAME`` for a robot shipped in
+``solver/data/robots``, or a file path, which only :func:`solver.parse_spec`
+(the Python API and the CLI) reads: a spec validated without that context
+(the service's request bodies) cannot make the process read its files.
 """
 
 from __future__ import annotations
@@ -28,9 +30,6 @@ if TYPE_CHECKING:
     from .spec import GraspSpec, Robot
 
 SHIPPED = "graspopt:"
-
-#: Whether ``robot.urdf`` may be a file path; the service turns it off.
-allow_paths = True
 SUPPORTED = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 SUPPORTED |= {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
 SUPPORTED |= {"JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned"}
@@ -52,7 +51,7 @@ def _pinocchio() -> Any:
     return pinocchio
 
 
-def urdf_text(urdf: str, allow_paths: bool = True) -> str:
+def urdf_text(urdf: str, allow_paths: bool = False) -> str:
     """The URDF text of ``robot.urdf`` (text, ``graspopt:NAME`` or, if allowed, a path)."""
     if "<robot" in urdf:
         return urdf
@@ -114,7 +113,7 @@ def link_frame(model: Any, link: str, field: str) -> int:
     return model.getFrameId(link, pin.FrameType.BODY)
 
 
-def kinematics(robot: Robot, allow_paths: bool = True) -> Kinematics:
+def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
     """Check the robot part of a spec against its URDF and set the configuration."""
     pin = _pinocchio()
     model = model_of(urdf_text(robot.urdf, allow_paths))

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 pin = pytest.importorskip("pinocchio")
 
@@ -191,3 +192,19 @@ def test_cli_reads_a_urdf_file_and_the_service_refuses_paths(tmp_path):
         assert "not a file path" in res.json()["errors"][0]["message"]
         assert c.post("/v1/solve", json=example("allegro-power")).status_code == 200
         assert c.post("/v1/solve", json=paper_44_as_urdf()).status_code == 200
+
+
+def test_without_pinocchio_the_urdf_form_says_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pinocchio", None)  # as if not installed: import raises ImportError
+    with pytest.raises(SpecError, match=r"robot: the URDF form needs pinocchio: pip install 'graspopt\[urdf\]'"):
+        parse_spec(paper_44_as_urdf())
+
+
+def test_only_a_local_caller_may_name_a_urdf_file(tmp_path):
+    path = tmp_path / "p44.urdf"
+    path.write_text(PAPER_44)
+    spec = paper_44_as_urdf()
+    spec["robot"]["urdf"] = str(path)
+    assert parse_spec(spec).q == 3  # the Python API (and the CLI) read it
+    with pytest.raises(ValidationError, match="robot.urdf: give the URDF text or a shipped robot"):
+        solver.GraspSpec.model_validate(spec)  # what the service does with a request body
