@@ -77,3 +77,14 @@ def diagnose(p: GraspProblem, joint_names: list[str]) -> tuple[Slack, list[dict[
         if vk > TOLERANCE:
             report.append(_entry(p, kind, index, float(vk), joint_names))
     return Slack(lower, upper, torque, margin), report
+
+
+def equilibrium_entry(unbalanced: np.ndarray) -> dict[str, Any]:
+    """The report of a load with a component outside range(G) [N, N·m]."""
+    return {
+        "constraint": "load",
+        "kind": "equilibrium",
+        "violation": float(np.linalg.norm(unbalanced)),
+        "unit": "N, N·m",
+        "message": f"the load has a component no contact can balance {np.round(unbalanced, 6).tolist()} [N, N·m]",
+    }

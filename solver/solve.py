@@ -11,7 +11,7 @@ import numpy as np
 from .analysis import analysis_of
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
-from .diagnosis import diagnose
+from .diagnosis import diagnose, equilibrium_entry
 from .errors import SolverError
 from .linalg import Array
 from .margins import ContactForces, contact_forces, grasp_margin
@@ -90,19 +90,10 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
     sol, y, report = _optimise(spec, compiled, t0, y0)
     unbalanced = d.unbalanced_load(w)
     status = sol.status
-    if unbalanced.any():
+    if unbalanced.any():  # reported, not projected away: no contact force can hold it
         status = "infeasible"
-        report.insert(
-            0,
-            {
-                "constraint": "load",
-                "kind": "equilibrium",
-                "violation": float(np.linalg.norm(unbalanced)),
-                "unit": "N, N·m",
-                "message": "the load has a component no contact can balance "
-                f"{np.round(unbalanced, 6).tolist()} [N, N·m]",
-            },
-        )
+        report.insert(0, equilibrium_entry(unbalanced))
+    load = d.load_part(w)
     t = t0 + basis @ y
     forces = contact_forces(d.matrices, t)
     names = [c.name for c in spec.contacts]
@@ -122,9 +113,9 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
         "analysis": analysis_of(d, spec, unbalanced),
         "t": t.tolist(),
         "parts": {
-            "load": d.load_part(w).tolist(),
+            "load": load.tolist(),
             "active": (basis @ y).tolist(),
-            "preload": (t0 - d.load_part(w)).tolist(),
+            "preload": (t0 - load).tolist(),
         },
         "y": y.tolist(),
         "y0": y0.tolist(),
