@@ -208,3 +208,28 @@ def test_only_a_local_caller_may_name_a_urdf_file(tmp_path):
     assert parse_spec(spec).q == 3  # the Python API (and the CLI) read it
     with pytest.raises(ValidationError, match="robot.urdf: give the URDF text or a shipped robot"):
         solver.GraspSpec.model_validate(spec)  # what the service does with a request body
+
+
+def _paper_44_with_joint_2(kind: str, angle: float = 0.0) -> dict:
+    urdf = PAPER_44.replace(_joint("j2", "l1", "l2", (0, 3 * A, 0)), _joint("j2", "l1", "l2", (0, 3 * A, 0), kind))
+    spec = paper_44_as_urdf()
+    spec["robot"] = spec["robot"] | {"urdf": urdf, "configuration": {"j2": angle}}
+    return spec
+
+
+@pytest.mark.parametrize("kind", ["continuous", "prismatic"])
+def test_continuous_and_prismatic_joints_match_the_geometry_form(kind):
+    """Joint 2 of 4.4 as a continuous or a prismatic joint, in both forms."""
+    geo = example("paper-4.4")
+    if kind == "prismatic":
+        geo["joints"][1]["type"] = "prismatic"
+    ju = grasp_matrices(parse_spec(_paper_44_with_joint_2(kind))).J
+    assert np.allclose(ju, grasp_matrices(parse_spec(geo)).J, atol=1e-12)
+
+
+def test_a_continuous_joint_takes_its_angle_like_a_revolute_one():
+    # pinocchio stores a continuous joint as (cos, sin): the configuration is still an angle [rad]
+    a = grasp_matrices(parse_spec(_paper_44_with_joint_2("continuous", 0.3))).J
+    b = grasp_matrices(parse_spec(_paper_44_with_joint_2("revolute", 0.3))).J
+    assert np.allclose(a, b, atol=1e-12)
+    assert not np.allclose(a, grasp_matrices(parse_spec(_paper_44_with_joint_2("revolute", 0.0))).J)
