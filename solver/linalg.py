@@ -53,13 +53,6 @@ def leading(m: Array, k: int) -> tuple[Array, Array, Array]:
     return u[:, :k].copy(), s[:k].copy(), vt[:k].T.copy()
 
 
-def pinv(m: Array, tol: float, relative: bool = False) -> Array:
-    """Moore–Penrose inverse keeping the singular values above the cut."""
-    u, s, vt = _svd(m)
-    k = _rank(s, tol, relative)
-    return (vt[:k].T / s[:k]) @ u[:, :k].T
-
-
 def unit_columns(m: Array, tol: float = 0.0) -> tuple[Array, Array]:
     """``m`` with columns scaled to unit norm, and the norms used.
 
