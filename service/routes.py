@@ -17,7 +17,7 @@ from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Request, Response
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, ValidationError
 from starlette.concurrency import run_in_threadpool
 
 import solver
@@ -25,7 +25,7 @@ from solver.errors import SolverError, SolverNotFound, SpecError
 from solver.examples import example, example_names
 from solver.plot import FORMATS, plot_grasp
 from solver.result import Analysis, SolveResult
-from solver.spec import GraspSpec
+from solver.spec import GraspSpec, spec_error
 
 from .errors import ErrorBody, error_body, error_response
 from .responses import JSONResponse
@@ -80,9 +80,13 @@ async def solve(spec: GraspSpec, request: Request) -> JSONResponse:
     return await _compute(solver.solve, spec, request)
 
 
-def _batch_entry(spec: dict[str, Any]) -> dict[str, Any]:
+def _batch_entry(data: dict[str, Any]) -> dict[str, Any]:
     try:
-        return solver.solve(spec)
+        # validated as a request body (no context): robot.urdf may not name server files
+        return solver.solve(GraspSpec.model_validate(data))
+    except ValidationError as exc:
+        err = spec_error(exc)
+        status, errors = (413 if err.oversized else 422), err.errors
     except SpecError as exc:
         status, errors = (413 if exc.oversized else 422), exc.errors
     except SolverNotFound as exc:

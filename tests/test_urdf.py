@@ -190,6 +190,8 @@ def test_cli_reads_a_urdf_file_and_the_service_refuses_paths(tmp_path):
         assert res.status_code == 422
         assert res.json()["errors"][0]["field"] == "robot.urdf"
         assert "not a file path" in res.json()["errors"][0]["message"]
+        batch = c.post("/v1/solve/batch", json={"specs": [spec]}).json()["results"][0]
+        assert batch["status_code"] == 422 and batch["error"]["errors"][0]["field"] == "robot.urdf"
         assert c.post("/v1/solve", json=example("allegro-power")).status_code == 200
         assert c.post("/v1/solve", json=paper_44_as_urdf()).status_code == 200
 
