@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from typing import Any
 
 import numpy as np
 
+from .cache import LRU
 from .decomposition import Decomposition, decompose
 from .errors import SolverError
 from .matrices import grasp_matrices
@@ -17,25 +16,13 @@ from .spec import GraspSpec, parse_spec
 #: exclusion: a field added later counts as geometry until said otherwise.
 NOT_GEOMETRY = {"name", "description", "load", "current_forces", "limits", "objective", "friction_model", "solver"}
 
-_CACHE_SIZE = 256
-_cache: OrderedDict[str, Decomposition] = OrderedDict()
-_lock = threading.Lock()
+cache: LRU[Decomposition] = LRU()
 
 
 def decomposition_of(spec: GraspSpec) -> Decomposition:
     """The decomposition of a validated spec, reused when the geometry repeats."""
     key = spec.model_dump_json(exclude=NOT_GEOMETRY)
-    with _lock:
-        hit = _cache.get(key)
-        if hit is not None:
-            _cache.move_to_end(key)
-            return hit
-    d = decompose(grasp_matrices(spec), spec.rank_tolerance)
-    with _lock:
-        _cache[key] = d
-        while len(_cache) > _CACHE_SIZE:
-            _cache.popitem(last=False)
-    return d
+    return cache.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance))
 
 
 def rows(m: np.ndarray) -> list[list[float]]:

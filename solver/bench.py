@@ -89,8 +89,8 @@ def random_grasp(n_contacts: int, seed: int = 0) -> dict[str, Any]:
 
 
 def _clear_caches() -> None:
-    analysis._cache.clear()
-    compiled._cache.clear()
+    analysis.cache.clear()
+    compiled.cache.clear()
 
 
 def _cold(spec: dict[str, Any], k: int) -> dict[str, Any]:

@@ -8,12 +8,11 @@ the cone program's matrix and a set-up Clarabel solver are built once per
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 
 from .analysis import decomposition_of
 from .backends.clarabel_ import PersistentSolver
+from .cache import LRU
 from .decomposition import Decomposition
 from .problem import build_problem
 from .program import parametric_program
@@ -21,10 +20,6 @@ from .spec import GraspSpec
 
 #: Spec fields that vary between calls on the same grasp: not part of the key.
 PER_CALL_FIELDS = {"name", "description", "load", "current_forces", "solver"}
-
-_CACHE_SIZE = 256
-_cache: OrderedDict[str, CompiledGrasp] = OrderedDict()
-_lock = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -39,16 +34,13 @@ class CompiledGrasp:
 def compiled_of(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
     """The compiled grasp of a validated spec, reused when only the load or the forces change."""
     key = subspace + spec.model_dump_json(exclude=PER_CALL_FIELDS)
-    with _lock:
-        hit = _cache.get(key)
-        if hit is not None:
-            _cache.move_to_end(key)
-            return hit
+    return cache.get(key, lambda: _compile(spec, subspace))
+
+
+def _compile(spec: GraspSpec, subspace: str) -> CompiledGrasp:
     d = decomposition_of(spec)
     parametric = parametric_program(build_problem(spec, d, subspace, parametric=True))
-    compiled = CompiledGrasp(d, subspace, PersistentSolver(parametric))
-    with _lock:
-        _cache[key] = compiled
-        while len(_cache) > _CACHE_SIZE:
-            _cache.popitem(last=False)
-    return compiled
+    return CompiledGrasp(d, subspace, PersistentSolver(parametric))
+
+
+cache: LRU[CompiledGrasp] = LRU()

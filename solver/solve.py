@@ -31,17 +31,15 @@ def _optimise(
     backends, the diagnosis and the widened problem state the problem afresh.
     """
     d, subspace = compiled.decomposition, compiled.subspace
-    if spec.solver == "clarabel":
-        sol = compiled.clarabel.solve(t0, y0)
-    else:
-        sol = backend(spec.solver)(build_problem(spec, d, subspace))
+    problem = None if spec.solver == "clarabel" else build_problem(spec, d, subspace)
+    sol = compiled.clarabel.solve(t0, y0) if problem is None else backend(spec.solver)(problem)
     if sol.status == "optimal" and sol.y is not None:
         return sol, sol.y, []
     if sol.status == "unbounded":
         return sol, y0, []
     # infeasible, or a numerical failure that may be an uncertified infeasibility:
     # the violation program (a well-posed LP) tells which limits block
-    problem = build_problem(spec, d, subspace)
+    problem = problem or build_problem(spec, d, subspace)
     slack, report = diagnose(problem, spec.joint_names)
     if not report:
         return sol, y0, []

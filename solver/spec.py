@@ -34,6 +34,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from .backends import NAMES
 from .errors import SpecError
 
 MAX_CONTACTS = 256
@@ -51,7 +52,7 @@ BLOCK_SIZE: dict[str, int] = {
 }
 
 #: Backends a spec may name; whether one is installed is checked at solve time.
-KNOWN_SOLVERS = ("clarabel", "cvxpy", "osqp", "highs", "scs", "qpsolvers-clarabel")
+KNOWN_SOLVERS = NAMES
 
 
 def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:

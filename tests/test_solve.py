@@ -265,7 +265,7 @@ def test_the_persistent_solver_matches_a_fresh_one_when_the_load_changes():
     from solver import compiled
     from solver.backends.clarabel_ import solve as fresh
 
-    compiled._cache.clear()  # the first call sets the persistent solver up, the others update it
+    compiled.cache.clear()  # the first call sets the persistent solver up, the others update it
     base = example("paper-4.4")
     for fz in (-9.81, -20.0, -3.0, 5.0):
         spec = copy.deepcopy(base)

@@ -13,10 +13,13 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ..errors import SolverNotFound
 from ..linalg import Array
-from ..problem import GraspProblem
+
+if TYPE_CHECKING:  # the spec imports the names below: no run-time import of the problem here
+    from ..problem import GraspProblem
 
 STATUSES = ("optimal", "infeasible", "unbounded", "solver_error")
 
@@ -44,7 +47,7 @@ class Solution:
     raw_status: str
 
 
-Backend = Callable[[GraspProblem], Solution]
+Backend = Callable[["GraspProblem"], Solution]
 
 #: name → (module, extra keyword arguments)
 _REGISTRY: dict[str, tuple[str, dict[str, str]]] = {
@@ -55,6 +58,9 @@ _REGISTRY: dict[str, tuple[str, dict[str, str]]] = {
     "scs": ("qpsolvers_", {"solver": "scs"}),
     "qpsolvers-clarabel": ("qpsolvers_", {"solver": "clarabel"}),
 }
+
+#: The names a spec's ``solver`` may take (whether one is installed is checked when used).
+NAMES = tuple(_REGISTRY)
 
 
 def backend(name: str) -> Backend:
