@@ -13,12 +13,22 @@ Bases returned are in physical units: ``E = S E~`` and ``P = S P~`` where
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from .linalg import Array, leading, left_null_space, null_space, range_space, unit_columns
+from .linalg import Array, chop, leading, left_null_space, null_space, range_space, unit_columns
 from .matrices import GraspMatrices
+
+
+@dataclass(frozen=True)
+class Reported:
+    """``E``, ``P`` and the unresisted motions (largest entry 1) with round-off entries set to 0."""
+
+    E: Array
+    P: Array
+    unresisted: Array
 
 
 @dataclass(frozen=True)
@@ -48,6 +58,20 @@ class Decomposition:
     range_G: Array
     tolerance: float
     matrices: GraspMatrices
+
+    @functools.cached_property
+    def reported(self) -> Reported:
+        """The bases as results report them: round-off (1e-12 of their unit scale) as 0."""
+        m = self.matrices
+        unit = 1e-12 * m.unit_scale[:, None]
+        return Reported(chop(self.E, unit), chop(self.P, unit), chop(self.unresisted, 1e-12))
+
+    @functools.cached_property
+    def displacement_map(self) -> tuple[Array, Array]:
+        """``(M, g)``: ``(Δq, Δu) = M Δy`` stacked (q + 6, e), and the row sums of ``|M|``, how far
+        an error in ``y`` can move each component (for round-off bounds)."""
+        M = np.vstack([self.active_to_joints, self.active_to_object])
+        return M, np.abs(M).sum(axis=1)
 
     @property
     def h(self) -> int:

@@ -14,6 +14,7 @@ import numpy as np
 
 from .backends.clarabel_ import solve_program
 from .errors import SolverError
+from .messages import unbalanced
 from .problem import GraspProblem, Slack
 from .program import violation_program
 
@@ -21,7 +22,45 @@ from .program import violation_program
 TOLERANCE = 1e-6
 
 
-def _entry(p: GraspProblem, kind: str, index: int, v: float, joint_names: list[str]) -> dict[str, Any]:
+_XYZ_UNIT = {"object_translation": "m", "object_rotation": "rad"}
+
+
+def _box_entry(p: GraspProblem, kind: str, b: int, j: int, v: float) -> dict[str, Any]:
+    """The report of box ``b``'s row ``j`` that must widen by ``v`` on one side."""
+    box = p.boxes[b]
+    base, side = kind.rsplit("_", 1)  # e.g. joint_torque, max
+    bound = box.upper[j] if side == "max" else box.lower[j]
+    needed = bound + v if side == "max" else bound - v
+    label = box.labels[j]
+    if base in _XYZ_UNIT:
+        unit = _XYZ_UNIT[base]
+        verb = "move" if base == "object_translation" else "rotate"
+        prep = "along" if base == "object_translation" else "about"
+        message = (
+            f"the object would have to {verb} {needed:.4g} {unit} {prep} {label}, "
+            f"beyond the maximum ±{abs(bound):.4g} {unit}"
+        )
+        entry: dict[str, Any] = {"constraint": f"limits.object_displacement.{base.split('_')[1]}"}
+    else:
+        unit = {"joint_torque": ("N·m", "N")}.get(base, ("rad", "m"))[int(box.prismatic[j])]
+        entry = {"constraint": f"limits.{base}[{j}]", "joint": label}
+        if base == "joint_torque":
+            message = f"joint {label} would need τ = {needed:+.4g} {unit}, beyond its bound ±{abs(bound):.4g} {unit}"
+        elif base == "joint_displacement":
+            message = (
+                f"joint {label} would have to move {needed:+.4g} {unit}, beyond the maximum ±{abs(bound):.4g} {unit}"
+            )
+        else:
+            q, edge = box.offset[j], "upper" if side == "max" else "lower"
+            entry["constraint"] = "robot.joint_limits"
+            message = (
+                f"joint {label} would have to reach {q + needed:.4g} {unit} (Δq = {needed:+.4g} {unit}), "
+                f"beyond its URDF {edge} limit {q + bound:.4g} {unit}"
+            )
+    return entry | {"kind": kind, "violation": v, "unit": unit, "message": message}
+
+
+def _entry(p: GraspProblem, kind: str, index: int, row: int, v: float) -> dict[str, Any]:
     if kind == "margin":
         return {
             "constraint": "objective.margin",
@@ -30,17 +69,8 @@ def _entry(p: GraspProblem, kind: str, index: int, v: float, joint_names: list[s
             "unit": "N",
             "message": f"the best reachable margin is {p.margin - v:.4g} N, below the required {p.margin:.4g} N",
         }
-    if kind.startswith("joint_torque"):
-        name, bound = joint_names[index], p.torque_bound[index]  # type: ignore[index]
-        side = "+" if kind.endswith("max") else "-"
-        return {
-            "constraint": f"limits.joint_torque[{index}]",
-            "kind": kind,
-            "joint": name,
-            "violation": v,
-            "unit": "N·m or N",
-            "message": f"joint {name} would need τ = {side}{bound + v:.4g}, beyond its bound ±{bound:.4g}",
-        }
+    if not kind.startswith("normal_force"):
+        return _box_entry(p, kind, index, row, v)
     name = p.contacts[index].name
     entry = {"constraint": "limits.normal_force", "kind": kind, "contact": name, "violation": v, "unit": "N"}
     if kind == "normal_force_min" and p.f_min == 0.0:
@@ -53,7 +83,7 @@ def _entry(p: GraspProblem, kind: str, index: int, v: float, joint_names: list[s
     return entry
 
 
-def diagnose(p: GraspProblem, joint_names: list[str]) -> tuple[Slack, list[dict[str, Any]]]:
+def diagnose(p: GraspProblem) -> tuple[Slack, list[dict[str, Any]]]:
     """The least widening of the limits that makes ``p`` feasible, and a report of it."""
     prog = violation_program(p)
     sol = solve_program(prog)
@@ -62,10 +92,10 @@ def diagnose(p: GraspProblem, joint_names: list[str]) -> tuple[Slack, list[dict[
     v = np.maximum(sol.y[p.width :], 0.0)  # the program reports all its variables
     widen = v + 1e-7 * (1.0 + v)  # a hair more, so that the widened problem is strictly feasible
     lower, upper = np.zeros(len(p.contacts)), np.zeros(len(p.contacts))
-    torque = np.zeros(len(p.torque_bound) if p.torque_bound is not None else 0)
+    boxes = tuple((np.zeros(len(b.lower)), np.zeros(len(b.lower))) for b in p.boxes)
     margin = 0.0
     report = []
-    for (kind, index), vk, wk in zip(prog.slack_labels, v, widen, strict=True):
+    for (kind, index, row), vk, wk in zip(prog.slack_labels, v, widen, strict=True):
         if kind == "normal_force_min":
             lower[index] = wk
         elif kind == "normal_force_max":
@@ -73,18 +103,18 @@ def diagnose(p: GraspProblem, joint_names: list[str]) -> tuple[Slack, list[dict[
         elif kind == "margin":
             margin = wk
         else:
-            torque[index] += wk
+            boxes[index][int(kind.endswith("_max"))][row] = wk
         if vk > TOLERANCE:
-            report.append(_entry(p, kind, index, float(vk), joint_names))
-    return Slack(lower, upper, torque, margin), report
+            report.append(_entry(p, kind, index, row, float(vk)))
+    return Slack(lower, upper, boxes, margin), report
 
 
-def equilibrium_entry(unbalanced: np.ndarray) -> dict[str, Any]:
-    """The report of a load with a component outside range(G) [N, N·m]."""
+def equilibrium_entry(unbalanced_load: np.ndarray, motions: np.ndarray) -> dict[str, Any]:
+    """The report of a load with a component outside range(G) [N, N·m] (``motions``: the free twists)."""
     return {
         "constraint": "load",
         "kind": "equilibrium",
-        "violation": float(np.linalg.norm(unbalanced)),
+        "violation": float(np.linalg.norm(unbalanced_load)),
         "unit": "N, N·m",
-        "message": f"the load has a component no contact can balance {np.round(unbalanced, 6).tolist()} [N, N·m]",
+        "message": unbalanced(unbalanced_load, motions),
     }

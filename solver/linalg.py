@@ -63,3 +63,11 @@ def unit_columns(m: Array, tol: float = 0.0) -> tuple[Array, Array]:
     negligible = d <= tol * d.max(initial=0.0)
     d[negligible] = 1.0
     return np.where(negligible, 0.0, m / d), d
+
+
+def chop(m: Array, tol: Array | float) -> Array:
+    """``m`` with entries of magnitude ``≤ tol`` set to zero, and no negative zeros.
+
+    For results: a number that is zero within the stated tolerance is reported as 0.
+    """
+    return np.where(np.abs(m) <= tol, 0.0, m)  # −0.0 ≤ tol: no negative zero survives; NaN stays NaN

@@ -15,6 +15,7 @@ world frame.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -136,6 +137,7 @@ class GraspMatrices:
         ``(f, m)`` from its block of ``t``.
     friction, torsion : (n_contacts,) μ and μ/γ [1/m] (0 where they do not apply).
     bonded : (n_contacts,) True for complete contacts (no friction limit, no margin).
+    prismatic : (q,) True for a prismatic joint (Δq in m), False for a revolute one (rad).
     """
 
     G: Array
@@ -152,6 +154,22 @@ class GraspMatrices:
     friction: Array
     torsion: Array
     bonded: Mask
+    prismatic: Mask
+
+    @functools.cached_property
+    def unit_scale(self) -> Array:
+        """(l,): 1 on force components, ``L`` on moment components (moments / L compare with forces)."""
+        return np.where(self.is_moment, self.length_scale, 1.0)
+
+    @functools.cached_property
+    def scalar_units(self) -> Array:
+        """(4, 1): the units of a contact's (f_n, f_t, m_n, margin) in force terms: 1, 1, L, 1."""
+        return np.array([[1.0], [1.0], [self.length_scale], [1.0]])
+
+    @functools.cached_property
+    def torque_gain(self) -> Array:
+        """(q,): ``|J^T|`` times ``unit_scale`` [m or 1]: how far round-off of ``t`` moves each torque."""
+        return np.abs(self.J.T) @ self.unit_scale
 
 
 def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
@@ -224,6 +242,15 @@ def _robot_matrices(spec: GraspSpec) -> tuple[Array, Array, Array, Array]:
     return (G, J, *_stiffness(spec, J, servo))
 
 
+def _prismatic(spec: GraspSpec) -> Mask:
+    if spec.robot is not None:
+        return np.asarray(spec._kinematics.prismatic, dtype=bool)
+    if spec.matrices is not None:
+        types = spec.matrices.joint_types or ["revolute"] * spec.q
+        return np.array([t == "prismatic" for t in types], dtype=bool)
+    return np.array([j.type == "prismatic" for j in spec.joints], dtype=bool)
+
+
 def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     """Build (or take) ``G``, ``J``, ``K`` for a validated spec."""
     contacts = spec.contacts
@@ -254,6 +281,7 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         friction=np.array([c.friction if c.model in ("hard_finger", "soft_finger") else 0.0 for c in contacts]),
         torsion=np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
         bonded=np.array([c.model == "complete" for c in contacts]),
+        prismatic=_prismatic(spec),
         is_moment=is_moment,
         length_scale=length_scale(G, is_moment, compliance),
     )

@@ -19,7 +19,11 @@ Objectives (``kind``)
 
 ``m`` is ``objective.margin`` (0 when not given). Hard limits: ``f_min ≤ f_n ≤
 f_max`` (a ``complete`` contact is bonded and may pull: only ``f_max`` applies
-to it) and ``|τ_j| ≤ τ_max,j``.
+to it), and boxes ``lower ≤ f(y) ≤ upper`` on affine functions of ``y``
+(:class:`Box`): joint torques ``|τ_j| ≤ τ_max,j``, and, since ``Δq = M_q (y − y0)``
+and ``Δu = M_u (y − y0)`` are linear too (DESIGN.md §7), joint displacements
+``|Δq_j| ≤ d_j``, the URDF's position limits ``q_min − q ≤ Δq ≤ q_max − q``
+and object displacements ``|Δr_k| ≤ a``, ``|Δφ_k| ≤ b``.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .decomposition import Decomposition
-from .linalg import Array
+from .linalg import Array, Mask, chop
 from .spec import GraspSpec
 
 
@@ -63,13 +67,35 @@ class ContactTerms:
         return self.model != "complete"
 
 
+#: Box kinds, with the unit of their rows (``joint``: rad or m by joint type).
+BOX_KINDS = ("joint_torque", "joint_displacement", "joint_position", "object_translation", "object_rotation")
+
+
+@dataclass(frozen=True)
+class Box:
+    """``lower ≤ f(y) ≤ upper``, row by row (±inf: no bound on that side).
+
+    ``labels`` name the rows (joint names, or ``x``, ``y``, ``z``); ``offset`` is
+    added to ``f`` when the diagnosis reports a value (the current joint
+    position, for the URDF's position limits), zeros otherwise.
+    """
+
+    kind: str
+    f: Affine  # (k, width) and (k,)
+    lower: Array  # (k,)
+    upper: Array  # (k,)
+    labels: tuple[str, ...]
+    offset: Array  # (k,)
+    prismatic: Mask  # (k,): the row is in m (or N) rather than rad (or N·m)
+
+
 @dataclass(frozen=True)
 class Slack:
-    """Widening of the hard limits, found when they cannot all hold [N, N·m]."""
+    """Widening of the hard limits, found when they cannot all hold [N, N·m, rad, m]."""
 
     lower: Array  # per contact, on f_min
     upper: Array  # per contact, on f_max
-    torque: Array  # per joint
+    boxes: tuple[tuple[Array, Array], ...]  # per box: (on lower, on upper), row by row
     margin: float = 0.0  # on the required margin
 
 
@@ -85,18 +111,19 @@ class GraspProblem:
     f_min: float
     f_max: float | None
     torque: Affine  # τ = J^T t as a function of y, (q, e) and (q,)
-    torque_bound: Array | None  # (q,) [N·m or N]
+    change: Affine  # y − y0, (e, width) and (e,)
+    boxes: tuple[Box, ...]
     kind: str
     margin: float  # required margin m [N] (objectives other than max_margin)
     norm: str
     pyramid_facets: int | None  # None: exact cones
     length_scale: float
     slack: Slack | None = field(default=None)
-    n_param: int = 0  # parametric form: the affine maps have n_param more columns, for t0
+    n_param: int = 0  # parametric form: the affine maps have n_param more columns, for (t0, y0)
 
     @property
     def width(self) -> int:
-        """Columns of every affine map: ``e``, plus ``l`` in the parametric form."""
+        """Columns of every affine map: ``e``, plus ``l + e`` in the parametric form."""
         return self.e + self.n_param
 
     @property
@@ -143,11 +170,6 @@ def current_coordinates(spec: GraspSpec, d: Decomposition) -> tuple[Array, Array
     return d.active_coordinates(t), d.preload_coordinates(t)
 
 
-def _chop(m: Array, scale: float) -> Array:
-    """Zero the entries of a product that are round-off of its factors' size."""
-    return np.where(np.abs(m) <= 1e-13 * scale, 0.0, m)
-
-
 def subspace_basis(d: Decomposition, subspace: str) -> Array:
     """``E`` for ``"active"``, ``A`` (all internal forces) for ``"internal"``."""
     return d.A if subspace == "internal" else d.E
@@ -162,6 +184,49 @@ def parameters(spec: GraspSpec, d: Decomposition, subspace: str) -> tuple[Array,
     return d.load_part(w) + d.P @ s0, y0
 
 
+def _box(kind: str, f: Affine, lower: Array, upper: Array, labels: list[str], prismatic: Mask) -> Box:
+    return Box(kind, f, lower, upper, tuple(labels), np.zeros(len(lower)), prismatic)
+
+
+def _bounds(given: list[float] | None, k: int) -> Array | None:
+    return None if given is None else np.resize(np.asarray(given, dtype=float), k)
+
+
+def _boxes(spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine, active: bool) -> tuple[Box, ...]:
+    """The box limits of a spec; displacement limits only in the active subspace (where Δq exists)."""
+    m, lim = d.matrices, spec.limits
+    q = m.J.shape[1]
+    names = spec.joint_names
+    out = []
+    tau = _bounds(lim.joint_torque, q)
+    if tau is not None:
+        out.append(_box("joint_torque", torque, -tau, tau, names, m.prismatic))
+    if not active:
+        return tuple(out)
+    joints = Affine(d.active_to_joints @ change.a, d.active_to_joints @ change.c)  # Δq
+    dq = _bounds(lim.joint_displacement, q)
+    if dq is not None:
+        out.append(_box("joint_displacement", joints, -dq, dq, names, m.prismatic))
+    robot = spec.robot
+    if robot is not None and robot.joint_limits == "enforce":
+        kin = spec._kinematics
+        if np.isfinite(kin.lower).any() or np.isfinite(kin.upper).any():
+            box = _box("joint_position", joints, kin.lower - kin.position, kin.upper - kin.position, names, m.prismatic)
+            out.append(replace(box, offset=kin.position))
+    obj = lim.object_displacement
+    if obj is not None:
+        moves = Affine(d.active_to_object @ change.a, d.active_to_object @ change.c)  # Δu = (Δr, Δφ)
+        xyz = ["x", "y", "z"]
+        for kind, rows, bound in (
+            ("object_translation", slice(0, 3), obj.translation),
+            ("object_rotation", slice(3, 6), obj.rotation),
+        ):
+            if bound is not None:
+                b = np.full(3, bound)
+                out.append(_box(kind, Affine(moves.a[rows], moves.c[rows]), -b, b, xyz, np.zeros(3, dtype=bool)))
+    return tuple(out)
+
+
 def build_problem(
     spec: GraspSpec, d: Decomposition, subspace: str = "active", parametric: bool = False
 ) -> GraspProblem:
@@ -174,21 +239,23 @@ def build_problem(
         ``"internal"`` (all of ``N(G)`` moves, as if every internal force were
         controllable: the answer a non-defective analysis would give).
     parametric
-        State it with ``t0`` as ``l`` extra columns (and ``t0 = 0``, ``y0 = 0``)
-        for :func:`solver.program.parametric_program`.
+        State it with ``(t0, y0)`` as ``l + e`` extra columns (and ``t0 = 0``,
+        ``y0 = 0``) for :func:`solver.program.parametric_program`.
     """
     m = d.matrices
     basis = subspace_basis(d, subspace)
     l, e = basis.shape
     if parametric:
         t0, y0 = np.zeros(l), np.zeros(e)
-        basis = np.hstack([basis, np.eye(l)])
+        basis = np.hstack([basis, np.eye(l), np.zeros((l, e))])
+        change = Affine(np.hstack([np.eye(e), np.zeros((e, l)), -np.eye(e)]), np.zeros(e))
     else:
         t0, y0 = parameters(spec, d, subspace)
+        change = Affine(np.eye(e), -y0)
     JT = m.J.T
-    torque_map = _chop(JT @ basis, float(np.linalg.norm(JT) * np.linalg.norm(basis)))
-    tau = spec.limits.joint_torque
-    bound = None if tau is None else np.resize(np.asarray(tau, dtype=float), m.J.shape[1])
+    # entries that are round-off of the factors' size are zeroed (exact zeros keep torques exact)
+    torque_map = chop(JT @ basis, 1e-13 * float(np.linalg.norm(JT) * np.linalg.norm(basis)))
+    torque = Affine(torque_map, JT @ t0)
     obj = spec.objective
     return GraspProblem(
         e=e,
@@ -198,12 +265,13 @@ def build_problem(
         contacts=_contact_terms(spec, d, basis, t0),
         f_min=spec.limits.normal_force[0],
         f_max=spec.limits.normal_force[1],
-        torque=Affine(torque_map, JT @ t0),
-        torque_bound=bound,
+        torque=torque,
+        change=change,
+        boxes=_boxes(spec, d, torque, change, subspace == "active"),
         kind=obj.kind,
         margin=obj.margin or 0.0,
         norm=obj.norm,
         pyramid_facets=spec.friction_model.facets if spec.friction_model.kind == "pyramid" else None,
         length_scale=m.length_scale,
-        n_param=l if parametric else 0,
+        n_param=l + e if parametric else 0,
     )

@@ -39,7 +39,7 @@ class ConeProgram:
     n_y: int
     offset: float = 0.0
     margin_index: int | None = None
-    slack_labels: tuple[tuple[str, int], ...] = field(default=())
+    slack_labels: tuple[tuple[str, int, int], ...] = field(default=())
 
     @property
     def is_linear(self) -> bool:
@@ -115,30 +115,34 @@ def _friction(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[
                 rows.add("nonneg", cos * ra - tan_a - tw_a, cos * rc - tan_c - tw_c)
 
 
-def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, int]] | None) -> None:
-    """Normal-force and torque limits, widened by ``p.slack``; with ``slack_vars``, each
-    limit row gets its own fresh slack variable (the violation program)."""
+def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, int, int]] | None) -> None:
+    """Normal-force and box limits, widened by ``p.slack``; with ``slack_vars``, each
+    limit row gets its own fresh slack variable (the violation program), labelled
+    ``(kind, contact or box index, row)``."""
     sl = p.slack
 
-    def add(kind: str, index: int, a: Array, c: float) -> None:
+    def add(label: tuple[str, int, int], a: Array, c: float) -> None:
         if slack_vars is not None:
             a = a.copy()
             a[0, p.width + len(slack_vars)] = 1.0
-            slack_vars.append((kind, index))
+            slack_vars.append(label)
         rows.add("nonneg", a, np.array([c]))
 
     for i, c in enumerate(p.contacts):
         a, k = _lift(c.normal, n)
         if c.model != "complete":
-            add("normal_force_min", i, a, k[0] - p.f_min + (sl.lower[i] if sl else 0.0))
+            add(("normal_force_min", i, 0), a, k[0] - p.f_min + (sl.lower[i] if sl else 0.0))
         if p.f_max is not None:
-            add("normal_force_max", i, -a, p.f_max - k[0] + (sl.upper[i] if sl else 0.0))
-    if p.torque_bound is not None:
-        for j, bound in enumerate(p.torque_bound):
-            a, k = _lift(Affine(p.torque.a[j], p.torque.c[j]), n)
-            widen = bound + (sl.torque[j] if sl else 0.0)
-            add("joint_torque_max", j, -a, widen - k[0])
-            add("joint_torque_min", j, a, widen + k[0])
+            add(("normal_force_max", i, 0), -a, p.f_max - k[0] + (sl.upper[i] if sl else 0.0))
+    for b, box in enumerate(p.boxes):
+        a, k = _lift(box.f, n)
+        lower = box.lower - (sl.boxes[b][0] if sl else 0.0)
+        upper = box.upper + (sl.boxes[b][1] if sl else 0.0)
+        for j in range(len(k)):
+            if np.isfinite(upper[j]):
+                add((f"{box.kind}_max", b, j), -a[j : j + 1], upper[j] - k[j])
+            if np.isfinite(lower[j]):
+                add((f"{box.kind}_min", b, j), a[j : j + 1], k[j] - lower[j])
 
 
 def _objective(p: GraspProblem, n: int) -> tuple[Array | None, Array, float]:
@@ -156,7 +160,7 @@ def _objective(p: GraspProblem, n: int) -> tuple[Array | None, Array, float]:
     elif p.kind == "min_effort":
         M, r = p.torque.a, p.torque.c
     else:  # min_change, and max_margin with no contact that has a margin
-        M, r = np.eye(p.e, w), -p.y0
+        M, r = p.change.a, p.change.c
     P = np.zeros((n, n))
     P[:w, :w] = 2.0 * M.T @ M
     q[:w] = 2.0 * M.T @ r
@@ -189,11 +193,11 @@ def violation_program(p: GraspProblem) -> ConeProgram:
     margin_slack = not p.maximises_margin and bool(p.margin_contacts)
     n = p.width + n_limits + (1 if margin_slack else 0)
     rows = _Rows(n)
-    labels: list[tuple[str, int]] = []
+    labels: list[tuple[str, int, int]] = []
     _limits(rows, p, n, labels)
     if margin_slack:
         _friction(rows, p, n, p.margin, {n - 1: -1.0})  # margin_i ≥ m − v_m
-        labels.append(("margin", -1))
+        labels.append(("margin", -1, 0))
     for j in range(p.width, n):
         unit = np.zeros((1, n))
         unit[0, j] = 1.0
@@ -207,37 +211,35 @@ def violation_program(p: GraspProblem) -> ConeProgram:
 def _count_limits(p: GraspProblem) -> int:
     n = sum(1 for c in p.contacts if c.model != "complete")
     n += len(p.contacts) if p.f_max is not None else 0
-    return n + (2 * len(p.torque_bound) if p.torque_bound is not None else 0)
+    return n + sum(int(np.isfinite(b.lower).sum() + np.isfinite(b.upper).sum()) for b in p.boxes)
 
 
 @dataclass(frozen=True)
 class ParametricProgram:
-    """A cone program over ``x = (y, s)`` whose data are affine in the load/preload
-    part ``t0`` (l,) and the current active coordinates ``y0`` (e,)::
+    """A cone program over ``x = (y, s)`` whose data are affine in the parameters
+    ``θ = (t0, y0)``: the load/preload part ``t0`` (l,) and the current active
+    coordinates ``y0`` (e,)::
 
-        b = b0 − A_t t0,   q = q0 + P_t t0 − 2 y0 [min_change only]
+        b = b0 − A_θ θ,   q = q0 + P_θ θ,   offset = offset0 + ½ θᵀ P_θθ θ + q_θ θ
 
     Built once per geometry, limits and objective, from the problem stated with
-    ``t0`` as extra columns (``GraspProblem.n_param``); only ``b`` and ``q`` change
+    ``θ`` as extra columns (``GraspProblem.n_param``); only ``b`` and ``q`` change
     between calls, which is what a persistent solver can update.
     """
 
-    program: ConeProgram  # at t0 = 0, y0 = 0
+    program: ConeProgram  # at θ = 0
     A_t: Array
     P_t: Array
     q_t: Array
     P_tt: Array
-    change: bool  # min_change: q and the offset also depend on y0
 
     def data(self, t0: Array, y0: Array) -> tuple[Array, Array, float]:
         """``(q, b, offset)`` for given ``t0`` and ``y0``."""
         prog = self.program
-        q = prog.q + self.P_t @ t0
-        offset = prog.offset + 0.5 * t0 @ self.P_tt @ t0 + self.q_t @ t0
-        if self.change:
-            q[: len(y0)] -= 2.0 * y0
-            offset += float(y0 @ y0)
-        return q, prog.b - self.A_t @ t0, float(offset)
+        theta = np.concatenate([t0, y0])
+        q = prog.q + self.P_t @ theta
+        offset = prog.offset + 0.5 * theta @ self.P_tt @ theta + self.q_t @ theta
+        return q, prog.b - self.A_t @ theta, float(offset)
 
 
 def parametric_program(p: GraspProblem) -> ParametricProgram:
@@ -256,5 +258,4 @@ def parametric_program(p: GraspProblem) -> ParametricProgram:
         offset=full.offset,
         margin_index=e if full.margin_index is not None else None,
     )
-    change = not p.maximises_margin and p.kind in ("min_change", "max_margin")
-    return ParametricProgram(program, full.A[:, e:w], P[keep, e:w], full.q[e:w], P[e:w, e:w], change)
+    return ParametricProgram(program, full.A[:, e:w], P[keep, e:w], full.q[e:w], P[e:w, e:w])

@@ -66,8 +66,9 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
     """A solve result as text."""
     a = r["analysis"]
     verdict = "holds" if r["holds"] else "does NOT hold"
+    outside = "OUTSIDE THE LINEAR MODEL, " if r["validity"]["linear_model_ok"] is False else ""
     out = [
-        f"grasp {spec.name}: {r['status']}, {verdict}",
+        f"grasp {spec.name}: {outside}{r['status']}, {verdict}",
         f"  {r['message']}",
         f"  e = {a['e']}, p = {a['p']}; objective {r['objective']['kind']} = "
         + ("-" if r["objective"]["value"] is None else f"{r['objective']['value']:.4g}"),

@@ -62,13 +62,45 @@ class InfeasibilityEntry(_Model):
 
     constraint: str = Field(description="The spec field of the limit.")
     kind: Literal[
-        "normal_force_min", "normal_force_max", "joint_torque_max", "joint_torque_min", "margin", "equilibrium"
-    ]
-    contact: str | None = None
-    joint: str | None = None
-    violation: float = Field(description="How far the best reachable grasp is beyond the limit.")
-    unit: str
-    message: str
+        "normal_force_min",
+        "normal_force_max",
+        "joint_torque_max",
+        "joint_torque_min",
+        "joint_displacement_max",
+        "joint_displacement_min",
+        "joint_position_max",
+        "joint_position_min",
+        "object_translation_max",
+        "object_translation_min",
+        "object_rotation_max",
+        "object_rotation_min",
+        "margin",
+        "equilibrium",
+    ] = Field(description="Which limit, and which side of it (_max: the upper bound, _min: the lower).")
+    contact: str | None = Field(None, description="The contact, for a normal-force limit.")
+    joint: str | None = Field(None, description="The joint, for a torque, displacement or URDF position limit.")
+    violation: float = Field(description="How far the best reachable grasp is beyond the limit, in `unit`.")
+    unit: str = Field(description="Unit of `violation`: N, N·m, rad or m.")
+    message: str = Field(description="The limit, the value it would need and its bound, in one sentence.")
+
+
+class Thresholds(_Model):
+    rotation: float = Field(description="Largest joint or object rotation counted as small [rad].")
+    translation: float = Field(description="Largest prismatic-joint or object translation counted as small [m].")
+
+
+class Validity(_Model):
+    """Is the answer inside the small-displacement (linear) model? (null values: no displacements)."""
+
+    max_joint_displacement: float | None = Field(description="Largest |Δq| of a revolute joint [rad].")
+    max_prismatic_displacement: float | None = Field(description="Largest |Δq| of a prismatic joint [m].")
+    max_object_rotation: float | None = Field(description="Largest component of |Δφ| [rad].")
+    max_object_translation: float | None = Field(description="Largest component of |Δr| [m].")
+    thresholds: Thresholds = Field(description="The thresholds used (spec field linear_model).")
+    linear_model_ok: bool | None = Field(
+        description="Every displacement within its threshold; null when there are none (subspace internal)."
+    )
+    warnings: list[str] = Field(description="One sentence per displacement beyond its threshold.")
 
 
 class ObjectiveValue(_Model):
@@ -88,13 +120,17 @@ class SolveResult(_Model):
     """The best contact forces the joints can reach, and how to reach them."""
 
     name: str
-    status: Literal["optimal", "infeasible", "unbounded", "solver_error"]
-    holds: bool = Field(description="The limits hold and every margin is ≥ 0.")
+    status: Literal["optimal", "infeasible", "unbounded", "unbalanced", "solver_error"] = Field(
+        description="optimal; infeasible (the hard limits cannot all hold: the best reachable grasp is shown); "
+        "unbounded; unbalanced (the load has a component no contact can resist: no margin); solver_error."
+    )
+    holds: bool = Field(description="The limits hold and every margin is ≥ 0 (the model's verdict; see validity).")
     margin: float | None = Field(description="The smallest friction margin [N].")
     weakest_contact: str | None
     slips_first: str | None = Field(description="The contact with the most negative margin, when the grasp slips.")
     message: str
     infeasibility: list[InfeasibilityEntry]
+    validity: Validity
     analysis: Analysis
     t: Vector = Field(description="Contact forces and moments, contact by contact [N, N·m].")
     parts: Parts

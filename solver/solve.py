@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any
 
@@ -11,12 +12,15 @@ import numpy as np
 from .analysis import analysis_of
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
+from .decomposition import Decomposition
 from .diagnosis import diagnose, equilibrium_entry
 from .errors import SolverError
-from .linalg import Array
-from .margins import ContactForces, contact_forces, grasp_margin
+from .linalg import Array, chop
+from .margins import ROUND_OFF, ContactForces, contact_forces, grasp_margin
+from .messages import message, outside_linear_model
 from .problem import build_problem, parameters, subspace_basis
 from .spec import GraspSpec, parse_spec
+from .validity import validity
 
 #: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
 HOLD_TOLERANCE = 1e-7
@@ -40,7 +44,7 @@ def _optimise(
     # infeasible, or a numerical failure that may be an uncertified infeasibility:
     # the violation program (a well-posed LP) tells which limits block
     problem = problem or build_problem(spec, d, subspace)
-    slack, report = diagnose(problem, spec.joint_names)
+    slack, report = diagnose(problem)
     if not report:
         return sol, y0, []
     # the objective and solver fields then describe the widened problem's solve
@@ -50,22 +54,7 @@ def _optimise(
     return dataclasses.replace(best, status="infeasible"), best.y, report
 
 
-def _message(status: str, holds: bool, margin: float | None, weakest: str | None, report: list[dict]) -> str:
-    if status == "infeasible":
-        return "the hard limits cannot all hold: " + "; ".join(r["message"] for r in report)
-    if status == "unbounded":
-        return "the objective is unbounded: bound limits.normal_force from above, or the joint torques"
-    if status == "solver_error":
-        return "the solver failed; the forces shown are the current ones"
-    if margin is None:
-        return "no contact has a friction limit (all are complete contacts)"
-    if holds:
-        return f"the grasp holds: worst margin {margin:.4g} N, at {weakest}"
-    return f"the grasp slips: {weakest} slips first (margin {margin:.4g} N)"
-
-
-def _contacts(names: list[str], c: ContactForces) -> list[dict[str, Any]]:
-    margins = [None if np.isnan(v) else v for v in c.margin.tolist()]
+def _contacts(names: list[str], c: ContactForces, margins: list[float | None]) -> list[dict[str, Any]]:
     rows = zip(
         names,
         c.force.tolist(),
@@ -80,8 +69,18 @@ def _contacts(names: list[str], c: ContactForces) -> list[dict[str, Any]]:
     return [dict(zip(keys, row, strict=True)) for row in rows]
 
 
+def _displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
+    """``(Δq, Δu)`` of an active change, round-off of ``y`` (at the solver's accuracy) chopped."""
+    dy = y - y0
+    eps = ROUND_OFF * max(float(np.abs(y).max(initial=0.0)), float(np.abs(y0).max(initial=0.0)))
+    moves, gains = d.displacement_map
+    v = chop(moves @ dy, eps * gains)
+    return v[:-6], v[-6:]
+
+
 def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
     d, subspace = compiled.decomposition, compiled.subspace
+    m = d.matrices
     w = spec.wrench()
     t0, y0 = parameters(spec, d, subspace)
     basis = subspace_basis(d, subspace)
@@ -89,16 +88,26 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
     unbalanced = d.unbalanced_load(w)
     status = sol.status
     if unbalanced.any():  # reported, not projected away: no contact force can hold it
-        status = "infeasible"
-        report.insert(0, equilibrium_entry(unbalanced))
-    load = d.load_part(w)
-    t = t0 + basis @ y
-    forces = contact_forces(d.matrices, t)
+        status = "unbalanced"
+        report = [equilibrium_entry(unbalanced, d.unresisted)]
+    load, active = d.load_part(w), basis @ y
+    # t and its parts at once (each numpy call costs about a microsecond at this size), with the
+    # force scale [N] that says what is round-off; moments compare with forces through L
+    vectors = np.array([t0 + active, load, active, t0 - load])
+    size = np.abs(vectors) / m.unit_scale
+    eps = ROUND_OFF * float(size.max(initial=0.0))
+    t, load, active, preload = np.where(size <= eps, 0.0, vectors)
+    forces = contact_forces(m, t, eps)
     names = [c.name for c in spec.contacts]
-    margin, weakest = grasp_margin(names, forces)
+    bonded = status == "unbalanced"  # an unbalanced load has no margins to show
+    margins = [None if bonded or math.isnan(v) else v for v in forces.margin.tolist()]
+    margin, weakest = grasp_margin(names, margins)
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
-    active = subspace == "active"
-    dy = y - y0
+    dq, du = _displacements(d, y, y0) if subspace == "active" else (None, None)
+    valid = validity(spec, m.length_scale, m.prismatic, dq, du)
+    said = message(status, holds, margin, weakest, report)
+    if valid["linear_model_ok"] is False:
+        said = outside_linear_model(valid["warnings"]) + said
     return {
         "name": spec.name,
         "status": status,
@@ -106,22 +115,19 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
         "margin": margin,
         "weakest_contact": weakest,
         "slips_first": None if holds or margin is None or margin >= 0 else weakest,
-        "message": _message(status, holds, margin, weakest, report),
+        "message": said,
         "infeasibility": report,
+        "validity": valid,
         "analysis": analysis_of(d, spec, unbalanced),
         "t": t.tolist(),
-        "parts": {
-            "load": load.tolist(),
-            "active": (basis @ y).tolist(),
-            "preload": (t0 - load).tolist(),
-        },
+        "parts": {"load": load.tolist(), "active": active.tolist(), "preload": preload.tolist()},
         "y": y.tolist(),
         "y0": y0.tolist(),
-        "contacts": _contacts(names, forces),
-        "joint_displacement": (d.active_to_joints @ dy).tolist() if active else None,
-        "object_displacement": (d.active_to_object @ dy).tolist() if active else None,
-        "joint_torques": (d.matrices.J.T @ t).tolist(),
-        "objective": {"kind": spec.objective.kind, "value": sol.value},
+        "contacts": _contacts(names, forces, margins),
+        "joint_displacement": None if dq is None else dq.tolist(),
+        "object_displacement": None if du is None else du.tolist(),
+        "joint_torques": chop(m.J.T @ t, eps * m.torque_gain).tolist(),
+        "objective": {"kind": spec.objective.kind, "value": None if status == "unbalanced" else sol.value},
         "solver": {
             "backend": sol.backend,
             "status": sol.raw_status,

@@ -17,6 +17,7 @@ message reads ``contacts[2].link: unknown joint 'j9'``.
 from __future__ import annotations
 
 import math
+import re
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -62,17 +63,27 @@ def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
     return (v[0] / n, v[1] / n, v[2] / n)
 
 
-Name = Annotated[str, StringConstraints(min_length=1, max_length=64)]
+def _printable(v: str) -> str:
+    if not _PRINTABLE.fullmatch(v):
+        raise PydanticCustomError("control_character", "must not contain control characters")
+    return v
+
+
+_PRINTABLE = re.compile(r"[^\x00-\x1f\x7f]*")
+Name = Annotated[str, StringConstraints(min_length=1, max_length=64), AfterValidator(_printable)]
 # Bounds keep every number far from overflow in the linear algebra (a spec in
 # metres and newtons never comes near them); they are part of the schema.
-Number = Annotated[float, Field(ge=-1e9, le=1e9)]
+# Strict: a number is a JSON number (an integer is fine), never a string such as "-4.9".
+Number = Annotated[float, Field(ge=-1e9, le=1e9, strict=True)]
 Vec3 = tuple[Number, Number, Number]
 UnitVec3 = Annotated[Vec3, AfterValidator(_unit)]
-Entry = Annotated[float, Field(ge=-1e15, le=1e15)]
+Entry = Annotated[float, Field(ge=-1e15, le=1e15, strict=True)]
 Row = Annotated[list[Entry], Field(max_length=MAX_COMPONENTS)]
-Stiffness = Annotated[float, Field(ge=1e-9, le=1e12)]
-Compliance_ = Annotated[float, Field(ge=1e-15, le=1e6)]
-Coefficient = Annotated[float, Field(gt=0.0, le=1e3)]
+Stiffness = Annotated[float, Field(ge=1e-9, le=1e12, strict=True)]
+Compliance_ = Annotated[float, Field(ge=1e-15, le=1e6, strict=True)]
+Coefficient = Annotated[float, Field(gt=0.0, le=1e3, strict=True)]
+Bound = Annotated[float, Field(gt=0.0, le=1e9, strict=True)]
+BoundList = Annotated[list[Bound], Field(max_length=MAX_JOINTS)]
 Matrix = Annotated[list[Row], Field(max_length=MAX_COMPONENTS)]
 
 
@@ -102,7 +113,11 @@ class Contact(_Model):
     """One contact between a limb (or the base) and the object."""
 
     name: Name
-    link: Name | None = Field(None, description="Joint whose child link touches; null = base.")
+    link: Name | None = Field(
+        None,
+        description="Geometry form: the joint whose child link touches; URDF form: the URDF link. "
+        "null = the base (palm, chest, ground). Required (null included) in both forms.",
+    )
     position: Vec3 | None = Field(None, description="Contact point [m] (geometry form).")
     normal: UnitVec3 = Field(description="Unit normal into the object (normalised).")
     model: ContactModel = "hard_finger"
@@ -124,18 +139,41 @@ def _scalar_to_list(v: Any) -> Any:
     return [v] if isinstance(v, int | float) and not isinstance(v, bool) else v
 
 
+class ObjectDisplacement(_Model):
+    """Per-component bounds on the object's displacement Δu = (Δr, Δφ) (DESIGN.md §7)."""
+
+    translation: Bound | None = Field(None, description="|Δr_k| ≤ translation for k = x, y, z [m]; null = none.")
+    rotation: Bound | None = Field(None, description="|Δφ_k| ≤ rotation for k = x, y, z [rad]; null = none.")
+
+
 class Limits(_Model):
     """Hard limits of the optimisation."""
 
     normal_force: tuple[Number, Number | None] = Field(
         (0.0, None), description="[f_min, f_max] on every normal force [N]; null = no upper bound."
     )
-    joint_torque: Annotated[
-        Annotated[list[Annotated[float, Field(gt=0.0, le=1e9)]], Field(max_length=MAX_JOINTS)] | None,
-        BeforeValidator(_scalar_to_list),
-    ] = Field(
+    joint_torque: Annotated[BoundList | None, BeforeValidator(_scalar_to_list)] = Field(
         None,
         description="|τ_j| bound [N·m or N]: one number for all joints, or one per joint.",
+    )
+    joint_displacement: Annotated[BoundList | None, BeforeValidator(_scalar_to_list)] = Field(
+        None,
+        description="|Δq_j| bound [rad for revolute, m for prismatic joints]: one number for all joints, "
+        "or one per joint. Keeps the answer inside the small-displacement model.",
+    )
+    object_displacement: ObjectDisplacement | None = Field(
+        None, description="Bounds on the object's displacement Δu; null = none."
+    )
+
+
+class LinearModel(_Model):
+    """Thresholds of the small-displacement (linear) model that ``validity`` checks (DESIGN.md §7)."""
+
+    max_rotation: Bound = Field(0.1, description="Largest joint or object rotation still linear [rad].")
+    max_translation: Bound | None = Field(
+        None,
+        description="Largest prismatic-joint or object translation still linear [m]; "
+        "null = 0.1 × the grasp's length scale.",
     )
 
 
@@ -153,7 +191,7 @@ class Objective(_Model):
 
 class FrictionModel(_Model):
     kind: Literal["cone", "pyramid"] = "cone"
-    facets: int = Field(8, ge=3, le=64, description="Pyramid facets (inscribed).")
+    facets: int = Field(8, ge=3, le=64, strict=True, description="Pyramid facets (inscribed).")
 
 
 class Matrices(_Model):
@@ -163,6 +201,11 @@ class Matrices(_Model):
     J: Matrix
     K: Matrix
     joint_names: list[Name] | None = Field(None, max_length=MAX_JOINTS)
+    joint_types: list[Literal["revolute", "prismatic"]] | None = Field(
+        None,
+        max_length=MAX_JOINTS,
+        description="Per column of J: the unit of Δq (rad or m) in the validity report; null = all revolute.",
+    )
 
 
 class Robot(_Model):
@@ -182,6 +225,10 @@ class Robot(_Model):
     )
     actuated: list[Name] | None = Field(
         None, max_length=MAX_JOINTS, description="Joints the servos drive (the rest held rigid); null = all."
+    )
+    joint_limits: Literal["enforce", "ignore"] = Field(
+        "enforce",
+        description="enforce: q + Δq stays within each actuated joint's URDF position limits; ignore: it need not.",
     )
 
 
@@ -205,7 +252,8 @@ class GraspSpec(_Model):
     matrices: Matrices | None = None
     robot: Robot | None = None
     _kinematics: Any = PrivateAttr(None)  # the URDF form's, set when the spec is checked
-    rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, description="Rank decisions [-].")
+    rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, strict=True, description="Rank decisions [-].")
+    linear_model: LinearModel = Field(LinearModel(), description="Thresholds of the validity report.")
 
     @property
     def l(self) -> int:  # noqa: E743 - the paper's name for the size of t
@@ -306,6 +354,8 @@ def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
             continue
         if c.position is None:
             out.append((f"{at}.position", "required in the geometry form"))
+        if "link" not in c.model_fields_set:  # a forgotten link would silently put the contact on the palm
+            out.append((f"{at}.link", "required in the geometry and URDF forms (null = the base or palm)"))
         if spec.robot is None and c.link is not None and c.link not in joints:
             out.append((f"{at}.link", f"unknown joint {c.link!r}"))
         if spec.stiffness_matrix is None and c.compliance is None:
@@ -369,8 +419,10 @@ def _form_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
     out += _matrix_errors(m.K, (l, l), "matrices.K")
     if not out:
         out += _spd_errors(m.K, "matrices.K")
-    if m.joint_names is not None and len(m.joint_names) != q:
-        out.append(("matrices.joint_names", f"expected {q} names (columns of J), got {len(m.joint_names)}"))
+    for name, what in (("joint_names", "names"), ("joint_types", "types")):
+        given = getattr(m, name)
+        if given is not None and len(given) != q:
+            out.append((f"matrices.{name}", f"expected {q} {what} (columns of J), got {len(given)}"))
     return out
 
 
@@ -387,9 +439,10 @@ def _cross_errors(spec: GraspSpec, urdf_paths: bool = False) -> list[tuple[str, 
     lo, hi = spec.limits.normal_force
     if hi is not None and hi < lo:
         out.append(("limits.normal_force", f"upper bound {hi} is below lower bound {lo}"))
-    tau = spec.limits.joint_torque
-    if tau is not None and len(tau) not in (1, spec.q):
-        out.append(("limits.joint_torque", f"expected 1 or {spec.q} bounds, got {len(tau)}"))
+    for name in ("joint_torque", "joint_displacement"):
+        bounds = getattr(spec.limits, name)
+        if bounds is not None and len(bounds) not in (1, spec.q):
+            out.append((f"limits.{name}", f"expected 1 or {spec.q} bounds, got {len(bounds)}"))
     if spec.objective.kind == "min_force" and spec.objective.margin is None:
         out.append(("objective.margin", "required for min_force"))
     if spec.solver not in KNOWN_SOLVERS:

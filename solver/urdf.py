@@ -98,12 +98,43 @@ def model_of(text: str) -> Any:
 
 @dataclass(frozen=True)
 class Kinematics:
-    """What the spec needs of the robot: names, and the link-point displacement maps."""
+    """What the spec needs of the robot: names, and the link-point displacement maps.
+
+    ``position``, ``lower`` and ``upper`` are per actuated joint [rad or m]: its
+    value at the configuration and its URDF position limits (±inf where the
+    URDF has none, as for continuous joints).
+    """
 
     model: Any
     joint_names: tuple[str, ...]  # actuated, in model order
     columns: Array  # their velocity indices
     q: Array
+    prismatic: Array  # (n_actuated,) bool
+    position: Array
+    lower: Array
+    upper: Array
+
+
+#: pinocchio's stand-in for "no limit" is the largest double; anything this large is none.
+_NO_LIMIT = 1e10
+
+
+def _joint_limits(model: Any, q: Array, names: tuple[str, ...]) -> tuple[Array, Array, Array, Array]:
+    """Per joint of ``names``: prismatic?, current value, URDF lower and upper limits."""
+    prismatic, position, lower, upper = [], [], [], []
+    for name in names:
+        j = model.joints[model.getJointId(name)]
+        prismatic.append(j.shortname().startswith("JointModelP"))
+        if j.nq != 1:  # continuous: (cos, sin), no position limits
+            position.append(0.0)
+            lower.append(-np.inf)
+            upper.append(np.inf)
+            continue
+        lo, hi = float(model.lowerPositionLimit[j.idx_q]), float(model.upperPositionLimit[j.idx_q])
+        position.append(float(q[j.idx_q]))
+        lower.append(lo if np.isfinite(lo) and abs(lo) < _NO_LIMIT else -np.inf)
+        upper.append(hi if np.isfinite(hi) and abs(hi) < _NO_LIMIT else np.inf)
+    return np.array(prismatic, dtype=bool), np.array(position), np.array(lower), np.array(upper)
 
 
 def link_frame(model: Any, link: str, field: str) -> int:
@@ -146,7 +177,7 @@ def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
             raise URDFError(
                 "robot.base_link", f"{robot.base_link!r} moves with the joints: give a link fixed to the root"
             )
-    return Kinematics(model, ordered, columns, q)
+    return Kinematics(model, ordered, columns, q, *_joint_limits(model, q, ordered))
 
 
 def link_point_jacobians(spec: GraspSpec, kin: Kinematics) -> list[Array]:

@@ -132,8 +132,22 @@ def _two_opposed_frictionless() -> dict:
     comp = {"linear": 1e-4, "angular": 0.1}
     return {
         "contacts": [
-            {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0], "model": "frictionless", "compliance": comp},
-            {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0], "model": "frictionless", "compliance": comp},
+            {
+                "name": "a",
+                "link": None,
+                "position": [0, -0.05, 0],
+                "normal": [0, 1, 0],
+                "model": "frictionless",
+                "compliance": comp,
+            },
+            {
+                "name": "b",
+                "link": None,
+                "position": [0, 0.05, 0],
+                "normal": [0, -1, 0],
+                "model": "frictionless",
+                "compliance": comp,
+            },
         ],
         "load": {"force": [0, 0, -9.81]},
     }

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from solver import analyse, decompose, grasp_matrices, parse_spec
+from solver import SpecError, analyse, decompose, grasp_matrices, parse_spec
 from solver.examples import example, example_names
 
 A = 0.01  # the paper's length a [m]
@@ -54,6 +54,21 @@ def test_three_joint_finger_rotating_about_joint_1_changes_no_force():
 
 
 def test_examples_are_all_listed_and_valid():
-    assert example_names() == ["allegro-fingertip", "allegro-power", "paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
+    assert example_names() == [
+        "allegro-fingertip",
+        "allegro-power",
+        "bad-normal",
+        "paper-4.1",
+        "paper-4.1-capped",
+        "paper-4.1-preloaded",
+        "paper-4.2",
+        "paper-4.3",
+        "paper-4.4",
+        "paper-4.4-small-motion",
+    ]
     for name in example_names():
-        parse_spec(example(name))
+        if name == "bad-normal":  # malformed on purpose, to show an error
+            with pytest.raises(SpecError, match=r"contacts\[2\]\.normal: must be a non-zero vector"):
+                parse_spec(example(name))
+        else:
+            parse_spec(example(name))

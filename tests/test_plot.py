@@ -24,7 +24,7 @@ def png_size(data: bytes) -> tuple[int, int]:
     return struct.unpack(">II", data[16:24])
 
 
-@pytest.mark.parametrize("name", [n for n in example_names() if n.startswith("paper")])
+@pytest.mark.parametrize("name", [n for n in example_names() if n.startswith("paper") and n != "paper-4.1-capped"])
 def test_every_example_renders_to_png_and_svg(name):
     fig = draw(example(name)).figure
     w, h = png_size(render(fig, "png"))
@@ -34,9 +34,9 @@ def test_every_example_renders_to_png_and_svg(name):
     assert float(root.get("width", "0").rstrip("pt")) > 300
 
 
-@pytest.mark.parametrize("name", [*example_names(), "preloaded"])
+@pytest.mark.parametrize("name", [n for n in example_names() if n != "bad-normal"])
 def test_the_figure_holds_the_forces_cones_and_flags(name):
-    spec = example(name) if name != "preloaded" else json.load(open("examples/paper-4.1-preloaded.json"))
+    spec = example(name)
     r = solver.solve(spec)
     g = draw(spec, r)
     m = solver.grasp_matrices(solver.parse_spec(spec))
@@ -62,7 +62,7 @@ def test_the_figure_holds_the_forces_cones_and_flags(name):
 
 def test_the_gripper_without_preload_is_flagged_and_with_preload_is_not():
     bare = draw(example("paper-4.1"))
-    preloaded = draw(json.load(open("examples/paper-4.1-preloaded.json")))
+    preloaded = draw(example("paper-4.1-preloaded"))
     assert "c2" in bare.flagged and "SLIPS" in bare.caption
     assert preloaded.flagged == [] and "holds" in preloaded.caption
     assert preloaded.force_arrows["preload"] and not bare.force_arrows["preload"]
@@ -77,10 +77,14 @@ def test_cli_plot_writes_png_svg_and_the_benchmark_figure(tmp_path):
     def run(*args):
         return subprocess.run([sys.executable, "-m", "solver.cli", *args], capture_output=True, text=True, timeout=120)
 
-    r = run("plot", "examples/paper-4.4.json", "-o", str(tmp_path / "g.svg"))
+    spec = tmp_path / "paper-4.4.json"
+    spec.write_text(json.dumps(example("paper-4.4")))
+    bad = tmp_path / "bad-normal.json"
+    bad.write_text(json.dumps(example("bad-normal")))
+    r = run("plot", str(spec), "-o", str(tmp_path / "g.svg"))
     assert r.returncode == 0, r.stderr
     assert ET.parse(tmp_path / "g.svg").getroot().tag.endswith("svg")
-    r = run("plot", "examples/paper-4.4.json", "-o", str(tmp_path / "g.png"))
+    r = run("plot", str(spec), "-o", str(tmp_path / "g.png"))
     assert png_size((tmp_path / "g.png").read_bytes())[0] > 600
     csv = tmp_path / "solve.csv"
     from solver import bench
@@ -101,7 +105,7 @@ def test_cli_plot_writes_png_svg_and_the_benchmark_figure(tmp_path):
     r = run("plot", "--bench", str(csv), "-o", str(tmp_path / "bench.png"))
     assert r.returncode == 0, r.stderr
     assert png_size((tmp_path / "bench.png").read_bytes())[0] > 600
-    r = run("plot", "examples/bad-normal.json", "-o", str(tmp_path / "x.png"))
+    r = run("plot", str(bad), "-o", str(tmp_path / "x.png"))
     assert r.returncode == 2
     assert r.stderr.splitlines() == ["graspopt: invalid spec: contacts[2].normal: must be a non-zero vector"]
 

@@ -13,6 +13,7 @@ import solver
 from solver import SolverError, decompose, grasp_matrices, parse_spec
 from solver.diagnosis import diagnose
 from solver.examples import example
+from solver.margins import ROUND_OFF
 from solver.problem import build_problem
 from tests.strategies import solve_specs
 
@@ -24,7 +25,7 @@ def _decomposition(spec: dict):
 def _at_the_boundary(spec: dict) -> bool:
     """True when the limits are feasible only by a hair (statuses may then differ)."""
     s = parse_spec(spec)
-    _, report = diagnose(build_problem(s, _decomposition(spec)), s.joint_names)
+    _, report = diagnose(build_problem(s, _decomposition(spec)))
     return all(r["violation"] < 1e-4 for r in report)
 
 
@@ -56,8 +57,11 @@ def test_result_invariants(spec, values, with_current):
     w = np.array([*spec["load"]["force"], *spec["load"]["moment"]])
     scale = 1.0 + np.abs(t).max() + np.abs(w).max()
     parts = {k: np.array(v) for k, v in r["parts"].items()}
+    # numbers within the stated round-off are reported as 0 (margins.ROUND_OFF, moments through L)
+    size = max(np.abs(v / m.unit_scale).max(initial=0.0) for v in (t, *parts.values()))
+    eps = 3 * ROUND_OFF * size + 1e-9 * scale
     # the parts add up to t, and each one is what the unique split says it is
-    assert np.allclose(parts["load"] + parts["active"] + parts["preload"], t, atol=1e-9 * scale)
+    assert np.allclose(parts["load"] + parts["active"] + parts["preload"], t, atol=eps * max(1.0, m.length_scale))
     load, active, preload = d.split(t)
     assert np.allclose(parts["preload"], preload, atol=1e-6 * scale)
     assert np.allclose(parts["load"], load, atol=1e-6 * scale)
@@ -87,11 +91,11 @@ def test_result_invariants(spec, values, with_current):
             "soft_finger": (c.friction or 0) * fn - np.hypot(ft, (c.friction or 0) / (c.torsional_friction or 1) * mn),
             "complete": None,
         }[c.model]
-        assert rc["normal_force"] == pytest.approx(fn, abs=1e-9 * scale)
-        if expected_margin is None:
+        assert rc["normal_force"] == pytest.approx(fn, abs=eps)
+        if expected_margin is None or r["status"] == "unbalanced":  # an unbalanced load has no margins
             assert rc["margin"] is None
         else:
-            assert rc["margin"] == pytest.approx(expected_margin, abs=1e-9 * scale)
+            assert rc["margin"] == pytest.approx(expected_margin, abs=eps)
     margins = [c["margin"] for c in r["contacts"] if c["margin"] is not None]
     assert r["margin"] == (min(margins) if margins else None)
     if r["status"] == "optimal" and r["objective"]["kind"] == "max_margin" and margins:
@@ -146,8 +150,22 @@ def _opposed_frictionless(load_y: float) -> dict:
     comp = {"linear": 1e-4, "angular": 0.1}
     return {
         "contacts": [
-            {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0], "model": "frictionless", "compliance": comp},
-            {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0], "model": "frictionless", "compliance": comp},
+            {
+                "name": "a",
+                "link": None,
+                "position": [0, -0.05, 0],
+                "normal": [0, 1, 0],
+                "model": "frictionless",
+                "compliance": comp,
+            },
+            {
+                "name": "b",
+                "link": None,
+                "position": [0, 0.05, 0],
+                "normal": [0, -1, 0],
+                "model": "frictionless",
+                "compliance": comp,
+            },
         ],
         "load": {"force": [0, load_y, 0]},
     }
@@ -198,9 +216,15 @@ def test_a_required_margin_that_cannot_be_met_says_the_best_reachable():
 def test_an_unbalanced_load_is_reported_not_projected_away():
     spec = _opposed_frictionless(0.0) | {"load": {"force": [0, 0, -9.81]}}
     r = solver.solve(spec)
-    assert r["status"] == "infeasible" and not r["holds"]
+    assert r["status"] == "unbalanced" and not r["holds"]
     assert r["infeasibility"][0]["kind"] == "equilibrium"
     assert r["analysis"]["unbalanced_load"] == pytest.approx([0, 0, -9.81, 0, 0, 0])
+    # nothing in it looks like a held grasp
+    assert r["margin"] is None and r["objective"]["value"] is None and r["weakest_contact"] is None
+    assert all(c["margin"] is None for c in r["contacts"])
+    assert r["message"].startswith(
+        "the load cannot be balanced: its force along z, -9.81 N, has no contact to resist it"
+    )
 
 
 def test_unbounded_margin_is_a_status_with_advice():

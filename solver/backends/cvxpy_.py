@@ -65,9 +65,15 @@ def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]
             cons.append(fn >= p.f_min - (sl.lower[i] if sl else 0.0))
         if p.f_max is not None:
             cons.append(fn <= p.f_max + (sl.upper[i] if sl else 0.0))
-    if p.torque_bound is not None:
-        tau = at(p.torque)
-        cons.append(cp.abs(tau) <= p.torque_bound + (sl.torque if sl else 0.0))
+    for b, box in enumerate(p.boxes):  # lower ≤ f(y) ≤ upper, widened by the slack
+        f = at(box.f)
+        lower = box.lower - (sl.boxes[b][0] if sl else 0.0)
+        upper = box.upper + (sl.boxes[b][1] if sl else 0.0)
+        for j in range(len(lower)):
+            if np.isfinite(upper[j]):
+                cons.append(f[j] <= upper[j])
+            if np.isfinite(lower[j]):
+                cons.append(f[j] >= lower[j])
     objective: cp.Maximize | cp.Minimize
     if p.maximises_margin:
         objective = cp.Maximize(s)
@@ -78,7 +84,7 @@ def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]
     elif p.kind == "min_effort":
         objective = cp.Minimize(_sum_squares(at(p.torque)))  # ‖J^T t‖²
     else:
-        objective = cp.Minimize(_sum_squares(at(Affine(np.eye(p.e), -p.y0))))  # ‖y − y0‖²
+        objective = cp.Minimize(_sum_squares(at(p.change)))  # ‖y − y0‖²
     return cp.Problem(objective, cons), y, s if isinstance(s, cp.Variable) else None
 
 
