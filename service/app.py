@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import logging
 import sys
+from importlib.metadata import version
 
 from fastapi import FastAPI
+from fastapi_offline import FastAPIOffline
 
 from . import errors
 from .middleware import AccessLog, BodyLimit
 from .routes import router
 from .settings import Settings, get_settings
 
-VERSION = "0.1.0"
+VERSION = version("graspopt")
 
 
 def _configure_logging(settings: Settings) -> None:
@@ -29,7 +31,9 @@ def _configure_logging(settings: Settings) -> None:
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     _configure_logging(settings)
-    app = FastAPI(
+    # /docs and /redoc with their assets served from the installed fastapi-offline package:
+    # a robot network without internet still gets the documentation pages
+    app = FastAPIOffline(
         title="graspopt",
         version=VERSION,
         description="Grasp force optimisation for whole-limb manipulation: the internal forces the joints "

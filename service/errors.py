@@ -12,26 +12,27 @@ import logging
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from pydantic import BaseModel
+from graspopt.solver.errors import SolverError, SolverNotFound, SpecError
+from graspopt.solver.examples import UnknownExample
+from graspopt.solver.spec import field_path
+from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
-
-from solver.errors import SolverError, SolverNotFound, SpecError
-from solver.examples import UnknownExample
-from solver.spec import field_path
 
 log = logging.getLogger("graspopt.service")
 
 
 class FieldError(BaseModel):
-    field: str
-    message: str
+    """One offending field."""
+
+    field: str = Field(description="Path of the field, e.g. contacts[2].normal (body: the request as a whole).")
+    message: str = Field(description="What is wrong with it, in one sentence.")
 
 
 class ErrorBody(BaseModel):
-    """What every 4xx answer carries."""
+    """What every 4xx (and 503) answer carries."""
 
-    message: str
-    errors: list[FieldError]
+    message: str = Field(description="Every error in one line: 'field: message; …'.")
+    errors: list[FieldError] = Field(description="The errors, one per offending field.")
 
 
 def error_body(errors: list[tuple[str, str]]) -> ErrorBody:

@@ -11,7 +11,7 @@ def run(host: str | None = None, port: int | None = None, workers: int | None = 
     """Serve ``service.app:app``; arguments left out come from the settings (environment)."""
     s = get_settings()
     uvicorn.run(
-        "service.app:app",
+        "graspopt.service.app:app",
         host=host or s.host,
         port=port or s.port,
         workers=workers or s.workers,

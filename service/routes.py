@@ -17,15 +17,14 @@ from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Request, Response
+from graspopt import solver
+from graspopt.solver.errors import SolverError, SolverNotFound, SpecError
+from graspopt.solver.examples import example, example_names
+from graspopt.solver.plot import FORMATS, plot_grasp
+from graspopt.solver.result import Analysis, SolveResult
+from graspopt.solver.spec import GraspSpec, spec_error
 from pydantic import BaseModel, Field, ValidationError
 from starlette.concurrency import run_in_threadpool
-
-import solver
-from solver.errors import SolverError, SolverNotFound, SpecError
-from solver.examples import example, example_names
-from solver.plot import FORMATS, plot_grasp
-from solver.result import Analysis, SolveResult
-from solver.spec import GraspSpec, spec_error
 
 from .errors import ErrorBody, error_body, error_response
 from .responses import JSONResponse
@@ -48,14 +47,14 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
 
 
 class BatchRequest(BaseModel):
-    specs: list[dict[str, Any]] = Field(description="Grasp specs, each validated on its own.")
+    specs: list[dict[str, Any]] = Field(description="Grasp specs, each validated on its own (a list).")
 
 
 class BatchError(BaseModel):
     """A spec of the batch that was refused, with the status it would have had alone."""
 
-    status_code: int
-    error: ErrorBody
+    status_code: int = Field(description="The HTTP status this spec alone would get (a code: 413 or 422).")
+    error: ErrorBody = Field(description="Its error body, as /v1/solve would answer it.")
 
 
 class BatchResponse(BaseModel):
@@ -70,7 +69,7 @@ async def _compute(fn: Callable[[GraspSpec], dict[str, Any]], spec: GraspSpec, r
 
 @router.post("/analyse", response_model=Analysis, operation_id="analyse", responses=_ERRORS)
 async def analyse(spec: GraspSpec, request: Request) -> JSONResponse:
-    """The active/preload decomposition of a grasp (DESIGN.md §3)."""
+    """The active/preload decomposition of a grasp (docs/method.md, the decomposition)."""
     return await _compute(solver.analyse, spec, request)
 
 
@@ -132,7 +131,7 @@ def list_examples() -> list[str]:
     "/examples/{name}",
     response_model=GraspSpec,
     operation_id="get_example",
-    responses={404: {"model": ErrorBody, "description": "No such example."}},
+    responses={404: {"model": ErrorBody, "description": "No such example."}, 422: _ERRORS[422]},
 )
 def get_example(name: str) -> JSONResponse:
     """One shipped example spec."""

@@ -1,7 +1,7 @@
 """graspopt: grasp force optimisation for whole-limb manipulation (Bicchi's method).
 
 Python API: :func:`analyse` and :func:`solve` take a grasp spec (a dict, JSON
-text or :class:`GraspSpec`) and return the JSON-ready result of DESIGN.md §6.4.
+text or :class:`GraspSpec`) and return the JSON-ready result of docs/results.md.
 """
 
 from .analysis import analyse, analysis_of

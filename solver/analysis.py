@@ -1,4 +1,4 @@
-"""``analyse``: the subspaces of a grasp, cached by geometry (DESIGN.md §6.4 ``analysis``)."""
+"""``analyse``: the subspaces of a grasp, cached by geometry (docs/results.md, ``analysis``)."""
 
 from __future__ import annotations
 
@@ -54,7 +54,7 @@ def analysis_of(d: Decomposition, spec: GraspSpec, unbalanced: np.ndarray | None
 
 
 def analyse(spec: GraspSpec | dict[str, Any] | str | bytes) -> dict[str, Any]:
-    """Analyse a grasp: ``l, q, rank_G, h, e, p, E, P`` and more (see DESIGN.md §6.4).
+    """Analyse a grasp: ``l, q, rank_G, h, e, p, E, P`` and more (see docs/results.md).
 
     Raises
     ------

@@ -32,6 +32,7 @@ import numpy as np
 from . import analysis, compiled
 from .backends import cvxpy_
 from .decomposition import decompose
+from .errors import GraspoptError
 from .examples import example
 from .matrices import grasp_matrices
 from .problem import build_problem
@@ -202,14 +203,31 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
+class BenchFileError(GraspoptError):
+    """A benchmark CSV that cannot be read."""
+
+
 def read_csv(path: Path) -> list[dict[str, Any]]:
-    """Rows written by :func:`write_csv`, numbers as numbers."""
-    with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
-    for r in rows:
-        for k, v in r.items():
-            if k not in ("case", "agree"):
-                r[k] = float(v)
+    """Rows written by :func:`write_csv`, numbers as numbers.
+
+    Raises
+    ------
+    BenchFileError
+        The file cannot be read or is not a benchmark CSV (one line, naming the file).
+    """
+    try:
+        with path.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        for r in rows:
+            for k, v in r.items():
+                if k not in ("case", "agree"):
+                    r[k] = float(v)
+    except OSError as exc:
+        raise BenchFileError(f"{path}: {exc.strerror or exc} (run graspopt bench first)") from None
+    except (ValueError, TypeError, csv.Error) as exc:
+        raise BenchFileError(f"{path}: not a benchmark CSV written by graspopt bench ({exc})") from None
+    if not rows:
+        raise BenchFileError(f"{path}: no rows (run graspopt bench first)")
     return rows
 
 

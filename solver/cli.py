@@ -1,15 +1,18 @@
-"""``graspopt`` command line: JSON grasp specs in, JSON (or a table) out.
+"""The graspopt command line: JSON grasp specs in, JSON (or a table) out.
 
-Errors never show a traceback: a bad spec or file prints one line naming the
-field and exits 2; anything unexpected prints one line and exits 70.
+Errors never show a traceback: a bad spec, file or format prints one line
+naming it and exits 2; anything unexpected prints one line and exits 70.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Callable
+from importlib.metadata import version
+from pathlib import Path
 from typing import Any
 
 from .analysis import analyse
@@ -21,6 +24,13 @@ from .spec import GraspSpec, parse_spec
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 70
+
+DESCRIPTION = """\
+Grasp force optimisation for whole-limb manipulation: which internal forces
+the joints control, the best contact forces they can reach, and the joint
+displacements that produce them. Try:
+
+  graspopt example paper-4.4 | graspopt solve - --format table"""
 
 
 class CliError(GraspoptError):
@@ -52,7 +62,7 @@ def cmd_analyse(args: argparse.Namespace) -> str:
 
 def cmd_solve(args: argparse.Namespace) -> str:
     spec = read_spec(args.spec)
-    r = solve(spec)
+    r = solve(spec, subspace=args.subspace)
     return solve_table(spec, r) if args.format == "table" else _dump(r)
 
 
@@ -63,49 +73,59 @@ def cmd_example(args: argparse.Namespace) -> str:
 
 
 def cmd_bench(args: argparse.Namespace) -> str:
-    from pathlib import Path
-
     from . import bench
 
     rows = bench.run(sizes=args.sizes, out_dir=Path(args.out), budget=args.budget)
     return bench.table(rows) + f"\nwrote {args.out}/solve.csv and {args.out}/solve.png"
 
 
-def cmd_plot(args: argparse.Namespace) -> str:
-    from pathlib import Path
+def _picture_format(out: Path, given: str | None, allowed: tuple[str, ...]) -> str:
+    fmt = given or out.suffix.lstrip(".").lower()
+    if fmt not in allowed:
+        raise CliError(f"{out}: cannot write a {fmt or 'suffix-less'} picture; give {' or '.join(allowed)}")
+    return fmt
 
-    out = Path(args.output)
-    fmt = args.format or out.suffix.lstrip(".").lower()
-    if args.bench:
-        from . import bench
 
-        if out.suffix.lower() != ".png":
-            raise CliError(f"{out}: the benchmark figure is written as .png")
-        bench.plot(bench.read_csv(Path(args.bench)), out)
-        return f"wrote {out}"
-    if args.spec is None:
-        raise CliError("plot: give a SPEC (or --bench results.csv)")
-    from .plot import plot_grasp
-
-    data = plot_grasp(read_spec(args.spec), fmt)
+def _write(out: Path, data: bytes) -> None:
     try:
         out.write_bytes(data)
     except OSError as exc:
         raise CliError(f"{out}: {exc.strerror or exc}") from None
+
+
+def cmd_plot(args: argparse.Namespace) -> str:
+    out = Path(args.output)
+    if args.bench:
+        from . import bench
+
+        _picture_format(out, args.format, ("png",))
+        rows = bench.read_csv(Path(args.bench))
+        bench.plot(rows, out)
+        return f"wrote {out}"
+    if args.spec is None:
+        raise CliError("plot: give a SPEC (or --bench results.csv)")
+    from .plot import FORMATS, plot_grasp
+
+    fmt = _picture_format(out, args.format, tuple(FORMATS))
+    data = plot_grasp(read_spec(args.spec), fmt)
+    _write(out, data)
     return f"wrote {out} ({len(data)} bytes)"
 
 
 def cmd_serve(args: argparse.Namespace) -> str:
     # Imported here so that the numerical package never loads the web stack.
-    from service.main import run
+    from graspopt.service.main import run
 
     run(host=args.host, port=args.port, workers=args.workers)
     return ""
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="graspopt", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
+    p = argparse.ArgumentParser(
+        prog="graspopt", description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--version", action="version", version=f"graspopt {version('graspopt')}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def add(name: str, fn: Callable[[argparse.Namespace], str], help: str) -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help, description=help)
@@ -119,6 +139,13 @@ def _parser() -> argparse.ArgumentParser:
     sp = add("solve", cmd_solve, "optimise the contact forces over the active subspace")
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
     sp.add_argument("--format", choices=["json", "table"], default="json")
+    sp.add_argument(
+        "--subspace",
+        choices=["active", "internal"],
+        default="active",
+        help="active (default): the joints move only the active forces, the preload is held; "
+        "internal: every internal force free, what an analysis ignoring the hand's defectivity promises",
+    )
 
     sp = add("example", cmd_example, "print a shipped example spec (no name: list them)")
     sp.add_argument("name", nargs="?")
@@ -157,7 +184,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"graspopt: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_INTERNAL
     if out:
-        print(out)
+        try:
+            print(out, flush=True)
+        except BrokenPipeError:  # the reader (e.g. head) closed early: not an error of ours
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - so that the exit flush is quiet too
+            return 0
     return 0
 
 

@@ -1,4 +1,4 @@
-"""Active and preload internal forces (DESIGN.md §3, Bicchi's Propositions 1–2).
+"""Active and preload internal forces (docs/method.md, the decomposition, Bicchi's Propositions 1–2).
 
 All rank decisions are taken in *scaled* coordinates, where a contact-force
 vector ``t`` becomes ``t~ = S^{-1} t`` with ``S = diag(1 on forces, L on
@@ -70,7 +70,14 @@ class Decomposition:
     def displacement_map(self) -> tuple[Array, Array]:
         """``(M, g)``: ``(Δq, Δu) = M Δy`` stacked (q + 6, e), and the row sums of ``|M|``, how far
         an error in ``y`` can move each component (for round-off bounds)."""
-        M = np.vstack([self.active_to_joints, self.active_to_object])
+        L = self.matrices.length_scale
+        # entries that are round-off of the maps' own scale (1e-12; rotations through L) are zeroed
+        joints = self.active_to_joints
+        obj = self.active_to_object
+        joints = chop(joints, 1e-12 * float(np.abs(joints).max(initial=0.0)))
+        unit = np.array([1.0, 1.0, 1.0, L, L, L])[:, None]
+        obj = chop(obj, 1e-12 * float(np.abs(obj * unit).max(initial=0.0)) / unit)
+        M = np.vstack([joints, obj])
         return M, np.abs(M).sum(axis=1)
 
     @property

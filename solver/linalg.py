@@ -1,6 +1,6 @@
 """Rank-revealing helpers: every rank decided from singular values, tolerance stated.
 
-Two kinds of tolerance are used (DESIGN.md §3): *relative* to the largest
+Two kinds of tolerance are used (docs/method.md, the decomposition): *relative* to the largest
 singular value, for matrices whose columns were equilibrated first; and
 *absolute*, for products of orthonormal factors, whose singular values lie in
 [0, 1] so that a relative cut would promote round-off to a direction.

@@ -1,4 +1,4 @@
-"""Per-contact forces and friction margins of a contact-force vector ``t`` (DESIGN.md §6.3).
+"""Per-contact forces and friction margins of a contact-force vector ``t`` (docs/results.md, margins).
 
 Computed from ``t`` alone, independently of how it was optimised, so that a
 reported margin always recomputes from the reported forces.

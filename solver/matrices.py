@@ -1,4 +1,4 @@
-"""Grasp matrix ``G``, hand Jacobian ``J`` and stiffness ``K`` (DESIGN.md §2).
+"""Grasp matrix ``G``, hand Jacobian ``J`` and stiffness ``K`` (docs/method.md, conventions).
 
 A contact's block of ``t`` is picked out of its full wrench ``(f, m)`` (world
 frame) by a selection ``S_i`` (6×b): ``[n; 0]`` for frictionless, ``[I; 0]``

@@ -1,4 +1,4 @@
-"""The force-optimisation problem over the active coordinates ``y`` (DESIGN.md §4).
+"""The force-optimisation problem over the active coordinates ``y`` (docs/method.md, the optimisation).
 
     t(y) = t0 + E y,   t0 = −G_K^+ w + P s0
 
@@ -21,7 +21,7 @@ Objectives (``kind``)
 f_max`` (a ``complete`` contact is bonded and may pull: only ``f_max`` applies
 to it), and boxes ``lower ≤ f(y) ≤ upper`` on affine functions of ``y``
 (:class:`Box`): joint torques ``|τ_j| ≤ τ_max,j``, and, since ``Δq = M_q (y − y0)``
-and ``Δu = M_u (y − y0)`` are linear too (DESIGN.md §7), joint displacements
+and ``Δu = M_u (y − y0)`` are linear too (docs/results.md, validity), joint displacements
 ``|Δq_j| ≤ d_j``, the URDF's position limits ``q_min − q ≤ Δq ≤ q_max − q``
 and object displacements ``|Δr_k| ≤ a``, ``|Δφ_k| ≤ b``.
 """

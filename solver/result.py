@@ -1,4 +1,4 @@
-"""Models of the results (DESIGN.md §6.4), for the OpenAPI document and for validation.
+"""Models of the results (docs/results.md), for the OpenAPI document and for validation.
 
 ``solve`` and ``analyse`` return plain dicts (JSON-ready, fast); these models
 say what is in them, field by field, with units, and tests hold the dicts to them.
@@ -19,7 +19,7 @@ class _Model(BaseModel):
 
 
 class Analysis(_Model):
-    """The subspaces of a grasp (DESIGN.md §3)."""
+    """The subspaces of a grasp (docs/method.md, the decomposition)."""
 
     l: int = Field(description="Components of t (contact-force vector).")
     q: int = Field(description="Joints.")
@@ -40,21 +40,25 @@ class Analysis(_Model):
 
 
 class Parts(_Model):
-    """The unique split of t (DESIGN.md §3), each a vector like t [N, N·m]."""
+    """The unique split of t (docs/method.md, the decomposition), each a vector like t [N, N·m]."""
 
-    load: Vector = Field(description="−G_K^+ w: the load sharing with the joints held still.")
-    active: Vector = Field(description="E y: what the joints set.")
-    preload: Vector = Field(description="P s0: held from the current forces.")
+    load: Vector = Field(description="−G_K^+ w: the load sharing with the joints held still [N, N·m].")
+    active: Vector = Field(description="E y: what the joints set [N, N·m].")
+    preload: Vector = Field(description="P s0: held from the current forces [N, N·m].")
 
 
 class ContactResult(_Model):
-    name: str
+    """One contact's share of t and its friction margin."""
+
+    name: str = Field(description="Name of the contact.")
     force: Vector = Field(description="Contact force on the object, world frame [N].")
     moment: Vector = Field(description="Contact moment on the object, world frame [N·m].")
     normal_force: float = Field(description="f_n = f · n [N] (negative: the contact pulls).")
     tangential_force: float = Field(description="‖f_t‖ [N].")
     normal_moment: float = Field(description="m_n = m · n [N·m].")
-    margin: float | None = Field(description="Friction margin [N] (DESIGN.md §6.3); null for complete contacts.")
+    margin: float | None = Field(
+        description="Friction margin [N] (docs/results.md, margins); null for complete contacts."
+    )
 
 
 class InfeasibilityEntry(_Model):
@@ -79,7 +83,9 @@ class InfeasibilityEntry(_Model):
     ] = Field(description="Which limit, and which side of it (_max: the upper bound, _min: the lower).")
     contact: str | None = Field(None, description="The contact, for a normal-force limit.")
     joint: str | None = Field(None, description="The joint, for a torque, displacement or URDF position limit.")
-    violation: float = Field(description="How far the best reachable grasp is beyond the limit, in `unit`.")
+    violation: float = Field(
+        description="How far the best reachable grasp is beyond the limit [N, N·m, rad or m, as `unit` says]."
+    )
     unit: str = Field(description="Unit of `violation`: N, N·m, rad or m.")
     message: str = Field(description="The limit, the value it would need and its bound, in one sentence.")
 
@@ -104,14 +110,21 @@ class Validity(_Model):
 
 
 class ObjectiveValue(_Model):
-    kind: str
-    value: float | None = Field(description="max_margin: the worst margin [N]; otherwise the minimised value.")
+    """The objective the optimiser used and its value at the answer."""
+
+    kind: str = Field(description="The objective's kind, as in the spec.")
+    value: float | None = Field(
+        description="max_margin: the worst margin [N]; min_force: Σ f_n [N] or ‖t‖² [N²]; min_effort: ‖τ‖² "
+        "[(N·m)²]; min_change: ‖y − y0‖² [N²]; null when there is none (unbalanced, solver_error)."
+    )
 
 
 class SolverInfo(_Model):
-    backend: str
+    """Which backend ran, and what it said."""
+
+    backend: str = Field(description="Name of the backend (clarabel, cvxpy, qpsolvers:osqp, …).")
     status: str = Field(description="The backend's own word for how it ended.")
-    iterations: int | None
+    iterations: int | None = Field(description="The backend's iteration count (a count; null if not reported).")
     solve_time_s: float = Field(description="The backend's own solve time [s].")
     total_time_s: float = Field(description="Wall time of the whole solve call [s].")
 
@@ -119,26 +132,32 @@ class SolverInfo(_Model):
 class SolveResult(_Model):
     """The best contact forces the joints can reach, and how to reach them."""
 
-    name: str
+    name: str = Field(description="The spec's name.")
     status: Literal["optimal", "infeasible", "unbounded", "unbalanced", "solver_error"] = Field(
         description="optimal; infeasible (the hard limits cannot all hold: the best reachable grasp is shown); "
         "unbounded; unbalanced (the load has a component no contact can resist: no margin); solver_error."
     )
     holds: bool = Field(description="The limits hold and every margin is ≥ 0 (the model's verdict; see validity).")
     margin: float | None = Field(description="The smallest friction margin [N].")
-    weakest_contact: str | None
+    weakest_contact: str | None = Field(
+        description="Name of the contact with the smallest margin (ties: the first in input order); null if none."
+    )
     slips_first: str | None = Field(description="The contact with the most negative margin, when the grasp slips.")
-    message: str
-    infeasibility: list[InfeasibilityEntry]
-    validity: Validity
-    analysis: Analysis
+    message: str = Field(description="The verdict in one sentence (validity warnings first).")
+    infeasibility: list[InfeasibilityEntry] = Field(
+        description="What blocks, one entry per limit that cannot hold (empty when none)."
+    )
+    validity: Validity = Field(description="Whether the answer is inside the small-displacement model.")
+    analysis: Analysis = Field(description="The subspaces of the grasp.")
     t: Vector = Field(description="Contact forces and moments, contact by contact [N, N·m].")
-    parts: Parts
-    y: Vector = Field(description="Active coordinates: t = −G_K^+ w + E y + P s0.")
-    y0: Vector = Field(description="Active coordinates of current_forces (zeros if none).")
-    contacts: list[ContactResult]
+    parts: Parts = Field(description="The unique split of t into load, active and preload parts.")
+    y: Vector = Field(
+        description="Active coordinates [N]: t = −G_K^+ w + E y + P s0 (E's columns are unit in force terms)."
+    )
+    y0: Vector = Field(description="Active coordinates of current_forces [N] (zeros if none).")
+    contacts: list[ContactResult] = Field(description="Per contact, in input order.")
     joint_displacement: Vector | None = Field(description="Δq: joint reference change [rad or m].")
     object_displacement: Vector | None = Field(description="Δu: object twist (Δr [m], Δφ [rad]).")
     joint_torques: Vector = Field(description="τ = J^T t [N·m or N].")
-    objective: ObjectiveValue
-    solver: SolverInfo
+    objective: ObjectiveValue = Field(description="The objective and its value.")
+    solver: SolverInfo = Field(description="The backend's report.")

@@ -1,4 +1,4 @@
-"""``solve``: the best contact forces the joints can reach, and how to reach them (DESIGN.md §4, §6.4)."""
+"""``solve``: the best contact forces the joints can reach, and how to reach them (docs/method.md, docs/results.md)."""
 
 from __future__ import annotations
 
@@ -151,7 +151,7 @@ def solve(spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "activ
 
     Returns
     -------
-    The result of DESIGN.md §6.4 as a JSON-ready dict.
+    The result of docs/results.md as a JSON-ready dict.
 
     Raises
     ------

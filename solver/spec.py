@@ -1,4 +1,4 @@
-"""The grasp spec: the one JSON document every surface reads (DESIGN.md §6).
+"""The grasp spec: the one JSON document every surface reads (docs/spec.md).
 
 Two forms share these models:
 
@@ -44,7 +44,7 @@ MAX_COMPONENTS = 6 * MAX_CONTACTS
 
 ContactModel = Literal["frictionless", "hard_finger", "soft_finger", "complete"]
 
-#: Size of a contact's block of ``t`` (DESIGN.md §2).
+#: Size of a contact's block of ``t`` (docs/method.md, conventions).
 BLOCK_SIZE: dict[str, int] = {
     "frictionless": 1,
     "hard_finger": 3,
@@ -101,8 +101,10 @@ class Compliance(_Model):
 class Joint(_Model):
     """One joint of the limb tree; its child link is named by the joint's name."""
 
-    name: Name
-    type: Literal["revolute", "prismatic"] = "revolute"
+    name: Name = Field(description="Name of the joint, and of the link it moves (contacts' link refers to it).")
+    type: Literal["revolute", "prismatic"] = Field(
+        "revolute", description="revolute (about axis, Δq in rad) or prismatic (along axis, Δq in m)."
+    )
     axis: UnitVec3 = Field(description="Joint axis in the base frame (normalised).")
     origin: Vec3 = Field((0.0, 0.0, 0.0), description="A point on the axis [m].")
     parent: Name | None = Field(None, description="Parent joint; null = the base.")
@@ -112,7 +114,7 @@ class Joint(_Model):
 class Contact(_Model):
     """One contact between a limb (or the base) and the object."""
 
-    name: Name
+    name: Name = Field(description="Name of the contact, unique in the spec (results and messages use it).")
     link: Name | None = Field(
         None,
         description="Geometry form: the joint whose child link touches; URDF form: the URDF link. "
@@ -120,12 +122,18 @@ class Contact(_Model):
     )
     position: Vec3 | None = Field(None, description="Contact point [m] (geometry form).")
     normal: UnitVec3 = Field(description="Unit normal into the object (normalised).")
-    model: ContactModel = "hard_finger"
+    model: ContactModel = Field(
+        "hard_finger",
+        description="Contact model, one of: frictionless (normal force only, 1 component of t), hard_finger "
+        "(point contact with friction, 3), soft_finger (also a moment about the normal, 4), complete (bonded, 6).",
+    )
     friction: Coefficient | None = Field(None, description="Coulomb coefficient μ [-].")
     torsional_friction: Coefficient | None = Field(
         None, description="Soft finger γ [m]: |m_n| ≤ γ f_n with no tangential force."
     )
-    compliance: Compliance | None = None
+    compliance: Compliance | None = Field(
+        None, description="Structural compliance of the contact (geometry and URDF forms, unless stiffness_matrix)."
+    )
 
 
 class Load(_Model):
@@ -140,7 +148,7 @@ def _scalar_to_list(v: Any) -> Any:
 
 
 class ObjectDisplacement(_Model):
-    """Per-component bounds on the object's displacement Δu = (Δr, Δφ) (DESIGN.md §7)."""
+    """Per-component bounds on the object's displacement Δu = (Δr, Δφ) (docs/results.md, validity)."""
 
     translation: Bound | None = Field(None, description="|Δr_k| ≤ translation for k = x, y, z [m]; null = none.")
     rotation: Bound | None = Field(None, description="|Δφ_k| ≤ rotation for k = x, y, z [rad]; null = none.")
@@ -167,7 +175,7 @@ class Limits(_Model):
 
 
 class LinearModel(_Model):
-    """Thresholds of the small-displacement (linear) model that ``validity`` checks (DESIGN.md §7)."""
+    """Thresholds of the small-displacement (linear) model that ``validity`` checks (docs/results.md, validity)."""
 
     max_rotation: Bound = Field(0.1, description="Largest joint or object rotation still linear [rad].")
     max_translation: Bound | None = Field(
@@ -178,9 +186,13 @@ class LinearModel(_Model):
 
 
 class Objective(_Model):
-    """What the optimiser minimises (DESIGN.md §4)."""
+    """What the optimiser minimises (docs/method.md, the optimisation)."""
 
-    kind: Literal["max_margin", "min_force", "min_effort", "min_change"] = "max_margin"
+    kind: Literal["max_margin", "min_force", "min_effort", "min_change"] = Field(
+        "max_margin",
+        description="One of: max_margin (maximise the worst friction margin), min_force (least Σ f_n or ‖t‖² "
+        "with every margin ≥ margin), min_effort (least ‖J^T t‖²), min_change (least ‖y − y0‖²).",
+    )
     margin: Number | None = Field(
         None, description="Required friction margin [N]: min_force needs it, others default 0."
     )
@@ -190,17 +202,23 @@ class Objective(_Model):
 
 
 class FrictionModel(_Model):
-    kind: Literal["cone", "pyramid"] = "cone"
+    """How friction cones enter the program."""
+
+    kind: Literal["cone", "pyramid"] = Field(
+        "cone", description="cone: the exact cones (a cone program); pyramid: inscribed polytopes (LP/QP)."
+    )
     facets: int = Field(8, ge=3, le=64, strict=True, description="Pyramid facets (inscribed).")
 
 
 class Matrices(_Model):
     """Matrix form: ``G`` (6×l), ``J`` (l×q), ``K`` (l×l, symmetric positive definite)."""
 
-    G: Matrix
-    J: Matrix
-    K: Matrix
-    joint_names: list[Name] | None = Field(None, max_length=MAX_JOINTS)
+    G: Matrix = Field(description="Grasp matrix, 6 × l, list of rows [1 on forces; m on moments from forces].")
+    J: Matrix = Field(description="Hand Jacobian, l × q, list of rows [m/rad or 1, rad/rad].")
+    K: Matrix = Field(description="Stiffness, l × l, symmetric positive definite, list of rows [N/m, N·m/rad].")
+    joint_names: list[Name] | None = Field(
+        None, max_length=MAX_JOINTS, description="Names of J's columns (the joints); null = j1, j2, …"
+    )
     joint_types: list[Literal["revolute", "prismatic"]] | None = Field(
         None,
         max_length=MAX_JOINTS,
@@ -233,24 +251,30 @@ class Robot(_Model):
 
 
 class GraspSpec(_Model):
-    """A grasp to analyse or optimise (DESIGN.md §6.1–6.2)."""
+    """A grasp to analyse or optimise (docs/spec.md)."""
 
-    name: Annotated[str, StringConstraints(max_length=128)] = "grasp"
-    description: Annotated[str, StringConstraints(max_length=2000)] | None = None
+    name: Annotated[str, StringConstraints(max_length=128)] = Field("grasp", description="Name of the grasp (echoed).")
+    description: Annotated[str, StringConstraints(max_length=2000)] | None = Field(
+        None, description="Free text about the grasp (ignored by the computation)."
+    )
     reference_point: Vec3 = Field((0.0, 0.0, 0.0), description="Moment reference p [m].")
-    joints: list[Joint] = Field(default_factory=list, max_length=MAX_JOINTS)
-    contacts: list[Contact] = Field(min_length=1, max_length=MAX_CONTACTS)
-    load: Load = Field(default_factory=Load)
+    joints: list[Joint] = Field(
+        default_factory=list, max_length=MAX_JOINTS, description="Geometry form: the limb tree's joints (a list)."
+    )
+    contacts: list[Contact] = Field(
+        min_length=1, max_length=MAX_CONTACTS, description="The contacts, in the order of t's blocks (a list)."
+    )
+    load: Load = Field(default_factory=Load, description="External wrench on the object (gravity, inertia, …).")
     current_forces: list[Number] | None = Field(
         None, max_length=MAX_COMPONENTS, description="Current t (l), e.g. measured [N, N·m]."
     )
-    limits: Limits = Field(default_factory=Limits)
-    objective: Objective = Field(default_factory=Objective)
-    friction_model: FrictionModel = Field(default_factory=FrictionModel)
+    limits: Limits = Field(default_factory=Limits, description="Hard limits: forces, torques, displacements.")
+    objective: Objective = Field(default_factory=Objective, description="What the optimiser minimises or maximises.")
+    friction_model: FrictionModel = Field(default_factory=FrictionModel, description="Exact cones or pyramids.")
     solver: str = Field("clarabel", description=f"Backend: one of {', '.join(KNOWN_SOLVERS)}.")
     stiffness_matrix: Matrix | None = Field(None, description="K (l×l) instead of compliances.")
-    matrices: Matrices | None = None
-    robot: Robot | None = None
+    matrices: Matrices | None = Field(None, description="Matrix form: G, J and K given directly.")
+    robot: Robot | None = Field(None, description="URDF form: the robot's URDF and configuration.")
     _kinematics: Any = PrivateAttr(None)  # the URDF form's, set when the spec is checked
     rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, strict=True, description="Rank decisions [-].")
     linear_model: LinearModel = Field(LinearModel(), description="Thresholds of the validity report.")

@@ -2,7 +2,7 @@
 
 A spec gives ``robot = {urdf, configuration, base_link, joint_stiffness,
 actuated}`` and contacts that name URDF links, with positions and normals in
-the base frame at that configuration. ``J`` has the rows of DESIGN.md §2: for a
+the base frame at that configuration. ``J`` has the rows of docs/method.md, conventions: for a
 contact on link ``L`` at ``c``, the link point's displacement per joint is
 ``(v_L − (c − o_L) × ω_L, ω_L)`` from ``L``'s frame Jacobian (world-aligned),
 reduced by the contact model's selection, so the URDF form feeds the same
@@ -46,8 +46,10 @@ class URDFError(ValueError):
 def _pinocchio() -> Any:
     try:
         import pinocchio
-    except ImportError:
-        raise URDFError("robot", "the URDF form needs pinocchio: pip install 'graspopt[urdf]'") from None
+    except ImportError as exc:  # say why: installed but broken (a missing system library) reads differently
+        raise URDFError(
+            "robot", f"the URDF form needs pinocchio (pip install 'graspopt[urdf]'); importing it failed: {exc}"
+        ) from None
     return pinocchio
 
 
@@ -57,7 +59,7 @@ def urdf_text(urdf: str, allow_paths: bool = False) -> str:
         return urdf
     if urdf.startswith(SHIPPED):
         name = urdf[len(SHIPPED) :]
-        res = resources.files("solver.data").joinpath("robots", f"{name}.urdf")
+        res = resources.files("graspopt.solver.data").joinpath("robots", f"{name}.urdf")
         if not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or not res.is_file():
             raise URDFError("robot.urdf", f"no shipped robot {name!r}; shipped: {', '.join(shipped_robots())}")
         return res.read_text()
@@ -70,7 +72,7 @@ def urdf_text(urdf: str, allow_paths: bool = False) -> str:
 
 
 def shipped_robots() -> list[str]:
-    files = resources.files("solver.data").joinpath("robots").iterdir()
+    files = resources.files("graspopt.solver.data").joinpath("robots").iterdir()
     return sorted(f.name[:-5] for f in files if f.name.endswith(".urdf"))
 
 

@@ -1,4 +1,4 @@
-"""Is the answer inside the linear model? The validity report of every result (DESIGN.md §7).
+"""Is the answer inside the linear model? The validity report of every result (docs/results.md, validity).
 
 Bicchi's method is linear: ``Δt = K (J Δq − G^T Δu)`` holds for small joint and
 object displacements about the reference configuration. A result whose ``Δq``

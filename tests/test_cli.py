@@ -7,13 +7,12 @@ import subprocess
 import sys
 
 import pytest
-
-from solver.examples import example, example_names
+from graspopt.solver.examples import example, example_names
 
 
 def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "solver.cli", *args], input=stdin, capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "graspopt.solver.cli", *args], input=stdin, capture_output=True, text=True, timeout=120
     )
 
 
@@ -84,13 +83,13 @@ def test_errors_are_one_line_and_exit_non_zero(args, stdin, message):
 
 
 def test_solver_package_imports_no_web_stack():
-    code = "import sys, solver, solver.cli; print(sorted(m for m in ('fastapi', 'starlette', 'uvicorn') if m in sys.modules))"
+    code = "import sys, graspopt.solver, graspopt.solver.cli; print(sorted(m for m in ('fastapi', 'starlette', 'uvicorn') if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "[]"
 
 
 def test_solve_gives_the_python_apis_answer():
-    import solver
+    from graspopt import solver
 
     spec = example("paper-4.4")
     r = graspopt("solve", "-", stdin=json.dumps(spec))
@@ -117,3 +116,62 @@ def test_solve_with_an_unusable_backend_is_one_line():
         "graspopt: error: solver 'osqp' takes linear constraints only: "
         "use friction_model {'kind': 'pyramid'}, or solver 'clarabel' for the exact cones"
     ]
+
+
+def test_file_and_format_mistakes_are_one_line_with_exit_2(tmp_path):
+    spec = json.dumps(example("paper-4.4"))
+    cases = [
+        (
+            ("plot", "-", "-o", str(tmp_path / "g.jpg")),
+            spec,
+            f"graspopt: error: {tmp_path / 'g.jpg'}: cannot write a jpg picture; give png or svg",
+        ),
+        (
+            ("plot", "-", "-o", str(tmp_path / "g")),
+            spec,
+            f"graspopt: error: {tmp_path / 'g'}: cannot write a suffix-less picture; give png or svg",
+        ),
+        (
+            ("plot", "-", "-o", str(tmp_path / "no" / "g.png")),
+            spec,
+            f"graspopt: error: {tmp_path / 'no' / 'g.png'}: No such file or directory",
+        ),
+        (
+            ("plot", "--bench", str(tmp_path / "none.csv"), "-o", str(tmp_path / "b.png")),
+            None,
+            f"graspopt: error: {tmp_path / 'none.csv'}: No such file or directory (run graspopt bench first)",
+        ),
+        (
+            ("plot", "--bench", str(tmp_path / "none.csv"), "-o", str(tmp_path / "b.svg")),
+            None,
+            f"graspopt: error: {tmp_path / 'b.svg'}: cannot write a svg picture; give png",
+        ),
+    ]
+    (tmp_path / "junk.csv").write_text("case,contacts\nx,not-a-number\n")
+    cases.append(
+        (
+            ("plot", "--bench", str(tmp_path / "junk.csv"), "-o", str(tmp_path / "b.png")),
+            None,
+            f"graspopt: error: {tmp_path / 'junk.csv'}: not a benchmark CSV written by graspopt bench (could not convert string to float: 'not-a-number')",
+        )
+    )
+    for args, stdin, message in cases:
+        r = graspopt(*args, stdin=stdin)
+        assert (r.returncode, r.stderr.splitlines()) == (2, [message]), args
+
+
+def test_version_and_help_read_cleanly():
+    from importlib.metadata import version
+
+    r = graspopt("--version")
+    assert (r.returncode, r.stdout.strip()) == (0, f"graspopt {version('graspopt')}")
+    r = graspopt("--help")
+    assert r.returncode == 0 and "``" not in r.stdout and "graspopt example paper-4.4 | graspopt solve -" in r.stdout
+
+
+def test_solve_with_every_internal_force_free():
+    spec = json.dumps(example("paper-4.1"))
+    active = json.loads(graspopt("solve", "-", stdin=spec).stdout)
+    internal = json.loads(graspopt("solve", "-", "--subspace", "internal", stdin=spec).stdout)
+    assert not active["holds"] and internal["holds"]
+    assert internal["joint_displacement"] is None and len(internal["y"]) == internal["analysis"]["h"]

@@ -1,12 +1,11 @@
-"""The paper's examples (DESIGN.md §5): the table of (e, p) and the Jacobian of 4.1."""
+"""The paper's examples (docs/method.md, the paper's examples): the table of (e, p) and the Jacobian of 4.1."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from solver import SpecError, analyse, decompose, grasp_matrices, parse_spec
-from solver.examples import example, example_names
+from graspopt.solver import SpecError, analyse, decompose, grasp_matrices, parse_spec
+from graspopt.solver.examples import example, example_names
 
 A = 0.01  # the paper's length a [m]
 

@@ -11,11 +11,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
-
-import solver
-from service.app import app
-from solver.examples import example, example_names
-from solver.plot import draw, plot_grasp, render, view_direction
+from graspopt import solver
+from graspopt.service.app import app
+from graspopt.solver.examples import example, example_names
+from graspopt.solver.plot import draw, plot_grasp, render, view_direction
 
 
 def png_size(data: bytes) -> tuple[int, int]:
@@ -75,7 +74,9 @@ def test_planar_grasps_are_seen_face_on():
 
 def test_cli_plot_writes_png_svg_and_the_benchmark_figure(tmp_path):
     def run(*args):
-        return subprocess.run([sys.executable, "-m", "solver.cli", *args], capture_output=True, text=True, timeout=120)
+        return subprocess.run(
+            [sys.executable, "-m", "graspopt.solver.cli", *args], capture_output=True, text=True, timeout=120
+        )
 
     spec = tmp_path / "paper-4.4.json"
     spec.write_text(json.dumps(example("paper-4.4")))
@@ -87,7 +88,7 @@ def test_cli_plot_writes_png_svg_and_the_benchmark_figure(tmp_path):
     r = run("plot", str(spec), "-o", str(tmp_path / "g.png"))
     assert png_size((tmp_path / "g.png").read_bytes())[0] > 600
     csv = tmp_path / "solve.csv"
-    from solver import bench
+    from graspopt.solver import bench
 
     rows = [
         {

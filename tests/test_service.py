@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -15,12 +16,12 @@ import httpx
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
+from graspopt import solver
+from graspopt.service.app import app, create_app
+from graspopt.service.settings import Settings
+from graspopt.solver.examples import example, example_names
+from graspopt.solver.result import Analysis, SolveResult
 
-import solver
-from service.app import app, create_app
-from service.settings import Settings
-from solver.examples import example, example_names
-from solver.result import Analysis, SolveResult
 from tests.strategies import edited
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -44,7 +45,7 @@ def server() -> Iterator[str]:
     port = _free_port()
     env = os.environ | {"GRASPOPT_ACCESS_LOG": "false"}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "solver.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
+        [sys.executable, "-m", "graspopt.solver.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -102,7 +103,7 @@ def test_analyse_and_examples(client):
 
 
 def test_a_larger_grasp_goes_through_the_thread_pool_and_answers(client):
-    from solver.bench import random_grasp
+    from graspopt.solver.bench import random_grasp
 
     spec = random_grasp(20, seed=3)  # over inline_max_contacts
     r = client.post("/v1/solve", json=spec)
@@ -215,7 +216,7 @@ def test_real_server_gives_the_clis_answer(server):
     spec = example("paper-4.2")
     http = httpx.post(f"{server}/v1/solve", json=spec, timeout=30).json()
     cli = subprocess.run(
-        [sys.executable, "-m", "solver.cli", "solve", "-"],
+        [sys.executable, "-m", "graspopt.solver.cli", "solve", "-"],
         input=json.dumps(spec),
         capture_output=True,
         text=True,
@@ -261,3 +262,13 @@ def test_fuzz_no_5xx_and_responses_match_the_schema(case, server):
         base_url=server,
         checks=[not_a_server_error, status_code_conformance, content_type_conformance, response_schema_conformance],
     )
+
+
+def test_the_documentation_pages_work_offline(client):
+    for page in ("/docs", "/redoc"):
+        html = client.get(page).text
+        assert "://" not in html, f"{page} refers to an outside address"
+        assets = re.findall(r'(?:src|href)="(/[^"]+)"', html)
+        assert assets, page
+        for asset in assets:
+            assert client.get(asset).status_code == 200, asset

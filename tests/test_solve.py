@@ -1,4 +1,4 @@
-"""The optimiser (DESIGN.md §4): fast path against the cvxpy reference, and the result's invariants."""
+"""The optimiser (docs/method.md, the optimisation): fast path against the cvxpy reference, and the result's invariants."""
 
 from __future__ import annotations
 
@@ -6,15 +6,15 @@ import copy
 
 import numpy as np
 import pytest
+from graspopt import solver
+from graspopt.solver import SolverError, decompose, grasp_matrices, parse_spec
+from graspopt.solver.diagnosis import diagnose
+from graspopt.solver.examples import example
+from graspopt.solver.margins import ROUND_OFF
+from graspopt.solver.problem import build_problem
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import solver
-from solver import SolverError, decompose, grasp_matrices, parse_spec
-from solver.diagnosis import diagnose
-from solver.examples import example
-from solver.margins import ROUND_OFF
-from solver.problem import build_problem
 from tests.strategies import solve_specs
 
 
@@ -286,8 +286,8 @@ def test_a_linear_backend_refuses_the_exact_cones_clearly():
 
 
 def test_the_persistent_solver_matches_a_fresh_one_when_the_load_changes():
-    from solver import compiled
-    from solver.backends.clarabel_ import solve as fresh
+    from graspopt.solver import compiled
+    from graspopt.solver.backends.clarabel_ import solve as fresh
 
     compiled.cache.clear()  # the first call sets the persistent solver up, the others update it
     base = example("paper-4.4")

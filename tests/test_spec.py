@@ -7,9 +7,9 @@ import json
 
 import numpy as np
 import pytest
+from graspopt.solver import SpecError, analyse, parse_spec
+from graspopt.solver.examples import example
 
-from solver import SpecError, analyse, parse_spec
-from solver.examples import example
 from tests.strategies import edited
 
 
@@ -121,7 +121,7 @@ def test_a_spec_that_is_not_an_object_is_refused():
 
 def matrix_form(name: str = "paper-4.2") -> dict:
     """The same grasp in matrix form, built from its geometry."""
-    from solver import grasp_matrices
+    from graspopt.solver import grasp_matrices
 
     spec = example(name)
     m = grasp_matrices(parse_spec(spec))
@@ -172,7 +172,7 @@ def test_stiffness_matrix_must_be_symmetric_positive_definite():
 
 
 def test_given_stiffness_matrix_replaces_compliances():
-    from solver import grasp_matrices
+    from graspopt.solver import grasp_matrices
 
     k = grasp_matrices(parse_spec(base())).K
     spec = base() | {"stiffness_matrix": k.tolist()}

@@ -12,11 +12,12 @@ from pydantic import ValidationError
 
 pin = pytest.importorskip("pinocchio")
 
-import solver  # noqa: E402
-from solver import SpecError, parse_spec  # noqa: E402
-from solver.examples import example  # noqa: E402
-from solver.matrices import grasp_matrices, selection  # noqa: E402
-from solver.urdf import link_point_jacobians  # noqa: E402
+from graspopt import solver  # noqa: E402
+from graspopt.solver import SpecError, parse_spec  # noqa: E402
+from graspopt.solver.examples import example  # noqa: E402
+from graspopt.solver.matrices import grasp_matrices, selection  # noqa: E402
+from graspopt.solver.urdf import link_point_jacobians  # noqa: E402
+
 from tests.strategies import edited  # noqa: E402
 
 A = 0.01
@@ -92,7 +93,7 @@ def test_jacobian_equals_finite_differences_of_forward_kinematics(name):
             ang = pin.log3(R) / eps
             assert np.allclose(D[i][:3, col], lin, atol=1e-5), (c.name, kin.joint_names[col])
             assert np.allclose(D[i][3:, col], ang, atol=1e-5), (c.name, kin.joint_names[col])
-    # and J is those rows reduced by the contact models, in DESIGN.md §2 order
+    # and J is those rows reduced by the contact models, in docs/method.md, conventions order
     m = grasp_matrices(spec)
     J = np.vstack([selection(c.model, np.asarray(c.normal)).T @ d for c, d in zip(spec.contacts, D, strict=True)])
     assert np.allclose(m.J, J)
@@ -175,15 +176,17 @@ def test_cli_reads_a_urdf_file_and_the_service_refuses_paths(tmp_path):
     spec = paper_44_as_urdf()
     spec["robot"]["urdf"] = str(path)
     r = subprocess.run(
-        [sys.executable, "-m", "solver.cli", "analyse", "-"], input=json.dumps(spec), capture_output=True, text=True
+        [sys.executable, "-m", "graspopt.solver.cli", "analyse", "-"],
+        input=json.dumps(spec),
+        capture_output=True,
+        text=True,
     )
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["e"] == 3
 
     from fastapi.testclient import TestClient
-
-    from service.app import create_app
-    from service.settings import Settings
+    from graspopt.service.app import create_app
+    from graspopt.service.settings import Settings
 
     with TestClient(create_app(Settings(access_log=False))) as c:
         res = c.post("/v1/solve", json=spec)
@@ -198,7 +201,11 @@ def test_cli_reads_a_urdf_file_and_the_service_refuses_paths(tmp_path):
 
 def test_without_pinocchio_the_urdf_form_says_what_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "pinocchio", None)  # as if not installed: import raises ImportError
-    with pytest.raises(SpecError, match=r"robot: the URDF form needs pinocchio: pip install 'graspopt\[urdf\]'"):
+    from graspopt.solver.urdf import model_of
+
+    model_of.cache_clear()  # parsed models are cached: parse afresh, without pinocchio
+    text = r"robot: the URDF form needs pinocchio \(pip install 'graspopt\[urdf\]'\); importing it failed: .*pinocchio"
+    with pytest.raises(SpecError, match=text):
         parse_spec(paper_44_as_urdf())
 
 

@@ -1,6 +1,6 @@
 """The reference formulation, written the way the mathematics reads, in cvxpy.
 
-It states DESIGN.md §4 from the :class:`GraspProblem` directly (``t = t0 + E y``,
+It states docs/method.md, the optimisation from the :class:`GraspProblem` directly (``t = t0 + E y``,
 one cone per contact), independently of the array assembly in
 :mod:`solver.program`: tests hold the fast path against it, and it is the
 place to try an objective before it is assembled by hand. Rebuilt per call.
