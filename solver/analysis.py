@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from .cache import LRU
+from . import cache
 from .decomposition import Decomposition, decompose
 from .errors import SolverError
 from .matrices import grasp_matrices
@@ -16,13 +16,11 @@ from .spec import GraspSpec, parse_spec
 #: exclusion: a field added later counts as geometry until said otherwise.
 NOT_GEOMETRY = {"name", "description", "load", "current_forces", "limits", "objective", "friction_model", "solver"}
 
-cache: LRU[Decomposition] = LRU()
-
 
 def decomposition_of(spec: GraspSpec) -> Decomposition:
     """The decomposition of a validated spec, reused when the geometry repeats."""
-    key = spec.model_dump_json(exclude=NOT_GEOMETRY)
-    return cache.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance))
+    key = cache.digest("decomposition", spec.model_dump_json(exclude=NOT_GEOMETRY))
+    return cache.shared.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance))
 
 
 def rows(m: np.ndarray) -> list[list[float]]:
@@ -30,8 +28,11 @@ def rows(m: np.ndarray) -> list[list[float]]:
     return np.asarray(m, dtype=float).tolist()
 
 
-def analysis_of(d: Decomposition, spec: GraspSpec, unbalanced: np.ndarray | None = None) -> dict[str, Any]:
-    """The ``analysis`` block of a result (``unbalanced``: the load's part outside R(G), if known)."""
+def analysis_of(
+    d: Decomposition, spec: GraspSpec, unbalanced: np.ndarray | None = None, bases: bool = True
+) -> dict[str, Any]:
+    """The ``analysis`` block of a result (``unbalanced``: the load's part outside R(G), if known;
+    ``bases``: include ``E`` and ``P``, which grow as l², else null)."""
     if unbalanced is None:
         unbalanced = d.unbalanced_load(spec.wrench())
     l, q = d.matrices.J.shape
@@ -42,8 +43,8 @@ def analysis_of(d: Decomposition, spec: GraspSpec, unbalanced: np.ndarray | None
         "h": d.h,
         "e": d.e,
         "p": d.p,
-        "E": rows(d.reported.E),
-        "P": rows(d.reported.P),
+        "E": rows(d.reported.E) if bases else None,
+        "P": rows(d.reported.P) if bases else None,
         "rank_tolerance": d.tolerance,
         "length_scale": d.matrices.length_scale,
         "unresisted_object_motions": rows(d.reported.unresisted.T),

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from . import analysis, compiled
+from . import cache
 from .backends import cvxpy_
 from .decomposition import decompose
 from .errors import GraspoptError
@@ -90,8 +90,7 @@ def random_grasp(n_contacts: int, seed: int = 0) -> dict[str, Any]:
 
 
 def _clear_caches() -> None:
-    analysis.cache.clear()
-    compiled.cache.clear()
+    cache.shared.clear()
 
 
 def _cold(spec: dict[str, Any], k: int) -> dict[str, Any]:

@@ -62,7 +62,7 @@ def cmd_analyse(args: argparse.Namespace) -> str:
 
 def cmd_solve(args: argparse.Namespace) -> str:
     spec = read_spec(args.spec)
-    r = solve(spec, subspace=args.subspace)
+    r = solve(spec, subspace=args.subspace, bases=args.bases)
     return solve_table(spec, r) if args.format == "table" else _dump(r)
 
 
@@ -146,6 +146,7 @@ def _parser() -> argparse.ArgumentParser:
         help="active (default): the joints move only the active forces, the preload is held; "
         "internal: every internal force free, what an analysis ignoring the hand's defectivity promises",
     )
+    sp.add_argument("--bases", action="store_true", help="include analysis.E and analysis.P (l × e, l × p)")
 
     sp = add("example", cmd_example, "print a shipped example spec (no name: list them)")
     sp.add_argument("name", nargs="?")

@@ -3,16 +3,16 @@
 A planner re-solves the same grasp with a new load or new measured forces
 many times a second. Those change only ``t0`` and ``y0``; the decomposition,
 the cone program's matrix and a set-up Clarabel solver are built once per
-:class:`CompiledGrasp` and kept in a small LRU cache.
+:class:`CompiledGrasp` and kept in the shared cache (:mod:`solver.cache`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import cache
 from .analysis import decomposition_of
 from .backends.clarabel_ import PersistentSolver
-from .cache import LRU
 from .decomposition import Decomposition
 from .problem import build_problem
 from .program import parametric_program
@@ -33,8 +33,8 @@ class CompiledGrasp:
 
 def compiled_of(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
     """The compiled grasp of a validated spec, reused when only the load or the forces change."""
-    key = subspace + spec.model_dump_json(exclude=PER_CALL_FIELDS)
-    return cache.get(key, lambda: _compile(spec, subspace))
+    key = cache.digest("compiled", subspace, spec.model_dump_json(exclude=PER_CALL_FIELDS))
+    return cache.shared.get(key, lambda: _compile(spec, subspace), _size)
 
 
 def _compile(spec: GraspSpec, subspace: str) -> CompiledGrasp:
@@ -43,4 +43,6 @@ def _compile(spec: GraspSpec, subspace: str) -> CompiledGrasp:
     return CompiledGrasp(d, subspace, PersistentSolver(parametric))
 
 
-cache: LRU[CompiledGrasp] = LRU()
+def _size(c: CompiledGrasp) -> int:
+    """Its arrays, and as much again for the set-up Clarabel solver's factorisation."""
+    return cache.nbytes(c.decomposition) + 2 * cache.nbytes(c.clarabel.parametric)

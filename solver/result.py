@@ -27,8 +27,14 @@ class Analysis(_Model):
     h: int = Field(description="Dimension of the internal forces N(G): l − rank G.")
     e: int = Field(description="Dimension of the active internal forces (joints control them).")
     p: int = Field(description="Dimension of the preload internal forces (joints cannot change them).")
-    E: Matrix = Field(description="Basis of the active internal forces, l × e, list of rows [N, N·m].")
-    P: Matrix = Field(description="Basis of the preload internal forces, l × p, list of rows [N, N·m].")
+    E: Matrix | None = Field(
+        description="Basis of the active internal forces, l × e, list of rows [N, N·m]; "
+        "in a solve result only when asked for (bases), else null."
+    )
+    P: Matrix | None = Field(
+        description="Basis of the preload internal forces, l × p, list of rows [N, N·m]; "
+        "in a solve result only when asked for (bases), else null."
+    )
     rank_tolerance: float = Field(description="Tolerance of every rank decision [-].")
     length_scale: float = Field(description="L [m]: moments divided by L compare with forces.")
     unresisted_object_motions: Matrix = Field(

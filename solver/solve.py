@@ -78,7 +78,7 @@ def _displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]
     return v[:-6], v[-6:]
 
 
-def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
+def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool) -> dict[str, Any]:
     d, subspace = compiled.decomposition, compiled.subspace
     m = d.matrices
     w = spec.wrench()
@@ -118,7 +118,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
         "message": said,
         "infeasibility": report,
         "validity": valid,
-        "analysis": analysis_of(d, spec, unbalanced),
+        "analysis": analysis_of(d, spec, unbalanced, bases),
         "t": t.tolist(),
         "parts": {"load": load.tolist(), "active": active.tolist(), "preload": preload.tolist()},
         "y": y.tolist(),
@@ -137,7 +137,9 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp) -> dict[str, Any]:
     }
 
 
-def solve(spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active") -> dict[str, Any]:
+def solve(
+    spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active", bases: bool = False
+) -> dict[str, Any]:
     """Optimise the contact forces of a grasp over its active internal forces.
 
     Parameters
@@ -148,6 +150,9 @@ def solve(spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "activ
         ``"active"`` (default: only what the joints control moves, the preload
         is held) or ``"internal"`` (every internal force moves: what an
         analysis that ignores the hand's defectivity would promise; no ``Δq``).
+    bases
+        Include ``analysis.E`` and ``analysis.P`` (l × e and l × p: they grow as
+        l², and most callers need the forces, not the bases); null otherwise.
 
     Returns
     -------
@@ -165,7 +170,7 @@ def solve(spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "activ
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     s = parse_spec(spec)
     try:
-        result = _result(s, compiled_of(s, subspace))
+        result = _result(s, compiled_of(s, subspace), bases)
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     result["solver"]["total_time_s"] = time.perf_counter() - start

@@ -41,6 +41,8 @@ from .errors import SpecError
 MAX_CONTACTS = 256
 MAX_JOINTS = 256
 MAX_COMPONENTS = 6 * MAX_CONTACTS
+#: Largest condition number accepted for a given stiffness matrix (eigenvalue ratio) [-].
+MAX_CONDITION = 1e12
 
 ContactModel = Literal["frictionless", "hard_finger", "soft_finger", "complete"]
 
@@ -276,6 +278,7 @@ class GraspSpec(_Model):
     matrices: Matrices | None = Field(None, description="Matrix form: G, J and K given directly.")
     robot: Robot | None = Field(None, description="URDF form: the robot's URDF and configuration.")
     _kinematics: Any = PrivateAttr(None)  # the URDF form's, set when the spec is checked
+    _oversized: bool = PrivateAttr(False)  # a size limit of the URDF was exceeded
     rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, strict=True, description="Rank decisions [-].")
     linear_model: LinearModel = Field(LinearModel(), description="Thresholds of the validity report.")
 
@@ -308,7 +311,7 @@ class GraspSpec(_Model):
             raise PydanticCustomError(
                 "invalid_spec",
                 "; ".join(f"{f}: {m}" for f, m in errors),
-                {"errors": [list(e) for e in errors]},
+                {"errors": [list(e) for e in errors], "oversized": self._oversized},
             )
         return self
 
@@ -357,10 +360,11 @@ def _spd_errors(m: list[list[float]], field: str) -> list[tuple[str, str]]:
     scale = float(np.abs(k).max(initial=0.0))
     if not np.allclose(k, k.T, rtol=0.0, atol=1e-9 * scale):
         return [(field, "must be symmetric")]
-    try:
-        np.linalg.cholesky(k)
-    except np.linalg.LinAlgError:
+    w = np.linalg.eigvalsh(0.5 * (k + k.T))
+    if not (w.size and w[0] > 0.0):  # ascending
         return [(field, "must be positive definite")]
+    if w[-1] > MAX_CONDITION * w[0]:  # beyond it, the decomposition's rank decisions are noise
+        return [(field, f"condition number {w[-1] / w[0]:.3g} is above {MAX_CONDITION:.0e}: check its units")]
     return []
 
 
@@ -401,6 +405,7 @@ def _robot_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
             if c.link is not None:
                 urdf.link_frame(kin.model, c.link, f"contacts[{i}].link")
     except urdf.URDFError as exc:
+        spec._oversized = exc.oversized
         return [(exc.field, str(exc))]
     if robot.joint_stiffness is None and spec.stiffness_matrix is None:
         return [("robot.joint_stiffness", "required unless stiffness_matrix is given")]
@@ -518,5 +523,8 @@ def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
 
 def spec_error(exc: ValidationError) -> SpecError:
     """Our error for pydantic's, marking size-limit violations as oversized."""
-    oversized = any(e["type"] == "too_long" for e in exc.errors(include_url=False))
+    oversized = any(
+        e["type"] == "too_long" or (e["type"] == "invalid_spec" and e["ctx"].get("oversized"))
+        for e in exc.errors(include_url=False)
+    )
     return SpecError(spec_errors(exc), oversized=oversized)

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .linalg import Array
+from .urdf_scan import URDFScanError, scan
 
 if TYPE_CHECKING:
     from .spec import GraspSpec, Robot
@@ -36,11 +37,12 @@ SUPPORTED |= {"JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelR
 
 
 class URDFError(ValueError):
-    """A URDF problem, with the spec field it concerns."""
+    """A URDF problem, with the spec field it concerns (``oversized``: a size limit)."""
 
-    def __init__(self, field: str, message: str):
+    def __init__(self, field: str, message: str, oversized: bool = False):
         super().__init__(message)
         self.field = field
+        self.oversized = oversized
 
 
 def _pinocchio() -> Any:
@@ -78,11 +80,18 @@ def shipped_robots() -> list[str]:
 
 @functools.lru_cache(maxsize=32)
 def model_of(text: str) -> Any:
-    """The pinocchio model of a URDF text (cached: parsing costs milliseconds)."""
+    """The pinocchio model of a URDF text (cached: parsing costs milliseconds).
+
+    The text is scanned first (:mod:`solver.urdf_scan`): nothing the scan refuses
+    reaches pinocchio's parser.
+    """
+    try:
+        found = scan(text)
+    except URDFScanError as exc:
+        raise URDFError("robot.urdf", str(exc), oversized=exc.oversized) from None
+    if found.mimic:
+        raise URDFError("robot.urdf", f"mimic joints are not supported: {', '.join(found.mimic)}")
     pin = _pinocchio()
-    mimic = re.findall(r'<joint\s+name="([^"]+)"[^>]*>(?:(?!</joint>).)*<mimic', text, flags=re.S)
-    if mimic:
-        raise URDFError("robot.urdf", f"mimic joints are not supported: {', '.join(mimic)}")
     try:
         model = pin.buildModelFromXML(text)
     except Exception as exc:  # noqa: BLE001 - the parser's failures are the URDF's
@@ -200,7 +209,9 @@ def link_point_jacobians(spec: GraspSpec, kin: Kinematics) -> list[Array]:
             out.append(np.zeros((6, len(kin.columns))))
             continue
         fid = link_frame(model, c.link, f"contacts[{i}].link")
-        J6 = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:, kin.columns]
+        # with one velocity pinocchio returns a flat 6-vector: shape it (6, nv) before picking columns
+        J6 = np.asarray(pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+        J6 = J6.reshape(6, model.nv)[:, kin.columns]
         point = origin + R @ np.asarray(c.position)  # world
         arm = point - data.oMf[fid].translation
         lin = J6[:3] - np.cross(arm, J6[3:].T).T  # v − (c − o) × ω, column by column

@@ -276,8 +276,18 @@ def test_pyramid_backends_agree(backend):
     ref = solver.solve(spec)
     r = solver.solve(spec | {"solver": backend})
     assert r["status"] == "optimal"
-    tol = 1e-2 if backend in ("osqp", "scs") else 1e-5  # first-order methods stop earlier
-    assert r["objective"]["value"] == pytest.approx(ref["objective"]["value"], rel=tol, abs=tol)
+    # an inaccurate first-order answer is re-solved, never returned as if exact
+    assert r["objective"]["value"] == pytest.approx(ref["objective"]["value"], rel=1e-5, abs=1e-5)
+
+
+@settings(max_examples=40)
+@given(solve_specs(), st.sampled_from(["osqp", "highs", "scs"]))
+def test_every_linear_backend_keeps_its_word_on_random_grasps(spec, backend):
+    spec = spec | {"friction_model": {"kind": "pyramid", "facets": 8}}
+    ref, r = solver.solve(spec), solver.solve(spec | {"solver": backend})
+    if ref["status"] == r["status"] == "optimal":
+        scale = 1.0 + abs(ref["objective"]["value"])
+        assert abs(r["objective"]["value"] - ref["objective"]["value"]) <= 1e-4 * scale, r["solver"]
 
 
 def test_a_linear_backend_refuses_the_exact_cones_clearly():
@@ -286,10 +296,10 @@ def test_a_linear_backend_refuses_the_exact_cones_clearly():
 
 
 def test_the_persistent_solver_matches_a_fresh_one_when_the_load_changes():
-    from graspopt.solver import compiled
+    from graspopt.solver import cache
     from graspopt.solver.backends.clarabel_ import solve as fresh
 
-    compiled.cache.clear()  # the first call sets the persistent solver up, the others update it
+    cache.shared.clear()  # the first call sets the persistent solver up, the others update it
     base = example("paper-4.4")
     for fz in (-9.81, -20.0, -3.0, 5.0):
         spec = copy.deepcopy(base)

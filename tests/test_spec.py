@@ -182,3 +182,9 @@ def test_given_stiffness_matrix_replaces_compliances():
         del j["stiffness"]
     a = analyse(spec)
     assert (a["e"], a["p"]) == (2, 4)
+
+
+def test_an_ill_conditioned_stiffness_matrix_is_refused():
+    spec = matrix_form()
+    spec["matrices"]["K"] = np.diag([1e15] + [1e-15] * 11).tolist()
+    assert "matrices.K: condition number 1e+30 is above 1e+12: check its units" in refused(spec)

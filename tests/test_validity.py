@@ -276,7 +276,7 @@ def _numbers(obj):
 
 @pytest.mark.parametrize("name", ["paper-4.1", "paper-4.1-preloaded", "paper-4.2", "paper-4.3", "paper-4.4"])
 def test_no_negative_zeros_and_no_round_off_entries(name):
-    r = solver.solve(example(name))
+    r = solver.solve(example(name), bases=True)
     r.pop("solver")
     for x in _numbers(r):
         assert not (x == 0.0 and math.copysign(1.0, x) < 0), "negative zero"

@@ -1,8 +1,17 @@
-"""qpsolvers' LP/QP solvers (OSQP, HiGHS, SCS, …) on the linearised (pyramid) program."""
+"""qpsolvers' LP/QP solvers (OSQP, HiGHS, SCS, …) on the linearised (pyramid) program.
+
+An answer is only returned as found when its KKT residuals (primal, dual,
+duality gap, from qpsolvers) are within :data:`ACCURACY` of the data's scale:
+first-order methods (OSQP, SCS) can stop early at a point that is neither
+feasible nor optimal (seen: OSQP's margin −0.053 N where the exact answer is
+−0.469 N). Such an answer is re-solved by Clarabel's interior-point method on
+the same program, and the result says so in ``solver.status``.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import time
 import warnings
@@ -13,7 +22,7 @@ from scipy import sparse
 
 from ..errors import SolverError, SolverNotFound
 from ..problem import GraspProblem
-from ..program import cone_program
+from ..program import ConeProgram, cone_program
 from . import Solution
 from .clarabel_ import solve_program
 
@@ -43,6 +52,21 @@ def _silence_highs_banner() -> None:
 
 _silence_highs_banner()
 
+#: Largest KKT residual accepted, relative to 1 + the largest entry of the program's data.
+ACCURACY = 1e-6
+
+
+def _inaccuracy(sol: qpsolvers.Solution, program: ConeProgram) -> str | None:
+    """None when the answer is accurate; else what was wrong with it, in words."""
+    scale = 1.0 + max(float(np.abs(program.b).max(initial=0.0)), float(np.abs(program.q).max(initial=0.0)))
+    try:
+        residuals = (sol.primal_residual(), sol.dual_residual(), sol.duality_gap())
+    except (TypeError, ValueError):  # a backend that reports no duals cannot be checked: re-solve
+        return "no dual solution to check"
+    if all(np.isfinite(r) and r <= ACCURACY * scale for r in residuals):
+        return None
+    return "residuals primal {:.2g}, dual {:.2g}, gap {:.2g}".format(*residuals)
+
 
 def solve(problem: GraspProblem, solver: str) -> Solution:
     """Solve with qpsolvers' ``solver``; needs every constraint linear (``friction_model: pyramid``)."""
@@ -55,6 +79,8 @@ def solve(problem: GraspProblem, solver: str) -> Solution:
             "use friction_model {'kind': 'pyramid'}, or solver 'clarabel' for the exact cones"
         )
     n = len(program.q)
+    if n == 0:  # nothing to choose (e = 0): the limits hold or not; OSQP and SCS refuse such programs
+        return dataclasses.replace(solve_program(program), backend=f"qpsolvers:{solver}")
     P = sparse.csc_matrix(program.P) if program.P is not None else sparse.csc_matrix((n, n))
     qp = qpsolvers.Problem(P, program.q, sparse.csc_matrix(program.A), program.b)
     start = time.perf_counter()
@@ -68,6 +94,11 @@ def solve(problem: GraspProblem, solver: str) -> Solution:
     name = f"qpsolvers:{solver}"
     said = "; ".join(str(w.message) for w in caught) or "found"  # e.g. OSQP's inaccurate exits
     if sol.found and sol.x is not None and np.all(np.isfinite(sol.x)):
+        wrong = _inaccuracy(sol, program)
+        if wrong is not None:  # never returned as if exact: the interior-point method answers instead
+            exact = solve_program(program)
+            why = f"{solver}'s answer was inaccurate ({wrong}); re-solved by clarabel: {exact.raw_status}"
+            return dataclasses.replace(exact, backend="clarabel", raw_status=why, solve_time=elapsed + exact.solve_time)
         x = np.asarray(sol.x)
         mi = program.margin_index
         value = float(x[mi]) if mi is not None else float(sol.obj or 0.0) + program.offset
