@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import logging
 import sys
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
 from importlib.metadata import version
+from typing import Any
 
 from fastapi import FastAPI
+from fastapi.openapi.utils import get_openapi
 from fastapi_offline import FastAPIOffline
+from graspopt.solver import cache
 
-from . import errors
+from . import compute, errors
 from .middleware import AccessLog, BodyLimit
-from .routes import router
+from .routes import BODY_MODELS, router
 from .settings import Settings, get_settings
 
 VERSION = version("graspopt")
@@ -28,9 +33,31 @@ def _configure_logging(settings: Settings) -> None:
     logging.getLogger("graspopt.access").disabled = not settings.access_log
 
 
+def _document(app: FastAPI) -> dict[str, Any]:
+    """The OpenAPI document, with the models of the bodies the routes read themselves."""
+    if app.openapi_schema is None:
+        doc = get_openapi(title=app.title, version=app.version, description=app.description, routes=app.routes)
+        schemas = doc.setdefault("components", {}).setdefault("schemas", {})
+        for model in BODY_MODELS:
+            schema = model.model_json_schema(ref_template="#/components/schemas/{model}")
+            schemas.update(schema.pop("$defs", {}))
+            schemas[model.__name__] = schema
+        app.openapi_schema = dict(sorted(doc.items()))
+    return app.openapi_schema
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     _configure_logging(settings)
+    cache.shared.resize(settings.cache_bytes)
+    workers = compute.create(settings)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        workers.warm()
+        yield
+        workers.close()
+
     # /docs and /redoc with their assets served from the installed fastapi-offline package:
     # a robot network without internet still gets the documentation pages
     app = FastAPIOffline(
@@ -39,17 +66,21 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         description="Grasp force optimisation for whole-limb manipulation: the internal forces the joints "
         "control (Bicchi's active subspace), the best contact forces they can reach, and the joint "
         "reference displacements that produce them. SI units throughout.",
+        lifespan=lifespan,
+        separate_input_output_schemas=False,
     )
     app.state.settings = settings
+    app.state.compute = workers
     app.include_router(router)
     errors.install(app)
+    app.openapi = lambda: _document(app)  # type: ignore[method-assign]
 
     @app.get("/healthz", operation_id="healthz", tags=["ops"])
     async def healthz() -> dict[str, str]:
         """Liveness: the process answers."""
         return {"status": "ok", "version": VERSION}
 
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
     app.add_middleware(AccessLog)  # outermost: logs the 413s too
     return app
 

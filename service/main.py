@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import uvicorn
 
+from .protocols import HeaderDeadlineProtocol
 from .settings import get_settings
 
 
@@ -17,4 +18,7 @@ def run(host: str | None = None, port: int | None = None, workers: int | None = 
         workers=workers or s.workers,
         log_level=s.log_level,
         access_log=False,  # ours is structured: service.middleware.AccessLog
+        http=HeaderDeadlineProtocol,  # slow clients: a deadline for every request's headers
+        limit_concurrency=s.max_connections,  # beyond it, uvicorn answers 503
+        timeout_graceful_shutdown=s.graceful_shutdown_s,
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import json
 import logging
 import time
@@ -12,17 +13,12 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 access = logging.getLogger("graspopt.access")
 
 
-async def _send_413(send: Send, limit: int) -> None:
-    body = json.dumps(
-        {
-            "message": f"body: larger than {limit} bytes",
-            "errors": [{"field": "body", "message": f"larger than {limit} bytes"}],
-        }
-    ).encode()
+async def _send_error(send: Send, status: int, message: str) -> None:
+    body = json.dumps({"message": f"body: {message}", "errors": [{"field": "body", "message": message}]}).encode()
     await send(
         {
             "type": "http.response.start",
-            "status": 413,
+            "status": status,
             "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())],
         }
     )
@@ -30,30 +26,36 @@ async def _send_413(send: Send, limit: int) -> None:
 
 
 class BodyLimit:
-    """Answer 413 to a body over ``limit`` bytes, by its Content-Length or as it streams in.
+    """Answer 413 to a body over ``limit`` bytes, by its Content-Length or as it streams in,
+    and 408 to one that takes longer than ``timeout`` seconds to arrive.
 
     The body is read here, before the app sees it (bodies are small), so that
-    a streamed body over the limit is refused as such, not as a parse error.
+    a streamed body over the limit is refused as such, not as a parse error,
+    and a client that trickles its body holds no route open.
     """
 
-    def __init__(self, app: ASGIApp, limit: int):
-        self.app, self.limit = app, limit
+    def __init__(self, app: ASGIApp, limit: int, timeout: float = 10.0):
+        self.app, self.limit, self.timeout = app, limit, timeout
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
         for name, value in scope.get("headers", []):
             if name == b"content-length" and value.isdigit() and int(value) > self.limit:
-                return await _send_413(send, self.limit)
+                return await _send_error(send, 413, f"larger than {self.limit} bytes")
         chunks, size = [], 0
+        deadline = asyncio.get_running_loop().time() + self.timeout
         while True:
-            message = await receive()
+            try:
+                message = await asyncio.wait_for(receive(), max(0.0, deadline - asyncio.get_running_loop().time()))
+            except TimeoutError:
+                return await _send_error(send, 408, f"not received within {self.timeout:g} s")
             if message["type"] != "http.request":
                 break
             chunks.append(message.get("body", b""))
             size += len(chunks[-1])
             if size > self.limit:
-                return await _send_413(send, self.limit)
+                return await _send_error(send, 413, f"larger than {self.limit} bytes")
             if not message.get("more_body", False):
                 break
         body, replayed = b"".join(chunks), False

@@ -1,49 +1,47 @@
-"""The endpoints: thin translations between HTTP and :mod:`solver`.
+"""The endpoints: thin translations between HTTP and :mod:`service.work`.
 
-Solving is CPU-bound. A small grasp solves in a fraction of a millisecond,
-less than the hop to a worker thread costs (and under the GIL a thread buys no
-parallelism), so small specs are computed inline on the event loop; larger ones
-and batches go to the thread pool, so that they do not stall the other
-requests (``settings.inline_max_contacts``). Measured on the load test: inline
-~1,100 solves/s per worker against ~650 through the pool.
-
-Results are returned as ready JSON: the response models document them, and the
-test suite (not each request) holds the results to those models.
+Routes read the raw body and hand it to :mod:`service.compute`, which decides
+where it is parsed, validated and solved (inline when provably small, else in
+a worker process within the compute budget). So no large body is ever
+validated on the event loop, and a URDF is never parsed there. The request
+bodies are documented in the OpenAPI document all the same (``openapi_extra``
+referring to the spec models), and the responses by their models; the test
+suite, not each request, holds the results to those models.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
-from fastapi import APIRouter, Depends, Request, Response
-from graspopt import solver
-from graspopt.solver.errors import SolverError, SolverNotFound, SpecError
+from fastapi import APIRouter, Query, Request, Response
 from graspopt.solver.examples import example, example_names
-from graspopt.solver.plot import FORMATS, plot_grasp
+from graspopt.solver.plot import FORMATS
 from graspopt.solver.result import Analysis, SolveResult
-from graspopt.solver.spec import GraspSpec, spec_error
-from pydantic import BaseModel, Field, ValidationError
-from starlette.concurrency import run_in_threadpool
+from graspopt.solver.spec import GraspSpec
+from pydantic import BaseModel, Field
 
-from .errors import ErrorBody, error_body, error_response
+from .compute import compute_of
+from .errors import ErrorBody
 from .responses import JSONResponse
-from .settings import Settings
 
 router = APIRouter(prefix="/v1", tags=["grasp"])
-
-
-def app_settings(request: Request) -> Settings:
-    """The settings the app was created with."""
-    return request.app.state.settings
-
-
-SettingsDep = Annotated[Settings, Depends(app_settings)]
 
 _ERRORS: dict[int | str, dict[str, Any]] = {
     413: {"model": ErrorBody, "description": "Body or spec over the size limits."},
     422: {"model": ErrorBody, "description": "Malformed spec: each offending field named."},
+    503: {
+        "model": ErrorBody,
+        "description": "At capacity (retry after the Retry-After seconds), or over the compute budget.",
+    },
 }
+
+Bases = Query(False, description="Include analysis.E and analysis.P in each result (they grow as l²).")
+
+
+def _body(model: type[BaseModel]) -> dict[str, Any]:
+    """The OpenAPI request body of a route that reads its body itself."""
+    ref = {"$ref": f"#/components/schemas/{model.__name__}"}
+    return {"requestBody": {"required": True, "content": {"application/json": {"schema": ref}}}}
 
 
 class BatchRequest(BaseModel):
@@ -61,46 +59,39 @@ class BatchResponse(BaseModel):
     results: list[SolveResult | BatchError] = Field(description="One entry per spec, in order.")
 
 
-async def _compute(fn: Callable[[GraspSpec], dict[str, Any]], spec: GraspSpec, request: Request) -> JSONResponse:
-    if len(spec.contacts) <= app_settings(request).inline_max_contacts:
-        return JSONResponse(fn(spec))
-    return JSONResponse(await run_in_threadpool(fn, spec))
+#: Models the routes refer to by name (their bodies are read raw): the app adds them to the document.
+BODY_MODELS: tuple[type[BaseModel], ...] = (GraspSpec, BatchRequest)
 
 
-@router.post("/analyse", response_model=Analysis, operation_id="analyse", responses=_ERRORS)
-async def analyse(spec: GraspSpec, request: Request) -> JSONResponse:
+@router.post(
+    "/analyse", response_model=Analysis, operation_id="analyse", responses=_ERRORS, openapi_extra=_body(GraspSpec)
+)
+async def analyse(request: Request) -> Response:
     """The active/preload decomposition of a grasp (docs/method.md, the decomposition)."""
-    return await _compute(solver.analyse, spec, request)
+    return await compute_of(request).reply(request, "analyse")
 
 
-@router.post("/solve", response_model=SolveResult, operation_id="solve", responses=_ERRORS)
-async def solve(spec: GraspSpec, request: Request) -> JSONResponse:
+@router.post(
+    "/solve", response_model=SolveResult, operation_id="solve", responses=_ERRORS, openapi_extra=_body(GraspSpec)
+)
+async def solve(request: Request, bases: bool = Bases) -> Response:
     """The best contact forces the joints can reach, the joint displacements that produce them."""
-    return await _compute(solver.solve, spec, request)
+    return await compute_of(request).reply(request, "solve", bases=bases)
 
 
-def _batch_entry(data: dict[str, Any]) -> dict[str, Any]:
-    try:
-        # validated as a request body (no context): robot.urdf may not name server files
-        return solver.solve(GraspSpec.model_validate(data))
-    except ValidationError as exc:
-        err = spec_error(exc)
-        status, errors = (413 if err.oversized else 422), err.errors
-    except SpecError as exc:
-        status, errors = (413 if exc.oversized else 422), exc.errors
-    except SolverNotFound as exc:
-        status, errors = 422, [("solver", str(exc))]
-    except SolverError as exc:
-        status, errors = 422, [(exc.field, str(exc))]
-    return {"status_code": status, "error": error_body(errors).model_dump()}
-
-
-@router.post("/solve/batch", response_model=BatchResponse, operation_id="solve_batch", responses=_ERRORS)
-def solve_batch(batch: BatchRequest, settings: SettingsDep) -> Response:
+@router.post(
+    "/solve/batch",
+    response_model=BatchResponse,
+    operation_id="solve_batch",
+    responses=_ERRORS,
+    openapi_extra=_body(BatchRequest),
+)
+async def solve_batch(request: Request, bases: bool = Bases) -> Response:
     """Solve several specs; a bad one gets its error entry and spoils nothing else."""
-    if len(batch.specs) > settings.max_batch:
-        return error_response(413, [("specs", f"at most {settings.max_batch} specs, got {len(batch.specs)}")])
-    return JSONResponse({"results": [_batch_entry(s) for s in batch.specs]})
+    s = compute_of(request).settings
+    return await compute_of(request).reply(
+        request, "batch", bases=bases, max_batch=s.max_batch, max_bytes=s.max_response_bytes
+    )
 
 
 _IMAGES = {
@@ -114,16 +105,18 @@ _IMAGES = {
     operation_id="plot",
     response_class=Response,
     responses={200: {"content": _IMAGES, "description": "The picture."}, **_ERRORS},
+    openapi_extra=_body(GraspSpec),
 )
-def plot(spec: GraspSpec, format: Literal["svg", "png"] = "svg") -> Response:
+async def plot(request: Request, format: Literal["svg", "png"] = "svg") -> Response:
     """A picture of the solved grasp: contacts, friction cones, joints, and the load /
     active / preload parts of the optimal forces (geometry form only)."""
-    return Response(plot_grasp(spec, format), media_type=FORMATS[format])
+    assert format in FORMATS
+    return await compute_of(request).reply(request, "plot", fmt=format)
 
 
 @router.get("/examples", response_model=list[str], operation_id="list_examples")
 def list_examples() -> list[str]:
-    """Names of the shipped example specs (the paper's §4)."""
+    """Names of the shipped example specs (the paper's §4, the Allegro hand)."""
     return example_names()
 
 

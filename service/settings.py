@@ -18,12 +18,27 @@ class Settings(BaseSettings):
     access_log: bool = Field(True, description="one JSON line per request on stderr")
     max_body_bytes: int = Field(4_000_000, ge=1024, description="larger request bodies get 413")
     max_batch: int = Field(256, ge=1, description="specs per /v1/solve/batch request")
-    urdf_paths: bool = Field(
-        False, description="let robot.urdf name files on the server (off: text and shipped robots)"
-    )
     inline_max_contacts: int = Field(
-        16, ge=0, description="specs with at most this many contacts are solved on the event loop"
+        16,
+        ge=0,
+        description="small specs (this many contacts and joints at most, clarabel, no URDF) are solved "
+        "on the event loop",
     )
+    inline_max_bytes: int = Field(
+        16384, ge=0, description="bodies larger than this never run on the event loop [bytes]"
+    )
+    compute_processes: int = Field(2, ge=1, le=64, description="worker processes for everything not inline")
+    compute_nice: int = Field(10, ge=0, le=19, description="CPU niceness added to the worker processes [-]")
+    compute_budget_s: float = Field(5.0, gt=0, description="compute time per request before it is stopped (503) [s]")
+    max_pending_cost: int = Field(
+        512, ge=1, description="cost units in flight (1 + body bytes // 8 KiB per request) before 503 + Retry-After"
+    )
+    cache_bytes: int = Field(256 * 2**20, ge=0, description="byte budget of each process's cache of grasps [bytes]")
+    max_response_bytes: int = Field(64 * 2**20, ge=1024, description="largest batch answer [bytes]")
+    header_timeout_s: float = Field(10.0, gt=0, description="a request's headers must arrive within this [s]")
+    body_timeout_s: float = Field(10.0, gt=0, description="a request's body must arrive within this [s]")
+    max_connections: int = Field(256, ge=1, description="open connections and tasks before uvicorn answers 503")
+    graceful_shutdown_s: int = Field(10, ge=1, description="on SIGTERM, time to finish what was received [s]")
 
 
 def get_settings() -> Settings:

@@ -98,3 +98,11 @@ def test_the_docs_describe_every_result_field():
     classes += [models.InfeasibilityEntry, models.SolverInfo]
     undocumented = [f"{c.__name__}.{f}" for c in classes for f in c.model_fields if f"`{f}`" not in text]
     assert undocumented == [], f"result fields docs/results.md does not describe: {undocumented}"
+
+
+def test_the_readme_names_every_service_setting():
+    from graspopt.service.settings import Settings
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    missing = [f"GRASPOPT_{name.upper()}" for name in Settings.model_fields if f"GRASPOPT_{name.upper()}" not in text]
+    assert missing == [], f"settings the README does not mention: {missing}"

@@ -160,7 +160,8 @@ def test_non_finite_numbers_get_422(client, token):
     text = json.dumps(example("paper-4.4")).replace('"force": [0, 0, -9.81]', f'"force": [0, 0, {token}]')
     r = client.post("/v1/solve", content=text, headers={"content-type": "application/json"})
     assert r.status_code == 422
-    assert r.json()["errors"][0] == {"field": "load.force[2]", "message": "Input should be a finite number"}
+    (err,) = r.json()["errors"]
+    assert err["field"] == "body" and err["message"].startswith("not valid JSON: NaN and Infinity are not numbers")
 
 
 def test_a_body_that_is_not_json_gets_422(client):

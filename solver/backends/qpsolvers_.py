@@ -101,7 +101,9 @@ def solve(problem: GraspProblem, solver: str) -> Solution:
             return dataclasses.replace(exact, backend="clarabel", raw_status=why, solve_time=elapsed + exact.solve_time)
         x = np.asarray(sol.x)
         mi = program.margin_index
-        value = float(x[mi]) if mi is not None else float(sol.obj or 0.0) + program.offset
+        # the objective from x itself: some backends (HiGHS) report none
+        quad = 0.5 * float(x @ program.P @ x) if program.P is not None else 0.0
+        value = float(x[mi]) if mi is not None else quad + float(program.q @ x) + program.offset
         return Solution("optimal", x[: program.n_y], value, None, elapsed, name, said)
     # qpsolvers does not say why; an interior-point solver's certificate does
     status = solve_program(program).status

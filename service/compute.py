@@ -1,0 +1,136 @@
+"""Where a request's work runs: inline when provably small, else in a killable worker process.
+
+* **Inline**: a body of at most ``inline_max_bytes`` whose spec is small (few
+  contacts and joints, the Clarabel fast path, no URDF) is parsed, validated
+  and solved on the event loop: well under a millisecond, cheaper than any hop.
+* **Worker processes** (pebble's ``ProcessPool``): everything else. Each task
+  has the request's compute budget (``compute_budget_s``); a task that exceeds
+  it is stopped by terminating its worker process, which the pool replaces,
+  and the request is answered 503. A worker that crashes takes only its own
+  request with it (answered 422: the spec cannot be computed). Workers run at
+  a lower CPU priority (``compute_nice``) than the serving process.
+* **Admission**: each request costs ``1 + body bytes // 8 KiB`` units (a batch
+  is admitted as a whole); when the units in flight would exceed
+  ``max_pending_cost`` the request is answered 503 with ``Retry-After``
+  instead of queueing without limit.
+
+Memory: each worker process has its own cache, bounded by ``cache_bytes``, as
+is the serving process's; so a service holds at most (``compute_processes`` +
+1) × ``cache_bytes`` of cached grasps per uvicorn worker.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import multiprocessing
+import os
+import threading
+from concurrent.futures import TimeoutError as FutureTimeout
+from typing import Any
+
+import orjson
+from graspopt.solver import cache
+from pebble import ProcessExpired, ProcessPool
+from starlette.requests import Request
+from starlette.responses import Response
+
+from . import work
+from .settings import Settings, get_settings
+
+COST_UNIT_BYTES = 8192
+
+
+def _init_worker(cache_bytes: int, nice: int) -> None:
+    cache.shared.resize(cache_bytes)
+    # below the serving process's priority: a long computation must not delay the small inline
+    # solves and /healthz that the serving process answers (on a 2-core machine they share cores)
+    os.nice(nice)
+
+
+class Compute:
+    """The worker pool and the admission counter of one serving process (created on first use)."""
+
+    def __init__(self, settings: Settings):
+        self.settings = settings
+        self._pool: ProcessPool | None = None
+        self._lock = threading.Lock()
+        self.in_flight = 0  # cost units admitted and not yet answered (event-loop thread only)
+
+    @property
+    def pool(self) -> ProcessPool:
+        with self._lock:
+            if self._pool is None:
+                # spawn, not fork: the serving process has threads (and a running event loop)
+                self._pool = ProcessPool(
+                    max_workers=self.settings.compute_processes,
+                    initializer=_init_worker,
+                    initargs=(self.settings.cache_bytes, self.settings.compute_nice),
+                    context=multiprocessing.get_context("spawn"),
+                )
+            return self._pool
+
+    def warm(self) -> None:
+        """Start the workers now (their first import takes a second or two), not on the first request."""
+        for _ in range(self.settings.compute_processes):
+            self.pool.schedule(work.from_body, args=("analyse", b"{}"))
+
+    def close(self) -> None:
+        with self._lock:
+            if self._pool is not None:
+                self._pool.stop()
+                self._pool.join(timeout=5)
+                self._pool = None
+
+    def cost(self, body: bytes) -> int:
+        return min(1 + len(body) // COST_UNIT_BYTES, self.settings.max_pending_cost)
+
+    async def reply(self, request: Request, kind: str, **options: Any) -> Response:
+        """Compute the request's answer where it belongs, within its budget."""
+        body = await request.body()
+        s = self.settings
+        if kind in ("solve", "analyse") and len(body) <= s.inline_max_bytes:
+            try:
+                data = work.strict_json(body)
+            except work.SpecError as exc:
+                return _response(work.error_reply(*work.failure(exc)))
+            if work.is_small(data, s.inline_max_contacts):
+                return _response(work.KINDS[kind](data, **options))
+        cost = self.cost(body)
+        if self.in_flight + cost > s.max_pending_cost:
+            return _busy(f"the service is at capacity ({self.in_flight} of {s.max_pending_cost} units in flight)")
+        self.in_flight += cost
+        try:
+            future = self.pool.schedule(work.from_body, args=(kind, body), kwargs=options, timeout=s.compute_budget_s)
+            try:
+                return _response(await asyncio.wrap_future(future))
+            except asyncio.CancelledError:  # the client went away: stop its work too
+                future.cancel()
+                raise
+        except FutureTimeout:
+            return _busy(
+                f"the computation took longer than its budget of {s.compute_budget_s:g} s and was stopped: "
+                "send a smaller spec (fewer contacts, the clarabel solver), or raise GRASPOPT_COMPUTE_BUDGET_S",
+                retry=False,
+            )
+        except ProcessExpired as exc:
+            return _response(work.error_reply(422, [("body", f"this request crashed its worker process ({exc})")]))
+        finally:
+            self.in_flight -= cost
+
+
+def _response(reply: work.Reply) -> Response:
+    return Response(reply.content, status_code=reply.status, media_type=reply.media_type)
+
+
+def _busy(message: str, retry: bool = True) -> Response:
+    headers = {"Retry-After": "1"} if retry else {}
+    content = orjson.dumps(work.error_content([("", message)]))
+    return Response(content, status_code=503, media_type="application/json", headers=headers)
+
+
+def compute_of(request: Request) -> Compute:
+    return request.app.state.compute  # type: ignore[no-any-return]
+
+
+def create(settings: Settings | None = None) -> Compute:
+    return Compute(settings or get_settings())

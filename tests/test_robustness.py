@@ -1,0 +1,294 @@
+"""A service that survives its callers: a real `graspopt serve` fed hostile and careless bodies.
+
+Every body is generated here. Throughout, a poller asks /healthz every 50 ms;
+at the end no answer may have been a 5xx, the server must still be the same
+process, its memory (with its worker processes) under a stated bound, and
+/healthz must have answered within 100 ms each time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import httpx
+import pytest
+from graspopt.solver.bench import random_grasp
+from graspopt.solver.examples import example
+
+RSS_BOUND_MB = 2048  # the server and its worker process, while it computes 256-contact grasps
+HEALTHZ_BOUND_S = 0.1
+SMALL_P99_BOUND_S = 0.05
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def rss_mb(pid: int) -> float:
+    """Resident memory of a process and all its descendants [MiB] (from /proc)."""
+    total = 0
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            total += int(line.split()[1])
+    kids: list[str] = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            kids += (task / "children").read_text().split()
+        except OSError:
+            continue
+    return total / 1024 + sum(rss_mb(int(k)) for k in set(kids))
+
+
+@dataclass
+class Watch:
+    url: str
+    process: subprocess.Popen
+    healthz: list[float] = field(default_factory=list)
+    statuses: list[int] = field(default_factory=list)
+    peak_rss_mb: float = 0.0
+    running: bool = True
+
+    def poll(self) -> None:
+        with httpx.Client(base_url=self.url, timeout=10) as c:
+            while self.running:
+                start = time.perf_counter()
+                r = c.get("/healthz")
+                self.healthz.append(time.perf_counter() - start)
+                self.statuses.append(r.status_code)
+                self.peak_rss_mb = max(self.peak_rss_mb, rss_mb(self.process.pid))
+                time.sleep(0.05)
+
+
+@pytest.fixture(scope="module")
+def watched() -> Iterator[Watch]:
+    port = _free_port()
+    env = os.environ | {
+        "GRASPOPT_ACCESS_LOG": "false",
+        "GRASPOPT_COMPUTE_PROCESSES": "1",  # one core computes, the other serves
+        "GRASPOPT_COMPUTE_BUDGET_S": "2",
+        "GRASPOPT_HEADER_TIMEOUT_S": "1",
+        "GRASPOPT_BODY_TIMEOUT_S": "1",
+        "GRASPOPT_CACHE_BYTES": str(64 * 2**20),
+    }
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "graspopt.solver.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
+                break
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    time.sleep(3)  # the worker process's imports
+    watch = Watch(url, proc)
+    poller = threading.Thread(target=watch.poll, daemon=True)
+    poller.start()
+    yield watch
+    watch.running = False
+    poller.join(timeout=10)
+    proc.terminate()
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode in (0, -15), err.decode()[-2000:]
+
+
+def post(w: Watch, path: str, body: bytes, timeout: float = 60) -> httpx.Response:
+    r = httpx.post(w.url + path, content=body, headers={"content-type": "application/json"}, timeout=timeout)
+    assert r.status_code < 500 or r.status_code == 503, (r.status_code, r.text[:300])
+    w.statuses.append(r.status_code)
+    return r
+
+
+def _chain(n: int, kind: str = "fixed") -> str:
+    links = "".join(f'<link name="l{i}"/>' for i in range(n + 1))
+    joints = "".join(
+        f'<joint name="j{i}" type="{kind}"><parent link="l{i}"/><child link="l{i + 1}"/><axis xyz="1 0 0"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for i in range(n)
+    )
+    return f'<robot name="r">{links}{joints}</robot>'
+
+
+def _urdf_spec(urdf: str, link: str | None = None) -> bytes:
+    spec = example("paper-4.1")
+    del spec["joints"]
+    spec["robot"] = {"urdf": urdf, "joint_stiffness": 5.0}
+    for c in spec["contacts"]:
+        c["link"] = None
+    spec["contacts"][0]["link"] = link
+    return json.dumps(spec).encode()
+
+
+def _error(r: httpx.Response) -> tuple[int, str, str]:
+    (err, *_) = r.json()["errors"]
+    return r.status_code, err["field"], err["message"]
+
+
+def test_urdfs_that_crashed_or_exhausted_the_process_are_refused(watched):
+    status, fld, msg = _error(post(watched, "/v1/solve", _urdf_spec(_chain(4000))))  # ~570 KB: was a segfault
+    assert (status, fld) == (413, "robot.urdf") and "more than the 1024 accepted" in msg
+    status, fld, msg = _error(post(watched, "/v1/solve", _urdf_spec(_chain(1000, "revolute"))))  # was 24 GB
+    assert (status, fld, msg) == (413, "robot.urdf", "1000 movable joints, more than the 256 accepted")
+    r = post(watched, "/v1/solve", _urdf_spec(_chain(1, "revolute"), link="l1"))  # was a 500
+    assert r.status_code == 200 and r.json()["analysis"]["q"] == 1
+
+
+def test_a_body_that_stalled_the_event_loop_is_refused_quickly(watched):
+    # what the mimic regular expression took hours over: a joint with an endless comment, 3.9 MB
+    joint = '<joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+    joint += '<limit lower="-1" upper="1" effort="1" velocity="1"/><!-- ' + "<joint x " * 430_000
+    urdf = f'<robot name="r"><link name="a"/><link name="b"/>{joint} --></joint></robot>'
+    start = time.perf_counter()
+    r = post(watched, "/v1/solve", _urdf_spec(urdf))
+    assert r.status_code == 200 and time.perf_counter() - start < 5.0
+
+
+def test_work_over_the_budget_is_stopped_and_answered_503(watched):
+    big = random_grasp(256, seed=1)
+    for variant in ({"solver": "cvxpy"}, {"friction_model": {"kind": "pyramid", "facets": 64}, "solver": "osqp"}):
+        start = time.perf_counter()
+        r = post(watched, "/v1/solve", json.dumps(big | variant).encode())
+        assert r.status_code in (200, 503), r.text[:200]
+        if r.status_code == 503:
+            assert "longer than its budget of 2 s and was stopped" in r.json()["message"]
+        assert time.perf_counter() - start < 10.0
+    # the stopped worker was replaced: the service still computes
+    assert post(watched, "/v1/solve", json.dumps(random_grasp(20, seed=2)).encode()).status_code == 200
+
+
+def test_small_solves_stay_fast_while_two_clients_hammer_big_specs(watched):
+    bodies = [json.dumps(random_grasp(256, seed=s)).encode() for s in range(3, 9)]
+    stop = time.monotonic() + 12
+
+    def hammer(k: int) -> None:
+        i = k
+        while time.monotonic() < stop:
+            post(watched, "/v1/solve", bodies[i % len(bodies)], timeout=30)
+            i += 2
+
+    threads = [threading.Thread(target=hammer, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    small, body = [], json.dumps(example("paper-4.4")).encode()
+    with httpx.Client(base_url=watched.url, timeout=10) as c:
+        while time.monotonic() < stop:
+            start = time.perf_counter()
+            r = c.post("/v1/solve", content=body, headers={"content-type": "application/json"})
+            small.append(time.perf_counter() - start)
+            assert r.status_code == 200
+            time.sleep(0.02)
+    for t in threads:
+        t.join()
+    p99 = statistics.quantiles(small, n=100)[98]
+    assert p99 < SMALL_P99_BOUND_S, f"small solves p99 {p99 * 1e3:.1f} ms over {len(small)} requests"
+
+
+def test_careless_bodies_are_refused_with_the_field_named(watched):
+    spec = json.dumps(example("paper-4.4"))
+    duplicated = spec[:-1] + ', "load": {"force": [0, 0, 500]}}'
+    assert _error(post(watched, "/v1/solve", duplicated.encode())) == (
+        422,
+        "body",
+        "duplicate key 'load': each key may appear once in an object",
+    )
+    nul = json.dumps(example("paper-4.4") | {"contacts": [example("paper-4.4")["contacts"][0] | {"name": "c\u0000"}]})
+    status, fld, msg = _error(post(watched, "/v1/solve", nul.encode()))
+    assert (status, fld, msg) == (422, "contacts[0].name", "must not contain control characters")
+    deep = ("[" * 100_000 + "]" * 100_000).encode()
+    status, fld, msg = _error(post(watched, "/v1/solve", deep))
+    assert (status, fld) == (422, "body") and "nested more than" in msg
+
+
+def test_results_are_proportionate_to_requests(watched):
+    spec = random_grasp(64, seed=4)
+    body = json.dumps(spec).encode()
+    small = post(watched, "/v1/solve", body)
+    full = post(watched, "/v1/solve?bases=true", body)
+    assert small.status_code == full.status_code == 200
+    assert small.json()["analysis"]["E"] is None and full.json()["analysis"]["E"] is not None
+    assert len(small.content) < 0.2 * len(full.content)
+
+
+def test_slow_clients_are_cut_off(watched):
+    host, port = watched.url.removeprefix("http://").split(":")
+    socks = []
+    for _ in range(50):  # connections that never finish their headers
+        s = socket.create_connection((host, int(port)))
+        s.sendall(b"POST /v1/solve HTTP/1.1\r\nHost: x\r\n")
+        socks.append(s)
+    time.sleep(2.5)  # past the 1 s header deadline
+    closed = 0
+    for s in socks:
+        s.settimeout(1)
+        try:
+            closed += s.recv(1) == b""
+        except OSError:
+            closed += 1
+        s.close()
+    assert closed == 50
+    # a body that trickles in is answered 408
+    with socket.create_connection((host, int(port))) as s:
+        s.sendall(
+            b"POST /v1/solve HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{"
+        )
+        s.settimeout(5)
+        assert s.recv(100).startswith(b"HTTP/1.1 408")
+
+
+def test_throughout_healthz_answered_fast_and_the_process_stayed_small(watched):
+    assert watched.process.poll() is None, "the server died"
+    assert all(s < 500 or s == 503 for s in watched.statuses)
+    assert len(watched.healthz) > 20
+    slowest = max(watched.healthz)
+    assert slowest < HEALTHZ_BOUND_S, f"/healthz took {slowest * 1e3:.0f} ms once ({len(watched.healthz)} polls)"
+    assert watched.peak_rss_mb < RSS_BOUND_MB, f"peak RSS {watched.peak_rss_mb:.0f} MiB"
+
+
+def test_sigterm_answers_what_was_received_then_exits():
+    port = _free_port()
+    env = os.environ | {"GRASPOPT_ACCESS_LOG": "false", "GRASPOPT_COMPUTE_PROCESSES": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "graspopt.solver.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
+                break
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    answers: list[int] = []
+    body = json.dumps(random_grasp(64, seed=5)).encode()  # computed in the worker: a few hundred ms
+
+    def ask() -> None:
+        r = httpx.post(f"{url}/v1/solve", content=body, headers={"content-type": "application/json"}, timeout=30)
+        answers.append(r.status_code)
+
+    t = threading.Thread(target=ask)
+    t.start()
+    time.sleep(0.3)  # the request is in flight
+    proc.terminate()
+    t.join(timeout=30)
+    assert answers == [200]
+    # uvicorn shuts down gracefully, then re-raises the signal so the exit status tells it
+    assert proc.wait(timeout=15) in (0, -15)
