@@ -92,7 +92,7 @@ class Compute:
             try:
                 data = work.strict_json(body)
             except work.SpecError as exc:
-                return _response(work.error_reply(*work.failure(exc)))
+                return _response(work.error_reply(*work.status_of(exc)))
             if work.is_small(data, s.inline_max_contacts):
                 return _response(work.KINDS[kind](data, **options))
         cost = self.cost(body)
@@ -124,7 +124,7 @@ def _response(reply: work.Reply) -> Response:
 
 def _busy(message: str, retry: bool = True) -> Response:
     headers = {"Retry-After": "1"} if retry else {}
-    content = orjson.dumps(work.error_content([("", message)]))
+    content = orjson.dumps(work.error_body([("", message)]))
     return Response(content, status_code=503, media_type="application/json", headers=headers)
 
 

@@ -5,27 +5,22 @@ process (:mod:`service.compute`), so they take bytes and return bytes: the
 body is parsed, validated, computed and the answer serialised wherever the
 work runs, and a worker that is killed for its budget takes nothing with it.
 
-The body is read strictly: valid UTF-8 JSON, no duplicate keys (the last one
-would silently win), at most :data:`MAX_DEPTH` levels of nesting.
+The body is read strictly (:func:`graspopt.solver.jsontext.strict_json`).
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import orjson
 from graspopt import solver
-from graspopt.solver.errors import GraspoptError, SolverError, SolverNotFound, SpecError
-from graspopt.solver.examples import UnknownExample
+from graspopt.solver.errors import GraspoptError, SpecError, error_body, status_of
+from graspopt.solver.jsontext import strict_json
 from graspopt.solver.plot import FORMATS, plot_grasp
-from graspopt.solver.spec import GraspSpec, spec_error
+from graspopt.solver.spec import GraspSpec
 from pydantic import ValidationError
-
-#: Deepest nesting of a body accepted (a spec is 5 levels deep; a batch 7).
-MAX_DEPTH = 32
 
 
 @dataclass(frozen=True)
@@ -36,76 +31,7 @@ class Reply:
 
 
 def error_reply(status: int, errors: list[tuple[str, str]]) -> Reply:
-    return Reply(status, orjson.dumps(error_content(errors)))
-
-
-def error_content(errors: list[tuple[str, str]]) -> dict[str, Any]:
-    """The body of every 4xx/503 answer: ``{"message", "errors": [{"field", "message"}]}``."""
-    return {
-        "message": "; ".join(f"{f}: {m}" if f else m for f, m in errors),
-        "errors": [{"field": f, "message": m} for f, m in errors],
-    }
-
-
-def failure(exc: Exception) -> tuple[int, list[tuple[str, str]]]:
-    """The HTTP status and field errors of one of graspopt's exceptions."""
-    if isinstance(exc, ValidationError):
-        exc = spec_error(exc)
-    if isinstance(exc, SpecError):
-        return (413 if exc.oversized else 422), exc.errors
-    if isinstance(exc, UnknownExample):
-        return 404, [("name", str(exc))]
-    if isinstance(exc, SolverNotFound):
-        return 422, [("solver", str(exc))]
-    if isinstance(exc, SolverError):
-        return 422, [(exc.field, str(exc))]
-    raise exc
-
-
-def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in pairs:
-        if k in out:
-            raise SpecError([("body", f"duplicate key {k!r}: each key may appear once in an object")])
-        out[k] = v
-    return out
-
-
-def _depth(value: Any) -> int:
-    """Nesting depth, iteratively (a hostile body must not recurse us)."""
-    deepest, stack = 0, [(value, 1)]
-    while stack:
-        v, d = stack.pop()
-        deepest = max(deepest, d)
-        if d > MAX_DEPTH:
-            break
-        if isinstance(v, dict):
-            stack += [(x, d + 1) for x in v.values()]
-        elif isinstance(v, list):
-            stack += [(x, d + 1) for x in v]
-    return deepest
-
-
-def strict_json(body: bytes) -> Any:
-    """The body as JSON, refusing what a lenient parser would silently accept."""
-    try:
-        text = body.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise SpecError([("body", f"not valid JSON: not UTF-8 text (byte {exc.start})")]) from None
-    try:
-        data = orjson.loads(text)  # fast, and bounded in depth by orjson itself (1024)
-    except orjson.JSONDecodeError as exc:
-        if "recursion" in str(exc).lower() or "depth limit" in str(exc).lower():
-            raise SpecError([("body", f"not valid JSON: nested more than {MAX_DEPTH} levels deep")]) from None
-        if text[exc.pos : exc.pos + 9].lstrip("-").startswith(("NaN", "Infinity")):
-            where = f"line {exc.lineno} column {exc.colno}"
-            raise SpecError([("body", f"not valid JSON: NaN and Infinity are not numbers in JSON ({where})")]) from None
-        raise SpecError([("body", f"not valid JSON: {exc}")]) from None
-    if _depth(data) > MAX_DEPTH:
-        raise SpecError([("body", f"not valid JSON: nested more than {MAX_DEPTH} levels deep")])
-    if isinstance(data, dict | list):  # only then can keys repeat; the standard parser sees them
-        json.loads(text, object_pairs_hook=_unique_keys)
-    return data
+    return Reply(status, orjson.dumps(error_body(errors)))
 
 
 def is_small(data: Any, max_contacts: int) -> bool:
@@ -130,7 +56,7 @@ def _guarded(compute: Any) -> Reply:
     try:
         return Reply(200, orjson.dumps(compute()))
     except (GraspoptError, ValidationError) as exc:
-        return error_reply(*failure(exc))
+        return error_reply(*status_of(exc))
 
 
 def solve(data: Any, bases: bool = False) -> Reply:
@@ -145,8 +71,8 @@ def _entry(data: Any, bases: bool) -> dict[str, Any]:
     try:
         return solver.solve(_spec(data), bases=bases)
     except (GraspoptError, ValidationError) as exc:
-        status, errors = failure(exc)
-        return {"status_code": status, "error": error_content(errors)}
+        status, errors = status_of(exc)
+        return {"status_code": status, "error": error_body(errors)}
 
 
 def batch(data: Any, bases: bool, max_batch: int, max_bytes: int) -> Reply:
@@ -168,7 +94,7 @@ def plot(data: Any, fmt: str) -> Reply:
     try:
         return Reply(200, plot_grasp(_spec(data), fmt), FORMATS[fmt])
     except (GraspoptError, ValidationError) as exc:
-        return error_reply(*failure(exc))
+        return error_reply(*status_of(exc))
 
 
 def from_body(kind: str, body: bytes, **options: Any) -> Reply:
@@ -176,7 +102,7 @@ def from_body(kind: str, body: bytes, **options: Any) -> Reply:
     try:
         data = strict_json(body)
     except SpecError as exc:
-        return error_reply(*failure(exc))
+        return error_reply(*status_of(exc))
     return KINDS[kind](data, **options)
 
 

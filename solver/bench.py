@@ -4,7 +4,11 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
 
 ``fast``      ``solver.solve(spec)`` re-solving the same geometry with a new load
               each call (decomposition, program and Clarabel set-up reused);
+``handle``    ``solver.compile(spec).solve(load=…)``: the compiled handle of a control loop;
+``bare``      Clarabel alone, its set-up solver updated with the new data and solved:
+              the floor of ``fast`` and ``handle``;
 ``cold``      the same with every cache cleared: the first solve of a new geometry;
+``bare_cold`` Clarabel alone, set up from the assembled arrays and solved: the floor of ``cold``;
 ``cvxpy``     ``solver.solve`` with ``solver: cvxpy`` (decomposition reused, the
               reference formulation rebuilt per call);
 ``baseline``  the straightforward alternative: decompose, then write the same
@@ -21,6 +25,7 @@ the ratios are the result.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import statistics
 import time
 from collections.abc import Callable
@@ -30,18 +35,20 @@ from typing import Any
 import numpy as np
 
 from . import cache
-from .backends import cvxpy_
+from .backends import clarabel_, cvxpy_
+from .compiled import build
 from .decomposition import decompose
 from .errors import GraspoptError
 from .examples import example
+from .handle import compile as compile_grasp
 from .matrices import grasp_matrices
-from .problem import build_problem
+from .problem import build_problem, parameters
 from .solve import solve
 from .spec import parse_spec
 
 PAPER = ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
 SIZES = [3, 8, 16, 32, 64]
-METHODS = ["fast", "cold", "cvxpy", "baseline", "osqp", "highs"]
+METHODS = ["fast", "handle", "bare", "cold", "bare_cold", "cvxpy", "baseline", "osqp", "highs"]
 
 
 def random_grasp(n_contacts: int, seed: int = 0) -> dict[str, Any]:
@@ -140,12 +147,40 @@ def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:
     return spec | {"load": {"force": [0.3 * np.sin(k), 0.3 * np.cos(k), -9.81 - 0.1 * (k % 7)]}}
 
 
+def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], Any]]:
+    """Clarabel alone on this grasp's program: ``(update + solve, set-up + solve)`` for the k-th load.
+
+    What the fast path cannot beat: the persistent solver updated with the new
+    data, and a solver set up from the already assembled arrays.
+    """
+    s = parse_spec(spec)
+    c = build(s)
+    d = c.decomposition
+    data = [parameters(parse_spec(_with_load(spec, k)), d, "active") for k in range(16)]
+    program = c.clarabel.parametric.program
+
+    def update(k: int) -> Any:
+        return c.clarabel.solve(*data[k % 16])
+
+    def setup(k: int) -> Any:
+        q, b, _ = c.clarabel.parametric.data(*data[k % 16])
+        return clarabel_.solve_program(dataclasses.replace(program, q=q, b=b))
+
+    return update, setup
+
+
 def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds: int = 200) -> dict[str, Any]:
     """Time every method on one grasp; return a row of medians [s] and checks."""
     pyramid = spec | {"friction_model": {"kind": "pyramid", "facets": 8}}
+    handle = compile_grasp(spec)
+    loads = [[*_with_load(spec, k)["load"]["force"], 0.0, 0.0, 0.0] for k in range(16)]
+    bare, bare_cold = _bare(spec)
     runs: dict[str, Callable[[int], Any]] = {
         "fast": lambda k: solve(_with_load(spec, k)),
+        "handle": lambda k: handle.solve(load=loads[k % 16]),
+        "bare": bare,
         "cold": lambda k: _cold(spec, k),
+        "bare_cold": bare_cold,
         "cvxpy": lambda k: solve(_with_load(spec, k) | {"solver": "cvxpy"}),
         "baseline": lambda k: _baseline(_with_load(spec, k)),
         "osqp": lambda k: solve(_with_load(pyramid, k) | {"solver": "osqp"}),
@@ -191,7 +226,7 @@ def table(rows: list[dict[str, Any]]) -> str:
     head += f" {'clarabel':>9} {'total/cl':>8} {'agree':>5}"
     out = [head, "-" * len(head)]
     for r in rows:
-        cells = [f"{r[m] * 1e6:7.0f} ({r[m] / r['fast']:4.0f}x)" for m in METHODS]
+        cells = [f"{r[m] * 1e6:7.0f} ({r[m] / r['fast']:4.1f}x)" for m in METHODS]
         out.append(
             f"{r['case']:<11} {r['contacts']:>3} {r['e']:>3} "
             + " ".join(f"{c:>14}" for c in cells)
@@ -199,6 +234,14 @@ def table(rows: list[dict[str, Any]]) -> str:
         )
     out.append("times: median µs per solve (ratio to fast); clarabel: Clarabel's own solve time, µs;")
     out.append("total/cl: solve()'s own total time over Clarabel's solve time; agree: fast == baseline optimum")
+    out.append("")
+    out.append("against Clarabel alone on the same program (the floor):")
+    out.append(f"{'case':<11} {'fast/bare':>10} {'handle/bare':>12} {'cold/bare_cold':>15} {'handle rate':>12}")
+    for r in rows:
+        out.append(
+            f"{r['case']:<11} {r['fast'] / r['bare']:9.1f}x {r['handle'] / r['bare']:11.1f}x"
+            f" {r['cold'] / r['bare_cold']:14.1f}x {1e-3 / r['handle']:9.1f} kHz"
+        )
     return "\n".join(out)
 
 
@@ -235,21 +278,24 @@ def plot(rows: list[dict[str, Any]], path: Path) -> bool:
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
+        from matplotlib.ticker import NullFormatter
     except ImportError:
         return False
     rnd = [r for r in rows if str(r["case"]).startswith("random")]
-    fig = Figure(figsize=(6.4, 4.2))
+    fig = Figure(figsize=(7.4, 4.2))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     n = [r["contacts"] for r in rnd]
     for m in METHODS:
         ax.loglog(n, [r[m] * 1e3 for r in rnd], marker="o", label=m)
     ax.loglog(n, [r["clarabel_solve"] * 1e3 for r in rnd], "k--", label="Clarabel's solve")
+    ax.set_xticks(n, [str(int(k)) for k in n])  # the sizes measured, as plain numbers
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("contacts")
     ax.set_ylabel("time per solve [ms]")
     ax.set_title("graspopt solve: median time per call")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     return True

@@ -18,6 +18,7 @@ from typing import Any
 from .analysis import analyse
 from .errors import GraspoptError, SpecError
 from .examples import example, example_names
+from .jsontext import strict_json
 from .report import analysis_table, solve_table
 from .solve import solve
 from .spec import GraspSpec, parse_spec
@@ -44,9 +45,9 @@ def read_spec(path: str) -> GraspSpec:
     except OSError as exc:
         raise CliError(f"{path}: {exc.strerror or exc}") from None
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise CliError(f"{path}: not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
+        data = strict_json(text, field=path)
+    except SpecError as exc:
+        raise CliError(str(exc)) from None
     return parse_spec(data)
 
 
@@ -64,6 +65,30 @@ def cmd_solve(args: argparse.Namespace) -> str:
     spec = read_spec(args.spec)
     r = solve(spec, subspace=args.subspace, bases=args.bases)
     return solve_table(spec, r) if args.format == "table" else _dump(r)
+
+
+def cmd_batch(args: argparse.Namespace) -> str:
+    from . import batchfile
+
+    source, out = Path(args.input), Path(args.output)
+    if not source.is_file():
+        raise CliError(f"{source}: No such file")
+    if args.workers < 1:
+        raise CliError(f"--workers: give 1 or more, got {args.workers}")
+    try:
+        outcome = batchfile.run(source, out, workers=args.workers, resume=args.resume)
+    except OSError as exc:
+        raise CliError(f"{exc.filename or out}: {exc.strerror or exc}") from None
+    if outcome.interrupted:
+        print(
+            f"graspopt: interrupted after {outcome.skipped + outcome.written} lines; "
+            f"--resume continues from line {outcome.skipped + outcome.written + 1}",
+            file=sys.stderr,
+        )
+        raise KeyboardInterrupt
+    return f"wrote {outcome.written} lines to {out}" + (
+        f" (after {outcome.skipped} done before)" if args.resume else ""
+    )
 
 
 def cmd_example(args: argparse.Namespace) -> str:
@@ -147,6 +172,12 @@ def _parser() -> argparse.ArgumentParser:
         "internal: every internal force free, what an analysis ignoring the hand's defectivity promises",
     )
     sp.add_argument("--bases", action="store_true", help="include analysis.E and analysis.P (l × e, l × p)")
+
+    sp = add("batch", cmd_batch, "solve a JSON Lines file of specs into a JSON Lines file of results, in order")
+    sp.add_argument("input", metavar="IN.jsonl", help="one spec per line")
+    sp.add_argument("-o", "--output", required=True, metavar="OUT.jsonl", help="one result or error object per line")
+    sp.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    sp.add_argument("--resume", action="store_true", help="continue an interrupted run: keep OUT's complete lines")
 
     sp = add("example", cmd_example, "print a shipped example spec (no name: list them)")
     sp.add_argument("name", nargs="?")

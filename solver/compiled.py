@@ -34,10 +34,11 @@ class CompiledGrasp:
 def compiled_of(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
     """The compiled grasp of a validated spec, reused when only the load or the forces change."""
     key = cache.digest("compiled", subspace, spec.model_dump_json(exclude=PER_CALL_FIELDS))
-    return cache.shared.get(key, lambda: _compile(spec, subspace), _size)
+    return cache.shared.get(key, lambda: build(spec, subspace), _size)
 
 
-def _compile(spec: GraspSpec, subspace: str) -> CompiledGrasp:
+def build(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
+    """Decompose a validated spec and set its fast-path solver up (uncached)."""
     d = decomposition_of(spec)
     parametric = parametric_program(build_problem(spec, d, subspace, parametric=True))
     return CompiledGrasp(d, subspace, PersistentSolver(parametric))

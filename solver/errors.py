@@ -44,3 +44,35 @@ class SolverError(GraspoptError):
     def __init__(self, message: str, field: str = "solver"):
         super().__init__(message)
         self.field = field
+
+
+def status_of(exc: Exception) -> tuple[int, list[tuple[str, str]]]:
+    """The HTTP status the service answers for one of graspopt's errors, and its field errors.
+
+    413 for a size limit, 404 for an unknown example, 422 for everything else the caller
+    can mend; pydantic's ValidationError is read as a spec error. Anything else is re-raised.
+    """
+    from pydantic import ValidationError
+
+    from .examples import UnknownExample
+    from .spec import spec_error
+
+    if isinstance(exc, ValidationError):
+        exc = spec_error(exc)
+    if isinstance(exc, SpecError):
+        return (413 if exc.oversized else 422), exc.errors
+    if isinstance(exc, UnknownExample):
+        return 404, [("name", str(exc))]
+    if isinstance(exc, SolverNotFound):
+        return 422, [("solver", str(exc))]
+    if isinstance(exc, SolverError):
+        return 422, [(exc.field, str(exc))]
+    raise exc
+
+
+def error_body(errors: list[tuple[str, str]]) -> dict[str, object]:
+    """The body of every error answer: ``{"message", "errors": [{"field", "message"}]}``."""
+    return {
+        "message": "; ".join(f"{f}: {m}" if f else m for f, m in errors),
+        "errors": [{"field": f, "message": m} for f, m in errors],
+    }

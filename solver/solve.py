@@ -170,7 +170,16 @@ def solve(
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     s = parse_spec(spec)
     try:
-        result = _result(s, compiled_of(s, subspace), bases)
+        compiled = compiled_of(s, subspace)
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
+    return solve_compiled(s, compiled, bases, start)
+
+
+def solve_compiled(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, start: float) -> dict[str, Any]:
+    """:func:`solve` on a validated spec whose compiled grasp is at hand (``start``: its clock) [s]."""
+    try:
+        result = _result(spec, compiled, bases)
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     result["solver"]["total_time_s"] = time.perf_counter() - start

@@ -65,7 +65,7 @@ def _bad_spec() -> str:
         (
             ("analyse", "-"),
             "{oops",
-            "graspopt: error: -: not valid JSON: Expecting property name enclosed in double quotes (line 1, column 2)",
+            "graspopt: error: -: not valid JSON: unexpected character, expected a string key: line 1 column 2 (char 1)",
         ),
         (("analyse", "/no/such/spec.json"), None, "graspopt: error: /no/such/spec.json: No such file or directory"),
         (

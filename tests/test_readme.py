@@ -115,12 +115,14 @@ def test_readme_output_is_what_the_command_prints(case):
         )
 
 
-def test_the_python_example_runs():
+def test_the_python_examples_run():
     text = README.read_text(encoding="utf-8")
-    (block,) = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     namespace: dict = {}
-    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - our own README
+    for block in blocks:  # in order, one namespace: later blocks use earlier names
+        exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - our own README
     assert namespace["a"]["e"] == 2 and namespace["r"]["status"] == "optimal"
+    assert [x["status"] for x in namespace["sweep"]] == ["optimal"] * 3
 
 
 def write() -> None:

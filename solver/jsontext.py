@@ -1,0 +1,74 @@
+"""JSON text read strictly: what a lenient parser would silently accept is refused, naming why.
+
+Valid UTF-8; no NaN or Infinity; no duplicate keys (the last one would silently
+win: a second ``load`` once changed a margin from 34.66 N to −569.5 N); at most
+:data:`MAX_DEPTH` levels of nesting, checked without recursion. Parsing is
+orjson's (fast); duplicate keys are found by the standard parser's hook.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import orjson
+
+from .errors import SpecError
+
+#: Deepest nesting accepted (a spec is 5 levels deep; a batch 7).
+MAX_DEPTH = 32
+
+
+class _Duplicate(ValueError):
+    pass
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise _Duplicate(k)
+        out[k] = v
+    return out
+
+
+def _depth(value: Any) -> int:
+    """Nesting depth, iteratively (a hostile body must not recurse us)."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        v, d = stack.pop()
+        deepest = max(deepest, d)
+        if d > MAX_DEPTH:
+            break
+        if isinstance(v, dict):
+            stack += [(x, d + 1) for x in v.values()]
+        elif isinstance(v, list):
+            stack += [(x, d + 1) for x in v]
+    return deepest
+
+
+def strict_json(body: bytes | str, field: str = "body") -> Any:
+    """``body`` as JSON, refusing what a lenient parser would silently accept (errors on ``field``)."""
+    try:
+        text = body if isinstance(body, str) else body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SpecError([(field, f"not valid JSON: not UTF-8 text (byte {exc.start})")]) from None
+    try:
+        data = orjson.loads(text)  # fast, and bounded in depth by orjson itself (1024)
+    except orjson.JSONDecodeError as exc:
+        if "recursion" in str(exc).lower() or "depth limit" in str(exc).lower():
+            raise SpecError([(field, f"not valid JSON: nested more than {MAX_DEPTH} levels deep")]) from None
+        if text[exc.pos : exc.pos + 9].lstrip("-").startswith(("NaN", "Infinity")):
+            where = f"line {exc.lineno} column {exc.colno}"
+            raise SpecError([(field, f"not valid JSON: NaN and Infinity are not numbers in JSON ({where})")]) from None
+        raise SpecError([(field, f"not valid JSON: {exc}")]) from None
+    if _depth(data) > MAX_DEPTH:
+        raise SpecError([(field, f"not valid JSON: nested more than {MAX_DEPTH} levels deep")])
+    if isinstance(data, dict | list):  # only then can keys repeat; the standard parser sees them
+        try:
+            json.loads(text, object_pairs_hook=_unique_keys)
+        except _Duplicate as dup:
+            raise SpecError(
+                [(field, f"duplicate key {dup.args[0]!r}: each key may appear once in an object")]
+            ) from None
+    return data

@@ -1,0 +1,130 @@
+"""`graspopt batch`: JSON Lines in, JSON Lines out, in order, resumable, in parallel."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from graspopt.solver import batchfile
+from graspopt.solver.bench import random_grasp
+from graspopt.solver.examples import example
+
+
+def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "graspopt.solver.cli", *args], input=stdin, capture_output=True, text=True, timeout=300
+    )
+
+
+def _untimed(line: str) -> dict:
+    out = json.loads(line)
+    if "solver" in out:
+        out["solver"].pop("solve_time_s")
+        out["solver"].pop("total_time_s")
+    return out
+
+
+GOOD = [example(n) for n in ("paper-4.1", "paper-4.2", "paper-4.4", "allegro-fingertip")]
+
+
+def _mixed(path: Path) -> list[str]:
+    lines = [json.dumps(s) for s in GOOD]
+    lines.insert(1, "{not json")
+    lines.insert(3, "")
+    lines.insert(4, json.dumps(example("bad-normal")))
+    lines.append(json.dumps({"contacts": [GOOD[0]["contacts"][0]] * 300}))  # over the cap: 413
+    path.write_text("\n".join(lines) + "\n")
+    return lines
+
+
+def test_one_line_out_per_line_in_with_the_clis_answers_and_numbered_errors(tmp_path):
+    source, out = tmp_path / "in.jsonl", tmp_path / "out.jsonl"
+    lines = _mixed(source)
+    r = graspopt("batch", str(source), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    got = out.read_text().splitlines()
+    assert len(got) == len(lines)
+    for n, (line, result) in enumerate(zip(lines, got, strict=True), 1):
+        entry = json.loads(result)
+        if "status_code" in entry:
+            assert entry["line"] == n
+            continue
+        cli = graspopt("solve", "-", stdin=line)
+        assert _untimed(result) == _untimed(cli.stdout), n
+    errors = {json.loads(x)["line"]: json.loads(x) for x in got if "status_code" in json.loads(x)}
+    assert sorted(errors) == [2, 4, 5, 8]
+    assert errors[2]["status_code"] == 422 and errors[2]["error"]["errors"][0]["field"] == "spec"
+    assert errors[4]["error"]["message"] == "spec: empty line: give one spec per line"
+    assert errors[5]["error"]["message"] == "contacts[2].normal: must be a non-zero vector"
+    assert errors[8]["status_code"] == 413
+
+
+def test_two_workers_write_what_one_writes(tmp_path):
+    source = tmp_path / "in.jsonl"
+    _mixed(source)
+    one, two = tmp_path / "one.jsonl", tmp_path / "two.jsonl"
+    assert graspopt("batch", str(source), "-o", str(one)).returncode == 0
+    assert graspopt("batch", str(source), "-o", str(two), "--workers", "2").returncode == 0
+    assert [_untimed(x) for x in one.read_text().splitlines()] == [_untimed(x) for x in two.read_text().splitlines()]
+
+
+def test_an_interrupted_run_resumes_without_redoing_or_losing_a_line(tmp_path):
+    source, out, whole = tmp_path / "in.jsonl", tmp_path / "out.jsonl", tmp_path / "whole.jsonl"
+    specs = [random_grasp(8 + k % 8, seed=k) for k in range(400)]
+    source.write_text("".join(json.dumps(s) + "\n" for s in specs))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "graspopt.solver.cli", "batch", str(source), "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "--resume continues from line" in err and "Traceback" not in err
+    done = out.read_text().splitlines()
+    assert 0 < len(done) < len(specs)
+    for line in done:
+        json.loads(line)  # every line written is whole
+    r = graspopt("batch", str(source), "-o", str(out), "--resume")
+    assert r.returncode == 0, r.stderr
+    assert graspopt("batch", str(source), "-o", str(whole)).returncode == 0
+    assert [_untimed(x) for x in out.read_text().splitlines()] == [_untimed(x) for x in whole.read_text().splitlines()]
+
+
+def test_a_cut_off_last_line_is_dropped_on_resume(tmp_path):
+    source, out = tmp_path / "in.jsonl", tmp_path / "out.jsonl"
+    source.write_text("".join(json.dumps(s) + "\n" for s in GOOD))
+    assert graspopt("batch", str(source), "-o", str(out)).returncode == 0
+    whole = out.read_text().splitlines()
+    out.write_text(whole[0] + "\n" + whole[1][:40])  # killed in the middle of the second line
+    assert graspopt("batch", str(source), "-o", str(out), "--resume").returncode == 0
+    assert [_untimed(x) for x in out.read_text().splitlines()] == [_untimed(x) for x in whole]
+
+
+def test_memory_stays_flat_the_reader_never_runs_ahead_of_the_window():
+    read = itertools.count()
+
+    def endless():
+        for n in itertools.count(1):
+            next(read)
+            yield n, json.dumps(example("paper-4.1"))
+
+    results = batchfile._results(endless(), workers=2)
+    first = [next(results) for _ in range(20)]
+    results.close()
+    assert len(first) == 20
+    assert next(read) <= 20 + 2 * batchfile.WINDOW_PER_WORKER + 2 * batchfile.CHUNK  # the window, and a chunk or two
+
+
+def test_file_mistakes_are_one_line(tmp_path):
+    r = graspopt("batch", str(tmp_path / "none.jsonl"), "-o", str(tmp_path / "o.jsonl"))
+    assert (r.returncode, r.stderr.strip()) == (2, f"graspopt: error: {tmp_path / 'none.jsonl'}: No such file")

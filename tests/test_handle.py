@@ -1,0 +1,82 @@
+"""The compiled handle (docs/results.md; for control loops): its results are solve()'s."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from graspopt import solver
+from graspopt.solver import SpecError, cache
+from graspopt.solver.examples import example
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tests.strategies import solve_specs
+
+TIMES = ("solve_time_s", "total_time_s")
+
+
+def _close(a, b, where: str, tol: float = 1e-12) -> None:
+    """Equal: numbers to ``tol`` (relative, and absolute below 1), everything else exactly."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), where
+        for k in a:
+            _close(a[k], b[k], f"{where}.{k}", tol)
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _close(x, y, f"{where}[{i}]", tol)
+    elif isinstance(a, float) and isinstance(b, float):
+        assert abs(a - b) <= tol * max(1.0, abs(a), abs(b)), (where, a, b)
+    else:
+        assert a == b, (where, a, b)
+
+
+def _same(a: dict, b: dict, exact: bool = False) -> None:
+    """Equal results but the timings: numbers to 1e-12 when both solved the program the same way;
+    to the solver's accuracy (1e-6 of the forces' scale) when one Clarabel solver was set up with
+    this load and the other, set up with an earlier one (it equilibrates its data then), was updated."""
+    a, b = copy.deepcopy(a), copy.deepcopy(b)
+    for r in (a, b):
+        for k in TIMES:
+            r["solver"].pop(k)
+    scale = 1.0 + max((abs(x) for x in a["t"]), default=0.0)
+    _close(a, b, "result", 1e-12 if exact else 1e-6 * scale)
+
+
+@settings(max_examples=60)
+@given(solve_specs(), st.lists(st.floats(-20, 20), min_size=6, max_size=6), st.booleans())
+def test_the_handle_gives_solves_answer_on_random_grasps(spec, wrench, with_forces):
+    handle = solver.compile(spec)
+    current = None
+    if with_forces:
+        l = solver.parse_spec(spec).l  # noqa: E741
+        current = np.linspace(-3, 3, l).tolist()
+    got = handle.solve(load=wrench, current_forces=current)
+    cache.shared.clear()  # so that solve() sets its solver up with this load, as the handle did
+    edited = spec | {"load": {"force": wrench[:3], "moment": wrench[3:]}}
+    if current is not None:
+        edited["current_forces"] = current
+    _same(got, solver.solve(edited), exact=True)
+
+
+def test_a_sweep_is_one_solve_per_load_in_order():
+    handle = solver.compile(example("paper-4.4"))
+    loads = [[0, 0, -fz, 0, 0, 0] for fz in (1.0, 5.0, 9.81, 20.0)]
+    sweep = handle.solve_many(loads)
+    assert [r["status"] for r in sweep] == ["optimal"] * 4
+    for w, r in zip(loads, sweep, strict=True):
+        spec = example("paper-4.4") | {"load": {"force": w[:3], "moment": w[3:]}}
+        _same(r, solver.solve(spec))
+    assert handle.solve()["margin"] == solver.solve(example("paper-4.4"))["margin"]  # the spec's own load
+
+
+def test_the_handle_checks_its_arguments():
+    handle = solver.compile(example("paper-4.4"))
+    with pytest.raises(SpecError, match="load: give six finite numbers"):
+        handle.solve(load=[0, 0, float("nan"), 0, 0, 0])
+    with pytest.raises(SpecError, match=r"current_forces: give 12 finite numbers"):
+        handle.solve(current_forces=[1.0] * 3)
+    with pytest.raises(SpecError, match="contacts"):
+        solver.compile({"contacts": []})
