@@ -150,3 +150,16 @@ def solve_specs(draw: st.DrawFn, max_contacts: int = 6) -> dict[str, Any]:
     if draw(st.booleans()):
         spec["friction_model"] = {"kind": "pyramid", "facets": draw(st.sampled_from([4, 8]))}
     return spec
+
+
+def opposed_frictionless(force: list[float]) -> dict[str, Any]:
+    """Two frictionless palm contacts pressing along ±y at y = ∓5 cm, under a load ``force`` [N]."""
+    comp = {"linear": 1e-4, "angular": 0.1}
+    contact = {"link": None, "model": "frictionless", "compliance": comp}
+    return {
+        "contacts": [
+            contact | {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0]},
+            contact | {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0]},
+        ],
+        "load": {"force": force},
+    }

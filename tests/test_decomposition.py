@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import block_diag, orth
 
-from tests.strategies import grasp_specs, in_millimetres, rotated, rotations
+from tests.strategies import grasp_specs, in_millimetres, opposed_frictionless, rotated, rotations
 
 SETTINGS = settings(max_examples=300)
 
@@ -128,33 +128,8 @@ def test_subspaces_rotate_with_the_scene(spec, R):
     assert_same_span(scaled(d_rot, T @ d.P), scaled(d_rot, d_rot.P))
 
 
-def _two_opposed_frictionless() -> dict:
-    comp = {"linear": 1e-4, "angular": 0.1}
-    return {
-        "contacts": [
-            {
-                "name": "a",
-                "link": None,
-                "position": [0, -0.05, 0],
-                "normal": [0, 1, 0],
-                "model": "frictionless",
-                "compliance": comp,
-            },
-            {
-                "name": "b",
-                "link": None,
-                "position": [0, 0.05, 0],
-                "normal": [0, -1, 0],
-                "model": "frictionless",
-                "compliance": comp,
-            },
-        ],
-        "load": {"force": [0, 0, -9.81]},
-    }
-
-
 def test_unresisted_motions_and_unbalanced_load_are_reported():
-    spec = _two_opposed_frictionless()
+    spec = opposed_frictionless([0, 0, -9.81])
     d = decomposition(spec)
     assert (d.rank_G, d.h) == (1, 1)
     assert d.unresisted.shape == (6, 5)

@@ -12,11 +12,9 @@ from __future__ import annotations
 
 import json
 import multiprocessing
-import os
 import socket
 import statistics
 import subprocess
-import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -29,17 +27,14 @@ import pytest
 from graspopt.solver.bench import random_grasp
 from graspopt.solver.examples import example
 
+from tests import servers
+from tests.urdfs import chain, on_robot
+
 RSS_BOUND_MB = 2048  # the server and its worker process, while it computes 256-contact grasps
 HEALTHZ_P99_BOUND_S = 0.1
 # every single poll: on a shared 2-core machine the scheduler alone can hold a process back ~0.1 s
 HEALTHZ_MAX_BOUND_S = 0.3
 SMALL_P99_BOUND_S = 0.05
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def rss_mb(pid: int) -> float:
@@ -86,29 +81,13 @@ class Watch:
 
 @pytest.fixture(scope="module")
 def watched() -> Iterator[Watch]:
-    port = _free_port()
-    env = os.environ | {
-        "GRASPOPT_ACCESS_LOG": "false",
-        "GRASPOPT_COMPUTE_PROCESSES": "1",  # one core computes, the other serves
-        "GRASPOPT_COMPUTE_BUDGET_S": "2",
-        "GRASPOPT_HEADER_TIMEOUT_S": "1",
-        "GRASPOPT_BODY_TIMEOUT_S": "1",
-        "GRASPOPT_CACHE_BYTES": str(64 * 2**20),
-    }
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "graspopt.solver.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
+    proc, url = servers.start(
+        compute_processes="1",  # one core computes, the other serves
+        compute_budget_s="2",
+        header_timeout_s="1",
+        body_timeout_s="1",
+        cache_bytes=str(64 * 2**20),
     )
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
-                break
-        except httpx.HTTPError:
-            time.sleep(0.1)
     time.sleep(3)  # the worker process's imports
     watch = Watch(url, proc)
     sampler = threading.Thread(target=watch.sample_memory, daemon=True)
@@ -144,24 +123,8 @@ def post(w: Watch, path: str, body: bytes, timeout: float = 60) -> httpx.Respons
     return r
 
 
-def _chain(n: int, kind: str = "fixed") -> str:
-    links = "".join(f'<link name="l{i}"/>' for i in range(n + 1))
-    joints = "".join(
-        f'<joint name="j{i}" type="{kind}"><parent link="l{i}"/><child link="l{i + 1}"/><axis xyz="1 0 0"/>'
-        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
-        for i in range(n)
-    )
-    return f'<robot name="r">{links}{joints}</robot>'
-
-
 def _urdf_spec(urdf: str, link: str | None = None) -> bytes:
-    spec = example("paper-4.1")
-    del spec["joints"]
-    spec["robot"] = {"urdf": urdf, "joint_stiffness": 5.0}
-    for c in spec["contacts"]:
-        c["link"] = None
-    spec["contacts"][0]["link"] = link
-    return json.dumps(spec).encode()
+    return json.dumps(on_robot(urdf, link)).encode()
 
 
 def _error(r: httpx.Response) -> tuple[int, str, str]:
@@ -170,11 +133,11 @@ def _error(r: httpx.Response) -> tuple[int, str, str]:
 
 
 def test_urdfs_that_crashed_or_exhausted_the_process_are_refused(watched):
-    status, fld, msg = _error(post(watched, "/v1/solve", _urdf_spec(_chain(4000))))  # ~570 KB: was a segfault
+    status, fld, msg = _error(post(watched, "/v1/solve", _urdf_spec(chain(4000))))  # ~570 KB: was a segfault
     assert (status, fld) == (413, "robot.urdf") and "more than the 1024 accepted" in msg
-    status, fld, msg = _error(post(watched, "/v1/solve", _urdf_spec(_chain(1000, "revolute"))))  # was 24 GB
+    status, fld, msg = _error(post(watched, "/v1/solve", _urdf_spec(chain(1000, "revolute"))))  # was 24 GB
     assert (status, fld, msg) == (413, "robot.urdf", "1000 movable joints, more than the 256 accepted")
-    r = post(watched, "/v1/solve", _urdf_spec(_chain(1, "revolute"), link="l1"))  # was a 500
+    r = post(watched, "/v1/solve", _urdf_spec(chain(1, "revolute"), link="l1"))  # was a 500
     assert r.status_code == 200 and r.json()["analysis"]["q"] == 1
 
 
@@ -292,22 +255,7 @@ def test_throughout_healthz_answered_fast_and_the_process_stayed_small(watched):
 
 
 def test_sigterm_answers_what_was_received_then_exits():
-    port = _free_port()
-    env = os.environ | {"GRASPOPT_ACCESS_LOG": "false", "GRASPOPT_COMPUTE_PROCESSES": "1"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "graspopt.solver.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
-                break
-        except httpx.HTTPError:
-            time.sleep(0.1)
+    proc, url = servers.start(compute_processes="1")
     answers: list[int] = []
     body = json.dumps(random_grasp(64, seed=5)).encode()  # computed in the worker: a few hundred ms
 

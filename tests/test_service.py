@@ -5,10 +5,8 @@ from __future__ import annotations
 import json
 import os
 import re
-import socket
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -22,6 +20,7 @@ from graspopt.service.settings import Settings
 from graspopt.solver.examples import example, example_names
 from graspopt.solver.result import Analysis, SolveResult
 
+from tests import servers
 from tests.strategies import edited
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -33,34 +32,10 @@ def client() -> Iterator[TestClient]:
         yield c
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def server() -> Iterator[str]:
     """A real ``graspopt serve`` on a free loopback port."""
-    port = _free_port()
-    env = os.environ | {"GRASPOPT_ACCESS_LOG": "false"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "graspopt.solver.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
-                break
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    else:
-        proc.kill()
-        raise RuntimeError(f"server did not start: {proc.stderr.read().decode() if proc.stderr else ''}")
+    proc, url = servers.start()
     yield url
     proc.terminate()
     proc.wait(timeout=10)

@@ -15,7 +15,7 @@ from graspopt.solver.problem import build_problem
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.strategies import solve_specs
+from tests.strategies import opposed_frictionless, solve_specs
 
 
 def _decomposition(spec: dict):
@@ -146,35 +146,10 @@ def test_paper_examples_under_their_own_weight(name, holds):
 # --- infeasibility is explained -----------------------------------------------
 
 
-def _opposed_frictionless(load_y: float) -> dict:
-    comp = {"linear": 1e-4, "angular": 0.1}
-    return {
-        "contacts": [
-            {
-                "name": "a",
-                "link": None,
-                "position": [0, -0.05, 0],
-                "normal": [0, 1, 0],
-                "model": "frictionless",
-                "compliance": comp,
-            },
-            {
-                "name": "b",
-                "link": None,
-                "position": [0, 0.05, 0],
-                "normal": [0, -1, 0],
-                "model": "frictionless",
-                "compliance": comp,
-            },
-        ],
-        "load": {"force": [0, load_y, 0]},
-    }
-
-
 def test_a_contact_that_would_have_to_pull_is_named():
     # a load along +y stretches the spring at a (y < 0): with no joints the squeeze
     # is preload (zero), so a would have to pull half the load
-    r = solver.solve(_opposed_frictionless(5.0))
+    r = solver.solve(opposed_frictionless([0, 5.0, 0]))
     assert r["status"] == "infeasible" and not r["holds"]
     (entry,) = r["infeasibility"]
     assert entry["kind"] == "normal_force_min" and entry["contact"] == "a"
@@ -214,7 +189,7 @@ def test_a_required_margin_that_cannot_be_met_says_the_best_reachable():
 
 
 def test_an_unbalanced_load_is_reported_not_projected_away():
-    spec = _opposed_frictionless(0.0) | {"load": {"force": [0, 0, -9.81]}}
+    spec = opposed_frictionless([0, 0, -9.81])
     r = solver.solve(spec)
     assert r["status"] == "unbalanced" and not r["holds"]
     assert r["infeasibility"][0]["kind"] == "equilibrium"

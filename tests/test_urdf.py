@@ -19,6 +19,7 @@ from graspopt.solver.matrices import grasp_matrices, selection  # noqa: E402
 from graspopt.solver.urdf import link_point_jacobians  # noqa: E402
 
 from tests.strategies import edited  # noqa: E402
+from tests.urdfs import chain, on_robot  # noqa: E402
 
 A = 0.01
 
@@ -244,57 +245,37 @@ def test_a_continuous_joint_takes_its_angle_like_a_revolute_one():
     assert not np.allclose(a, grasp_matrices(parse_spec(_paper_44_with_joint_2("revolute", 0.0))).J)
 
 
-def _chain(n: int, kind: str = "fixed") -> str:
-    links = "".join(f'<link name="l{i}"/>' for i in range(n + 1))
-    joints = "".join(
-        f'<joint name="j{i}" type="{kind}"><parent link="l{i}"/><child link="l{i + 1}"/><axis xyz="1 0 0"/>'
-        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
-        for i in range(n)
-    )
-    return f'<robot name="r">{links}{joints}</robot>'
-
-
-def _on(urdf: str, link: str | None = None) -> dict:
-    spec = example("paper-4.1")
-    del spec["joints"]
-    spec["robot"] = {"urdf": urdf, "joint_stiffness": 5.0}
-    for c in spec["contacts"]:
-        c["link"] = None
-    spec["contacts"][0]["link"] = link
-    return spec
-
-
 @pytest.mark.parametrize(
     ("urdf", "message"),
     [
-        (_chain(300), "robot.urdf: a kinematic chain of 300 joints, more than the 256 accepted"),
-        (_chain(1100), "robot.urdf: 1101 links, more than the 1024 accepted"),
-        (_chain(300, "revolute"), "robot.urdf: 300 movable joints, more than the 256 accepted"),
+        (chain(300), "robot.urdf: a kinematic chain of 300 joints, more than the 256 accepted"),
+        (chain(1100), "robot.urdf: 1101 links, more than the 1024 accepted"),
+        (chain(300, "revolute"), "robot.urdf: 300 movable joints, more than the 256 accepted"),
     ],
 )
 def test_urdfs_that_would_crush_the_parser_are_refused_as_oversized_before_it_runs(urdf, message):
     with pytest.raises(SpecError) as info:
-        parse_spec(_on(urdf))
+        parse_spec(on_robot(urdf))
     assert str(info.value) == message and info.value.oversized
 
 
 def test_urdf_declarations_and_broken_xml_are_refused():
     bomb = '<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaa">]><robot name="r"><link name="&a;"/></robot>'
     with pytest.raises(SpecError, match="robot.urdf: DOCTYPE and ENTITY declarations are not accepted"):
-        parse_spec(_on(bomb))
+        parse_spec(on_robot(bomb))
     with pytest.raises(SpecError, match="robot.urdf: not a valid URDF: mismatched tag"):
-        parse_spec(_on("<robot name='r'><link name='a'></robot>"))
+        parse_spec(on_robot("<robot name='r'><link name='a'></robot>"))
 
 
 def test_a_urdf_with_one_movable_joint_solves():
-    r = solver.solve(_on(_chain(1, "revolute"), link="l1"))
+    r = solver.solve(on_robot(chain(1, "revolute"), link="l1"))
     assert r["status"] == "optimal" and r["analysis"]["q"] == 1
 
 
 def test_mimic_joints_are_found_on_the_parsed_urdf():
-    urdf = _chain(2, "revolute").replace("</joint></robot>", '<mimic joint="j0"/></joint></robot>')
+    urdf = chain(2, "revolute").replace("</joint></robot>", '<mimic joint="j0"/></joint></robot>')
     with pytest.raises(SpecError, match="robot.urdf: mimic joints are not supported: j1"):
-        parse_spec(_on(urdf))
+        parse_spec(on_robot(urdf))
 
 
 def test_the_urdf_scan_is_linear_in_the_text():
