@@ -15,7 +15,6 @@ from typing import Any, Literal
 
 from fastapi import APIRouter, Query, Request, Response
 from graspopt.solver.examples import example, example_names
-from graspopt.solver.plot import FORMATS
 from graspopt.solver.result import Analysis, SolveResult
 from graspopt.solver.spec import GraspSpec
 from pydantic import BaseModel, Field
@@ -110,7 +109,6 @@ _IMAGES = {
 async def plot(request: Request, format: Literal["svg", "png"] = "svg") -> Response:
     """A picture of the solved grasp: contacts, friction cones, joints, and the load /
     active / preload parts of the optimal forces (geometry form only)."""
-    assert format in FORMATS
     return await compute_of(request).reply(request, "plot", fmt=format)
 
 

@@ -99,8 +99,8 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool) -> dict[str, 
     t, load, active, preload = np.where(size <= eps, 0.0, vectors)
     forces = contact_forces(m, t, eps)
     names = [c.name for c in spec.contacts]
-    bonded = status == "unbalanced"  # an unbalanced load has no margins to show
-    margins = [None if bonded or math.isnan(v) else v for v in forces.margin.tolist()]
+    unbalanced_load = status == "unbalanced"  # then no margin means anything: none is shown
+    margins = [None if unbalanced_load or math.isnan(v) else v for v in forces.margin.tolist()]
     margin, weakest = grasp_margin(names, margins)
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
     dq, du = _displacements(d, y, y0) if subspace == "active" else (None, None)

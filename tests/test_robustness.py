@@ -208,7 +208,7 @@ def test_careless_bodies_are_refused_with_the_field_named(watched):
 
 
 def test_results_are_proportionate_to_requests(watched):
-    spec = random_grasp(64, seed=4)
+    spec = random_grasp(24, seed=4)  # over the inline limit, and well inside the 2 s budget
     body = json.dumps(spec).encode()
     small = post(watched, "/v1/solve", body)
     full = post(watched, "/v1/solve?bases=true", body)
