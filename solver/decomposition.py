@@ -102,6 +102,8 @@ class Decomposition:
 
     def unbalanced_load(self, w: Array) -> Array:
         """Component of the load ``w`` outside R(G) [N, N·m] (zero when it balances)."""
+        if self.rank_G == 6:  # the contacts resist every wrench: nothing to project
+            return np.zeros(6)
         sw = self._wrench_scale()
         ws = w / sw
         res = ws - self.range_G @ (self.range_G.T @ ws)

@@ -17,7 +17,6 @@ message reads ``contacts[2].link: unknown joint 'j9'``.
 from __future__ import annotations
 
 import math
-import re
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -65,14 +64,10 @@ def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
     return (v[0] / n, v[1] / n, v[2] / n)
 
 
-def _printable(v: str) -> str:
-    if not _PRINTABLE.fullmatch(v):
-        raise PydanticCustomError("control_character", "must not contain control characters")
-    return v
-
-
-_PRINTABLE = re.compile(r"[^\x00-\x1f\x7f]*")
-Name = Annotated[str, StringConstraints(min_length=1, max_length=64), AfterValidator(_printable)]
+# No control characters (NUL, newlines, escapes) in a name: checked by pydantic's own regex engine,
+# and reported in words by spec_errors
+PRINTABLE = r"^[^\x00-\x1f\x7f]*$"
+Name = Annotated[str, StringConstraints(min_length=1, max_length=64, pattern=PRINTABLE)]
 # Bounds keep every number far from overflow in the linear algebra (a spec in
 # metres and newtons never comes near them); they are part of the schema.
 # Strict: a number is a JSON number (an integer is fine), never a string such as "-4.9".
@@ -280,7 +275,10 @@ class GraspSpec(_Model):
     _kinematics: Any = PrivateAttr(None)  # the URDF form's, set when the spec is checked
     _oversized: bool = PrivateAttr(False)  # a size limit of the URDF was exceeded
     rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, strict=True, description="Rank decisions [-].")
-    linear_model: LinearModel = Field(LinearModel(), description="Thresholds of the validity report.")
+    # None, not a default instance: pydantic deep-copies a model default on every validation
+    linear_model: LinearModel | None = Field(
+        None, description="Thresholds of the validity report; null = the defaults (0.1 rad, 0.1 × length scale)."
+    )
 
     @property
     def l(self) -> int:  # noqa: E743 - the paper's name for the size of t
@@ -496,6 +494,8 @@ def spec_errors(exc: ValidationError) -> list[tuple[str, str]]:
     for err in exc.errors(include_url=False):
         if err["type"] == "invalid_spec":
             out += [(f, m) for f, m in err["ctx"]["errors"]]
+        elif err["type"] == "string_pattern_mismatch" and err["ctx"].get("pattern") == PRINTABLE:
+            out.append((field_path(err["loc"]), "must not contain control characters"))
         else:
             out.append((field_path(err["loc"]) or "spec", err["msg"]))
     return out

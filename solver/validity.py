@@ -13,7 +13,7 @@ from __future__ import annotations
 from typing import Any
 
 from .linalg import Array, Mask
-from .spec import GraspSpec
+from .spec import GraspSpec, LinearModel
 
 #: Translations up to this fraction of the grasp's length scale count as small.
 TRANSLATION_FRACTION = 0.1
@@ -24,10 +24,13 @@ SLACK = 1e-6
 
 _XYZ = ("x", "y", "z")
 
+#: The thresholds when a spec sets none.
+DEFAULTS = LinearModel()
+
 
 def thresholds(spec: GraspSpec, length_scale: float) -> tuple[float, float]:
     """``(max_rotation [rad], max_translation [m])`` of the small-displacement model."""
-    lm = spec.linear_model
+    lm = spec.linear_model or DEFAULTS
     translation = lm.max_translation if lm.max_translation is not None else TRANSLATION_FRACTION * length_scale
     return lm.max_rotation, translation
 
@@ -60,9 +63,14 @@ def validity(
     if dq is None or du is None:
         out["warnings"] = ["no displacements: with every internal force free there is no Δq to check"]
         return out
-    joints = list(zip(spec.joint_names, dq.tolist(), prismatic.tolist(), strict=True))
-    rj, rj_name = _largest([v for _, v, p in joints if not p], [n for n, _, p in joints if not p])
-    pj, pj_name = _largest([v for _, v, p in joints if p], [n for n, _, p in joints if p])
+    names = spec.joint_names
+    if prismatic.any():
+        joints = list(zip(names, dq.tolist(), prismatic.tolist(), strict=True))
+        rj, rj_name = _largest([v for _, v, p in joints if not p], [n for n, _, p in joints if not p])
+        pj, pj_name = _largest([v for _, v, p in joints if p], [n for n, _, p in joints if p])
+    else:  # the common case, without the split
+        rj, rj_name = _largest(dq.tolist(), names)
+        pj, pj_name = 0.0, None
     twist = du.tolist()
     ro, ro_axis = _largest(twist[3:], _XYZ)
     to, to_axis = _largest(twist[:3], _XYZ)

@@ -164,6 +164,16 @@ def test_work_over_the_budget_is_stopped_and_answered_503(watched):
     assert post(watched, "/v1/solve", json.dumps(random_grasp(20, seed=2)).encode()).status_code == 200
 
 
+def test_a_batch_that_took_25_s_is_stopped_and_a_big_answer_refused(watched):
+    big = json.dumps({"specs": [random_grasp(256, seed=s) for s in range(30)]}).encode()  # ~3.5 MB
+    start = time.perf_counter()
+    r = post(watched, "/v1/solve/batch", big)
+    assert r.status_code == 503 and "budget" in r.json()["message"]
+    assert time.perf_counter() - start < 10.0
+    r = post(watched, "/v1/solve/batch?bases=true", json.dumps({"specs": [random_grasp(24, seed=1)] * 3}).encode())
+    assert r.status_code == 200 and all(x["analysis"]["E"] is not None for x in r.json()["results"])
+
+
 def test_small_solves_stay_fast_while_two_clients_hammer_big_specs(watched):
     bodies = [json.dumps(random_grasp(256, seed=s)).encode() for s in range(3, 9)]
     stop = time.monotonic() + 12
