@@ -30,6 +30,8 @@ from typing import Any
 
 import orjson
 from graspopt.solver import cache
+from graspopt.solver.errors import SpecError, error_body, status_of
+from graspopt.solver.jsontext import strict_json
 from pebble import ProcessExpired, ProcessPool
 from starlette.requests import Request
 from starlette.responses import Response
@@ -90,9 +92,9 @@ class Compute:
         s = self.settings
         if kind in ("solve", "analyse") and len(body) <= s.inline_max_bytes:
             try:
-                data = work.strict_json(body)
-            except work.SpecError as exc:
-                return _response(work.error_reply(*work.status_of(exc)))
+                data = strict_json(body)
+            except SpecError as exc:
+                return _response(work.error_reply(*status_of(exc)))
             if work.is_small(data, s.inline_max_contacts):
                 return _response(work.KINDS[kind](data, **options))
         cost = self.cost(body)
@@ -124,7 +126,7 @@ def _response(reply: work.Reply) -> Response:
 
 def _busy(message: str, retry: bool = True) -> Response:
     headers = {"Retry-After": "1"} if retry else {}
-    content = orjson.dumps(work.error_body([("", message)]))
+    content = orjson.dumps(error_body([("", message)]))
     return Response(content, status_code=503, media_type="application/json", headers=headers)
 
 

@@ -1,4 +1,5 @@
-"""The one mapping from graspopt's exceptions to HTTP answers.
+"""The exception handlers: graspopt's errors (by :func:`graspopt.solver.errors.status_of`, the
+one mapping, shared with the request bodies' own work and with batch files) and FastAPI's.
 
 Malformed spec → 422 naming each field; oversized body or spec → 413;
 unknown example → 404; an unusable solver choice → 422 on ``solver``.
@@ -12,8 +13,7 @@ import logging
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from graspopt.solver.errors import SolverError, SolverNotFound, SpecError
-from graspopt.solver.examples import UnknownExample
+from graspopt.solver.errors import GraspoptError, error_body, status_of
 from graspopt.solver.spec import field_path
 from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -35,19 +35,8 @@ class ErrorBody(BaseModel):
     errors: list[FieldError] = Field(description="The errors, one per offending field.")
 
 
-def error_body(errors: list[tuple[str, str]]) -> ErrorBody:
-    return ErrorBody(
-        message="; ".join(f"{f}: {m}" if f else m for f, m in errors),
-        errors=[FieldError(field=f, message=m) for f, m in errors],
-    )
-
-
 def error_response(status: int, errors: list[tuple[str, str]]) -> JSONResponse:
-    return JSONResponse(status_code=status, content=error_body(errors).model_dump())
-
-
-def spec_error_response(exc: SpecError) -> JSONResponse:
-    return error_response(413 if exc.oversized else 422, exc.errors)
+    return JSONResponse(status_code=status, content=error_body(errors))
 
 
 def _request_errors(exc: RequestValidationError) -> tuple[list[tuple[str, str]], bool]:
@@ -84,21 +73,9 @@ def install(app: FastAPI) -> None:
         errors, oversized = _request_errors(exc)
         return error_response(413 if oversized else 422, errors)
 
-    @app.exception_handler(SpecError)
-    async def _spec(request: Request, exc: SpecError) -> JSONResponse:
-        return spec_error_response(exc)
-
-    @app.exception_handler(UnknownExample)
-    async def _example(request: Request, exc: UnknownExample) -> JSONResponse:
-        return error_response(404, [("name", str(exc))])
-
-    @app.exception_handler(SolverNotFound)
-    async def _no_solver(request: Request, exc: SolverNotFound) -> JSONResponse:
-        return error_response(422, [("solver", str(exc))])
-
-    @app.exception_handler(SolverError)
-    async def _solver(request: Request, exc: SolverError) -> JSONResponse:
-        return error_response(422, [(exc.field, str(exc))])
+    @app.exception_handler(GraspoptError)
+    async def _graspopt(request: Request, exc: GraspoptError) -> JSONResponse:
+        return error_response(*status_of(exc))
 
     @app.exception_handler(Exception)
     async def _bug(request: Request, exc: Exception) -> JSONResponse:
