@@ -52,9 +52,11 @@ def _spec(data: Any) -> GraspSpec:
     return GraspSpec.model_validate(data)
 
 
-def _guarded(compute: Any) -> Reply:
+def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -> Reply:
+    """200 with what ``compute`` returns (bytes as they are, anything else as JSON), or the error's answer."""
     try:
-        return Reply(200, orjson.dumps(compute()))
+        out = compute()
+        return Reply(200, out if isinstance(out, bytes) else orjson.dumps(out), media_type)
     except (GraspoptError, ValidationError) as exc:
         return error_reply(*status_of(exc))
 
@@ -91,10 +93,7 @@ def batch(data: Any, bases: bool, max_batch: int, max_bytes: int) -> Reply:
 
 
 def plot(data: Any, fmt: str) -> Reply:
-    try:
-        return Reply(200, plot_grasp(_spec(data), fmt), FORMATS[fmt])
-    except (GraspoptError, ValidationError) as exc:
-        return error_reply(*status_of(exc))
+    return _guarded(lambda: plot_grasp(_spec(data), fmt), FORMATS[fmt])
 
 
 def from_body(kind: str, body: bytes, **options: Any) -> Reply:

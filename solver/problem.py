@@ -67,10 +67,6 @@ class ContactTerms:
         return self.model != "complete"
 
 
-#: Box kinds, with the unit of their rows (``joint``: rad or m by joint type).
-BOX_KINDS = ("joint_torque", "joint_displacement", "joint_position", "object_translation", "object_rotation")
-
-
 @dataclass(frozen=True)
 class Box:
     """``lower ≤ f(y) ≤ upper``, row by row (±inf: no bound on that side).
@@ -80,7 +76,7 @@ class Box:
     position, for the URDF's position limits), zeros otherwise.
     """
 
-    kind: str
+    kind: str  # joint_torque, joint_displacement, joint_position, object_translation, object_rotation
     f: Affine  # (k, width) and (k,)
     lower: Array  # (k,)
     upper: Array  # (k,)
