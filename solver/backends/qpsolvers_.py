@@ -15,6 +15,7 @@ import dataclasses
 import os
 import time
 import warnings
+from typing import Any
 
 import numpy as np
 import qpsolvers
@@ -52,6 +53,15 @@ def _silence_highs_banner() -> None:
 
 _silence_highs_banner()
 
+#: Each backend's own wall-clock limit [s]: a first-order or simplex method that stalls on a
+#: degenerate program (HiGHS was seen to loop) stops and the interior-point method answers.
+TIME_LIMIT_S = 5.0
+_TIME_LIMIT: dict[str, dict[str, Any]] = {
+    "highs": {"time_limit": TIME_LIMIT_S},
+    "osqp": {"time_limit": TIME_LIMIT_S},
+    "scs": {"time_limit_secs": TIME_LIMIT_S},
+}
+
 #: Largest KKT residual accepted, relative to 1 + the largest entry of the program's data.
 ACCURACY = 1e-6
 
@@ -87,7 +97,7 @@ def solve(problem: GraspProblem, solver: str) -> Solution:
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            sol = qpsolvers.solve_problem(qp, solver=solver)
+            sol = qpsolvers.solve_problem(qp, solver=solver, **_TIME_LIMIT.get(solver, {}))
     except Exception as exc:  # noqa: BLE001 - third-party failure, re-raised as ours
         raise SolverError(f"{solver} failed: {exc}") from exc
     elapsed = time.perf_counter() - start
