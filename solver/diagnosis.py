@@ -118,3 +118,55 @@ def equilibrium_entry(unbalanced_load: np.ndarray, motions: np.ndarray) -> dict[
         "unit": "N, N·m",
         "message": unbalanced(unbalanced_load, motions),
     }
+
+
+def _box_reached(p: GraspProblem, kind: str, b: int, j: int) -> dict[str, Any]:
+    """The entry of box ``b``'s row ``j`` that a solution reaches (its bound holds with equality)."""
+    box = p.boxes[b]
+    base, side = kind.rsplit("_", 1)
+    bound, label = (box.upper[j] if side == "max" else box.lower[j]), box.labels[j]
+    if base in _XYZ_UNIT:
+        what, prep = ("translation", "along") if base == "object_translation" else ("rotation", "about")
+        return {
+            "constraint": f"limits.object_displacement.{what}",
+            "message": f"the object reaches its {what} bound ±{abs(bound):.4g} {_XYZ_UNIT[base]} {prep} {label}",
+        }
+    unit = {"joint_torque": ("N·m", "N")}.get(base, ("rad", "m"))[int(box.prismatic[j])]
+    entry = {"constraint": f"limits.{base}[{j}]", "joint": label}
+    if base == "joint_torque":
+        return entry | {"message": f"joint {label} reaches its torque bound ±{abs(bound):.4g} {unit}"}
+    if base == "joint_displacement":
+        return entry | {"message": f"joint {label} reaches its displacement bound ±{abs(bound):.4g} {unit}"}
+    edge = "upper" if side == "max" else "lower"
+    limit = box.offset[j] + bound
+    return entry | {
+        "constraint": "robot.joint_limits",
+        "message": f"joint {label} reaches its URDF {edge} limit {limit:.4g} {unit}",
+    }
+
+
+def reached(p: GraspProblem, label: tuple[str, int, int]) -> dict[str, Any]:
+    """What stops a load from growing: the limit ``label`` of :attr:`ConeProgram.row_labels`
+    that holds with equality, as ``{constraint, kind, contact or joint, message}``."""
+    kind, index, row = label
+    if kind not in ("margin", "normal_force_min", "normal_force_max"):
+        return {"kind": kind} | _box_reached(p, kind, index, row)
+    c = p.contacts[index]
+    entry: dict[str, Any] = {"kind": kind, "contact": c.name}
+    if kind == "margin":
+        entry["constraint"] = "contacts.friction" if c.model != "frictionless" else "contacts.model"
+        if c.model == "frictionless":
+            entry["message"] = f"contact {c.name} would pull"
+        elif p.margin > 0:
+            entry["message"] = f"contact {c.name} reaches the required margin {p.margin:.4g} N"
+        else:
+            entry["message"] = f"contact {c.name} slips"
+        return entry
+    entry["constraint"] = "limits.normal_force"
+    if kind == "normal_force_min" and p.f_min == 0.0:
+        entry["message"] = f"contact {c.name} would pull"
+    elif kind == "normal_force_min":
+        entry["message"] = f"contact {c.name} falls to its minimum normal force {p.f_min:.4g} N"
+    else:
+        entry["message"] = f"contact {c.name} reaches its maximum normal force {p.f_max or 0.0:.4g} N"
+    return entry

@@ -49,8 +49,8 @@ def _motion(u: Array, tol: float = 1e-9) -> str:
     return f"move along the twist (Δr, Δφ) = ({', '.join(f'{x:.3g}' for x in u + 0.0)})"
 
 
-def unbalanced(load: Array, motions: Array) -> str:
-    """The sentence for a load with a component outside R(G).
+def unbalanced(load: Array, motions: Array, what: str = "load") -> str:
+    """The sentence for a load (or a load ``direction``) with a component outside R(G).
 
     ``load`` is that component (force [N], moment [N·m]); ``motions`` (6, k) the
     object twists no contact resists.
@@ -59,8 +59,8 @@ def unbalanced(load: Array, motions: Array) -> str:
     motions = chop(motions, 1e-9)  # columns have largest entry 1
     parts = [p for p in (_part(load[:3], "force", "along", "N"), _part(load[3:], "moment", "about", "N·m")) if p]
     free = "; ".join(_motion(motions[:, k]) for k in range(motions.shape[1])) or "move"
-    what = " and its ".join(parts)
-    return f"the load cannot be balanced: its {what}, has no contact to resist it: the object can {free}"
+    parts_said = " and its ".join(parts)
+    return f"the {what} cannot be balanced: its {parts_said}, has no contact to resist it: the object can {free}"
 
 
 def message(status: str, holds: bool, margin: float | None, weakest: str | None, report: list[dict[str, Any]]) -> str:

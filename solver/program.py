@@ -40,6 +40,7 @@ class ConeProgram:
     offset: float = 0.0
     margin_index: int | None = None
     slack_labels: tuple[tuple[str, int, int], ...] = field(default=())
+    row_labels: tuple[tuple[str, int, int], ...] = field(default=())  # per row of A: what it limits
 
     @property
     def is_linear(self) -> bool:
@@ -55,12 +56,15 @@ class _Rows:
         self.A: list[Array] = []
         self.b: list[Array] = []
         self.cones: list[tuple[str, int]] = []
+        self.labels: list[tuple[str, int, int]] = []
 
-    def add(self, kind: str, a: Array, c: Array) -> None:
-        """Require ``a @ x + c ∈ cone`` (``a`` (k, n), ``c`` (k,))."""
+    def add(self, kind: str, a: Array, c: Array, label: tuple[str, int, int] = ("", -1, 0)) -> None:
+        """Require ``a @ x + c ∈ cone`` (``a`` (k, n), ``c`` (k,)); ``label`` names the limit,
+        ``(kind, contact or box index, row)`` as in :attr:`ConeProgram.slack_labels`."""
         self.A.append(-np.atleast_2d(a))
         self.b.append(np.atleast_1d(c))
         k = len(self.b[-1])
+        self.labels.extend([label] * k)
         if kind == "nonneg" and self.cones and self.cones[-1][0] == "nonneg":
             self.cones[-1] = ("nonneg", self.cones[-1][1] + k)
         else:
@@ -91,15 +95,18 @@ def _facet_directions(m: int) -> Array:
 def _friction(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
     """``margin_i ≥ s`` per contact, with ``s = s_const + Σ_j s_var[j] x_j``."""
     s_coef = {j: -v for j, v in s_var.items()}
-    for c in p.margin_contacts:
+    for i, c in enumerate(p.contacts):
+        if not c.has_margin:
+            continue
+        label = ("margin", i, 0)
         radius = Affine(c.friction * c.normal.a, c.friction * c.normal.c - s_const)
         if c.model == "frictionless":
             a, k = _lift(Affine(c.normal.a, c.normal.c - s_const), n, s_coef)
-            rows.add("nonneg", a, k)
+            rows.add("nonneg", a, k, label)
         elif p.pyramid_facets is None:
             ra, rc = _lift(radius, n, s_coef)
             ua, uc = _lift(c.cone, n)
-            rows.add("soc", np.vstack([ra, ua]), np.concatenate([rc, uc]))
+            rows.add("soc", np.vstack([ra, ua]), np.concatenate([rc, uc]), label)
         else:
             # inscribed polytope: gauge of the m-gon on (f·o1, f·o2), plus |(μ/γ) m_n|
             m = p.pyramid_facets
@@ -112,7 +119,7 @@ def _friction(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[
             for sg in signs:
                 tw_a = sg * cos * ua[2] if sg else 0.0
                 tw_c = sg * cos * uc[2] if sg else 0.0
-                rows.add("nonneg", cos * ra - tan_a - tw_a, cos * rc - tan_c - tw_c)
+                rows.add("nonneg", cos * ra - tan_a - tw_a, cos * rc - tan_c - tw_c, label)
 
 
 def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, int, int]] | None) -> None:
@@ -126,7 +133,7 @@ def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, in
             a = a.copy()
             a[0, p.width + len(slack_vars)] = 1.0
             slack_vars.append(label)
-        rows.add("nonneg", a, np.array([c]))
+        rows.add("nonneg", a, np.array([c]), label)
 
     for i, c in enumerate(p.contacts):
         a, k = _lift(c.normal, n)
@@ -179,7 +186,7 @@ def cone_program(p: GraspProblem) -> ConeProgram:
     _limits(rows, p, n, None)
     A, b, cones = rows.arrays()
     P, q, offset = _objective(p, n)
-    return ConeProgram(P, q, A, b, cones, w, offset, w if p.maximises_margin else None)
+    return ConeProgram(P, q, A, b, cones, w, offset, w if p.maximises_margin else None, row_labels=tuple(rows.labels))
 
 
 def violation_program(p: GraspProblem) -> ConeProgram:

@@ -45,10 +45,10 @@ def _optimise(
     # the violation program (a well-posed LP) tells which limits block
     problem = problem or build_problem(spec, d, subspace)
     slack, report = diagnose(problem)
-    if not report:
-        return sol, y0, []
     # the objective and solver fields then describe the widened problem's solve
     best = backend(spec.solver)(problem.relaxed(slack))
+    if not report:  # every widening is round-off: the grasp sits on its limits, and that is allowed
+        return (best, best.y, []) if best.status == "optimal" and best.y is not None else (sol, y0, [])
     if best.y is None:
         return dataclasses.replace(sol, status="infeasible"), y0, report
     return dataclasses.replace(best, status="infeasible"), best.y, report
@@ -69,7 +69,7 @@ def _contacts(names: list[str], c: ContactForces, margins: list[float | None]) -
     return [dict(zip(keys, row, strict=True)) for row in rows]
 
 
-def _displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
+def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
     """``(Δq, Δu)`` of an active change, round-off of ``y`` (at the solver's accuracy) chopped."""
     dy = y - y0
     eps = ROUND_OFF * max(float(np.abs(y).max(initial=0.0)), float(np.abs(y0).max(initial=0.0)))
@@ -103,7 +103,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool) -> dict[str, 
     margins = [None if unbalanced_load or math.isnan(v) else v for v in forces.margin.tolist()]
     margin, weakest = grasp_margin(names, margins)
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
-    dq, du = _displacements(d, y, y0) if subspace == "active" else (None, None)
+    dq, du = displacements(d, y, y0) if subspace == "active" else (None, None)
     valid = validity(spec, m.length_scale, m.prismatic, dq, du)
     said = message(status, holds, margin, weakest, report)
     if valid["linear_model_ok"] is False:

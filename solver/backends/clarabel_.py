@@ -19,7 +19,7 @@ from ..problem import GraspProblem
 from ..program import ConeProgram, ParametricProgram, cone_program
 from . import Solution
 
-_STATUS = {
+STATUS = {
     "Solved": "optimal",
     "AlmostSolved": "optimal",
     "PrimalInfeasible": "infeasible",
@@ -28,10 +28,10 @@ _STATUS = {
     "AlmostDualInfeasible": "unbounded",
 }
 
-_CONES = {"nonneg": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
+CONES = {"nonneg": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
 
 
-def _settings(persistent: bool) -> clarabel.DefaultSettings:
+def settings(persistent: bool) -> clarabel.DefaultSettings:
     s = clarabel.DefaultSettings()
     s.verbose = False
     s.presolve_enable = not persistent  # data updates need the problem as given
@@ -39,7 +39,7 @@ def _settings(persistent: bool) -> clarabel.DefaultSettings:
     return s
 
 
-def _csc(m: Array) -> sparse.csc_matrix:
+def csc(m: Array) -> sparse.csc_matrix:
     """Dense → CSC straight from the nonzero pattern (cheaper than scipy's converters)."""
     rows, cols = np.nonzero(m.T)  # column-major order
     indptr = np.zeros(m.shape[1] + 1, dtype=np.int64)
@@ -61,9 +61,9 @@ def _in_cones(z: Array, cones: tuple[tuple[str, int], ...], tol: float = 1e-9) -
 
 def _new_solver(program: ConeProgram, persistent: bool) -> clarabel.DefaultSolver:
     n = len(program.q)
-    P = _csc(np.triu(program.P)) if program.P is not None else sparse.csc_matrix((n, n))
-    cones = [_CONES[kind](dim) for kind, dim in program.cones]
-    return clarabel.DefaultSolver(P, program.q, _csc(program.A), program.b, cones, _settings(persistent))
+    P = csc(np.triu(program.P)) if program.P is not None else sparse.csc_matrix((n, n))
+    cones = [CONES[kind](dim) for kind, dim in program.cones]
+    return clarabel.DefaultSolver(P, program.q, csc(program.A), program.b, cones, settings(persistent))
 
 
 def _solution(program: ConeProgram, sol: object | None, offset: float) -> Solution:
@@ -73,7 +73,7 @@ def _solution(program: ConeProgram, sol: object | None, offset: float) -> Soluti
         status = "optimal" if ok else "infeasible"
         return Solution(status, np.zeros(0) if ok else None, offset if ok else None, 0, 0.0, "clarabel", "no variables")
     raw = str(sol.status).split(".")[-1]  # type: ignore[attr-defined]
-    status = _STATUS.get(raw, "solver_error")
+    status = STATUS.get(raw, "solver_error")
     y = value = None
     if status == "optimal":
         x = np.asarray(sol.x)  # type: ignore[attr-defined]
