@@ -15,6 +15,7 @@ from typing import Any, Literal
 
 from fastapi import APIRouter, Query, Request, Response
 from graspopt.solver.examples import example, example_names
+from graspopt.solver.quality.models import EvaluateBatchRequest, EvaluateRequest, EvaluateResult
 from graspopt.solver.result import Analysis, SolveResult
 from graspopt.solver.spec import GraspSpec
 from pydantic import BaseModel, Field
@@ -58,8 +59,12 @@ class BatchResponse(BaseModel):
     results: list[SolveResult | BatchError] = Field(description="One entry per spec, in order.")
 
 
+class EvaluateBatchResponse(BaseModel):
+    results: list[EvaluateResult | BatchError] = Field(description="One entry per spec, in order.")
+
+
 #: Models the routes refer to by name (their bodies are read raw): the app adds them to the document.
-BODY_MODELS: tuple[type[BaseModel], ...] = (GraspSpec, BatchRequest)
+BODY_MODELS: tuple[type[BaseModel], ...] = (GraspSpec, BatchRequest, EvaluateRequest, EvaluateBatchRequest)
 
 
 @router.post(
@@ -90,6 +95,34 @@ async def solve_batch(request: Request, bases: bool = Bases) -> Response:
     s = compute_of(request).settings
     return await compute_of(request).reply(
         request, "batch", bases=bases, max_batch=s.max_batch, max_bytes=s.max_response_bytes
+    )
+
+
+@router.post(
+    "/evaluate",
+    response_model=EvaluateResult,
+    operation_id="evaluate",
+    responses=_ERRORS,
+    openapi_extra=_body(EvaluateRequest),
+)
+async def evaluate(request: Request) -> Response:
+    """Grasp quality: load capacity per direction (active and with every internal force free,
+    side by side) and optionally the minimum friction (docs/quality.md)."""
+    return await compute_of(request).reply(request, "evaluate")
+
+
+@router.post(
+    "/evaluate/batch",
+    response_model=EvaluateBatchResponse,
+    operation_id="evaluate_batch",
+    responses=_ERRORS,
+    openapi_extra=_body(EvaluateBatchRequest),
+)
+async def evaluate_batch(request: Request) -> Response:
+    """Evaluate candidate grasps with the same directions; a bad one gets its error entry."""
+    s = compute_of(request).settings
+    return await compute_of(request).reply(
+        request, "evaluate_batch", max_batch=s.max_batch, max_bytes=s.max_response_bytes
     )
 
 

@@ -19,6 +19,8 @@ from graspopt import solver
 from graspopt.solver.errors import GraspoptError, SpecError, error_body, status_of
 from graspopt.solver.jsontext import strict_json
 from graspopt.solver.plot import FORMATS, plot_grasp
+from graspopt.solver.quality import evaluate
+from graspopt.solver.quality.directions import directions_of
 from graspopt.solver.spec import GraspSpec
 from pydantic import ValidationError
 
@@ -92,12 +94,67 @@ def batch(data: Any, bases: bool, max_batch: int, max_bytes: int) -> Reply:
     return Reply(200, content)
 
 
+def _evaluation(data: Any, keys: set[str], what: str) -> tuple[dict[str, Any], Any, bool]:
+    """``(data, directions, min_friction)`` of an evaluate body; SpecError names the field."""
+    if not isinstance(data, dict) or what not in data or not set(data) <= keys:
+        listed = ", ".join(sorted(keys))
+        raise SpecError([("body", f'give an object with "{what}" and optionally the others of: {listed}')])
+    min_friction = data.get("min_friction", False)
+    if not isinstance(min_friction, bool):
+        raise SpecError([("min_friction", "give true or false")])
+    return data, data.get("directions", "axes"), min_friction
+
+
+def _evaluate_one(spec: Any, directions: Any, min_friction: bool) -> dict[str, Any]:
+    try:
+        parsed = _spec(spec)
+    except (ValidationError, SpecError) as exc:  # named from the request body: the spec is its "spec" field
+        status, errors = status_of(exc)
+        raise SpecError([(f"spec.{f}" if f else "spec", m) for f, m in errors], oversized=status == 413) from None
+    return evaluate(parsed, directions=directions, min_friction=min_friction)
+
+
+def evaluate_one(data: Any) -> Reply:
+    def compute() -> dict[str, Any]:
+        body, directions, min_friction = _evaluation(data, {"spec", "directions", "min_friction"}, "spec")
+        return _evaluate_one(body["spec"], directions, min_friction)
+
+    return _guarded(compute)
+
+
+def evaluate_batch(data: Any, max_batch: int, max_bytes: int) -> Reply:
+    """Each candidate on its own, with the same directions: a bad one gets its error entry."""
+    try:
+        body, directions, min_friction = _evaluation(data, {"specs", "directions", "min_friction"}, "specs")
+        if not isinstance(body["specs"], list):
+            raise SpecError([("specs", "give a list of specs")])
+        if len(body["specs"]) > max_batch:
+            raise SpecError([("specs", f"at most {max_batch} specs, got {len(body['specs'])}")], oversized=True)
+        directions_of(directions, 1.0)  # the same for all: refuse it once, not per entry
+    except SpecError as exc:
+        return error_reply(*status_of(exc))
+
+    def entry(spec: Any) -> dict[str, Any]:
+        try:
+            return _evaluate_one(spec, directions, min_friction)
+        except (GraspoptError, ValidationError) as exc:
+            status, errors = status_of(exc)
+            return {"status_code": status, "error": error_body(errors)}
+
+    content = orjson.dumps({"results": [entry(s) for s in body["specs"]]})
+    if len(content) > max_bytes:
+        return error_reply(
+            413, [("specs", f"the results would take {len(content)} bytes, over the {max_bytes} answered at once")]
+        )
+    return Reply(200, content)
+
+
 def plot(data: Any, fmt: str) -> Reply:
     return _guarded(lambda: plot_grasp(_spec(data), fmt), FORMATS[fmt])
 
 
 def from_body(kind: str, body: bytes, **options: Any) -> Reply:
-    """Parse and compute a request of ``kind`` (``solve``, ``analyse``, ``batch``, ``plot``)."""
+    """Parse and compute a request of ``kind`` (one of :data:`KINDS`)."""
     try:
         data = strict_json(body)
     except SpecError as exc:
@@ -105,4 +162,11 @@ def from_body(kind: str, body: bytes, **options: Any) -> Reply:
     return KINDS[kind](data, **options)
 
 
-KINDS: dict[str, Callable[..., Reply]] = {"solve": solve, "analyse": analyse, "batch": batch, "plot": plot}
+KINDS: dict[str, Callable[..., Reply]] = {
+    "solve": solve,
+    "analyse": analyse,
+    "batch": batch,
+    "plot": plot,
+    "evaluate": evaluate_one,
+    "evaluate_batch": evaluate_batch,
+}

@@ -19,7 +19,7 @@ from .analysis import analyse
 from .errors import GraspoptError, SpecError
 from .examples import example, example_names
 from .jsontext import strict_json
-from .report import analysis_table, solve_table
+from .report import analysis_table, evaluate_table, solve_table
 from .solve import solve
 from .spec import GraspSpec, parse_spec
 
@@ -67,6 +67,33 @@ def cmd_solve(args: argparse.Namespace) -> str:
     return solve_table(spec, r) if args.format == "table" else _dump(r)
 
 
+def directions_arg(given: str) -> Any:
+    """``axes``, ``sample:N`` or ``sample:N:SEED``, or a JSON file holding a list of 6-vectors."""
+    if given == "axes":
+        return given
+    if given.startswith("sample:"):
+        parts = given.split(":")[1:]
+        if len(parts) not in (1, 2) or not all(p.isdigit() for p in parts):
+            raise CliError(f"--directions: give sample:N or sample:N:SEED (whole numbers), got {given!r}")
+        return {"sample": int(parts[0]), "seed": int(parts[1]) if len(parts) == 2 else 0}
+    try:
+        text = open(given, encoding="utf-8").read()
+    except OSError as exc:
+        raise CliError(f"--directions: {given}: {exc.strerror or exc}") from None
+    try:
+        return strict_json(text, field=given)
+    except SpecError as exc:
+        raise CliError(str(exc)) from None
+
+
+def cmd_evaluate(args: argparse.Namespace) -> str:
+    from .quality import evaluate
+
+    spec = read_spec(args.spec)
+    r = evaluate(spec, directions=directions_arg(args.directions), min_friction=args.min_friction)
+    return evaluate_table(spec, r) if args.format == "table" else _dump(r)
+
+
 def cmd_batch(args: argparse.Namespace) -> str:
     from . import batchfile
 
@@ -99,9 +126,17 @@ def cmd_example(args: argparse.Namespace) -> str:
 
 def cmd_bench(args: argparse.Namespace) -> str:
     from . import bench
+    from .quality import bench as quality_bench
 
     rows = bench.run(sizes=args.sizes, out_dir=Path(args.out), budget=args.budget)
-    return bench.table(rows) + f"\nwrote {args.out}/solve.csv and {args.out}/solve.png"
+    quality = quality_bench.run(budget=args.budget)
+    bench.write_csv(quality, Path(args.out) / "quality.csv")
+    return (
+        bench.table(rows)
+        + "\n\ngrasp quality (graspopt evaluate) against one solve of the same grasp:\n"
+        + quality_bench.table(quality)
+        + f"\nwrote {args.out}/solve.csv, {args.out}/quality.csv and {args.out}/solve.png"
+    )
 
 
 def _picture_format(out: Path, given: str | None, allowed: tuple[str, ...]) -> str:
@@ -172,6 +207,18 @@ def _parser() -> argparse.ArgumentParser:
         "internal: every internal force free, what an analysis ignoring the hand's defectivity promises",
     )
     sp.add_argument("--bases", action="store_true", help="include analysis.E and analysis.P (l × e, l × p)")
+
+    sp = add("evaluate", cmd_evaluate, "grasp quality: load capacity per direction, and the minimum friction")
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin (its load is the base load)")
+    sp.add_argument(
+        "--directions",
+        default="axes",
+        metavar="axes|sample:N[:SEED]|ROWS.json",
+        help="the 12 ± axes (default; moments scaled by the grasp's length scale), N seeded random "
+        "directions, or a JSON file with a list of 6-vectors (force [N], moment [N·m])",
+    )
+    sp.add_argument("--min-friction", action="store_true", help="also find the smallest friction scale that holds")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
 
     sp = add("batch", cmd_batch, "solve a JSON Lines file of specs into a JSON Lines file of results, in order")
     sp.add_argument("input", metavar="IN.jsonl", help="one spec per line")

@@ -98,3 +98,32 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
         f" total {s['total_time_s'] * 1e6:.0f} µs"
     )
     return "\n".join(out)
+
+
+def _capacity(r: dict[str, Any]) -> str:
+    if r["unbounded"]:
+        return f"{'unbounded':>10}"
+    return _opt(r["capacity"])
+
+
+def evaluate_table(spec: GraspSpec, r: dict[str, Any]) -> str:
+    """An evaluation (load capacity, minimum friction) as text: active and internal side by side."""
+    internal = r["internal"]
+    score = "-" if r["score"] is None else f"{r['score']:.4g}"
+    free = "-" if internal["score"] is None else f"{internal['score']:.4g}"
+    out = [
+        f"grasp {spec.name}: capacity score {score} (every internal force free: {free})",
+        f"  {r['message']}",
+        f"  required margin {r['required_margin']:.4g} N; moment axes scaled by L = {r['length_scale']:.4g} m",
+        "  capacity λ* in units of the direction: N for a force axis, L N·m for a moment axis",
+        f"  {'direction':<12} {'active':>10} {'internal':>10}  what stops it (active)",
+    ]
+    for a, i in zip(r["directions"], internal["directions"], strict=True):
+        out.append(f"  {a['name']:<12} {_capacity(a)} {_capacity(i)}  {a['limited_by'] or '-'}")
+    f = r["min_friction"]
+    if f is not None:
+        for label, g in (("active", f), ("internal", f["internal"])):
+            said = g["reason"] if g["scale"] is None else f"κ* = {g['scale']:.4g} (±{g['tolerance']:g} relative)"
+            out.append(f"  minimum friction, {label}: {said}")
+    out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
+    return "\n".join(out)

@@ -30,11 +30,18 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
     top = sorted(p.name for p in tmp_path.iterdir() if not p.name.endswith(".dist-info") and p.name != "bin")
     assert top == ["graspopt"]
     assert sorted(p.name for p in (tmp_path / "graspopt").iterdir() if p.name != "__pycache__") == ["service", "solver"]
+    # every subpackage of the source is in the wheel (pyproject lists them one by one)
+    for source in ("solver", "service"):
+        for init in (ROOT / source).rglob("__init__.py"):
+            assert (tmp_path / "graspopt" / init.relative_to(ROOT)).is_file(), f"{init.parent} is not in the wheel"
     data = tmp_path / "graspopt" / "solver" / "data"
     assert (data / "paper-4.1-preloaded.json").is_file()
     assert (data / "robots" / "allegro_right_hand.urdf").is_file()
     # the installed copy runs on its own, from elsewhere, without the repository on the path
-    code = "from graspopt.solver.examples import example_names; print(len(example_names()))"
+    code = (
+        "from graspopt.solver.examples import example, example_names; from graspopt.solver.quality import evaluate; "
+        "evaluate(example('paper-4.4')); print(len(example_names()))"
+    )
     out = subprocess.run(
         [sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(tmp_path)!r}); {code}"],
         cwd=tmp_path,

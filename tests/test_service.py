@@ -180,6 +180,57 @@ def test_batch_size_is_limited():
         assert r.json()["errors"] == [{"field": "specs", "message": "at most 3 specs, got 4"}]
 
 
+def _same_evaluation(http: dict, api: dict) -> None:
+    for got, want in ((http, api), (http["internal"], api["internal"])):
+        assert got["base_load_held"] == want["base_load_held"] and got["score"] == pytest.approx(want["score"])
+        assert [d["capacity"] for d in got["directions"]] == pytest.approx([d["capacity"] for d in want["directions"]])
+
+
+def test_evaluate_answers_what_the_python_api_answers(client):
+    from graspopt.solver.quality import evaluate
+    from graspopt.solver.quality.models import EvaluateResult
+
+    spec = example("paper-4.4")
+    r = client.post("/v1/evaluate", json={"spec": spec, "min_friction": True})
+    assert r.status_code == 200
+    EvaluateResult.model_validate(r.json())
+    _same_evaluation(r.json(), evaluate(spec, min_friction=True))
+    assert r.json()["min_friction"]["scale"] == evaluate(spec, min_friction=True)["min_friction"]["scale"]
+    sampled = client.post("/v1/evaluate", json={"spec": spec, "directions": {"sample": 4, "seed": 1}}).json()
+    assert [d["name"] for d in sampled["directions"]] == [f"sample {k}" for k in range(4)]
+
+
+@pytest.mark.parametrize(
+    ("body", "field"),
+    [
+        ({"spec": _bad("contacts.0.normal", [0, 0, 0])}, "spec.contacts[0].normal"),
+        ({"spec": example("paper-4.4"), "directions": "sideways"}, "directions"),
+        ({"spec": example("paper-4.4"), "directions": [[1, 0, 0]]}, "directions[0]"),
+        ({"spec": example("paper-4.4"), "min_friction": "yes"}, "min_friction"),
+        ({"spec": example("paper-4.4"), "colour": 1}, "body"),
+        ([1, 2], "body"),
+    ],
+)
+def test_evaluate_refuses_bad_bodies_naming_the_field(client, body, field):
+    r = client.post("/v1/evaluate", json=body)
+    assert r.status_code == 422
+    assert r.json()["errors"][0]["field"] == field
+
+
+def test_evaluate_batch_ranks_candidates_and_keeps_bad_ones_apart(client):
+    from graspopt.solver.quality import evaluate
+
+    specs = [example("paper-4.1-preloaded"), {"contacts": []}, example("paper-4.4")]
+    r = client.post("/v1/evaluate/batch", json={"specs": specs, "directions": "axes"})
+    assert r.status_code == 200
+    first, bad, last = r.json()["results"]
+    _same_evaluation(first, evaluate(specs[0]))
+    _same_evaluation(last, evaluate(specs[2]))
+    assert bad["status_code"] == 422 and bad["error"]["errors"][0]["field"].startswith("spec")
+    r = client.post("/v1/evaluate/batch", json={"specs": specs, "directions": {"sample": 0}})
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "directions"
+
+
 def test_committed_openapi_is_what_the_app_serves(client):
     committed = json.loads((ROOT / "openapi" / "openapi.json").read_text())
     assert committed == client.get("/openapi.json").json(), "run `make openapi` and commit the result"

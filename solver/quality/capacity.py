@@ -1,0 +1,151 @@
+"""Load capacity along a direction (docs/quality.md, capacity).
+
+For a base load ``w0`` and a direction ``d`` [N, N·m], the largest ``λ ≥ 0`` at
+which ``w0 + λ d`` is held, every margin ``≥ m`` and every limit met, the
+preload held::
+
+    max λ   s.t.   t = t0 + λ t_d + E y   inside every cone, limits hold,   λ ≥ 0
+                   t0 = −G_K^+ w0 + P s0,   t_d = −G_K^+ d
+
+``t`` is affine in ``(y, λ)``, so this is one SOCP. The program is the solve's
+parametric program (:func:`solver.program.parametric_program`'s source, with
+``θ = (t0, y0)`` as columns) at ``θ = θ0 + λ θ_d``: its matrix is fixed but for
+the column of ``λ``, which is ``A_t t_d``. One Clarabel solver is set up for a
+grasp and only that column's values change between directions.
+
+What stops ``λ``: at the optimum ``Σ_k z_k A_kλ = 1`` (stationarity in ``λ``, ``z``
+the duals), so each limit's share of that sum says how much it holds ``λ``
+back; the limit with the largest share is reported.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import clarabel
+import numpy as np
+from scipy import sparse
+
+from .. import cache
+from ..backends.clarabel_ import CONES, STATUS, csc, settings
+from ..compiled import PER_CALL_FIELDS
+from ..decomposition import Decomposition
+from ..linalg import Array
+from ..problem import GraspProblem, build_problem
+from ..program import cone_program
+from ..spec import GraspSpec
+
+
+@dataclass(frozen=True)
+class Capacity:
+    """One direction's answer: ``status`` is ``optimal``, ``unbounded`` or what the solver said."""
+
+    status: str
+    capacity: float | None  # λ* [units of the direction]
+    y: Array | None  # active coordinates at capacity
+    limit: tuple[str, int, int] | None  # the row label that stops λ (see ConeProgram.row_labels)
+
+
+@dataclass(frozen=True)
+class CapacityProgram:
+    """``b − A_t t0 − A_y0 y0 − A_y y − λ A_t t_d ∈ K`` and ``λ ≥ 0`` for one grasp, its limits
+    and required margin; the base load (``t0``) and current forces (``y0``) are data."""
+
+    problem: GraspProblem  # margins ≥ m and the limits, stated parametric (for the sentences)
+    A_y: Array  # (rows, e)
+    A_t: Array  # (rows, l): how t0 enters
+    A_y0: Array  # (rows, e): how y0 enters
+    b: Array  # (rows,) at t0 = 0, y0 = 0
+    cones: tuple[tuple[str, int], ...]
+    labels: tuple[tuple[str, int, int], ...]
+
+    def base(self, t0: Array, y0: Array) -> Array:
+        """``b`` at the base load's part and preload ``t0`` [N, N·m] and the current ``y0``."""
+        return self.b - self.A_t @ t0 - self.A_y0 @ y0
+
+
+def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacityProgram:
+    """The capacity program of a validated spec (its load and current forces are data)."""
+    # min_change with the required margin: margins ≥ m, no margin variable (its objective is dropped)
+    p = dataclasses.replace(build_problem(spec, d, subspace, parametric=True), kind="min_change")
+    full = cone_program(p)
+    e, l = p.e, len(p.t0)
+    A = full.A
+    return CapacityProgram(p, A[:, :e], A[:, e : e + l], A[:, e + l :], full.b, full.cones, full.row_labels)
+
+
+class CapacitySolver:
+    """One set-up Clarabel solver for a :class:`CapacityProgram`: ``b`` changes per base load,
+    λ's column per direction. Thread-safe: a call that finds it busy sets up its own."""
+
+    def __init__(self, program: CapacityProgram):
+        self.program = program
+        rows, e = program.A_y.shape
+        # λ ≥ 0 as one more row; λ's column is stored dense, so that every direction has its pattern
+        Ay = csc(np.vstack([program.A_y, np.zeros((1, e))]))
+        self._head = Ay.data
+        self._indices = np.concatenate([Ay.indices, np.arange(rows + 1)])
+        self._indptr = np.append(Ay.indptr, Ay.nnz + rows + 1)
+        self._q = np.append(np.zeros(e), -1.0)  # maximise λ
+        self._cones = [CONES[k](n) for k, n in program.cones] + [clarabel.NonnegativeConeT(1)]
+        # the rows of one cone (one label) add up their shares of the dual sum
+        labels = program.labels + (("lambda", -1, 0),)
+        self._groups = list(dict.fromkeys(labels))
+        index = {label: k for k, label in enumerate(self._groups)}
+        self._group_of = np.array([index[label] for label in labels])
+        self._lock = threading.Lock()
+        self._solver: clarabel.DefaultSolver | None = None
+
+    def solve(self, t0: Array, y0: Array, directions_t: list[Array]) -> list[Capacity]:
+        """The capacity along each direction, given as its load part ``t_d = −G_K^+ d`` [N, N·m],
+        on top of the base ``t0`` and ``y0``."""
+        b = np.append(self.program.base(t0, y0), 0.0)
+        if not self._lock.acquire(blocking=False):
+            return CapacitySolver(self.program).solve(t0, y0, directions_t)
+        try:
+            return [self._one(b, t_d, first=k == 0) for k, t_d in enumerate(directions_t)]
+        finally:
+            self._lock.release()
+
+    def _one(self, b: Array, direction_t: Array, first: bool) -> Capacity:
+        column = np.append(self.program.A_t @ direction_t, -1.0)
+        data = np.concatenate([self._head, column])
+        if self._solver is None:
+            n = len(self._q)
+            A = sparse.csc_matrix((data, self._indices, self._indptr), shape=(len(b), n))
+            P = sparse.csc_matrix((n, n))
+            self._solver = clarabel.DefaultSolver(P, self._q, A, b, self._cones, settings(True))
+        elif first:
+            self._solver.update(A=data, b=b)
+        else:
+            self._solver.update(A=data)
+        sol = self._solver.solve()
+        status = STATUS.get(str(sol.status).split(".")[-1], "solver_error")
+        if status != "optimal":
+            return Capacity(status, None, None, None)
+        x = np.asarray(sol.x)
+        shares = np.bincount(self._group_of, weights=np.asarray(sol.z) * column, minlength=len(self._groups))
+        best = int(np.argmax(shares))
+        limit = self._groups[best] if shares[best] > 0.0 and self._groups[best][0] != "lambda" else None
+        return Capacity(status, max(float(x[-1]), 0.0), x[:-1], limit)
+
+
+def compiled_capacity(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacitySolver:
+    """The capacity solver of a validated spec, reused while its geometry, limits and objective repeat."""
+    key = cache.digest("capacity", subspace, spec.model_dump_json(exclude=PER_CALL_FIELDS))
+    return cache.shared.get(key, lambda: CapacitySolver(capacity_program(spec, d, subspace)), _size)
+
+
+def _size(c: CapacitySolver) -> int:
+    """Its arrays, and as much again for the set-up Clarabel solver."""
+    return 2 * cache.nbytes(c.program)
+
+
+def sentence(program: CapacityProgram, limit: tuple[str, int, int] | None) -> dict[str, Any] | None:
+    """The report of what stops a direction (see :func:`solver.diagnosis.reached`)."""
+    from ..diagnosis import reached
+
+    return None if limit is None else reached(program.problem, limit)

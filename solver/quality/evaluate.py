@@ -1,0 +1,172 @@
+"""``evaluate``: how good a grasp is, as a planner ranks candidates (docs/quality.md).
+
+Per direction, the load capacity in the active subspace (what the joints can
+do, the preload held) and with every internal force free (``internal``: what an
+analysis that ignores the hand's defectivity would promise), side by side; the
+score is the smallest capacity. Optionally the minimum friction, both ways.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from ..analysis import decomposition_of
+from ..compiled import compiled_of
+from ..decomposition import Decomposition
+from ..errors import SolverError
+from ..linalg import Array
+from ..margins import ROUND_OFF, grasp_margin
+from ..messages import unbalanced
+from ..problem import parameters
+from ..solve import HOLD_TOLERANCE, displacements, solve_compiled
+from ..spec import GraspSpec, parse_spec
+from .capacity import Capacity, CapacityProgram, compiled_capacity, sentence
+from .directions import directions_of
+from .friction import TOLERANCE, min_friction
+
+SUBSPACES = ("active", "internal")
+
+
+def _base(spec: GraspSpec, subspace: str, margin: float) -> dict[str, Any]:
+    """Whether the base load is held (every margin ≥ m, every limit met), from the solve of it
+    (an unbounded objective is a feasible one: held)."""
+    r = solve_compiled(spec, compiled_of(spec, subspace), False, time.perf_counter())
+    ok = r["status"] == "unbounded" or (
+        r["status"] == "optimal" and (r["margin"] is None or r["margin"] >= margin - HOLD_TOLERANCE)
+    )
+    return {"held": ok, "status": r["status"], "margin": r["margin"], "message": r["message"]}
+
+
+def _found(
+    d: Decomposition, program: CapacityProgram, c: Capacity, t_d: Array, t0: Array, y0: Array, active: bool
+) -> dict[str, Any]:
+    """A direction's entry from its solved capacity (the keys ``_entry`` leaves to fill)."""
+    if c.status == "unbounded":
+        return {"unbounded": True, "limited_by": "nothing: the grasp holds any multiple of this direction"}
+    if c.status != "optimal" or c.y is None or c.capacity is None:
+        # the base load is held (checked first), so λ = 0 is feasible: only the edge of it, or numerics
+        return {"limited_by": f"the capacity program did not solve ({c.status})"}
+    limit = sentence(program, c.limit)
+    capacity = c.capacity
+    # a load change the solver cannot tell from none (its tolerances are about 1e-8 of the forces) is none
+    if capacity * float(np.abs(t_d).max()) <= ROUND_OFF * max(1.0, float(np.abs(t0).max(initial=0.0))):
+        capacity = 0.0
+    return {
+        "capacity": capacity,
+        "limited_by": None if limit is None else limit["message"],
+        "limit": limit,
+        "joint_displacement": displacements(d, c.y, y0)[0].tolist() if active else None,
+    }
+
+
+def _entry(name: str, row: Array) -> dict[str, Any]:
+    return {"name": name, "direction": row.tolist(), "capacity": None, "unbounded": False,
+            "limited_by": None, "limit": None, "joint_displacement": None}  # fmt: skip
+
+
+def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, names: list[str]) -> dict[str, Any]:
+    margin = spec.objective.margin or 0.0
+    base = _base(spec, subspace, margin)
+    out: dict[str, Any] = {"base_load_held": base["held"], "base": base, "score": None, "weakest_direction": None}
+    found = [_entry(n, r) for r, n in zip(rows, names, strict=True)]
+    out["directions"] = found
+    if not base["held"]:
+        for r in found:
+            r["limited_by"] = "the base load is not held"
+        return out
+    solver = compiled_capacity(spec, d, subspace)
+    t0, y0 = parameters(spec, d, subspace)
+    balanced = []
+    for k, row in enumerate(rows):
+        outside = d.unbalanced_load(row)
+        if outside.any():  # no λ > 0 is balanced: the capacity is 0, and the reason is the free motion
+            said = unbalanced(outside, d.unresisted, what="direction")
+            found[k] |= {"capacity": 0.0, "limited_by": said, "limit": {"kind": "equilibrium", "message": said}}
+        else:
+            balanced.append(k)
+    loads = [d.load_part(rows[k]) for k in balanced]
+    for k, t_d, c in zip(balanced, loads, solver.solve(t0, y0, loads), strict=True):
+        found[k] |= _found(d, solver.program, c, t_d, t0, y0, subspace == "active")
+    # ties as for the weakest contact: within 1e-6 of the smallest, the first in order is named
+    out["score"], out["weakest_direction"] = grasp_margin([r["name"] for r in found], [r["capacity"] for r in found])
+    return out
+
+
+def capacities(spec: GraspSpec, subspace: str = "active", directions: Any = "axes") -> dict[str, Any]:
+    """The capacity block of one subspace alone (:func:`evaluate` gives both): for sweeps and benchmarks."""
+    d = decomposition_of(spec)
+    rows, names = directions_of(directions, d.matrices.length_scale)
+    return _capacities(spec, d, subspace, rows, names)
+
+
+def _friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: float) -> dict[str, Any]:
+    found = min_friction(spec, d, subspace, tolerance)
+    k = found.scale
+    friction = [None if k is None or c.friction is None else k * c.friction for c in spec.contacts]
+    return {"scale": k, "friction": friction, "tolerance": tolerance, "steps": found.steps, "reason": found.reason}
+
+
+def _message(active: dict[str, Any], internal: dict[str, Any]) -> str:
+    if not active["base_load_held"]:
+        return "the base load is not held, so there is no capacity: " + active["base"]["message"]
+    if active["score"] is None:
+        said = "the grasp holds any multiple of every direction given (nothing bounds it)"
+    else:
+        weakest = next(r for r in active["directions"] if r["name"] == active["weakest_direction"])
+        said = f"capacity score {active['score']:.4g}, along {weakest['name']} ({weakest['limited_by']})"
+    if internal["score"] is not None:
+        said += f"; with every internal force free: {internal['score']:.4g}"
+    return said
+
+
+def evaluate(
+    spec: GraspSpec | dict[str, Any] | str | bytes,
+    directions: Any = "axes",
+    min_friction: bool = False,
+    tolerance: float = TOLERANCE,
+) -> dict[str, Any]:
+    """Load capacity per direction and, if asked, the minimum friction (docs/quality.md).
+
+    Parameters
+    ----------
+    spec
+        A grasp spec; its ``load`` is the base load ``w0``, ``objective.margin``
+        (default 0) the margin every contact must keep [N].
+    directions
+        ``"axes"`` (the 12 ± axis wrenches, moments scaled by the grasp's length
+        scale), ``{"sample": n, "seed": s}``, or a list of 6-vectors [N, N·m].
+    min_friction
+        Also find the smallest friction scale ``κ*`` that holds the base load.
+    tolerance
+        Relative tolerance of ``κ*`` [-].
+
+    Returns
+    -------
+    The result of docs/quality.md as a JSON-ready dict.
+    """
+    start = time.perf_counter()
+    s = parse_spec(spec)
+    if not 1e-9 <= tolerance <= 0.1:
+        raise ValueError(f"tolerance must be within [1e-9, 0.1], got {tolerance!r}")
+    try:
+        d = decomposition_of(s)
+        rows, names = directions_of(directions, d.matrices.length_scale)
+        active, internal = (_capacities(s, d, sub, rows, names) for sub in SUBSPACES)
+        friction = None
+        if min_friction:
+            friction = _friction(s, d, "active", tolerance) | {"internal": _friction(s, d, "internal", tolerance)}
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
+    return {
+        "name": s.name,
+        "message": _message(active, internal),
+        "required_margin": s.objective.margin or 0.0,
+        "length_scale": d.matrices.length_scale,
+        **active,
+        "internal": internal,
+        "min_friction": friction,
+        "time_s": time.perf_counter() - start,
+    }

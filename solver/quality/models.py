@@ -1,0 +1,128 @@
+"""Models of ``evaluate``'s request and result (docs/quality.md), for the OpenAPI document
+and for validation: ``evaluate`` returns a plain dict, and tests hold it to these."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Vector = list[float]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class SampledDirections(_Model):
+    """Directions drawn uniformly on the unit sphere of scaled wrenches."""
+
+    sample: int = Field(ge=1, le=1024, description="How many directions (a count).")
+    seed: int = Field(0, ge=0, description="Seed of the draw: the same seed, the same directions (a number).")
+
+
+Directions = Literal["axes"] | SampledDirections | list[Vector]
+
+
+class EvaluateRequest(_Model):
+    """A grasp to evaluate, and what to ask of it."""
+
+    spec: dict[str, Any] = Field(description="The grasp spec (GraspSpec); its load is the base load.")
+    directions: Directions = Field(
+        "axes",
+        description='"axes" (the 12 ± axis wrenches, moments scaled by the length scale L), '
+        '{"sample": n, "seed": s}, or a list of 6-vectors (force [N], moment [N·m]).',
+    )
+    min_friction: bool = Field(False, description="Also find the smallest friction scale that holds the load.")
+
+
+class EvaluateBatchRequest(_Model):
+    """Candidate grasps, each evaluated on its own with the same directions."""
+
+    specs: list[dict[str, Any]] = Field(description="Grasp specs (a list), each validated on its own.")
+    directions: Directions = Field("axes", description="As in EvaluateRequest, for every spec.")
+    min_friction: bool = Field(False, description="As in EvaluateRequest, for every spec.")
+
+
+class LimitReached(_Model):
+    """The limit that stops a load from growing (it holds with equality at capacity)."""
+
+    kind: str = Field(
+        description="margin (a friction cone, or a frictionless contact's pull), normal_force_min, "
+        "normal_force_max, joint_torque_max/_min, joint_displacement_max/_min, joint_position_max/_min, "
+        "object_translation_max/_min, object_rotation_max/_min, or equilibrium (no contact resists it)."
+    )
+    constraint: str | None = Field(None, description="The spec field of the limit.")
+    contact: str | None = Field(None, description="The contact, for a friction or normal-force limit.")
+    joint: str | None = Field(None, description="The joint, for a torque, displacement or URDF limit.")
+    message: str = Field(description="The limit, in one sentence.")
+
+
+class DirectionCapacity(_Model):
+    """How much of one direction the grasp carries on top of its base load."""
+
+    name: str = Field(description="+fx … -mz for the axes; 'sample k' or 'direction k' otherwise.")
+    direction: Vector = Field(description="The direction d (force [N], moment [N·m]).")
+    capacity: float | None = Field(
+        description="λ*: the largest multiple of d held on top of the base load [units of d]; "
+        "null when unbounded or when the base load is not held."
+    )
+    unbounded: bool = Field(description="Nothing bounds λ along d.")
+    limited_by: str | None = Field(description="What stops λ, in one sentence.")
+    limit: LimitReached | None = Field(description="That limit, structured.")
+    joint_displacement: Vector | None = Field(
+        description="Δq at capacity from the current state [rad or m]; null for subspace internal."
+    )
+
+
+class BaseLoad(_Model):
+    """Whether the base load (the spec's load) is held, from the solve of it."""
+
+    held: bool = Field(description="Every margin ≥ the required margin and every limit met.")
+    status: str = Field(description="The solve's status.")
+    margin: float | None = Field(description="The solve's worst margin [N].")
+    message: str = Field(description="The solve's sentence.")
+
+
+class Capacities(_Model):
+    """Capacities in one subspace (active: the joints, the preload held; internal: every internal force free)."""
+
+    base_load_held: bool = Field(description="The base load is held (else no capacity).")
+    base: BaseLoad = Field(description="The solve of the base load.")
+    score: float | None = Field(
+        description="min λ* over the bounded directions [units of each direction]; null if none is bounded "
+        "or the base load is not held."
+    )
+    weakest_direction: str | None = Field(description="Name of the direction with the score.")
+    directions: list[DirectionCapacity] = Field(description="Per direction, in the order given.")
+
+
+class MinFrictionScale(_Model):
+    """The smallest scale κ* of every friction coefficient (μ → κ μ, γ kept) that holds the base load."""
+
+    scale: float | None = Field(description="κ* [-]: the feasible end of the last bisection bracket; null if none.")
+    friction: list[float | None] = Field(description="κ* μ per contact [-]; null for contacts without μ.")
+    tolerance: float = Field(description="Relative tolerance of κ* [-].")
+    steps: int = Field(description="Feasibility programs solved (a count).")
+    reason: str | None = Field(description="Why there is no κ*, when there is none.")
+
+
+class MinFriction(MinFrictionScale):
+    internal: MinFrictionScale = Field(description="The same with every internal force free.")
+
+
+class EvaluateResult(_Model):
+    """Load capacity per direction, active and internal side by side; optionally the minimum friction."""
+
+    name: str = Field(description="The spec's name.")
+    message: str = Field(description="The verdict in one sentence.")
+    required_margin: float = Field(description="The margin every contact keeps (objective.margin, default 0) [N].")
+    length_scale: float = Field(description="L [m]: a unit of a moment axis is L N·m.")
+    base_load_held: bool = Field(description="The base load is held in the active subspace.")
+    base: BaseLoad = Field(description="The solve of the base load (active).")
+    score: float | None = Field(description="The active capacity score [units of its direction] (Capacities.score).")
+    weakest_direction: str | None = Field(description="Name of the direction with the active score.")
+    directions: list[DirectionCapacity] = Field(description="Active capacity per direction.")
+    internal: Capacities = Field(description="The same with every internal force free.")
+    min_friction: MinFriction | None = Field(description="The minimum friction, when asked for; else null.")
+    time_s: float = Field(description="Wall time of the evaluation [s].")

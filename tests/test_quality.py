@@ -1,0 +1,337 @@
+"""Grasp quality (docs/quality.md): load capacity and minimum friction against a cvxpy
+formulation written here from the definitions, and the facts that must hold."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+import pytest
+from graspopt import solver
+from graspopt.solver import SpecError, decompose, grasp_matrices, parse_spec
+from graspopt.solver.examples import example
+from graspopt.solver.quality import evaluate
+from graspopt.solver.quality.friction import TOLERANCE, scaled
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from tests.strategies import opposed_frictionless, solve_specs
+
+
+def _held_constraints(spec: dict[str, Any], load: Any, subspace: str, kappa: float = 1.0) -> tuple[list, Any]:
+    """cvxpy constraints of ``t = −G_K^+ w + B y + P s0`` holding ``load`` (an expression of the
+    wrench, or a 6-vector), every margin ≥ m, every limit met; ``kappa`` scales every μ.
+
+    From the definitions (DESIGN §4, §6.3, §8), not from the package's problem or program:
+    the tangential force is ``f − (n·f) n``, whatever tangents the package chose.
+    """
+    s = parse_spec(spec)
+    m = grasp_matrices(s)
+    d = decompose(m)
+    basis = d.A if subspace == "internal" else d.E
+    margin = s.objective.margin or 0.0
+    f_min, f_max = s.limits.normal_force
+    G_pinv = -d.load_part(np.eye(6))  # G_K^+ column by column: load_part(w) = −G_K^+ w
+    t = -(G_pinv @ load)
+    t = cp.Constant(t) if isinstance(t, np.ndarray) else t  # with no variable at all, still an expression
+    if s.current_forces is not None and subspace == "active":
+        t = t + d.P @ d.preload_coordinates(np.asarray(s.current_forces))
+    if basis.shape[1]:
+        y = cp.Variable(basis.shape[1])
+        t = t + basis @ y
+    # equilibrium: −G_K^+ w balances only a load in R(G), so the rest of it must be zero
+    # (round-off entries zeroed: Clarabel would scale a row of 1e-14 up into a constraint)
+    outside = np.eye(6) - m.G @ G_pinv
+    outside[np.abs(outside) < 1e-9] = 0.0
+    cons = [cp.Constant(outside) @ load == 0] if outside.any() else []
+    for i, c in enumerate(s.contacts):
+        blk, n = m.blocks[i], m.normals[i]
+        f = t[blk]
+        if c.model == "frictionless":
+            fn = f[0]
+            cons += [fn >= margin, fn >= f_min]
+        else:
+            fn = n @ f[:3]
+            if c.model != "complete":
+                cons.append(fn >= f_min)
+                mu = kappa * c.friction
+                tangential = f[:3] - fn * n
+                if c.model == "soft_finger":
+                    tangential = cp.hstack([tangential, (mu / c.torsional_friction) * f[3]])
+                cons.append(cp.norm(tangential) <= mu * fn - margin)
+        if f_max is not None:
+            cons.append(fn <= f_max)
+    if s.limits.joint_torque is not None:
+        tau = np.resize(np.asarray(s.limits.joint_torque, dtype=float), m.J.shape[1])
+        cons += [m.J.T @ t <= tau, m.J.T @ t >= -tau]
+    return cons, t
+
+
+def reference_capacity(spec: dict[str, Any], direction: np.ndarray, subspace: str) -> tuple[str, float | None]:
+    """``max λ`` holding ``w0 + λ d`` (cvxpy): ``(status, λ*)``."""
+    lam = cp.Variable()
+    w0 = parse_spec(spec).wrench()
+    cons, _ = _held_constraints(spec, w0 + lam * direction, subspace)
+    prob = cp.Problem(cp.Maximize(lam), cons + [lam >= 0])
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.SolverError:  # the reference's own numerics: no comparison for this one
+        return "solver_error", None
+    return prob.status, None if lam.value is None else float(lam.value)
+
+
+def reference_held(
+    spec: dict[str, Any], subspace: str, kappa: float = 1.0, load: np.ndarray | None = None
+) -> bool | None:
+    """Whether the spec's load (or ``load``) is held at friction scale ``kappa`` (cvxpy);
+    None when the reference's own solver fails (then it has no word on it)."""
+    load = parse_spec(spec).wrench() if load is None else load
+    cons, _ = _held_constraints(spec, load, subspace, kappa)
+    prob = cp.Problem(cp.Minimize(0), cons)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.SolverError:
+        return None
+    return prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+
+
+def _exact(spec: dict[str, Any]) -> dict[str, Any]:
+    spec = copy.deepcopy(spec)
+    spec.pop("friction_model", None)
+    return spec
+
+
+def _directions(draw: st.DrawFn) -> list[list[float]]:
+    return [[draw(st.integers(-4, 4)) / 4 for _ in range(6)] for _ in range(2)]
+
+
+def _lighter(spec: dict[str, Any], draw: st.DrawFn) -> dict[str, Any]:
+    """The spec with its load scaled down (most random grasps do not hold a random 10 N load)."""
+    k = draw(st.sampled_from([0.0, 0.1, 1.0]))
+    load = spec["load"]
+    return spec | {"load": {"force": [k * x for x in load["force"]], "moment": [k * x for x in load["moment"]]}}
+
+
+@settings(max_examples=60, deadline=None)
+@given(solve_specs(max_contacts=4), st.data())
+def test_capacity_agrees_with_a_cvxpy_formulation(spec, data):
+    spec = _lighter(_exact(spec), data.draw)
+    rows = [r for r in _directions(data.draw) if any(r)]
+    assume(rows)
+    out = evaluate(spec, directions=rows)
+    for subspace, block in (("active", out), ("internal", out["internal"])):
+        if not block["base_load_held"]:
+            continue
+        for row, found in zip(rows, block["directions"], strict=True):
+            status, lam = reference_capacity(spec, np.array(row), subspace)
+            if found["unbounded"]:  # any multiple holds: try a large one
+                far = parse_spec(spec).wrench() + 1e4 * np.array(row)
+                assert reference_held(spec, subspace, load=far) is not False, (subspace, row, status, lam)
+            elif found["capacity"] is not None and status == cp.OPTIMAL:
+                assert found["capacity"] == pytest.approx(lam, rel=1e-5, abs=1e-6), (subspace, row)
+
+
+@settings(max_examples=60, deadline=None)
+@given(solve_specs(max_contacts=4), st.data())
+def test_active_capacity_never_exceeds_internal_capacity(spec, data):
+    rows = [r for r in _directions(data.draw) if any(r)]
+    assume(rows)
+    out = evaluate(_exact(spec), directions=rows)
+    assert not out["base_load_held"] or out["internal"]["base_load_held"]
+    for a, i in zip(out["directions"], out["internal"]["directions"], strict=True):
+        if a["capacity"] is not None and i["capacity"] is not None:
+            assert a["capacity"] <= i["capacity"] * (1 + 1e-6) + 1e-6
+        if a["unbounded"]:
+            assert i["unbounded"]
+
+
+def _no_margin_no_minimum(spec: dict[str, Any]) -> dict[str, Any]:
+    spec = _exact(spec)
+    spec["objective"] = {"kind": "max_margin"}
+    spec["limits"]["normal_force"] = [0.0, spec["limits"]["normal_force"][1]]
+    return spec
+
+
+@settings(max_examples=40, deadline=None)
+@given(solve_specs(max_contacts=3), st.data())
+def test_adding_a_contact_never_lowers_internal_capacity(spec, data):
+    spec = _lighter(_no_margin_no_minimum(spec), data.draw)
+    rows = [r for r in _directions(data.draw) if any(r)]
+    assume(rows)
+    more = copy.deepcopy(spec)
+    extra = copy.deepcopy(spec["contacts"][-1])
+    extra |= {"name": "extra", "position": [data.draw(st.integers(-50, 50)) / 1000 for _ in range(3)]}
+    extra["normal"] = [data.draw(st.sampled_from([-1.0, 1.0])), 0.5, 0.25]
+    more["contacts"].append(extra)
+    before = evaluate(spec, directions=rows)["internal"]
+    after = evaluate(more, directions=rows)["internal"]
+    if not before["base_load_held"]:
+        return
+    assert after["base_load_held"]
+    for b, a in zip(before["directions"], after["directions"], strict=True):
+        if b["unbounded"]:
+            assert a["unbounded"]
+        elif b["capacity"] is not None and not a["unbounded"]:
+            assert a["capacity"] >= b["capacity"] * (1 - 1e-6) - 1e-6
+
+
+def _with_load(spec: dict[str, Any], w: np.ndarray) -> dict[str, Any]:
+    return spec | {"load": {"force": w[:3].tolist(), "moment": w[3:].tolist()}}
+
+
+@settings(max_examples=40, deadline=None)
+@given(solve_specs(max_contacts=4), st.data())
+def test_the_load_at_capacity_holds_and_a_little_more_does_not(spec, data):
+    spec = _lighter(_no_margin_no_minimum(spec), data.draw)
+    rows = [r for r in _directions(data.draw) if any(r)]
+    assume(rows)
+    out = evaluate(spec, directions=rows)
+    w0 = parse_spec(spec).wrench()
+    for row, found in zip(rows, out["directions"], strict=True):
+        lam = found["capacity"]
+        if lam is None or lam < 1e-3 or lam > 1e4 or found["limit"]["kind"] == "equilibrium":
+            continue
+        at = solver.solve(_with_load(spec, w0 + lam * np.array(row)))
+        assert at["status"] == "optimal", (row, lam, at["message"])
+        assert at["margin"] is None or at["margin"] >= -1e-6 * max(1.0, lam), (row, lam, at["message"])
+        above = solver.solve(_with_load(spec, w0 + lam * (1 + 1e-3) * np.array(row)))
+        assert not above["holds"], (row, lam, above["message"])
+
+
+@settings(max_examples=40, deadline=None)
+@given(solve_specs(max_contacts=4))
+def test_min_friction_is_where_cvxpy_starts_to_hold(spec):
+    spec = _exact(spec)
+    out = evaluate(spec, directions=[[0, 0, 1, 0, 0, 0]], min_friction=True)
+    for subspace, found in (("active", out["min_friction"]), ("internal", out["min_friction"]["internal"])):
+        k = found["scale"]
+        if k is None:
+            assert found["reason"] and reference_held(spec, subspace, 1024.0) is not True
+            continue
+        # κ* is within the tolerance of where the cvxpy formulation starts to hold
+        assert reference_held(spec, subspace, k * (1 + TOLERANCE)) is not False
+        if k > 0:
+            assert reference_held(spec, subspace, k * (1 - 2 * TOLERANCE)) is not True
+        held = out["base_load_held"] if subspace == "active" else out["internal"]["base_load_held"]
+        if held:
+            assert k <= 1.0 + 1e-9
+
+
+def test_the_defective_gripper_pays_for_its_defectivity():
+    """4.1 (preloaded) holds less along every axis than all internal forces free would promise."""
+    out = evaluate(example("paper-4.1-preloaded"))
+    assert out["base_load_held"] and out["internal"]["base_load_held"]
+    assert out["score"] < 0.7 * out["internal"]["score"]
+    for a, i in zip(out["directions"], out["internal"]["directions"], strict=True):
+        assert a["capacity"] <= i["capacity"] * (1 + 1e-6)
+    bare = evaluate(example("paper-4.1"), min_friction=True)
+    assert not bare["base_load_held"] and bare["internal"]["base_load_held"]
+    assert bare["score"] is None and "no capacity" in bare["message"]
+    assert bare["min_friction"]["scale"] > 1.0 >= bare["min_friction"]["internal"]["scale"]
+
+
+def test_the_finger_and_palm_show_their_own_gap():
+    out = evaluate(example("paper-4.4"))
+    assert out["score"] < out["internal"]["score"]
+    weakest = next(r for r in out["directions"] if r["name"] == out["weakest_direction"])
+    assert weakest["limited_by"].startswith("contact ") and len(weakest["joint_displacement"]) == 3
+
+
+def test_a_direction_no_contact_resists_has_no_capacity_and_says_why():
+    out = evaluate(opposed_frictionless([0, 0, 0]), directions=[[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0]])
+    sideways, pushed = out["directions"]
+    assert sideways["capacity"] == 0.0 and "force along x" in sideways["limited_by"]
+    # no joints and no preload: the load is shared, so contact a would have to pull at once
+    assert pushed["capacity"] == 0.0 and pushed["limited_by"] == "contact a would pull"
+    assert out["internal"]["directions"][1]["unbounded"] and out["internal"]["directions"][1]["capacity"] is None
+    assert out["score"] == 0.0 == out["internal"]["score"]
+
+
+def test_a_preload_buys_capacity_that_the_joints_cannot():
+    squeezed = opposed_frictionless([0, 0, 0]) | {"current_forces": [10.0, 10.0]}
+    (pushed,) = evaluate(squeezed, directions=[[0, 1, 0, 0, 0, 0]])["directions"]
+    assert pushed["capacity"] == pytest.approx(20.0, rel=1e-6)  # a releases its 10 N at half the load
+
+
+def test_a_force_limit_that_stops_the_load_is_named():
+    spec = opposed_frictionless([0, 0, 0]) | {"limits": {"normal_force": [0, 40]}, "current_forces": [30.0, 30.0]}
+    out = evaluate(spec, directions=[[0, 1, 0, 0, 0, 0]])
+    (d,) = out["directions"]  # b carries 30 + λ/2 N
+    assert d["capacity"] == pytest.approx(20.0, rel=1e-6)
+    assert d["limit"]["contact"] == "b" and d["limit"]["kind"] == "normal_force_max"
+    assert d["limited_by"] == "contact b reaches its maximum normal force 40 N"
+
+
+def test_a_torque_bound_that_stops_the_load_names_the_joint():
+    spec = example("paper-4.4")
+    spec["limits"] = spec.get("limits", {}) | {"joint_torque": 0.5}
+    out = evaluate(spec)
+    limits = {r["limit"]["kind"] for r in out["directions"] if r["limit"]}
+    assert limits & {"joint_torque_max", "joint_torque_min"}
+    said = next(r["limited_by"] for r in out["directions"] if r["limit"] and r["limit"]["kind"].startswith("joint"))
+    assert said.startswith("joint ") and "torque bound ±0.5 N·m" in said
+
+
+def test_axes_scale_moments_by_the_length_scale():
+    out = evaluate(example("paper-4.4"))
+    L = out["length_scale"]
+    assert [r["name"] for r in out["directions"]][:2] == ["+fx", "-fx"]
+    assert out["directions"][6]["direction"] == [0, 0, 0, L, 0, 0]
+
+
+def test_sampled_directions_are_seeded_and_unit_in_scaled_wrench():
+    a = evaluate(example("paper-4.4"), directions={"sample": 5, "seed": 3})
+    b = evaluate(example("paper-4.4"), directions={"sample": 5, "seed": 3})
+    assert [r["direction"] for r in a["directions"]] == [r["direction"] for r in b["directions"]]
+    L = a["length_scale"]
+    for r in a["directions"]:
+        v = np.array(r["direction"])
+        assert np.linalg.norm(np.concatenate([v[:3], v[3:] / L])) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("directions", "field"),
+    [
+        ("sideways", "directions"),
+        ({"sample": 0}, "directions"),
+        ({"sample": 3, "seed": -1}, "directions"),
+        ({"sample": 3, "colour": 1}, "directions"),
+        ([[1, 0, 0]], "directions[0]"),
+        ([[0, 0, 0, 0, 0, 0]], "directions[0]"),
+        ([[1, 0, 0, 0, 0, "x"]], "directions[0]"),
+        ([], "directions"),
+    ],
+)
+def test_bad_directions_are_refused_naming_the_field(directions, field):
+    with pytest.raises(SpecError) as err:
+        evaluate(example("paper-4.4"), directions=directions)
+    assert err.value.errors[0][0] == field
+
+
+def test_scaled_friction_keeps_torsional_friction():
+    spec = parse_spec(example("paper-4.4"))
+    k = scaled(spec, 0.5)
+    for a, b in zip(spec.contacts, k.contacts, strict=True):
+        assert b.friction == (None if a.friction is None else 0.5 * a.friction)
+        assert b.torsional_friction == a.torsional_friction
+
+
+def test_the_cached_capacity_program_follows_the_base_load_and_the_preload():
+    from graspopt.solver import cache
+
+    spec = example("paper-4.1-preloaded")
+    heavier = spec | {"load": {"force": [0, 0, -30.0]}}
+    relaxed = spec | {"current_forces": [0.5 * x for x in spec["current_forces"]]}
+    warm = [evaluate(s) for s in (spec, heavier, relaxed)]
+    fresh = []
+    for s in (spec, heavier, relaxed):
+        cache.shared.clear()
+        fresh.append(evaluate(s))
+    for w, f in zip(warm, fresh, strict=True):
+        # equal to the solver's accuracy (an updated solver keeps its first scaling of the data)
+        assert [d["capacity"] for d in w["directions"]] == pytest.approx(
+            [d["capacity"] for d in f["directions"]], rel=1e-7
+        )
+    assert warm[1]["score"] < warm[0]["score"] and warm[2]["score"] != warm[0]["score"]
