@@ -10,63 +10,29 @@ import cvxpy as cp
 import numpy as np
 import pytest
 from graspopt import solver
-from graspopt.solver import SpecError, decompose, grasp_matrices, parse_spec
+from graspopt.solver import SpecError, parse_spec
 from graspopt.solver.examples import example
 from graspopt.solver.quality import evaluate
 from graspopt.solver.quality.friction import TOLERANCE, scaled
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from tests.references import contact_constraints, grasp, load_force
 from tests.strategies import opposed_frictionless, solve_specs
 
 
 def _held_constraints(spec: dict[str, Any], load: Any, subspace: str, kappa: float = 1.0) -> tuple[list, Any]:
     """cvxpy constraints of ``t = −G_K^+ w + B y + P s0`` holding ``load`` (an expression of the
-    wrench, or a 6-vector), every margin ≥ m, every limit met; ``kappa`` scales every μ.
-
-    From the definitions (DESIGN §4, §6.3, §8), not from the package's problem or program:
-    the tangential force is ``f − (n·f) n``, whatever tangents the package chose.
-    """
-    s = parse_spec(spec)
-    m = grasp_matrices(s)
-    d = decompose(m)
+    wrench, or a 6-vector), every margin ≥ m, every limit met; ``kappa`` scales every μ."""
+    s, m, d = grasp(spec)
     basis = d.A if subspace == "internal" else d.E
-    margin = s.objective.margin or 0.0
-    f_min, f_max = s.limits.normal_force
-    G_pinv = -d.load_part(np.eye(6))  # G_K^+ column by column: load_part(w) = −G_K^+ w
-    t = -(G_pinv @ load)
-    t = cp.Constant(t) if isinstance(t, np.ndarray) else t  # with no variable at all, still an expression
+    t, cons = load_force(d, m, load)
     if s.current_forces is not None and subspace == "active":
         t = t + d.P @ d.preload_coordinates(np.asarray(s.current_forces))
     if basis.shape[1]:
         y = cp.Variable(basis.shape[1])
         t = t + basis @ y
-    # equilibrium: −G_K^+ w balances only a load in R(G), so the rest of it must be zero
-    # (round-off entries zeroed: Clarabel would scale a row of 1e-14 up into a constraint)
-    outside = np.eye(6) - m.G @ G_pinv
-    outside[np.abs(outside) < 1e-9] = 0.0
-    cons = [cp.Constant(outside) @ load == 0] if outside.any() else []
-    for i, c in enumerate(s.contacts):
-        blk, n = m.blocks[i], m.normals[i]
-        f = t[blk]
-        if c.model == "frictionless":
-            fn = f[0]
-            cons += [fn >= margin, fn >= f_min]
-        else:
-            fn = n @ f[:3]
-            if c.model != "complete":
-                cons.append(fn >= f_min)
-                mu = kappa * c.friction
-                tangential = f[:3] - fn * n
-                if c.model == "soft_finger":
-                    tangential = cp.hstack([tangential, (mu / c.torsional_friction) * f[3]])
-                cons.append(cp.norm(tangential) <= mu * fn - margin)
-        if f_max is not None:
-            cons.append(fn <= f_max)
-    if s.limits.joint_torque is not None:
-        tau = np.resize(np.asarray(s.limits.joint_torque, dtype=float), m.J.shape[1])
-        cons += [m.J.T @ t <= tau, m.J.T @ t >= -tau]
-    return cons, t
+    return cons + contact_constraints(s, m, t, s.objective.margin or 0.0, kappa), t
 
 
 def reference_capacity(spec: dict[str, Any], direction: np.ndarray, subspace: str) -> tuple[str, float | None]:
