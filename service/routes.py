@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import Any, Literal
 
 from fastapi import APIRouter, Query, Request, Response
+from graspopt.solver.design.models import DesignRequest, DesignResult
 from graspopt.solver.examples import example, example_names
 from graspopt.solver.quality.models import EvaluateBatchRequest, EvaluateRequest, EvaluateResult
 from graspopt.solver.result import Analysis, SolveResult
@@ -64,7 +65,13 @@ class EvaluateBatchResponse(BaseModel):
 
 
 #: Models the routes refer to by name (their bodies are read raw): the app adds them to the document.
-BODY_MODELS: tuple[type[BaseModel], ...] = (GraspSpec, BatchRequest, EvaluateRequest, EvaluateBatchRequest)
+BODY_MODELS: tuple[type[BaseModel], ...] = (
+    GraspSpec,
+    BatchRequest,
+    EvaluateRequest,
+    EvaluateBatchRequest,
+    DesignRequest,
+)
 
 
 @router.post(
@@ -124,6 +131,19 @@ async def evaluate_batch(request: Request) -> Response:
     return await compute_of(request).reply(
         request, "evaluate_batch", max_batch=s.max_batch, max_bytes=s.max_response_bytes
     )
+
+
+@router.post(
+    "/design",
+    response_model=DesignResult,
+    operation_id="design",
+    responses=_ERRORS,
+    openapi_extra=_body(DesignRequest),
+)
+async def design(request: Request) -> Response:
+    """The one preload that makes a grasp hold across all the loads it must carry, and each
+    load's answer with it (docs/design.md)."""
+    return await compute_of(request).reply(request, "design")
 
 
 _IMAGES = {

@@ -16,6 +16,7 @@ from typing import Any
 
 import orjson
 from graspopt import solver
+from graspopt.solver.design import design_preload
 from graspopt.solver.errors import GraspoptError, SpecError, error_body, status_of
 from graspopt.solver.jsontext import strict_json
 from graspopt.solver.plot import FORMATS, plot_grasp
@@ -105,13 +106,17 @@ def _evaluation(data: Any, keys: set[str], what: str) -> tuple[dict[str, Any], A
     return data, data.get("directions", "axes"), min_friction
 
 
-def _evaluate_one(spec: Any, directions: Any, min_friction: bool) -> dict[str, Any]:
+def _inner_spec(data: Any) -> GraspSpec:
+    """A spec that is the ``spec`` field of a request body: its errors are named from the body."""
     try:
-        parsed = _spec(spec)
-    except (ValidationError, SpecError) as exc:  # named from the request body: the spec is its "spec" field
+        return _spec(data)
+    except (ValidationError, SpecError) as exc:
         status, errors = status_of(exc)
         raise SpecError([(f"spec.{f}" if f else "spec", m) for f, m in errors], oversized=status == 413) from None
-    return evaluate(parsed, directions=directions, min_friction=min_friction)
+
+
+def _evaluate_one(spec: Any, directions: Any, min_friction: bool) -> dict[str, Any]:
+    return evaluate(_inner_spec(spec), directions=directions, min_friction=min_friction)
 
 
 def evaluate_one(data: Any) -> Reply:
@@ -149,6 +154,19 @@ def evaluate_batch(data: Any, max_batch: int, max_bytes: int) -> Reply:
     return Reply(200, content)
 
 
+def design(data: Any) -> Reply:
+    def compute() -> dict[str, Any]:
+        keys = {"spec", "loads", "objective", "margin"}
+        if not isinstance(data, dict) or not {"spec", "loads"} <= set(data) or not set(data) <= keys:
+            raise SpecError([("body", 'give an object with "spec" and "loads", and optionally "objective", "margin"')])
+        spec = _inner_spec(data["spec"])
+        return design_preload(
+            spec, data["loads"], objective=data.get("objective", "max_margin"), margin=data.get("margin")
+        )
+
+    return _guarded(compute)
+
+
 def plot(data: Any, fmt: str) -> Reply:
     return _guarded(lambda: plot_grasp(_spec(data), fmt), FORMATS[fmt])
 
@@ -169,4 +187,5 @@ KINDS: dict[str, Callable[..., Reply]] = {
     "plot": plot,
     "evaluate": evaluate_one,
     "evaluate_batch": evaluate_batch,
+    "design": design,
 }

@@ -19,7 +19,7 @@ from .analysis import analyse
 from .errors import GraspoptError, SpecError
 from .examples import example, example_names
 from .jsontext import strict_json
-from .report import analysis_table, evaluate_table, solve_table
+from .report import analysis_table, design_table, evaluate_table, solve_table
 from .solve import solve
 from .spec import GraspSpec, parse_spec
 
@@ -76,14 +76,7 @@ def directions_arg(given: str) -> Any:
         if len(parts) not in (1, 2) or not all(p.isdigit() for p in parts):
             raise CliError(f"--directions: give sample:N or sample:N:SEED (whole numbers), got {given!r}")
         return {"sample": int(parts[0]), "seed": int(parts[1]) if len(parts) == 2 else 0}
-    try:
-        text = open(given, encoding="utf-8").read()
-    except OSError as exc:
-        raise CliError(f"--directions: {given}: {exc.strerror or exc}") from None
-    try:
-        return strict_json(text, field=given)
-    except SpecError as exc:
-        raise CliError(str(exc)) from None
+    return json_arg(given, "--directions")
 
 
 def cmd_evaluate(args: argparse.Namespace) -> str:
@@ -92,6 +85,29 @@ def cmd_evaluate(args: argparse.Namespace) -> str:
     spec = read_spec(args.spec)
     r = evaluate(spec, directions=directions_arg(args.directions), min_friction=args.min_friction)
     return evaluate_table(spec, r) if args.format == "table" else _dump(r)
+
+
+def json_arg(given: str, option: str) -> Any:
+    """An option's JSON: inline when it starts with ``[`` or ``{``, else the file it names."""
+    if given.lstrip().startswith(("[", "{")):
+        text, field = given, option
+    else:
+        try:
+            text, field = open(given, encoding="utf-8").read(), given
+        except OSError as exc:
+            raise CliError(f"{option}: {given}: {exc.strerror or exc}") from None
+    try:
+        return strict_json(text, field=field)
+    except SpecError as exc:
+        raise CliError(str(exc)) from None
+
+
+def cmd_design(args: argparse.Namespace) -> str:
+    from .design import design_preload
+
+    spec = read_spec(args.spec)
+    r = design_preload(spec, json_arg(args.loads, "--loads"), objective=args.objective, margin=args.margin)
+    return design_table(spec, r) if args.format == "table" else _dump(r)
 
 
 def cmd_batch(args: argparse.Namespace) -> str:
@@ -126,16 +142,22 @@ def cmd_example(args: argparse.Namespace) -> str:
 
 def cmd_bench(args: argparse.Namespace) -> str:
     from . import bench
+    from .design import bench as design_bench
     from .quality import bench as quality_bench
 
-    rows = bench.run(sizes=args.sizes, out_dir=Path(args.out), budget=args.budget)
+    out = Path(args.out)
+    rows = bench.run(sizes=args.sizes, out_dir=out, budget=args.budget)
     quality = quality_bench.run(budget=args.budget)
-    bench.write_csv(quality, Path(args.out) / "quality.csv")
+    bench.write_csv(quality, out / "quality.csv")
+    design = design_bench.run(budget=args.budget)
+    bench.write_csv(design, out / "design.csv")
     return (
         bench.table(rows)
         + "\n\ngrasp quality (graspopt evaluate) against one solve of the same grasp:\n"
         + quality_bench.table(quality)
-        + f"\nwrote {args.out}/solve.csv, {args.out}/quality.csv and {args.out}/solve.png"
+        + "\n\npreload design (graspopt design) against one solve of the same grasp:\n"
+        + design_bench.table(design)
+        + f"\nwrote {out}/solve.csv, quality.csv, design.csv and solve.png"
     )
 
 
@@ -218,6 +240,19 @@ def _parser() -> argparse.ArgumentParser:
         "directions, or a JSON file with a list of 6-vectors (force [N], moment [N·m])",
     )
     sp.add_argument("--min-friction", action="store_true", help="also find the smallest friction scale that holds")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
+
+    sp = add("design", cmd_design, "the one preload that makes a grasp hold across all the loads it must carry")
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin (current_forces: the current state)")
+    sp.add_argument(
+        "--loads",
+        required=True,
+        metavar="LOADS.json|JSON",
+        help='a file or inline JSON: a list of wrenches [fx, fy, fz, mx, my, mz], or {"weight": W, '
+        '"orientations": [...]} or {"weight": W, "sample": N, "seed": S}',
+    )
+    sp.add_argument("--objective", choices=["max_margin", "min_preload"], default="max_margin")
+    sp.add_argument("--margin", type=float, default=None, help="the margin every contact keeps, for min_preload [N]")
     sp.add_argument("--format", choices=["json", "table"], default="json")
 
     sp = add("batch", cmd_batch, "solve a JSON Lines file of specs into a JSON Lines file of results, in order")

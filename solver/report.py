@@ -127,3 +127,32 @@ def evaluate_table(spec: GraspSpec, r: dict[str, Any]) -> str:
             out.append(f"  minimum friction, {label}: {said}")
     out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
     return "\n".join(out)
+
+
+def design_table(spec: GraspSpec, r: dict[str, Any]) -> str:
+    """A preload design as text: the preload per contact, then each load with it."""
+    worst = "-" if r["worst_margin"] is None else f"{r['worst_margin']:.4g} N"
+    out = [f"grasp {spec.name}: preload design ({r['objective']}), {r['status']}, worst margin {worst}"]
+    out.append(f"  {r['message']}")
+    p = r["preload"]
+    if p is None:
+        return "\n".join(out)
+    gain = "-" if r["gain"] is None else f"{r['gain']:.4g} N"
+    out.append(f"  gain over the current preload: {gain}")
+    out.append(f"  {'preload':<10} {'f_n [N]':>10} {'f_t [N]':>10} {'m_n [N·m]':>10}")
+    for c in p["contacts"]:
+        out.append(
+            f"  {c['name']:<10} {_opt(c['normal_force'])} {_opt(c['tangential_force'])} {_opt(c['normal_moment'])}"
+        )
+    out.append(f"  {'load':<14} {'force [N]':<26} {'margin [N]':>10}  {'weakest':<8} {'max|Δq|':>8}  linear")
+    for e in r["loads"]:
+        dq = e["joint_displacement"]
+        big = max((abs(x) for x in dq), default=0.0) if dq else None
+        ok = {True: "ok", False: "NO", None: "-"}[e["validity"]["linear_model_ok"]]
+        flag = "  <- hardest" if e["name"] == r["hardest_load"] else ""
+        out.append(
+            f"  {e['name']:<14} {_vec(e['load'][:3]):<26} {_opt(e['margin'])}  {e['weakest_contact'] or '-':<8}"
+            f" {_opt(big, '8.3g')}  {ok}{flag}"
+        )
+    out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
+    return "\n".join(out)

@@ -100,6 +100,26 @@ def test_the_docs_describe_every_result_field():
     assert undocumented == [], f"result fields docs/results.md does not describe: {undocumented}"
 
 
+@pytest.mark.parametrize(
+    ("page", "module", "names"),
+    [
+        ("quality.md", "graspopt.solver.quality.models", ["EvaluateResult", "Capacities", "DirectionCapacity",
+                                                          "LimitReached", "BaseLoad", "MinFriction"]),
+        ("design.md", "graspopt.solver.design.models", ["DesignResult", "Preload", "PreloadContact",
+                                                        "DesignedLoad", "DesignSolver"]),
+    ],
+)  # fmt: skip
+def test_the_docs_describe_every_evaluate_and_design_field(page, module, names):
+    import importlib
+
+    models = importlib.import_module(module)
+    text = (ROOT / "docs" / page).read_text(encoding="utf-8")
+    classes = [getattr(models, n) for n in names]
+    undocumented = [f"{c.__name__}.{f}" for c in classes for f in c.model_fields if f"`{f}`" not in text
+                    and f"`preload.{f}`" not in text]  # fmt: skip
+    assert undocumented == [], f"result fields docs/{page} does not describe: {undocumented}"
+
+
 def test_the_readme_names_every_service_setting():
     from graspopt.service.settings import Settings
 

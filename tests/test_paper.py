@@ -60,6 +60,7 @@ def test_examples_are_all_listed_and_valid():
         "paper-4.1",
         "paper-4.1-capped",
         "paper-4.1-preloaded",
+        "paper-4.1-small-motion",
         "paper-4.2",
         "paper-4.3",
         "paper-4.4",

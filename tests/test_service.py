@@ -231,6 +231,34 @@ def test_evaluate_batch_ranks_candidates_and_keeps_bad_ones_apart(client):
     assert r.status_code == 422 and r.json()["errors"][0]["field"] == "directions"
 
 
+def test_design_answers_what_the_python_api_answers(client):
+    from graspopt.solver.design import design_preload
+    from graspopt.solver.design.models import DesignResult
+
+    body = {"spec": example("paper-4.1"), "loads": {"weight": 9.81, "sample": 6, "seed": 3}}
+    r = client.post("/v1/design", json=body)
+    assert r.status_code == 200
+    got, want = DesignResult.model_validate(r.json()), design_preload(body["spec"], body["loads"])
+    assert got.worst_margin == pytest.approx(want["worst_margin"]) and got.hardest_load == want["hardest_load"]
+    assert got.preload is not None and got.preload.forces == pytest.approx(want["preload"]["forces"], abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("body", "field"),
+    [
+        ({"spec": _bad("contacts.0.normal", [0, 0, 0]), "loads": [[0] * 6]}, "spec.contacts[0].normal"),
+        ({"spec": example("paper-4.1"), "loads": {"weight": 0, "sample": 3}}, "loads.weight"),
+        ({"spec": example("paper-4.1"), "loads": [[0] * 6], "objective": "cheap"}, "objective"),
+        ({"spec": example("paper-4.1"), "loads": [[0] * 6], "objective": "min_preload"}, "margin"),
+        ({"spec": example("paper-4.1")}, "body"),
+    ],
+)
+def test_design_refuses_bad_bodies_naming_the_field(client, body, field):
+    r = client.post("/v1/design", json=body)
+    assert r.status_code == 422
+    assert r.json()["errors"][0]["field"] == field
+
+
 def test_committed_openapi_is_what_the_app_serves(client):
     committed = json.loads((ROOT / "openapi" / "openapi.json").read_text())
     assert committed == client.get("/openapi.json").json(), "run `make openapi` and commit the result"

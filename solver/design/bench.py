@@ -1,0 +1,60 @@
+"""The preload-design benchmark: a 3-contact grasp held in 24 orientations, against one solve.
+
+``solve``   ``solver.solve(spec)`` on a grasp seen before;
+``design``  ``design_preload(spec, weight in 24 seeded orientations)``: the design program
+            (p + 24 e + 1 variables), the current preload's program, and 24 compiled solves
+            that report each load;
+``design_cold``  the same with every cache cleared.
+
+Timed in turn, round after round, like :mod:`solver.bench`.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable
+from typing import Any
+
+from .. import cache
+from ..bench import _interleaved
+from ..examples import example
+from ..solve import solve
+from ..spec import parse_spec
+from .design import design_preload
+
+CASES = ["paper-4.1-small-motion", "paper-4.4"]
+LOADS = {"weight": 9.81, "sample": 24, "seed": 1}
+METHODS = ["solve", "design", "design_cold"]
+
+
+def bench_case(name: str, budget: float = 2.0) -> dict[str, Any]:
+    spec = parse_spec(example(name))
+
+    def cold(_: int) -> Any:
+        cache.shared.clear()
+        return design_preload(spec, LOADS)
+
+    runs: dict[str, Callable[[int], Any]] = {
+        "solve": lambda _: solve(spec),
+        "design": lambda _: design_preload(spec, LOADS),
+        "design_cold": cold,
+    }
+    row: dict[str, Any] = {"case": name, "contacts": len(spec.contacts), "loads": LOADS["sample"]}
+    for method, times in _interleaved(runs, budget, max_rounds=100).items():
+        row[method] = statistics.median(times)
+    return row
+
+
+def run(cases: list[str] = CASES, budget: float = 2.0) -> list[dict[str, Any]]:
+    return [bench_case(name, budget) for name in cases]
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    head = f"{'case':<24} {'n':>3} {'loads':>5} " + " ".join(f"{m:>16}" for m in METHODS)
+    out = [head, "-" * len(head)]
+    for r in rows:
+        cells = [f"{r[m] * 1e3:7.2f} ({r[m] / r['solve']:5.1f}x)" for m in METHODS]
+        out.append(f"{r['case']:<24} {r['contacts']:>3} {r['loads']:>5} " + " ".join(f"{c:>16}" for c in cells))
+    out.append("times: median ms per call (ratio to one warm solve of the same grasp); loads: the weight in")
+    out.append("seeded random orientations")
+    return "\n".join(out)

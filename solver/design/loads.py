@@ -1,0 +1,103 @@
+"""The loads a preload is designed for (docs/design.md, loads).
+
+Either a list of wrenches (6-vectors ``(force [N], moment [N·m])`` or
+``{"force", "moment"}``), or the object's weight seen from the hand in
+several orientations::
+
+    {"weight": W, "orientations": [R or q, ...]}     # W = m·g [N]
+    {"weight": W, "sample": n, "seed": s}            # n uniformly random orientations
+
+An orientation is the hand's (grasp frame's) rotation in the world, as a 3×3
+matrix or a unit quaternion ``[w, x, y, z]`` (scalar first). The weight is
+``(0, 0, −W)`` in the world, so ``R^T (0, 0, −W)`` in the grasp frame, acting
+at the spec's reference point (no moment about it).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..errors import SpecError
+from ..linalg import Array
+
+#: More loads than this in one design are refused (each adds e variables and a copy of the constraints).
+MAX_LOADS = 256
+
+
+def _bad(field: str, message: str) -> SpecError:
+    return SpecError([(field, message)])
+
+
+def _finite(values: Any, n: int) -> bool:
+    return (
+        isinstance(values, list)
+        and len(values) == n
+        and all(isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) for x in values)
+        and all(abs(x) <= 1e9 for x in values)
+    )
+
+
+def _wrench(given: Any, field: str) -> Array:
+    if isinstance(given, dict):
+        if not set(given) <= {"force", "moment"}:
+            raise _bad(field, 'give {"force": [fx, fy, fz], "moment": [mx, my, mz]} or a 6-vector')
+        force, moment = given.get("force", [0.0, 0.0, 0.0]), given.get("moment", [0.0, 0.0, 0.0])
+        if not (_finite(force, 3) and _finite(moment, 3)):
+            raise _bad(field, "force and moment are three finite numbers each [N, N·m]")
+        return np.array([*force, *moment], dtype=float)
+    if not _finite(given, 6):
+        raise _bad(field, "give six finite numbers (force [N], moment [N·m]) or {force, moment}")
+    return np.array(given, dtype=float)
+
+
+def _rotation(given: Any, field: str) -> Rotation:
+    if _finite(given, 4):
+        q = np.array(given, dtype=float)
+        if abs(np.linalg.norm(q) - 1.0) > 1e-6:
+            raise _bad(field, f"a quaternion [w, x, y, z] must have norm 1, got {np.linalg.norm(q):.6g}")
+        return Rotation.from_quat(q, scalar_first=True)
+    if isinstance(given, list) and len(given) == 3 and all(_finite(r, 3) for r in given):
+        R = np.array(given, dtype=float)
+        if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+            raise _bad(field, "a rotation matrix must be orthonormal with determinant +1 (to 1e-6)")
+        return Rotation.from_matrix(R)
+    raise _bad(field, "give a 3×3 rotation matrix (rows) or a unit quaternion [w, x, y, z]")
+
+
+def _weight(given: dict[str, Any]) -> tuple[Array, list[str]]:
+    W = given["weight"]
+    if isinstance(W, bool) or not isinstance(W, int | float) or not math.isfinite(W) or not 0 < W <= 1e9:
+        raise _bad("loads.weight", "give the object's weight m·g as a positive number [N]")
+    if "orientations" in given:
+        if set(given) != {"weight", "orientations"}:
+            raise _bad("loads", 'give {"weight": W, "orientations": [...]} or {"weight": W, "sample": n, "seed": s}')
+        found = given["orientations"]
+        if not isinstance(found, list) or not 1 <= len(found) <= MAX_LOADS:
+            raise _bad("loads.orientations", f"give a list of 1 to {MAX_LOADS} orientations")
+        rotations = Rotation.concatenate([_rotation(r, f"loads.orientations[{k}]") for k, r in enumerate(found)])
+        names = [f"orientation {k}" for k in range(len(found))]
+    else:
+        if not set(given) <= {"weight", "sample", "seed"} or "sample" not in given:
+            raise _bad("loads", 'give {"weight": W, "orientations": [...]} or {"weight": W, "sample": n, "seed": s}')
+        n, seed = given["sample"], given.get("seed", 0)
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_LOADS:
+            raise _bad("loads.sample", f"give a whole number from 1 to {MAX_LOADS}")
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise _bad("loads.seed", "give a whole number ≥ 0")
+        rotations = Rotation.random(n, random_state=seed)
+        names = [f"sample {k}" for k in range(n)]
+    forces = np.atleast_2d(rotations.inv().apply([0.0, 0.0, -float(W)]))  # the world's −z, in the grasp frame
+    return np.hstack([forces, np.zeros((len(names), 3))]), names
+
+
+def loads_of(given: Any) -> tuple[Array, list[str]]:
+    """``(wrenches (K, 6), names)`` from the ``loads`` of a design request; SpecError names the field."""
+    if isinstance(given, dict) and "weight" in given:
+        return _weight(given)
+    if not isinstance(given, list) or not 1 <= len(given) <= MAX_LOADS:
+        raise _bad("loads", f'give a list of 1 to {MAX_LOADS} wrenches, or {{"weight": W, "orientations": [...]}}')
+    return np.array([_wrench(w, f"loads[{k}]") for k, w in enumerate(given)]), [f"load {k}" for k in range(len(given))]
