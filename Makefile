@@ -14,7 +14,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
-	$(BIN)/python -m pip install --progress-bar on -e '.[test,urdf]'
+	$(BIN)/python -m pip install --progress-bar on -e '.[test,urdf,ray]'
 	touch $(STAMP)
 
 lint: venv

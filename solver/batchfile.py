@@ -1,6 +1,6 @@
 """JSON Lines batches: one spec a line in, one result (or error object) a line out, in order.
 
-    graspopt batch IN.jsonl -o OUT.jsonl [--workers N] [--resume]
+    graspopt batch IN.jsonl -o OUT.jsonl [--workers N] [--resume] [--task solve|evaluate] [--engine local|ray]
 
 * An error line is ``{"line": n, "status_code": 422, "error": {"message", "errors"}}``
   (``n`` counts from 1; ``status_code`` is what the service would answer).
@@ -12,10 +12,14 @@
   dropped), skips as many input lines and appends the rest, so an interrupted
   run (Ctrl-C, a killed job) neither redoes nor loses a line.
 * A progress bar with rate and ETA (tqdm) is shown when stderr is a terminal.
+* ``--task evaluate`` evaluates each spec (:func:`solver.quality.evaluate`) instead of solving it.
+* ``--engine ray`` runs the same lines as Ray tasks over chunks, on a local Ray instance or an
+  existing cluster (:mod:`solver.batch_ray`); output, order, errors and resume are the same.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import multiprocessing
 import os
@@ -30,7 +34,7 @@ from typing import Any
 from .errors import GraspoptError, SpecError, error_body, status_of
 from .jsontext import strict_json
 from .solve import solve
-from .spec import parse_spec
+from .spec import GraspSpec, parse_spec
 
 #: Lines in flight at most, per worker; lines sent to a worker at a time.
 WINDOW_PER_WORKER = 64
@@ -41,18 +45,42 @@ def _dump(obj: Any) -> str:
     return json.dumps(obj, separators=(",", ":"), allow_nan=False)
 
 
-def solve_line(item: tuple[int, str]) -> str:
+@dataclass(frozen=True)
+class Task:
+    """What each line's spec gets: ``solve``, or ``evaluate`` with these directions (picklable)."""
+
+    kind: str = "solve"
+    directions: Any = "axes"
+    min_friction: bool = False
+
+    def __call__(self, spec: GraspSpec) -> dict[str, Any]:
+        if self.kind == "evaluate":
+            from .quality import evaluate
+
+            return evaluate(spec, directions=self.directions, min_friction=self.min_friction)
+        return solve(spec)
+
+
+SOLVE = Task()
+
+
+def solve_line(item: tuple[int, str], task: Task = SOLVE) -> str:
     """One input line → one output line (without its newline); never raises for the line's fault."""
     number, text = item
     try:
         if not text.strip():
             raise SpecError([("spec", "empty line: give one spec per line")])
-        return _dump(solve(parse_spec(strict_json(text, field="spec"))))
+        return _dump(task(parse_spec(strict_json(text, field="spec"))))
     except GraspoptError as exc:
         status, errors = status_of(exc)
         return _dump({"line": number, "status_code": status, "error": error_body(errors)})
     except Exception as exc:  # noqa: BLE001 - a bug of ours on one line must not lose the others
         return _dump({"line": number, "status_code": 500, "error": error_body([("", f"internal error: {exc!r}")])})
+
+
+def solve_chunk(chunk: list[tuple[int, str]], task: Task = SOLVE) -> list[str]:
+    """Lines in, lines out, in order (the unit of work of a worker or a Ray task)."""
+    return [solve_line(item, task) for item in chunk]
 
 
 def count_lines(path: Path) -> int:
@@ -100,15 +128,30 @@ class Outcome:
     interrupted: bool
 
 
-def run(source: Path, out: Path, workers: int = 1, resume: bool = False, progress: bool | None = None) -> Outcome:
-    """Solve every line of ``source`` into ``out`` (see the module docstring)."""
+def run(
+    source: Path,
+    out: Path,
+    workers: int = 1,
+    resume: bool = False,
+    progress: bool | None = None,
+    task: Task = SOLVE,
+    engine: str = "local",
+    address: str | None = None,
+) -> Outcome:
+    """Solve (or evaluate) every line of ``source`` into ``out`` (see the module docstring)."""
     skipped = complete_lines(out) if resume else 0
     items = _lines(source, skipped)
+    if engine == "ray":
+        from . import batch_ray
+
+        lines = batch_ray.results(items, workers, address, task)
+    else:
+        lines = _results(items, workers, task)
     written = 0
     bar = _progress(source, skipped, sys.stderr.isatty() if progress is None else progress)
     with out.open("a" if resume else "w", encoding="utf-8") as sink:
         try:
-            for line in _results(items, workers):
+            for line in lines:
                 sink.write(line + "\n")  # one whole line per write: an interruption leaves whole lines
                 written += 1
                 if bar is not None:
@@ -122,9 +165,9 @@ def run(source: Path, out: Path, workers: int = 1, resume: bool = False, progres
     return Outcome(written, skipped, False)
 
 
-def _results(items: Iterator[tuple[int, str]], workers: int) -> Iterator[str]:
+def _results(items: Iterator[tuple[int, str]], workers: int, task: Task = SOLVE) -> Iterator[str]:
     if workers <= 1:
-        yield from map(solve_line, items)
+        yield from (solve_line(item, task) for item in items)
         return
     window = threading.BoundedSemaphore(WINDOW_PER_WORKER * workers)
     stopping = threading.Event()
@@ -144,7 +187,7 @@ def _results(items: Iterator[tuple[int, str]], workers: int) -> Iterator[str]:
     context.set_forkserver_preload([__name__])
     pool = context.Pool(workers, initializer=_quiet_worker)
     try:
-        for line in pool.imap(solve_line, bounded(), chunksize=CHUNK):
+        for line in pool.imap(functools.partial(solve_line, task=task), bounded(), chunksize=CHUNK):
             window.release()
             yield line
         pool.close()

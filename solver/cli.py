@@ -118,8 +118,13 @@ def cmd_batch(args: argparse.Namespace) -> str:
         raise CliError(f"{source}: No such file")
     if args.workers < 1:
         raise CliError(f"--workers: give 1 or more, got {args.workers}")
+    if args.address and args.engine != "ray":
+        raise CliError("--address: only with --engine ray")
+    task = batchfile.Task(args.task, directions_arg(args.directions), args.min_friction)
     try:
-        outcome = batchfile.run(source, out, workers=args.workers, resume=args.resume)
+        outcome = batchfile.run(
+            source, out, workers=args.workers, resume=args.resume, task=task, engine=args.engine, address=args.address
+        )
     except OSError as exc:
         raise CliError(f"{exc.filename or out}: {exc.strerror or exc}") from None
     if outcome.interrupted:
@@ -255,11 +260,23 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--margin", type=float, default=None, help="the margin every contact keeps, for min_preload [N]")
     sp.add_argument("--format", choices=["json", "table"], default="json")
 
-    sp = add("batch", cmd_batch, "solve a JSON Lines file of specs into a JSON Lines file of results, in order")
+    sp = add("batch", cmd_batch, "solve (or evaluate) a JSON Lines file of specs into a JSON Lines file, in order")
     sp.add_argument("input", metavar="IN.jsonl", help="one spec per line")
     sp.add_argument("-o", "--output", required=True, metavar="OUT.jsonl", help="one result or error object per line")
     sp.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     sp.add_argument("--resume", action="store_true", help="continue an interrupted run: keep OUT's complete lines")
+    sp.add_argument(
+        "--task", choices=["solve", "evaluate"], default="solve", help="solve (default) or evaluate each spec"
+    )
+    sp.add_argument("--directions", default="axes", help="for --task evaluate: as graspopt evaluate's")
+    sp.add_argument("--min-friction", action="store_true", help="for --task evaluate: also the minimum friction")
+    sp.add_argument(
+        "--engine",
+        choices=["local", "ray"],
+        default="local",
+        help="local worker processes (default), or Ray tasks (pip install 'graspopt[ray]')",
+    )
+    sp.add_argument("--address", default=None, help="with --engine ray: a cluster to join (auto, ray://host:10001)")
 
     sp = add("example", cmd_example, "print a shipped example spec (no name: list them)")
     sp.add_argument("name", nargs="?")

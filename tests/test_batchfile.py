@@ -128,3 +128,62 @@ def test_memory_stays_flat_the_reader_never_runs_ahead_of_the_window():
 def test_file_mistakes_are_one_line(tmp_path):
     r = graspopt("batch", str(tmp_path / "none.jsonl"), "-o", str(tmp_path / "o.jsonl"))
     assert (r.returncode, r.stderr.strip()) == (2, f"graspopt: error: {tmp_path / 'none.jsonl'}: No such file")
+
+
+def test_the_ray_engine_writes_what_the_local_engine_writes(tmp_path):
+    """On a real local Ray instance (two CPUs): the same lines, order and error lines, and resume."""
+    source = tmp_path / "in.jsonl"
+    _mixed(source)
+    local, on_ray = tmp_path / "local.jsonl", tmp_path / "ray.jsonl"
+    assert graspopt("batch", str(source), "-o", str(local)).returncode == 0
+    r = graspopt("batch", str(source), "-o", str(on_ray), "--engine", "ray", "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    want = [_untimed(x) for x in local.read_text().splitlines()]
+    assert [_untimed(x) for x in on_ray.read_text().splitlines()] == want
+    # resume on Ray: keep the first three lines, compute the rest
+    on_ray.write_text("\n".join(on_ray.read_text().splitlines()[:3]) + "\n")
+    r = graspopt("batch", str(source), "-o", str(on_ray), "--engine", "ray", "--resume")
+    assert r.returncode == 0 and "after 3 done before" in r.stdout, r.stderr
+    assert [_untimed(x) for x in on_ray.read_text().splitlines()] == want
+
+
+def test_batches_evaluate_too(tmp_path):
+    from graspopt.solver.quality import evaluate
+
+    source, out = tmp_path / "in.jsonl", tmp_path / "out.jsonl"
+    source.write_text(json.dumps(example("paper-4.4")) + "\n{bad\n")
+    r = graspopt("batch", str(source), "-o", str(out), "--task", "evaluate", "--directions", "sample:3:1")
+    assert r.returncode == 0, r.stderr
+    first, second = (json.loads(x) for x in out.read_text().splitlines())
+    want = evaluate(example("paper-4.4"), directions={"sample": 3, "seed": 1})
+    assert [d["capacity"] for d in first["directions"]] == [d["capacity"] for d in want["directions"]]
+    assert second["line"] == 2 and second["status_code"] == 422
+
+
+def test_the_ray_engine_joins_an_existing_cluster_and_refuses_one_that_is_not_there(tmp_path):
+    import socket
+
+    ray_cli = str(Path(sys.executable).parent / "ray")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    r = graspopt("batch", str(tmp_path / "in.jsonl"), "-o", str(tmp_path / "o.jsonl"))  # no file yet: one line
+    assert r.returncode == 2
+    source = tmp_path / "in.jsonl"
+    source.write_text(json.dumps(example("paper-4.4")) + "\n")
+    r = graspopt(
+        "batch", str(source), "-o", str(tmp_path / "o.jsonl"), "--engine", "ray", "--address", f"127.0.0.1:{port}"
+    )
+    assert (r.returncode, r.stderr.strip()) == (
+        2,
+        f"graspopt: error: --address 127.0.0.1:{port}: no Ray cluster answers there (Connection refused)",
+    )
+    start = [ray_cli, "start", "--head", "--num-cpus", "2", "--port", str(port), "--include-dashboard", "false"]
+    subprocess.run([*start, "--disable-usage-stats"], check=True, capture_output=True, timeout=120)
+    try:
+        out = tmp_path / "o.jsonl"
+        r = graspopt("batch", str(source), "-o", str(out), "--engine", "ray", "--address", f"127.0.0.1:{port}")
+        assert r.returncode == 0, r.stderr
+        assert json.loads(out.read_text())["status"] == "optimal"
+    finally:
+        subprocess.run([ray_cli, "stop", "--force"], capture_output=True, timeout=120)
