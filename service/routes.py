@@ -159,10 +159,14 @@ _IMAGES = {
     responses={200: {"content": _IMAGES, "description": "The picture."}, **_ERRORS},
     openapi_extra=_body(GraspSpec),
 )
-async def plot(request: Request, format: Literal["svg", "png"] = "svg") -> Response:
-    """A picture of the solved grasp: contacts, friction cones, joints, and the load /
-    active / preload parts of the optimal forces (geometry form only)."""
-    return await compute_of(request).reply(request, "plot", fmt=format)
+async def plot(
+    request: Request,
+    format: Literal["svg", "png"] = "svg",
+    parts: bool = Query(False, description="Also draw each force's load / active / preload parts."),
+) -> Response:
+    """A picture of the solved grasp: contacts, friction cones, limbs, and each contact's force on
+    the object to a stated scale (geometry and URDF forms)."""
+    return await compute_of(request).reply(request, "plot", fmt=format, parts=parts)
 
 
 @router.get("/examples", response_model=list[str], operation_id="list_examples")

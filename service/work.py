@@ -167,8 +167,8 @@ def design(data: Any) -> Reply:
     return _guarded(compute)
 
 
-def plot(data: Any, fmt: str) -> Reply:
-    return _guarded(lambda: plot_grasp(_spec(data), fmt), FORMATS[fmt])
+def plot(data: Any, fmt: str, parts: bool = False) -> Reply:
+    return _guarded(lambda: plot_grasp(_spec(data), fmt, parts=parts), FORMATS[fmt])
 
 
 def from_body(kind: str, body: bytes, **options: Any) -> Reply:

@@ -194,7 +194,7 @@ def cmd_plot(args: argparse.Namespace) -> str:
     from .plot import FORMATS, plot_grasp
 
     fmt = _picture_format(out, args.format, tuple(FORMATS))
-    data = plot_grasp(read_spec(args.spec), fmt)
+    data = plot_grasp(read_spec(args.spec), fmt, parts=args.parts)
     _write(out, data)
     return f"wrote {out} ({len(data)} bytes)"
 
@@ -281,10 +281,11 @@ def _parser() -> argparse.ArgumentParser:
     sp = add("example", cmd_example, "print a shipped example spec (no name: list them)")
     sp.add_argument("name", nargs="?")
 
-    sp = add("plot", cmd_plot, "draw a grasp (contacts, cones, force parts) or the benchmark figure")
+    sp = add("plot", cmd_plot, "draw a grasp (contacts, cones, limbs, forces to scale) or the benchmark figure")
     sp.add_argument("spec", nargs="?", help="grasp spec JSON file, or - for stdin")
     sp.add_argument("-o", "--output", required=True, help="grasp.png or grasp.svg")
     sp.add_argument("--format", choices=["png", "svg"], default=None, help="default: from the output's suffix")
+    sp.add_argument("--parts", action="store_true", help="also draw each force's load / active / preload parts")
     sp.add_argument("--bench", metavar="CSV", help="draw the benchmark's time-against-contacts figure instead")
 
     sp = add("bench", cmd_bench, "time the fast path against the straightforward alternative")

@@ -225,3 +225,21 @@ def joint_stiffness(robot: Robot, names: tuple[str, ...]) -> Array:
     if isinstance(k, dict):
         return np.array([k[n] for n in names], dtype=float)
     return np.full(len(names), float(k))  # type: ignore[arg-type]
+
+
+def joint_positions(spec: GraspSpec, kin: Kinematics) -> tuple[list[str], Array, list[int]]:
+    """Every movable joint's name, origin [m] (in the frame of the spec's positions, ``robot.base_link``)
+    and parent (an index into the same list, −1 for the root), at the spec's configuration."""
+    pin = _pinocchio()
+    model = kin.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, kin.q)
+    pin.updateFramePlacements(model, data)
+    base = pin.SE3.Identity()
+    if spec.robot is not None and spec.robot.base_link is not None:
+        base = data.oMf[link_frame(model, spec.robot.base_link, "robot.base_link")]
+    inverse = base.inverse()
+    names = [model.names[i] for i in range(1, model.njoints)]
+    origins = np.array([(inverse * data.oMi[i]).translation for i in range(1, model.njoints)]).reshape(-1, 3)
+    parents = [int(model.parents[i]) - 1 for i in range(1, model.njoints)]
+    return names, origins, parents

@@ -34,37 +34,74 @@ def test_every_example_renders_to_png_and_svg(name):
 
 
 @pytest.mark.parametrize("name", [n for n in example_names() if n != "bad-normal"])
-def test_the_figure_holds_the_forces_cones_and_flags(name):
+def test_the_figure_holds_the_forces_cones_flags_and_labels(name):
     spec = example(name)
     r = solver.solve(spec)
-    g = draw(spec, r)
+    g = draw(spec, r, parts=True)
     m = solver.grasp_matrices(solver.parse_spec(spec))
     for part, vector in r["parts"].items():
         forces = (m.wrench_map @ np.asarray(vector)).reshape(-1, 6)[:, :3]
         biggest = max(
-            np.linalg.norm((m.wrench_map @ np.asarray(v)).reshape(-1, 6)[:, :3], axis=1).max()
-            for v in r["parts"].values()
+            [np.linalg.norm(c["force"]) for c in r["contacts"]]
+            + [
+                np.linalg.norm((m.wrench_map @ np.asarray(v)).reshape(-1, 6)[:, :3], axis=1).max()
+                for v in r["parts"].values()
+            ]
         )
         nonzero = [
             c["name"] for c, f in zip(spec["contacts"], forces, strict=True) if np.linalg.norm(f) > 1e-6 * biggest
         ]
         assert g.force_arrows[part] == nonzero, part
+        assert (f"{part} part" in g.legend) == bool(nonzero)  # a legend only of what is drawn
     assert g.cones == [c["name"] for c in spec["contacts"] if c["model"] in ("hard_finger", "soft_finger")]
     slipping = [c["name"] for c in r["contacts"] if c["margin"] is not None and c["margin"] < 0]
     assert g.flagged == slipping
     assert f"e = {r['analysis']['e']}, p = {r['analysis']['p']}" in g.caption
     assert ("holds" in g.caption) == r["holds"]
+    assert ("outside the linear model" in g.caption) == (r["validity"]["linear_model_ok"] is False)
     texts = [t.get_text() for t in g.figure.axes[0].texts]
-    for c in spec["contacts"]:
-        assert f"{c['name']} @ {c['link'] or 'palm'}" in texts
+    assert [c["name"] for c in spec["contacts"]] == [t for t in texts if t in g.labels]
+    assert f"{g.scale_bar:g} N" in texts and g.scale_bar > 0
 
 
-def test_the_gripper_without_preload_is_flagged_and_with_preload_is_not():
-    bare = draw(example("paper-4.1"))
-    preloaded = draw(example("paper-4.1-preloaded"))
-    assert "c2" in bare.flagged and "SLIPS" in bare.caption
-    assert preloaded.flagged == [] and "holds" in preloaded.caption
-    assert preloaded.force_arrows["preload"] and not bare.force_arrows["preload"]
+@pytest.mark.parametrize("name", ["paper-4.1", "paper-4.4", "allegro-power", "allegro-fingertip"])
+def test_arrows_are_to_one_scale_from_the_grasps_size_and_labels_stand_apart(name):
+    from graspopt.solver.scene import scene_of
+
+    spec = solver.parse_spec(example(name))
+    g = draw(spec)
+    extent = scene_of(spec).extent
+    assert max(g.total_arrows.values()) == pytest.approx(0.3 * extent)
+    r = solver.solve(spec)
+    for c in r["contacts"]:  # every arrow is its force at the one stated scale
+        if c["name"] in g.total_arrows:
+            assert g.total_arrows[c["name"]] * g.newtons_per_metre == pytest.approx(np.linalg.norm(c["force"]))
+    biggest = max(np.linalg.norm(c["force"]) for c in r["contacts"])
+    assert 0.2 * biggest <= g.scale_bar <= 0.5 * biggest  # a round force of the size of the arrows
+    names = list(g.labels.values())
+    closest = min(np.linalg.norm(a - b) for i, a in enumerate(names) for b in names[i + 1 :])
+    assert closest >= 0.1 * extent  # no two names on top of each other
+
+
+def test_a_two_jaw_squeeze_is_drawn_as_two_arrows_that_do_not_cross():
+    jaw = {"link": None, "model": "hard_finger", "friction": 0.5, "compliance": {"linear": 1e-4, "angular": 0.1}}
+    spec = {
+        "contacts": [
+            jaw | {"name": "left", "position": [0, -0.03, 0], "normal": [0, 1, 0]},
+            jaw | {"name": "right", "position": [0, 0.03, 0], "normal": [0, -1, 0]},
+        ],
+        "load": {"force": [0, 0, -9.81]},
+        "current_forces": [0, 40, 0, 0, -40, 0],
+    }
+    g = draw(spec)
+    assert g.flagged == [] and "holds" in g.caption
+    assert g.total_arrows["left"] + g.total_arrows["right"] < 0.06  # each stops short of the middle
+    assert g.legend == ["contact force on the object", "friction cones", "hard_finger"]
+
+
+def test_the_urdf_hand_is_drawn_link_to_link():
+    g = draw(example("allegro-power"))
+    assert g.limbs >= 16 and "limbs" in g.legend and "joints" in g.legend
 
 
 def test_planar_grasps_are_seen_face_on():
