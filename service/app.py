@@ -18,6 +18,7 @@ from . import compute, errors
 from .middleware import AccessLog, BodyLimit
 from .routes import BODY_MODELS, router
 from .settings import Settings, get_settings
+from .viewer_routes import router as viewer_router
 
 VERSION = version("graspopt")
 
@@ -72,6 +73,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.compute = workers
     app.include_router(router)
+    app.include_router(viewer_router)
     errors.install(app)
     app.openapi = lambda: _document(app)  # type: ignore[method-assign]
 

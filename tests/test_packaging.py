@@ -34,6 +34,8 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
     for source in ("solver", "service"):
         for init in (ROOT / source).rglob("__init__.py"):
             assert (tmp_path / "graspopt" / init.relative_to(ROOT)).is_file(), f"{init.parent} is not in the wheel"
+    for page in ("index.html", "viewer.js", "viewer.css"):  # the viewer's own files
+        assert (tmp_path / "graspopt" / "service" / "viewer" / page).is_file(), page
     data = tmp_path / "graspopt" / "solver" / "data"
     assert (data / "paper-4.1-preloaded.json").is_file()
     assert (data / "robots" / "allegro_right_hand.urdf").is_file()

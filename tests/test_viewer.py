@@ -1,0 +1,126 @@
+"""The viewer page in a real browser: headless Chromium (the system's) against a real `graspopt serve`.
+
+Runs wherever a Chromium executable is found (``GRASPOPT_CHROMIUM``, or ``chromium`` /
+``chromium-browser`` / ``google-chrome`` on the PATH); `.ci/run` installs Debian's.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+from graspopt.solver.examples import example
+
+from tests import servers
+
+playwright_api = pytest.importorskip("playwright.sync_api")
+
+CHROMIUM = os.environ.get("GRASPOPT_CHROMIUM") or next(
+    (p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None
+)
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium executable (apt-get install chromium)")
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[str]:
+    proc, url = servers.start()
+    yield url
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    with playwright_api.sync_playwright() as p:
+        # --no-sandbox: CI runs as root; SwiftShader: WebGL (the 3D view) without a GPU
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--enable-unsafe-swiftshader"])
+        yield b
+        b.close()
+
+
+@pytest.fixture()
+def page(browser, server):
+    """A page whose every request outside the service is refused and recorded (the network cut off)."""
+    context = browser.new_context(viewport={"width": 1400, "height": 900})
+    page = context.new_page()
+    page.outside = []
+
+    def route(r):
+        if r.request.url.startswith(server):
+            r.continue_()
+        else:
+            page.outside.append(r.request.url)
+            r.abort()
+
+    page.route("**/*", route)
+    page.errors = []
+    page.on("pageerror", lambda e: page.errors.append(str(e)))
+    yield page
+    context.close()
+
+
+def _ready(page) -> None:
+    page.wait_for_selector("body[data-ready=true]", timeout=30_000)
+
+
+def test_an_example_shows_the_services_verdict_table_and_scene(page, server, tmp_path):
+    page.goto(f"{server}/viewer?example=paper-4.4")
+    _ready(page)
+    want = httpx.post(f"{server}/v1/solve", json=example("paper-4.4"), timeout=30).json()
+    assert page.inner_text("#verdict") == f"holds ({want['status']})"
+    assert page.inner_text("#message") == want["message"]
+    rows = page.eval_on_selector_all("#contacts tbody tr", "rs => rs.map(r => [...r.cells].map(c => c.textContent))")
+    assert [r[0] for r in rows] == [c["name"] for c in want["contacts"]]
+    for row, c in zip(rows, want["contacts"], strict=True):
+        for shown, value in zip(row[1:], (c["normal_force"], c["tangential_force"], c["margin"]), strict=True):
+            assert float(shown) == pytest.approx(value, rel=1e-3, abs=1e-9)
+    joints = page.eval_on_selector_all("#joints tbody tr", "rs => rs.map(r => r.cells[1].textContent)")
+    assert [float(x) for x in joints] == pytest.approx(want["joint_displacement"], rel=1e-3)
+    assert page.locator("#warnings li").count() == len(want["validity"]["warnings"]) > 0
+    # the 3D scene: plotly drew the limbs, cones, forces and contacts (WebGL canvas), with a scale
+    traces = page.evaluate("() => document.getElementById('scene').data.map(t => t.name)")
+    assert {"limbs", "friction cones", "total contact force", "contacts"} <= set(traces)
+    assert page.locator("#scene canvas").count() > 0
+    assert "1 cm =" in page.inner_text("#scale")
+    page.screenshot(path=str(tmp_path / "viewer.png"))
+    assert page.outside == [] and page.errors == []
+
+
+def test_a_malformed_spec_shows_the_field_named_message(page, server):
+    page.goto(f"{server}/viewer")
+    _ready(page)
+    bad = example("paper-4.4")
+    bad["contacts"][0]["normal"] = [0, 0, 0]
+    page.fill("#spec", httpx.Request("POST", server, json=bad).content.decode())
+    page.click("#solve")
+    page.wait_for_selector("#error:not([hidden])")
+    assert page.inner_text("#error") == "422: contacts[0].normal: must be a non-zero vector"
+    page.fill("#spec", "{not json")
+    page.click("#solve")
+    page.wait_for_function("document.getElementById('error').textContent.startsWith('The spec is not valid JSON')")
+    assert page.outside == [] and page.errors == []
+
+
+def test_choosing_an_example_solves_it_and_gives_a_link_to_share(page, server):
+    page.goto(f"{server}/")  # the root leads to the viewer
+    _ready(page)
+    assert page.url == f"{server}/viewer"
+    page.select_option("#example", "paper-4.1")
+    page.wait_for_function("location.search === '?example=paper-4.1'")
+    page.wait_for_function("document.getElementById('verdict').textContent.includes('does NOT hold')")
+    assert page.locator("#contacts td.negative").count() > 0  # the slipping contacts stand out
+    assert page.outside == [] and page.errors == []
+
+
+def test_the_page_and_its_own_assets_name_no_outside_address(server):
+    here = Path(__file__).resolve().parent.parent / "service" / "viewer"
+    for name in ("index.html", "viewer.js", "viewer.css"):
+        text = (here / name).read_text(encoding="utf-8")
+        assert "http://" not in text and "https://" not in text and "//cdn" not in text, name
+    for path in ("/viewer", "/viewer/assets/viewer.js", "/viewer/assets/plotly.min.js", "/viewer/assets/viewer.css"):
+        assert httpx.get(f"{server}{path}", timeout=30).status_code == 200, path
+    assert httpx.get(f"{server}/viewer/assets/nothing.js", timeout=30).status_code == 404
