@@ -142,6 +142,24 @@ def _interleaved(runs: dict[str, Callable[[int], Any]], budget: float, max_round
     return times
 
 
+def medians(runs: dict[str, Callable[[int], Any]], budget: float, max_rounds: int = 100) -> dict[str, float]:
+    """Each method's median time per call [s], timed as :func:`_interleaved` does."""
+    return {method: statistics.median(times) for method, times in _interleaved(runs, budget, max_rounds).items()}
+
+
+def ms_table(
+    rows: list[dict[str, Any]], methods: list[str], base: str, columns: list[tuple[str, str, int]]
+) -> list[str]:
+    """Rows of medians in ms with each one's ratio to ``base``; ``columns``: (key, heading, width) first."""
+    head = " ".join(f"{title:<{w}}" if k == 0 else f"{title:>{w}}" for k, (_, title, w) in enumerate(columns))
+    head += " " + " ".join(f"{m:>16}" for m in methods)
+    out = [head, "-" * len(head)]
+    for r in rows:
+        lead = " ".join(f"{r[key]:<{w}}" if k == 0 else f"{r[key]:>{w}}" for k, (key, _, w) in enumerate(columns))
+        out.append(lead + " " + " ".join(f"{f'{r[m] * 1e3:7.2f} ({r[m] / r[base]:5.1f}x)':>16}" for m in methods))
+    return out
+
+
 def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:
     """The spec with the k-th load of a small deterministic sequence (a planner's new load)."""
     return spec | {"load": {"force": [0.3 * np.sin(k), 0.3 * np.cos(k), -9.81 - 0.1 * (k % 7)]}}

@@ -11,12 +11,11 @@ Timed in turn, round after round, like :mod:`solver.bench`.
 
 from __future__ import annotations
 
-import statistics
 from collections.abc import Callable
 from typing import Any
 
 from .. import cache
-from ..bench import _interleaved
+from ..bench import medians, ms_table
 from ..examples import example
 from ..solve import solve
 from ..spec import parse_spec
@@ -40,9 +39,7 @@ def bench_case(name: str, budget: float = 2.0) -> dict[str, Any]:
         "design_cold": cold,
     }
     row: dict[str, Any] = {"case": name, "contacts": len(spec.contacts), "loads": LOADS["sample"]}
-    for method, times in _interleaved(runs, budget, max_rounds=100).items():
-        row[method] = statistics.median(times)
-    return row
+    return row | medians(runs, budget)
 
 
 def run(cases: list[str] = CASES, budget: float = 2.0) -> list[dict[str, Any]]:
@@ -50,11 +47,7 @@ def run(cases: list[str] = CASES, budget: float = 2.0) -> list[dict[str, Any]]:
 
 
 def table(rows: list[dict[str, Any]]) -> str:
-    head = f"{'case':<24} {'n':>3} {'loads':>5} " + " ".join(f"{m:>16}" for m in METHODS)
-    out = [head, "-" * len(head)]
-    for r in rows:
-        cells = [f"{r[m] * 1e3:7.2f} ({r[m] / r['solve']:5.1f}x)" for m in METHODS]
-        out.append(f"{r['case']:<24} {r['contacts']:>3} {r['loads']:>5} " + " ".join(f"{c:>16}" for c in cells))
+    out = ms_table(rows, METHODS, "solve", [("case", "case", 24), ("contacts", "n", 3), ("loads", "loads", 5)])
     out.append("times: median ms per call (ratio to one warm solve of the same grasp); loads: the weight in")
     out.append("seeded random orientations")
     return "\n".join(out)

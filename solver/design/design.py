@@ -16,14 +16,14 @@ from typing import Any
 import numpy as np
 
 from ..analysis import decomposition_of
+from ..compiled import compiled_of
 from ..decomposition import Decomposition
 from ..errors import SolverError, SpecError
-from ..handle import CompiledHandle
 from ..linalg import Array, chop
 from ..margins import ROUND_OFF, contact_forces, grasp_margin
 from ..messages import unbalanced
 from ..problem import current_coordinates
-from ..solve import solve
+from ..solve import solve, solve_compiled
 from ..spec import GraspSpec, Load, Objective, parse_spec
 from .loads import loads_of
 from .program import OBJECTIVES, DesignProgram, design_program, solve_design
@@ -40,9 +40,13 @@ def _options(objective: str, margin: float | None) -> float:
     return float(margin or 0.0)
 
 
-def _per_load(handle: CompiledHandle, loads: Array, current: list[float]) -> list[dict[str, Any]]:
-    """Each load solved with the compiled grasp, the forces ``current`` held [N, N·m]."""
-    return [handle.solve(load=w.tolist(), current_forces=current) for w in loads]
+def _per_load(spec: GraspSpec, loads: Array, current: list[float]) -> list[dict[str, Any]]:
+    """Each load solved (max_margin) with the forces ``current`` held [N, N·m], on the compiled
+    grasp of the shared cache: what ``solve`` answers for that load and those forces."""
+    spec = spec.model_copy(update={"objective": Objective(kind="max_margin"), "current_forces": current})
+    compiled = compiled_of(spec, "active")
+    start = time.perf_counter()
+    return [solve_compiled(spec.model_copy(update={"load": _as_load(w)}), compiled, False, start) for w in loads]
 
 
 def _load_entry(name: str, w: Array, r: dict[str, Any]) -> dict[str, Any]:
@@ -157,9 +161,8 @@ def _design(s: GraspSpec, d: Decomposition, W: Array, names: list[str], objectiv
         forces, ROUND_OFF * float(np.abs(forces / d.matrices.unit_scale).max(initial=0.0)) * d.matrices.unit_scale
     )
     # checked as a planner will use it: max_margin per load, the designed preload held
-    handle = CompiledHandle(s.model_copy(update={"objective": Objective(kind="max_margin")}))
     held = (d.E @ y0 + forces).tolist()
-    designed = _per_load(handle, W, held)
+    designed = _per_load(s, W, held)
     worst, hardest = _worst(designed, names)
     now = _current(program, s, d, W)
     value = s_min if objective == "max_margin" else worst

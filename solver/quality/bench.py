@@ -13,12 +13,11 @@ Timed in turn, round after round, like :mod:`solver.bench`: the ratios are the r
 
 from __future__ import annotations
 
-import statistics
 from collections.abc import Callable
 from typing import Any
 
 from .. import cache
-from ..bench import _interleaved
+from ..bench import medians, ms_table
 from ..examples import example
 from ..solve import solve
 from ..spec import parse_spec
@@ -47,9 +46,7 @@ def bench_case(name: str, budget: float = 2.0) -> dict[str, Any]:
         "min_friction": lambda _: evaluate(spec, min_friction=True),
     }
     row: dict[str, Any] = {"case": name, "contacts": len(spec.contacts)}
-    for method, times in _interleaved(runs, budget, max_rounds=100).items():
-        row[method] = statistics.median(times)
-    return row
+    return row | medians(runs, budget)
 
 
 def run(cases: list[str] = CASES, budget: float = 2.0) -> list[dict[str, Any]]:
@@ -57,15 +54,9 @@ def run(cases: list[str] = CASES, budget: float = 2.0) -> list[dict[str, Any]]:
 
 
 def table(rows: list[dict[str, Any]]) -> str:
-    head = f"{'case':<20} {'n':>3} " + " ".join(f"{m:>15}" for m in METHODS)
-    out = [head, "-" * len(head)]
-    for r in rows:
-        cells = [f"{r[m] * 1e3:7.2f} ({r[m] / r['solve']:4.1f}x)" for m in METHODS]
-        out.append(f"{r['case']:<20} {r['contacts']:>3} " + " ".join(f"{c:>15}" for c in cells))
+    out = ms_table(rows, METHODS, "solve", [("case", "case", 20), ("contacts", "n", 3)])
     out.append("times: median ms per call (ratio to one warm solve of the same grasp);")
     out.append("capacity: 12 axes, active; evaluate: 12 axes, active and internal;")
-    out.append(
-        "evaluate_cold / solve_cold: "
-        + ", ".join(f"{r['case']} {r['evaluate_cold'] / r['solve_cold']:.1f}x" for r in rows)
-    )
+    cold = ", ".join(f"{r['case']} {r['evaluate_cold'] / r['solve_cold']:.1f}x" for r in rows)
+    out.append(f"evaluate_cold / solve_cold (a new candidate grasp): {cold}")
     return "\n".join(out)
