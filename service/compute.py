@@ -90,7 +90,7 @@ class Compute:
         """Compute the request's answer where it belongs, within its budget."""
         body = await request.body()
         s = self.settings
-        if kind in ("solve", "analyse") and len(body) <= s.inline_max_bytes:
+        if kind in ("solve", "analyse", "scene") and len(body) <= s.inline_max_bytes:
             try:
                 data = strict_json(body)
             except SpecError as exc:

@@ -17,7 +17,7 @@ from fastapi import APIRouter, Query, Request, Response
 from graspopt.solver.design.models import DesignRequest, DesignResult
 from graspopt.solver.examples import example, example_names
 from graspopt.solver.quality.models import EvaluateBatchRequest, EvaluateRequest, EvaluateResult
-from graspopt.solver.result import Analysis, SolveResult
+from graspopt.solver.result import Analysis, Scene, SolveResult
 from graspopt.solver.spec import GraspSpec
 from pydantic import BaseModel, Field
 
@@ -144,6 +144,13 @@ async def design(request: Request) -> Response:
     """The one preload that makes a grasp hold across all the loads it must carry, and each
     load's answer with it (docs/design.md)."""
     return await compute_of(request).reply(request, "design")
+
+
+@router.post("/scene", response_model=Scene, operation_id="scene", responses=_ERRORS, openapi_extra=_body(GraspSpec))
+async def scene(request: Request) -> Response:
+    """The grasp's geometry as drawn: contacts with unit normals, joints and limbs (for a URDF, from
+    the robot's kinematics at its configuration), in the frame of the spec's positions [m]."""
+    return await compute_of(request).reply(request, "scene")
 
 
 _IMAGES = {

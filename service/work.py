@@ -22,6 +22,7 @@ from graspopt.solver.jsontext import strict_json
 from graspopt.solver.plot import FORMATS, plot_grasp
 from graspopt.solver.quality import evaluate
 from graspopt.solver.quality.directions import directions_of
+from graspopt.solver.scene import scene_json
 from graspopt.solver.spec import GraspSpec
 from pydantic import ValidationError
 
@@ -167,6 +168,10 @@ def design(data: Any) -> Reply:
     return _guarded(compute)
 
 
+def scene(data: Any) -> Reply:
+    return _guarded(lambda: scene_json(_spec(data)))
+
+
 def plot(data: Any, fmt: str, parts: bool = False) -> Reply:
     return _guarded(lambda: plot_grasp(_spec(data), fmt, parts=parts), FORMATS[fmt])
 
@@ -188,4 +193,5 @@ KINDS: dict[str, Callable[..., Reply]] = {
     "evaluate": evaluate_one,
     "evaluate_batch": evaluate_batch,
     "design": design,
+    "scene": scene,
 }

@@ -167,3 +167,27 @@ class SolveResult(_Model):
     joint_torques: Vector = Field(description="τ = J^T t [N·m or N].")
     objective: ObjectiveValue = Field(description="The objective and its value.")
     solver: SolverInfo = Field(description="The backend's report.")
+
+
+class SceneContact(_Model):
+    name: str = Field(description="The contact.")
+    model: str = Field(description="Its contact model.")
+    friction: float | None = Field(description="μ [-]; null when it has none.")
+    position: Vector = Field(description="Contact point [m].")
+    normal: Vector = Field(description="Unit normal, into the object [-].")
+
+
+class SceneJoint(_Model):
+    name: str = Field(description="The joint.")
+    origin: Vector = Field(description="A point of its axis [m] (at the configuration, for a URDF).")
+    prismatic: bool = Field(description="Prismatic (else revolute).")
+
+
+class Scene(_Model):
+    """What a picture of the grasp shows besides its forces, in the frame of the spec's positions."""
+
+    contacts: list[SceneContact] = Field(description="Per contact, in input order.")
+    joints: list[SceneJoint] = Field(description="The joints (movable ones, for a URDF).")
+    limbs: list[list[Vector]] = Field(description="Segments [m]: joint to joint, joint to the contacts on its link.")
+    reference_point: Vector = Field(description="The reference point [m].")
+    extent: float = Field(description="The largest distance between the points above [m].")

@@ -4,6 +4,7 @@ between them, in the frame of the spec's positions, for the geometry and URDF fo
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -61,3 +62,25 @@ def scene_of(spec: GraspSpec) -> Scene:
     gaps = points[:, None, :] - points[None, :, :]
     extent = max(float(np.sqrt((gaps * gaps).sum(axis=2)).max()), 1e-3)
     return Scene(positions, tuple(joints), tuple(limbs), extent)
+
+
+def scene_json(spec: GraspSpec) -> dict[str, Any]:
+    """The scene as JSON (docs/pictures.md, the viewer): contacts with unit normals, joints, limbs [m]."""
+    from .analysis import decomposition_of
+    from .errors import SpecError
+
+    if spec.matrices is not None:
+        raise SpecError([("matrices", "a scene needs the geometry or URDF form (contact positions)")])
+    sc = scene_of(spec)
+    normals = decomposition_of(spec).matrices.normals
+    contacts = [
+        {"name": c.name, "model": c.model, "friction": c.friction, "position": p.tolist(), "normal": n.tolist()}
+        for c, p, n in zip(spec.contacts, sc.positions, normals, strict=True)
+    ]
+    return {
+        "contacts": contacts,
+        "joints": [{"name": j.name, "origin": j.origin.tolist(), "prismatic": j.prismatic} for j in sc.joints],
+        "limbs": [[a.tolist(), b.tolist()] for a, b in sc.limbs],
+        "reference_point": list(spec.reference_point),
+        "extent": sc.extent,
+    }

@@ -259,6 +259,22 @@ def test_design_refuses_bad_bodies_naming_the_field(client, body, field):
     assert r.json()["errors"][0]["field"] == field
 
 
+def test_scene_gives_contacts_joints_and_limbs(client):
+    from graspopt.solver.result import Scene
+
+    r = client.post("/v1/scene", json=example("paper-4.4"))
+    assert r.status_code == 200
+    drawn = Scene.model_validate(r.json())
+    assert [c.name for c in drawn.contacts] == ["c1", "c2", "c3"] and len(drawn.joints) == 3
+    assert len(drawn.limbs) == 4  # j1-j2, j2-j3, and the contacts on links 1 and 3
+    for c in drawn.contacts:
+        assert np.linalg.norm(c.normal) == pytest.approx(1.0)
+    from tests.test_spec import matrix_form
+
+    r = client.post("/v1/scene", json=matrix_form())
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "matrices"
+
+
 def test_committed_openapi_is_what_the_app_serves(client):
     committed = json.loads((ROOT / "openapi" / "openapi.json").read_text())
     assert committed == client.get("/openapi.json").json(), "run `make openapi` and commit the result"

@@ -116,6 +116,19 @@ def test_choosing_an_example_solves_it_and_gives_a_link_to_share(page, server):
     assert page.outside == [] and page.errors == []
 
 
+def test_a_urdf_hand_is_drawn_link_to_link(page, server):
+    page.goto(f"{server}/viewer?example=allegro-power")
+    _ready(page)
+    drawn = httpx.post(f"{server}/v1/scene", json=example("allegro-power"), timeout=60).json()
+    traces = page.evaluate(
+        "() => Object.fromEntries(document.getElementById('scene').data.map(t => [t.name, t.x.length]))"
+    )
+    assert traces["limbs"] == 3 * len(drawn["limbs"]) > 0  # each segment: two points and a gap
+    assert traces["joints"] == len(drawn["joints"]) == 16
+    assert page.locator("#contacts tbody tr").count() == len(drawn["contacts"])
+    assert page.outside == [] and page.errors == []
+
+
 def test_the_page_and_its_own_assets_name_no_outside_address(server):
     here = Path(__file__).resolve().parent.parent / "service" / "viewer"
     for name in ("index.html", "viewer.js", "viewer.css"):

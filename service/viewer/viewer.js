@@ -7,7 +7,6 @@ const fmt = (x) => (x === null || x === undefined ? "-" : Math.abs(x) < 1e-9 ? "
 
 // --- vectors ------------------------------------------------------------------------------
 const add = (a, b) => a.map((x, i) => x + b[i]);
-const sub = (a, b) => a.map((x, i) => x - b[i]);
 const mul = (a, k) => a.map((x) => x * k);
 const dot = (a, b) => a.reduce((s, x, i) => s + x * b[i], 0);
 const norm = (a) => Math.sqrt(dot(a, a));
@@ -38,12 +37,6 @@ function points(ps, labels, name, color, symbol, hover) {
            marker: { size: 4, color, symbol } };
 }
 
-function extentOf(ps) {
-  let size = 0;
-  for (const a of ps) for (const b of ps) size = Math.max(size, norm(sub(a, b)));
-  return Math.max(size, 0.01); // m: a single contact still gets a visible scene
-}
-
 function cone(c, height) {
   // generators and rim of the friction cone around the normal (the force on the object lies inside)
   const n = unit(c.normal), [o1, o2] = tangents(n);
@@ -57,35 +50,26 @@ function cone(c, height) {
   return segs;
 }
 
-function scene(spec, result) {
-  const contacts = (spec.contacts || []).filter((c) => c.position && c.normal);
-  if (!contacts.length) {
-    Plotly.purge($("scene"));
-    $("scale").textContent = "This spec gives no contact positions (matrix form): nothing to draw.";
-    return;
-  }
-  const joints = spec.joints || [];
-  const origin = Object.fromEntries(joints.map((j) => [j.name, j.origin]));
-  const extent = extentOf([...contacts.map((c) => c.position), ...joints.map((j) => j.origin)]);
+function scene(geometry, result) {
+  // geometry: the service's /v1/scene of the spec (contacts, joints, limbs, in the spec's frame)
+  const contacts = geometry.contacts, joints = geometry.joints, extent = geometry.extent;
   const forces = Object.fromEntries(result.contacts.map((c) => [c.name, c.force]));
   const biggest = Math.max(...result.contacts.map((c) => norm(c.force)), 1e-9);
-  const scale = (0.35 * extent) / biggest; // m per N: the largest arrow is 35 % of the grasp's size
+  const scale = (0.3 * extent) / biggest; // m per N: the largest arrow is 30 % of the grasp's size
   const traces = [];
-  // limbs: joint to joint, and joint to the contacts on its link (geometry form)
-  const limbs = joints.filter((j) => j.parent).map((j) => [origin[j.parent], j.origin]);
-  const onLinks = contacts.filter((c) => c.link && origin[c.link]).map((c) => [origin[c.link], c.position]);
+  if (geometry.limbs.length) traces.push(lines(geometry.limbs, "limbs", "#8a8f98", 6));
   if (joints.length) {
-    traces.push(lines(limbs.concat(onLinks), "limbs", "#8a8f98", 6));
-    traces.push(points(joints.map((j) => j.origin), joints.map((j) => j.name), "joints", "#444", "diamond",
-                       joints.map((j) => `joint ${j.name}`)));
+    // a hand's many joint names would hide it: past six, they show on hover only
+    const names = joints.length <= 6 ? joints.map((j) => j.name) : null;
+    traces.push(points(joints.map((j) => j.origin), names, "joints", "#444", "diamond", joints.map((j) => `joint ${j.name}`)));
   }
-  const cones = contacts.filter((c) => c.friction && ["hard_finger", "soft_finger"].includes(c.model || "hard_finger"));
-  if (cones.length) traces.push(lines(cones.flatMap((c) => cone(c, 0.25 * extent)), "friction cones", "#c9a227", 2));
+  const cones = contacts.filter((c) => c.friction && ["hard_finger", "soft_finger"].includes(c.model));
+  if (cones.length) traces.push(lines(cones.flatMap((c) => cone(c, 0.22 * extent)), "friction cones", "#c9a227", 2));
   const arrows = contacts.filter((c) => forces[c.name]).map((c) => [c.position, add(c.position, mul(forces[c.name], scale))]);
   traces.push(lines(arrows, "total contact force", "#1f5fbf", 7));
   traces.push({ ...points(arrows.map((s) => s[1]), null, "force tips", "#1f5fbf", "circle"), showlegend: false });
-  // labels off the geometry: on the outer side of each contact (against the normal)
-  const labelAt = contacts.map((c) => add(c.position, mul(unit(c.normal), -0.08 * extent)));
+  // names off the geometry: on the outer side of each contact (against the normal)
+  const labelAt = contacts.map((c) => add(c.position, mul(c.normal, -0.1 * extent)));
   const byName = Object.fromEntries(result.contacts.map((c) => [c.name, c]));
   const said = contacts.map((c) => `${c.name}: f_n ${fmt(byName[c.name].normal_force)} N, margin ${fmt(byName[c.name].margin)} N`);
   traces.push(points(contacts.map((c) => c.position), null, "contacts", "#b42318", "circle", said));
@@ -96,6 +80,11 @@ function scene(spec, result) {
   Plotly.react($("scene"), traces, layout, { displaylogo: false, responsive: true });
   $("scale").textContent = `Arrows: the total force on the object at each contact, 1 cm = ${fmt(0.01 / scale)} N. ` +
     "Drag to rotate, scroll to zoom.";
+}
+
+function noScene(text) {
+  Plotly.purge($("scene"));
+  $("scale").textContent = text;
 }
 
 // --- the result -----------------------------------------------------------------------------
@@ -112,7 +101,7 @@ function rows(tbody, data) {
   }));
 }
 
-function show(spec, r) {
+function show(r) {
   const verdict = $("verdict");
   verdict.textContent = `${r.holds ? "holds" : "does NOT hold"} (${r.status})`;
   verdict.className = r.holds ? "holds" : "slips";
@@ -125,7 +114,6 @@ function show(spec, r) {
   rows($("joints").tBodies[0], r.analysis.joint_names.map((n, i) => [[n], [fmt(dq[i])], [fmt(r.joint_torques[i])]]));
   $("info").textContent = `e = ${r.analysis.e}, p = ${r.analysis.p}; ${r.solver.backend}, ` +
     `${Math.round(r.solver.total_time_s * 1e6)} µs`;
-  scene(spec, r);
 }
 
 function fail(text) {
@@ -143,15 +131,21 @@ async function solve() {
     fail(`The spec is not valid JSON: ${e.message}`);
     return;
   }
-  const answer = await fetch("/v1/solve", { method: "POST", headers: { "content-type": "application/json" },
-                                            body: JSON.stringify(spec) });
+  const answer = await post("/v1/solve", spec);
   const body = await answer.json();
   if (!answer.ok) {
     const fields = (body.errors || []).map((e) => (e.field ? `${e.field}: ${e.message}` : e.message));
     fail(`${answer.status}: ${fields.join("\n") || body.message}`);
     return;
   }
-  show(spec, body);
+  show(body);
+  const drawn = await post("/v1/scene", spec);
+  if (drawn.ok) scene(await drawn.json(), body);
+  else noScene("No 3D scene: the matrix form gives no contact positions.");
+}
+
+function post(path, data) {
+  return fetch(path, { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(data) });
 }
 
 async function load(name) {
