@@ -1,11 +1,13 @@
 """Bounded load test of the real service on loopback: requests/s and latency, zero errors.
 
-    python benchmarks/load_test.py [--workers N] [--connections 8] [--duration 5]
+    python benchmarks/load_test.py [--workers N] [--connections 8] [--duration 5] [--batch 256]
 
 Starts ``graspopt serve`` (the default settings unless told otherwise) on a free
 127.0.0.1 port, POSTs the paper's 4.4 spec to /v1/solve for a fixed time over a
 fixed number of connections with wrk (Debian package ``wrk``), or with a small
-threaded httpx client when wrk is not installed, then stops the server.
+threaded httpx client when wrk is not installed. Then, in the same run, it POSTs
+batches of ``--batch`` copies of the spec to /v1/solve/batch over two connections
+and reports specs/s against the per-request rate. Then it stops the server.
 Only loopback traffic, bounded in time.
 """
 
@@ -125,6 +127,7 @@ def main() -> None:
     ap.add_argument("--connections", type=int, default=8)
     ap.add_argument("--duration", type=int, default=5, help="seconds")
     ap.add_argument("--spec", default="paper-4.4")
+    ap.add_argument("--batch", type=int, default=256, help="specs per /v1/solve/batch request (0: no batch test)")
     args = ap.parse_args()
     port = free_port()
     proc = start_server(port, args.workers)
@@ -136,6 +139,10 @@ def main() -> None:
         tool = "wrk" if shutil.which("wrk") else "httpx"
         run = with_wrk if tool == "wrk" else with_httpx
         stats = run(url, body, args.connections, args.duration)
+        batch = None
+        if args.batch:
+            many = json.dumps({"specs": [example(args.spec)] * args.batch})
+            batch = run(url.replace("/v1/solve", "/v1/solve/batch"), many, 2, args.duration)
     finally:
         proc.terminate()
         proc.wait(timeout=10)
@@ -145,10 +152,17 @@ def main() -> None:
         f"p99 {stats['p99_ms']:.2f} ms, {stats['requests']:.0f} requests, {stats['errors']:.0f} errors "
         f"({tool}, {args.connections} connections, {args.duration} s, workers {workers})"
     )
+    if batch is not None:
+        specs = batch["requests_per_s"] * args.batch
+        line += (
+            f"\n{args.spec} batches of {args.batch}: {specs:.0f} specs/s "
+            f"({specs / stats['requests_per_s']:.1f}x the per-request rate), p50 {batch['p50_ms']:.1f} ms, "
+            f"{batch['errors']:.0f} errors ({tool}, 2 connections)"
+        )
     print(line)
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "load.txt").write_text(line + "\n")
-    if stats["errors"]:
+    if stats["errors"] or (batch is not None and batch["errors"]):
         sys.exit(1)
 
 

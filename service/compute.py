@@ -9,6 +9,8 @@
   and the request is answered 503. A worker that crashes takes only its own
   request with it (answered 422: the spec cannot be computed). Workers run at
   a lower CPU priority (``compute_nice``) than the serving process.
+* **Batches** are split over the worker processes: each computes a contiguous share of
+  the entries, and the shares are joined in order (so a batch uses every core).
 * **Admission**: each request costs ``1 + body bytes // 8 KiB`` units (a batch
   is admitted as a whole); when the units in flight would exceed
   ``max_pending_cost`` the request is answered 503 with ``Retry-After``
@@ -102,12 +104,9 @@ class Compute:
             return _busy(f"the service is at capacity ({self.in_flight} of {s.max_pending_cost} units in flight)")
         self.in_flight += cost
         try:
-            future = self.pool.schedule(work.from_body, args=(kind, body), kwargs=options, timeout=s.compute_budget_s)
-            try:
-                return _response(await asyncio.wrap_future(future))
-            except asyncio.CancelledError:  # the client went away: stop its work too
-                future.cancel()
-                raise
+            if kind in work.BATCHES:
+                return _response(await self._batch(kind, body, options))
+            return _response(await self._run(kind, body, options))
         except FutureTimeout:
             return _busy(
                 f"the computation took longer than its budget of {s.compute_budget_s:g} s and was stopped: "
@@ -118,6 +117,32 @@ class Compute:
             return _response(work.error_reply(422, [("body", f"this request crashed its worker process ({exc})")]))
         finally:
             self.in_flight -= cost
+
+    async def _run(self, kind: str, body: bytes, options: dict[str, Any]) -> work.Reply:
+        """One task on the pool, within the compute budget; a client that goes away stops it."""
+        future = self.pool.schedule(
+            work.from_body, args=(kind, body), kwargs=options, timeout=self.settings.compute_budget_s
+        )
+        try:
+            return await asyncio.wrap_future(future)
+        except asyncio.CancelledError:
+            future.cancel()
+            raise
+
+    async def _batch(self, kind: str, body: bytes, options: dict[str, Any]) -> work.Reply:
+        """A batch split over every worker process: each parses the body and computes its share
+        of the entries (contiguous, in order); the shares' JSON arrays are joined here unparsed."""
+        n = self.settings.compute_processes
+        max_bytes = options.pop("max_bytes")
+        parts = await asyncio.gather(*(self._run(kind, body, options | {"part": (k, n)}) for k in range(n)))
+        refused = next((p for p in parts if p.status != 200), None)
+        if refused is not None:  # the body itself is refused: every share says the same
+            return refused
+        content = b'{"results":[' + b",".join(p.content[1:-1] for p in parts if p.content != b"[]") + b"]}"
+        if len(content) > max_bytes:
+            reason = f"the results would take {len(content)} bytes, over the {max_bytes} answered at once"
+            return work.error_reply(413, [("specs", reason)])
+        return work.Reply(200, content)
 
 
 def _response(reply: work.Reply) -> Response:

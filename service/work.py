@@ -81,19 +81,36 @@ def _entry(data: Any, bases: bool) -> dict[str, Any]:
         return {"status_code": status, "error": error_body(errors)}
 
 
-def batch(data: Any, bases: bool, max_batch: int, max_bytes: int) -> Reply:
-    """Each spec on its own: a bad one gets its error entry and spoils nothing else."""
+def share(items: list[Any], part: tuple[int, int] | None) -> list[Any]:
+    """Share ``k`` of ``n`` of a batch's entries (contiguous, so that the shares join in order)."""
+    if part is None:
+        return items
+    k, n = part
+    return items[k * len(items) // n : (k + 1) * len(items) // n]
+
+
+def _results(entries: list[dict[str, Any]], part: tuple[int, int] | None, max_bytes: int | None) -> Reply:
+    """A batch's answer: ``{"results": [...]}``, or for a share its bare JSON array (joined by the caller)."""
+    if part is not None:
+        return Reply(200, orjson.dumps(entries))
+    content = orjson.dumps({"results": entries})
+    if max_bytes is not None and len(content) > max_bytes:
+        return error_reply(
+            413, [("specs", f"the results would take {len(content)} bytes, over the {max_bytes} answered at once")]
+        )
+    return Reply(200, content)
+
+
+def batch(
+    data: Any, bases: bool, max_batch: int, max_bytes: int | None = None, part: tuple[int, int] | None = None
+) -> Reply:
+    """Each spec on its own: a bad one gets its error entry and spoils nothing else (``part``: a share)."""
     if not isinstance(data, dict) or set(data) != {"specs"} or not isinstance(data["specs"], list):
         return error_reply(422, [("specs", 'give {"specs": [spec, ...]} and nothing else')])
     specs = data["specs"]
     if len(specs) > max_batch:
         return error_reply(413, [("specs", f"at most {max_batch} specs, got {len(specs)}")])
-    content = orjson.dumps({"results": [_entry(s, bases) for s in specs]})
-    if len(content) > max_bytes:
-        return error_reply(
-            413, [("specs", f"the results would take {len(content)} bytes, over the {max_bytes} answered at once")]
-        )
-    return Reply(200, content)
+    return _results([_entry(s, bases) for s in share(specs, part)], part, max_bytes)
 
 
 def _evaluation(data: Any, keys: set[str], what: str) -> tuple[dict[str, Any], Any, bool]:
@@ -128,7 +145,9 @@ def evaluate_one(data: Any) -> Reply:
     return _guarded(compute)
 
 
-def evaluate_batch(data: Any, max_batch: int, max_bytes: int) -> Reply:
+def evaluate_batch(
+    data: Any, max_batch: int, max_bytes: int | None = None, part: tuple[int, int] | None = None
+) -> Reply:
     """Each candidate on its own, with the same directions: a bad one gets its error entry."""
     try:
         body, directions, min_friction = _evaluation(data, {"specs", "directions", "min_friction"}, "specs")
@@ -147,12 +166,7 @@ def evaluate_batch(data: Any, max_batch: int, max_bytes: int) -> Reply:
             status, errors = status_of(exc)
             return {"status_code": status, "error": error_body(errors)}
 
-    content = orjson.dumps({"results": [entry(s) for s in body["specs"]]})
-    if len(content) > max_bytes:
-        return error_reply(
-            413, [("specs", f"the results would take {len(content)} bytes, over the {max_bytes} answered at once")]
-        )
-    return Reply(200, content)
+    return _results([entry(s) for s in share(body["specs"], part)], part, max_bytes)
 
 
 def design(data: Any) -> Reply:
@@ -184,6 +198,9 @@ def from_body(kind: str, body: bytes, **options: Any) -> Reply:
         return error_reply(*status_of(exc))
     return KINDS[kind](data, **options)
 
+
+#: Kinds whose entries are split over the worker processes (they take ``part``).
+BATCHES = ("batch", "evaluate_batch")
 
 KINDS: dict[str, Callable[..., Reply]] = {
     "solve": solve,

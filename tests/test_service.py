@@ -275,6 +275,19 @@ def test_scene_gives_contacts_joints_and_limbs(client):
     assert r.status_code == 422 and r.json()["errors"][0]["field"] == "matrices"
 
 
+def test_a_batch_split_over_the_workers_keeps_its_order_and_its_size_limit():
+    specs = [example("paper-4.4") | {"name": f"n{k}"} for k in range(7)] + [{"contacts": []}]
+    with TestClient(create_app(Settings(compute_processes=3, access_log=False))) as c:
+        r = c.post("/v1/solve/batch", json={"specs": specs})
+        assert r.status_code == 200
+        names = [e.get("name") for e in r.json()["results"]]
+        assert names == [f"n{k}" for k in range(7)] + [None]
+        assert c.post("/v1/solve/batch", json={"specs": []}).json() == {"results": []}
+    with TestClient(create_app(Settings(max_response_bytes=20_000, access_log=False))) as c:
+        r = c.post("/v1/solve/batch", json={"specs": specs})
+        assert r.status_code == 413 and r.json()["errors"][0]["message"].startswith("the results would take")
+
+
 def test_committed_openapi_is_what_the_app_serves(client):
     committed = json.loads((ROOT / "openapi" / "openapi.json").read_text())
     assert committed == client.get("/openapi.json").json(), "run `make openapi` and commit the result"

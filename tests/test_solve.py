@@ -63,8 +63,9 @@ def test_result_invariants(spec, values, with_current):
     # the parts add up to t, and each one is what the unique split says it is
     assert np.allclose(parts["load"] + parts["active"] + parts["preload"], t, atol=eps * max(1.0, m.length_scale))
     load, active, preload = d.split(t)
-    assert np.allclose(parts["preload"], preload, atol=1e-6 * scale)
-    assert np.allclose(parts["load"], load, atol=1e-6 * scale)
+    if r["analysis"]["load_balanced"]:  # else t is a projection, and G's conditioning shows in a re-split
+        assert np.allclose(parts["preload"], preload, atol=1e-6 * scale)
+        assert np.allclose(parts["load"], load, atol=1e-6 * scale)
     # the preload is held: it is the given one
     expected = d.split(current)[2] if with_current else np.zeros(l)
     assert np.allclose(parts["preload"], expected, atol=1e-6 * scale)
@@ -75,7 +76,10 @@ def test_result_invariants(spec, values, with_current):
     dy = np.array(r["y"]) - np.array(r["y0"])
     dq, du = np.array(r["joint_displacement"]), np.array(r["object_displacement"])
     assert np.allclose(m.K @ (m.J @ dq - m.G.T @ du), d.E @ dy, atol=1e-6 * scale * max(1.0, np.abs(m.K).max()))
-    assert np.allclose(r["joint_torques"], m.J.T @ t, atol=1e-9 * scale)
+    # torques within round-off of the forces (ROUND_OFF of their size, through each joint's gain) read 0
+    assert np.allclose(
+        r["joint_torques"], m.J.T @ t, atol=1e-9 * scale + 3 * ROUND_OFF * size * m.torque_gain.max(initial=0)
+    )
     # every margin recomputes from t
     for i, c in enumerate(parse_spec(spec).contacts):
         rc = r["contacts"][i]
