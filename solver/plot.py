@@ -151,7 +151,8 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
 
     fig = Figure(figsize=(7.2, 5.4))
     FigureCanvasAgg(fig)
-    ax: Any = fig.add_axes((0.0, 0.1, 0.74, 0.84), projection="3d")  # Axes3D: untyped in the stubs
+    # drawn in the order given, not by depth: the names (drawn last) stay on top of the hand
+    ax: Any = fig.add_axes((0.0, 0.1, 0.74, 0.84), projection="3d", computed_zorder=False)  # untyped in the stubs
     out = GraspFigure(fig)
     ref = np.asarray(spec.reference_point)
     points = np.vstack([positions, ref[None]] + [j.origin[None] for j in sc.joints])
@@ -206,7 +207,8 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
     # names outside the object (against each normal), apart from each other
     labels = _spread(positions, -0.12 * size * m.normals, 0.12 * size)
     for i, c in enumerate(spec.contacts):
-        ax.text(*labels[i], c.name, fontsize=8, color=MODEL_COLOURS[c.model], ha="center", va="center")
+        ax.text(*labels[i], c.name, fontsize=8, color=MODEL_COLOURS[c.model], ha="center", va="center",
+                bbox={"facecolor": "white", "alpha": 0.75, "edgecolor": "none", "pad": 0.6}, zorder=10)  # fmt: skip
         out.labels[c.name] = labels[i]
     # mplot3d pads its box generously: a face-on (planar) grasp can fill more of the axes
     zoom = 1.25 if float(np.abs(view).max()) > 0.999 else 1.0

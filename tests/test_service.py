@@ -20,7 +20,6 @@ from graspopt.service.settings import Settings
 from graspopt.solver.examples import example, example_names
 from graspopt.solver.result import Analysis, SolveResult
 
-from tests import servers
 from tests.strategies import edited
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -30,15 +29,6 @@ ROOT = Path(__file__).resolve().parent.parent
 def client() -> Iterator[TestClient]:
     with TestClient(app) as c:
         yield c
-
-
-@pytest.fixture(scope="module")
-def server() -> Iterator[str]:
-    """A real ``graspopt serve`` on a free loopback port."""
-    proc, url = servers.start()
-    yield url
-    proc.terminate()
-    proc.wait(timeout=10)
 
 
 def _bad(path: str, value) -> dict:

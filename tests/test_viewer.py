@@ -15,22 +15,12 @@ import httpx
 import pytest
 from graspopt.solver.examples import example
 
-from tests import servers
-
 playwright_api = pytest.importorskip("playwright.sync_api")
 
 CHROMIUM = os.environ.get("GRASPOPT_CHROMIUM") or next(
     (p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None
 )
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium executable (apt-get install chromium)")
-
-
-@pytest.fixture(scope="module")
-def server() -> Iterator[str]:
-    proc, url = servers.start()
-    yield url
-    proc.terminate()
-    proc.wait(timeout=10)
 
 
 @pytest.fixture(scope="module")
