@@ -160,6 +160,16 @@ def ms_table(
     return out
 
 
+def uncached(fn: Callable[[], Any]) -> Callable[[int], Any]:
+    """``fn`` as a method timed with every cache cleared first (what a new geometry pays)."""
+
+    def run(_: int) -> Any:
+        _clear_caches()
+        return fn()
+
+    return run
+
+
 def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:
     """The spec with the k-th load of a small deterministic sequence (a planner's new load)."""
     return spec | {"load": {"force": [0.3 * np.sin(k), 0.3 * np.cos(k), -9.81 - 0.1 * (k % 7)]}}

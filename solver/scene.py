@@ -8,6 +8,9 @@ from typing import Any
 
 import numpy as np
 
+from . import urdf
+from .analysis import decomposition_of
+from .errors import SpecError
 from .linalg import Array
 from .spec import GraspSpec
 
@@ -36,8 +39,6 @@ def _geometry(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
 
 
 def _urdf(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
-    from . import urdf
-
     kin = spec._kinematics
     names, origins, parents = urdf.joint_positions(spec, kin)
     prismatic = dict(zip(kin.joint_names, kin.prismatic.tolist(), strict=True))
@@ -66,9 +67,6 @@ def scene_of(spec: GraspSpec) -> Scene:
 
 def scene_json(spec: GraspSpec) -> dict[str, Any]:
     """The scene as JSON (docs/pictures.md, the viewer): contacts with unit normals, joints, limbs [m]."""
-    from .analysis import decomposition_of
-    from .errors import SpecError
-
     if spec.matrices is not None:
         raise SpecError([("matrices", "a scene needs the geometry or URDF form (contact positions)")])
     sc = scene_of(spec)

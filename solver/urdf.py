@@ -191,6 +191,14 @@ def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
     return Kinematics(model, ordered, columns, q, *_joint_limits(model, q, ordered))
 
 
+def _base_placement(spec: GraspSpec, model: Any, data: Any) -> Any:
+    """The placement (SE3) of the frame of the spec's positions and normals: ``robot.base_link``, or the root."""
+    pin = _pinocchio()
+    if spec.robot is None or spec.robot.base_link is None:
+        return pin.SE3.Identity()
+    return data.oMf[link_frame(model, spec.robot.base_link, "robot.base_link")]
+
+
 def link_point_jacobians(spec: GraspSpec, kin: Kinematics) -> list[Array]:
     """``D_i`` (6 × q) per contact, in the base frame: (linear [m], angular [rad]) per joint."""
     pin = _pinocchio()
@@ -198,11 +206,8 @@ def link_point_jacobians(spec: GraspSpec, kin: Kinematics) -> list[Array]:
     data = model.createData()
     pin.computeJointJacobians(model, data, kin.q)
     pin.updateFramePlacements(model, data)
-    R = np.eye(3)
-    origin = np.zeros(3)
-    if spec.robot is not None and spec.robot.base_link is not None:
-        base = data.oMf[model.getFrameId(spec.robot.base_link, pin.FrameType.BODY)]
-        R, origin = base.rotation, base.translation
+    base = _base_placement(spec, model, data)
+    R, origin = base.rotation, base.translation
     out = []
     for i, c in enumerate(spec.contacts):
         if c.link is None:
@@ -235,10 +240,7 @@ def joint_positions(spec: GraspSpec, kin: Kinematics) -> tuple[list[str], Array,
     data = model.createData()
     pin.forwardKinematics(model, data, kin.q)
     pin.updateFramePlacements(model, data)
-    base = pin.SE3.Identity()
-    if spec.robot is not None and spec.robot.base_link is not None:
-        base = data.oMf[link_frame(model, spec.robot.base_link, "robot.base_link")]
-    inverse = base.inverse()
+    inverse = _base_placement(spec, model, data).inverse()
     names = [model.names[i] for i in range(1, model.njoints)]
     origins = np.array([(inverse * data.oMi[i]).translation for i in range(1, model.njoints)]).reshape(-1, 3)
     parents = [int(model.parents[i]) - 1 for i in range(1, model.njoints)]

@@ -70,7 +70,11 @@ def _exact(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def _directions(draw: st.DrawFn) -> list[list[float]]:
-    return [[draw(st.integers(-4, 4)) / 4 for _ in range(6)] for _ in range(2)]
+    """Two random directions of a case, the zero ones left out (a case with none is skipped)."""
+    rows = [[draw(st.integers(-4, 4)) / 4 for _ in range(6)] for _ in range(2)]
+    rows = [r for r in rows if any(r)]
+    assume(rows)
+    return rows
 
 
 def _lighter(spec: dict[str, Any], draw: st.DrawFn) -> dict[str, Any]:
@@ -84,8 +88,7 @@ def _lighter(spec: dict[str, Any], draw: st.DrawFn) -> dict[str, Any]:
 @given(solve_specs(max_contacts=4), st.data())
 def test_capacity_agrees_with_a_cvxpy_formulation(spec, data):
     spec = _lighter(_exact(spec), data.draw)
-    rows = [r for r in _directions(data.draw) if any(r)]
-    assume(rows)
+    rows = _directions(data.draw)
     out = evaluate(spec, directions=rows)
     for subspace, block in (("active", out), ("internal", out["internal"])):
         if not block["base_load_held"]:
@@ -102,8 +105,7 @@ def test_capacity_agrees_with_a_cvxpy_formulation(spec, data):
 @settings(max_examples=60, deadline=None)
 @given(solve_specs(max_contacts=4), st.data())
 def test_active_capacity_never_exceeds_internal_capacity(spec, data):
-    rows = [r for r in _directions(data.draw) if any(r)]
-    assume(rows)
+    rows = _directions(data.draw)
     out = evaluate(_exact(spec), directions=rows)
     assert not out["base_load_held"] or out["internal"]["base_load_held"]
     for a, i in zip(out["directions"], out["internal"]["directions"], strict=True):
@@ -124,8 +126,7 @@ def _no_margin_no_minimum(spec: dict[str, Any]) -> dict[str, Any]:
 @given(solve_specs(max_contacts=3), st.data())
 def test_adding_a_contact_never_lowers_internal_capacity(spec, data):
     spec = _lighter(_no_margin_no_minimum(spec), data.draw)
-    rows = [r for r in _directions(data.draw) if any(r)]
-    assume(rows)
+    rows = _directions(data.draw)
     more = copy.deepcopy(spec)
     extra = copy.deepcopy(spec["contacts"][-1])
     extra |= {"name": "extra", "position": [data.draw(st.integers(-50, 50)) / 1000 for _ in range(3)]}
@@ -151,8 +152,7 @@ def _with_load(spec: dict[str, Any], w: np.ndarray) -> dict[str, Any]:
 @given(solve_specs(max_contacts=4), st.data())
 def test_the_load_at_capacity_holds_and_a_little_more_does_not(spec, data):
     spec = _lighter(_no_margin_no_minimum(spec), data.draw)
-    rows = [r for r in _directions(data.draw) if any(r)]
-    assume(rows)
+    rows = _directions(data.draw)
     out = evaluate(spec, directions=rows)
     w0 = parse_spec(spec).wrench()
     for row, found in zip(rows, out["directions"], strict=True):

@@ -14,8 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from .. import cache
-from ..bench import medians, ms_table
+from ..bench import medians, ms_table, uncached
 from ..examples import example
 from ..solve import solve
 from ..spec import parse_spec
@@ -28,15 +27,10 @@ METHODS = ["solve", "design", "design_cold"]
 
 def bench_case(name: str, budget: float = 2.0) -> dict[str, Any]:
     spec = parse_spec(example(name))
-
-    def cold(_: int) -> Any:
-        cache.shared.clear()
-        return design_preload(spec, LOADS)
-
     runs: dict[str, Callable[[int], Any]] = {
         "solve": lambda _: solve(spec),
         "design": lambda _: design_preload(spec, LOADS),
-        "design_cold": cold,
+        "design_cold": uncached(lambda: design_preload(spec, LOADS)),
     }
     row: dict[str, Any] = {"case": name, "contacts": len(spec.contacts), "loads": LOADS["sample"]}
     return row | medians(runs, budget)

@@ -89,8 +89,9 @@ def design_program(
     elif objective == "min_preload":
         # Σ_i f_n,i of the preload: each contact's normal force as a function of t0, through P
         q[: d.p] = sum((c.normal.a[e : e + l] for c in problem.contacts), np.zeros(l)) @ d.P
-    A_all = sparse.hstack(column_blocks, format="csc") if column_blocks else sparse.csc_matrix((len(b), n))
-    return DesignProgram(q, A_all, b, full.cones * K, d.p, e, K, has_margin, problem)
+    return DesignProgram(
+        q, sparse.hstack(column_blocks, format="csc"), b, full.cones * K, d.p, e, K, has_margin, problem
+    )
 
 
 @dataclass(frozen=True)
@@ -108,8 +109,7 @@ def solve_design(program: DesignProgram) -> DesignSolution:
     if n == 0:  # nothing to choose: every load's limits hold or not
         return DesignSolution("optimal", np.zeros(0), 0, 0.0, "no variables")
     cones = [CONES[kind](dim) for kind, dim in program.cones]
-    A = program.A if program.A.shape[0] else sparse.csc_matrix((0, n))
-    solver = clarabel.DefaultSolver(sparse.csc_matrix((n, n)), program.q, A, program.b, cones, settings(False))
+    solver = clarabel.DefaultSolver(sparse.csc_matrix((n, n)), program.q, program.A, program.b, cones, settings(False))
     sol = solver.solve()
     raw = str(sol.status).split(".")[-1]
     status = STATUS.get(raw, "solver_error")

@@ -16,8 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from .. import cache
-from ..bench import medians, ms_table
+from ..bench import medians, ms_table, uncached
 from ..examples import example
 from ..solve import solve
 from ..spec import parse_spec
@@ -27,22 +26,14 @@ CASES = ["paper-4.1-preloaded", "paper-4.4", "allegro-power"]
 METHODS = ["solve", "capacity", "evaluate", "solve_cold", "evaluate_cold", "min_friction"]
 
 
-def _cold(fn: Callable[[], Any]) -> Callable[[int], Any]:
-    def run(_: int) -> Any:
-        cache.shared.clear()
-        return fn()
-
-    return run
-
-
 def bench_case(name: str, budget: float = 2.0) -> dict[str, Any]:
     spec = parse_spec(example(name))
     runs: dict[str, Callable[[int], Any]] = {
         "solve": lambda _: solve(spec),
         "capacity": lambda _: capacities(spec, "active"),
         "evaluate": lambda _: evaluate(spec),
-        "solve_cold": _cold(lambda: solve(spec)),
-        "evaluate_cold": _cold(lambda: evaluate(spec)),
+        "solve_cold": uncached(lambda: solve(spec)),
+        "evaluate_cold": uncached(lambda: evaluate(spec)),
         "min_friction": lambda _: evaluate(spec, min_friction=True),
     }
     row: dict[str, Any] = {"case": name, "contacts": len(spec.contacts)}

@@ -33,6 +33,7 @@ from .. import cache
 from ..backends.clarabel_ import CONES, STATUS, csc, settings
 from ..compiled import PER_CALL_FIELDS
 from ..decomposition import Decomposition
+from ..diagnosis import reached
 from ..linalg import Array
 from ..problem import GraspProblem, build_problem
 from ..program import cone_program
@@ -146,6 +147,4 @@ def _size(c: CapacitySolver) -> int:
 
 def sentence(program: CapacityProgram, limit: tuple[str, int, int] | None) -> dict[str, Any] | None:
     """The report of what stops a direction (see :func:`solver.diagnosis.reached`)."""
-    from ..diagnosis import reached
-
     return None if limit is None else reached(program.problem, limit)
