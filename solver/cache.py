@@ -33,22 +33,32 @@ def digest(*parts: str) -> str:
     return h.hexdigest()
 
 
-def nbytes(value: Any, seen: set[int] | None = None) -> int:
-    """Bytes held by the numpy arrays reachable from ``value`` (dataclasses, tuples, lists, dicts)."""
-    seen = set() if seen is None else seen
-    if id(value) in seen:
-        return 0
-    seen.add(id(value))
-    if isinstance(value, np.ndarray):
-        return int(value.nbytes)
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        fields = [getattr(value, f.name) for f in dataclasses.fields(value)]
-        return sum(nbytes(v, seen) for v in fields + list(getattr(value, "__dict__", {}).values()))
-    if isinstance(value, tuple | list):
-        return sum(nbytes(v, seen) for v in value)
-    if isinstance(value, dict):
-        return sum(nbytes(v, seen) for v in value.values())
-    return 0
+def nbytes(value: Any) -> int:
+    """Bytes held by the numpy arrays reachable from ``value`` (dataclasses, tuples, lists, dicts),
+    each array once.
+
+    A walk with a stack rather than recursion, and scalars skipped by type: a compiled grasp
+    holds a few hundred small objects, and sizing it must cost little beside building it.
+    """
+    total, seen, stack = 0, set(), [value]
+    while stack:
+        v = stack.pop()
+        if type(v) in _LEAVES or id(v) in seen:
+            continue
+        seen.add(id(v))
+        if isinstance(v, np.ndarray):
+            total += int(v.nbytes)
+        elif isinstance(v, tuple | list):
+            stack.extend(v)
+        elif isinstance(v, dict):
+            stack.extend(v.values())
+        elif dataclasses.is_dataclass(v) and not isinstance(v, type):
+            stack.extend(vars(v).values())  # the fields, and any cached properties
+    return total
+
+
+#: Types that hold no array.
+_LEAVES = frozenset({int, float, bool, str, bytes, slice, type(None)})
 
 
 class LRU:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .linalg import Array, chop, leading, left_null_space, null_space, range_space, unit_columns
+from .linalg import Array, chop, leading, null_space, range_space, subspaces, unit_columns
 from .matrices import GraspMatrices
 
 
@@ -173,7 +173,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
     l, q = m.J.shape
     s, sw = _scaled(m)
     Gs = (m.G / sw[:, None]) * s
-    A_s = null_space(Gs, tol)
+    range_G, A_s, free = subspaces(Gs, tol)  # R(G), N(G) and the twists G^T does not resist
     h = A_s.shape[1]
     rank_G = l - h
 
@@ -198,7 +198,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
     flips = _sign_flips(U)
     E_s = U * flips
     lift = V / sv * flips  # coefficients in N(Q) giving each column of E~: A B1 lift = E~
-    unresisted = left_null_space(Gs, tol) / sw[:, None]
+    unresisted = free / sw[:, None]
     if unresisted.size:
         unresisted = unresisted / np.abs(unresisted).max(axis=0)
     return Decomposition(
@@ -210,7 +210,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
         active_to_joints=B2 @ lift,
         active_to_object=(B3 @ lift) / sw[:, None],
         unresisted=unresisted,
-        range_G=range_space(Gs, tol, relative=True),
+        range_G=range_G,
         tolerance=tol,
         matrices=m,
     )

@@ -41,10 +41,12 @@ def range_space(m: Array, tol: float, relative: bool = False) -> Array:
     return u[:, : _rank(s, tol, relative)].copy()
 
 
-def left_null_space(m: Array, tol: float, relative: bool = True) -> Array:
-    """Orthonormal basis (columns) of the null space of ``m.T``."""
-    u, s, _ = _svd(m)
-    return u[:, _rank(s, tol, relative) :].copy()
+def subspaces(m: Array, tol: float, relative: bool = True) -> tuple[Array, Array, Array]:
+    """``(range, null, left null)``: orthonormal bases of R(m), N(m) and N(m^T) from one SVD
+    (one rank decision for all three)."""
+    u, s, vt = _svd(m)
+    r = _rank(s, tol, relative)
+    return u[:, :r].copy(), vt[r:].T.copy(), u[:, r:].copy()
 
 
 def leading(m: Array, k: int) -> tuple[Array, Array, Array]:

@@ -19,24 +19,25 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import block_diag
 
 from .linalg import Array, Mask
 from .spec import BLOCK_SIZE, Contact, GraspSpec, Joint
 
 
-def tangent_basis(n: Array) -> tuple[Array, Array]:
-    """Deterministic tangents ``(o1, o2)`` of a unit normal ``n`` (rule above)."""
-    e = np.zeros(3)
-    e[int(np.argmin(np.abs(n)))] = 1.0
-    o1 = np.cross(n, e)
-    o1 /= np.linalg.norm(o1)
-    return o1, np.cross(n, o1)
+def cross(a: Array, b: Array) -> Array:
+    """Row-wise ``a × b`` of (..., 3) arrays, by np.cross's formula (np.cross costs ~15 µs a call
+    at this size, this ~3 µs: a grasp's geometry is a few dozen 3-vectors)."""
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
 
 
-def skew(v: Array) -> Array:
-    """``[v]×`` such that ``skew(v) @ x == cross(v, x)``."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+def tangent_bases(normals: Array) -> Array:
+    """(k, 2, 3): the tangents ``(o1, o2)`` of unit normals (k, 3), by the rule above."""
+    axes = np.eye(3)[np.argmin(np.abs(normals), axis=1)]  # argmin takes the first on a tie
+    o1 = cross(normals, axes)
+    o1 /= np.sqrt((o1 * o1).sum(axis=1))[:, None]
+    return np.stack([o1, cross(normals, o1)], axis=1)
 
 
 def selection(model: str, n: Array) -> Array:
@@ -54,54 +55,57 @@ def selection(model: str, n: Array) -> Array:
     return s
 
 
-def grasp_matrix(contacts: list[Contact], reference_point: Array) -> Array:
-    """``G`` (6×l): contact wrench on the object ``= G t``, moments about ``p``."""
-    cols = []
-    for c in contacts:
-        w = np.eye(6)
-        w[3:, :3] = skew(np.asarray(c.position) - reference_point)
-        cols.append(w @ selection(c.model, np.asarray(c.normal)))
-    return np.hstack(cols)
+def wrench_map(models: tuple[str, ...], normals: Array, blocks: tuple[slice, ...]) -> Array:
+    """(6k, l): the block-diagonal ``S_i``, written in place (scipy's block_diag costs ~40 µs)."""
+    l = blocks[-1].stop if blocks else 0
+    s = np.zeros((6 * len(models), l))
+    for i, (model, blk) in enumerate(zip(models, blocks, strict=True)):
+        s[6 * i : 6 * i + 6, blk] = selection(model, normals[i])
+    return s
 
 
-def _ancestors(joints: list[Joint]) -> dict[str, list[int]]:
-    """For each joint name, the indices of the joints from the base to it."""
+def grasp_matrix(positions: Array, reference_point: Array, selections: Array) -> Array:
+    """``G`` (6×l): contact wrench on the object ``= G t``, moments about ``p``.
+
+    ``positions`` (k, 3) [m]; ``selections`` the (6k, l) wrench map. ``G = [W_1 … W_k] S`` with
+    ``W_i = [[I, 0], [[c_i − p]×, I]]``, the skew blocks written in place.
+    """
+    r = positions - reference_point
+    w = np.tile(np.eye(6), len(r)).reshape(6, len(r), 6)
+    w[3, :, 1], w[3, :, 2] = -r[:, 2], r[:, 1]
+    w[4, :, 0], w[4, :, 2] = r[:, 2], -r[:, 0]
+    w[5, :, 0], w[5, :, 1] = -r[:, 1], r[:, 0]
+    return w.reshape(6, -1) @ selections
+
+
+def _on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
+    """(k, q): True where joint j lies between the base and contact i's link."""
     index = {j.name: i for i, j in enumerate(joints)}
-    out: dict[str, list[int]] = {}
-    for j in joints:
-        path, k = [], j
+    path: dict[str | None, list[int]] = {None: []}
+    for j in joints:  # parents may come after children: walk up each chain
+        chain, k = [], j
         while True:
-            path.append(index[k.name])
+            chain.append(index[k.name])
             if k.parent is None:
                 break
             k = joints[index[k.parent]]
-        out[j.name] = path[::-1]
-    return out
+        path[j.name] = chain
+    mask = np.zeros((len(contacts), len(joints)), dtype=bool)
+    for i, c in enumerate(contacts):
+        mask[i, path[c.link]] = True
+    return mask
 
 
-def link_point_jacobian(joints: list[Joint], path: list[int], point: Array) -> Array:
-    """``D`` (6×q): (linear [m], angular [rad]) displacement of a link point per joint."""
-    d = np.zeros((6, len(joints)))
-    for k in path:
-        j = joints[k]
-        s = np.asarray(j.axis)
-        if j.type == "revolute":
-            d[:3, k] = np.cross(s, point - np.asarray(j.origin))
-            d[3:, k] = s
-        else:
-            d[:3, k] = s
-    return d
-
-
-def hand_jacobian(contacts: list[Contact], joints: list[Joint]) -> Array:
-    """``J`` (l×q): contact-frame displacement on the links ``= J Δq``."""
-    paths = _ancestors(joints)
-    rows = []
-    for c in contacts:
-        path = paths[c.link] if c.link is not None else []
-        d = link_point_jacobian(joints, path, np.asarray(c.position))
-        rows.append(selection(c.model, np.asarray(c.normal)).T @ d)
-    return np.vstack(rows)
+def link_point_jacobians(contacts: list[Contact], joints: list[Joint], positions: Array) -> Array:
+    """(6k, q): each contact's ``D_i``, (linear [m], angular [rad]) displacement of its link point
+    per joint: ``(s × (c − o), s)`` for a revolute joint on its path, ``(s, 0)`` for a prismatic one."""
+    axes = np.array([j.axis for j in joints], dtype=float).reshape(-1, 3)
+    origins = np.array([j.origin for j in joints], dtype=float).reshape(-1, 3)
+    revolute = np.array([j.type == "revolute" for j in joints], dtype=bool)
+    lin = np.where(revolute[:, None], cross(axes, positions[:, None, :] - origins), axes)  # (k, q, 3)
+    ang = np.broadcast_to(np.where(revolute[:, None], axes, 0.0), lin.shape)
+    d = np.concatenate([lin, ang], axis=2) * _on_path(contacts, joints)[:, :, None]  # (k, q, 6)
+    return d.transpose(0, 2, 1).reshape(-1, len(joints))
 
 
 def structural_compliance(contacts: list[Contact]) -> Array:
@@ -227,15 +231,15 @@ def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array]:
     return _inverse_spd(compliance), compliance
 
 
-def _robot_matrices(spec: GraspSpec) -> tuple[Array, Array, Array, Array]:
+def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, Array, Array]:
     """``G``, ``J``, ``K``, ``K^{-1}`` of the URDF form (kinematics by pinocchio)."""
     from . import urdf
 
     assert spec.robot is not None
     kin = spec._kinematics
-    G = grasp_matrix(spec.contacts, np.asarray(spec.reference_point, dtype=float))
-    D = urdf.link_point_jacobians(spec, kin)
-    J = np.vstack([selection(c.model, np.asarray(c.normal)).T @ d for c, d in zip(spec.contacts, D, strict=True)])
+    positions = np.array([c.position for c in spec.contacts], dtype=float)
+    G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
+    J = selections.T @ np.vstack(urdf.link_point_jacobians(spec, kin))
     if spec.robot.joint_stiffness is None:
         return (G, J, *_stiffness(spec, J, np.zeros(0)))
     servo = 1.0 / urdf.joint_stiffness(spec.robot, kin.joint_names)
@@ -255,16 +259,20 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     """Build (or take) ``G``, ``J``, ``K`` for a validated spec."""
     contacts = spec.contacts
     normals = np.array([c.normal for c in contacts], dtype=float)
+    models = tuple(c.model for c in contacts)
+    blocks = _blocks(contacts)
+    selections = wrench_map(models, normals, blocks)
     is_moment = _moment_mask(contacts)
     if spec.robot is not None:
-        G, J, K, compliance = _robot_matrices(spec)
+        G, J, K, compliance = _robot_matrices(spec, selections)
     elif spec.matrices is not None:
         G = np.asarray(spec.matrices.G, dtype=float)
         J = np.asarray(spec.matrices.J, dtype=float).reshape(spec.l, spec.q)
         K, compliance = _symmetric_and_inverse(spec.matrices.K)
     else:
-        G = grasp_matrix(contacts, np.asarray(spec.reference_point, dtype=float))
-        J = hand_jacobian(contacts, spec.joints)
+        positions = np.array([c.position for c in contacts], dtype=float)
+        G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
+        J = selections.T @ link_point_jacobians(contacts, spec.joints, positions)
         # with no stiffness matrix every joint has a stiffness: the spec check requires it
         servo = [] if spec.stiffness_matrix is not None else [1.0 / float(j.stiffness or 0.0) for j in spec.joints]
         K, compliance = _stiffness(spec, J, np.array(servo))
@@ -273,11 +281,11 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         J=J,
         K=K,
         compliance=compliance,
-        blocks=_blocks(contacts),
-        models=tuple(c.model for c in contacts),
+        blocks=blocks,
+        models=models,
         normals=normals,
-        tangents=np.array([np.stack(tangent_basis(n)) for n in normals]),
-        wrench_map=block_diag(*[selection(c.model, np.asarray(c.normal)) for c in contacts]),
+        tangents=tangent_bases(normals),
+        wrench_map=selections,
         friction=np.array([c.friction if c.model in ("hard_finger", "soft_finger") else 0.0 for c in contacts]),
         torsion=np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
         bonded=np.array([c.model == "complete" for c in contacts]),
