@@ -8,18 +8,47 @@ singular value, for matrices whose columns were equilibrated first; and
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 Array = NDArray[np.float64]
 Mask = NDArray[np.bool_]
 
 
+#: Largest size of a matrix whose SVD calls LAPACK directly (see :func:`_svd`).
+DIRECT_SVD = 64
+
+
+@functools.lru_cache(maxsize=256)
+def _workspace(rows: int, cols: int) -> int:
+    """gesdd's optimal workspace, as numpy asks for it: with the minimal one LAPACK takes another
+    path, whose bases differ in round-off (and, where singular values repeat, by a rotation)."""
+    return int(lapack.dgesdd_lwork(rows, cols, compute_uv=1, full_matrices=1)[0])
+
+
 def _svd(m: Array) -> tuple[Array, Array, Array]:
+    """The full SVD ``(U, s, V^T)``, by LAPACK's gesdd, as ``np.linalg.svd`` computes it.
+
+    Small matrices go to scipy's gesdd directly: numpy's wrapper costs ~5 µs a call around a
+    ~5–20 µs factorisation at a grasp's size, and a decomposition takes six. numpy and scipy
+    link their own OpenBLAS builds of the same routine: on 1,500 random matrices up to 128 wide
+    both gave the same bits, but where singular values repeat (products of orthonormal bases)
+    about 1 % of small matrices get another, equally valid, basis of the repeated subspace, and
+    large ones part more often. Up to ``DIRECT_SVD`` (every shipped example and random grasp of up
+    to 16 contacts gives the same bits as before); beyond it the wrapper's cost no longer matters.
+    """
+    r, c = m.shape
     if m.size == 0:
-        r, c = m.shape
         return np.eye(r), np.zeros(0), np.eye(c)
-    return np.linalg.svd(m, full_matrices=True)
+    if max(r, c) > DIRECT_SVD:
+        return np.linalg.svd(m, full_matrices=True)
+    u, s, vt, info = lapack.dgesdd(m, compute_uv=1, full_matrices=1, lwork=_workspace(*m.shape))
+    if info != 0 or not np.isfinite(s).all():
+        raise np.linalg.LinAlgError("SVD did not converge")
+    return u, s, vt
 
 
 def _rank(s: Array, tol: float, relative: bool) -> int:

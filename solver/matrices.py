@@ -75,7 +75,7 @@ def grasp_matrix(positions: Array, reference_point: Array, selections: Array) ->
     w[3, :, 1], w[3, :, 2] = -r[:, 2], r[:, 1]
     w[4, :, 0], w[4, :, 2] = r[:, 2], -r[:, 0]
     w[5, :, 0], w[5, :, 1] = -r[:, 1], r[:, 0]
-    return w.reshape(6, -1) @ selections
+    return w.reshape(6, 6 * len(r)) @ selections
 
 
 def _on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
@@ -105,7 +105,7 @@ def link_point_jacobians(contacts: list[Contact], joints: list[Joint], positions
     lin = np.where(revolute[:, None], cross(axes, positions[:, None, :] - origins), axes)  # (k, q, 3)
     ang = np.broadcast_to(np.where(revolute[:, None], axes, 0.0), lin.shape)
     d = np.concatenate([lin, ang], axis=2) * _on_path(contacts, joints)[:, :, None]  # (k, q, 6)
-    return d.transpose(0, 2, 1).reshape(-1, len(joints))
+    return d.transpose(0, 2, 1).reshape(6 * len(contacts), len(joints))
 
 
 def structural_compliance(contacts: list[Contact]) -> Array:
