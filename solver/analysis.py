@@ -17,9 +17,15 @@ from .spec import GraspSpec, parse_spec
 NOT_GEOMETRY = {"name", "description", "load", "current_forces", "limits", "objective", "friction_model", "solver"}
 
 
-def decomposition_of(spec: GraspSpec) -> Decomposition:
-    """The decomposition of a validated spec, reused when the geometry repeats."""
-    key = cache.digest("decomposition", spec.model_dump_json(exclude=NOT_GEOMETRY))
+def geometry_of(spec: GraspSpec) -> str:
+    """The spec's geometry as JSON text: what keys its decomposition."""
+    return spec.model_dump_json(exclude=NOT_GEOMETRY)
+
+
+def decomposition_of(spec: GraspSpec, geometry: str | None = None) -> Decomposition:
+    """The decomposition of a validated spec, reused when the geometry repeats (``geometry``:
+    :func:`geometry_of` the spec, when the caller has it already)."""
+    key = cache.digest("decomposition", geometry_of(spec) if geometry is None else geometry)
     return cache.shared.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance))
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from . import cache
-from .analysis import decomposition_of
+from .analysis import NOT_GEOMETRY, decomposition_of, geometry_of
 from .backends.clarabel_ import PersistentSolver
 from .decomposition import Decomposition
 from .problem import build_problem
@@ -20,6 +20,9 @@ from .spec import GraspSpec
 
 #: Spec fields that vary between calls on the same grasp: not part of the key.
 PER_CALL_FIELDS = {"name", "description", "load", "current_forces", "solver"}
+
+#: Spec fields besides the geometry that shape the program (limits, objective, friction model).
+PROGRAM_FIELDS = NOT_GEOMETRY - PER_CALL_FIELDS
 
 
 @dataclass(frozen=True)
@@ -33,13 +36,16 @@ class CompiledGrasp:
 
 def compiled_of(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
     """The compiled grasp of a validated spec, reused when only the load or the forces change."""
-    key = cache.digest("compiled", subspace, spec.model_dump_json(exclude=PER_CALL_FIELDS))
-    return cache.shared.get(key, lambda: build(spec, subspace), _size)
+    # the geometry's JSON, the larger part, is written once for both keys
+    geometry = geometry_of(spec)
+    key = cache.digest("compiled", subspace, geometry, spec.model_dump_json(include=PROGRAM_FIELDS))
+    return cache.shared.get(key, lambda: build(spec, subspace, geometry), _size)
 
 
-def build(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
-    """Decompose a validated spec and set its fast-path solver up (uncached)."""
-    d = decomposition_of(spec)
+def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None) -> CompiledGrasp:
+    """Decompose a validated spec and set its fast-path solver up (uncached but for the
+    decomposition; ``geometry``: :func:`geometry_of` the spec, when at hand)."""
+    d = decomposition_of(spec, geometry)
     parametric = parametric_program(build_problem(spec, d, subspace, parametric=True))
     return CompiledGrasp(d, subspace, PersistentSolver(parametric))
 

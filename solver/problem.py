@@ -140,20 +140,27 @@ class GraspProblem:
 
 def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -> tuple[ContactTerms, ...]:
     m = d.matrices
+    k = len(m.models)
+    # every contact's (f·o1, f·o2, f·n) and (μ/γ) m·n at once, for the columns of the basis and t0:
+    # (k, 3, width + 1) and (k, width + 1); a loop per contact costs ~20 numpy calls each
+    cols = np.column_stack([basis, t0])
+    w = (m.wrench_map @ cols).reshape(k, 6, cols.shape[1])
+    frames = np.concatenate([m.tangents, m.normals[:, None, :]], axis=1)  # rows o1, o2, n
+    local = frames @ w[:, :3]
+    torsion = m.torsion[:, None] * (m.normals[:, None, :] @ w[:, 3:])[:, 0]
     out = []
     for i, c in enumerate(spec.contacts):
-        blk, n = m.blocks[i], m.normals[i]
-        Eb, tb = basis[blk], t0[blk]
-        if c.model == "frictionless":
-            normal = Affine(Eb[0], tb[0])
+        if c.model == "frictionless":  # t's one component is the normal force itself
+            row = m.blocks[i].start
+            normal = Affine(basis[row], t0[row])
             cone = Affine(np.zeros((0, basis.shape[1])), np.zeros(0))
         else:
-            normal = Affine(n @ Eb[:3], n @ tb[:3])
-            rows = m.tangents[i] if c.model != "complete" else np.zeros((0, 3))
-            cone = Affine(rows @ Eb[:3], rows @ tb[:3])
+            normal = Affine(local[i, 2, :-1], local[i, 2, -1])
             if c.model == "soft_finger":
-                k = c.friction / c.torsional_friction  # type: ignore[operator]
-                cone = Affine(np.vstack([cone.a, k * Eb[3]]), np.append(cone.c, k * tb[3]))
+                rows = np.vstack([local[i, :2], torsion[i]])
+            else:  # a complete contact is bonded: no cone
+                rows = local[i, :2] if c.model == "hard_finger" else local[i, :0]
+            cone = Affine(rows[:, :-1], rows[:, -1])
         out.append(ContactTerms(c.name, c.model, c.friction or 0.0, normal, cone))
     return tuple(out)
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .linalg import Array
+from .linalg import Array, Mask
 from .problem import Affine, GraspProblem
 
 
@@ -61,14 +61,19 @@ class _Rows:
     def add(self, kind: str, a: Array, c: Array, label: tuple[str, int, int] = ("", -1, 0)) -> None:
         """Require ``a @ x + c ∈ cone`` (``a`` (k, n), ``c`` (k,)); ``label`` names the limit,
         ``(kind, contact or box index, row)`` as in :attr:`ConeProgram.slack_labels`."""
-        self.A.append(-np.atleast_2d(a))
-        self.b.append(np.atleast_1d(c))
-        k = len(self.b[-1])
-        self.labels.extend([label] * k)
-        if kind == "nonneg" and self.cones and self.cones[-1][0] == "nonneg":
-            self.cones[-1] = ("nonneg", self.cones[-1][1] + k)
-        else:
-            self.cones.append((kind, k))
+        c = np.atleast_1d(c)
+        self.block(np.atleast_2d(a), c, [(kind, len(c))], [label] * len(c))
+
+    def block(self, a: Array, c: Array, cones: list[tuple[str, int]], labels: list[tuple[str, int, int]]) -> None:
+        """Rows already stacked: ``a`` (k, n) and ``c`` (k,) in ``cones`` (in order), one label a row."""
+        self.A.append(-a)
+        self.b.append(c)
+        self.labels.extend(labels)
+        for kind, k in cones:
+            if kind == "nonneg" and self.cones and self.cones[-1][0] == "nonneg":
+                self.cones[-1] = ("nonneg", self.cones[-1][1] + k)
+            else:
+                self.cones.append((kind, k))
 
     def arrays(self) -> tuple[Array, Array, tuple[tuple[str, int], ...]]:
         if not self.A:
@@ -78,7 +83,7 @@ class _Rows:
 
 def _lift(f: Affine, n: int, extra: dict[int, float] | None = None) -> tuple[Array, Array]:
     """An affine function of ``y`` as one over ``x`` (``extra``: coefficients on other variables)."""
-    a = np.atleast_2d(f.a)
+    a = f.a if f.a.ndim == 2 else f.a[None, :]
     out = np.zeros((a.shape[0], n))
     out[:, : a.shape[1]] = a
     for j, v in (extra or {}).items():
@@ -94,32 +99,59 @@ def _facet_directions(m: int) -> Array:
 
 def _friction(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
     """``margin_i ≥ s`` per contact, with ``s = s_const + Σ_j s_var[j] x_j``."""
+    if p.pyramid_facets is not None:
+        _pyramids(rows, p, n, s_const, s_var)
+        return
+    # every contact's rows written into one block: its cone is (μ f_n − s, cone terms) ∈ SOC,
+    # or f_n − s ≥ 0 for a frictionless contact
+    terms = [(i, c) for i, c in enumerate(p.contacts) if c.has_margin]
+    sizes = [1 if c.model == "frictionless" else 1 + len(c.cone.c) for _, c in terms]
+    a, k = np.zeros((sum(sizes), n)), np.zeros(sum(sizes))
+    cones, labels, r, w = [], [], 0, p.width
+    for (i, c), size in zip(terms, sizes, strict=True):
+        mu = 1.0 if c.model == "frictionless" else c.friction
+        a[r, :w], k[r] = mu * c.normal.a, mu * c.normal.c - s_const
+        for j, v in s_var.items():
+            a[r, j] = -v
+        if size > 1:
+            a[r + 1 : r + size, :w], k[r + 1 : r + size] = c.cone.a, c.cone.c
+        cones.append(("nonneg" if c.model == "frictionless" else "soc", size))
+        labels += [("margin", i, 0)] * size
+        r += size
+    rows.block(a, k, cones, labels)
+
+
+def _pyramids(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
+    """:func:`_friction` with each cone's inscribed polytope: the gauge of the m-gon on
+    ``(f·o1, f·o2)``, plus ``|(μ/γ) m_n|`` for a soft finger."""
+    assert p.pyramid_facets is not None
     s_coef = {j: -v for j, v in s_var.items()}
+    m = p.pyramid_facets
+    cos = np.cos(np.pi / m)
+    d = _facet_directions(m)
     for i, c in enumerate(p.contacts):
         if not c.has_margin:
             continue
         label = ("margin", i, 0)
-        radius = Affine(c.friction * c.normal.a, c.friction * c.normal.c - s_const)
         if c.model == "frictionless":
             a, k = _lift(Affine(c.normal.a, c.normal.c - s_const), n, s_coef)
             rows.add("nonneg", a, k, label)
-        elif p.pyramid_facets is None:
-            ra, rc = _lift(radius, n, s_coef)
-            ua, uc = _lift(c.cone, n)
-            rows.add("soc", np.vstack([ra, ua]), np.concatenate([rc, uc]), label)
-        else:
-            # inscribed polytope: gauge of the m-gon on (f·o1, f·o2), plus |(μ/γ) m_n|
-            m = p.pyramid_facets
-            cos = np.cos(np.pi / m)
-            d = _facet_directions(m)
-            ra, rc = _lift(radius, n, s_coef)
-            ua, uc = _lift(c.cone, n)
-            tan_a, tan_c = d @ ua[:2], d @ uc[:2]
-            signs = [0.0] if c.model == "hard_finger" else [1.0, -1.0]
-            for sg in signs:
-                tw_a = sg * cos * ua[2] if sg else 0.0
-                tw_c = sg * cos * uc[2] if sg else 0.0
-                rows.add("nonneg", cos * ra - tan_a - tw_a, cos * rc - tan_c - tw_c, label)
+            continue
+        ra, rc = _lift(Affine(c.friction * c.normal.a, c.friction * c.normal.c - s_const), n, s_coef)
+        ua, uc = _lift(c.cone, n)
+        tan_a, tan_c = d @ ua[:2], d @ uc[:2]
+        signs = [0.0] if c.model == "hard_finger" else [1.0, -1.0]
+        for sg in signs:
+            tw_a = sg * cos * ua[2] if sg else 0.0
+            tw_c = sg * cos * uc[2] if sg else 0.0
+            rows.add("nonneg", cos * ra - tan_a - tw_a, cos * rc - tan_c - tw_c, label)
+
+
+def _pairs(a: Array, c_first: Array, c_second: Array, first: Mask, second: Mask) -> tuple[Array, Array, Mask]:
+    """Rows ``−a_j x + c_first_j ≥ 0`` then ``a_j x + c_second_j ≥ 0`` for each j, interleaved in
+    the order the limits are listed, and which of them to keep."""
+    rows = np.stack([-a, a], axis=1).reshape(2 * len(a), a.shape[1])
+    return rows, np.stack([c_first, c_second], axis=1).ravel(), np.stack([first, second], axis=1).ravel()
 
 
 def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, int, int]] | None) -> None:
@@ -128,28 +160,30 @@ def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, in
     ``(kind, contact or box index, row)``."""
     sl = p.slack
 
-    def add(label: tuple[str, int, int], a: Array, c: float) -> None:
+    def add(a: Array, c: Array, keep: Mask, labels: list[tuple[str, int, int]]) -> None:
+        a, c = a[keep], c[keep]
+        labels = [label for label, k in zip(labels, keep.tolist(), strict=True) if k]
         if slack_vars is not None:
-            a = a.copy()
-            a[0, p.width + len(slack_vars)] = 1.0
-            slack_vars.append(label)
-        rows.add("nonneg", a, np.array([c]), label)
+            a[np.arange(len(c)), p.width + len(slack_vars) + np.arange(len(c))] = 1.0
+            slack_vars.extend(labels)
+        rows.block(a, c, [("nonneg", len(c))], labels)
 
-    for i, c in enumerate(p.contacts):
-        a, k = _lift(c.normal, n)
-        if c.model != "complete":
-            add(("normal_force_min", i, 0), a, k[0] - p.f_min + (sl.lower[i] if sl else 0.0))
-        if p.f_max is not None:
-            add(("normal_force_max", i, 0), -a, p.f_max - k[0] + (sl.upper[i] if sl else 0.0))
+    if p.contacts:  # f_max − f_n ≥ 0 and f_n − f_min ≥ 0, contact by contact (min listed first)
+        a, k = _lift(Affine(np.array([c.normal.a for c in p.contacts]), np.array([c.normal.c for c in p.contacts])), n)
+        count = len(p.contacts)
+        lower, upper = (sl.lower, sl.upper) if sl else (np.zeros(count), np.zeros(count))
+        f_max = p.f_max if p.f_max is not None else 0.0
+        bonded = np.array([c.model == "complete" for c in p.contacts])
+        a2, c2, keep = _pairs(-a, k - p.f_min + lower, f_max - k + upper, ~bonded, np.full(count, p.f_max is not None))
+        labels = [(kind, i, 0) for i in range(count) for kind in ("normal_force_min", "normal_force_max")]
+        add(a2, c2, keep, labels)
     for b, box in enumerate(p.boxes):
         a, k = _lift(box.f, n)
         lower = box.lower - (sl.boxes[b][0] if sl else 0.0)
         upper = box.upper + (sl.boxes[b][1] if sl else 0.0)
-        for j in range(len(k)):
-            if np.isfinite(upper[j]):
-                add((f"{box.kind}_max", b, j), -a[j : j + 1], upper[j] - k[j])
-            if np.isfinite(lower[j]):
-                add((f"{box.kind}_min", b, j), a[j : j + 1], k[j] - lower[j])
+        a2, c2, keep = _pairs(a, upper - k, k - lower, np.isfinite(upper), np.isfinite(lower))
+        labels = [(f"{box.kind}_{side}", b, j) for j in range(len(k)) for side in ("max", "min")]
+        add(a2, c2, keep, labels)
 
 
 def _objective(p: GraspProblem, n: int) -> tuple[Array | None, Array, float]:
