@@ -14,8 +14,9 @@ from . import cache
 from .analysis import NOT_GEOMETRY, decomposition_of, geometry_of
 from .backends.clarabel_ import PersistentSolver
 from .decomposition import Decomposition
-from .problem import build_problem
+from .problem import build_problem, subspace_basis
 from .program import parametric_program
+from .readout import Readout, readout
 from .spec import GraspSpec
 
 #: Spec fields that vary between calls on the same grasp: not part of the key.
@@ -27,11 +28,12 @@ PROGRAM_FIELDS = NOT_GEOMETRY - PER_CALL_FIELDS
 
 @dataclass(frozen=True)
 class CompiledGrasp:
-    """A grasp's decomposition and its set-up fast-path solver."""
+    """A grasp's decomposition, its set-up fast-path solver and the maps that read a result off."""
 
     decomposition: Decomposition
     subspace: str
     clarabel: PersistentSolver
+    readout: Readout
 
 
 def compiled_of(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
@@ -47,9 +49,10 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
     decomposition; ``geometry``: :func:`geometry_of` the spec, when at hand)."""
     d = decomposition_of(spec, geometry)
     parametric = parametric_program(build_problem(spec, d, subspace, parametric=True))
-    return CompiledGrasp(d, subspace, PersistentSolver(parametric))
+    basis = subspace_basis(d, subspace)
+    return CompiledGrasp(d, subspace, PersistentSolver(parametric), readout(d, basis, subspace == "active"))
 
 
 def _size(c: CompiledGrasp) -> int:
     """Its arrays, and as much again for the set-up Clarabel solver's factorisation."""
-    return cache.nbytes(c.decomposition) + 2 * cache.nbytes(c.clarabel.parametric)
+    return cache.nbytes(c.decomposition) + 2 * cache.nbytes(c.clarabel.parametric) + cache.nbytes(c.readout)

@@ -147,7 +147,9 @@ def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -
     w = (m.wrench_map @ cols).reshape(k, 6, cols.shape[1])
     frames = np.concatenate([m.tangents, m.normals[:, None, :]], axis=1)  # rows o1, o2, n
     local = frames @ w[:, :3]
-    torsion = m.torsion[:, None] * (m.normals[:, None, :] @ w[:, 3:])[:, 0]
+    # μ/γ from the spec, not the matrices: the minimum-friction search scales μ on one decomposition
+    gain = [c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in spec.contacts]  # type: ignore[operator]
+    torsion = np.array(gain)[:, None] * (m.normals[:, None, :] @ w[:, 3:])[:, 0]
     out = []
     for i, c in enumerate(spec.contacts):
         if c.model == "frictionless":  # t's one component is the normal force itself

@@ -16,9 +16,9 @@ from .decomposition import Decomposition
 from .diagnosis import diagnose, equilibrium_entry
 from .errors import SolverError
 from .linalg import Array, chop
-from .margins import ROUND_OFF, ContactForces, contact_forces, grasp_margin
+from .margins import ROUND_OFF, ContactForces, grasp_margin
 from .messages import message, outside_linear_model
-from .problem import build_problem, parameters, subspace_basis
+from .problem import build_problem, parameters
 from .spec import GraspSpec, parse_spec
 from .validity import validity
 
@@ -83,27 +83,19 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool) -> dict[str, 
     m = d.matrices
     w = spec.wrench()
     t0, y0 = parameters(spec, d, subspace)
-    basis = subspace_basis(d, subspace)
     sol, y, report = _optimise(spec, compiled, t0, y0)
     unbalanced = d.unbalanced_load(w)
     status = sol.status
     if unbalanced.any():  # reported, not projected away: no contact force can hold it
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
-    load, active = d.load_part(w), basis @ y
-    # t and its parts at once (each numpy call costs about a microsecond at this size), with the
-    # force scale [N] that says what is round-off; moments compare with forces through L
-    vectors = np.array([t0 + active, load, active, t0 - load])
-    size = np.abs(vectors) / m.unit_scale
-    eps = ROUND_OFF * float(size.max(initial=0.0))
-    t, load, active, preload = np.where(size <= eps, 0.0, vectors)
-    forces = contact_forces(m, t, eps)
+    r = compiled.readout.read(y, y0, t0, w)
     names = [c.name for c in spec.contacts]
     unbalanced_load = status == "unbalanced"  # then no margin means anything: none is shown
-    margins = [None if unbalanced_load or math.isnan(v) else v for v in forces.margin.tolist()]
+    margins = [None if unbalanced_load or math.isnan(v) else v for v in r.forces.margin.tolist()]
     margin, weakest = grasp_margin(names, margins)
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
-    dq, du = displacements(d, y, y0) if subspace == "active" else (None, None)
+    dq, du = r.joint_displacement, r.object_displacement
     valid = validity(spec, m.length_scale, m.prismatic, dq, du)
     said = message(status, holds, margin, weakest, report)
     if valid["linear_model_ok"] is False:
@@ -119,14 +111,14 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool) -> dict[str, 
         "infeasibility": report,
         "validity": valid,
         "analysis": analysis_of(d, spec, unbalanced, bases),
-        "t": t.tolist(),
-        "parts": {"load": load.tolist(), "active": active.tolist(), "preload": preload.tolist()},
+        "t": r.t.tolist(),
+        "parts": {"load": r.load.tolist(), "active": r.active.tolist(), "preload": r.preload.tolist()},
         "y": y.tolist(),
         "y0": y0.tolist(),
-        "contacts": _contacts(names, forces, margins),
+        "contacts": _contacts(names, r.forces, margins),
         "joint_displacement": None if dq is None else dq.tolist(),
         "object_displacement": None if du is None else du.tolist(),
-        "joint_torques": chop(m.J.T @ t, eps * m.torque_gain).tolist(),
+        "joint_torques": r.torques.tolist(),
         "objective": {"kind": spec.objective.kind, "value": None if status == "unbalanced" else sol.value},
         "solver": {
             "backend": sol.backend,

@@ -15,7 +15,9 @@ grasp and only that column's values change between directions.
 
 What stops ``λ``: at the optimum ``Σ_k z_k A_kλ = 1`` (stationarity in ``λ``, ``z``
 the duals), so each limit's share of that sum says how much it holds ``λ``
-back; the limit with the largest share is reported.
+back; the limit with the largest share is reported. Shares within ``TIE_TOLERANCE``
+(relative) of the largest tie, and the first in the program's order wins: the contacts in
+input order, then the limits (the weakest contact's rule, docs/results.md).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from ..compiled import PER_CALL_FIELDS
 from ..decomposition import Decomposition
 from ..diagnosis import reached
 from ..linalg import Array
+from ..margins import TIE_TOLERANCE
 from ..problem import GraspProblem, build_problem
 from ..program import cone_program
 from ..spec import GraspSpec
@@ -129,7 +132,8 @@ class CapacitySolver:
             return Capacity(status, None, None, None)
         x = np.asarray(sol.x)
         shares = np.bincount(self._group_of, weights=np.asarray(sol.z) * column, minlength=len(self._groups))
-        best = int(np.argmax(shares))
+        # a tie (symmetric contacts share alike, to the duals' accuracy) names the first in order
+        best = int(np.argmax(shares >= shares.max() * (1.0 - TIE_TOLERANCE)))
         limit = self._groups[best] if shares[best] > 0.0 and self._groups[best][0] != "lambda" else None
         return Capacity(status, max(float(x[-1]), 0.0), x[:-1], limit)
 
