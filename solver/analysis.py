@@ -26,7 +26,11 @@ def decomposition_of(spec: GraspSpec, geometry: str | None = None) -> Decomposit
     """The decomposition of a validated spec, reused when the geometry repeats (``geometry``:
     :func:`geometry_of` the spec, when the caller has it already)."""
     key = cache.digest("decomposition", geometry_of(spec) if geometry is None else geometry)
-    return cache.shared.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance))
+    return cache.shared.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance), _size)
+
+
+def _size(d: Decomposition) -> int:
+    return cache.shallow(d, d.matrices)
 
 
 def rows(m: np.ndarray) -> list[list[float]]:

@@ -57,6 +57,17 @@ def nbytes(value: Any) -> int:
     return total
 
 
+def shallow(*values: Any) -> int:
+    """Bytes of the arrays that are direct attributes of each value (fields and cached
+    properties): a cheap size for the cache's big entries, whose arrays sit one level down."""
+    total = 0
+    for v in values:
+        for a in vars(v).values():
+            if isinstance(a, np.ndarray):
+                total += int(a.nbytes)
+    return total
+
+
 #: Types that hold no array.
 _LEAVES = frozenset({int, float, bool, str, bytes, slice, type(None)})
 

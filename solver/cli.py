@@ -146,7 +146,7 @@ def cmd_example(args: argparse.Namespace) -> str:
 
 
 def cmd_bench(args: argparse.Namespace) -> str:
-    from . import bench
+    from . import batch_bench, bench
     from .design import bench as design_bench
     from .quality import bench as quality_bench
 
@@ -156,12 +156,18 @@ def cmd_bench(args: argparse.Namespace) -> str:
     bench.write_csv(quality, out / "quality.csv")
     design = design_bench.run(budget=args.budget)
     bench.write_csv(design, out / "design.csv")
+    batch = ""
+    if args.batch_lines > 0:
+        rates = batch_bench.run(lines=args.batch_lines)
+        batch = "\n\nbatch throughput (graspopt batch, a new geometry every line):\n"
+        batch += batch_bench.summary(rates, args.batch_lines, 8)
     return (
         bench.table(rows)
         + "\n\ngrasp quality (graspopt evaluate) against one solve of the same grasp:\n"
         + quality_bench.table(quality)
         + "\n\npreload design (graspopt design) against one solve of the same grasp:\n"
         + design_bench.table(design)
+        + batch
         + f"\nwrote {out}/solve.csv, quality.csv, design.csv and solve.png"
     )
 
@@ -292,6 +298,9 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--sizes", type=int, nargs="+", default=[3, 8, 16, 32, 64], help="random grasp sizes")
     sp.add_argument("--out", default="benchmarks/results", help="folder for the CSV and the plot")
     sp.add_argument("--budget", type=float, default=2.0, help="seconds of interleaved rounds per case")
+    sp.add_argument(
+        "--batch-lines", type=int, default=400, help="random grasps per batch run (1 and 2 workers); 0: no batch line"
+    )
 
     sp = add("serve", cmd_serve, "run the REST service (uvicorn)")
     sp.add_argument("--host", default=None, help="default: GRASPOPT_HOST or 127.0.0.1")

@@ -55,4 +55,5 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
 
 def _size(c: CompiledGrasp) -> int:
     """Its arrays, and as much again for the set-up Clarabel solver's factorisation."""
-    return cache.nbytes(c.decomposition) + 2 * cache.nbytes(c.clarabel.parametric) + cache.nbytes(c.readout)
+    p = c.clarabel.parametric
+    return cache.shallow(c.decomposition, c.decomposition.matrices, c.readout) + 2 * cache.shallow(p, p.program)

@@ -23,6 +23,9 @@ import numpy as np
 from .linalg import Array, Mask
 from .spec import BLOCK_SIZE, Contact, GraspSpec, Joint
 
+#: Constants copied from, not made per contact (np.eye costs ~2 µs a call).
+_EYE3, _EYE6 = np.eye(3), np.eye(6)
+
 
 def cross(a: Array, b: Array) -> Array:
     """Row-wise ``a × b`` of (..., 3) arrays, by np.cross's formula (np.cross costs ~15 µs a call
@@ -34,7 +37,7 @@ def cross(a: Array, b: Array) -> Array:
 
 def tangent_bases(normals: Array) -> Array:
     """(k, 2, 3): the tangents ``(o1, o2)`` of unit normals (k, 3), by the rule above."""
-    axes = np.eye(3)[np.argmin(np.abs(normals), axis=1)]  # argmin takes the first on a tie
+    axes = _EYE3[np.argmin(np.abs(normals), axis=1)]  # argmin takes the first on a tie
     o1 = cross(normals, axes)
     o1 /= np.sqrt((o1 * o1).sum(axis=1))[:, None]
     return np.stack([o1, cross(normals, o1)], axis=1)
@@ -46,12 +49,12 @@ def selection(model: str, n: Array) -> Array:
     if model == "frictionless":
         s[:3, 0] = n
     elif model == "hard_finger":
-        s[:3, :3] = np.eye(3)
+        s[:3, :3] = _EYE3
     elif model == "soft_finger":
-        s[:3, :3] = np.eye(3)
+        s[:3, :3] = _EYE3
         s[3:, 3] = n
     else:
-        s[:, :] = np.eye(6)
+        s[:, :] = _EYE6
     return s
 
 
@@ -71,7 +74,7 @@ def grasp_matrix(positions: Array, reference_point: Array, selections: Array) ->
     ``W_i = [[I, 0], [[c_i − p]×, I]]``, the skew blocks written in place.
     """
     r = positions - reference_point
-    w = np.tile(np.eye(6), len(r)).reshape(6, len(r), 6)
+    w = np.tile(_EYE6, len(r)).reshape(6, len(r), 6)
     w[3, :, 1], w[3, :, 2] = -r[:, 2], r[:, 1]
     w[4, :, 0], w[4, :, 2] = r[:, 2], -r[:, 0]
     w[5, :, 0], w[5, :, 1] = -r[:, 1], r[:, 0]

@@ -89,30 +89,24 @@ def readout(d: Decomposition, basis: Array, active: bool) -> Readout:
     m = d.matrices
     l, b = basis.shape
     k = len(m.models)
-    zb, zl, z6 = np.zeros((l, b)), np.zeros((l, l)), np.zeros((l, 6))
-    eye = np.eye(l)
-    gk = d.GK_pinv
-    rows = [
-        np.hstack([basis, zb, eye, z6]),  # t = t0 + B y
-        np.hstack([zb, zb, zl, -gk]),  # load = −G_K^+ w
-        np.hstack([basis, zb, zl, z6]),  # active = B y
-        np.hstack([zb, zb, eye, gk]),  # preload = t0 − load
-    ]
-    gain = None
+    gain = d.displacement_map[1] if active else None
+    # columns: y (b), y0 (b), t0 (l), w (6); rows: t, load, active, preload (l each) [, Δq and Δu]
+    first = np.zeros((4 * l + (len(gain) if gain is not None else 0), 2 * b + l + 6))
+    diagonal = np.arange(l)
+    first[:l, :b] = basis  # t = t0 + B y
+    first[diagonal, 2 * b + diagonal] = 1.0
+    first[l : 2 * l, 2 * b + l :] = -d.GK_pinv  # load = −G_K^+ w
+    first[2 * l : 3 * l, :b] = basis  # active = B y
+    first[3 * l + diagonal, 2 * b + diagonal] = 1.0  # preload = t0 − load
+    first[3 * l : 4 * l, 2 * b + l :] = d.GK_pinv
     if active:
-        moves, gain = d.displacement_map
-        rows.append(np.hstack([moves, -moves, np.zeros((len(moves), l + 6))]))
-    # per contact: n^T, I − n n^T on its force; n^T on its moment
+        moves = d.displacement_map[0]  # (Δq, Δu) = M (y − y0)
+        first[4 * l :, :b], first[4 * l :, b : 2 * b] = moves, -moves
+    # per contact: n^T, I − n n^T on its force; n^T on its moment (its rows of the wrench map)
     n = m.normals
-    pick_f = np.zeros((k, 3, 6 * k))
-    pick_m = np.zeros((k, 3, 6 * k))
-    for i in range(k):
-        pick_f[i, :, 6 * i : 6 * i + 3] = np.eye(3)
-        pick_m[i, :, 6 * i + 3 : 6 * i + 6] = np.eye(3)
-    force = pick_f @ m.wrench_map  # (k, 3, l)
-    moment = pick_m @ m.wrench_map
-    normal = (n[:, None, :] @ force)[:, 0]  # (k, l)
-    tangential = (np.eye(3)[None] - n[:, :, None] * n[:, None, :]) @ force  # (k, 3, l)
-    twist = (n[:, None, :] @ moment)[:, 0]
+    wrench = m.wrench_map.reshape(k, 6, l)
+    normal = (n[:, None, :] @ wrench[:, :3])[:, 0]  # (k, l)
+    tangential = (np.eye(3) - n[:, :, None] * n[:, None, :]) @ wrench[:, :3]  # (k, 3, l)
+    twist = (n[:, None, :] @ wrench[:, 3:])[:, 0]
     second = np.vstack([m.wrench_map, normal, tangential.reshape(3 * k, l), twist, m.J.T])
-    return Readout(np.vstack(rows), np.tile(m.unit_scale, 4), gain, second, m.torque_gain, d)
+    return Readout(first, np.tile(m.unit_scale, 4), gain, second, m.torque_gain, d)

@@ -187,3 +187,13 @@ def test_the_ray_engine_joins_an_existing_cluster_and_refuses_one_that_is_not_th
         assert json.loads(out.read_text())["status"] == "optimal"
     finally:
         subprocess.run([ray_cli, "stop", "--force"], capture_output=True, timeout=120)
+
+
+def test_the_batch_benchmark_runs_both_engines_and_checks_they_agree():
+    """graspopt bench's batch line: 1 and 2 workers on the same distinct grasps, outputs compared."""
+    from graspopt.solver import batch_bench
+
+    rates = batch_bench.run(lines=24, contacts=3)
+    assert set(rates) == {"1", "2"} and all(r > 0 for r in rates.values())
+    said = batch_bench.summary(rates, 24, 3)
+    assert said.startswith("batch of 24 random 3-contact grasps: 1 worker ") and "outputs agree" in said
