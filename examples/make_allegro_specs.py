@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from graspopt.solver.urdf import model_of, urdf_text
+from graspopt.solver.kinematics.urdf import model_of, urdf_text
 
 DATA = Path(__file__).resolve().parent.parent / "solver" / "data"
 COMPLIANCE = {"linear": 5e-5, "angular": 0.17}

@@ -32,8 +32,8 @@ from typing import Any
 
 import orjson
 from graspopt.solver import cache
-from graspopt.solver.errors import SpecError, error_body, status_of
-from graspopt.solver.jsontext import strict_json
+from graspopt.solver.model.errors import SpecError, error_body, status_of
+from graspopt.solver.model.jsontext import strict_json
 from pebble import ProcessExpired, ProcessPool
 from starlette.requests import Request
 from starlette.responses import Response

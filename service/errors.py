@@ -1,4 +1,4 @@
-"""The exception handlers: graspopt's errors (by :func:`graspopt.solver.errors.status_of`, the
+"""The exception handlers: graspopt's errors (by :func:`graspopt.solver.model.errors.status_of`, the
 one mapping, shared with the request bodies' own work and with batch files) and FastAPI's.
 
 Malformed spec → 422 naming each field; oversized body or spec → 413;
@@ -13,8 +13,8 @@ import logging
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from graspopt.solver.errors import GraspoptError, error_body, status_of
-from graspopt.solver.spec import field_path
+from graspopt.solver.model.errors import GraspoptError, error_body, status_of
+from graspopt.solver.model.spec import field_path
 from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 

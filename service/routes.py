@@ -15,10 +15,10 @@ from typing import Any, Literal
 
 from fastapi import APIRouter, Query, Request, Response
 from graspopt.solver.design.models import DesignRequest, DesignResult
-from graspopt.solver.examples import example, example_names
+from graspopt.solver.model.examples import example, example_names
+from graspopt.solver.model.result import Analysis, Scene, SolveResult
+from graspopt.solver.model.spec import GraspSpec
 from graspopt.solver.quality.models import EvaluateBatchRequest, EvaluateRequest, EvaluateResult
-from graspopt.solver.result import Analysis, Scene, SolveResult
-from graspopt.solver.spec import GraspSpec
 from pydantic import BaseModel, Field
 
 from .compute import compute_of

@@ -5,7 +5,7 @@ process (:mod:`service.compute`), so they take bytes and return bytes: the
 body is parsed, validated, computed and the answer serialised wherever the
 work runs, and a worker that is killed for its budget takes nothing with it.
 
-The body is read strictly (:func:`graspopt.solver.jsontext.strict_json`).
+The body is read strictly (:func:`graspopt.solver.model.jsontext.strict_json`).
 """
 
 from __future__ import annotations
@@ -17,13 +17,13 @@ from typing import Any
 import orjson
 from graspopt import solver
 from graspopt.solver.design import design_preload
-from graspopt.solver.errors import GraspoptError, SpecError, error_body, status_of
-from graspopt.solver.jsontext import strict_json
-from graspopt.solver.plot import FORMATS, plot_grasp
+from graspopt.solver.model.errors import GraspoptError, SpecError, error_body, status_of
+from graspopt.solver.model.jsontext import strict_json
+from graspopt.solver.model.spec import GraspSpec
 from graspopt.solver.quality import evaluate
 from graspopt.solver.quality.directions import directions_of
-from graspopt.solver.scene import scene_json
-from graspopt.solver.spec import GraspSpec
+from graspopt.solver.tools.plot import FORMATS, plot_grasp
+from graspopt.solver.tools.scene import scene_json
 from pydantic import ValidationError
 
 

@@ -6,13 +6,13 @@ text or :class:`GraspSpec`) and return the JSON-ready result of docs/results.md;
 loops, load sweeps).
 """
 
-from .analysis import analyse, analysis_of
-from .decomposition import Decomposition, decompose
-from .errors import GraspoptError, SolverError, SolverNotFound, SpecError
-from .handle import CompiledHandle, compile
-from .matrices import GraspMatrices, grasp_matrices
-from .solve import solve
-from .spec import GraspSpec, parse_spec
+from .kinematics.matrices import GraspMatrices, grasp_matrices
+from .model.errors import GraspoptError, SolverError, SolverNotFound, SpecError
+from .model.spec import GraspSpec, parse_spec
+from .optimisation.handle import CompiledHandle, compile
+from .optimisation.solve import solve
+from .subspaces.analysis import analyse, analysis_of
+from .subspaces.decomposition import Decomposition, decompose
 
 __all__ = [
     "CompiledHandle",

@@ -10,14 +10,18 @@ import sys
 import time
 from pathlib import Path
 
-from graspopt.solver import batchfile
-from graspopt.solver.bench import random_grasp
-from graspopt.solver.examples import example
+from graspopt.solver.model.examples import example
+from graspopt.solver.tools import batchfile
+from graspopt.solver.tools.bench import random_grasp
 
 
 def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.cli", *args], input=stdin, capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", "graspopt.solver.tools.cli", *args],
+        input=stdin,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
 
 
@@ -78,7 +82,7 @@ def test_an_interrupted_run_resumes_without_redoing_or_losing_a_line(tmp_path):
     specs = [random_grasp(8 + k % 8, seed=k) for k in range(400)]
     source.write_text("".join(json.dumps(s) + "\n" for s in specs))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "graspopt.solver.cli", "batch", str(source), "-o", str(out)],
+        [sys.executable, "-m", "graspopt.solver.tools.cli", "batch", str(source), "-o", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -191,7 +195,7 @@ def test_the_ray_engine_joins_an_existing_cluster_and_refuses_one_that_is_not_th
 
 def test_the_batch_benchmark_runs_both_engines_and_checks_they_agree():
     """graspopt bench's batch line: 1 and 2 workers on the same distinct grasps, outputs compared."""
-    from graspopt.solver import batch_bench
+    from graspopt.solver.tools import batch_bench
 
     rates = batch_bench.run(lines=24, contacts=3)
     assert set(rates) == {"1", "2"} and all(r > 0 for r in rates.values())

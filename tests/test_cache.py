@@ -6,7 +6,7 @@ import numpy as np
 from graspopt import solver
 from graspopt.solver import cache
 from graspopt.solver.cache import LRU, nbytes
-from graspopt.solver.examples import example
+from graspopt.solver.model.examples import example
 
 
 def test_the_budget_is_bytes_and_the_oldest_go_first():

@@ -7,12 +7,16 @@ import subprocess
 import sys
 
 import pytest
-from graspopt.solver.examples import example, example_names
+from graspopt.solver.model.examples import example, example_names
 
 
 def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.cli", *args], input=stdin, capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "graspopt.solver.tools.cli", *args],
+        input=stdin,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
 
 
@@ -83,7 +87,7 @@ def test_errors_are_one_line_and_exit_non_zero(args, stdin, message):
 
 
 def test_solver_package_imports_no_web_stack():
-    code = "import sys, graspopt.solver, graspopt.solver.cli; print(sorted(m for m in ('fastapi', 'starlette', 'uvicorn') if m in sys.modules))"
+    code = "import sys, graspopt.solver, graspopt.solver.tools.cli; print(sorted(m for m in ('fastapi', 'starlette', 'uvicorn') if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "[]"
 

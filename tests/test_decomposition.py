@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from graspopt.solver import decompose, grasp_matrices, parse_spec
-from graspopt.solver.decomposition import Decomposition
+from graspopt.solver.subspaces.decomposition import Decomposition
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import block_diag, orth
@@ -144,7 +144,7 @@ def test_unresisted_motions_and_unbalanced_load_are_reported():
 @pytest.mark.parametrize("tol", [1e-12, 1e-9, 1e-6])
 def test_rank_tolerance_is_reported_and_used(tol):
     from graspopt.solver import analyse
-    from graspopt.solver.examples import example
+    from graspopt.solver.model.examples import example
 
     spec = example("paper-4.3") | {"rank_tolerance": tol}
     a = analyse(spec)

@@ -13,7 +13,7 @@ from graspopt import solver
 from graspopt.solver import SpecError
 from graspopt.solver.design import design_preload
 from graspopt.solver.design.loads import loads_of
-from graspopt.solver.examples import example
+from graspopt.solver.model.examples import example
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation

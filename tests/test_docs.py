@@ -80,7 +80,7 @@ def test_every_relative_link_of_the_docs_exists(md):
 
 def test_the_docs_describe_every_spec_field():
     """docs/spec.md names every field of the spec models (so a new field cannot go undocumented)."""
-    from graspopt.solver import spec as models
+    from graspopt.solver.model import spec as models
 
     text = (ROOT / "docs" / "spec.md").read_text(encoding="utf-8")
     classes = [models.GraspSpec, models.Joint, models.Contact, models.Compliance, models.Load, models.Limits]
@@ -91,7 +91,7 @@ def test_the_docs_describe_every_spec_field():
 
 
 def test_the_docs_describe_every_result_field():
-    from graspopt.solver import result as models
+    from graspopt.solver.model import result as models
 
     text = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")
     classes = [models.SolveResult, models.Analysis, models.Parts, models.ContactResult, models.Validity]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from graspopt import solver
 from graspopt.solver import SpecError, cache
-from graspopt.solver.examples import example
+from graspopt.solver.model.examples import example
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

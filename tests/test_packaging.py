@@ -41,7 +41,7 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
     assert (data / "robots" / "allegro_right_hand.urdf").is_file()
     # the installed copy runs on its own, from elsewhere, without the repository on the path
     code = (
-        "from graspopt.solver.examples import example, example_names; from graspopt.solver.quality import evaluate; "
+        "from graspopt.solver.model.examples import example, example_names; from graspopt.solver.quality import evaluate; "
         "evaluate(example('paper-4.4')); print(len(example_names()))"
     )
     out = subprocess.run(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from graspopt.solver import SpecError, analyse, decompose, grasp_matrices, parse_spec
-from graspopt.solver.examples import example, example_names
+from graspopt.solver.model.examples import example, example_names
 
 A = 0.01  # the paper's length a [m]
 

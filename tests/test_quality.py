@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from graspopt import solver
 from graspopt.solver import SpecError, parse_spec
-from graspopt.solver.examples import example
+from graspopt.solver.model.examples import example
 from graspopt.solver.quality import evaluate
 from graspopt.solver.quality.friction import TOLERANCE, scaled
 from hypothesis import assume, given, settings

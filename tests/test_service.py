@@ -17,8 +17,8 @@ from fastapi.testclient import TestClient
 from graspopt import solver
 from graspopt.service.app import app, create_app
 from graspopt.service.settings import Settings
-from graspopt.solver.examples import example, example_names
-from graspopt.solver.result import Analysis, SolveResult
+from graspopt.solver.model.examples import example, example_names
+from graspopt.solver.model.result import Analysis, SolveResult
 
 from tests.strategies import edited
 
@@ -68,7 +68,7 @@ def test_analyse_and_examples(client):
 
 
 def test_a_larger_grasp_goes_through_the_thread_pool_and_answers(client):
-    from graspopt.solver.bench import random_grasp
+    from graspopt.solver.tools.bench import random_grasp
 
     spec = random_grasp(20, seed=3)  # over inline_max_contacts
     r = client.post("/v1/solve", json=spec)
@@ -250,7 +250,7 @@ def test_design_refuses_bad_bodies_naming_the_field(client, body, field):
 
 
 def test_scene_gives_contacts_joints_and_limbs(client):
-    from graspopt.solver.result import Scene
+    from graspopt.solver.model.result import Scene
 
     r = client.post("/v1/scene", json=example("paper-4.4"))
     assert r.status_code == 200
@@ -290,7 +290,7 @@ def test_real_server_gives_the_clis_answer(server):
     spec = example("paper-4.2")
     http = httpx.post(f"{server}/v1/solve", json=spec, timeout=30).json()
     cli = subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.cli", "solve", "-"],
+        [sys.executable, "-m", "graspopt.solver.tools.cli", "solve", "-"],
         input=json.dumps(spec),
         capture_output=True,
         text=True,

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from graspopt import solver
 from graspopt.solver import SolverError, decompose, grasp_matrices, parse_spec
-from graspopt.solver.diagnosis import diagnose
-from graspopt.solver.examples import example
-from graspopt.solver.margins import ROUND_OFF
-from graspopt.solver.problem import build_problem
+from graspopt.solver.model.examples import example
+from graspopt.solver.optimisation.diagnosis import diagnose
+from graspopt.solver.optimisation.problem import build_problem
+from graspopt.solver.results.margins import ROUND_OFF
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -276,7 +276,7 @@ def test_a_linear_backend_refuses_the_exact_cones_clearly():
 
 def test_the_persistent_solver_matches_a_fresh_one_when_the_load_changes():
     from graspopt.solver import cache
-    from graspopt.solver.backends.clarabel_ import solve as fresh
+    from graspopt.solver.optimisation.backends.clarabel_ import solve as fresh
 
     cache.shared.clear()  # the first call sets the persistent solver up, the others update it
     base = example("paper-4.4")

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 from graspopt.solver import SpecError, analyse, parse_spec
-from graspopt.solver.examples import example
+from graspopt.solver.model.examples import example
 
 from tests.strategies import edited
 

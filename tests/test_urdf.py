@@ -14,9 +14,9 @@ pin = pytest.importorskip("pinocchio")
 
 from graspopt import solver  # noqa: E402
 from graspopt.solver import SpecError, parse_spec  # noqa: E402
-from graspopt.solver.examples import example  # noqa: E402
-from graspopt.solver.matrices import grasp_matrices, selection  # noqa: E402
-from graspopt.solver.urdf import link_point_jacobians  # noqa: E402
+from graspopt.solver.kinematics.matrices import grasp_matrices, selection  # noqa: E402
+from graspopt.solver.kinematics.urdf import link_point_jacobians  # noqa: E402
+from graspopt.solver.model.examples import example  # noqa: E402
 
 from tests.strategies import edited  # noqa: E402
 from tests.urdfs import chain, on_robot  # noqa: E402
@@ -177,7 +177,7 @@ def test_cli_reads_a_urdf_file_and_the_service_refuses_paths(tmp_path):
     spec = paper_44_as_urdf()
     spec["robot"]["urdf"] = str(path)
     r = subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.cli", "analyse", "-"],
+        [sys.executable, "-m", "graspopt.solver.tools.cli", "analyse", "-"],
         input=json.dumps(spec),
         capture_output=True,
         text=True,
@@ -202,7 +202,7 @@ def test_cli_reads_a_urdf_file_and_the_service_refuses_paths(tmp_path):
 
 def test_without_pinocchio_the_urdf_form_says_what_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "pinocchio", None)  # as if not installed: import raises ImportError
-    from graspopt.solver.urdf import model_of
+    from graspopt.solver.kinematics.urdf import model_of
 
     model_of.cache_clear()  # parsed models are cached: parse afresh, without pinocchio
     text = r"robot: the URDF form needs pinocchio \(pip install 'graspopt\[urdf\]'\); importing it failed: .*pinocchio"
@@ -281,7 +281,7 @@ def test_mimic_joints_are_found_on_the_parsed_urdf():
 def test_the_urdf_scan_is_linear_in_the_text():
     import time
 
-    from graspopt.solver.urdf_scan import scan
+    from graspopt.solver.kinematics.urdf_scan import scan
 
     # the 72 KB body that once stalled the service for 6 s, grown to 3.9 MB: a comment inside a joint
     joint = '<joint name="j" type="revolute"><parent link="a"/><child link="b"/><!-- ' + "<joint x " * 430_000

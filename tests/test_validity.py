@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from graspopt import solver
 from graspopt.solver import SpecError
-from graspopt.solver.examples import example
-from graspopt.solver.messages import message
+from graspopt.solver.model.examples import example
+from graspopt.solver.results.messages import message
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -103,7 +103,7 @@ pin = pytest.importorskip("pinocchio")
 
 
 def _urdf_limits() -> tuple[list[str], np.ndarray, np.ndarray]:
-    from graspopt.solver.urdf import model_of, urdf_text
+    from graspopt.solver.kinematics.urdf import model_of, urdf_text
 
     model = model_of(urdf_text("graspopt:allegro_right_hand"))
     names = [model.names[i] for i in range(1, model.njoints)]
@@ -186,7 +186,7 @@ def test_the_paper_numbers_leave_the_linear_model_and_say_so_first():
     assert r["validity"]["linear_model_ok"] is False
     assert r["message"].startswith("outside the linear model: joint j1 moves 1.03 rad (small: ≤ 0.1 rad)")
     assert "the object rotates 0.735 rad about x" in r["message"]
-    from graspopt.solver.report import solve_table
+    from graspopt.solver.tools.report import solve_table
 
     first = solve_table(solver.parse_spec(example("paper-4.4")), r).splitlines()[0]
     assert "OUTSIDE THE LINEAR MODEL" in first

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import httpx
 import pytest
-from graspopt.solver.examples import example
+from graspopt.solver.model.examples import example
 
 playwright_api = pytest.importorskip("playwright.sync_api")
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from graspopt.solver.examples import example
+from graspopt.solver.model.examples import example
 
 
 def chain(n: int, kind: str = "fixed") -> str:

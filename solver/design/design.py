@@ -15,16 +15,16 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import decomposition_of
-from ..compiled import compiled_of
-from ..decomposition import Decomposition
-from ..errors import SolverError, SpecError
 from ..linalg import Array, chop
-from ..margins import ROUND_OFF, contact_forces, grasp_margin
-from ..messages import unbalanced
-from ..problem import current_coordinates
-from ..solve import solve, solve_compiled
-from ..spec import GraspSpec, Load, Objective, parse_spec
+from ..model.errors import SolverError, SpecError
+from ..model.spec import GraspSpec, Load, Objective, parse_spec
+from ..optimisation.compiled import compiled_of
+from ..optimisation.problem import current_coordinates
+from ..optimisation.solve import solve, solve_compiled
+from ..results.margins import ROUND_OFF, contact_forces, grasp_margin
+from ..results.messages import unbalanced
+from ..subspaces.analysis import decomposition_of
+from ..subspaces.decomposition import Decomposition
 from .loads import loads_of
 from .program import OBJECTIVES, DesignProgram, design_program, solve_design
 

@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..errors import SpecError
 from ..linalg import Array
+from ..model.errors import SpecError
 
 #: More loads than this in one design are refused (each adds e variables and a copy of the constraints).
 MAX_LOADS = 256

@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..result import Validity
+from ..model.result import Validity
 
 Vector = list[float]
 

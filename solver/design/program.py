@@ -9,7 +9,7 @@ coordinates ``y_k`` per load::
     min_preload  min Σ_i f_n,i(P s)  s.t.  margin_i(t_k) ≥ m ∀ i, k,  limits hold ∀ k
 
 with ``p + K e (+ 1)`` variables. Each load's rows are the solve's own program
-(:func:`solver.program.cone_program` of the problem stated with ``θ = (t0, y0)``
+(:func:`solver.optimisation.program.cone_program` of the problem stated with ``θ = (t0, y0)``
 as columns) at ``t0 = −G_K^+ w_k + P s``: the columns of ``t0`` times ``P`` become
 the preload's, the same for every load; ``y_k`` has a block of its own. The
 matrix is assembled sparse, so a long list of loads costs memory in proportion.
@@ -24,12 +24,12 @@ import clarabel
 import numpy as np
 from scipy import sparse
 
-from ..backends.clarabel_ import CONES, STATUS, settings
-from ..decomposition import Decomposition
 from ..linalg import Array
-from ..problem import GraspProblem, build_problem, current_coordinates
-from ..program import cone_program
-from ..spec import GraspSpec
+from ..model.spec import GraspSpec
+from ..optimisation.backends.clarabel_ import CONES, STATUS, settings
+from ..optimisation.problem import GraspProblem, build_problem, current_coordinates
+from ..optimisation.program import cone_program
+from ..subspaces.decomposition import Decomposition
 
 OBJECTIVES = ("max_margin", "min_preload")
 

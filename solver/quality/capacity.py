@@ -8,7 +8,7 @@ preload held::
                    t0 = −G_K^+ w0 + P s0,   t_d = −G_K^+ d
 
 ``t`` is affine in ``(y, λ)``, so this is one SOCP. The program is the solve's
-parametric program (:func:`solver.program.parametric_program`'s source, with
+parametric program (:func:`solver.optimisation.program.parametric_program`'s source, with
 ``θ = (t0, y0)`` as columns) at ``θ = θ0 + λ θ_d``: its matrix is fixed but for
 the column of ``λ``, which is ``A_t t_d``. One Clarabel solver is set up for a
 grasp and only that column's values change between directions.
@@ -32,15 +32,15 @@ import numpy as np
 from scipy import sparse
 
 from .. import cache
-from ..backends.clarabel_ import CONES, STATUS, csc, settings
-from ..compiled import PER_CALL_FIELDS
-from ..decomposition import Decomposition
-from ..diagnosis import reached
 from ..linalg import Array
-from ..margins import TIE_TOLERANCE
-from ..problem import GraspProblem, build_problem
-from ..program import cone_program
-from ..spec import GraspSpec
+from ..model.spec import GraspSpec
+from ..optimisation.backends.clarabel_ import CONES, STATUS, csc, settings
+from ..optimisation.compiled import PER_CALL_FIELDS
+from ..optimisation.diagnosis import reached
+from ..optimisation.problem import GraspProblem, build_problem
+from ..optimisation.program import cone_program
+from ..results.margins import TIE_TOLERANCE
+from ..subspaces.decomposition import Decomposition
 
 
 @dataclass(frozen=True)
@@ -150,5 +150,5 @@ def _size(c: CapacitySolver) -> int:
 
 
 def sentence(program: CapacityProgram, limit: tuple[str, int, int] | None) -> dict[str, Any] | None:
-    """The report of what stops a direction (see :func:`solver.diagnosis.reached`)."""
+    """The report of what stops a direction (see :func:`solver.optimisation.diagnosis.reached`)."""
     return None if limit is None else reached(program.problem, limit)

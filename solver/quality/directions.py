@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import SpecError
 from ..linalg import Array
+from ..model.errors import SpecError
 
 #: More directions than this in one evaluation are refused (each is one solve).
 MAX_DIRECTIONS = 1024

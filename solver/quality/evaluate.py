@@ -13,16 +13,16 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import decomposition_of
-from ..compiled import compiled_of
-from ..decomposition import Decomposition
-from ..errors import SolverError
 from ..linalg import Array
-from ..margins import ROUND_OFF, grasp_margin
-from ..messages import unbalanced
-from ..problem import parameters
-from ..solve import HOLD_TOLERANCE, displacements, solve_compiled
-from ..spec import GraspSpec, parse_spec
+from ..model.errors import SolverError
+from ..model.spec import GraspSpec, parse_spec
+from ..optimisation.compiled import compiled_of
+from ..optimisation.problem import parameters
+from ..optimisation.solve import HOLD_TOLERANCE, displacements, solve_compiled
+from ..results.margins import ROUND_OFF, grasp_margin
+from ..results.messages import unbalanced
+from ..subspaces.analysis import decomposition_of
+from ..subspaces.decomposition import Decomposition
 from .capacity import Capacity, CapacityProgram, compiled_capacity, sentence
 from .directions import directions_of
 from .friction import TOLERANCE, min_friction

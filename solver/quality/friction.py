@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..backends.clarabel_ import solve_program
-from ..decomposition import Decomposition
-from ..problem import build_problem
-from ..program import cone_program
-from ..spec import GraspSpec
+from ..model.spec import GraspSpec
+from ..optimisation.backends.clarabel_ import solve_program
+from ..optimisation.problem import build_problem
+from ..optimisation.program import cone_program
+from ..subspaces.decomposition import Decomposition
 
 #: Relative tolerance of κ* by default [-].
 TOLERANCE = 1e-4

@@ -1,0 +1,298 @@
+"""Grasp matrix ``G``, hand Jacobian ``J`` and stiffness ``K`` (docs/method.md, conventions).
+
+A contact's block of ``t`` is picked out of its full wrench ``(f, m)`` (world
+frame) by a selection ``S_i`` (6×b): ``[n; 0]`` for frictionless, ``[I; 0]``
+for a hard finger, ``[[I, 0], [0, n]]`` for a soft finger, ``I`` for complete.
+Then ``G_i = W_i S_i`` with ``W_i = [[I, 0], [[c_i − p]×, I]]`` and
+``J_i = S_i^T D_i`` with ``D_i`` the 6×q displacement of the link point at
+``c_i``; hence ``G^T Δu`` and ``J Δq`` are the same kind of quantity.
+
+Tangent rule: ``o1 = unit(n × e_k)`` with ``e_k`` the world axis least aligned
+with ``n`` (the first such axis on a tie), ``o2 = n × o1``; ``(o1, o2, n)`` is
+right-handed. The tangents only orient the friction cones; ``t`` is in the
+world frame.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..linalg import Array, Mask
+from ..model.spec import BLOCK_SIZE, Contact, GraspSpec, Joint
+
+#: Constants copied from, not made per contact (np.eye costs ~2 µs a call).
+_EYE3, _EYE6 = np.eye(3), np.eye(6)
+
+
+def cross(a: Array, b: Array) -> Array:
+    """Row-wise ``a × b`` of (..., 3) arrays, by np.cross's formula (np.cross costs ~15 µs a call
+    at this size, this ~3 µs: a grasp's geometry is a few dozen 3-vectors)."""
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+
+
+def tangent_bases(normals: Array) -> Array:
+    """(k, 2, 3): the tangents ``(o1, o2)`` of unit normals (k, 3), by the rule above."""
+    axes = _EYE3[np.argmin(np.abs(normals), axis=1)]  # argmin takes the first on a tie
+    o1 = cross(normals, axes)
+    o1 /= np.sqrt((o1 * o1).sum(axis=1))[:, None]
+    return np.stack([o1, cross(normals, o1)], axis=1)
+
+
+def selection(model: str, n: Array) -> Array:
+    """``S_i`` (6×b): the components of ``(f, m)`` a contact model transmits."""
+    s = np.zeros((6, BLOCK_SIZE[model]))
+    if model == "frictionless":
+        s[:3, 0] = n
+    elif model == "hard_finger":
+        s[:3, :3] = _EYE3
+    elif model == "soft_finger":
+        s[:3, :3] = _EYE3
+        s[3:, 3] = n
+    else:
+        s[:, :] = _EYE6
+    return s
+
+
+def wrench_map(models: tuple[str, ...], normals: Array, blocks: tuple[slice, ...]) -> Array:
+    """(6k, l): the block-diagonal ``S_i``, written in place (scipy's block_diag costs ~40 µs)."""
+    l = blocks[-1].stop if blocks else 0
+    s = np.zeros((6 * len(models), l))
+    for i, (model, blk) in enumerate(zip(models, blocks, strict=True)):
+        s[6 * i : 6 * i + 6, blk] = selection(model, normals[i])
+    return s
+
+
+def grasp_matrix(positions: Array, reference_point: Array, selections: Array) -> Array:
+    """``G`` (6×l): contact wrench on the object ``= G t``, moments about ``p``.
+
+    ``positions`` (k, 3) [m]; ``selections`` the (6k, l) wrench map. ``G = [W_1 … W_k] S`` with
+    ``W_i = [[I, 0], [[c_i − p]×, I]]``, the skew blocks written in place.
+    """
+    r = positions - reference_point
+    w = np.tile(_EYE6, len(r)).reshape(6, len(r), 6)
+    w[3, :, 1], w[3, :, 2] = -r[:, 2], r[:, 1]
+    w[4, :, 0], w[4, :, 2] = r[:, 2], -r[:, 0]
+    w[5, :, 0], w[5, :, 1] = -r[:, 1], r[:, 0]
+    return w.reshape(6, 6 * len(r)) @ selections
+
+
+def _on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
+    """(k, q): True where joint j lies between the base and contact i's link."""
+    index = {j.name: i for i, j in enumerate(joints)}
+    path: dict[str | None, list[int]] = {None: []}
+    for j in joints:  # parents may come after children: walk up each chain
+        chain, k = [], j
+        while True:
+            chain.append(index[k.name])
+            if k.parent is None:
+                break
+            k = joints[index[k.parent]]
+        path[j.name] = chain
+    mask = np.zeros((len(contacts), len(joints)), dtype=bool)
+    for i, c in enumerate(contacts):
+        mask[i, path[c.link]] = True
+    return mask
+
+
+def link_point_jacobians(contacts: list[Contact], joints: list[Joint], positions: Array) -> Array:
+    """(6k, q): each contact's ``D_i``, (linear [m], angular [rad]) displacement of its link point
+    per joint: ``(s × (c − o), s)`` for a revolute joint on its path, ``(s, 0)`` for a prismatic one."""
+    axes = np.array([j.axis for j in joints], dtype=float).reshape(-1, 3)
+    origins = np.array([j.origin for j in joints], dtype=float).reshape(-1, 3)
+    revolute = np.array([j.type == "revolute" for j in joints], dtype=bool)
+    lin = np.where(revolute[:, None], cross(axes, positions[:, None, :] - origins), axes)  # (k, q, 3)
+    ang = np.broadcast_to(np.where(revolute[:, None], axes, 0.0), lin.shape)
+    d = np.concatenate([lin, ang], axis=2) * _on_path(contacts, joints)[:, :, None]  # (k, q, 6)
+    return d.transpose(0, 2, 1).reshape(6 * len(contacts), len(joints))
+
+
+def structural_compliance(contacts: list[Contact]) -> Array:
+    """``C_s`` (l×l, diagonal): linear [m/N] on forces, angular [rad/(N·m)] on moments."""
+    diag = []
+    for c in contacts:
+        assert c.compliance is not None  # guaranteed by the spec check
+        lin, ang = c.compliance.linear, c.compliance.angular
+        diag += {
+            "frictionless": [lin],
+            "hard_finger": [lin] * 3,
+            "soft_finger": [lin] * 3 + [ang],
+            "complete": [lin] * 3 + [ang] * 3,
+        }[c.model]
+    return np.diag(diag)
+
+
+@dataclass(frozen=True)
+class GraspMatrices:
+    """The matrices of one grasp and the per-contact data the cones need.
+
+    Attributes
+    ----------
+    G : (6, l) grasp matrix.
+    J : (l, q) hand Jacobian.
+    K : (l, l) stiffness [N/m, N·m/rad].
+    compliance : (l, l) ``K^{-1}`` [m/N, rad/(N·m)].
+    blocks : slice of ``t`` for each contact.
+    normals : (n_contacts, 3) unit normals; ``tangents`` (n_contacts, 2, 3).
+    is_moment : (l,) True where a component of ``t`` is a moment [N·m].
+    length_scale : L [m], the largest moment arm; scales moments to forces.
+    wrench_map : (6 n_contacts, l) block-diagonal ``S_i``: each contact's world
+        ``(f, m)`` from its block of ``t``.
+    friction, torsion : (n_contacts,) μ and μ/γ [1/m] (0 where they do not apply).
+    bonded : (n_contacts,) True for complete contacts (no friction limit, no margin).
+    prismatic : (q,) True for a prismatic joint (Δq in m), False for a revolute one (rad).
+    """
+
+    G: Array
+    J: Array
+    K: Array
+    compliance: Array
+    blocks: tuple[slice, ...]
+    models: tuple[str, ...]
+    normals: Array
+    tangents: Array
+    is_moment: Mask
+    length_scale: float
+    wrench_map: Array
+    friction: Array
+    torsion: Array
+    bonded: Mask
+    prismatic: Mask
+
+    @functools.cached_property
+    def unit_scale(self) -> Array:
+        """(l,): 1 on force components, ``L`` on moment components (moments / L compare with forces)."""
+        return np.where(self.is_moment, self.length_scale, 1.0)
+
+    @functools.cached_property
+    def scalar_units(self) -> Array:
+        """(4, 1): the units of a contact's (f_n, f_t, m_n, margin) in force terms: 1, 1, L, 1."""
+        return np.array([[1.0], [1.0], [self.length_scale], [1.0]])
+
+    @functools.cached_property
+    def torque_gain(self) -> Array:
+        """(q,): ``|J^T|`` times ``unit_scale`` [m or 1]: how far round-off of ``t`` moves each torque."""
+        return np.abs(self.J.T) @ self.unit_scale
+
+
+def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
+    out, start = [], 0
+    for c in contacts:
+        out.append(slice(start, start + BLOCK_SIZE[c.model]))
+        start += BLOCK_SIZE[c.model]
+    return tuple(out)
+
+
+def _moment_mask(contacts: list[Contact]) -> Mask:
+    mask = {
+        "frictionless": [False],
+        "hard_finger": [False] * 3,
+        "soft_finger": [False] * 3 + [True],
+        "complete": [False] * 3 + [True] * 3,
+    }
+    return np.array(sum((mask[c.model] for c in contacts), []), dtype=bool)
+
+
+def length_scale(G: Array, is_moment: Mask, compliance: Array) -> float:
+    """Length L [m] that makes moments comparable to forces (``m / L`` in N).
+
+    The larger of the longest moment arm in ``G`` and, when some component is
+    a moment, the compliance ratio ``sqrt(c_linear / c_angular)``; the second
+    keeps L sensible when every contact sits at the reference point. Both are
+    read off the matrices, so that both spec forms scale the same way; 1 when
+    neither is defined.
+    """
+    arms = np.linalg.norm(G[3:, ~is_moment], axis=0)
+    top = float(arms.max(initial=0.0))
+    c = np.diag(compliance)
+    if is_moment.any() and (~is_moment).any():
+        top = max(top, float(np.sqrt(c[~is_moment].mean() / c[is_moment].mean())))
+    return top if top > 0.0 else 1.0
+
+
+def _inverse_spd(m: Array) -> Array:
+    c = np.linalg.cholesky(m)
+    ci = np.linalg.solve(c, np.eye(len(m)))
+    return ci.T @ ci
+
+
+def _symmetric_and_inverse(k: list[list[float]]) -> tuple[Array, Array]:
+    K = np.asarray(k, dtype=float)
+    K = 0.5 * (K + K.T)  # checked symmetric to round-off at the boundary
+    return K, _inverse_spd(K)
+
+
+def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array]:
+    """``(K, K^{-1})``: the given stiffness matrix, or ``(C_s + J C_q J^T)^{-1}``."""
+    if spec.stiffness_matrix is not None:
+        return _symmetric_and_inverse(spec.stiffness_matrix)
+    compliance = structural_compliance(spec.contacts) + (J * servo) @ J.T
+    return _inverse_spd(compliance), compliance
+
+
+def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, Array, Array]:
+    """``G``, ``J``, ``K``, ``K^{-1}`` of the URDF form (kinematics by pinocchio)."""
+    from . import urdf
+
+    assert spec.robot is not None
+    kin = spec._kinematics
+    positions = np.array([c.position for c in spec.contacts], dtype=float)
+    G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
+    J = selections.T @ np.vstack(urdf.link_point_jacobians(spec, kin))
+    if spec.robot.joint_stiffness is None:
+        return (G, J, *_stiffness(spec, J, np.zeros(0)))
+    servo = 1.0 / urdf.joint_stiffness(spec.robot, kin.joint_names)
+    return (G, J, *_stiffness(spec, J, servo))
+
+
+def _prismatic(spec: GraspSpec) -> Mask:
+    if spec.robot is not None:
+        return np.asarray(spec._kinematics.prismatic, dtype=bool)
+    if spec.matrices is not None:
+        types = spec.matrices.joint_types or ["revolute"] * spec.q
+        return np.array([t == "prismatic" for t in types], dtype=bool)
+    return np.array([j.type == "prismatic" for j in spec.joints], dtype=bool)
+
+
+def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
+    """Build (or take) ``G``, ``J``, ``K`` for a validated spec."""
+    contacts = spec.contacts
+    normals = np.array([c.normal for c in contacts], dtype=float)
+    models = tuple(c.model for c in contacts)
+    blocks = _blocks(contacts)
+    selections = wrench_map(models, normals, blocks)
+    is_moment = _moment_mask(contacts)
+    if spec.robot is not None:
+        G, J, K, compliance = _robot_matrices(spec, selections)
+    elif spec.matrices is not None:
+        G = np.asarray(spec.matrices.G, dtype=float)
+        J = np.asarray(spec.matrices.J, dtype=float).reshape(spec.l, spec.q)
+        K, compliance = _symmetric_and_inverse(spec.matrices.K)
+    else:
+        positions = np.array([c.position for c in contacts], dtype=float)
+        G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
+        J = selections.T @ link_point_jacobians(contacts, spec.joints, positions)
+        # with no stiffness matrix every joint has a stiffness: the spec check requires it
+        servo = [] if spec.stiffness_matrix is not None else [1.0 / float(j.stiffness or 0.0) for j in spec.joints]
+        K, compliance = _stiffness(spec, J, np.array(servo))
+    return GraspMatrices(
+        G=G,
+        J=J,
+        K=K,
+        compliance=compliance,
+        blocks=blocks,
+        models=models,
+        normals=normals,
+        tangents=tangent_bases(normals),
+        wrench_map=selections,
+        friction=np.array([c.friction if c.model in ("hard_finger", "soft_finger") else 0.0 for c in contacts]),
+        torsion=np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
+        bonded=np.array([c.model == "complete" for c in contacts]),
+        prismatic=_prismatic(spec),
+        is_moment=is_moment,
+        length_scale=length_scale(G, is_moment, compliance),
+    )

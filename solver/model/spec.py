@@ -1,0 +1,530 @@
+"""The grasp spec: the one JSON document every surface reads (docs/spec.md).
+
+Two forms share these models:
+
+* geometry form: ``joints`` (a tree) and contact ``position``/``link``; ``G``,
+  ``J`` and ``K`` are built from them (:mod:`solver.kinematics.matrices`);
+* matrix form: ``matrices = {G, J, K}`` given directly; contacts still give
+  ``model``, ``normal`` and friction so that the cones can be built.
+
+Everything is checked here, at the boundary. Per-field rules (finite numbers,
+unit vectors, positive coefficients, sizes) are pydantic constraints;
+cross-field rules (names, references, shapes, positive-definiteness) are in
+:func:`_cross_errors`, whose errors carry the exact field path so that a
+message reads ``contacts[2].link: unknown joint 'j9'``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    StringConstraints,
+    ValidationError,
+    ValidationInfo,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from ..optimisation.backends import NAMES
+from .errors import SpecError
+
+MAX_CONTACTS = 256
+MAX_JOINTS = 256
+MAX_COMPONENTS = 6 * MAX_CONTACTS
+#: Largest condition number accepted for a given stiffness matrix (eigenvalue ratio) [-].
+MAX_CONDITION = 1e12
+
+ContactModel = Literal["frictionless", "hard_finger", "soft_finger", "complete"]
+
+#: Size of a contact's block of ``t`` (docs/method.md, conventions).
+BLOCK_SIZE: dict[str, int] = {
+    "frictionless": 1,
+    "hard_finger": 3,
+    "soft_finger": 4,
+    "complete": 6,
+}
+
+#: Backends a spec may name; whether one is installed is checked at solve time.
+KNOWN_SOLVERS = NAMES
+
+
+def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    n = math.hypot(*v)  # not numpy: this runs per vector of every spec
+    if not n > 1e-12:
+        raise PydanticCustomError("zero_vector", "must be a non-zero vector")
+    return (v[0] / n, v[1] / n, v[2] / n)
+
+
+# No control characters (NUL, newlines, escapes) in a name: checked by pydantic's own regex engine,
+# and reported in words by spec_errors
+PRINTABLE = r"^[^\x00-\x1f\x7f]*$"
+Name = Annotated[str, StringConstraints(min_length=1, max_length=64, pattern=PRINTABLE)]
+# Bounds keep every number far from overflow in the linear algebra (a spec in
+# metres and newtons never comes near them); they are part of the schema.
+# Strict: a number is a JSON number (an integer is fine), never a string such as "-4.9".
+Number = Annotated[float, Field(ge=-1e9, le=1e9, strict=True)]
+Vec3 = tuple[Number, Number, Number]
+UnitVec3 = Annotated[Vec3, AfterValidator(_unit)]
+Entry = Annotated[float, Field(ge=-1e15, le=1e15, strict=True)]
+Row = Annotated[list[Entry], Field(max_length=MAX_COMPONENTS)]
+Stiffness = Annotated[float, Field(ge=1e-9, le=1e12, strict=True)]
+Compliance_ = Annotated[float, Field(ge=1e-15, le=1e6, strict=True)]
+Coefficient = Annotated[float, Field(gt=0.0, le=1e3, strict=True)]
+Bound = Annotated[float, Field(gt=0.0, le=1e9, strict=True)]
+BoundList = Annotated[list[Bound], Field(max_length=MAX_JOINTS)]
+Matrix = Annotated[list[Row], Field(max_length=MAX_COMPONENTS)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class Compliance(_Model):
+    """Structural compliance of a contact (diagonal virtual springs)."""
+
+    linear: Compliance_ = Field(description="Translational compliance [m/N].")
+    angular: Compliance_ = Field(description="Rotational compliance [rad/(N·m)].")
+
+
+class Joint(_Model):
+    """One joint of the limb tree; its child link is named by the joint's name."""
+
+    name: Name = Field(description="Name of the joint, and of the link it moves (contacts' link refers to it).")
+    type: Literal["revolute", "prismatic"] = Field(
+        "revolute", description="revolute (about axis, Δq in rad) or prismatic (along axis, Δq in m)."
+    )
+    axis: UnitVec3 = Field(description="Joint axis in the base frame (normalised).")
+    origin: Vec3 = Field((0.0, 0.0, 0.0), description="A point on the axis [m].")
+    parent: Name | None = Field(None, description="Parent joint; null = the base.")
+    stiffness: Stiffness | None = Field(None, description="Servo stiffness [N·m/rad] (revolute) or [N/m] (prismatic).")
+
+
+class Contact(_Model):
+    """One contact between a limb (or the base) and the object."""
+
+    name: Name = Field(description="Name of the contact, unique in the spec (results and messages use it).")
+    link: Name | None = Field(
+        None,
+        description="Geometry form: the joint whose child link touches; URDF form: the URDF link. "
+        "null = the base (palm, chest, ground). Required (null included) in both forms.",
+    )
+    position: Vec3 | None = Field(None, description="Contact point [m] (geometry form).")
+    normal: UnitVec3 = Field(description="Unit normal into the object (normalised).")
+    model: ContactModel = Field(
+        "hard_finger",
+        description="Contact model, one of: frictionless (normal force only, 1 component of t), hard_finger "
+        "(point contact with friction, 3), soft_finger (also a moment about the normal, 4), complete (bonded, 6).",
+    )
+    friction: Coefficient | None = Field(None, description="Coulomb coefficient μ [-].")
+    torsional_friction: Coefficient | None = Field(
+        None, description="Soft finger γ [m]: |m_n| ≤ γ f_n with no tangential force."
+    )
+    compliance: Compliance | None = Field(
+        None, description="Structural compliance of the contact (geometry and URDF forms, unless stiffness_matrix)."
+    )
+
+
+class Load(_Model):
+    """External wrench on the object, moment about the reference point."""
+
+    force: Vec3 = Field((0.0, 0.0, 0.0), description="[N]")
+    moment: Vec3 = Field((0.0, 0.0, 0.0), description="[N·m]")
+
+
+def _scalar_to_list(v: Any) -> Any:
+    return [v] if isinstance(v, int | float) and not isinstance(v, bool) else v
+
+
+class ObjectDisplacement(_Model):
+    """Per-component bounds on the object's displacement Δu = (Δr, Δφ) (docs/results.md, validity)."""
+
+    translation: Bound | None = Field(None, description="|Δr_k| ≤ translation for k = x, y, z [m]; null = none.")
+    rotation: Bound | None = Field(None, description="|Δφ_k| ≤ rotation for k = x, y, z [rad]; null = none.")
+
+
+class Limits(_Model):
+    """Hard limits of the optimisation."""
+
+    normal_force: tuple[Number, Number | None] = Field(
+        (0.0, None), description="[f_min, f_max] on every normal force [N]; null = no upper bound."
+    )
+    joint_torque: Annotated[BoundList | None, BeforeValidator(_scalar_to_list)] = Field(
+        None,
+        description="|τ_j| bound [N·m or N]: one number for all joints, or one per joint.",
+    )
+    joint_displacement: Annotated[BoundList | None, BeforeValidator(_scalar_to_list)] = Field(
+        None,
+        description="|Δq_j| bound [rad for revolute, m for prismatic joints]: one number for all joints, "
+        "or one per joint. Keeps the answer inside the small-displacement model.",
+    )
+    object_displacement: ObjectDisplacement | None = Field(
+        None, description="Bounds on the object's displacement Δu; null = none."
+    )
+
+
+class LinearModel(_Model):
+    """Thresholds of the small-displacement (linear) model that ``validity`` checks (docs/results.md, validity)."""
+
+    max_rotation: Bound = Field(0.1, description="Largest joint or object rotation still linear [rad].")
+    max_translation: Bound | None = Field(
+        None,
+        description="Largest prismatic-joint or object translation still linear [m]; "
+        "null = 0.1 × the grasp's length scale.",
+    )
+
+
+class Objective(_Model):
+    """What the optimiser minimises (docs/method.md, the optimisation)."""
+
+    kind: Literal["max_margin", "min_force", "min_effort", "min_change"] = Field(
+        "max_margin",
+        description="One of: max_margin (maximise the worst friction margin), min_force (least Σ f_n or ‖t‖² "
+        "with every margin ≥ margin), min_effort (least ‖J^T t‖²), min_change (least ‖y − y0‖²).",
+    )
+    margin: Number | None = Field(
+        None, description="Required friction margin [N]: min_force needs it, others default 0."
+    )
+    norm: Literal["normal_sum", "squared"] = Field(
+        "normal_sum", description="min_force: Σ f_n (normal_sum) or ‖t‖² (squared)."
+    )
+
+
+class FrictionModel(_Model):
+    """How friction cones enter the program."""
+
+    kind: Literal["cone", "pyramid"] = Field(
+        "cone", description="cone: the exact cones (a cone program); pyramid: inscribed polytopes (LP/QP)."
+    )
+    facets: int = Field(8, ge=3, le=64, strict=True, description="Pyramid facets (inscribed).")
+
+
+class Matrices(_Model):
+    """Matrix form: ``G`` (6×l), ``J`` (l×q), ``K`` (l×l, symmetric positive definite)."""
+
+    G: Matrix = Field(description="Grasp matrix, 6 × l, list of rows [1 on forces; m on moments from forces].")
+    J: Matrix = Field(description="Hand Jacobian, l × q, list of rows [m/rad or 1, rad/rad].")
+    K: Matrix = Field(description="Stiffness, l × l, symmetric positive definite, list of rows [N/m, N·m/rad].")
+    joint_names: list[Name] | None = Field(
+        None, max_length=MAX_JOINTS, description="Names of J's columns (the joints); null = j1, j2, …"
+    )
+    joint_types: list[Literal["revolute", "prismatic"]] | None = Field(
+        None,
+        max_length=MAX_JOINTS,
+        description="Per column of J: the unit of Δq (rad or m) in the validity report; null = all revolute.",
+    )
+
+
+class Robot(_Model):
+    """URDF form: the hand as planners hold it (kinematics by pinocchio, ``graspopt[urdf]``)."""
+
+    urdf: Annotated[str, StringConstraints(min_length=1, max_length=4_000_000)] = Field(
+        description="The URDF text, a shipped robot as graspopt:NAME, or (CLI and Python only) a file path."
+    )
+    configuration: dict[Name, Number] = Field(
+        default_factory=dict, description="Joint values [rad or m]; joints left out are at 0."
+    )
+    base_link: Name | None = Field(
+        None, description="Frame of positions and normals (a link fixed to the root); null = the root."
+    )
+    joint_stiffness: Stiffness | dict[Name, Stiffness] | None = Field(
+        None, description="Servo stiffness [N·m/rad or N/m]: one for all actuated joints, or one per joint."
+    )
+    actuated: list[Name] | None = Field(
+        None, max_length=MAX_JOINTS, description="Joints the servos drive (the rest held rigid); null = all."
+    )
+    joint_limits: Literal["enforce", "ignore"] = Field(
+        "enforce",
+        description="enforce: q + Δq stays within each actuated joint's URDF position limits; ignore: it need not.",
+    )
+
+
+class GraspSpec(_Model):
+    """A grasp to analyse or optimise (docs/spec.md)."""
+
+    name: Annotated[str, StringConstraints(max_length=128)] = Field("grasp", description="Name of the grasp (echoed).")
+    description: Annotated[str, StringConstraints(max_length=2000)] | None = Field(
+        None, description="Free text about the grasp (ignored by the computation)."
+    )
+    reference_point: Vec3 = Field((0.0, 0.0, 0.0), description="Moment reference p [m].")
+    joints: list[Joint] = Field(
+        default_factory=list, max_length=MAX_JOINTS, description="Geometry form: the limb tree's joints (a list)."
+    )
+    contacts: list[Contact] = Field(
+        min_length=1, max_length=MAX_CONTACTS, description="The contacts, in the order of t's blocks (a list)."
+    )
+    load: Load = Field(default_factory=Load, description="External wrench on the object (gravity, inertia, …).")
+    current_forces: list[Number] | None = Field(
+        None, max_length=MAX_COMPONENTS, description="Current t (l), e.g. measured [N, N·m]."
+    )
+    limits: Limits = Field(default_factory=Limits, description="Hard limits: forces, torques, displacements.")
+    objective: Objective = Field(default_factory=Objective, description="What the optimiser minimises or maximises.")
+    friction_model: FrictionModel = Field(default_factory=FrictionModel, description="Exact cones or pyramids.")
+    solver: str = Field("clarabel", description=f"Backend: one of {', '.join(KNOWN_SOLVERS)}.")
+    stiffness_matrix: Matrix | None = Field(None, description="K (l×l) instead of compliances.")
+    matrices: Matrices | None = Field(None, description="Matrix form: G, J and K given directly.")
+    robot: Robot | None = Field(None, description="URDF form: the robot's URDF and configuration.")
+    _kinematics: Any = PrivateAttr(None)  # the URDF form's, set when the spec is checked
+    _oversized: bool = PrivateAttr(False)  # a size limit of the URDF was exceeded
+    rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, strict=True, description="Rank decisions [-].")
+    # None, not a default instance: pydantic deep-copies a model default on every validation
+    linear_model: LinearModel | None = Field(
+        None, description="Thresholds of the validity report; null = the defaults (0.1 rad, 0.1 × length scale)."
+    )
+
+    @property
+    def l(self) -> int:  # noqa: E743 - the paper's name for the size of t
+        return sum(BLOCK_SIZE[c.model] for c in self.contacts)
+
+    @property
+    def q(self) -> int:
+        return len(self.joint_names)
+
+    def wrench(self) -> np.ndarray:
+        """The load ``w = (force, moment)`` [N, N·m]."""
+        return np.array([*self.load.force, *self.load.moment])
+
+    @property
+    def joint_names(self) -> list[str]:
+        if self.robot is not None:
+            return list(self._kinematics.joint_names) if self._kinematics else []
+        if self.matrices is None:
+            return [j.name for j in self.joints]
+        q = len(self.matrices.J[0])
+        return self.matrices.joint_names or [f"j{i + 1}" for i in range(q)]
+
+    @model_validator(mode="after")
+    def _check(self, info: ValidationInfo) -> GraspSpec:
+        # robot.urdf may name a file only when the caller says so (parse_spec does)
+        errors = _cross_errors(self, bool((info.context or {}).get("urdf_paths")))
+        if errors:
+            raise PydanticCustomError(
+                "invalid_spec",
+                "; ".join(f"{f}: {m}" for f, m in errors),
+                {"errors": [list(e) for e in errors], "oversized": self._oversized},
+            )
+        return self
+
+
+# --- cross-field checks ------------------------------------------------------
+
+
+def _duplicates(names: list[str], where: str) -> list[tuple[str, str]]:
+    seen: set[str] = set()
+    out = []
+    for i, n in enumerate(names):
+        if n in seen:
+            out.append((f"{where}[{i}].name", f"duplicate name {n!r}"))
+        seen.add(n)
+    return out
+
+
+def _joint_tree_errors(joints: list[Joint]) -> list[tuple[str, str]]:
+    index = {j.name: i for i, j in enumerate(joints)}
+    for i, j in enumerate(joints):
+        if j.parent is not None and j.parent not in index:
+            return [(f"joints[{i}].parent", f"unknown joint {j.parent!r}")]
+    for i, j in enumerate(joints):
+        seen, k = {i}, j
+        while k.parent is not None:
+            p = index[k.parent]
+            if p in seen:
+                return [(f"joints[{i}].parent", f"joint tree has a cycle through {j.name!r}")]
+            seen.add(p)
+            k = joints[p]
+    return []
+
+
+def _matrix_errors(m: list[list[float]], shape: tuple[int, int], field: str) -> list[tuple[str, str]]:
+    rows, cols = shape
+    if len(m) != rows:
+        return [(field, f"expected {rows} rows, got {len(m)}")]
+    for i, r in enumerate(m):
+        if len(r) != cols:
+            return [(f"{field}[{i}]", f"expected {cols} columns, got {len(r)}")]
+    return []
+
+
+def _spd_errors(m: list[list[float]], field: str) -> list[tuple[str, str]]:
+    k = np.asarray(m, dtype=float)
+    scale = float(np.abs(k).max(initial=0.0))
+    if not np.allclose(k, k.T, rtol=0.0, atol=1e-9 * scale):
+        return [(field, "must be symmetric")]
+    w = np.linalg.eigvalsh(0.5 * (k + k.T))
+    if not (w.size and w[0] > 0.0):  # ascending
+        return [(field, "must be positive definite")]
+    if w[-1] > MAX_CONDITION * w[0]:  # beyond it, the decomposition's rank decisions are noise
+        return [(field, f"condition number {w[-1] / w[0]:.3g} is above {MAX_CONDITION:.0e}: check its units")]
+    return []
+
+
+def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+    joints = {j.name for j in spec.joints}
+    geometry = spec.matrices is None
+    out = []
+    for i, c in enumerate(spec.contacts):
+        at = f"contacts[{i}]"
+        if c.model in ("hard_finger", "soft_finger") and c.friction is None:
+            out.append((f"{at}.friction", f"required for a {c.model} contact"))
+        if c.model == "soft_finger" and c.torsional_friction is None:
+            out.append((f"{at}.torsional_friction", "required for a soft_finger contact"))
+        if not geometry:
+            continue
+        if c.position is None:
+            out.append((f"{at}.position", "required in the geometry form"))
+        if "link" not in c.model_fields_set:  # a forgotten link would silently put the contact on the palm
+            out.append((f"{at}.link", "required in the geometry and URDF forms (null = the base or palm)"))
+        if spec.robot is None and c.link is not None and c.link not in joints:
+            out.append((f"{at}.link", f"unknown joint {c.link!r}"))
+        if spec.stiffness_matrix is None and c.compliance is None:
+            out.append((f"{at}.compliance", "required unless stiffness_matrix is given"))
+    return out
+
+
+def _robot_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
+    """Check the URDF form against its URDF (and keep the kinematics on the spec)."""
+    from ..kinematics import urdf
+
+    robot = spec.robot
+    assert robot is not None
+    if spec.joints or spec.matrices is not None:
+        return [("robot", "give joints, matrices or robot, not several")]
+    try:
+        kin = urdf.kinematics(robot, urdf_paths)
+        for i, c in enumerate(spec.contacts):
+            if c.link is not None:
+                urdf.link_frame(kin.model, c.link, f"contacts[{i}].link")
+    except urdf.URDFError as exc:
+        spec._oversized = exc.oversized
+        return [(exc.field, str(exc))]
+    if robot.joint_stiffness is None and spec.stiffness_matrix is None:
+        return [("robot.joint_stiffness", "required unless stiffness_matrix is given")]
+    spec._kinematics = kin
+    return []
+
+
+def _form_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
+    l = spec.l  # noqa: E741
+    if spec.robot is not None:
+        out = _robot_errors(spec, urdf_paths)
+        if not out and spec.stiffness_matrix is not None:
+            out += _matrix_errors(spec.stiffness_matrix, (l, l), "stiffness_matrix")
+            if not out:
+                out += _spd_errors(spec.stiffness_matrix, "stiffness_matrix")
+        return out
+    if spec.matrices is None:
+        out = []
+        if spec.stiffness_matrix is None:
+            out += [
+                (f"joints[{i}].stiffness", "required unless stiffness_matrix is given")
+                for i, j in enumerate(spec.joints)
+                if j.stiffness is None
+            ]
+        else:
+            out += _matrix_errors(spec.stiffness_matrix, (l, l), "stiffness_matrix")
+            if not out:
+                out += _spd_errors(spec.stiffness_matrix, "stiffness_matrix")
+        return out
+    m = spec.matrices
+    if spec.joints:
+        return [("joints", "not allowed with matrices (use matrices.joint_names)")]
+    if spec.stiffness_matrix is not None:
+        return [("stiffness_matrix", "not allowed with matrices (give matrices.K)")]
+    q = len(m.J[0]) if m.J else 0
+    if q > MAX_JOINTS:
+        return [("matrices.J", f"at most {MAX_JOINTS} columns, got {q}")]
+    out = _matrix_errors(m.G, (6, l), "matrices.G")
+    out += _matrix_errors(m.J, (l, q), "matrices.J")
+    out += _matrix_errors(m.K, (l, l), "matrices.K")
+    if not out:
+        out += _spd_errors(m.K, "matrices.K")
+    for name, what in (("joint_names", "names"), ("joint_types", "types")):
+        given = getattr(m, name)
+        if given is not None and len(given) != q:
+            out.append((f"matrices.{name}", f"expected {q} {what} (columns of J), got {len(given)}"))
+    return out
+
+
+def _cross_errors(spec: GraspSpec, urdf_paths: bool = False) -> list[tuple[str, str]]:
+    out = _duplicates([j.name for j in spec.joints], "joints")
+    out += _duplicates([c.name for c in spec.contacts], "contacts")
+    out += _joint_tree_errors(spec.joints)
+    out += _contact_errors(spec)
+    out += _form_errors(spec, urdf_paths)
+    if out:
+        return out
+    if spec.current_forces is not None and len(spec.current_forces) != spec.l:
+        out.append(("current_forces", f"expected {spec.l} components (l), got {len(spec.current_forces)}"))
+    lo, hi = spec.limits.normal_force
+    if hi is not None and hi < lo:
+        out.append(("limits.normal_force", f"upper bound {hi} is below lower bound {lo}"))
+    for name in ("joint_torque", "joint_displacement"):
+        bounds = getattr(spec.limits, name)
+        if bounds is not None and len(bounds) not in (1, spec.q):
+            out.append((f"limits.{name}", f"expected 1 or {spec.q} bounds, got {len(bounds)}"))
+    if spec.objective.kind == "min_force" and spec.objective.margin is None:
+        out.append(("objective.margin", "required for min_force"))
+    if spec.solver not in KNOWN_SOLVERS:
+        out.append(("solver", f"unknown solver {spec.solver!r}; known: {', '.join(KNOWN_SOLVERS)}"))
+    return out
+
+
+# --- parsing -----------------------------------------------------------------
+
+
+def field_path(loc: tuple[Any, ...]) -> str:
+    """Render a pydantic location as ``contacts[2].normal[0]``."""
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def spec_errors(exc: ValidationError) -> list[tuple[str, str]]:
+    """``(field, message)`` pairs of a validation error, cross-field ones unpacked."""
+    out: list[tuple[str, str]] = []
+    for err in exc.errors(include_url=False):
+        if err["type"] == "invalid_spec":
+            out += [(f, m) for f, m in err["ctx"]["errors"]]
+        elif err["type"] == "string_pattern_mismatch" and err["ctx"].get("pattern") == PRINTABLE:
+            out.append((field_path(err["loc"]), "must not contain control characters"))
+        else:
+            out.append((field_path(err["loc"]) or "spec", err["msg"]))
+    return out
+
+
+def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
+    """Validate a spec given as a model, a dict or JSON text (as a local caller:
+    ``robot.urdf`` may be a file path).
+
+    Raises
+    ------
+    SpecError
+        Naming every offending field.
+    """
+    if isinstance(data, GraspSpec):
+        return data
+    local = {"urdf_paths": True}  # a local caller may name URDF files
+    try:
+        if isinstance(data, str | bytes):
+            return GraspSpec.model_validate_json(data, context=local)
+        return GraspSpec.model_validate(data, context=local)
+    except ValidationError as exc:
+        raise spec_error(exc) from None
+
+
+def spec_error(exc: ValidationError) -> SpecError:
+    """Our error for pydantic's, marking size-limit violations as oversized."""
+    oversized = any(
+        e["type"] == "too_long" or (e["type"] == "invalid_spec" and e["ctx"].get("oversized"))
+        for e in exc.errors(include_url=False)
+    )
+    return SpecError(spec_errors(exc), oversized=oversized)

@@ -1,0 +1,121 @@
+"""Clarabel called directly on the assembled cone program (the fast path).
+
+Two entry points: :func:`solve` (the backend signature: assemble, set up, solve)
+and :class:`PersistentSolver`, which keeps one set-up Clarabel solver per
+parametric program and only updates ``q`` and ``b`` between calls.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+
+import clarabel
+import numpy as np
+from scipy import sparse
+
+from ...linalg import Array
+from ..problem import GraspProblem
+from ..program import ConeProgram, ParametricProgram, cone_program
+from . import Solution
+
+STATUS = {
+    "Solved": "optimal",
+    "AlmostSolved": "optimal",
+    "PrimalInfeasible": "infeasible",
+    "AlmostPrimalInfeasible": "infeasible",
+    "DualInfeasible": "unbounded",
+    "AlmostDualInfeasible": "unbounded",
+}
+
+CONES = {"nonneg": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
+
+
+def settings(persistent: bool) -> clarabel.DefaultSettings:
+    s = clarabel.DefaultSettings()
+    s.verbose = False
+    s.presolve_enable = not persistent  # data updates need the problem as given
+    s.input_sparse_dropzeros = False
+    return s
+
+
+def csc(m: Array) -> sparse.csc_matrix:
+    """Dense → CSC straight from the nonzero pattern (cheaper than scipy's converters)."""
+    rows, cols = np.nonzero(m.T)  # column-major order
+    indptr = np.zeros(m.shape[1] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=m.shape[1]), out=indptr[1:])
+    return sparse.csc_matrix((m.T[rows, cols], cols, indptr), shape=m.shape)
+
+
+def _in_cones(z: Array, cones: tuple[tuple[str, int], ...], tol: float = 1e-9) -> bool:
+    start = 0
+    for kind, dim in cones:
+        v = z[start : start + dim]
+        start += dim
+        if kind == "nonneg" and v.min(initial=0.0) < -tol:
+            return False
+        if kind == "soc" and np.linalg.norm(v[1:]) > v[0] + tol:
+            return False
+    return True
+
+
+def _new_solver(program: ConeProgram, persistent: bool) -> clarabel.DefaultSolver:
+    n = len(program.q)
+    P = csc(np.triu(program.P)) if program.P is not None else sparse.csc_matrix((n, n))
+    cones = [CONES[kind](dim) for kind, dim in program.cones]
+    return clarabel.DefaultSolver(P, program.q, csc(program.A), program.b, cones, settings(persistent))
+
+
+def _solution(program: ConeProgram, sol: object | None, offset: float) -> Solution:
+    """A backend :class:`Solution` from Clarabel's (None: a program with no variables)."""
+    if sol is None:  # nothing to choose: the limits hold or they do not
+        ok = _in_cones(program.b, program.cones)
+        status = "optimal" if ok else "infeasible"
+        return Solution(status, np.zeros(0) if ok else None, offset if ok else None, 0, 0.0, "clarabel", "no variables")
+    raw = str(sol.status).split(".")[-1]  # type: ignore[attr-defined]
+    status = STATUS.get(raw, "solver_error")
+    y = value = None
+    if status == "optimal":
+        x = np.asarray(sol.x)  # type: ignore[attr-defined]
+        y = x[: program.n_y]
+        mi = program.margin_index
+        value = float(x[mi]) if mi is not None else float(sol.obj_val) + offset  # type: ignore[attr-defined]
+    return Solution(status, y, value, sol.iterations, sol.solve_time, "clarabel", raw)  # type: ignore[attr-defined]
+
+
+def solve_program(program: ConeProgram) -> Solution:
+    """Set up and solve one cone program."""
+    if len(program.q) == 0:
+        return _solution(program, None, program.offset)
+    return _solution(program, _new_solver(program, persistent=False).solve(), program.offset)
+
+
+def solve(problem: GraspProblem) -> Solution:
+    return solve_program(cone_program(problem))
+
+
+class PersistentSolver:
+    """One set-up Clarabel solver for a :class:`ParametricProgram`, updated per call.
+
+    Thread-safe: a call that finds the solver busy sets up a fresh one instead
+    of waiting.
+    """
+
+    def __init__(self, parametric: ParametricProgram):
+        self.parametric = parametric
+        self._lock = threading.Lock()
+        self._solver: clarabel.DefaultSolver | None = None
+
+    def solve(self, t0: Array, y0: Array) -> Solution:
+        q, b, offset = self.parametric.data(t0, y0)
+        program = self.parametric.program  # its n_y and margin_index hold; q, b are per call
+        if len(q) == 0 or not self._lock.acquire(blocking=False):
+            return solve_program(dataclasses.replace(program, q=q, b=b, offset=offset))
+        try:
+            if self._solver is None:
+                self._solver = _new_solver(dataclasses.replace(program, q=q, b=b), persistent=True)
+            else:
+                self._solver.update(q=q, b=b)
+            return _solution(program, self._solver.solve(), offset)
+        finally:
+            self._lock.release()

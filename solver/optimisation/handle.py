@@ -1,0 +1,69 @@
+"""A compiled grasp for control loops and load sweeps: ``compile(spec)``, then ``solve(load=…)``.
+
+A planner or controller re-solves one grasp for each new load or each new
+measurement of the contact forces. The handle validates the spec and builds
+its decomposition and cone program once; each ``solve`` then only checks its
+two arguments, updates the set-up Clarabel solver (``q`` and ``b``) and
+assembles the result, which equals ``solve(spec with that load and those
+forces)`` (docs/results.md). The handle owns its compiled program: it is not
+subject to the shared cache's evictions.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from ..model.errors import SpecError
+from ..model.spec import GraspSpec, Load, parse_spec
+from .compiled import CompiledGrasp, build
+from .solve import solve_compiled
+
+
+def _wrench(load: Any) -> Load:
+    """A load given as a 6-vector ``(force, moment)`` [N, N·m] or as ``{"force", "moment"}``."""
+    if isinstance(load, Load):
+        return load
+    if isinstance(load, dict):
+        return Load.model_validate(load)
+    values = [float(x) for x in load]
+    if len(values) != 6 or not all(math.isfinite(x) and abs(x) <= 1e9 for x in values):
+        raise SpecError([("load", "give six finite numbers (force [N], moment [N·m]) or {force, moment}")])
+    return Load(force=tuple(values[:3]), moment=tuple(values[3:]))  # type: ignore[arg-type]
+
+
+class CompiledHandle:
+    """``solve(load=…, current_forces=…)`` on one grasp, without re-validating or re-building it."""
+
+    def __init__(self, spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active", bases: bool = False):
+        self.spec = parse_spec(spec)
+        self.subspace = subspace
+        self.bases = bases
+        self.compiled: CompiledGrasp = build(self.spec, subspace)
+
+    def solve(self, load: Any = None, current_forces: Sequence[float] | None = None) -> dict[str, Any]:
+        """The result for this load (default: the spec's) and current forces [N, N·m] (default: the spec's)."""
+        start = time.perf_counter()
+        update: dict[str, Any] = {}
+        if load is not None:
+            update["load"] = _wrench(load)
+        if current_forces is not None:
+            forces = [float(x) for x in current_forces]
+            if len(forces) != self.spec.l or not all(math.isfinite(x) and abs(x) <= 1e9 for x in forces):
+                raise SpecError([("current_forces", f"give {self.spec.l} finite numbers (l, in the order of t)")])
+            update["current_forces"] = forces
+        spec = self.spec.model_copy(update=update) if update else self.spec
+        return solve_compiled(spec, self.compiled, self.bases, start)
+
+    def solve_many(self, loads: Iterable[Any]) -> list[dict[str, Any]]:
+        """One result per load, in order (a sweep: the same grasp under each wrench)."""
+        return [self.solve(load=w) for w in loads]
+
+
+def compile(  # noqa: A001 - the name the API promises: graspopt.solver.compile(spec)
+    spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active", bases: bool = False
+) -> CompiledHandle:
+    """Validate and compile a grasp once, for many solves (see the module docstring)."""
+    return CompiledHandle(spec, subspace, bases)

@@ -1,0 +1,282 @@
+"""The force-optimisation problem over the active coordinates ``y`` (docs/method.md, the optimisation).
+
+    t(y) = t0 + E y,   t0 = −G_K^+ w + P s0
+
+Every quantity a constraint or objective needs is an affine function of ``y``,
+kept here as ``(a, c)`` with value ``a @ y + c``. This module is pure numpy:
+it states the problem once; :mod:`solver.optimisation.program` assembles it for Clarabel
+and qpsolvers, :mod:`solver.optimisation.backends.cvxpy_` writes it readably in cvxpy.
+
+Objectives (``kind``)
+---------------------
+``max_margin``  maximise ``s`` with ``margin_i(t) ≥ s`` for every contact with a
+                margin (§6.3): the robust grasp.
+``min_force``   minimise ``Σ_i f_n,i`` (``norm = normal_sum``) or ``‖t‖²``
+                (``squared``) with every margin ``≥ m``.
+``min_effort``  minimise ``‖J^T t‖²`` (joint torques) with every margin ``≥ m``.
+``min_change``  minimise ``‖y − y0‖²`` with every margin ``≥ m``: the smallest
+                correction of the current grasp.
+
+``m`` is ``objective.margin`` (0 when not given). Hard limits: ``f_min ≤ f_n ≤
+f_max`` (a ``complete`` contact is bonded and may pull: only ``f_max`` applies
+to it), and boxes ``lower ≤ f(y) ≤ upper`` on affine functions of ``y``
+(:class:`Box`): joint torques ``|τ_j| ≤ τ_max,j``, and, since ``Δq = M_q (y − y0)``
+and ``Δu = M_u (y − y0)`` are linear too (docs/results.md, validity), joint displacements
+``|Δq_j| ≤ d_j``, the URDF's position limits ``q_min − q ≤ Δq ≤ q_max − q``
+and object displacements ``|Δr_k| ≤ a``, ``|Δφ_k| ≤ b``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..linalg import Array, Mask, chop
+from ..model.spec import GraspSpec
+from ..subspaces.decomposition import Decomposition
+
+
+@dataclass(frozen=True)
+class Affine:
+    """``a @ y + c``: ``a`` (k, e) and ``c`` (k,), or (e,) and a scalar."""
+
+    a: Array
+    c: Array
+
+    def __call__(self, y: Array) -> Array:
+        return self.a @ y + self.c
+
+
+@dataclass(frozen=True)
+class ContactTerms:
+    """One contact's normal force, tangential force and normal moment as functions of y.
+
+    ``cone`` stacks the vector bounded by ``μ f_n − s``: ``(f·o1, f·o2)`` for a
+    hard finger, ``(f·o1, f·o2, (μ/γ) m_n)`` for a soft finger; empty otherwise.
+    """
+
+    name: str
+    model: str
+    friction: float
+    normal: Affine
+    cone: Affine
+
+    @property
+    def has_margin(self) -> bool:
+        return self.model != "complete"
+
+
+@dataclass(frozen=True)
+class Box:
+    """``lower ≤ f(y) ≤ upper``, row by row (±inf: no bound on that side).
+
+    ``labels`` name the rows (joint names, or ``x``, ``y``, ``z``); ``offset`` is
+    added to ``f`` when the diagnosis reports a value (the current joint
+    position, for the URDF's position limits), zeros otherwise.
+    """
+
+    kind: str  # joint_torque, joint_displacement, joint_position, object_translation, object_rotation
+    f: Affine  # (k, width) and (k,)
+    lower: Array  # (k,)
+    upper: Array  # (k,)
+    labels: tuple[str, ...]
+    offset: Array  # (k,)
+    prismatic: Mask  # (k,): the row is in m (or N) rather than rad (or N·m)
+
+
+@dataclass(frozen=True)
+class Slack:
+    """Widening of the hard limits, found when they cannot all hold [N, N·m, rad, m]."""
+
+    lower: Array  # per contact, on f_min
+    upper: Array  # per contact, on f_max
+    boxes: tuple[tuple[Array, Array], ...]  # per box: (on lower, on upper), row by row
+    margin: float = 0.0  # on the required margin
+
+
+@dataclass(frozen=True)
+class GraspProblem:
+    """The whole problem over ``y`` (see the module docstring)."""
+
+    e: int
+    t0: Array  # (l,) [N, N·m]
+    E: Array  # (l, e)
+    y0: Array  # (e,) active coordinates of the current forces
+    contacts: tuple[ContactTerms, ...]
+    f_min: float
+    f_max: float | None
+    torque: Affine  # τ = J^T t as a function of y, (q, e) and (q,)
+    change: Affine  # y − y0, (e, width) and (e,)
+    boxes: tuple[Box, ...]
+    kind: str
+    margin: float  # required margin m [N] (objectives other than max_margin)
+    norm: str
+    pyramid_facets: int | None  # None: exact cones
+    length_scale: float
+    slack: Slack | None = field(default=None)
+    n_param: int = 0  # parametric form: the affine maps have n_param more columns, for (t0, y0)
+
+    @property
+    def width(self) -> int:
+        """Columns of every affine map: ``e``, plus ``l + e`` in the parametric form."""
+        return self.e + self.n_param
+
+    @property
+    def margin_contacts(self) -> tuple[ContactTerms, ...]:
+        return tuple(c for c in self.contacts if c.has_margin)
+
+    @property
+    def maximises_margin(self) -> bool:
+        """``max_margin`` with at least one contact that has a margin."""
+        return self.kind == "max_margin" and bool(self.margin_contacts)
+
+    def relaxed(self, slack: Slack) -> GraspProblem:
+        return replace(self, slack=slack)
+
+    def t(self, y: Array) -> Array:
+        return self.t0 + self.E[:, : self.e] @ y
+
+
+def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -> tuple[ContactTerms, ...]:
+    m = d.matrices
+    k = len(m.models)
+    # every contact's (f·o1, f·o2, f·n) and (μ/γ) m·n at once, for the columns of the basis and t0:
+    # (k, 3, width + 1) and (k, width + 1); a loop per contact costs ~20 numpy calls each
+    cols = np.column_stack([basis, t0])
+    w = (m.wrench_map @ cols).reshape(k, 6, cols.shape[1])
+    frames = np.concatenate([m.tangents, m.normals[:, None, :]], axis=1)  # rows o1, o2, n
+    local = frames @ w[:, :3]
+    # μ/γ from the spec, not the matrices: the minimum-friction search scales μ on one decomposition
+    gain = [c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in spec.contacts]  # type: ignore[operator]
+    torsion = np.array(gain)[:, None] * (m.normals[:, None, :] @ w[:, 3:])[:, 0]
+    out = []
+    for i, c in enumerate(spec.contacts):
+        if c.model == "frictionless":  # t's one component is the normal force itself
+            row = m.blocks[i].start
+            normal = Affine(basis[row], t0[row])
+            cone = Affine(np.zeros((0, basis.shape[1])), np.zeros(0))
+        else:
+            normal = Affine(local[i, 2, :-1], local[i, 2, -1])
+            if c.model == "soft_finger":
+                rows = np.vstack([local[i, :2], torsion[i]])
+            else:  # a complete contact is bonded: no cone
+                rows = local[i, :2] if c.model == "hard_finger" else local[i, :0]
+            cone = Affine(rows[:, :-1], rows[:, -1])
+        out.append(ContactTerms(c.name, c.model, c.friction or 0.0, normal, cone))
+    return tuple(out)
+
+
+def current_coordinates(spec: GraspSpec, d: Decomposition) -> tuple[Array, Array]:
+    """``(y0, s0)``: active and preload coordinates of ``current_forces`` (zeros if none)."""
+    if spec.current_forces is None:
+        return np.zeros(d.e), np.zeros(d.p)
+    t = np.asarray(spec.current_forces, dtype=float)
+    return d.active_coordinates(t), d.preload_coordinates(t)
+
+
+def subspace_basis(d: Decomposition, subspace: str) -> Array:
+    """``E`` for ``"active"``, ``A`` (all internal forces) for ``"internal"``."""
+    return d.A if subspace == "internal" else d.E
+
+
+def parameters(spec: GraspSpec, d: Decomposition, subspace: str) -> tuple[Array, Array]:
+    """``(t0, y0)``: the fixed part ``−G_K^+ w + P s0`` [N, N·m] and the current ``y``."""
+    w = spec.wrench()
+    if subspace == "internal":
+        return d.load_part(w), np.zeros(d.h)
+    y0, s0 = current_coordinates(spec, d)
+    return d.load_part(w) + d.P @ s0, y0
+
+
+def _box(kind: str, f: Affine, lower: Array, upper: Array, labels: list[str], prismatic: Mask) -> Box:
+    return Box(kind, f, lower, upper, tuple(labels), np.zeros(len(lower)), prismatic)
+
+
+def _bounds(given: list[float] | None, k: int) -> Array | None:
+    return None if given is None else np.resize(np.asarray(given, dtype=float), k)
+
+
+def _boxes(spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine, active: bool) -> tuple[Box, ...]:
+    """The box limits of a spec; displacement limits only in the active subspace (where Δq exists)."""
+    m, lim = d.matrices, spec.limits
+    q = m.J.shape[1]
+    names = spec.joint_names
+    out = []
+    tau = _bounds(lim.joint_torque, q)
+    if tau is not None:
+        out.append(_box("joint_torque", torque, -tau, tau, names, m.prismatic))
+    if not active:
+        return tuple(out)
+    joints = Affine(d.active_to_joints @ change.a, d.active_to_joints @ change.c)  # Δq
+    dq = _bounds(lim.joint_displacement, q)
+    if dq is not None:
+        out.append(_box("joint_displacement", joints, -dq, dq, names, m.prismatic))
+    robot = spec.robot
+    if robot is not None and robot.joint_limits == "enforce":
+        kin = spec._kinematics
+        if np.isfinite(kin.lower).any() or np.isfinite(kin.upper).any():
+            box = _box("joint_position", joints, kin.lower - kin.position, kin.upper - kin.position, names, m.prismatic)
+            out.append(replace(box, offset=kin.position))
+    obj = lim.object_displacement
+    if obj is not None:
+        moves = Affine(d.active_to_object @ change.a, d.active_to_object @ change.c)  # Δu = (Δr, Δφ)
+        xyz = ["x", "y", "z"]
+        for kind, rows, bound in (
+            ("object_translation", slice(0, 3), obj.translation),
+            ("object_rotation", slice(3, 6), obj.rotation),
+        ):
+            if bound is not None:
+                b = np.full(3, bound)
+                out.append(_box(kind, Affine(moves.a[rows], moves.c[rows]), -b, b, xyz, np.zeros(3, dtype=bool)))
+    return tuple(out)
+
+
+def build_problem(
+    spec: GraspSpec, d: Decomposition, subspace: str = "active", parametric: bool = False
+) -> GraspProblem:
+    """State the optimisation of a validated spec over its active coordinates.
+
+    Parameters
+    ----------
+    subspace
+        ``"active"`` (the method: only ``E`` moves, preload held) or
+        ``"internal"`` (all of ``N(G)`` moves, as if every internal force were
+        controllable: the answer a non-defective analysis would give).
+    parametric
+        State it with ``(t0, y0)`` as ``l + e`` extra columns (and ``t0 = 0``,
+        ``y0 = 0``) for :func:`solver.optimisation.program.parametric_program`.
+    """
+    m = d.matrices
+    basis = subspace_basis(d, subspace)
+    l, e = basis.shape
+    if parametric:
+        t0, y0 = np.zeros(l), np.zeros(e)
+        basis = np.hstack([basis, np.eye(l), np.zeros((l, e))])
+        change = Affine(np.hstack([np.eye(e), np.zeros((e, l)), -np.eye(e)]), np.zeros(e))
+    else:
+        t0, y0 = parameters(spec, d, subspace)
+        change = Affine(np.eye(e), -y0)
+    JT = m.J.T
+    # entries that are round-off of the factors' size are zeroed (exact zeros keep torques exact)
+    torque_map = chop(JT @ basis, 1e-13 * float(np.linalg.norm(JT) * np.linalg.norm(basis)))
+    torque = Affine(torque_map, JT @ t0)
+    obj = spec.objective
+    return GraspProblem(
+        e=e,
+        t0=t0,
+        E=basis,
+        y0=y0,
+        contacts=_contact_terms(spec, d, basis, t0),
+        f_min=spec.limits.normal_force[0],
+        f_max=spec.limits.normal_force[1],
+        torque=torque,
+        change=change,
+        boxes=_boxes(spec, d, torque, change, subspace == "active"),
+        kind=obj.kind,
+        margin=obj.margin or 0.0,
+        norm=obj.norm,
+        pyramid_facets=spec.friction_model.facets if spec.friction_model.kind == "pyramid" else None,
+        length_scale=m.length_scale,
+        n_param=l + e if parametric else 0,
+    )

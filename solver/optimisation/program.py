@@ -1,0 +1,302 @@
+"""Assemble a :class:`GraspProblem` as a conic program in Clarabel's standard form.
+
+    minimise ½ xᵀ P x + qᵀ x   subject to   b − A x ∈ K
+
+with ``K`` a product of nonnegative orthants and second-order cones (each
+friction cone is one ``SOC(1 + k)``). Variables ``x = (y, s)`` where ``s`` is the
+worst margin when it is maximised; the limits-violation program of the
+infeasibility diagnosis has ``x = (y, v)`` with one slack ``v ≥ 0`` per limit.
+
+Building is separate from solving (pure numpy): any backend that takes this
+form can solve it, and tests can inspect it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..linalg import Array, Mask
+from .problem import Affine, GraspProblem
+
+
+@dataclass(frozen=True)
+class ConeProgram:
+    """``min ½ xᵀPx + qᵀx  s.t.  b − A x ∈ K``; ``cones`` lists ``("nonneg"|"soc", dim)``.
+
+    ``P`` is dense symmetric (or None for a linear objective); ``offset`` is the
+    objective's constant, so that ``objective = ½ xᵀPx + qᵀx + offset``; a
+    solution reports its first ``n_y`` variables (``y``; all, for the violation
+    program); ``margin_index`` is the variable ``s`` when the margin is maximised.
+    """
+
+    P: Array | None
+    q: Array
+    A: Array
+    b: Array
+    cones: tuple[tuple[str, int], ...]
+    n_y: int
+    offset: float = 0.0
+    margin_index: int | None = None
+    slack_labels: tuple[tuple[str, int, int], ...] = field(default=())
+    row_labels: tuple[tuple[str, int, int], ...] = field(default=())  # per row of A: what it limits
+
+    @property
+    def is_linear(self) -> bool:
+        """True when every cone is a nonnegative orthant (an LP or QP)."""
+        return all(kind == "nonneg" for kind, _ in self.cones)
+
+
+class _Rows:
+    """Collects constraint rows ``b − A x`` by cone, over ``n`` variables."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.A: list[Array] = []
+        self.b: list[Array] = []
+        self.cones: list[tuple[str, int]] = []
+        self.labels: list[tuple[str, int, int]] = []
+
+    def add(self, kind: str, a: Array, c: Array, label: tuple[str, int, int] = ("", -1, 0)) -> None:
+        """Require ``a @ x + c ∈ cone`` (``a`` (k, n), ``c`` (k,)); ``label`` names the limit,
+        ``(kind, contact or box index, row)`` as in :attr:`ConeProgram.slack_labels`."""
+        c = np.atleast_1d(c)
+        self.block(np.atleast_2d(a), c, [(kind, len(c))], [label] * len(c))
+
+    def block(self, a: Array, c: Array, cones: list[tuple[str, int]], labels: list[tuple[str, int, int]]) -> None:
+        """Rows already stacked: ``a`` (k, n) and ``c`` (k,) in ``cones`` (in order), one label a row."""
+        self.A.append(-a)
+        self.b.append(c)
+        self.labels.extend(labels)
+        for kind, k in cones:
+            if kind == "nonneg" and self.cones and self.cones[-1][0] == "nonneg":
+                self.cones[-1] = ("nonneg", self.cones[-1][1] + k)
+            else:
+                self.cones.append((kind, k))
+
+    def arrays(self) -> tuple[Array, Array, tuple[tuple[str, int], ...]]:
+        if not self.A:
+            return np.zeros((0, self.n)), np.zeros(0), ()
+        return np.vstack(self.A), np.concatenate(self.b), tuple(self.cones)
+
+
+def _lift(f: Affine, n: int, extra: dict[int, float] | None = None) -> tuple[Array, Array]:
+    """An affine function of ``y`` as one over ``x`` (``extra``: coefficients on other variables)."""
+    a = f.a if f.a.ndim == 2 else f.a[None, :]
+    out = np.zeros((a.shape[0], n))
+    out[:, : a.shape[1]] = a
+    for j, v in (extra or {}).items():
+        out[:, j] = v
+    return out, np.atleast_1d(np.asarray(f.c, dtype=float))
+
+
+def _facet_directions(m: int) -> Array:
+    """Unit normals of the facets of a regular m-gon with a vertex on o1."""
+    th = (2 * np.arange(m) + 1) * np.pi / m
+    return np.stack([np.cos(th), np.sin(th)], axis=1)
+
+
+def _friction(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
+    """``margin_i ≥ s`` per contact, with ``s = s_const + Σ_j s_var[j] x_j``."""
+    if p.pyramid_facets is not None:
+        _pyramids(rows, p, n, s_const, s_var)
+        return
+    # every contact's rows written into one block: its cone is (μ f_n − s, cone terms) ∈ SOC,
+    # or f_n − s ≥ 0 for a frictionless contact
+    terms = [(i, c) for i, c in enumerate(p.contacts) if c.has_margin]
+    sizes = [1 if c.model == "frictionless" else 1 + len(c.cone.c) for _, c in terms]
+    a, k = np.zeros((sum(sizes), n)), np.zeros(sum(sizes))
+    cones, labels, r, w = [], [], 0, p.width
+    for (i, c), size in zip(terms, sizes, strict=True):
+        mu = 1.0 if c.model == "frictionless" else c.friction
+        a[r, :w], k[r] = mu * c.normal.a, mu * c.normal.c - s_const
+        for j, v in s_var.items():
+            a[r, j] = -v
+        if size > 1:
+            a[r + 1 : r + size, :w], k[r + 1 : r + size] = c.cone.a, c.cone.c
+        cones.append(("nonneg" if c.model == "frictionless" else "soc", size))
+        labels += [("margin", i, 0)] * size
+        r += size
+    rows.block(a, k, cones, labels)
+
+
+def _pyramids(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
+    """:func:`_friction` with each cone's inscribed polytope: the gauge of the m-gon on
+    ``(f·o1, f·o2)``, plus ``|(μ/γ) m_n|`` for a soft finger."""
+    assert p.pyramid_facets is not None
+    s_coef = {j: -v for j, v in s_var.items()}
+    m = p.pyramid_facets
+    cos = np.cos(np.pi / m)
+    d = _facet_directions(m)
+    for i, c in enumerate(p.contacts):
+        if not c.has_margin:
+            continue
+        label = ("margin", i, 0)
+        if c.model == "frictionless":
+            a, k = _lift(Affine(c.normal.a, c.normal.c - s_const), n, s_coef)
+            rows.add("nonneg", a, k, label)
+            continue
+        ra, rc = _lift(Affine(c.friction * c.normal.a, c.friction * c.normal.c - s_const), n, s_coef)
+        ua, uc = _lift(c.cone, n)
+        tan_a, tan_c = d @ ua[:2], d @ uc[:2]
+        signs = [0.0] if c.model == "hard_finger" else [1.0, -1.0]
+        for sg in signs:
+            tw_a = sg * cos * ua[2] if sg else 0.0
+            tw_c = sg * cos * uc[2] if sg else 0.0
+            rows.add("nonneg", cos * ra - tan_a - tw_a, cos * rc - tan_c - tw_c, label)
+
+
+def _pairs(a: Array, c_first: Array, c_second: Array, first: Mask, second: Mask) -> tuple[Array, Array, Mask]:
+    """Rows ``−a_j x + c_first_j ≥ 0`` then ``a_j x + c_second_j ≥ 0`` for each j, interleaved in
+    the order the limits are listed, and which of them to keep."""
+    rows = np.stack([-a, a], axis=1).reshape(2 * len(a), a.shape[1])
+    return rows, np.stack([c_first, c_second], axis=1).ravel(), np.stack([first, second], axis=1).ravel()
+
+
+def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, int, int]] | None) -> None:
+    """Normal-force and box limits, widened by ``p.slack``; with ``slack_vars``, each
+    limit row gets its own fresh slack variable (the violation program), labelled
+    ``(kind, contact or box index, row)``."""
+    sl = p.slack
+
+    def add(a: Array, c: Array, keep: Mask, labels: list[tuple[str, int, int]]) -> None:
+        a, c = a[keep], c[keep]
+        labels = [label for label, k in zip(labels, keep.tolist(), strict=True) if k]
+        if slack_vars is not None:
+            a[np.arange(len(c)), p.width + len(slack_vars) + np.arange(len(c))] = 1.0
+            slack_vars.extend(labels)
+        rows.block(a, c, [("nonneg", len(c))], labels)
+
+    if p.contacts:  # f_max − f_n ≥ 0 and f_n − f_min ≥ 0, contact by contact (min listed first)
+        a, k = _lift(Affine(np.array([c.normal.a for c in p.contacts]), np.array([c.normal.c for c in p.contacts])), n)
+        count = len(p.contacts)
+        lower, upper = (sl.lower, sl.upper) if sl else (np.zeros(count), np.zeros(count))
+        f_max = p.f_max if p.f_max is not None else 0.0
+        bonded = np.array([c.model == "complete" for c in p.contacts])
+        a2, c2, keep = _pairs(-a, k - p.f_min + lower, f_max - k + upper, ~bonded, np.full(count, p.f_max is not None))
+        labels = [(kind, i, 0) for i in range(count) for kind in ("normal_force_min", "normal_force_max")]
+        add(a2, c2, keep, labels)
+    for b, box in enumerate(p.boxes):
+        a, k = _lift(box.f, n)
+        lower = box.lower - (sl.boxes[b][0] if sl else 0.0)
+        upper = box.upper + (sl.boxes[b][1] if sl else 0.0)
+        a2, c2, keep = _pairs(a, upper - k, k - lower, np.isfinite(upper), np.isfinite(lower))
+        labels = [(f"{box.kind}_{side}", b, j) for j in range(len(k)) for side in ("max", "min")]
+        add(a2, c2, keep, labels)
+
+
+def _objective(p: GraspProblem, n: int) -> tuple[Array | None, Array, float]:
+    """``(P, q, offset)`` of the objective over ``x = (y, …)``."""
+    q = np.zeros(n)
+    w = p.width
+    if p.maximises_margin:
+        q[w] = -1.0
+        return None, q, 0.0
+    if p.kind == "min_force" and p.norm == "normal_sum":
+        q[:w] = sum((c.normal.a for c in p.contacts), np.zeros(w))
+        return None, q, float(sum(c.normal.c for c in p.contacts))
+    if p.kind == "min_force":
+        M, r = p.E, p.t0
+    elif p.kind == "min_effort":
+        M, r = p.torque.a, p.torque.c
+    else:  # min_change, and max_margin with no contact that has a margin
+        M, r = p.change.a, p.change.c
+    P = np.zeros((n, n))
+    P[:w, :w] = 2.0 * M.T @ M
+    q[:w] = 2.0 * M.T @ r
+    return P, q, float(r @ r)
+
+
+def cone_program(p: GraspProblem) -> ConeProgram:
+    """The optimisation program of ``p`` (its objective, margins and limits)."""
+    w = p.width
+    n = w + (1 if p.maximises_margin else 0)
+    rows = _Rows(n)
+    if p.maximises_margin:
+        _friction(rows, p, n, 0.0, {w: 1.0})
+    else:
+        _friction(rows, p, n, p.margin - (p.slack.margin if p.slack else 0.0), {})
+    _limits(rows, p, n, None)
+    A, b, cones = rows.arrays()
+    P, q, offset = _objective(p, n)
+    return ConeProgram(P, q, A, b, cones, w, offset, w if p.maximises_margin else None, row_labels=tuple(rows.labels))
+
+
+def violation_program(p: GraspProblem) -> ConeProgram:
+    """Least total widening of the limits (and of a required margin) that makes ``p`` feasible.
+
+    Each limit row ``g(y) ≥ 0`` becomes ``g(y) + v ≥ 0, v ≥ 0``; minimise ``Σ v``
+    ([N] for forces, [N·m] or [N] for torques). When the objective is not
+    ``max_margin`` the required margin gets a slack too (the last variable).
+    """
+    n_limits = _count_limits(p)
+    margin_slack = not p.maximises_margin and bool(p.margin_contacts)
+    n = p.width + n_limits + (1 if margin_slack else 0)
+    rows = _Rows(n)
+    labels: list[tuple[str, int, int]] = []
+    _limits(rows, p, n, labels)
+    if margin_slack:
+        _friction(rows, p, n, p.margin, {n - 1: -1.0})  # margin_i ≥ m − v_m
+        labels.append(("margin", -1, 0))
+    for j in range(p.width, n):
+        unit = np.zeros((1, n))
+        unit[0, j] = 1.0
+        rows.add("nonneg", unit, np.zeros(1))
+    A, b, cones = rows.arrays()
+    q = np.zeros(n)
+    q[p.width :] = 1.0
+    return ConeProgram(None, q, A, b, cones, n, slack_labels=tuple(labels))
+
+
+def _count_limits(p: GraspProblem) -> int:
+    n = sum(1 for c in p.contacts if c.model != "complete")
+    n += len(p.contacts) if p.f_max is not None else 0
+    return n + sum(int(np.isfinite(b.lower).sum() + np.isfinite(b.upper).sum()) for b in p.boxes)
+
+
+@dataclass(frozen=True)
+class ParametricProgram:
+    """A cone program over ``x = (y, s)`` whose data are affine in the parameters
+    ``θ = (t0, y0)``: the load/preload part ``t0`` (l,) and the current active
+    coordinates ``y0`` (e,)::
+
+        b = b0 − A_θ θ,   q = q0 + P_θ θ,   offset = offset0 + ½ θᵀ P_θθ θ + q_θ θ
+
+    Built once per geometry, limits and objective, from the problem stated with
+    ``θ`` as extra columns (``GraspProblem.n_param``); only ``b`` and ``q`` change
+    between calls, which is what a persistent solver can update.
+    """
+
+    program: ConeProgram  # at θ = 0
+    A_t: Array
+    P_t: Array
+    q_t: Array
+    P_tt: Array
+
+    def data(self, t0: Array, y0: Array) -> tuple[Array, Array, float]:
+        """``(q, b, offset)`` for given ``t0`` and ``y0``."""
+        prog = self.program
+        theta = np.concatenate([t0, y0])
+        q = prog.q + self.P_t @ theta
+        offset = prog.offset + 0.5 * theta @ self.P_tt @ theta + self.q_t @ theta
+        return q, prog.b - self.A_t @ theta, float(offset)
+
+
+def parametric_program(p: GraspProblem) -> ParametricProgram:
+    """Split the program of a problem stated with ``n_param`` parameter columns."""
+    full = cone_program(p)
+    e, w = p.e, p.width
+    keep = np.r_[0:e, w : len(full.q)]
+    P = full.P if full.P is not None else np.zeros((len(full.q), len(full.q)))
+    program = ConeProgram(
+        P=None if full.P is None else P[np.ix_(keep, keep)],
+        q=full.q[keep],
+        A=full.A[:, keep],
+        b=full.b,
+        cones=full.cones,
+        n_y=e,
+        offset=full.offset,
+        margin_index=e if full.margin_index is not None else None,
+    )
+    return ParametricProgram(program, full.A[:, e:w], P[keep, e:w], full.q[e:w], P[e:w, e:w])

@@ -1,0 +1,178 @@
+"""``solve``: the best contact forces the joints can reach, and how to reach them (docs/method.md, docs/results.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from ..linalg import Array, chop
+from ..model.errors import SolverError
+from ..model.spec import GraspSpec, parse_spec
+from ..results.margins import ROUND_OFF, ContactForces, grasp_margin
+from ..results.messages import message, outside_linear_model
+from ..results.validity import validity
+from ..subspaces.analysis import analysis_of
+from ..subspaces.decomposition import Decomposition
+from .backends import Solution, backend
+from .compiled import CompiledGrasp, compiled_of
+from .diagnosis import diagnose, equilibrium_entry
+from .problem import build_problem, parameters
+
+#: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
+HOLD_TOLERANCE = 1e-7
+
+
+def _optimise(
+    spec: GraspSpec, compiled: CompiledGrasp, t0: Array, y0: Array
+) -> tuple[Solution, Array, list[dict[str, Any]]]:
+    """Run the backend; when the limits cannot hold, diagnose and solve the widened problem.
+
+    Clarabel runs on the compiled program (only ``q`` and ``b`` change); the other
+    backends, the diagnosis and the widened problem state the problem afresh.
+    """
+    d, subspace = compiled.decomposition, compiled.subspace
+    problem = None if spec.solver == "clarabel" else build_problem(spec, d, subspace)
+    sol = compiled.clarabel.solve(t0, y0) if problem is None else backend(spec.solver)(problem)
+    if sol.status == "optimal" and sol.y is not None:
+        return sol, sol.y, []
+    if sol.status == "unbounded":
+        return sol, y0, []
+    # infeasible, or a numerical failure that may be an uncertified infeasibility:
+    # the violation program (a well-posed LP) tells which limits block
+    problem = problem or build_problem(spec, d, subspace)
+    slack, report = diagnose(problem)
+    # the objective and solver fields then describe the widened problem's solve
+    best = backend(spec.solver)(problem.relaxed(slack))
+    if not report:  # every widening is round-off: the grasp sits on its limits, and that is allowed
+        return (best, best.y, []) if best.status == "optimal" and best.y is not None else (sol, y0, [])
+    if best.y is None:
+        return dataclasses.replace(sol, status="infeasible"), y0, report
+    return dataclasses.replace(best, status="infeasible"), best.y, report
+
+
+def _contacts(names: list[str], c: ContactForces, margins: list[float | None]) -> list[dict[str, Any]]:
+    rows = zip(
+        names,
+        c.force.tolist(),
+        c.moment.tolist(),
+        c.normal_force.tolist(),
+        c.tangential_force.tolist(),
+        c.normal_moment.tolist(),
+        margins,
+        strict=True,
+    )
+    keys = ("name", "force", "moment", "normal_force", "tangential_force", "normal_moment", "margin")
+    return [dict(zip(keys, row, strict=True)) for row in rows]
+
+
+def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
+    """``(Δq, Δu)`` of an active change, round-off of ``y`` (at the solver's accuracy) chopped."""
+    dy = y - y0
+    eps = ROUND_OFF * max(float(np.abs(y).max(initial=0.0)), float(np.abs(y0).max(initial=0.0)))
+    moves, gains = d.displacement_map
+    v = chop(moves @ dy, eps * gains)
+    return v[:-6], v[-6:]
+
+
+def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool) -> dict[str, Any]:
+    d, subspace = compiled.decomposition, compiled.subspace
+    m = d.matrices
+    w = spec.wrench()
+    t0, y0 = parameters(spec, d, subspace)
+    sol, y, report = _optimise(spec, compiled, t0, y0)
+    unbalanced = d.unbalanced_load(w)
+    status = sol.status
+    if unbalanced.any():  # reported, not projected away: no contact force can hold it
+        status = "unbalanced"
+        report = [equilibrium_entry(unbalanced, d.unresisted)]
+    r = compiled.readout.read(y, y0, t0, w)
+    names = [c.name for c in spec.contacts]
+    unbalanced_load = status == "unbalanced"  # then no margin means anything: none is shown
+    margins = [None if unbalanced_load or math.isnan(v) else v for v in r.forces.margin.tolist()]
+    margin, weakest = grasp_margin(names, margins)
+    holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
+    dq, du = r.joint_displacement, r.object_displacement
+    valid = validity(spec, m.length_scale, m.prismatic, dq, du)
+    said = message(status, holds, margin, weakest, report)
+    if valid["linear_model_ok"] is False:
+        said = outside_linear_model(valid["warnings"]) + said
+    return {
+        "name": spec.name,
+        "status": status,
+        "holds": holds,
+        "margin": margin,
+        "weakest_contact": weakest,
+        "slips_first": None if holds or margin is None or margin >= 0 else weakest,
+        "message": said,
+        "infeasibility": report,
+        "validity": valid,
+        "analysis": analysis_of(d, spec, unbalanced, bases),
+        "t": r.t.tolist(),
+        "parts": {"load": r.load.tolist(), "active": r.active.tolist(), "preload": r.preload.tolist()},
+        "y": y.tolist(),
+        "y0": y0.tolist(),
+        "contacts": _contacts(names, r.forces, margins),
+        "joint_displacement": None if dq is None else dq.tolist(),
+        "object_displacement": None if du is None else du.tolist(),
+        "joint_torques": r.torques.tolist(),
+        "objective": {"kind": spec.objective.kind, "value": None if status == "unbalanced" else sol.value},
+        "solver": {
+            "backend": sol.backend,
+            "status": sol.raw_status,
+            "iterations": sol.iterations,
+            "solve_time_s": sol.solve_time,
+        },
+    }
+
+
+def solve(
+    spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active", bases: bool = False
+) -> dict[str, Any]:
+    """Optimise the contact forces of a grasp over its active internal forces.
+
+    Parameters
+    ----------
+    spec
+        A grasp spec (dict, JSON text or :class:`GraspSpec`).
+    subspace
+        ``"active"`` (default: only what the joints control moves, the preload
+        is held) or ``"internal"`` (every internal force moves: what an
+        analysis that ignores the hand's defectivity would promise; no ``Δq``).
+    bases
+        Include ``analysis.E`` and ``analysis.P`` (l × e and l × p: they grow as
+        l², and most callers need the forces, not the bases); null otherwise.
+
+    Returns
+    -------
+    The result of docs/results.md as a JSON-ready dict.
+
+    Raises
+    ------
+    SpecError
+        A malformed spec, naming the field.
+    SolverNotFound, SolverError
+        The backend is missing, or failed for reasons not of the grasp.
+    """
+    start = time.perf_counter()
+    if subspace not in ("active", "internal"):
+        raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
+    s = parse_spec(spec)
+    try:
+        compiled = compiled_of(s, subspace)
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
+    return solve_compiled(s, compiled, bases, start)
+
+
+def solve_compiled(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, start: float) -> dict[str, Any]:
+    """:func:`solve` on a validated spec whose compiled grasp is at hand (``start``: its clock) [s]."""
+    try:
+        result = _result(spec, compiled, bases)
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
+    result["solver"]["total_time_s"] = time.perf_counter() - start
+    return result

@@ -1,0 +1,94 @@
+"""Is the answer inside the linear model? The validity report of every result (docs/results.md, validity).
+
+Bicchi's method is linear: ``Δt = K (J Δq − G^T Δu)`` holds for small joint and
+object displacements about the reference configuration. A result whose ``Δq``
+or ``Δu`` is large still satisfies the model's equations, but the model no
+longer describes the hand: the report says so, in plain sentences, with the
+thresholds it used (``linear_model`` in the spec; defaults 0.1 rad, and 0.1 ×
+the grasp's length scale for translations).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..linalg import Array, Mask
+from ..model.spec import GraspSpec, LinearModel
+
+#: Translations up to this fraction of the grasp's length scale count as small.
+TRANSLATION_FRACTION = 0.1
+
+#: A displacement that meets a threshold to this relative accuracy (the solver's, when a
+#: displacement limit equals the threshold) counts as within it.
+SLACK = 1e-6
+
+_XYZ = ("x", "y", "z")
+
+#: The thresholds when a spec sets none.
+DEFAULTS = LinearModel()
+
+
+def thresholds(spec: GraspSpec, length_scale: float) -> tuple[float, float]:
+    """``(max_rotation [rad], max_translation [m])`` of the small-displacement model."""
+    lm = spec.linear_model or DEFAULTS
+    translation = lm.max_translation if lm.max_translation is not None else TRANSLATION_FRACTION * length_scale
+    return lm.max_rotation, translation
+
+
+def _largest(values: list[float], names: list[str] | tuple[str, ...]) -> tuple[float, str | None]:
+    """The largest magnitude and its name (plain Python: a handful of numbers)."""
+    best, name = 0.0, None
+    for v, n in zip(values, names, strict=True):
+        if abs(v) > best or name is None:
+            best, name = abs(v), n
+    return best, name
+
+
+def validity(
+    spec: GraspSpec, length_scale: float, prismatic: Mask, dq: Array | None, du: Array | None
+) -> dict[str, Any]:
+    """The ``validity`` block for joint displacements ``dq`` [rad or m] and object twist ``du``
+    (``Δr`` [m], ``Δφ`` [rad]); both None when the result has none (``subspace: internal``)."""
+    rot_max, trans_max = thresholds(spec, length_scale)
+    rot_cut, trans_cut = rot_max * (1.0 + SLACK), trans_max * (1.0 + SLACK)
+    out: dict[str, Any] = {
+        "max_joint_displacement": None,
+        "max_prismatic_displacement": None,
+        "max_object_rotation": None,
+        "max_object_translation": None,
+        "thresholds": {"rotation": rot_max, "translation": trans_max},
+        "linear_model_ok": None,
+        "warnings": [],
+    }
+    if dq is None or du is None:
+        out["warnings"] = ["no displacements: with every internal force free there is no Δq to check"]
+        return out
+    names = spec.joint_names
+    if prismatic.any():
+        joints = list(zip(names, dq.tolist(), prismatic.tolist(), strict=True))
+        rj, rj_name = _largest([v for _, v, p in joints if not p], [n for n, _, p in joints if not p])
+        pj, pj_name = _largest([v for _, v, p in joints if p], [n for n, _, p in joints if p])
+    else:  # the common case, without the split
+        rj, rj_name = _largest(dq.tolist(), names)
+        pj, pj_name = 0.0, None
+    twist = du.tolist()
+    ro, ro_axis = _largest(twist[3:], _XYZ)
+    to, to_axis = _largest(twist[:3], _XYZ)
+    warnings = []
+    if rj > rot_cut:
+        warnings.append(f"joint {rj_name} moves {rj:.3g} rad (small: ≤ {rot_max:.3g} rad)")
+    if pj > trans_cut:
+        warnings.append(f"joint {pj_name} moves {pj:.3g} m (small: ≤ {trans_max:.3g} m)")
+    if ro > rot_cut:
+        warnings.append(f"the object rotates {ro:.3g} rad about {ro_axis} (small: ≤ {rot_max:.3g} rad)")
+    if to > trans_cut:
+        warnings.append(f"the object moves {to:.3g} m along {to_axis} (small: ≤ {trans_max:.3g} m)")
+    out.update(
+        max_joint_displacement=rj,
+        max_prismatic_displacement=pj,
+        max_object_rotation=ro,
+        max_object_translation=to,
+        linear_model_ok=not warnings,
+        warnings=warnings,
+    )
+    return out

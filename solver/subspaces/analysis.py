@@ -1,0 +1,79 @@
+"""``analyse``: the subspaces of a grasp, cached by geometry (docs/results.md, ``analysis``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .. import cache
+from ..kinematics.matrices import grasp_matrices
+from ..model.errors import SolverError
+from ..model.spec import GraspSpec, parse_spec
+from .decomposition import Decomposition, decompose
+
+#: Spec fields that do not change G, J, K (so not the decomposition). Listed by
+#: exclusion: a field added later counts as geometry until said otherwise.
+NOT_GEOMETRY = {"name", "description", "load", "current_forces", "limits", "objective", "friction_model", "solver"}
+
+
+def geometry_of(spec: GraspSpec) -> str:
+    """The spec's geometry as JSON text: what keys its decomposition."""
+    return spec.model_dump_json(exclude=NOT_GEOMETRY)
+
+
+def decomposition_of(spec: GraspSpec, geometry: str | None = None) -> Decomposition:
+    """The decomposition of a validated spec, reused when the geometry repeats (``geometry``:
+    :func:`geometry_of` the spec, when the caller has it already)."""
+    key = cache.digest("decomposition", geometry_of(spec) if geometry is None else geometry)
+    return cache.shared.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance), _size)
+
+
+def _size(d: Decomposition) -> int:
+    return cache.shallow(d, d.matrices)
+
+
+def rows(m: np.ndarray) -> list[list[float]]:
+    """A matrix as a JSON list of rows."""
+    return np.asarray(m, dtype=float).tolist()
+
+
+def analysis_of(
+    d: Decomposition, spec: GraspSpec, unbalanced: np.ndarray | None = None, bases: bool = True
+) -> dict[str, Any]:
+    """The ``analysis`` block of a result (``unbalanced``: the load's part outside R(G), if known;
+    ``bases``: include ``E`` and ``P``, which grow as l², else null)."""
+    if unbalanced is None:
+        unbalanced = d.unbalanced_load(spec.wrench())
+    l, q = d.matrices.J.shape
+    return {
+        "l": l,
+        "q": q,
+        "rank_G": d.rank_G,
+        "h": d.h,
+        "e": d.e,
+        "p": d.p,
+        "E": rows(d.reported.E) if bases else None,
+        "P": rows(d.reported.P) if bases else None,
+        "rank_tolerance": d.tolerance,
+        "length_scale": d.matrices.length_scale,
+        "unresisted_object_motions": rows(d.reported.unresisted.T),
+        "load_balanced": not unbalanced.any(),
+        "unbalanced_load": unbalanced.tolist(),
+        "joint_names": spec.joint_names,
+    }
+
+
+def analyse(spec: GraspSpec | dict[str, Any] | str | bytes) -> dict[str, Any]:
+    """Analyse a grasp: ``l, q, rank_G, h, e, p, E, P`` and more (see docs/results.md).
+
+    Raises
+    ------
+    SpecError
+        When the spec is malformed, naming the field.
+    """
+    s = parse_spec(spec)
+    try:
+        return analysis_of(decomposition_of(s), s)
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc

@@ -1,0 +1,216 @@
+"""Active and preload internal forces (docs/method.md, the decomposition, Bicchi's Propositions 1–2).
+
+All rank decisions are taken in *scaled* coordinates, where a contact-force
+vector ``t`` becomes ``t~ = S^{-1} t`` with ``S = diag(1 on forces, L on
+moments)`` and a wrench ``w~ = S_w^{-1} w`` with ``S_w = diag(1, 1, 1, L, L,
+L)``; ``L`` is the grasp's length scale. In these coordinates every row of
+``Q = [A, −KJ, KG^T]`` is in newtons, so equilibrating its columns makes the
+blocks comparable, and the result does not depend on the unit of length.
+
+Bases returned are in physical units: ``E = S E~`` and ``P = S P~`` where
+``E~`` and ``P~`` have orthonormal columns.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kinematics.matrices import GraspMatrices
+from ..linalg import Array, chop, leading, null_space, range_space, subspaces, unit_columns
+
+
+@dataclass(frozen=True)
+class Reported:
+    """``E``, ``P`` and the unresisted motions (largest entry 1) with round-off entries set to 0."""
+
+    E: Array
+    P: Array
+    unresisted: Array
+
+
+@dataclass(frozen=True)
+class Decomposition:
+    """The subspaces of one grasp and the maps between them.
+
+    Attributes
+    ----------
+    A : (l, h) basis of the internal forces N(G).
+    E : (l, e) basis of the active internal forces.
+    P : (l, p) basis of the preload (passive) internal forces.
+    GK_pinv : (l, 6) K-weighted pseudo-inverse ``K G^T (G K G^T)^+``.
+    active_to_joints : (q, e) ``Δq = active_to_joints @ Δy`` [rad or m per N].
+    active_to_object : (6, e) ``Δu = active_to_object @ Δy`` (``Δr`` [m], ``Δφ`` [rad]).
+    unresisted : (6, k) object twists no contact resists (columns, max entry 1).
+    range_G : (6, rank_G) orthonormal basis of R(G) in scaled wrench coordinates.
+    """
+
+    rank_G: int
+    A: Array
+    E: Array
+    P: Array
+    GK_pinv: Array
+    active_to_joints: Array
+    active_to_object: Array
+    unresisted: Array
+    range_G: Array
+    tolerance: float
+    matrices: GraspMatrices
+
+    @functools.cached_property
+    def reported(self) -> Reported:
+        """The bases as results report them: round-off (1e-12 of their unit scale) as 0."""
+        m = self.matrices
+        unit = 1e-12 * m.unit_scale[:, None]
+        return Reported(chop(self.E, unit), chop(self.P, unit), chop(self.unresisted, 1e-12))
+
+    @functools.cached_property
+    def displacement_map(self) -> tuple[Array, Array]:
+        """``(M, g)``: ``(Δq, Δu) = M Δy`` stacked (q + 6, e), and the row sums of ``|M|``, how far
+        an error in ``y`` can move each component (for round-off bounds)."""
+        L = self.matrices.length_scale
+        # entries that are round-off of the maps' own scale (1e-12; rotations through L) are zeroed
+        joints = self.active_to_joints
+        obj = self.active_to_object
+        joints = chop(joints, 1e-12 * float(np.abs(joints).max(initial=0.0)))
+        unit = np.array([1.0, 1.0, 1.0, L, L, L])[:, None]
+        obj = chop(obj, 1e-12 * float(np.abs(obj * unit).max(initial=0.0)) / unit)
+        M = np.vstack([joints, obj])
+        return M, np.abs(M).sum(axis=1)
+
+    @property
+    def h(self) -> int:
+        return self.A.shape[1]
+
+    @property
+    def e(self) -> int:
+        return self.E.shape[1]
+
+    @property
+    def p(self) -> int:
+        return self.P.shape[1]
+
+    def _wrench_scale(self) -> Array:
+        L = self.matrices.length_scale
+        return np.array([1.0, 1.0, 1.0, L, L, L])
+
+    def load_part(self, w: Array) -> Array:
+        """``−G_K^+ w`` [N, N·m]: the load sharing with the joints held still."""
+        return -self.GK_pinv @ w
+
+    def unbalanced_load(self, w: Array) -> Array:
+        """Component of the load ``w`` outside R(G) [N, N·m] (zero when it balances)."""
+        if self.rank_G == 6:  # the contacts resist every wrench: nothing to project
+            return np.zeros(6)
+        sw = self._wrench_scale()
+        ws = w / sw
+        res = ws - self.range_G @ (self.range_G.T @ ws)
+        if float(res @ res) <= self.tolerance**2 * max(float(ws @ ws), 1e-300):
+            return np.zeros(6)
+        return res * sw
+
+    def _coordinates(self, basis: Array, t: Array) -> Array:
+        """Coefficients of the K^{-1}-orthogonal projection of ``t`` onto ``basis``."""
+        cb = self.matrices.compliance @ basis
+        return np.asarray(np.linalg.solve(basis.T @ cb, cb.T @ t), dtype=float)
+
+    def active_coordinates(self, t: Array) -> Array:
+        """``y`` such that ``E y`` is the active part of ``t``."""
+        return self._coordinates(self.E, t)
+
+    def preload_coordinates(self, t: Array) -> Array:
+        """``s`` such that ``P s`` is the preload part of ``t``."""
+        return self._coordinates(self.P, t)
+
+    def split(self, t: Array) -> tuple[Array, Array, Array]:
+        """Unique split of ``t`` into (load, active, preload) parts [N, N·m].
+
+        The parts lie in R(KG^T), R(E), R(P), which are mutually orthogonal in
+        the compliance metric, so each is a K^{-1}-orthogonal projection.
+        """
+        load = self.GK_pinv @ (self.matrices.G @ t)
+        active = self.E @ self.active_coordinates(t)
+        preload = self.P @ self.preload_coordinates(t)
+        return load, active, preload
+
+
+def _scaled(m: GraspMatrices) -> tuple[Array, Array]:
+    L = m.length_scale
+    s = np.where(m.is_moment, L, 1.0)
+    return s, np.array([1.0, 1.0, 1.0, L, L, L])
+
+
+def _sign_flips(basis: Array) -> Array:
+    """±1 per column, making each column's largest entry positive (stable output)."""
+    if basis.size == 0:
+        return np.ones(basis.shape[1])
+    top = basis[np.argmax(np.abs(basis), axis=0), np.arange(basis.shape[1])]
+    return np.where(top < 0.0, -1.0, 1.0)
+
+
+def _k_weighted_pinv(m: GraspMatrices, sw: Array, rank: int) -> Array:
+    """``K G^T (G K G^T)^+``, the inverse cut at rank G in scaled wrench units."""
+    kg = (m.K @ m.G.T) / sw
+    w, v = np.linalg.eigh((m.G / sw[:, None]) @ kg)
+    keep = np.argsort(w)[::-1][:rank]
+    return kg @ ((v[:, keep] / w[keep]) @ v[:, keep].T) / sw
+
+
+def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
+    """Active/preload decomposition of a grasp (eq. 10 and Proposition 2).
+
+    Parameters
+    ----------
+    m
+        The grasp's matrices.
+    tol
+        Rank tolerance: relative for the scaled ``G`` and the column-equilibrated
+        ``Q``, ``J^T`` and ``Q0``; absolute for ``A B01``, a product of
+        orthonormal factors. ``e = h − p`` then follows (see below).
+    """
+    l, q = m.J.shape
+    s, sw = _scaled(m)
+    Gs = (m.G / sw[:, None]) * s
+    range_G, A_s, free = subspaces(Gs, tol)  # R(G), N(G) and the twists G^T does not resist
+    h = A_s.shape[1]
+    rank_G = l - h
+
+    # Proposition 2: N(G) ∩ N(J^T), both bases orthonormal.
+    JTs, _ = unit_columns((m.J.T * s).T, tol)
+    C_s = null_space(JTs.T, tol)
+    B0 = null_space(np.hstack([A_s, -C_s]), tol)
+    P_s = range_space(A_s @ B0[:h], tol)
+    P_s = P_s * _sign_flips(P_s)
+    p = P_s.shape[1]
+
+    # Proposition 1, eq. 10, in scaled rows with unit columns. R(E) is the
+    # K^{-1}-orthogonal complement of R(P) in N(G), so e = h − p exactly; taking
+    # the h − p leading directions of A B1 keeps the two decisions consistent
+    # (deciding both ranks separately can count a borderline direction twice).
+    KJ, dq = unit_columns(-(m.K @ m.J) / s[:, None], tol)
+    KG, du = unit_columns((m.K @ (m.G.T / sw)) / s[:, None], tol)
+    d = np.concatenate([np.ones(h), dq, du])
+    B = null_space(np.hstack([A_s, KJ, KG]), tol) / d[:, None]
+    B1, B2, B3 = B[:h], B[h : h + q], B[h + q :]
+    U, sv, V = leading(A_s @ B1, h - p)
+    flips = _sign_flips(U)
+    E_s = U * flips
+    lift = V / sv * flips  # coefficients in N(Q) giving each column of E~: A B1 lift = E~
+    unresisted = free / sw[:, None]
+    if unresisted.size:
+        unresisted = unresisted / np.abs(unresisted).max(axis=0)
+    return Decomposition(
+        rank_G=rank_G,
+        A=A_s * s[:, None],
+        E=E_s * s[:, None],
+        P=P_s * s[:, None],
+        GK_pinv=_k_weighted_pinv(m, sw, rank_G),
+        active_to_joints=B2 @ lift,
+        active_to_object=(B3 @ lift) / sw[:, None],
+        unresisted=unresisted,
+        range_G=range_G,
+        tolerance=tol,
+        matrices=m,
+    )

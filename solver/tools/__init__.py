@@ -1,0 +1,2 @@
+"""The ways in besides the Python API: the CLI, batch files (local and Ray), benchmarks and
+pictures."""

@@ -1,0 +1,158 @@
+"""Readable tables of results, for ``--format table``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..model.spec import GraspSpec
+
+_COMPONENTS = {
+    "frictionless": ["fn"],
+    "hard_finger": ["fx", "fy", "fz"],
+    "soft_finger": ["fx", "fy", "fz", "mn"],
+    "complete": ["fx", "fy", "fz", "mx", "my", "mz"],
+}
+
+
+def component_labels(spec: GraspSpec) -> list[str]:
+    """``c1.fx``-style names of the components of ``t``, in order."""
+    return [f"{c.name}.{k}" for c in spec.contacts for k in _COMPONENTS[c.model]]
+
+
+def _vec(v: list[float]) -> str:
+    return "(" + ", ".join(f"{0.0 if abs(x) < 1e-12 else x:.4g}" for x in v) + ")"
+
+
+def _num(x: float) -> str:
+    # round-off below 1e-12 prints as 0 so that the structure of a basis shows
+    return f"{0.0 if abs(x) < 1e-12 else x:10.4g}"
+
+
+def matrix_table(title: str, labels: list[str], m: list[list[float]]) -> list[str]:
+    """A labelled matrix, one row per label; empty matrices say so."""
+    if not m or not m[0]:
+        return [f"{title}: none"]
+    width = max(len(s) for s in labels)
+    out = [f"{title}:"]
+    out += [f"  {lab:<{width}} " + " ".join(_num(v) for v in row) for lab, row in zip(labels, m, strict=True)]
+    return out
+
+
+def analysis_table(spec: GraspSpec, a: dict[str, Any]) -> str:
+    """The ``analysis`` block as text."""
+    labels = component_labels(spec)
+    motions = a["unresisted_object_motions"]
+    out = [
+        f"grasp {spec.name}",
+        f"  l = {a['l']:<4} q = {a['q']:<4} rank G = {a['rank_G']}",
+        f"  h = {a['h']:<4} e = {a['e']:<4} p = {a['p']}   (internal, active, preload dimensions)",
+        f"  rank tolerance {a['rank_tolerance']:g}, length scale {a['length_scale']:.4g} m",
+        "  load: balanced by the contacts"
+        if a["load_balanced"]
+        else f"  load: NOT balanced, component outside range(G) {_vec(a['unbalanced_load'])} [N, N·m]",
+        "  unresisted object motions: " + ("; ".join(_vec(m) for m in motions) or "none"),
+    ]
+    out += matrix_table("E (active internal forces, by column)", labels, a["E"])
+    out += matrix_table("P (preload internal forces, by column)", labels, a["P"])
+    return "\n".join(out)
+
+
+def _opt(x: float | None, fmt: str = "10.4g") -> str:
+    # below 1e-9 (N, N·m, rad) is round-off: print 0 so that the numbers that matter show
+    return f"{'-':>10}" if x is None else format(0.0 if abs(x) < 1e-9 else x, fmt)
+
+
+def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
+    """A solve result as text."""
+    a = r["analysis"]
+    verdict = "holds" if r["holds"] else "does NOT hold"
+    outside = "OUTSIDE THE LINEAR MODEL, " if r["validity"]["linear_model_ok"] is False else ""
+    out = [
+        f"grasp {spec.name}: {outside}{r['status']}, {verdict}",
+        f"  {r['message']}",
+        f"  e = {a['e']}, p = {a['p']}; objective {r['objective']['kind']} = "
+        + ("-" if r["objective"]["value"] is None else f"{r['objective']['value']:.4g}"),
+    ]
+    for entry in r["infeasibility"]:
+        out.append(f"  ! {entry['message']}")
+    out.append(f"  {'contact':<10} {'f_n [N]':>10} {'f_t [N]':>10} {'m_n [N·m]':>10} {'margin [N]':>10}")
+    for c in r["contacts"]:
+        flag = "  <- slips first" if c["name"] == r["slips_first"] else ""
+        out.append(
+            f"  {c['name']:<10} {_opt(c['normal_force'])} {_opt(c['tangential_force'])}"
+            f" {_opt(c['normal_moment'])} {_opt(c['margin'])}{flag}"
+        )
+    dq = r["joint_displacement"] or [None] * len(a["joint_names"])
+    if a["joint_names"]:
+        out.append(f"  {'joint':<10} {'Δq [rad|m]':>10} {'τ [N·m|N]':>10}")
+        out += [
+            f"  {n:<10} {_opt(q)} {_opt(tau)}"
+            for n, q, tau in zip(a["joint_names"], dq, r["joint_torques"], strict=True)
+        ]
+    if r["object_displacement"] is not None:
+        out.append(f"  object displacement Δu [m, rad]: {_vec(r['object_displacement'])}")
+    s = r["solver"]
+    iters = "" if s["iterations"] is None else f", {s['iterations']} iterations"
+    out.append(
+        f"  solver {s['backend']} ({s['status']}{iters}): solve {s['solve_time_s'] * 1e6:.0f} µs,"
+        f" total {s['total_time_s'] * 1e6:.0f} µs"
+    )
+    return "\n".join(out)
+
+
+def _capacity(r: dict[str, Any]) -> str:
+    if r["unbounded"]:
+        return f"{'unbounded':>10}"
+    return _opt(r["capacity"])
+
+
+def evaluate_table(spec: GraspSpec, r: dict[str, Any]) -> str:
+    """An evaluation (load capacity, minimum friction) as text: active and internal side by side."""
+    internal = r["internal"]
+    score = "-" if r["score"] is None else f"{r['score']:.4g}"
+    free = "-" if internal["score"] is None else f"{internal['score']:.4g}"
+    out = [
+        f"grasp {spec.name}: capacity score {score} (every internal force free: {free})",
+        f"  {r['message']}",
+        f"  required margin {r['required_margin']:.4g} N; moment axes scaled by L = {r['length_scale']:.4g} m",
+        "  capacity λ* in units of the direction: N for a force axis, L N·m for a moment axis",
+        f"  {'direction':<12} {'active':>10} {'internal':>10}  what stops it (active)",
+    ]
+    for a, i in zip(r["directions"], internal["directions"], strict=True):
+        out.append(f"  {a['name']:<12} {_capacity(a)} {_capacity(i)}  {a['limited_by'] or '-'}")
+    f = r["min_friction"]
+    if f is not None:
+        for label, g in (("active", f), ("internal", f["internal"])):
+            said = g["reason"] if g["scale"] is None else f"κ* = {g['scale']:.4g} (±{g['tolerance']:g} relative)"
+            out.append(f"  minimum friction, {label}: {said}")
+    out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
+    return "\n".join(out)
+
+
+def design_table(spec: GraspSpec, r: dict[str, Any]) -> str:
+    """A preload design as text: the preload per contact, then each load with it."""
+    worst = "-" if r["worst_margin"] is None else f"{r['worst_margin']:.4g} N"
+    out = [f"grasp {spec.name}: preload design ({r['objective']}), {r['status']}, worst margin {worst}"]
+    out.append(f"  {r['message']}")
+    p = r["preload"]
+    if p is None:
+        return "\n".join(out)
+    gain = "-" if r["gain"] is None else f"{r['gain']:.4g} N"
+    out.append(f"  gain over the current preload: {gain}")
+    out.append(f"  {'preload':<10} {'f_n [N]':>10} {'f_t [N]':>10} {'m_n [N·m]':>10}")
+    for c in p["contacts"]:
+        out.append(
+            f"  {c['name']:<10} {_opt(c['normal_force'])} {_opt(c['tangential_force'])} {_opt(c['normal_moment'])}"
+        )
+    out.append(f"  {'load':<14} {'force [N]':<26} {'margin [N]':>10}  {'weakest':<8} {'max|Δq|':>8}  linear")
+    for e in r["loads"]:
+        dq = e["joint_displacement"]
+        big = max((abs(x) for x in dq), default=0.0) if dq else None
+        ok = {True: "ok", False: "NO", None: "-"}[e["validity"]["linear_model_ok"]]
+        flag = "  <- hardest" if e["name"] == r["hardest_load"] else ""
+        out.append(
+            f"  {e['name']:<14} {_vec(e['load'][:3]):<26} {_opt(e['margin'])}  {e['weakest_contact'] or '-':<8}"
+            f" {_opt(big, '8.3g')}  {ok}{flag}"
+        )
+    out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
+    return "\n".join(out)

@@ -1,0 +1,84 @@
+"""What a picture of a grasp shows besides its forces: contact points, joints and the limbs
+between them, in the frame of the spec's positions, for the geometry and URDF forms alike."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..kinematics import urdf
+from ..linalg import Array
+from ..model.errors import SpecError
+from ..model.spec import GraspSpec
+from ..subspaces.analysis import decomposition_of
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    origin: Array  # (3,) [m]
+    prismatic: bool
+
+
+@dataclass(frozen=True)
+class Scene:
+    positions: Array  # (n_contacts, 3) [m]
+    joints: tuple[Joint, ...]
+    limbs: tuple[tuple[Array, Array], ...]  # segments [m]: joint to joint, joint to the contacts on its link
+    extent: float  # [m]: the largest distance between any two of the points above (at least 1 mm)
+
+
+def _geometry(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
+    joints = [Joint(j.name, np.asarray(j.origin, dtype=float), j.type == "prismatic") for j in spec.joints]
+    at = {j.name: j.origin for j in joints}
+    limbs = [(at[j.parent], at[j.name]) for j in spec.joints if j.parent is not None]
+    limbs += [(at[c.link], np.asarray(c.position, dtype=float)) for c in spec.contacts if c.link in at]
+    return joints, limbs
+
+
+def _urdf(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
+    kin = spec._kinematics
+    names, origins, parents = urdf.joint_positions(spec, kin)
+    prismatic = dict(zip(kin.joint_names, kin.prismatic.tolist(), strict=True))
+    joints = [Joint(n, o, bool(prismatic.get(n, False))) for n, o in zip(names, origins, strict=True)]
+    limbs = [(origins[p], origins[k]) for k, p in enumerate(parents) if p >= 0]
+    for c in spec.contacts:
+        if c.link is not None and c.position is not None:
+            fid = urdf.link_frame(kin.model, c.link, "contacts.link")
+            k = int(kin.model.frames[fid].parentJoint) - 1
+            if k >= 0:
+                limbs.append((origins[k], np.asarray(c.position, dtype=float)))
+    return joints, limbs
+
+
+def scene_of(spec: GraspSpec) -> Scene:
+    """The scene of a validated spec in the geometry or URDF form (the matrix form has none)."""
+    positions = np.array([c.position for c in spec.contacts], dtype=float).reshape(-1, 3)
+    joints, limbs = _urdf(spec) if spec.robot is not None else _geometry(spec)
+    points = np.vstack(
+        [positions, np.asarray(spec.reference_point, dtype=float)[None]] + [j.origin[None] for j in joints]
+    )
+    gaps = points[:, None, :] - points[None, :, :]
+    extent = max(float(np.sqrt((gaps * gaps).sum(axis=2)).max()), 1e-3)
+    return Scene(positions, tuple(joints), tuple(limbs), extent)
+
+
+def scene_json(spec: GraspSpec) -> dict[str, Any]:
+    """The scene as JSON (docs/pictures.md, the viewer): contacts with unit normals, joints, limbs [m]."""
+    if spec.matrices is not None:
+        raise SpecError([("matrices", "a scene needs the geometry or URDF form (contact positions)")])
+    sc = scene_of(spec)
+    normals = decomposition_of(spec).matrices.normals
+    contacts = [
+        {"name": c.name, "model": c.model, "friction": c.friction, "position": p.tolist(), "normal": n.tolist()}
+        for c, p, n in zip(spec.contacts, sc.positions, normals, strict=True)
+    ]
+    return {
+        "contacts": contacts,
+        "joints": [{"name": j.name, "origin": j.origin.tolist(), "prismatic": j.prismatic} for j in sc.joints],
+        "limbs": [[a.tolist(), b.tolist()] for a, b in sc.limbs],
+        "reference_point": list(spec.reference_point),
+        "extent": sc.extent,
+    }
