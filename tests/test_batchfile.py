@@ -197,7 +197,7 @@ def test_the_batch_benchmark_runs_both_engines_and_checks_they_agree():
     """graspopt bench's batch line: 1 and 2 workers on the same distinct grasps, outputs compared."""
     from graspopt.solver.tools import batch_bench
 
-    rates = batch_bench.run(lines=24, contacts=3)
-    assert set(rates) == {"1", "2"} and all(r > 0 for r in rates.values())
-    said = batch_bench.summary(rates, 24, 3)
-    assert said.startswith("batch of 24 random 3-contact grasps: 1 worker ") and "outputs agree" in said
+    rates = batch_bench.run(lines=100, contacts=3)
+    assert set(rates) == {"1", "2"} and all(r.rate > 0 and r.startup >= 0 for r in rates.values())
+    said = batch_bench.summary(rates, 100, 3)
+    assert said.startswith("batch of 100 random 3-contact grasps, steady rates: 1 worker ") and "outputs agree" in said

@@ -2,11 +2,16 @@
 
 A JSON Lines file of distinct random grasps (a new geometry every line, as a
 dataset pipeline sees them) goes through the batch engine with 1 and then 2
-workers, alternating, twice each; every run starts with a cold cache. Reported:
-the best specs/s of each and their ratio. The outputs of every run are checked
-to agree line by line, in the same order. With ``ray`` the Ray engine on a
-local instance of 2 CPUs runs in the same rounds (its time includes starting
-and stopping the instance).
+workers, alternating, twice each; every run starts with a cold cache. The outputs
+of every run are checked to agree line by line, in the same order. With ``ray``
+the Ray engine on a local instance of 2 CPUs runs in the same rounds.
+
+Reported: each engine's steady rate, timed from its ``SHORT``-th line written to its
+last, and its start-up, the time to that line less the steady time of those lines.
+Worker processes take ~0.6 s to start (a fork server that imports the solver), and
+they pay their first solves' warm-up; a file of a thousand lines timed end to end
+would mostly measure that, where a dataset of millions does not. The best of the
+rounds is kept.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from __future__ import annotations
 import json
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from .. import cache
@@ -28,30 +34,61 @@ def _strip(line: str) -> tuple[str, float]:
     return out.get("status", "error"), round(out.get("margin") or 0.0, 6)
 
 
-def run(lines: int = 400, contacts: int = 8, ray: bool = False) -> dict[str, float]:
-    """Best specs/s per engine: ``{"1": …, "2": …[, "ray": …]}`` (see the module docstring)."""
+#: Lines written before the steady clock starts (see the module docstring).
+SHORT = 64
+
+
+@dataclass(frozen=True)
+class Rate:
+    """One engine's steady rate [specs/s] and start-up [s]."""
+
+    rate: float
+    startup: float
+
+
+def _timed(source: Path, out: Path, name: str, lines: int) -> Rate:
+    cache.shared.clear()  # every run starts cold, as a new dataset does
+    engine, workers = ("ray", 2) if name == "ray" else ("local", int(name))
+    marks: dict[int, float] = {}
+
+    def mark(n: int) -> None:
+        if n in (SHORT, lines):
+            marks[n] = time.perf_counter()
+
+    start = time.perf_counter()
+    batchfile.run(source, out, workers=workers, progress=False, engine=engine, on_line=mark)
+    rate = (lines - SHORT) / max(marks[lines] - marks[SHORT], 1e-9)
+    return Rate(rate, max(marks[SHORT] - start - SHORT / rate, 0.0))
+
+
+def run(lines: int = 1000, contacts: int = 8, ray: bool = False) -> dict[str, Rate]:
+    """Each engine's best steady rate and its start-up: ``{"1": …, "2": …[, "ray": …]}``."""
+    if lines <= SHORT:
+        raise ValueError(f"give more than {SHORT} lines")
     runs = ["1", "2", "ray"] if ray else ["1", "2"]
     with tempfile.TemporaryDirectory() as tmp:
         source = Path(tmp) / "in.jsonl"
         source.write_text("".join(json.dumps(random_grasp(contacts, seed=k)) + "\n" for k in range(lines)))
-        rates: dict[str, list[float]] = {r: [] for r in runs}
+        found: dict[str, list[Rate]] = {r: [] for r in runs}
         outputs: dict[str, list[tuple[str, float]]] = {}
         for name in runs * 2:
             out = Path(tmp) / f"out-{name}.jsonl"
-            cache.shared.clear()  # every run starts cold, as a new dataset does
-            engine, workers = ("ray", 2) if name == "ray" else ("local", int(name))
-            start = time.perf_counter()
-            batchfile.run(source, out, workers=workers, progress=False, engine=engine)
-            rates[name].append(lines / (time.perf_counter() - start))
+            found[name].append(_timed(source, out, name, lines))
             outputs[name] = [_strip(x) for x in out.read_text().splitlines()]
         if any(outputs[r] != outputs["1"] for r in runs):
             raise AssertionError("the batch runs wrote different lines")
-        return {r: max(v) for r, v in rates.items()}
+        return {r: max(v, key=lambda x: x.rate) for r, v in found.items()}
 
 
-def summary(rates: dict[str, float], lines: int, contacts: int) -> str:
+def summary(rates: dict[str, Rate], lines: int, contacts: int) -> str:
     """One sentence of :func:`run`'s rates."""
-    said = f"1 worker {rates['1']:.0f} specs/s, 2 workers {rates['2']:.0f} specs/s ({rates['2'] / rates['1']:.2f}x)"
+    one, two = rates["1"], rates["2"]
+    said = f"1 worker {one.rate:.0f} specs/s, 2 workers {two.rate:.0f} specs/s ({two.rate / one.rate:.2f}x)"
     if "ray" in rates:
-        said += f", ray (2 CPUs) {rates['ray']:.0f} specs/s ({rates['ray'] / rates['1']:.2f}x)"
-    return f"batch of {lines} random {contacts}-contact grasps: {said}; outputs agree line by line"
+        said += f", ray (2 CPUs) {rates['ray'].rate:.0f} specs/s ({rates['ray'].rate / one.rate:.2f}x)"
+    what = {"1": "1 worker", "2": "2 workers", "ray": "ray"}
+    starts = ", ".join(f"{what[name]} {r.startup:.2f} s" for name, r in rates.items())
+    return (
+        f"batch of {lines} random {contacts}-contact grasps, steady rates: {said}; "
+        f"start-up: {starts}; outputs agree line by line"
+    )

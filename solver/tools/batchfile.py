@@ -26,7 +26,7 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -137,8 +137,10 @@ def run(
     task: Task = SOLVE,
     engine: str = "local",
     address: str | None = None,
+    on_line: Callable[[int], None] | None = None,
 ) -> Outcome:
-    """Solve (or evaluate) every line of ``source`` into ``out`` (see the module docstring)."""
+    """Solve (or evaluate) every line of ``source`` into ``out`` (see the module docstring);
+    ``on_line(n)`` is called after the n-th line of this run is written (the benchmark's clock)."""
     skipped = complete_lines(out) if resume else 0
     items = _lines(source, skipped)
     if engine == "ray":
@@ -156,6 +158,8 @@ def run(
                 written += 1
                 if bar is not None:
                     bar.update(1)
+                if on_line is not None:
+                    on_line(written)
         except KeyboardInterrupt:
             return Outcome(written, skipped, True)
         finally:

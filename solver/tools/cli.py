@@ -297,7 +297,7 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default="benchmarks/results", help="folder for the CSV and the plot")
     sp.add_argument("--budget", type=float, default=2.0, help="seconds of interleaved rounds per case")
     sp.add_argument(
-        "--batch-lines", type=int, default=400, help="random grasps per batch run (1 and 2 workers); 0: no batch line"
+        "--batch-lines", type=int, default=1000, help="random grasps per batch run (1 and 2 workers); 0: no batch line"
     )
 
     sp = add("serve", cmd_serve, "run the REST service (uvicorn)")
