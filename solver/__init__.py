@@ -3,11 +3,12 @@
 Python API: :func:`analyse` and :func:`solve` take a grasp spec (a dict, JSON
 text or :class:`GraspSpec`) and return the JSON-ready result of docs/results.md;
 :func:`compile` validates and builds a grasp once for many solves (control
-loops, load sweeps).
+loops, load sweeps); :func:`example` gives a shipped spec by name.
 """
 
 from .kinematics.matrices import GraspMatrices, grasp_matrices
 from .model.errors import GraspoptError, SolverError, SolverNotFound, SpecError
+from .model.examples import example, example_names
 from .model.spec import GraspSpec, parse_spec
 from .optimisation.handle import CompiledHandle, compile
 from .optimisation.solve import solve
@@ -27,6 +28,8 @@ __all__ = [
     "analysis_of",
     "compile",
     "decompose",
+    "example",
+    "example_names",
     "grasp_matrices",
     "parse_spec",
     "solve",
