@@ -52,12 +52,18 @@ def contact_forces(m: GraspMatrices, t: Array, tol: float = 0.0) -> ContactForce
     tangential = force - fn[:, None] * m.normals
     ft = np.sqrt((tangential * tangential).sum(axis=1))
     mn = (moment * m.normals).sum(axis=1)
+    # force and moment are copies (or exact multiples) of entries of t: as clean as t is
+    return ContactForces(force, moment, *scalars(m, fn, ft, mn, tol))
+
+
+def scalars(m: GraspMatrices, fn: Array, ft: Array, mn: Array, tol: float) -> Array:
+    """``(f_n, f_t, m_n, margin)`` (4, n): the margin of each contact from its normal force,
+    tangential force and normal moment, and all four with values within ``tol`` [N] of 0
+    (``tol · L`` for moments) reported as 0."""
     cone = m.friction * fn - np.hypot(ft, m.torsion * mn)  # hard fingers have torsion 0
     margin = np.where(m.friction > 0.0, cone, fn)
     margin[m.bonded] = np.nan
-    # force and moment are copies (or exact multiples) of entries of t: as clean as t is
-    fn, ft, mn, margin = chop(np.array([fn, ft, mn, margin]), tol * m.scalar_units)
-    return ContactForces(force, moment, fn, ft, mn, margin)
+    return chop(np.array([fn, ft, mn, margin]), tol * m.scalar_units)
 
 
 def grasp_margin(names: list[str], margins: list[float | None]) -> tuple[float | None, str | None]:

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..linalg import Array
 from ..subspaces.decomposition import Decomposition
-from .margins import ROUND_OFF, ContactForces
+from .margins import ROUND_OFF, ContactForces, scalars
 
 
 @dataclass(frozen=True)
@@ -72,11 +72,7 @@ class Readout:
         fn, mn = u[6 * k : 7 * k], u[10 * k : 11 * k]
         tangential = u[7 * k : 10 * k].reshape(k, 3)
         ft = np.sqrt((tangential * tangential).sum(axis=1))
-        cone = m.friction * fn - np.hypot(ft, m.torsion * mn)  # hard fingers have torsion 0
-        margin = np.where(m.friction > 0.0, cone, fn)
-        margin[m.bonded] = np.nan
-        scalars = np.array([fn, ft, mn, margin])
-        fn, ft, mn, margin = np.where(np.abs(scalars) <= eps * m.scalar_units, 0.0, scalars)
+        fn, ft, mn, margin = scalars(m, fn, ft, mn, eps)
         tau = u[11 * k : 11 * k + q]
         tau = np.where(np.abs(tau) <= eps * self.torque_gain, 0.0, tau)
         forces = ContactForces(wrench[:, :3], wrench[:, 3:], fn, ft, mn, margin)
