@@ -84,6 +84,12 @@ def leading(m: Array, k: int) -> tuple[Array, Array, Array]:
     return u[:, :k].copy(), s[:k].copy(), vt[:k].T.copy()
 
 
+def largest(x: Array) -> float:
+    """The largest entry of a nonnegative array, 0 when it is empty (``x.max(initial=0.0)`` takes
+    ~3 µs through numpy's Python wrapper, this ~0.5 µs)."""
+    return float(x.max()) if x.size else 0.0
+
+
 def unit_columns(m: Array, tol: float = 0.0) -> tuple[Array, Array]:
     """``m`` with columns scaled to unit norm, and the norms used.
 
@@ -91,7 +97,7 @@ def unit_columns(m: Array, tol: float = 0.0) -> tuple[Array, Array]:
     (norm 1): scaling them up would promote round-off to a direction.
     """
     d = np.linalg.norm(m, axis=0)
-    negligible = d <= tol * d.max(initial=0.0)
+    negligible = d <= tol * largest(d)
     d[negligible] = 1.0
     return np.where(negligible, 0.0, m / d), d
 

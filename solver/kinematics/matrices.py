@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..linalg import Array, Mask
+from ..linalg import Array, Mask, largest
 from ..model.spec import BLOCK_SIZE, Contact, GraspSpec, Joint
 
 #: Constants copied from, not made per contact (np.eye costs ~2 µs a call).
@@ -207,7 +207,7 @@ def length_scale(G: Array, is_moment: Mask, compliance: Array) -> float:
     neither is defined.
     """
     arms = np.linalg.norm(G[3:, ~is_moment], axis=0)
-    top = float(arms.max(initial=0.0))
+    top = largest(arms)
     c = np.diag(compliance)
     if is_moment.any() and (~is_moment).any():
         top = max(top, float(np.sqrt(c[~is_moment].mean() / c[is_moment].mean())))

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..linalg import Array, chop
+from ..linalg import Array, chop, largest
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec, parse_spec
 from ..results.margins import ROUND_OFF, ContactForces, grasp_margin
@@ -72,7 +72,7 @@ def _contacts(names: list[str], c: ContactForces, margins: list[float | None]) -
 def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
     """``(Δq, Δu)`` of an active change, round-off of ``y`` (at the solver's accuracy) chopped."""
     dy = y - y0
-    eps = ROUND_OFF * max(float(np.abs(y).max(initial=0.0)), float(np.abs(y0).max(initial=0.0)))
+    eps = ROUND_OFF * max(largest(np.abs(y)), largest(np.abs(y0)))
     moves, gains = d.displacement_map
     v = chop(moves @ dy, eps * gains)
     return v[:-6], v[-6:]

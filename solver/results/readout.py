@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..linalg import Array
+from ..linalg import Array, largest
 from ..subspaces.decomposition import Decomposition
 from .margins import ROUND_OFF, ContactForces, scalars
 
@@ -56,14 +56,16 @@ class Readout:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
         m = self.d.matrices
         l, k, q = len(t0), len(m.models), len(self.torque_gain)
-        v = self.first @ np.concatenate([y, y0, t0, w])
+        z = np.concatenate([y, y0, t0, w])
+        v = self.first @ z
         parts = v[: 4 * l]
         size = np.abs(parts) / self.first_units
-        eps = ROUND_OFF * float(size.max(initial=0.0))
+        eps = ROUND_OFF * largest(size)
         t, load, active, preload = np.where(size <= eps, 0.0, parts).reshape(4, l)
         dq = du = None
         if self.moves_gain is not None:
-            eps_y = ROUND_OFF * max(float(np.abs(y).max(initial=0.0)), float(np.abs(y0).max(initial=0.0)))
+            b = len(y)
+            eps_y = ROUND_OFF * largest(np.abs(z[: 2 * b]))  # the largest of |y|, |y0|
             moves = v[4 * l :]
             moves = np.where(np.abs(moves) <= eps_y * self.moves_gain, 0.0, moves)
             dq, du = moves[:-6], moves[-6:]

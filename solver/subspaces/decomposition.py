@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics.matrices import GraspMatrices
-from ..linalg import Array, chop, leading, null_space, range_space, subspaces, unit_columns
+from ..linalg import Array, chop, largest, leading, null_space, range_space, subspaces, unit_columns
 
 
 @dataclass(frozen=True)
@@ -74,9 +74,9 @@ class Decomposition:
         # entries that are round-off of the maps' own scale (1e-12; rotations through L) are zeroed
         joints = self.active_to_joints
         obj = self.active_to_object
-        joints = chop(joints, 1e-12 * float(np.abs(joints).max(initial=0.0)))
+        joints = chop(joints, 1e-12 * largest(np.abs(joints)))
         unit = np.array([1.0, 1.0, 1.0, L, L, L])[:, None]
-        obj = chop(obj, 1e-12 * float(np.abs(obj * unit).max(initial=0.0)) / unit)
+        obj = chop(obj, 1e-12 * largest(np.abs(obj * unit)) / unit)
         M = np.vstack([joints, obj])
         return M, np.abs(M).sum(axis=1)
 
