@@ -9,10 +9,9 @@ joint on its path.
 from __future__ import annotations
 
 import numpy as np
+from graspopt.solver import grasp_matrices, parse_spec
 from hypothesis import given, settings
 from scipy.spatial.transform import Rotation
-
-from graspopt.solver import grasp_matrices, parse_spec
 
 from .strategies import grasp_specs
 
