@@ -150,6 +150,11 @@ def test_file_and_format_mistakes_are_one_line_with_exit_2(tmp_path):
             None,
             f"graspopt: error: {tmp_path / 'b.svg'}: cannot write a svg picture; give png",
         ),
+        (
+            ("bench", "--batch-lines", "10", "--out", str(tmp_path)),
+            None,
+            "graspopt: error: --batch-lines: give more than 64 lines (the steady clock starts there), or 0",
+        ),
     ]
     (tmp_path / "junk.csv").write_text("case,contacts\nx,not-a-number\n")
     cases.append(

@@ -148,6 +148,8 @@ def cmd_example(args: argparse.Namespace) -> str:
 def cmd_bench(args: argparse.Namespace) -> str:
     from . import batch_bench, bench, design_bench, quality_bench
 
+    if 0 < args.batch_lines <= batch_bench.SHORT:
+        raise CliError(f"--batch-lines: give more than {batch_bench.SHORT} lines (the steady clock starts there), or 0")
     out = Path(args.out)
     rows = bench.run(sizes=args.sizes, out_dir=out, budget=args.budget)
     quality = quality_bench.run(budget=args.budget)
