@@ -9,7 +9,7 @@ joint on its path.
 from __future__ import annotations
 
 import numpy as np
-from graspopt.solver import grasp_matrices, parse_spec
+from graspopt.solver import grasp_matrices, parse_spec, solve
 from hypothesis import given, settings
 from scipy.spatial.transform import Rotation
 
@@ -75,3 +75,25 @@ def test_geometry_form_matrices_follow_their_definitions(spec):
         np.testing.assert_allclose(frame @ frame.T, np.eye(3), atol=1e-12)
         assert np.linalg.det(frame) > 0
         assert abs(o1[int(np.argmin(np.abs(n)))]) < 1e-12
+
+
+def test_a_normal_through_the_reference_point_has_no_moment_arm():
+    """(c − p) × n cancels exactly: G's moment rows are 0, not BLAS round-off (~1e-19), which would
+    set the length scale and blow the load's share up to 1e17 N (a hypothesis case found it)."""
+    contact = {
+        "link": None,
+        "position": [-0.05, -0.05, -0.05],
+        "normal": [-1.0, -1.0, -1.0],
+        "model": "frictionless",
+        "compliance": {"linear": 1e-05, "angular": 0.05},
+    }
+    spec = {
+        "reference_point": [-0.02, -0.02, -0.02],
+        "joints": [{"name": "j0", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "stiffness": 1.0}],
+        "contacts": [contact | {"name": "c0"}, contact | {"name": "c1"}],
+        "load": {"moment": [0.0, -1.0, 0.0]},
+    }
+    m = grasp_matrices(parse_spec(spec))
+    assert not m.G[3:].any() and m.length_scale == 1.0
+    r = solve(spec)
+    assert r["status"] == "unbalanced" and "moment about y, -1 N·m" in r["message"]

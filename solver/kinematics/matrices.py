@@ -70,15 +70,38 @@ def wrench_map(models: tuple[str, ...], normals: Array, blocks: tuple[slice, ...
 def grasp_matrix(positions: Array, reference_point: Array, selections: Array) -> Array:
     """``G`` (6×l): contact wrench on the object ``= G t``, moments about ``p``.
 
-    ``positions`` (k, 3) [m]; ``selections`` the (6k, l) wrench map. ``G = [W_1 … W_k] S`` with
-    ``W_i = [[I, 0], [[c_i − p]×, I]]``, the skew blocks written in place.
+    ``positions`` (k, 3) [m]; ``selections`` the (6k, l) wrench map. Column by column, a
+    contact's force ``f`` gives ``(f, (c_i − p) × f)`` and its moment ``m`` gives ``(0, m)``.
+    Written with products and differences, not a matrix product: BLAS's fused multiply-adds
+    leave ~1e-19 where ``(c_i − p) × n`` cancels exactly (a normal through ``p``), and such a
+    round-off arm would set the length scale.
     """
-    r = positions - reference_point
-    w = np.tile(_EYE6, len(r)).reshape(6, len(r), 6)
-    w[3, :, 1], w[3, :, 2] = -r[:, 2], r[:, 1]
-    w[4, :, 0], w[4, :, 2] = r[:, 2], -r[:, 0]
-    w[5, :, 0], w[5, :, 1] = -r[:, 1], r[:, 0]
-    return w.reshape(6, 6 * len(r)) @ selections
+    k, l = len(positions), selections.shape[1]
+    per_contact = selections.reshape(k, 6, l)
+    force = per_contact[:, :3]  # (k, 3, l): every column is one contact's
+    r = np.broadcast_to((positions - reference_point)[:, None, :], (k, l, 3))
+    moment = per_contact[:, 3:] + cross(r, force.transpose(0, 2, 1)).transpose(0, 2, 1)
+    return np.concatenate([force.sum(axis=0), moment.sum(axis=0)])
+
+
+def hand_jacobian(models: tuple[str, ...], normals: Array, blocks: tuple[slice, ...], d: Array) -> Array:
+    """``J`` (l×q) from the link points' displacements ``d`` (k, 6, q): ``J_i = S_i^T D_i``, the rows
+    a contact model transmits, written out (see :func:`grasp_matrix` on products)."""
+    lin, ang = d[:, :3], d[:, 3:]
+    n_lin = (normals[:, :, None] * lin).sum(axis=1)  # n · (linear displacement), (k, q)
+    n_ang = (normals[:, :, None] * ang).sum(axis=1)
+    J = np.zeros((blocks[-1].stop if blocks else 0, d.shape[2]))
+    for i, (model, blk) in enumerate(zip(models, blocks, strict=True)):
+        r = blk.start
+        if model == "frictionless":
+            J[r] = n_lin[i]
+            continue
+        J[r : r + 3] = lin[i]
+        if model == "soft_finger":
+            J[r + 3] = n_ang[i]
+        elif model == "complete":
+            J[r + 3 : r + 6] = ang[i]
+    return J
 
 
 def _on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
@@ -100,7 +123,7 @@ def _on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
 
 
 def link_point_jacobians(contacts: list[Contact], joints: list[Joint], positions: Array) -> Array:
-    """(6k, q): each contact's ``D_i``, (linear [m], angular [rad]) displacement of its link point
+    """(k, 6, q): each contact's ``D_i``, (linear [m], angular [rad]) displacement of its link point
     per joint: ``(s × (c − o), s)`` for a revolute joint on its path, ``(s, 0)`` for a prismatic one."""
     axes = np.array([j.axis for j in joints], dtype=float).reshape(-1, 3)
     origins = np.array([j.origin for j in joints], dtype=float).reshape(-1, 3)
@@ -108,7 +131,7 @@ def link_point_jacobians(contacts: list[Contact], joints: list[Joint], positions
     lin = np.where(revolute[:, None], cross(axes, positions[:, None, :] - origins), axes)  # (k, q, 3)
     ang = np.broadcast_to(np.where(revolute[:, None], axes, 0.0), lin.shape)
     d = np.concatenate([lin, ang], axis=2) * _on_path(contacts, joints)[:, :, None]  # (k, q, 6)
-    return d.transpose(0, 2, 1).reshape(6 * len(contacts), len(joints))
+    return d.transpose(0, 2, 1)
 
 
 def structural_compliance(contacts: list[Contact]) -> Array:
@@ -242,7 +265,9 @@ def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, A
     kin = spec._kinematics
     positions = np.array([c.position for c in spec.contacts], dtype=float)
     G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
-    J = selections.T @ np.vstack(urdf.link_point_jacobians(spec, kin))
+    models, normals = tuple(c.model for c in spec.contacts), np.array([c.normal for c in spec.contacts], dtype=float)
+    d = np.array(urdf.link_point_jacobians(spec, kin)).reshape(len(models), 6, len(kin.columns))
+    J = hand_jacobian(models, normals, _blocks(spec.contacts), d)
     if spec.robot.joint_stiffness is None:
         return (G, J, *_stiffness(spec, J, np.zeros(0)))
     servo = 1.0 / urdf.joint_stiffness(spec.robot, kin.joint_names)
@@ -275,7 +300,7 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     else:
         positions = np.array([c.position for c in contacts], dtype=float)
         G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
-        J = selections.T @ link_point_jacobians(contacts, spec.joints, positions)
+        J = hand_jacobian(models, normals, blocks, link_point_jacobians(contacts, spec.joints, positions))
         # with no stiffness matrix every joint has a stiffness: the spec check requires it
         servo = [] if spec.stiffness_matrix is not None else [1.0 / float(j.stiffness or 0.0) for j in spec.joints]
         K, compliance = _stiffness(spec, J, np.array(servo))
