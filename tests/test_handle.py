@@ -61,6 +61,23 @@ def test_the_handle_gives_solves_answer_on_random_grasps(spec, wrench, with_forc
     _same(got, solver.solve(edited), exact=True)
 
 
+@pytest.mark.parametrize("backend", ["clarabel", "cvxpy", "osqp"])
+def test_a_problem_stated_afresh_uses_the_calls_load_and_forces(backend):
+    """The diagnosis of an infeasible grasp, and the backends other than Clarabel, state the
+    problem from a spec with this call's load and forces: the answer is still solve()'s."""
+    spec = example("paper-4.1-capped") | {"solver": backend}
+    if backend == "osqp":  # a QP solver: the linearised cones
+        spec["friction_model"] = {"kind": "pyramid", "facets": 8}
+    handle = solver.compile(spec)
+    l = solver.parse_spec(spec).l  # noqa: E741
+    for wrench, current in (([0, 0, -12.0, 0, 0, 0], None), ([0.5, 0, -3.0, 0, 0, 0], np.linspace(0, 2, l).tolist())):
+        got = handle.solve(load=wrench, current_forces=current)
+        edited = spec | {"load": {"force": wrench[:3], "moment": wrench[3:]}, "current_forces": current}
+        want = solver.solve(edited)
+        _same(got, want)
+        assert got["infeasibility"] == want["infeasibility"]
+
+
 def test_a_sweep_is_one_solve_per_load_in_order():
     handle = solver.compile(example("paper-4.4"))
     loads = [[0, 0, -fz, 0, 0, 0] for fz in (1.0, 5.0, 9.81, 20.0)]

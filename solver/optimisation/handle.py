@@ -13,25 +13,26 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
+
+import numpy as np
 
 from ..model.errors import SpecError
 from ..model.spec import GraspSpec, Load, parse_spec
 from .compiled import CompiledGrasp, build
-from .solve import solve_compiled
+from .solve import Call, solve_compiled
 
 
-def _wrench(load: Any) -> Load:
-    """A load given as a 6-vector ``(force, moment)`` [N, N·m] or as ``{"force", "moment"}``."""
-    if isinstance(load, Load):
-        return load
-    if isinstance(load, dict):
-        return Load.model_validate(load)
+def _wrench(load: Any) -> np.ndarray:
+    """A load given as a 6-vector ``(force, moment)`` [N, N·m] or as ``{"force", "moment"}``, as an array."""
+    if isinstance(load, Load | dict):
+        given = load if isinstance(load, Load) else Load.model_validate(load)
+        return np.array([*given.force, *given.moment])
     values = [float(x) for x in load]
     if len(values) != 6 or not all(math.isfinite(x) and abs(x) <= 1e9 for x in values):
         raise SpecError([("load", "give six finite numbers (force [N], moment [N·m]) or {force, moment}")])
-    return Load(force=tuple(values[:3]), moment=tuple(values[3:]))  # type: ignore[arg-type]
+    return np.array(values)
 
 
 class CompiledHandle:
@@ -46,16 +47,24 @@ class CompiledHandle:
     def solve(self, load: Any = None, current_forces: Sequence[float] | None = None) -> dict[str, Any]:
         """The result for this load (default: the spec's) and current forces [N, N·m] (default: the spec's)."""
         start = time.perf_counter()
-        update: dict[str, Any] = {}
-        if load is not None:
-            update["load"] = _wrench(load)
+        if load is None and current_forces is None:
+            return solve_compiled(self.spec, self.compiled, self.bases, start)
+        w = self.spec.wrench() if load is None else _wrench(load)
+        forces = self.spec.current_forces
         if current_forces is not None:
             forces = [float(x) for x in current_forces]
             if len(forces) != self.spec.l or not all(math.isfinite(x) and abs(x) <= 1e9 for x in forces):
                 raise SpecError([("current_forces", f"give {self.spec.l} finite numbers (l, in the order of t)")])
-            update["current_forces"] = forces
-        spec = self.spec.model_copy(update=update) if update else self.spec
-        return solve_compiled(spec, self.compiled, self.bases, start)
+        # the fast path needs only w and the forces; a spec with them is made only for a problem stated
+        # afresh (another backend, the infeasibility diagnosis): a copy costs ~10 µs a call
+        return solve_compiled(self.spec, self.compiled, self.bases, start, Call(w, forces, self._with(w, forces)))
+
+    def _with(self, w: np.ndarray, forces: list[float] | None) -> Callable[[], GraspSpec]:
+        def spec() -> GraspSpec:
+            load = Load(force=tuple(w[:3].tolist()), moment=tuple(w[3:].tolist()))  # type: ignore[arg-type]
+            return self.spec.model_copy(update={"load": load, "current_forces": forces})
+
+        return spec
 
     def solve_many(self, loads: Iterable[Any]) -> list[dict[str, Any]]:
         """One result per load, in order (a sweep: the same grasp under each wrench)."""

@@ -28,6 +28,7 @@ and object displacements ``|Δr_k| ≤ a``, ``|Δφ_k| ≤ b``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -169,9 +170,14 @@ def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -
 
 def current_coordinates(spec: GraspSpec, d: Decomposition) -> tuple[Array, Array]:
     """``(y0, s0)``: active and preload coordinates of ``current_forces`` (zeros if none)."""
-    if spec.current_forces is None:
+    return coordinates_of(d, spec.current_forces)
+
+
+def coordinates_of(d: Decomposition, forces: Sequence[float] | None) -> tuple[Array, Array]:
+    """``(y0, s0)`` of current forces ``t`` [N, N·m] (zeros for None)."""
+    if forces is None:
         return np.zeros(d.e), np.zeros(d.p)
-    t = np.asarray(spec.current_forces, dtype=float)
+    t = np.asarray(forces, dtype=float)
     return d.active_coordinates(t), d.preload_coordinates(t)
 
 
@@ -182,10 +188,14 @@ def subspace_basis(d: Decomposition, subspace: str) -> Array:
 
 def parameters(spec: GraspSpec, d: Decomposition, subspace: str) -> tuple[Array, Array]:
     """``(t0, y0)``: the fixed part ``−G_K^+ w + P s0`` [N, N·m] and the current ``y``."""
-    w = spec.wrench()
+    return parameters_of(d, subspace, spec.wrench(), spec.current_forces)
+
+
+def parameters_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[float] | None) -> tuple[Array, Array]:
+    """:func:`parameters` for a load ``w`` [N, N·m] and current forces (None: none)."""
     if subspace == "internal":
         return d.load_part(w), np.zeros(d.h)
-    y0, s0 = current_coordinates(spec, d)
+    y0, s0 = coordinates_of(d, forces)
     return d.load_part(w) + d.P @ s0, y0
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -20,33 +22,43 @@ from ..subspaces.decomposition import Decomposition
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
 from .diagnosis import diagnose, equilibrium_entry
-from .problem import build_problem, parameters
+from .problem import build_problem, parameters_of
 
 #: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
 HOLD_TOLERANCE = 1e-7
 
 
+@dataclass(frozen=True)
+class Call:
+    """One solve's load and current forces where they are not the spec's own (the compiled handle's)."""
+
+    wrench: Array  # (6,) [N, N·m]
+    forces: list[float] | None  # the current t [N, N·m]; None: none
+    spec: Callable[[], GraspSpec]  # the spec with them: built only when a problem is stated afresh
+
+
 def _optimise(
-    spec: GraspSpec, compiled: CompiledGrasp, t0: Array, y0: Array
+    spec_at: Callable[[], GraspSpec], solver: str, compiled: CompiledGrasp, t0: Array, y0: Array
 ) -> tuple[Solution, Array, list[dict[str, Any]]]:
     """Run the backend; when the limits cannot hold, diagnose and solve the widened problem.
 
     Clarabel runs on the compiled program (only ``q`` and ``b`` change); the other
-    backends, the diagnosis and the widened problem state the problem afresh.
+    backends, the diagnosis and the widened problem state the problem afresh, from
+    ``spec_at()`` (the spec with this call's load and forces).
     """
     d, subspace = compiled.decomposition, compiled.subspace
-    problem = None if spec.solver == "clarabel" else build_problem(spec, d, subspace)
-    sol = compiled.clarabel.solve(t0, y0) if problem is None else backend(spec.solver)(problem)
+    problem = None if solver == "clarabel" else build_problem(spec_at(), d, subspace)
+    sol = compiled.clarabel.solve(t0, y0) if problem is None else backend(solver)(problem)
     if sol.status == "optimal" and sol.y is not None:
         return sol, sol.y, []
     if sol.status == "unbounded":
         return sol, y0, []
     # infeasible, or a numerical failure that may be an uncertified infeasibility:
     # the violation program (a well-posed LP) tells which limits block
-    problem = problem or build_problem(spec, d, subspace)
+    problem = problem or build_problem(spec_at(), d, subspace)
     slack, report = diagnose(problem)
     # the objective and solver fields then describe the widened problem's solve
-    best = backend(spec.solver)(problem.relaxed(slack))
+    best = backend(solver)(problem.relaxed(slack))
     if not report:  # every widening is round-off: the grasp sits on its limits, and that is allowed
         return (best, best.y, []) if best.status == "optimal" and best.y is not None else (sol, y0, [])
     if best.y is None:
@@ -78,12 +90,15 @@ def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
     return v[:-6], v[-6:]
 
 
-def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool) -> dict[str, Any]:
+def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None) -> dict[str, Any]:
     d, subspace = compiled.decomposition, compiled.subspace
     m = d.matrices
-    w = spec.wrench()
-    t0, y0 = parameters(spec, d, subspace)
-    sol, y, report = _optimise(spec, compiled, t0, y0)
+    if call is None:
+        w, forces, spec_at = spec.wrench(), spec.current_forces, lambda: spec
+    else:
+        w, forces, spec_at = call.wrench, call.forces, call.spec
+    t0, y0 = parameters_of(d, subspace, w, forces)
+    sol, y, report = _optimise(spec_at, spec.solver, compiled, t0, y0)
     unbalanced = d.unbalanced_load(w)
     status = sol.status
     if unbalanced.any():  # reported, not projected away: no contact force can hold it
@@ -168,10 +183,13 @@ def solve(
     return solve_compiled(s, compiled, bases, start)
 
 
-def solve_compiled(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, start: float) -> dict[str, Any]:
-    """:func:`solve` on a validated spec whose compiled grasp is at hand (``start``: its clock) [s]."""
+def solve_compiled(
+    spec: GraspSpec, compiled: CompiledGrasp, bases: bool, start: float, call: Call | None = None
+) -> dict[str, Any]:
+    """:func:`solve` on a validated spec whose compiled grasp is at hand (``start``: its clock [s];
+    ``call``: this solve's load and forces, when not the spec's)."""
     try:
-        result = _result(spec, compiled, bases)
+        result = _result(spec, compiled, bases, call)
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     result["solver"]["total_time_s"] = time.perf_counter() - start
