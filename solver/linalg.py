@@ -78,6 +78,31 @@ def subspaces(m: Array, tol: float, relative: bool = True) -> tuple[Array, Array
     return u[:, :r].copy(), vt[r:].T.copy(), u[:, r:].copy()
 
 
+def canonical(basis: Array) -> Array:
+    """An orthonormal basis of the span of ``basis`` (orthonormal columns) that depends on the
+    subspace alone: the Q factor of its projector applied to fixed directions.
+
+    Where singular values repeat (a product of orthonormal bases has them all 1) an SVD's basis
+    is any rotation of the subspace, and which one follows round-off, down to the memory
+    alignment of equal inputs; results would then differ between processes. The fixed
+    directions are seeded pseudo-random ones, so that none is near-orthogonal to the subspace
+    but by a fluke of measure zero.
+    """
+    n, k = basis.shape
+    if k < 2:  # a line is its unit vector up to sign: the caller fixes the sign
+        return basis
+    q, r = np.linalg.qr(basis @ (basis.T @ _probe(n, k)))
+    return q * np.where(np.diag(r) < 0.0, -1.0, 1.0)
+
+
+@functools.lru_cache(maxsize=64)
+def _probe(n: int, k: int) -> Array:
+    """``k`` fixed directions in R^n (seeded, read-only)."""
+    probe = np.random.default_rng(20261213).standard_normal((n, k))
+    probe.flags.writeable = False
+    return probe
+
+
 def leading(m: Array, k: int) -> tuple[Array, Array, Array]:
     """The ``k`` leading singular triplets ``(U_k, s_k, V_k)`` of ``m``."""
     u, s, vt = _svd(m)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics.matrices import GraspMatrices
-from ..linalg import Array, chop, largest, leading, null_space, range_space, subspaces, unit_columns
+from ..linalg import Array, canonical, chop, largest, leading, null_space, range_space, subspaces, unit_columns
 
 
 @dataclass(frozen=True)
@@ -181,7 +181,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
     JTs, _ = unit_columns((m.J.T * s).T, tol)
     C_s = null_space(JTs.T, tol)
     B0 = null_space(np.hstack([A_s, -C_s]), tol)
-    P_s = range_space(A_s @ B0[:h], tol)
+    P_s = canonical(range_space(A_s @ B0[:h], tol))  # A B0's singular values are all 1
     P_s = P_s * _sign_flips(P_s)
     p = P_s.shape[1]
 
@@ -198,7 +198,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
     flips = _sign_flips(U)
     E_s = U * flips
     lift = V / sv * flips  # coefficients in N(Q) giving each column of E~: A B1 lift = E~
-    unresisted = free / sw[:, None]
+    unresisted = canonical(free) / sw[:, None]
     if unresisted.size:
         unresisted = unresisted / np.abs(unresisted).max(axis=0)
     return Decomposition(
