@@ -288,3 +288,28 @@ def test_the_persistent_solver_matches_a_fresh_one_when_the_load_changes():
         ref = fresh(build_problem(s, _decomposition(spec)))
         assert r["objective"]["value"] == pytest.approx(ref.value, rel=1e-6, abs=1e-8)
         assert np.allclose(r["y"], ref.y, atol=1e-5)
+
+
+def test_a_solve_that_runs_out_of_iterations_is_tried_again_unscaled():
+    """Every contact bonded, no load, torque bounds that y = 0 meets strictly: with Clarabel's
+    equilibration this ran out of iterations (a hypothesis case of the quality tests); once more
+    without it, it solves."""
+    bonded = {"model": "complete", "normal": [-1.0, -1.0, -1.0], "compliance": {"linear": 1e-05, "angular": 0.05}}
+    spec = {
+        "reference_point": [-0.02, -0.02, -0.02],
+        "joints": [
+            {"name": "j0", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.0458], "stiffness": 1.0},
+            {"name": "j1", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "stiffness": 1.0},
+            {"name": "j2", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "stiffness": 1.0},
+        ],
+        "contacts": [
+            bonded | {"name": "c0", "link": "j0", "position": [-0.05, -0.05, -0.05]},
+            bonded | {"name": "c1", "link": None, "position": [-0.05, -0.05, -0.05]},
+            bonded | {"name": "extra", "link": None, "position": [0.0, 0.0, 0.0], "normal": [-1.0, 0.5, 0.25]},
+        ],
+        "load": {"force": [0.0, 0.0, 0.0]},
+        "limits": {"normal_force": [0.0, 100.0], "joint_torque": 5.0},
+    }
+    r = solver.solve(spec, subspace="internal")
+    assert r["status"] == "optimal" and r["holds"], r["message"]
+    assert r["solver"]["status"] == "Solved"

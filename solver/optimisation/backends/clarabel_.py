@@ -31,11 +31,12 @@ STATUS = {
 CONES = {"nonneg": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
 
 
-def settings(persistent: bool) -> clarabel.DefaultSettings:
+def settings(persistent: bool, equilibrate: bool = True) -> clarabel.DefaultSettings:
     s = clarabel.DefaultSettings()
     s.verbose = False
     s.presolve_enable = not persistent  # data updates need the problem as given
     s.input_sparse_dropzeros = False
+    s.equilibrate_enable = equilibrate
     return s
 
 
@@ -59,11 +60,24 @@ def _in_cones(z: Array, cones: tuple[tuple[str, int], ...], tol: float = 1e-9) -
     return True
 
 
-def _new_solver(program: ConeProgram, persistent: bool) -> clarabel.DefaultSolver:
+def _new_solver(program: ConeProgram, persistent: bool, equilibrate: bool = True) -> clarabel.DefaultSolver:
     n = len(program.q)
     P = csc(np.triu(program.P)) if program.P is not None else sparse.csc_matrix((n, n))
     cones = [CONES[kind](dim) for kind, dim in program.cones]
-    return clarabel.DefaultSolver(P, program.q, csc(program.A), program.b, cones, settings(persistent))
+    return clarabel.DefaultSolver(P, program.q, csc(program.A), program.b, cones, settings(persistent, equilibrate))
+
+
+def _unscaled(program: ConeProgram, failed: Solution) -> Solution:
+    """A solve that ended without an answer (out of iterations, numerical trouble), once more
+    without Clarabel's equilibration; the first answer when that fails too.
+
+    Seen: ``min ‖y‖²`` under bounds that ``y = 0`` meets strictly (every contact bonded, no load)
+    ran out of iterations with it, and solved in 7 without.
+    """
+    if failed.status != "solver_error":
+        return failed
+    again = _solution(program, _new_solver(program, persistent=False, equilibrate=False).solve(), program.offset)
+    return again if again.status != "solver_error" else failed
 
 
 def _solution(program: ConeProgram, sol: object | None, offset: float) -> Solution:
@@ -87,7 +101,7 @@ def solve_program(program: ConeProgram) -> Solution:
     """Set up and solve one cone program."""
     if len(program.q) == 0:
         return _solution(program, None, program.offset)
-    return _solution(program, _new_solver(program, persistent=False).solve(), program.offset)
+    return _unscaled(program, _solution(program, _new_solver(program, persistent=False).solve(), program.offset))
 
 
 def solve(problem: GraspProblem) -> Solution:
@@ -116,6 +130,7 @@ class PersistentSolver:
                 self._solver = _new_solver(dataclasses.replace(program, q=q, b=b), persistent=True)
             else:
                 self._solver.update(q=q, b=b)
-            return _solution(program, self._solver.solve(), offset)
+            sol = _solution(program, self._solver.solve(), offset)
         finally:
             self._lock.release()
+        return _unscaled(dataclasses.replace(program, q=q, b=b, offset=offset), sol)
