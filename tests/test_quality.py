@@ -4,6 +4,8 @@ formulation written here from the definitions, and the facts that must hold."""
 from __future__ import annotations
 
 import copy
+import json
+from pathlib import Path
 from typing import Any
 
 import cvxpy as cp
@@ -301,3 +303,12 @@ def test_the_cached_capacity_program_follows_the_base_load_and_the_preload():
             [d["capacity"] for d in f["directions"]], rel=1e-7
         )
     assert warm[1]["score"] < warm[0]["score"] and warm[2]["score"] != warm[0]["score"]
+
+
+def test_a_capacity_program_that_fails_scaled_is_tried_again_unscaled():
+    """A hypothesis case (tests/cases/capacity-unbounded.json: four contacts, two bonded): with
+    Clarabel's equilibration the second direction's program ended without an answer; once more
+    without it, the grasp holds any multiple of it, as it holds the first."""
+    case = json.loads((Path(__file__).parent / "cases" / "capacity-unbounded.json").read_text())
+    found = evaluate(case["spec"], directions=case["directions"])["internal"]["directions"]
+    assert [d["unbounded"] for d in found] == [True, True], [d["limited_by"] for d in found]

@@ -128,6 +128,14 @@ class CapacitySolver:
             self._solver.update(A=data)
         sol = self._solver.solve()
         status = STATUS.get(str(sol.status).split(".")[-1], "solver_error")
+        if status == "solver_error":  # once more without equilibration, as the solve's backend does
+            n = len(self._q)
+            A = sparse.csc_matrix((data, self._indices, self._indptr), shape=(len(b), n))
+            again = clarabel.DefaultSolver(
+                sparse.csc_matrix((n, n)), self._q, A, b, self._cones, settings(False, False)
+            )
+            sol = again.solve()
+            status = STATUS.get(str(sol.status).split(".")[-1], "solver_error")
         if status != "optimal":
             return Capacity(status, None, None, None)
         x = np.asarray(sol.x)
