@@ -10,8 +10,8 @@ Reported: each engine's steady rate, timed from its ``SHORT``-th line written to
 last, and its start-up, the time to that line less the steady time of those lines.
 Worker processes take ~0.6 s to start (a fork server that imports the solver), and
 they pay their first solves' warm-up; a file of a thousand lines timed end to end
-would mostly measure that, where a dataset of millions does not. The best of the
-rounds is kept.
+would mostly measure that, where a dataset of millions does not. Kept: the best
+rate of the rounds and the longest start-up (the first round's starts the fork server).
 """
 
 from __future__ import annotations
@@ -77,7 +77,8 @@ def run(lines: int = 1000, contacts: int = 8, ray: bool = False) -> dict[str, Ra
             outputs[name] = [_strip(x) for x in out.read_text().splitlines()]
         if any(outputs[r] != outputs["1"] for r in runs):
             raise AssertionError("the batch runs wrote different lines")
-        return {r: max(v, key=lambda x: x.rate) for r, v in found.items()}
+        # the best rate, and the longest start-up: the first round's pays for starting the fork server
+        return {r: Rate(max(x.rate for x in v), max(x.startup for x in v)) for r, v in found.items()}
 
 
 def summary(rates: dict[str, Rate], lines: int, contacts: int) -> str:
