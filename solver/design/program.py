@@ -26,7 +26,7 @@ from scipy import sparse
 
 from ..linalg import Array
 from ..model.spec import GraspSpec
-from ..optimisation.backends.clarabel_ import CONES, STATUS, settings
+from ..optimisation.backends.clarabel_ import CONES, answered, settings, status_of
 from ..optimisation.problem import GraspProblem, build_problem, current_coordinates
 from ..optimisation.program import cone_program
 from ..subspaces.decomposition import Decomposition
@@ -108,10 +108,9 @@ def solve_design(program: DesignProgram) -> DesignSolution:
     n = len(program.q)
     if n == 0:  # nothing to choose: every load's limits hold or not
         return DesignSolution("optimal", np.zeros(0), 0, 0.0, "no variables")
-    cones = [CONES[kind](dim) for kind, dim in program.cones]
-    solver = clarabel.DefaultSolver(sparse.csc_matrix((n, n)), program.q, program.A, program.b, cones, settings(False))
-    sol = solver.solve()
+    data = (sparse.csc_matrix((n, n)), program.q, program.A, program.b, [CONES[k](dim) for k, dim in program.cones])
+    sol = answered(clarabel.DefaultSolver(*data, settings(False)).solve(), lambda: data)
     raw = str(sol.status).split(".")[-1]
-    status = STATUS.get(raw, "solver_error")
+    status = status_of(sol)
     x = np.asarray(sol.x) if status == "optimal" else None
     return DesignSolution(status, x, sol.iterations, sol.solve_time, raw)

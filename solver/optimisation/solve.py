@@ -11,14 +11,13 @@ from typing import Any
 
 import numpy as np
 
-from ..linalg import Array, chop, largest
+from ..linalg import Array
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec, parse_spec
-from ..results.margins import ROUND_OFF, ContactForces, grasp_margin
+from ..results.margins import ContactForces, grasp_margin
 from ..results.messages import message, outside_linear_model
 from ..results.validity import validity
 from ..subspaces.analysis import analysis_of
-from ..subspaces.decomposition import Decomposition
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
 from .diagnosis import diagnose, equilibrium_entry
@@ -79,15 +78,6 @@ def _contacts(names: list[str], c: ContactForces, margins: list[float | None]) -
     )
     keys = ("name", "force", "moment", "normal_force", "tangential_force", "normal_moment", "margin")
     return [dict(zip(keys, row, strict=True)) for row in rows]
-
-
-def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
-    """``(Δq, Δu)`` of an active change, round-off of ``y`` (at the solver's accuracy) chopped."""
-    dy = y - y0
-    eps = ROUND_OFF * max(largest(np.abs(y)), largest(np.abs(y0)))
-    moves, gains = d.displacement_map
-    v = chop(moves @ dy, eps * gains)
-    return v[:-6], v[-6:]
 
 
 def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None) -> dict[str, Any]:

@@ -34,7 +34,7 @@ from scipy import sparse
 from .. import cache
 from ..linalg import Array
 from ..model.spec import GraspSpec
-from ..optimisation.backends.clarabel_ import CONES, STATUS, csc, settings
+from ..optimisation.backends.clarabel_ import CONES, Data, answered, csc, settings, status_of
 from ..optimisation.compiled import PER_CALL_FIELDS
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem, build_problem
@@ -117,25 +117,20 @@ class CapacitySolver:
     def _one(self, b: Array, direction_t: Array, first: bool) -> Capacity:
         column = np.append(self.program.A_t @ direction_t, -1.0)
         data = np.concatenate([self._head, column])
-        if self._solver is None:
-            n = len(self._q)
+        n = len(self._q)
+
+        def problem() -> Data:
             A = sparse.csc_matrix((data, self._indices, self._indptr), shape=(len(b), n))
-            P = sparse.csc_matrix((n, n))
-            self._solver = clarabel.DefaultSolver(P, self._q, A, b, self._cones, settings(True))
+            return sparse.csc_matrix((n, n)), self._q, A, b, self._cones
+
+        if self._solver is None:
+            self._solver = clarabel.DefaultSolver(*problem(), settings(True))
         elif first:
             self._solver.update(A=data, b=b)
         else:
             self._solver.update(A=data)
-        sol = self._solver.solve()
-        status = STATUS.get(str(sol.status).split(".")[-1], "solver_error")
-        if status == "solver_error":  # once more without equilibration, as the solve's backend does
-            n = len(self._q)
-            A = sparse.csc_matrix((data, self._indices, self._indptr), shape=(len(b), n))
-            again = clarabel.DefaultSolver(
-                sparse.csc_matrix((n, n)), self._q, A, b, self._cones, settings(False, False)
-            )
-            sol = again.solve()
-            status = STATUS.get(str(sol.status).split(".")[-1], "solver_error")
+        sol = answered(self._solver.solve(), problem)
+        status = status_of(sol)
         if status != "optimal":
             return Capacity(status, None, None, None)
         x = np.asarray(sol.x)

@@ -18,9 +18,10 @@ from ..model.errors import SolverError
 from ..model.spec import GraspSpec, parse_spec
 from ..optimisation.compiled import compiled_of
 from ..optimisation.problem import parameters
-from ..optimisation.solve import HOLD_TOLERANCE, displacements, solve_compiled
+from ..optimisation.solve import HOLD_TOLERANCE, solve_compiled
 from ..results.margins import ROUND_OFF, grasp_margin
 from ..results.messages import unbalanced
+from ..results.readout import displacements
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .capacity import Capacity, CapacityProgram, compiled_capacity, sentence

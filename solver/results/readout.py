@@ -49,26 +49,20 @@ class Readout:
     first_units: Array  # (4l,): 1 on forces, L on moments
     moves_gain: Array | None  # (q + 6,): how far round-off of y moves each displacement
     second: Array  # (6k + k + 3k + k + q, l)
-    torque_gain: Array  # (q,)
     d: Decomposition
 
     def read(self, y: Array, y0: Array, t0: Array, w: Array) -> Reading:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
         m = self.d.matrices
-        l, k, q = len(t0), len(m.models), len(self.torque_gain)
-        z = np.concatenate([y, y0, t0, w])
-        v = self.first @ z
+        l, k, q = len(t0), len(m.models), len(m.torque_gain)
+        v = self.first @ np.concatenate([y, y0, t0, w])
         parts = v[: 4 * l]
         size = np.abs(parts) / self.first_units
         eps = ROUND_OFF * largest(size)
         t, load, active, preload = np.where(size <= eps, 0.0, parts).reshape(4, l)
         dq = du = None
         if self.moves_gain is not None:
-            b = len(y)
-            eps_y = ROUND_OFF * largest(np.abs(z[: 2 * b]))  # the largest of |y|, |y0|
-            moves = v[4 * l :]
-            moves = np.where(np.abs(moves) <= eps_y * self.moves_gain, 0.0, moves)
-            dq, du = moves[:-6], moves[-6:]
+            dq, du = clean_moves(v[4 * l :], y, y0, self.moves_gain)
         u = self.second @ t
         wrench = u[: 6 * k].reshape(k, 6)
         fn, mn = u[6 * k : 7 * k], u[10 * k : 11 * k]
@@ -76,7 +70,7 @@ class Readout:
         ft = np.sqrt((tangential * tangential).sum(axis=1))
         fn, ft, mn, margin = scalars(m, fn, ft, mn, eps)
         tau = u[11 * k : 11 * k + q]
-        tau = np.where(np.abs(tau) <= eps * self.torque_gain, 0.0, tau)
+        tau = np.where(np.abs(tau) <= eps * m.torque_gain, 0.0, tau)
         forces = ContactForces(wrench[:, :3], wrench[:, 3:], fn, ft, mn, margin)
         return Reading(t, load, active, preload, forces, tau, dq, du)
 
@@ -107,4 +101,19 @@ def readout(d: Decomposition, basis: Array, active: bool) -> Readout:
     tangential = (np.eye(3) - n[:, :, None] * n[:, None, :]) @ wrench[:, :3]  # (k, 3, l)
     twist = (n[:, None, :] @ wrench[:, 3:])[:, 0]
     second = np.vstack([m.wrench_map, normal, tangential.reshape(3 * k, l), twist, m.J.T])
-    return Readout(first, np.tile(m.unit_scale, 4), gain, second, m.torque_gain, d)
+    return Readout(first, np.tile(m.unit_scale, 4), gain, second, d)
+
+
+def clean_moves(moves: Array, y: Array, y0: Array, gain: Array) -> tuple[Array, Array]:
+    """``(Δq, Δu)`` from the stacked ``moves = M (y − y0)``, with what round-off of ``y`` (the solver's
+    accuracy, ``ROUND_OFF`` of the larger of ``|y|``, ``|y0|``, through each row's ``gain``) can
+    move set to 0."""
+    eps = ROUND_OFF * max(largest(np.abs(y)), largest(np.abs(y0)))
+    moves = np.where(np.abs(moves) <= eps * gain, 0.0, moves)
+    return moves[:-6], moves[-6:]
+
+
+def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
+    """``(Δq, Δu)`` of an active change from ``y0`` to ``y`` [rad or m, (m, rad)], as a result reports them."""
+    moves, gain = d.displacement_map
+    return clean_moves(moves @ (y - y0), y, y0, gain)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import threading
+from collections.abc import Callable
+from typing import Any
 
 import clarabel
 import numpy as np
@@ -40,6 +42,31 @@ def settings(persistent: bool, equilibrate: bool = True) -> clarabel.DefaultSett
     return s
 
 
+def status_of(sol: object) -> str:
+    """Our status of a Clarabel solution (``solver_error`` for every status without an answer)."""
+    return STATUS.get(str(sol.status).split(".")[-1], "solver_error")  # type: ignore[attr-defined]
+
+
+#: A Clarabel problem's data: ``(P, q, A, b, cones)``, P and A in CSC.
+Data = tuple[sparse.csc_matrix, Array, sparse.csc_matrix, Array, list[Any]]
+
+
+def answered(sol: Any, data: Callable[[], Data]) -> Any:
+    """Clarabel's ``sol``; when it ended without an answer (out of iterations, numerical trouble),
+    the same problem (``data()``, built only then) solved once more without equilibration, if that
+    one has an answer. Every Clarabel solve of the package goes through here.
+
+    Seen: ``min ‖y‖²`` under bounds that ``y = 0`` meets strictly (every contact bonded, no load)
+    ran out of iterations with it and solved in 7 without; a capacity direction the grasp holds
+    without end read "did not solve" instead of unbounded.
+    """
+    if status_of(sol) != "solver_error":
+        return sol
+    P, q, A, b, cones = data()
+    again = clarabel.DefaultSolver(P, q, A, b, cones, settings(False, equilibrate=False)).solve()
+    return again if status_of(again) != "solver_error" else sol
+
+
 def csc(m: Array) -> sparse.csc_matrix:
     """Dense → CSC straight from the nonzero pattern (cheaper than scipy's converters)."""
     rows, cols = np.nonzero(m.T)  # column-major order
@@ -60,24 +87,10 @@ def _in_cones(z: Array, cones: tuple[tuple[str, int], ...], tol: float = 1e-9) -
     return True
 
 
-def _new_solver(program: ConeProgram, persistent: bool, equilibrate: bool = True) -> clarabel.DefaultSolver:
+def _data(program: ConeProgram) -> Data:
     n = len(program.q)
     P = csc(np.triu(program.P)) if program.P is not None else sparse.csc_matrix((n, n))
-    cones = [CONES[kind](dim) for kind, dim in program.cones]
-    return clarabel.DefaultSolver(P, program.q, csc(program.A), program.b, cones, settings(persistent, equilibrate))
-
-
-def _unscaled(program: ConeProgram, failed: Solution) -> Solution:
-    """A solve that ended without an answer (out of iterations, numerical trouble), once more
-    without Clarabel's equilibration; the first answer when that fails too.
-
-    Seen: ``min ‖y‖²`` under bounds that ``y = 0`` meets strictly (every contact bonded, no load)
-    ran out of iterations with it, and solved in 7 without.
-    """
-    if failed.status != "solver_error":
-        return failed
-    again = _solution(program, _new_solver(program, persistent=False, equilibrate=False).solve(), program.offset)
-    return again if again.status != "solver_error" else failed
+    return P, program.q, csc(program.A), program.b, [CONES[kind](dim) for kind, dim in program.cones]
 
 
 def _solution(program: ConeProgram, sol: object | None, offset: float) -> Solution:
@@ -87,7 +100,7 @@ def _solution(program: ConeProgram, sol: object | None, offset: float) -> Soluti
         status = "optimal" if ok else "infeasible"
         return Solution(status, np.zeros(0) if ok else None, offset if ok else None, 0, 0.0, "clarabel", "no variables")
     raw = str(sol.status).split(".")[-1]  # type: ignore[attr-defined]
-    status = STATUS.get(raw, "solver_error")
+    status = status_of(sol)
     y = value = None
     if status == "optimal":
         x = np.asarray(sol.x)  # type: ignore[attr-defined]
@@ -101,7 +114,9 @@ def solve_program(program: ConeProgram) -> Solution:
     """Set up and solve one cone program."""
     if len(program.q) == 0:
         return _solution(program, None, program.offset)
-    return _unscaled(program, _solution(program, _new_solver(program, persistent=False).solve(), program.offset))
+    data = _data(program)
+    sol = clarabel.DefaultSolver(*data, settings(persistent=False)).solve()
+    return _solution(program, answered(sol, lambda: data), program.offset)
 
 
 def solve(problem: GraspProblem) -> Solution:
@@ -127,10 +142,10 @@ class PersistentSolver:
             return solve_program(dataclasses.replace(program, q=q, b=b, offset=offset))
         try:
             if self._solver is None:
-                self._solver = _new_solver(dataclasses.replace(program, q=q, b=b), persistent=True)
+                self._solver = clarabel.DefaultSolver(*_data(dataclasses.replace(program, q=q, b=b)), settings(True))
             else:
                 self._solver.update(q=q, b=b)
-            sol = _solution(program, self._solver.solve(), offset)
+            sol = answered(self._solver.solve(), lambda: _data(dataclasses.replace(program, q=q, b=b)))
+            return _solution(program, sol, offset)
         finally:
             self._lock.release()
-        return _unscaled(dataclasses.replace(program, q=q, b=b, offset=offset), sol)
