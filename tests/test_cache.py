@@ -30,7 +30,8 @@ def test_solve_and_analyse_share_one_cache_with_fixed_size_keys():
     solver.analyse(spec)
     solver.solve(spec)
     keys = list(cache.shared._items)
-    assert len(keys) == 2 and all(len(k) == 64 for k in keys)  # decomposition and compiled grasp
+    # the decomposition, the compiled grasp and the remembered validation of the dict spec
+    assert len(keys) == 3 and all(len(k) == 64 for k in keys)
     assert cache.shared.bytes == sum(n for _, n in cache.shared._items.values()) > 0
 
 

@@ -313,3 +313,55 @@ def test_a_solve_that_runs_out_of_iterations_is_tried_again_unscaled():
     r = solver.solve(spec, subspace="internal")
     assert r["status"] == "optimal" and r["holds"], r["message"]
     assert r["solver"]["status"] == "Solved"
+
+
+@settings(max_examples=80, deadline=None)
+@given(solve_specs(), st.sampled_from(["active", "internal"]), st.sampled_from([1.0, 1e-6]))
+def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, step):
+    """The read-out's stacked maps against the per-quantity definitions: contact_forces on the reported t,
+    J^T t, and displacements() (each with the round-off rule of its docstring)."""
+    from graspopt.solver.optimisation.compiled import build
+    from graspopt.solver.optimisation.problem import parameters_of
+    from graspopt.solver.results.margins import contact_forces
+    from graspopt.solver.results.readout import displacements
+
+    s = parse_spec(spec)
+    c = build(s, subspace)
+    d, m = c.decomposition, c.decomposition.matrices
+    w = s.wrench()
+    forces = np.linspace(-5.0, 5.0, s.l).tolist()  # current forces: y0 away from 0, as a measured grasp has it
+    t0, y0 = parameters_of(d, subspace, w, forces)
+    basis = d.E if subspace == "active" else d.A
+    # any point will do; a small step puts displacements near their round-off cut
+    y = y0 + step * np.linspace(-1.0, 1.0, len(y0)) * (1.0 + np.abs(y0).max(initial=0.0))
+    r = c.readout.read(y, y0, t0, w)
+    t = np.array(r.t)
+    scale = 1.0 + np.abs(t / m.unit_scale).max(initial=0.0)
+    assert np.allclose(t, t0 + basis @ y, atol=2 * ROUND_OFF * scale * m.length_scale + 1e-12 * scale)
+    sizes = [np.abs(np.array(v) / m.unit_scale).max(initial=0.0) for v in (r.t, r.load, r.active, r.preload)]
+    eps = ROUND_OFF * max(sizes)
+    ref = contact_forces(m, t, eps)
+    assert [c["name"] for c in r.contacts] == [c.name for c in s.contacts]
+    for key, want in [
+        ("force", ref.force),
+        ("moment", ref.moment),
+        ("normal_force", ref.normal_force),
+        ("tangential_force", ref.tangential_force),
+        ("normal_moment", ref.normal_moment),
+    ]:
+        got = np.array([c[key] for c in r.contacts])
+        assert np.allclose(got, want, rtol=1e-12, atol=2 * eps * scale), key
+    margins = np.array([np.nan if c["margin"] is None else c["margin"] for c in r.contacts])
+    assert np.allclose(margins, ref.margin, rtol=1e-12, atol=2 * eps * scale, equal_nan=True)
+    assert np.array_equal(np.isnan(margins), m.bonded)
+    assert np.allclose(r.torques, m.J.T @ t, atol=2 * eps * m.torque_gain.max(initial=0.0) + 1e-12)
+    if subspace == "active":
+        # the read-out forms M y − M y0, displacements() M (y − y0): equal within the rule's own cut
+        dq, du = displacements(d, y, y0)
+        cut = ROUND_OFF * np.abs(np.concatenate([y, y0])).max(initial=0.0) * d.displacement_map[1]
+        assert np.allclose(r.joint_displacement, dq, rtol=1e-12, atol=0.0) or np.all(
+            np.abs(np.array(r.joint_displacement) - dq) <= cut[:-6]
+        )
+        assert np.all(np.abs(np.array(r.object_displacement) - du) <= np.maximum(cut[-6:], 1e-12 * np.abs(du)))
+    else:
+        assert r.joint_displacement is None and r.object_displacement is None

@@ -11,36 +11,44 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .. import cache
+from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.spec import GraspSpec
 from ..results.readout import Readout, readout
-from ..subspaces.analysis import NOT_GEOMETRY, decomposition_of, geometry_of
+from ..results.validity import Validity, validity
+from ..subspaces.analysis import NOT_GEOMETRY, Analysis, analysis, decomposition_of, geometry_of
 from ..subspaces.decomposition import Decomposition
 from .backends.clarabel_ import PersistentSolver
 from .problem import build_problem, subspace_basis
 from .program import parametric_program
 
-#: Spec fields that vary between calls on the same grasp: not part of the key.
-PER_CALL_FIELDS = {"name", "description", "load", "current_forces", "solver"}
-
 #: Spec fields besides the geometry that shape the program (limits, objective, friction model).
-PROGRAM_FIELDS = NOT_GEOMETRY - PER_CALL_FIELDS
+PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
 
 
 @dataclass(frozen=True)
 class CompiledGrasp:
-    """A grasp's decomposition, its set-up fast-path solver and the maps that read a result off."""
+    """A grasp's decomposition, its set-up fast-path solver, and what reads a result off (the maps,
+    the validity check, the fixed part of the analysis and the contacts' names)."""
 
     decomposition: Decomposition
     subspace: str
     clarabel: PersistentSolver
     readout: Readout
+    validity: Validity
+    analysis: Analysis
+    contact_names: list[str]
 
 
-def compiled_of(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
-    """The compiled grasp of a validated spec, reused when only the load or the forces change."""
-    # the geometry's JSON, the larger part, is written once for both keys
-    geometry = geometry_of(spec)
-    key = cache.digest("compiled", subspace, geometry, spec.model_dump_json(include=PROGRAM_FIELDS))
+def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None = None) -> CompiledGrasp:
+    """The compiled grasp of a validated spec, reused when only the load or the forces change
+    (``known``: the spec's remembered validation, which keeps its key)."""
+    key = known.keys.get(subspace) if known is not None else None
+    geometry = None
+    if key is None:  # the geometry's JSON, the larger part, is written once for both keys
+        geometry = geometry_of(spec)
+        key = cache.digest("compiled", subspace, geometry, spec.model_dump_json(include=PROGRAM_FIELDS))
+        if known is not None:
+            known.keys[subspace] = key
     return cache.shared.get(key, lambda: build(spec, subspace, geometry), _size)
 
 
@@ -50,7 +58,17 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
     d = decomposition_of(spec, geometry)
     parametric = parametric_program(build_problem(spec, d, subspace, parametric=True))
     basis = subspace_basis(d, subspace)
-    return CompiledGrasp(d, subspace, PersistentSolver(parametric), readout(d, basis, subspace == "active"))
+    m = d.matrices
+    names = [c.name for c in spec.contacts]
+    return CompiledGrasp(
+        d,
+        subspace,
+        PersistentSolver(parametric),
+        readout(d, basis, subspace == "active", names),
+        validity(spec, m.length_scale, m.prismatic),
+        analysis(d, spec),
+        names,
+    )
 
 
 def _size(c: CompiledGrasp) -> int:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -12,12 +11,11 @@ from typing import Any
 import numpy as np
 
 from ..linalg import Array
+from ..model import incremental
 from ..model.errors import SolverError
-from ..model.spec import GraspSpec, parse_spec
-from ..results.margins import ContactForces, grasp_margin
+from ..model.spec import GraspSpec
+from ..results.margins import grasp_margin
 from ..results.messages import message, outside_linear_model
-from ..results.validity import validity
-from ..subspaces.analysis import analysis_of
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
 from .diagnosis import diagnose, equilibrium_entry
@@ -65,24 +63,8 @@ def _optimise(
     return dataclasses.replace(best, status="infeasible"), best.y, report
 
 
-def _contacts(names: list[str], c: ContactForces, margins: list[float | None]) -> list[dict[str, Any]]:
-    rows = zip(
-        names,
-        c.force.tolist(),
-        c.moment.tolist(),
-        c.normal_force.tolist(),
-        c.tangential_force.tolist(),
-        c.normal_moment.tolist(),
-        margins,
-        strict=True,
-    )
-    keys = ("name", "force", "moment", "normal_force", "tangential_force", "normal_moment", "margin")
-    return [dict(zip(keys, row, strict=True)) for row in rows]
-
-
 def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None) -> dict[str, Any]:
     d, subspace = compiled.decomposition, compiled.subspace
-    m = d.matrices
     if call is None:
         w, forces, spec_at = spec.wrench(), spec.current_forces, lambda: spec
     else:
@@ -95,13 +77,15 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
     r = compiled.readout.read(y, y0, t0, w)
-    names = [c.name for c in spec.contacts]
-    unbalanced_load = status == "unbalanced"  # then no margin means anything: none is shown
-    margins = [None if unbalanced_load or math.isnan(v) else v for v in r.forces.margin.tolist()]
-    margin, weakest = grasp_margin(names, margins)
+    names = compiled.contact_names
+    contacts = r.contacts
+    if status == "unbalanced":  # then no margin means anything: none is shown
+        for c in contacts:
+            c["margin"] = None
+    margin, weakest = grasp_margin(names, [c["margin"] for c in contacts])
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
     dq, du = r.joint_displacement, r.object_displacement
-    valid = validity(spec, m.length_scale, m.prismatic, dq, du)
+    valid = compiled.validity.report(dq, du)
     said = message(status, holds, margin, weakest, report)
     if valid["linear_model_ok"] is False:
         said = outside_linear_model(valid["warnings"]) + said
@@ -115,15 +99,15 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         "message": said,
         "infeasibility": report,
         "validity": valid,
-        "analysis": analysis_of(d, spec, unbalanced, bases),
-        "t": r.t.tolist(),
-        "parts": {"load": r.load.tolist(), "active": r.active.tolist(), "preload": r.preload.tolist()},
+        "analysis": compiled.analysis.block(unbalanced, bases),
+        "t": r.t,
+        "parts": {"load": r.load, "active": r.active, "preload": r.preload},
         "y": y.tolist(),
         "y0": y0.tolist(),
-        "contacts": _contacts(names, r.forces, margins),
-        "joint_displacement": None if dq is None else dq.tolist(),
-        "object_displacement": None if du is None else du.tolist(),
-        "joint_torques": r.torques.tolist(),
+        "contacts": contacts,
+        "joint_displacement": dq,
+        "object_displacement": du,
+        "joint_torques": r.torques,
         "objective": {"kind": spec.objective.kind, "value": None if status == "unbalanced" else sol.value},
         "solver": {
             "backend": sol.backend,
@@ -165,9 +149,9 @@ def solve(
     start = time.perf_counter()
     if subspace not in ("active", "internal"):
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
-    s = parse_spec(spec)
+    s, known = incremental.parse(spec)
     try:
-        compiled = compiled_of(s, subspace)
+        compiled = compiled_of(s, subspace, known)
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     return solve_compiled(s, compiled, bases, start)

@@ -33,9 +33,9 @@ from scipy import sparse
 
 from .. import cache
 from ..linalg import Array
+from ..model.incremental import PER_CALL_FIELDS
 from ..model.spec import GraspSpec
 from ..optimisation.backends.clarabel_ import CONES, Data, answered, csc, settings, status_of
-from ..optimisation.compiled import PER_CALL_FIELDS
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem, build_problem
 from ..optimisation.program import cone_program
@@ -143,7 +143,7 @@ class CapacitySolver:
 
 def compiled_capacity(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacitySolver:
     """The capacity solver of a validated spec, reused while its geometry, limits and objective repeat."""
-    key = cache.digest("capacity", subspace, spec.model_dump_json(exclude=PER_CALL_FIELDS))
+    key = cache.digest("capacity", subspace, spec.model_dump_json(exclude=set(PER_CALL_FIELDS)))
     return cache.shared.get(key, lambda: CapacitySolver(capacity_program(spec, d, subspace)), _size)
 
 

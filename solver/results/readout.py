@@ -6,84 +6,136 @@ tangential force, normal moment and margin, the joint torques and ``(Δq, Δu)``
 so a :class:`Readout` stacks their maps once per compiled grasp:
 
 * the first product maps ``z = (y, y0, t0, w)`` to ``t``, the load, active and
-  preload parts, and ``(Δq, Δu) = M (y − y0)``;
-* round-off is then set to 0 (``margins.ROUND_OFF`` of the largest force, as
-  :func:`solver.results.margins.contact_forces` does), and the second product maps the
-  clean ``t`` to the contacts' wrenches, normal forces, tangential force vectors,
-  normal moments and the joint torques ``J^T t``.
+  preload parts, and ``(Δq, Δu) = M (y − y0)``; round-off is then set to 0 in
+  one pass: on the parts, ``margins.ROUND_OFF`` of the largest force (as
+  :func:`solver.results.margins.contact_forces` does), on ``(Δq, Δu)`` what
+  round-off of ``y`` moves them (:func:`y_round_off`);
+* the second product maps the clean ``t`` to, per contact, its wrench, normal
+  force, normal moment and the vector ``(f_t, (μ/γ) m_n)`` whose norms give
+  ``‖f_t‖`` and the margin's cone term (:func:`solver.results.margins.scalars`),
+  then the joint torques ``J^T t``.
 
-Computed one numpy call at a time, the same numbers cost about sixty calls
-(~1 µs each at this size) per solve; a control loop pays that on every call.
+Each contact's entry of the result is then written from its twelve numbers in
+plain Python: a result holds one dict per contact anyway, and at this size a
+float operation costs a tenth of a numpy call (~1 µs). Computed one quantity at
+a time in numpy, the same numbers took about sixty calls per solve; a control
+loop pays them on every call.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..linalg import Array, largest
 from ..subspaces.decomposition import Decomposition
-from .margins import ROUND_OFF, ContactForces, scalars
+from .margins import ROUND_OFF
+
+#: Rows of the second product per contact: force (3), moment (3), f_n, m_n, (f_t (3), (μ/γ) m_n).
+PER_CONTACT = 12
 
 
 @dataclass(frozen=True)
 class Reading:
-    """One solution's reported numbers (round-off set to 0): arrays [N, N·m, rad, m]."""
+    """One solution's reported numbers, JSON-ready, round-off set to 0 [N, N·m, rad, m].
 
-    t: Array
-    load: Array
-    active: Array
-    preload: Array
-    forces: ContactForces
-    torques: Array
-    joint_displacement: Array | None
-    object_displacement: Array | None
+    ``contacts``: per contact, ``name``, ``force``, ``moment``, ``normal_force``,
+    ``tangential_force``, ``normal_moment`` and ``margin`` (None on a complete contact)."""
+
+    t: list[float]
+    load: list[float]
+    active: list[float]
+    preload: list[float]
+    contacts: list[dict[str, Any]]
+    torques: list[float]
+    joint_displacement: list[float] | None
+    object_displacement: list[float] | None
 
 
 @dataclass(frozen=True)
 class Readout:
-    """The two stacked maps of one compiled grasp (see the module docstring)."""
+    """The stacked maps of one compiled grasp and the scales of their round-off (see the module docstring).
 
-    first: Array  # (4l [+ q + 6], 2b + l + 6), b the basis's columns
-    first_units: Array  # (4l,): 1 on forces, L on moments
-    moves_gain: Array | None  # (q + 6,): how far round-off of y moves each displacement
-    second: Array  # (6k + k + 3k + k + q, l)
-    d: Decomposition
+    ``l``: components of ``t``; ``q``: joints; ``b``: the basis's columns.
+    """
+
+    first: Array  # (4l [+ q + 6], 2b + l + 6)
+    inverse_units: Array  # (rows of first,): 1/unit on the parts (1 on forces, 1/L on moments), 0 on the moves
+    part_units: Array  # (rows of first,): the units on the parts, 0 on the moves
+    move_gains: Array | None  # (rows of first,): 0 on the parts, how far round-off of y moves each displacement
+    second: Array  # (PER_CONTACT k + q, l)
+    names: list[str]  # the contacts'
+    normal_gains: list[float]  # μ, or 1 on a frictionless contact (margin = f_n)
+    cone_gains: list[float]  # 1, or 0 on a frictionless contact
+    bonded: list[bool]  # complete contacts: no margin
+    length_scale: float  # L [m]: moments compare with forces as m / L
+    torque_gains: list[float]  # (q,): how far round-off of t moves each torque [m or 1]
+    l: int
+    q: int
+    b: int
 
     def read(self, y: Array, y0: Array, t0: Array, w: Array) -> Reading:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
-        m = self.d.matrices
-        l, k, q = len(t0), len(m.models), len(m.torque_gain)
-        v = self.first @ np.concatenate([y, y0, t0, w])
-        parts = v[: 4 * l]
-        size = np.abs(parts) / self.first_units
-        eps = ROUND_OFF * largest(size)
-        t, load, active, preload = np.where(size <= eps, 0.0, parts).reshape(4, l)
+        l, q, b = self.l, self.q, self.b
+        z = np.concatenate([y, y0, t0, w])
+        v = self.first @ z
+        a = np.abs(v)
+        eps = ROUND_OFF * largest(a * self.inverse_units)
+        cut = eps * self.part_units
+        if self.move_gains is not None:
+            cut = cut + y_round_off(z[: 2 * b]) * self.move_gains
+        v = np.where(a <= cut, 0.0, v)
+        u = (self.second @ v[:l]).tolist()
+        parts = v.tolist()
+        end = PER_CONTACT * len(self.names)
+        torques = [0.0 if abs(x) <= eps * g else x for x, g in zip(u[end:], self.torque_gains, strict=True)]
         dq = du = None
-        if self.moves_gain is not None:
-            dq, du = clean_moves(v[4 * l :], y, y0, self.moves_gain)
-        u = self.second @ t
-        wrench = u[: 6 * k].reshape(k, 6)
-        fn, mn = u[6 * k : 7 * k], u[10 * k : 11 * k]
-        tangential = u[7 * k : 10 * k].reshape(k, 3)
-        ft = np.sqrt((tangential * tangential).sum(axis=1))
-        fn, ft, mn, margin = scalars(m, fn, ft, mn, eps)
-        tau = u[11 * k : 11 * k + q]
-        tau = np.where(np.abs(tau) <= eps * m.torque_gain, 0.0, tau)
-        forces = ContactForces(wrench[:, :3], wrench[:, 3:], fn, ft, mn, margin)
-        return Reading(t, load, active, preload, forces, tau, dq, du)
+        if self.move_gains is not None:
+            dq, du = parts[4 * l : 4 * l + q], parts[4 * l + q :]
+        return Reading(
+            parts[:l], parts[l : 2 * l], parts[2 * l : 3 * l], parts[3 * l : 4 * l],
+            self._contacts(u, eps), torques, dq, du,
+        )  # fmt: skip
+
+    def _contacts(self, u: list[float], eps: float) -> list[dict[str, Any]]:
+        """Each contact's entry from its rows of the second product; scalars within ``eps`` [N]
+        (``eps · L`` for the normal moment) of 0 reported as 0 (the margin formula of
+        :func:`solver.results.margins.scalars`, written for floats)."""
+        out, moment_eps = [], eps * self.length_scale
+        for i, name in enumerate(self.names):
+            fx, fy, fz, mx, my, mz, fn, mn, tx, ty, tz, tm = u[PER_CONTACT * i : PER_CONTACT * (i + 1)]
+            ft2 = tx * tx + ty * ty + tz * tz
+            ft = math.sqrt(ft2)
+            margin = None
+            if not self.bonded[i]:
+                margin = self.normal_gains[i] * fn - self.cone_gains[i] * math.sqrt(ft2 + tm * tm)
+                margin = 0.0 if abs(margin) <= eps else margin
+            out.append(
+                {
+                    "name": name,
+                    "force": [fx, fy, fz],
+                    "moment": [mx, my, mz],
+                    "normal_force": 0.0 if abs(fn) <= eps else fn,
+                    "tangential_force": 0.0 if ft <= eps else ft,
+                    "normal_moment": 0.0 if abs(mn) <= moment_eps else mn,
+                    "margin": margin,
+                }
+            )
+        return out
 
 
-def readout(d: Decomposition, basis: Array, active: bool) -> Readout:
+def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> Readout:
     """The maps for a solve over ``basis`` (``E``, or ``A`` for every internal force);
-    ``active``: report ``(Δq, Δu)`` (only the active subspace has them)."""
+    ``active``: report ``(Δq, Δu)`` (only the active subspace has them); ``names``: the contacts'."""
     m = d.matrices
     l, b = basis.shape
-    k = len(m.models)
-    gain = d.displacement_map[1] if active else None
+    k, q = len(m.models), m.J.shape[1]
+    gain = d.displacement_map[1] if active else np.zeros(0)
     # columns: y (b), y0 (b), t0 (l), w (6); rows: t, load, active, preload (l each) [, Δq and Δu]
-    first = np.zeros((4 * l + (len(gain) if gain is not None else 0), 2 * b + l + 6))
+    first = np.zeros((4 * l + len(gain), 2 * b + l + 6))
     diagonal = np.arange(l)
     first[:l, :b] = basis  # t = t0 + B y
     first[diagonal, 2 * b + diagonal] = 1.0
@@ -94,26 +146,44 @@ def readout(d: Decomposition, basis: Array, active: bool) -> Readout:
     if active:
         moves = d.displacement_map[0]  # (Δq, Δu) = M (y − y0)
         first[4 * l :, :b], first[4 * l :, b : 2 * b] = moves, -moves
-    # per contact: n^T, I − n n^T on its force; n^T on its moment (its rows of the wrench map)
+    units = np.concatenate([np.tile(m.unit_scale, 4), np.zeros(len(gain))])
+    inverse = np.divide(1.0, units, out=np.zeros_like(units), where=units > 0)
+    gains = np.concatenate([np.zeros(4 * l), gain]) if active else None
+    # per contact: its rows of the wrench map; n^T and I − n n^T on its force; n^T on its moment
     n = m.normals
     wrench = m.wrench_map.reshape(k, 6, l)
-    normal = (n[:, None, :] @ wrench[:, :3])[:, 0]  # (k, l)
+    normal = n[:, None, :] @ wrench[:, :3]  # (k, 1, l)
     tangential = (np.eye(3) - n[:, :, None] * n[:, None, :]) @ wrench[:, :3]  # (k, 3, l)
-    twist = (n[:, None, :] @ wrench[:, 3:])[:, 0]
-    second = np.vstack([m.wrench_map, normal, tangential.reshape(3 * k, l), twist, m.J.T])
-    return Readout(first, np.tile(m.unit_scale, 4), gain, second, d)
+    twist = n[:, None, :] @ wrench[:, 3:]  # (k, 1, l)
+    rows = np.concatenate([wrench, normal, twist, tangential, m.torsion[:, None, None] * twist], axis=1)
+    frictional = m.friction > 0.0
+    return Readout(
+        first,
+        inverse,
+        units,
+        gains,
+        np.vstack([rows.reshape(PER_CONTACT * k, l), m.J.T]),
+        list(names),
+        np.where(frictional, m.friction, 1.0).tolist(),
+        frictional.astype(float).tolist(),
+        m.bonded.tolist(),
+        m.length_scale,
+        m.torque_gain.tolist(),
+        l,
+        q,
+        b,
+    )
 
 
-def clean_moves(moves: Array, y: Array, y0: Array, gain: Array) -> tuple[Array, Array]:
-    """``(Δq, Δu)`` from the stacked ``moves = M (y − y0)``, with what round-off of ``y`` (the solver's
-    accuracy, ``ROUND_OFF`` of the larger of ``|y|``, ``|y0|``, through each row's ``gain``) can
-    move set to 0."""
-    eps = ROUND_OFF * max(largest(np.abs(y)), largest(np.abs(y0)))
-    moves = np.where(np.abs(moves) <= eps * gain, 0.0, moves)
-    return moves[:-6], moves[-6:]
+def y_round_off(y_and_y0: Array) -> float:
+    """The solver's accuracy on ``y``: ``ROUND_OFF`` of the larger of ``|y|``, ``|y0|`` (given stacked)."""
+    return ROUND_OFF * largest(np.abs(y_and_y0))
 
 
 def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
-    """``(Δq, Δu)`` of an active change from ``y0`` to ``y`` [rad or m, (m, rad)], as a result reports them."""
+    """``(Δq, Δu)`` of an active change from ``y0`` to ``y`` [rad or m, (m, rad)], as a result reports
+    them: what round-off of ``y`` can move (:func:`y_round_off` through each row's gain) set to 0."""
     moves, gain = d.displacement_map
-    return clean_moves(moves @ (y - y0), y, y0, gain)
+    dx = moves @ (y - y0)
+    dx = np.where(np.abs(dx) <= y_round_off(np.concatenate([y, y0])) * gain, 0.0, dx)
+    return dx[:-6], dx[-6:]

@@ -10,9 +10,10 @@ the grasp's length scale for translations).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
-from ..linalg import Array, Mask
+from ..linalg import Mask
 from ..model.spec import GraspSpec, LinearModel
 
 #: Translations up to this fraction of the grasp's length scale count as small.
@@ -44,51 +45,72 @@ def _largest(values: list[float], names: list[str] | tuple[str, ...]) -> tuple[f
     return best, name
 
 
-def validity(
-    spec: GraspSpec, length_scale: float, prismatic: Mask, dq: Array | None, du: Array | None
-) -> dict[str, Any]:
-    """The ``validity`` block for joint displacements ``dq`` [rad or m] and object twist ``du``
-    (``Δr`` [m], ``Δφ`` [rad]); both None when the result has none (``subspace: internal``)."""
-    rot_max, trans_max = thresholds(spec, length_scale)
-    rot_cut, trans_cut = rot_max * (1.0 + SLACK), trans_max * (1.0 + SLACK)
-    out: dict[str, Any] = {
-        "max_joint_displacement": None,
-        "max_prismatic_displacement": None,
-        "max_object_rotation": None,
-        "max_object_translation": None,
-        "thresholds": {"rotation": rot_max, "translation": trans_max},
-        "linear_model_ok": None,
-        "warnings": [],
-    }
-    if dq is None or du is None:
-        out["warnings"] = ["no displacements: with every internal force free there is no Δq to check"]
+@dataclass(frozen=True)
+class Validity:
+    """The validity report of one grasp's results: its thresholds and joints, set once per
+    compiled grasp (they depend on the geometry and ``linear_model`` alone)."""
+
+    rotation: float  # [rad]
+    translation: float  # [m]
+    revolute: tuple[int, ...]  # indices of Δq in rad
+    prismatic: tuple[int, ...]  # indices of Δq in m
+    names: tuple[str, ...]
+
+    def report(self, dq: list[float] | None, du: list[float] | None) -> dict[str, Any]:
+        """The ``validity`` block for joint displacements ``dq`` [rad or m] and object twist ``du``
+        (``Δr`` [m], ``Δφ`` [rad]); both None when the result has none (``subspace: internal``)."""
+        rot_max, trans_max = self.rotation, self.translation
+        out: dict[str, Any] = {
+            "max_joint_displacement": None,
+            "max_prismatic_displacement": None,
+            "max_object_rotation": None,
+            "max_object_translation": None,
+            "thresholds": {"rotation": rot_max, "translation": trans_max},
+            "linear_model_ok": None,
+            "warnings": [],
+        }
+        if dq is None or du is None:
+            out["warnings"] = ["no displacements: with every internal force free there is no Δq to check"]
+            return out
+        moves, names = dq, self.names
+        if self.prismatic:
+            rj, rj_name = _largest([moves[i] for i in self.revolute], [names[i] for i in self.revolute])
+            pj, pj_name = _largest([moves[i] for i in self.prismatic], [names[i] for i in self.prismatic])
+        else:  # the common case, without the split
+            rj, rj_name = _largest(moves, names)
+            pj, pj_name = 0.0, None
+        twist = du
+        ro, ro_axis = _largest(twist[3:], _XYZ)
+        to, to_axis = _largest(twist[:3], _XYZ)
+        rot_cut, trans_cut = rot_max * (1.0 + SLACK), trans_max * (1.0 + SLACK)
+        warnings = []
+        if rj > rot_cut:
+            warnings.append(f"joint {rj_name} moves {rj:.3g} rad (small: ≤ {rot_max:.3g} rad)")
+        if pj > trans_cut:
+            warnings.append(f"joint {pj_name} moves {pj:.3g} m (small: ≤ {trans_max:.3g} m)")
+        if ro > rot_cut:
+            warnings.append(f"the object rotates {ro:.3g} rad about {ro_axis} (small: ≤ {rot_max:.3g} rad)")
+        if to > trans_cut:
+            warnings.append(f"the object moves {to:.3g} m along {to_axis} (small: ≤ {trans_max:.3g} m)")
+        out.update(
+            max_joint_displacement=rj,
+            max_prismatic_displacement=pj,
+            max_object_rotation=ro,
+            max_object_translation=to,
+            linear_model_ok=not warnings,
+            warnings=warnings,
+        )
         return out
-    names = spec.joint_names
-    if prismatic.any():
-        joints = list(zip(names, dq.tolist(), prismatic.tolist(), strict=True))
-        rj, rj_name = _largest([v for _, v, p in joints if not p], [n for n, _, p in joints if not p])
-        pj, pj_name = _largest([v for _, v, p in joints if p], [n for n, _, p in joints if p])
-    else:  # the common case, without the split
-        rj, rj_name = _largest(dq.tolist(), names)
-        pj, pj_name = 0.0, None
-    twist = du.tolist()
-    ro, ro_axis = _largest(twist[3:], _XYZ)
-    to, to_axis = _largest(twist[:3], _XYZ)
-    warnings = []
-    if rj > rot_cut:
-        warnings.append(f"joint {rj_name} moves {rj:.3g} rad (small: ≤ {rot_max:.3g} rad)")
-    if pj > trans_cut:
-        warnings.append(f"joint {pj_name} moves {pj:.3g} m (small: ≤ {trans_max:.3g} m)")
-    if ro > rot_cut:
-        warnings.append(f"the object rotates {ro:.3g} rad about {ro_axis} (small: ≤ {rot_max:.3g} rad)")
-    if to > trans_cut:
-        warnings.append(f"the object moves {to:.3g} m along {to_axis} (small: ≤ {trans_max:.3g} m)")
-    out.update(
-        max_joint_displacement=rj,
-        max_prismatic_displacement=pj,
-        max_object_rotation=ro,
-        max_object_translation=to,
-        linear_model_ok=not warnings,
-        warnings=warnings,
+
+
+def validity(spec: GraspSpec, length_scale: float, prismatic: Mask) -> Validity:
+    """The validity check of a grasp's results (``length_scale`` [m]; ``prismatic``: per joint)."""
+    rotation, translation = thresholds(spec, length_scale)
+    kinds = prismatic.tolist()
+    return Validity(
+        rotation,
+        translation,
+        tuple(i for i, p in enumerate(kinds) if not p),
+        tuple(i for i, p in enumerate(kinds) if p),
+        tuple(spec.joint_names),
     )
-    return out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -38,6 +39,49 @@ def rows(m: np.ndarray) -> list[list[float]]:
     return np.asarray(m, dtype=float).tolist()
 
 
+@dataclass(frozen=True)
+class Analysis:
+    """The ``analysis`` block of a grasp's results: what depends on the geometry alone is set
+    once (per compiled grasp), the load's part and the bases per result."""
+
+    d: Decomposition
+    fixed: dict[str, Any]  # every key in the block's order; the per-result ones are None here
+
+    def block(self, unbalanced: np.ndarray, bases: bool) -> dict[str, Any]:
+        """The block for a load whose part outside R(G) is ``unbalanced`` (``bases``: include
+        ``E`` and ``P``, which grow as l², else null). Its lists are the caller's own."""
+        out = self.fixed.copy()
+        if bases:
+            out["E"], out["P"] = rows(self.d.reported.E), rows(self.d.reported.P)
+        out["unresisted_object_motions"] = [r.copy() for r in out["unresisted_object_motions"]]
+        out["load_balanced"] = not unbalanced.any()
+        out["unbalanced_load"] = unbalanced.tolist()
+        out["joint_names"] = list(out["joint_names"])
+        return out
+
+
+def analysis(d: Decomposition, spec: GraspSpec) -> Analysis:
+    """The :class:`Analysis` of a decomposed grasp."""
+    l, q = d.matrices.J.shape
+    fixed = {
+        "l": l,
+        "q": q,
+        "rank_G": d.rank_G,
+        "h": d.h,
+        "e": d.e,
+        "p": d.p,
+        "E": None,
+        "P": None,
+        "rank_tolerance": d.tolerance,
+        "length_scale": d.matrices.length_scale,
+        "unresisted_object_motions": rows(d.reported.unresisted.T),
+        "load_balanced": None,
+        "unbalanced_load": None,
+        "joint_names": spec.joint_names,
+    }
+    return Analysis(d, fixed)
+
+
 def analysis_of(
     d: Decomposition, spec: GraspSpec, unbalanced: np.ndarray | None = None, bases: bool = True
 ) -> dict[str, Any]:
@@ -45,23 +89,7 @@ def analysis_of(
     ``bases``: include ``E`` and ``P``, which grow as l², else null)."""
     if unbalanced is None:
         unbalanced = d.unbalanced_load(spec.wrench())
-    l, q = d.matrices.J.shape
-    return {
-        "l": l,
-        "q": q,
-        "rank_G": d.rank_G,
-        "h": d.h,
-        "e": d.e,
-        "p": d.p,
-        "E": rows(d.reported.E) if bases else None,
-        "P": rows(d.reported.P) if bases else None,
-        "rank_tolerance": d.tolerance,
-        "length_scale": d.matrices.length_scale,
-        "unresisted_object_motions": rows(d.reported.unresisted.T),
-        "load_balanced": not unbalanced.any(),
-        "unbalanced_load": unbalanced.tolist(),
-        "joint_names": spec.joint_names,
-    }
+    return analysis(d, spec).block(unbalanced, bases)
 
 
 def analyse(spec: GraspSpec | dict[str, Any] | str | bytes) -> dict[str, Any]:

@@ -1,0 +1,112 @@
+"""Validation that remembers: a spec whose static part was validated before costs only its per-call fields.
+
+A planner, a batch or a service re-solves one grasp with a new load many times.
+Validating the whole spec on each call costs about a third of Clarabel's solve
+on paper-4.4, nearly all of it for the geometry, which did not change. So the
+spec's *static* part (every field but :data:`PER_CALL_FIELDS`) is keyed by its
+pickle, which is exact about types and bits (``1`` and ``1.0``, NaN and null,
+``0.0`` and ``-0.0`` all differ), and the validated spec is kept in the shared
+cache. A call whose static part matches validates only its per-call fields,
+with the spec's own field definitions and the checks that involve them. Any
+error there falls back to the full validation, so errors read exactly as they
+would have.
+
+Not remembered: a spec whose ``robot.urdf`` names a file (the file may change
+between calls), a static part of more than ``MAX_BYTES`` (its validation is
+not what such a solve waits on) and anything pickle refuses.
+
+The spec returned may share its static parts with the cached one: it is for a
+solve's own use, and must not be changed (``solve`` never hands it out).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import pickle
+from dataclasses import dataclass, field
+from typing import Any
+
+from pydantic import ValidationError, create_model
+
+from .. import cache
+from .spec import KNOWN_SOLVERS, GraspSpec, parse_spec
+
+#: Spec fields that vary between calls on the same grasp (a solve's load, forces and labels).
+PER_CALL_FIELDS = ("name", "description", "load", "current_forces", "solver")
+
+#: Static parts larger than this [bytes] (a URDF text inline) are validated afresh each time.
+MAX_BYTES = 1 << 20
+
+# the per-call fields with GraspSpec's own definitions (types, bounds, strictness)
+_PerCall = create_model(  # type: ignore[call-overload]
+    "PerCall",
+    __config__=GraspSpec.model_config,
+    **{n: (GraspSpec.model_fields[n].annotation, GraspSpec.model_fields[n]) for n in PER_CALL_FIELDS},
+)
+
+
+@dataclass
+class Known:
+    """A validated spec and what solves have derived from its static part (cache keys by name)."""
+
+    spec: GraspSpec
+    size: int  # [bytes], roughly: its pickle
+    keys: dict[str, str] = field(default_factory=dict)
+
+
+def parse(data: GraspSpec | dict[str, Any] | str | bytes) -> tuple[GraspSpec, Known | None]:
+    """:func:`~solver.model.spec.parse_spec`, remembering dict specs by their static part.
+
+    Returns the validated spec and its :class:`Known` entry (None when not remembered).
+
+    Raises
+    ------
+    SpecError
+        As :func:`~solver.model.spec.parse_spec`, naming every offending field.
+    """
+    if not isinstance(data, dict):
+        return parse_spec(data), None
+    static = {k: v for k, v in data.items() if k not in PER_CALL_FIELDS}
+    try:
+        blob = pickle.dumps(static, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception:  # noqa: BLE001 - whatever pickle refuses is validated afresh
+        return parse_spec(data), None
+    if len(blob) > MAX_BYTES:
+        return parse_spec(data), None
+    key = hashlib.blake2b(b"spec\0" + blob, digest_size=32).hexdigest()  # the cache's fixed key size
+    fresh: list[GraspSpec] = []
+
+    def validate() -> Known | None:
+        fresh.append(parse_spec(data))  # raises for a bad spec: nothing is stored
+        return Known(fresh[0], 2 * len(blob)) if _static(fresh[0]) else None
+
+    known = cache.shared.get(key, validate, lambda k: k.size if k else 0)
+    if fresh:  # validated just now, per-call fields included
+        return fresh[0], known
+    if known is None:  # a URDF file's spec: validated afresh each time
+        return parse_spec(data), None
+    spec = _with_call(known.spec, data)
+    return (spec, known) if spec is not None else (parse_spec(data), None)
+
+
+def _static(spec: GraspSpec) -> bool:
+    """Whether the spec's validation depends on its data alone (not on a file a URDF path names)."""
+    if spec.robot is None:
+        return True
+    from ..kinematics.urdf import SHIPPED  # the URDF form only: pinocchio's module stays unloaded otherwise
+
+    urdf = spec.robot.urdf
+    return "<robot" in urdf or urdf.startswith(SHIPPED)
+
+
+def _with_call(base: GraspSpec, data: dict[str, Any]) -> GraspSpec | None:
+    """``base`` with the per-call fields of ``data``, validated; None where any of them is not valid."""
+    try:
+        given = _PerCall.model_validate({k: data[k] for k in PER_CALL_FIELDS if k in data})
+    except ValidationError:
+        return None
+    if given.current_forces is not None and len(given.current_forces) != base.l:  # type: ignore[attr-defined]
+        return None
+    if given.solver not in KNOWN_SOLVERS:  # type: ignore[attr-defined]
+        return None
+    return base.model_copy(update=given.__dict__)  # its fields, as a plain dict (dict(given) costs ~4 µs)

@@ -1,0 +1,129 @@
+"""Remembered validation (solver.model.incremental): a hit is the spec a full validation gives, or the same error."""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any
+
+import pytest
+from graspopt.solver import cache, example, solve
+from graspopt.solver.model import incremental
+from graspopt.solver.model.errors import SpecError
+from graspopt.solver.model.spec import parse_spec
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from .strategies import grasp_specs
+from .urdfs import chain, on_robot
+
+
+def _error(data: dict[str, Any]) -> list[tuple[str, str]] | None:
+    try:
+        parse_spec(data)
+    except SpecError as exc:
+        return exc.errors
+    return None
+
+
+def _hit(data: dict[str, Any]) -> tuple[Any, incremental.Known | None]:
+    """Parse ``data`` after a spec with its static part has been remembered (a hit, if any)."""
+    base = {k: v for k, v in data.items() if k not in incremental.PER_CALL_FIELDS}
+    incremental.parse(copy.deepcopy(base))
+    return incremental.parse(data)
+
+
+per_call = st.fixed_dictionaries(
+    {},
+    optional={
+        "name": st.text(max_size=140),
+        "description": st.none() | st.text(max_size=20),
+        "load": st.fixed_dictionaries(
+            {}, optional={"force": st.lists(st.floats(-20, 20), min_size=3, max_size=3), "moment": st.just([0, 0, 0.1])}
+        ),
+        "current_forces": st.none() | st.lists(st.floats(-5, 5), min_size=0, max_size=20),
+        "solver": st.sampled_from(["clarabel", "cvxpy", "osqp", "nope"]),
+    },
+)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(grasp_specs(max_contacts=4, max_joints=4), per_call)
+def test_a_hit_is_the_spec_a_full_validation_gives(spec, call):
+    cache.shared.clear()
+    data = spec | call
+    expected = _error(data)
+    if expected is not None:  # then the remembered path raises the very same error
+        with pytest.raises(SpecError) as exc:
+            _hit(data)
+        assert exc.value.errors == expected
+        return
+    got, known = _hit(data)
+    assert known is not None and known.spec is not got  # a copy with this call's fields
+    assert got == parse_spec(data)
+    assert got.model_dump() == parse_spec(data).model_dump()
+
+
+def test_the_static_part_is_keyed_exactly():
+    """Values that pickle tells apart and validation may treat differently are different keys."""
+    spec = example("paper-4.1")
+    incremental.parse(spec)
+    for path, bad in [("friction", math.nan), ("friction", "0.5"), ("friction", True), ("friction", None)]:
+        changed = copy.deepcopy(spec)
+        changed["contacts"][0][path] = bad
+        with pytest.raises(SpecError) as exc:
+            incremental.parse(changed)
+        assert exc.value.errors == _error(changed)
+        assert "contacts[0].friction" in exc.value.errors[0][0]
+
+
+def test_a_changed_spec_is_not_mistaken_for_the_remembered_one():
+    spec = example("paper-4.4")
+    first = solve(spec)
+    moved = copy.deepcopy(spec)
+    moved["contacts"][1]["position"][2] += 0.001
+    assert solve(moved)["t"] != first["t"]
+    spec["contacts"][1]["position"][2] += 0.001  # the caller's own dict, changed in place
+    assert solve(spec)["t"] == solve(moved)["t"]
+
+
+def test_solve_on_a_hit_equals_a_solve_from_the_model():
+    spec = example("paper-4.4")
+    solve(spec)
+    for k in range(3):
+        call = spec | {"load": {"force": [0.1 * k, 0.0, -9.81]}, "name": f"n{k}"}
+        a, b = solve(call), solve(parse_spec(call))
+        for r in (a, b):
+            r["solver"].pop("total_time_s")
+            r["solver"].pop("solve_time_s")
+        assert a == b
+        assert a["name"] == f"n{k}"
+
+
+def test_a_urdf_file_is_read_again_on_every_call(tmp_path):
+    """A spec naming a URDF file is validated afresh: the file may change between calls."""
+    path = tmp_path / "robot.urdf"
+    path.write_text(chain(3, "revolute"))
+    spec = on_robot(str(path), link="l3")
+    assert parse_spec(spec).q == 3
+    assert incremental.parse(spec)[1] is None
+    path.write_text(chain(2, "revolute"))
+    with pytest.raises(SpecError, match="l3"):  # the link is gone: seen, not remembered
+        incremental.parse(spec)
+
+
+def test_an_inline_urdf_is_remembered():
+    spec = on_robot(chain(3, "revolute"), link="l3")
+    assert incremental.parse(spec)[1] is not None
+    got, known = incremental.parse(spec | {"load": {"force": [0, 0, -1]}})
+    assert known is not None
+    assert got.model_dump() == parse_spec(spec | {"load": {"force": [0, 0, -1]}}).model_dump()
+    assert got.joint_names == ["j0", "j1", "j2"]  # the kinematics come along
+
+
+def test_what_pickle_refuses_is_validated_afresh():
+    spec = example("paper-4.1")
+    spec["reference_point"] = (x for x in [0.0, 0.0, 0.01])  # a generator: pickle refuses it, pydantic reads it
+    got, known = incremental.parse(spec)
+    assert known is None
+    assert got == parse_spec(spec | {"reference_point": [0.0, 0.0, 0.01]})
