@@ -51,6 +51,7 @@ class Known:
 
     spec: GraspSpec
     size: int  # [bytes], roughly: its pickle
+    l: int  # noqa: E741 - the spec's l (components of t), checked against current_forces on every call
     keys: dict[str, str] = field(default_factory=dict)
 
 
@@ -78,14 +79,14 @@ def parse(data: GraspSpec | dict[str, Any] | str | bytes) -> tuple[GraspSpec, Kn
 
     def validate() -> Known | None:
         fresh.append(parse_spec(data))  # raises for a bad spec: nothing is stored
-        return Known(fresh[0], 2 * len(blob)) if _static(fresh[0]) else None
+        return Known(fresh[0], 2 * len(blob), fresh[0].l) if _static(fresh[0]) else None
 
     known = cache.shared.get(key, validate, lambda k: k.size if k else 0)
     if fresh:  # validated just now, per-call fields included
         return fresh[0], known
     if known is None:  # a URDF file's spec: validated afresh each time
         return parse_spec(data), None
-    spec = _with_call(known.spec, data)
+    spec = _with_call(known, data)
     return (spec, known) if spec is not None else (parse_spec(data), None)
 
 
@@ -99,14 +100,14 @@ def _static(spec: GraspSpec) -> bool:
     return "<robot" in urdf or urdf.startswith(SHIPPED)
 
 
-def _with_call(base: GraspSpec, data: dict[str, Any]) -> GraspSpec | None:
-    """``base`` with the per-call fields of ``data``, validated; None where any of them is not valid."""
+def _with_call(known: Known, data: dict[str, Any]) -> GraspSpec | None:
+    """The remembered spec with the per-call fields of ``data``, validated; None where any of them is not valid."""
     try:
         given = _PerCall.model_validate({k: data[k] for k in PER_CALL_FIELDS if k in data})
     except ValidationError:
         return None
-    if given.current_forces is not None and len(given.current_forces) != base.l:  # type: ignore[attr-defined]
+    if given.current_forces is not None and len(given.current_forces) != known.l:  # type: ignore[attr-defined]
         return None
     if given.solver not in KNOWN_SOLVERS:  # type: ignore[attr-defined]
         return None
-    return base.model_copy(update=given.__dict__)  # its fields, as a plain dict (dict(given) costs ~4 µs)
+    return known.spec.model_copy(update=given.__dict__)  # its fields, as a plain dict (dict(given) costs ~4 µs)

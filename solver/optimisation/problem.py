@@ -195,6 +195,8 @@ def parameters_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[fl
     """:func:`parameters` for a load ``w`` [N, N·m] and current forces (None: none)."""
     if subspace == "internal":
         return d.load_part(w), np.zeros(d.h)
+    if forces is None:  # no preload to hold, nothing to add (+ 0.0 would only turn −0.0 into 0.0)
+        return d.load_part(w), np.zeros(d.e)
     y0, s0 = coordinates_of(d, forces)
     return d.load_part(w) + d.P @ s0, y0
 

@@ -72,10 +72,9 @@ def grasp_margin(names: list[str], margins: list[float | None]) -> tuple[float |
     Tie rule: margins within ``TIE_TOLERANCE`` (relative, and absolute in N) of the
     smallest count as equal, and the first such contact in input order is named.
     """
-    known = [(v, i) for i, v in enumerate(margins) if v is not None]
-    if not known:
+    smallest = min((v for v in margins if v is not None), default=None)
+    if smallest is None:
         return None, None
-    smallest = min(v for v, _ in known)
-    tie = TIE_TOLERANCE * max(1.0, abs(smallest))
-    first = min(i for v, i in known if v <= smallest + tie)
-    return smallest, names[first]
+    cut = smallest + TIE_TOLERANCE * max(1.0, abs(smallest))
+    first = next(name for name, v in zip(names, margins, strict=True) if v is not None and v <= cut)
+    return smallest, first

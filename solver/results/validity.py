@@ -37,12 +37,12 @@ def thresholds(spec: GraspSpec, length_scale: float) -> tuple[float, float]:
 
 
 def _largest(values: list[float], names: list[str] | tuple[str, ...]) -> tuple[float, str | None]:
-    """The largest magnitude and its name (plain Python: a handful of numbers)."""
-    best, name = 0.0, None
-    for v, n in zip(values, names, strict=True):
-        if abs(v) > best or name is None:
-            best, name = abs(v), n
-    return best, name
+    """The largest magnitude and its name, the first of equals (plain Python: a handful of numbers)."""
+    if not values:
+        return 0.0, None
+    sizes = [abs(v) for v in values]
+    best = max(sizes)
+    return best, names[sizes.index(best)]
 
 
 @dataclass(frozen=True)
@@ -60,18 +60,16 @@ class Validity:
         """The ``validity`` block for joint displacements ``dq`` [rad or m] and object twist ``du``
         (``Δr`` [m], ``Δφ`` [rad]); both None when the result has none (``subspace: internal``)."""
         rot_max, trans_max = self.rotation, self.translation
-        out: dict[str, Any] = {
-            "max_joint_displacement": None,
-            "max_prismatic_displacement": None,
-            "max_object_rotation": None,
-            "max_object_translation": None,
-            "thresholds": {"rotation": rot_max, "translation": trans_max},
-            "linear_model_ok": None,
-            "warnings": [],
-        }
         if dq is None or du is None:
-            out["warnings"] = ["no displacements: with every internal force free there is no Δq to check"]
-            return out
+            return {
+                "max_joint_displacement": None,
+                "max_prismatic_displacement": None,
+                "max_object_rotation": None,
+                "max_object_translation": None,
+                "thresholds": {"rotation": rot_max, "translation": trans_max},
+                "linear_model_ok": None,
+                "warnings": ["no displacements: with every internal force free there is no Δq to check"],
+            }
         moves, names = dq, self.names
         if self.prismatic:
             rj, rj_name = _largest([moves[i] for i in self.revolute], [names[i] for i in self.revolute])
@@ -79,9 +77,8 @@ class Validity:
         else:  # the common case, without the split
             rj, rj_name = _largest(moves, names)
             pj, pj_name = 0.0, None
-        twist = du
-        ro, ro_axis = _largest(twist[3:], _XYZ)
-        to, to_axis = _largest(twist[:3], _XYZ)
+        ro, ro_axis = _largest(du[3:], _XYZ)
+        to, to_axis = _largest(du[:3], _XYZ)
         rot_cut, trans_cut = rot_max * (1.0 + SLACK), trans_max * (1.0 + SLACK)
         warnings = []
         if rj > rot_cut:
@@ -92,15 +89,15 @@ class Validity:
             warnings.append(f"the object rotates {ro:.3g} rad about {ro_axis} (small: ≤ {rot_max:.3g} rad)")
         if to > trans_cut:
             warnings.append(f"the object moves {to:.3g} m along {to_axis} (small: ≤ {trans_max:.3g} m)")
-        out.update(
-            max_joint_displacement=rj,
-            max_prismatic_displacement=pj,
-            max_object_rotation=ro,
-            max_object_translation=to,
-            linear_model_ok=not warnings,
-            warnings=warnings,
-        )
-        return out
+        return {
+            "max_joint_displacement": rj,
+            "max_prismatic_displacement": pj,
+            "max_object_rotation": ro,
+            "max_object_translation": to,
+            "thresholds": {"rotation": rot_max, "translation": trans_max},
+            "linear_model_ok": not warnings,
+            "warnings": warnings,
+        }
 
 
 def validity(spec: GraspSpec, length_scale: float, prismatic: Mask) -> Validity:

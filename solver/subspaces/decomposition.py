@@ -98,7 +98,7 @@ class Decomposition:
 
     def load_part(self, w: Array) -> Array:
         """``−G_K^+ w`` [N, N·m]: the load sharing with the joints held still."""
-        return -self.GK_pinv @ w
+        return -(self.GK_pinv @ w)  # the same numbers as (−G_K^+) w, without negating the matrix
 
     def unbalanced_load(self, w: Array) -> Array:
         """Component of the load ``w`` outside R(G) [N, N·m] (zero when it balances)."""
@@ -111,18 +111,25 @@ class Decomposition:
             return np.zeros(6)
         return res * sw
 
-    def _coordinates(self, basis: Array, t: Array) -> Array:
-        """Coefficients of the K^{-1}-orthogonal projection of ``t`` onto ``basis``."""
-        cb = self.matrices.compliance @ basis
-        return np.asarray(np.linalg.solve(basis.T @ cb, cb.T @ t), dtype=float)
+    @functools.cached_property
+    def coordinate_maps(self) -> tuple[Array, Array]:
+        """``(Y_E, Y_P)``, (e, l) and (p, l): the coefficients of the K^{-1}-orthogonal projections
+        of a ``t`` onto ``E`` and ``P`` are ``Y t`` (a controller passes measured forces every call;
+        factoring per call cost ~20 µs)."""
+
+        def coefficients(basis: Array) -> Array:
+            cb = self.matrices.compliance @ basis
+            return np.asarray(np.linalg.solve(basis.T @ cb, cb.T), dtype=float)
+
+        return coefficients(self.E), coefficients(self.P)
 
     def active_coordinates(self, t: Array) -> Array:
         """``y`` such that ``E y`` is the active part of ``t``."""
-        return self._coordinates(self.E, t)
+        return self.coordinate_maps[0] @ t
 
     def preload_coordinates(self, t: Array) -> Array:
         """``s`` such that ``P s`` is the preload part of ``t``."""
-        return self._coordinates(self.P, t)
+        return self.coordinate_maps[1] @ t
 
     def split(self, t: Array) -> tuple[Array, Array, Array]:
         """Unique split of ``t`` into (load, active, preload) parts [N, N·m].

@@ -100,10 +100,10 @@ def _clear_caches() -> None:
     cache.shared.clear()
 
 
-def _cold(spec: dict[str, Any], k: int) -> dict[str, Any]:
+def _cold(spec: dict[str, Any]) -> dict[str, Any]:
     """The first solve of a new geometry: nothing cached."""
     _clear_caches()
-    return solve(_with_load(spec, k))
+    return solve(spec)
 
 
 def _baseline(spec: dict[str, Any]) -> float | None:
@@ -201,18 +201,22 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
     """Time every method on one grasp; return a row of medians [s] and checks."""
     pyramid = spec | {"friction_model": {"kind": "pyramid", "facets": 8}}
     handle = compile_grasp(spec)
-    loads = [[*_with_load(spec, k)["load"]["force"], 0.0, 0.0, 0.0] for k in range(16)]
+    # every method gets its k-th input ready-made (as bare and handle always did): timed is the call alone
+    specs = [_with_load(spec, k) for k in range(16)]
+    loads = [[*s["load"]["force"], 0.0, 0.0, 0.0] for s in specs]
+    by = {"cvxpy": [s | {"solver": "cvxpy"} for s in specs]}
+    by |= {name: [_with_load(pyramid, k) | {"solver": name} for k in range(16)] for name in ("osqp", "highs")}
     bare, bare_cold = _bare(spec)
     runs: dict[str, Callable[[int], Any]] = {
-        "fast": lambda k: solve(_with_load(spec, k)),
+        "fast": lambda k: solve(specs[k % 16]),
         "handle": lambda k: handle.solve(load=loads[k % 16]),
         "bare": bare,
-        "cold": lambda k: _cold(spec, k),
+        "cold": lambda k: _cold(specs[k % 16]),
         "bare_cold": bare_cold,
-        "cvxpy": lambda k: solve(_with_load(spec, k) | {"solver": "cvxpy"}),
-        "baseline": lambda k: _baseline(_with_load(spec, k)),
-        "osqp": lambda k: solve(_with_load(pyramid, k) | {"solver": "osqp"}),
-        "highs": lambda k: solve(_with_load(pyramid, k) | {"solver": "highs"}),
+        "cvxpy": lambda k: solve(by["cvxpy"][k % 16]),
+        "baseline": lambda k: _baseline(specs[k % 16]),
+        "osqp": lambda k: solve(by["osqp"][k % 16]),
+        "highs": lambda k: solve(by["highs"][k % 16]),
     }
     row: dict[str, Any] = {"case": name, "contacts": len(spec["contacts"])}
     for method, times in _interleaved(runs, budget, max_rounds).items():
