@@ -112,6 +112,26 @@ def test_a_urdf_file_is_read_again_on_every_call(tmp_path):
         incremental.parse(spec)
 
 
+def test_entries_count_against_the_cache_budget(tmp_path):
+    """A remembered spec counts what it holds, and a not-remembered one (a URDF file's) its slot:
+    the budget bounds both, however many distinct specs a batch brings."""
+    cache.shared.clear()
+    incremental.parse(example("paper-4.4"))
+    assert cache.shared.bytes >= 10_000  # a validated paper-4.4 holds ~13 kB (tracemalloc)
+    path = tmp_path / "robot.urdf"
+    path.write_text(chain(3, "revolute"))
+    before = cache.shared.max_bytes
+    try:
+        cache.shared.resize(50 * incremental.NOT_KEPT_BYTES)
+        for k in range(200):  # distinct static parts: each a new key
+            spec = on_robot(str(path), link="l3")
+            spec["contacts"][0]["position"][0] += 1e-3 * k
+            assert incremental.parse(spec)[1] is None
+        assert 0 < len(cache.shared) <= 50
+    finally:
+        cache.shared.resize(before)
+
+
 def test_an_inline_urdf_is_remembered():
     spec = on_robot(chain(3, "revolute"), link="l3")
     assert incremental.parse(spec)[1] is not None

@@ -37,6 +37,14 @@ PER_CALL_FIELDS = ("name", "description", "load", "current_forces", "solver")
 #: Static parts larger than this [bytes] (a URDF text inline) are validated afresh each time.
 MAX_BYTES = 1 << 20
 
+#: A validated spec holds about 13-14 times its pickle's bytes (tracemalloc, paper-4.4 and a
+#: 16-contact grasp): what an entry counts against the shared cache's budget.
+BYTES_PER_PICKLED = 16
+
+#: What a "not remembered" entry (a URDF file's spec) counts [bytes]: its key and slot, so that
+#: the budget bounds them too.
+NOT_KEPT_BYTES = 256
+
 # the per-call fields with GraspSpec's own definitions (types, bounds, strictness)
 _PerCall = create_model(  # type: ignore[call-overload]
     "PerCall",
@@ -50,7 +58,7 @@ class Known:
     """A validated spec and what solves have derived from its static part (cache keys by name)."""
 
     spec: GraspSpec
-    size: int  # [bytes], roughly: its pickle
+    size: int  # [bytes] it holds, estimated from its pickle
     l: int  # noqa: E741 - the spec's l (components of t), checked against current_forces on every call
     keys: dict[str, str] = field(default_factory=dict)
 
@@ -79,9 +87,9 @@ def parse(data: GraspSpec | dict[str, Any] | str | bytes) -> tuple[GraspSpec, Kn
 
     def validate() -> Known | None:
         fresh.append(parse_spec(data))  # raises for a bad spec: nothing is stored
-        return Known(fresh[0], 2 * len(blob), fresh[0].l) if _static(fresh[0]) else None
+        return Known(fresh[0], BYTES_PER_PICKLED * len(blob), fresh[0].l) if _static(fresh[0]) else None
 
-    known = cache.shared.get(key, validate, lambda k: k.size if k else 0)
+    known = cache.shared.get(key, validate, lambda k: NOT_KEPT_BYTES if k is None else k.size)
     if fresh:  # validated just now, per-call fields included
         return fresh[0], known
     if known is None:  # a URDF file's spec: validated afresh each time

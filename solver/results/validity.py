@@ -61,21 +61,14 @@ class Validity:
         (``Δr`` [m], ``Δφ`` [rad]); both None when the result has none (``subspace: internal``)."""
         rot_max, trans_max = self.rotation, self.translation
         if dq is None or du is None:
-            return {
-                "max_joint_displacement": None,
-                "max_prismatic_displacement": None,
-                "max_object_rotation": None,
-                "max_object_translation": None,
-                "thresholds": {"rotation": rot_max, "translation": trans_max},
-                "linear_model_ok": None,
-                "warnings": ["no displacements: with every internal force free there is no Δq to check"],
-            }
-        moves, names = dq, self.names
+            none = "no displacements: with every internal force free there is no Δq to check"
+            return self._block(None, None, None, None, None, [none])
+        names = self.names
         if self.prismatic:
-            rj, rj_name = _largest([moves[i] for i in self.revolute], [names[i] for i in self.revolute])
-            pj, pj_name = _largest([moves[i] for i in self.prismatic], [names[i] for i in self.prismatic])
+            rj, rj_name = _largest([dq[i] for i in self.revolute], [names[i] for i in self.revolute])
+            pj, pj_name = _largest([dq[i] for i in self.prismatic], [names[i] for i in self.prismatic])
         else:  # the common case, without the split
-            rj, rj_name = _largest(moves, names)
+            rj, rj_name = _largest(dq, names)
             pj, pj_name = 0.0, None
         ro, ro_axis = _largest(du[3:], _XYZ)
         to, to_axis = _largest(du[:3], _XYZ)
@@ -89,13 +82,19 @@ class Validity:
             warnings.append(f"the object rotates {ro:.3g} rad about {ro_axis} (small: ≤ {rot_max:.3g} rad)")
         if to > trans_cut:
             warnings.append(f"the object moves {to:.3g} m along {to_axis} (small: ≤ {trans_max:.3g} m)")
+        return self._block(rj, pj, ro, to, not warnings, warnings)
+
+    def _block(
+        self, joint: float | None, prismatic: float | None, rotation: float | None, translation: float | None,
+        ok: bool | None, warnings: list[str],
+    ) -> dict[str, Any]:  # fmt: skip
         return {
-            "max_joint_displacement": rj,
-            "max_prismatic_displacement": pj,
-            "max_object_rotation": ro,
-            "max_object_translation": to,
-            "thresholds": {"rotation": rot_max, "translation": trans_max},
-            "linear_model_ok": not warnings,
+            "max_joint_displacement": joint,
+            "max_prismatic_displacement": prismatic,
+            "max_object_rotation": rotation,
+            "max_object_translation": translation,
+            "thresholds": {"rotation": self.rotation, "translation": self.translation},
+            "linear_model_ok": ok,
             "warnings": warnings,
         }
 
