@@ -68,6 +68,52 @@ def test_one_line_out_per_line_in_with_the_clis_answers_and_numbered_errors(tmp_
     assert errors[8]["status_code"] == 413
 
 
+def _close(a, b, path: str = "") -> None:
+    """Equal results up to the solver's round-off: numbers to 1e-9 (relative), all else exactly."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), path
+        for k in a:
+            _close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _close(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert abs(a - b) <= 1e-9 * max(1.0, abs(a), abs(b)), (path, a, b)
+    else:
+        assert a == b, (path, a, b)
+
+
+def test_a_load_sweep_of_one_grasp_answers_line_by_line_as_the_cli(tmp_path):
+    """One geometry through many loads (its validation remembered after the first line), with bad
+    per-call fields in between: each line is what a fresh `graspopt solve` of it prints, to the
+    solver's round-off (a worker re-solves with the set-up solver updated, the CLI sets one up)."""
+    base = example("paper-4.4")
+    calls = [
+        {"load": {"force": [0.0, 0.0, -9.81]}},
+        {"load": {"force": [0.5, 0.0, -12.0]}, "name": "second"},
+        {"load": {"force": [0.0, 0.0, "-9.81"]}},  # a string: refused, naming the field
+        {"current_forces": [1.0, 2.0]},  # the wrong length for this grasp's l
+        {"solver": "nope"},
+        {"load": {"force": [0.0, 0.3, -9.0], "moment": [0.0, 0.0, 0.01]}, "solver": "cvxpy"},
+    ]
+    lines = [json.dumps(base | c) for c in calls]
+    source, out = tmp_path / "in.jsonl", tmp_path / "out.jsonl"
+    source.write_text("\n".join(lines) + "\n")
+    r = graspopt("batch", str(source), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    got = out.read_text().splitlines()
+    for n, (line, result) in enumerate(zip(lines, got, strict=True), 1):
+        cli = graspopt("solve", "-", stdin=line)
+        entry = json.loads(result)
+        if "status_code" in entry:
+            assert cli.returncode != 0 and entry["line"] == n
+            assert entry["error"]["message"] in cli.stderr, n
+            continue
+        _close(_untimed(result), _untimed(cli.stdout), f"line {n}")
+    assert [json.loads(x).get("line") for x in got] == [None, None, 3, 4, 5, None]
+
+
 def test_two_workers_write_what_one_writes(tmp_path):
     source = tmp_path / "in.jsonl"
     _mixed(source)

@@ -33,7 +33,7 @@ from typing import Any
 
 from ..model.errors import GraspoptError, SpecError, error_body, status_of
 from ..model.jsontext import strict_json
-from ..model.spec import GraspSpec, parse_spec
+from ..model.spec import GraspSpec
 from ..optimisation.solve import solve
 
 #: Lines in flight at most, per worker; lines sent to a worker at a time.
@@ -53,7 +53,7 @@ class Task:
     directions: Any = "axes"
     min_friction: bool = False
 
-    def __call__(self, spec: GraspSpec) -> dict[str, Any]:
+    def __call__(self, spec: GraspSpec | dict[str, Any]) -> dict[str, Any]:
         if self.kind == "evaluate":
             from ..quality import evaluate
 
@@ -70,7 +70,9 @@ def solve_line(item: tuple[int, str], task: Task = SOLVE) -> str:
     try:
         if not text.strip():
             raise SpecError([("spec", "empty line: give one spec per line")])
-        return _dump(task(parse_spec(strict_json(text, field="spec"))))
+        # the line's object as it is: solve() remembers what it validated, so a file that sweeps one
+        # grasp through many loads validates its geometry once (a new geometry costs the same)
+        return _dump(task(strict_json(text, field="spec")))
     except GraspoptError as exc:
         status, errors = status_of(exc)
         return _dump({"line": number, "status_code": status, "error": error_body(errors)})
