@@ -29,7 +29,10 @@ def _error(data: dict[str, Any]) -> list[tuple[str, str]] | None:
 def _hit(data: dict[str, Any]) -> tuple[Any, incremental.Known | None]:
     """Parse ``data`` after a spec with its static part has been remembered (a hit, if any)."""
     base = {k: v for k, v in data.items() if k not in incremental.PER_CALL_FIELDS}
-    incremental.parse(copy.deepcopy(base))
+    try:
+        incremental.parse(copy.deepcopy(base))
+    except SpecError:  # a bad static part: nothing remembered, the call below says what is wrong
+        pass
     return incremental.parse(data)
 
 
