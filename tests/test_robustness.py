@@ -34,7 +34,10 @@ RSS_BOUND_MB = 2048  # the server and its worker process, while it computes 256-
 HEALTHZ_P99_BOUND_S = 0.1
 # every single poll: on a shared 2-core machine the scheduler alone can hold a process back ~0.1 s
 HEALTHZ_MAX_BOUND_S = 0.3
-SMALL_P99_BOUND_S = 0.05
+# small solves must not queue behind the big ones, each of which runs for seconds (or its 2 s budget):
+# starved, p99 would read ≥ 1 s. Alone this reads 16-20 ms; a full CI run once read 51 ms (the shared
+# cores' scheduler), so the bound sits well above that noise and far below starvation
+SMALL_P99_BOUND_S = 0.15
 
 
 def rss_mb(pid: int) -> float:
