@@ -27,8 +27,8 @@ PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
 
 @dataclass(frozen=True)
 class CompiledGrasp:
-    """A grasp's decomposition, its set-up fast-path solver, and what reads a result off (the maps,
-    the validity check, the fixed part of the analysis and the contacts' names)."""
+    """A grasp's decomposition, its set-up fast-path solver, and what reads a result off (the maps
+    and the contacts' names, the validity check, the fixed part of the analysis)."""
 
     decomposition: Decomposition
     subspace: str
@@ -36,7 +36,6 @@ class CompiledGrasp:
     readout: Readout
     validity: Validity
     analysis: Analysis
-    contact_names: list[str]
 
 
 def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None = None) -> CompiledGrasp:
@@ -59,15 +58,13 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
     parametric = parametric_program(build_problem(spec, d, subspace, parametric=True))
     basis = subspace_basis(d, subspace)
     m = d.matrices
-    names = [c.name for c in spec.contacts]
     return CompiledGrasp(
         d,
         subspace,
         PersistentSolver(parametric),
-        readout(d, basis, subspace == "active", names),
+        readout(d, basis, subspace == "active", [c.name for c in spec.contacts]),
         validity(spec, m.length_scale, m.prismatic),
         analysis(d, spec),
-        names,
     )
 
 

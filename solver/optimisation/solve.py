@@ -77,12 +77,11 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
     r = compiled.readout.read(y, y0, t0, w)
-    names = compiled.contact_names
     contacts = r.contacts
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
             c["margin"] = None
-    margin, weakest = grasp_margin(names, [c["margin"] for c in contacts])
+    margin, weakest = grasp_margin(compiled.readout.names, [c["margin"] for c in contacts])
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
     dq, du = r.joint_displacement, r.object_displacement
     valid = compiled.validity.report(dq, du)

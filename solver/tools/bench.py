@@ -204,8 +204,9 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
     # every method gets its k-th input ready-made (as bare and handle always did): timed is the call alone
     specs = [_with_load(spec, k) for k in range(16)]
     loads = [[*s["load"]["force"], 0.0, 0.0, 0.0] for s in specs]
+    pyramids = [_with_load(pyramid, k) for k in range(16)]
     by = {"cvxpy": [s | {"solver": "cvxpy"} for s in specs]}
-    by |= {name: [_with_load(pyramid, k) | {"solver": name} for k in range(16)] for name in ("osqp", "highs")}
+    by |= {name: [p | {"solver": name} for p in pyramids] for name in ("osqp", "highs")}
     bare, bare_cold = _bare(spec)
     runs: dict[str, Callable[[int], Any]] = {
         "fast": lambda k: solve(specs[k % 16]),
