@@ -1,5 +1,23 @@
 # graspopt REST service. Runs exactly what `make serve` runs (`graspopt serve`),
 # bound to 0.0.0.0 inside the container through the settings' environment.
+
+# Stage 1 builds graspopt's wheel: its kernels (solver/kernels/*.pyx) are compiled C, and the slim
+# image has no compiler. pip fetches the build requirements (setuptools, Cython, scipy) itself.
+FROM python:3.11-slim AS build
+ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
+# the official image carries Python's headers; an image of Debian's own Python needs Debian's
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends gcc libc6-dev \
+    && (python -c "import os, sys, sysconfig; sys.exit(not os.path.exists(sysconfig.get_paths()['include'] + '/Python.h'))" \
+        || apt-get install -y --no-install-recommends python3.11-dev) \
+    && rm -rf /var/lib/apt/lists/*
+WORKDIR /src
+COPY pyproject.toml README.md ./
+COPY solver ./solver
+COPY service ./service
+RUN pip wheel --no-deps --wheel-dir /wheels .
+
+# Stage 2: the service, without the compiler.
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
@@ -23,13 +41,12 @@ print('\n'.join(p['dependencies'] + p['optional-dependencies']['urdf']))" > /tmp
     && pip install -r /tmp/requirements.txt \
     && python -c "import pinocchio"
 
-COPY README.md ./
-COPY solver ./solver
-COPY service ./service
-# --no-deps: everything it needs is in the layer above; the import checks make a broken image fail the build
-RUN pip install --no-deps . \
-    && python -c "import pinocchio, graspopt.solver, graspopt.service.app" \
-    && rm -rf build
+# --no-deps: everything it needs is in the layer above; the import checks make a broken image fail the
+# build (the kernel's import among them: it links scipy's LAPACK when loaded)
+COPY --from=build /wheels /wheels
+RUN pip install --no-deps /wheels/*.whl \
+    && python -c "import pinocchio, graspopt.solver, graspopt.service.app, graspopt.solver.kernels.decomposition" \
+    && rm -rf /wheels
 
 USER graspopt
 ENV GRASPOPT_HOST=0.0.0.0 \

@@ -10,8 +10,9 @@ TYPECHECK := $(VENV)/typecheck/graspopt
 
 venv: $(STAMP)
 
-# pip prints each package as it goes (a first install takes a minute or two)
-$(STAMP): pyproject.toml
+# pip prints each package as it goes (a first install takes a minute or two); it also compiles the
+# kernels (solver/kernels/*.pyx, a C compiler is needed), so a change to them reinstalls
+$(STAMP): pyproject.toml $(wildcard solver/kernels/*.pyx solver/kernels/*.pxi)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
 	$(BIN)/python -m pip install --progress-bar on -e '.[test,urdf,ray]'

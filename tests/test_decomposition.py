@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from graspopt.solver import decompose, grasp_matrices, parse_spec
+from graspopt.solver import SpecError, decompose, grasp_matrices, parse_spec
+from graspopt.solver.model.examples import example, example_names
 from graspopt.solver.subspaces.decomposition import Decomposition
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import block_diag, orth
 
+from tests import reference_decomposition as numpy_decomposition
 from tests.strategies import grasp_specs, in_millimetres, opposed_frictionless, rotated, rotations
 
 SETTINGS = settings(max_examples=300)
@@ -150,3 +152,51 @@ def test_rank_tolerance_is_reported_and_used(tol):
     a = analyse(spec)
     assert a["rank_tolerance"] == tol
     assert (a["e"], a["p"]) == (2, 4)
+
+
+def _coefficients(basis: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """``R`` with ``other = basis R`` (least squares; the caller checks the residual)."""
+    return np.linalg.lstsq(basis, other, rcond=None)[0] if basis.size else np.zeros((0, other.shape[1]))
+
+
+def _signs(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """±1 per column: the sign that brings a column of ``y`` nearer that of ``x``."""
+    return np.where((x * y).sum(axis=0) < 0.0, -1.0, 1.0)
+
+
+def _assert_kernel_matches_numpy(m) -> None:
+    """The compiled kernel against the numpy formulation of the same steps, to round-off: the same
+    ranks; the canonical bases (P, unresisted: up to a tie's sign) and G_K^+ entry by entry; A, E and R(G), whose SVD
+    bases may turn within a repeated singular value, as spans, with the maps turning alongside E."""
+    got = decompose(m)
+    rank_G, A, E, P, GK, to_joints, to_object, unresisted, range_G = numpy_decomposition.decompose(
+        m.G, m.J, m.K, m.unit_scale, m.length_scale
+    )
+    assert (got.rank_G, got.e, got.p) == (rank_G, E.shape[1], P.shape[1])
+    scale = np.abs(np.hstack([GK, np.zeros((GK.shape[0], 1))])).max()
+    np.testing.assert_allclose(got.GK_pinv, GK, rtol=0, atol=1e-10 * max(scale, 1e-300))
+    # a column's sign follows its largest entry, which round-off picks where two entries tie
+    np.testing.assert_allclose(got.P, P * _signs(got.P, P), rtol=0, atol=1e-9 * max(1.0, m.length_scale))
+    np.testing.assert_allclose(got.unresisted, unresisted * _signs(got.unresisted, unresisted), rtol=0, atol=1e-9)
+    for mine, theirs in [(got.A, A), (got.range_G, range_G)]:
+        assert_same_span(mine, theirs, tol=1e-9)
+    assert_same_span(scaled(got, got.E), scaled(got, E), tol=1e-9)
+    turn = _coefficients(scaled(got, E), scaled(got, got.E))  # got.E = E turn
+    for mine, theirs in [(got.active_to_joints, to_joints), (got.active_to_object, to_object)]:
+        expected = theirs @ turn
+        np.testing.assert_allclose(mine, expected, rtol=0, atol=1e-8 * max(1.0, np.abs(expected).max(initial=0.0)))
+
+
+@SETTINGS
+@given(grasp_specs())
+def test_the_compiled_kernel_computes_what_the_numpy_formulation_does(spec):
+    _assert_kernel_matches_numpy(grasp_matrices(parse_spec(spec)))
+
+
+@pytest.mark.parametrize("name", example_names())
+def test_the_compiled_kernel_matches_numpy_on_every_shipped_example(name):
+    try:
+        s = parse_spec(example(name))
+    except SpecError:  # the examples of bad specs
+        return
+    _assert_kernel_matches_numpy(grasp_matrices(s))

@@ -14,10 +14,11 @@ pin = pytest.importorskip("pinocchio")
 
 from graspopt import solver  # noqa: E402
 from graspopt.solver import SpecError, parse_spec  # noqa: E402
-from graspopt.solver.kinematics.matrices import grasp_matrices, selection  # noqa: E402
+from graspopt.solver.kinematics.matrices import grasp_matrices  # noqa: E402
 from graspopt.solver.kinematics.urdf import link_point_jacobians  # noqa: E402
 from graspopt.solver.model.examples import example  # noqa: E402
 
+from tests.reference_matrices import selection  # noqa: E402
 from tests.strategies import edited  # noqa: E402
 from tests.urdfs import chain, on_robot  # noqa: E402
 

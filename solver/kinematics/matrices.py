@@ -19,89 +19,14 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
-from ..linalg import Array, Mask, largest
+from ..kernels import matrices as kernel
+from ..linalg import Array, Mask
 from ..model.spec import BLOCK_SIZE, Contact, GraspSpec, Joint
 
-#: Constants copied from, not made per contact (np.eye costs ~2 µs a call).
-_EYE3, _EYE6 = np.eye(3), np.eye(6)
-
-
-def cross(a: Array, b: Array) -> Array:
-    """Row-wise ``a × b`` of (..., 3) arrays, by np.cross's formula (np.cross costs ~15 µs a call
-    at this size, this ~3 µs: a grasp's geometry is a few dozen 3-vectors)."""
-    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
-    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
-
-
-def tangent_bases(normals: Array) -> Array:
-    """(k, 2, 3): the tangents ``(o1, o2)`` of unit normals (k, 3), by the rule above."""
-    axes = _EYE3[np.argmin(np.abs(normals), axis=1)]  # argmin takes the first on a tie
-    o1 = cross(normals, axes)
-    o1 /= np.sqrt((o1 * o1).sum(axis=1))[:, None]
-    return np.stack([o1, cross(normals, o1)], axis=1)
-
-
-def selection(model: str, n: Array) -> Array:
-    """``S_i`` (6×b): the components of ``(f, m)`` a contact model transmits."""
-    s = np.zeros((6, BLOCK_SIZE[model]))
-    if model == "frictionless":
-        s[:3, 0] = n
-    elif model == "hard_finger":
-        s[:3, :3] = _EYE3
-    elif model == "soft_finger":
-        s[:3, :3] = _EYE3
-        s[3:, 3] = n
-    else:
-        s[:, :] = _EYE6
-    return s
-
-
-def wrench_map(models: tuple[str, ...], normals: Array, blocks: tuple[slice, ...]) -> Array:
-    """(6k, l): the block-diagonal ``S_i``, written in place (scipy's block_diag costs ~40 µs)."""
-    l = blocks[-1].stop if blocks else 0
-    s = np.zeros((6 * len(models), l))
-    for i, (model, blk) in enumerate(zip(models, blocks, strict=True)):
-        s[6 * i : 6 * i + 6, blk] = selection(model, normals[i])
-    return s
-
-
-def grasp_matrix(positions: Array, reference_point: Array, selections: Array) -> Array:
-    """``G`` (6×l): contact wrench on the object ``= G t``, moments about ``p``.
-
-    ``positions`` (k, 3) [m]; ``selections`` the (6k, l) wrench map. Column by column, a
-    contact's force ``f`` gives ``(f, (c_i − p) × f)`` and its moment ``m`` gives ``(0, m)``.
-    Written with products and differences, not a matrix product: BLAS's fused multiply-adds
-    leave ~1e-19 where ``(c_i − p) × n`` cancels exactly (a normal through ``p``), and such a
-    round-off arm would set the length scale.
-    """
-    k, l = len(positions), selections.shape[1]
-    per_contact = selections.reshape(k, 6, l)
-    force = per_contact[:, :3]  # (k, 3, l): every column is one contact's
-    r = np.broadcast_to((positions - reference_point)[:, None, :], (k, l, 3))
-    moment = per_contact[:, 3:] + cross(r, force.transpose(0, 2, 1)).transpose(0, 2, 1)
-    return np.concatenate([force.sum(axis=0), moment.sum(axis=0)])
-
-
-def hand_jacobian(models: tuple[str, ...], normals: Array, blocks: tuple[slice, ...], d: Array) -> Array:
-    """``J`` (l×q) from the link points' displacements ``d`` (k, 6, q): ``J_i = S_i^T D_i``, the rows
-    a contact model transmits, written out (see :func:`grasp_matrix` on products)."""
-    lin, ang = d[:, :3], d[:, 3:]
-    n_lin = (normals[:, :, None] * lin).sum(axis=1)  # n · (linear displacement), (k, q)
-    n_ang = (normals[:, :, None] * ang).sum(axis=1)
-    J = np.zeros((blocks[-1].stop if blocks else 0, d.shape[2]))
-    for i, (model, blk) in enumerate(zip(models, blocks, strict=True)):
-        r = blk.start
-        if model == "frictionless":
-            J[r] = n_lin[i]
-            continue
-        J[r : r + 3] = lin[i]
-        if model == "soft_finger":
-            J[r + 3] = n_ang[i]
-        elif model == "complete":
-            J[r + 3 : r + 6] = ang[i]
-    return J
+#: The kernel's code of each contact model.
+MODEL_CODE = {"frictionless": 0, "hard_finger": 1, "soft_finger": 2, "complete": 3}
 
 
 def _on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
@@ -127,15 +52,12 @@ def link_point_jacobians(contacts: list[Contact], joints: list[Joint], positions
     per joint: ``(s × (c − o), s)`` for a revolute joint on its path, ``(s, 0)`` for a prismatic one."""
     axes = np.array([j.axis for j in joints], dtype=float).reshape(-1, 3)
     origins = np.array([j.origin for j in joints], dtype=float).reshape(-1, 3)
-    revolute = np.array([j.type == "revolute" for j in joints], dtype=bool)
-    lin = np.where(revolute[:, None], cross(axes, positions[:, None, :] - origins), axes)  # (k, q, 3)
-    ang = np.broadcast_to(np.where(revolute[:, None], axes, 0.0), lin.shape)
-    d = np.concatenate([lin, ang], axis=2) * _on_path(contacts, joints)[:, :, None]  # (k, q, 6)
-    return d.transpose(0, 2, 1)
+    revolute = np.array([j.type == "revolute" for j in joints], dtype=np.uint8)
+    return kernel.link_point_jacobians(positions, axes, origins, revolute, _on_path(contacts, joints).view(np.uint8))
 
 
 def structural_compliance(contacts: list[Contact]) -> Array:
-    """``C_s`` (l×l, diagonal): linear [m/N] on forces, angular [rad/(N·m)] on moments."""
+    """The diagonal of ``C_s`` (l,): linear [m/N] on forces, angular [rad/(N·m)] on moments."""
     diag = []
     for c in contacts:
         assert c.compliance is not None  # guaranteed by the spec check
@@ -146,7 +68,7 @@ def structural_compliance(contacts: list[Contact]) -> Array:
             "soft_finger": [lin] * 3 + [ang],
             "complete": [lin] * 3 + [ang] * 3,
         }[c.model]
-    return np.diag(diag)
+    return np.array(diag, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -202,6 +124,10 @@ class GraspMatrices:
         return np.abs(self.J.T) @ self.unit_scale
 
 
+def _codes(contacts: list[Contact]) -> NDArray[np.intc]:
+    return np.array([MODEL_CODE[c.model] for c in contacts], dtype=np.intc)
+
+
 def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
     out, start = [], 0
     for c in contacts:
@@ -220,41 +146,18 @@ def _moment_mask(contacts: list[Contact]) -> Mask:
     return np.array(sum((mask[c.model] for c in contacts), []), dtype=bool)
 
 
-def length_scale(G: Array, is_moment: Mask, compliance: Array) -> float:
-    """Length L [m] that makes moments comparable to forces (``m / L`` in N).
-
-    The larger of the longest moment arm in ``G`` and, when some component is
-    a moment, the compliance ratio ``sqrt(c_linear / c_angular)``; the second
-    keeps L sensible when every contact sits at the reference point. Both are
-    read off the matrices, so that both spec forms scale the same way; 1 when
-    neither is defined.
-    """
-    arms = np.linalg.norm(G[3:, ~is_moment], axis=0)
-    top = largest(arms)
-    c = np.diag(compliance)
-    if is_moment.any() and (~is_moment).any():
-        top = max(top, float(np.sqrt(c[~is_moment].mean() / c[is_moment].mean())))
-    return top if top > 0.0 else 1.0
-
-
-def _inverse_spd(m: Array) -> Array:
-    c = np.linalg.cholesky(m)
-    ci = np.linalg.solve(c, np.eye(len(m)))
-    return ci.T @ ci
-
-
 def _symmetric_and_inverse(k: list[list[float]]) -> tuple[Array, Array]:
     K = np.asarray(k, dtype=float)
     K = 0.5 * (K + K.T)  # checked symmetric to round-off at the boundary
-    return K, _inverse_spd(K)
+    return K, kernel.inverse_spd(K)
 
 
 def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array]:
     """``(K, K^{-1})``: the given stiffness matrix, or ``(C_s + J C_q J^T)^{-1}``."""
     if spec.stiffness_matrix is not None:
         return _symmetric_and_inverse(spec.stiffness_matrix)
-    compliance = structural_compliance(spec.contacts) + (J * servo) @ J.T
-    return _inverse_spd(compliance), compliance
+    compliance = kernel.compliance(structural_compliance(spec.contacts), J, servo)
+    return kernel.inverse_spd(compliance), compliance
 
 
 def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, Array, Array]:
@@ -264,10 +167,10 @@ def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, A
     assert spec.robot is not None
     kin = spec._kinematics
     positions = np.array([c.position for c in spec.contacts], dtype=float)
-    G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
-    models, normals = tuple(c.model for c in spec.contacts), np.array([c.normal for c in spec.contacts], dtype=float)
-    d = np.array(urdf.link_point_jacobians(spec, kin)).reshape(len(models), 6, len(kin.columns))
-    J = hand_jacobian(models, normals, _blocks(spec.contacts), d)
+    G = kernel.grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
+    codes, normals = _codes(spec.contacts), np.array([c.normal for c in spec.contacts], dtype=float)
+    d = np.array(urdf.link_point_jacobians(spec, kin)).reshape(len(codes), 6, len(kin.columns))
+    J = kernel.hand_jacobian(codes, normals, d)
     if spec.robot.joint_stiffness is None:
         return (G, J, *_stiffness(spec, J, np.zeros(0)))
     servo = 1.0 / urdf.joint_stiffness(spec.robot, kin.joint_names)
@@ -286,10 +189,9 @@ def _prismatic(spec: GraspSpec) -> Mask:
 def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     """Build (or take) ``G``, ``J``, ``K`` for a validated spec."""
     contacts = spec.contacts
-    normals = np.array([c.normal for c in contacts], dtype=float)
-    models = tuple(c.model for c in contacts)
-    blocks = _blocks(contacts)
-    selections = wrench_map(models, normals, blocks)
+    normals = np.array([c.normal for c in contacts], dtype=float).reshape(-1, 3)
+    codes = _codes(contacts)
+    selections = kernel.wrench_map(codes, normals)
     is_moment = _moment_mask(contacts)
     if spec.robot is not None:
         G, J, K, compliance = _robot_matrices(spec, selections)
@@ -298,9 +200,9 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         J = np.asarray(spec.matrices.J, dtype=float).reshape(spec.l, spec.q)
         K, compliance = _symmetric_and_inverse(spec.matrices.K)
     else:
-        positions = np.array([c.position for c in contacts], dtype=float)
-        G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
-        J = hand_jacobian(models, normals, blocks, link_point_jacobians(contacts, spec.joints, positions))
+        positions = np.array([c.position for c in contacts], dtype=float).reshape(-1, 3)
+        G = kernel.grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
+        J = kernel.hand_jacobian(codes, normals, link_point_jacobians(contacts, spec.joints, positions))
         # with no stiffness matrix every joint has a stiffness: the spec check requires it
         servo = [] if spec.stiffness_matrix is not None else [1.0 / float(j.stiffness or 0.0) for j in spec.joints]
         K, compliance = _stiffness(spec, J, np.array(servo))
@@ -309,15 +211,15 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         J=J,
         K=K,
         compliance=compliance,
-        blocks=blocks,
-        models=models,
+        blocks=_blocks(contacts),
+        models=tuple(c.model for c in contacts),
         normals=normals,
-        tangents=tangent_bases(normals),
+        tangents=kernel.tangent_bases(normals),
         wrench_map=selections,
         friction=np.array([c.friction if c.model in ("hard_finger", "soft_finger") else 0.0 for c in contacts]),
         torsion=np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
         bonded=np.array([c.model == "complete" for c in contacts]),
         prismatic=_prismatic(spec),
         is_moment=is_moment,
-        length_scale=length_scale(G, is_moment, compliance),
+        length_scale=kernel.length_scale(G, is_moment.view(np.uint8), compliance),
     )

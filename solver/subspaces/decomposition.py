@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels import decomposition as kernel
 from ..kinematics.matrices import GraspMatrices
-from ..linalg import Array, canonical, chop, largest, leading, null_space, range_space, subspaces, unit_columns
+from ..linalg import Array, chop, largest, probe
 
 
 @dataclass(frozen=True)
@@ -143,28 +144,6 @@ class Decomposition:
         return load, active, preload
 
 
-def _scaled(m: GraspMatrices) -> tuple[Array, Array]:
-    L = m.length_scale
-    s = np.where(m.is_moment, L, 1.0)
-    return s, np.array([1.0, 1.0, 1.0, L, L, L])
-
-
-def _sign_flips(basis: Array) -> Array:
-    """±1 per column, making each column's largest entry positive (stable output)."""
-    if basis.size == 0:
-        return np.ones(basis.shape[1])
-    top = basis[np.argmax(np.abs(basis), axis=0), np.arange(basis.shape[1])]
-    return np.where(top < 0.0, -1.0, 1.0)
-
-
-def _k_weighted_pinv(m: GraspMatrices, sw: Array, rank: int) -> Array:
-    """``K G^T (G K G^T)^+``, the inverse cut at rank G in scaled wrench units."""
-    kg = (m.K @ m.G.T) / sw
-    w, v = np.linalg.eigh((m.G / sw[:, None]) @ kg)
-    keep = np.argsort(w)[::-1][:rank]
-    return kg @ ((v[:, keep] / w[keep]) @ v[:, keep].T) / sw
-
-
 def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
     """Active/preload decomposition of a grasp (eq. 10 and Proposition 2).
 
@@ -176,46 +155,33 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
         Rank tolerance: relative for the scaled ``G`` and the column-equilibrated
         ``Q``, ``J^T`` and ``Q0``; absolute for ``A B01``, a product of
         orthonormal factors. ``e = h − p`` then follows (see below).
+
+    The steps, in scaled coordinates (the kernel, solver/kernels/decomposition.pyx, carries them
+    out; its comments follow them):
+
+    1. One SVD of the scaled ``G`` gives R(G), ``A~`` (an orthonormal basis of N(G)) and the
+       twists no contact resists, from one rank decision.
+    2. Proposition 2: R(P) = N(G) ∩ N(J^T), from the null space of ``[A~, −C~]`` with ``C~`` an
+       orthonormal basis of N(J^T) (``J^T`` with unit columns); ``A~ B0``'s singular values are
+       all 1, so its rank is cut absolutely. The basis is made canonical, signs fixed.
+    3. Proposition 1, eq. 10: the null space of ``Q = [A~, −KJ, KG^T]`` (unit columns) gives
+       ``(B1, B2, B3)``; R(E) is the K^{-1}-orthogonal complement of R(P) in N(G), so
+       ``e = h − p`` exactly, and E~ is taken as the ``h − p`` leading directions of ``A~ B1``
+       (deciding both ranks separately can count a borderline direction twice). The same
+       coefficients give ``Δq = B2 lift Δy`` and ``Δu = B3 lift Δy``.
+    4. ``G_K^+ = K G^T (G K G^T)^+``, the inverse cut at rank G in scaled wrench units.
     """
-    l, q = m.J.shape
-    s, sw = _scaled(m)
-    Gs = (m.G / sw[:, None]) * s
-    range_G, A_s, free = subspaces(Gs, tol)  # R(G), N(G) and the twists G^T does not resist
-    h = A_s.shape[1]
-    rank_G = l - h
-
-    # Proposition 2: N(G) ∩ N(J^T), both bases orthonormal.
-    JTs, _ = unit_columns((m.J.T * s).T, tol)
-    C_s = null_space(JTs.T, tol)
-    B0 = null_space(np.hstack([A_s, -C_s]), tol)
-    P_s = canonical(range_space(A_s @ B0[:h], tol))  # A B0's singular values are all 1
-    P_s = P_s * _sign_flips(P_s)
-    p = P_s.shape[1]
-
-    # Proposition 1, eq. 10, in scaled rows with unit columns. R(E) is the
-    # K^{-1}-orthogonal complement of R(P) in N(G), so e = h − p exactly; taking
-    # the h − p leading directions of A B1 keeps the two decisions consistent
-    # (deciding both ranks separately can count a borderline direction twice).
-    KJ, dq = unit_columns(-(m.K @ m.J) / s[:, None], tol)
-    KG, du = unit_columns((m.K @ (m.G.T / sw)) / s[:, None], tol)
-    d = np.concatenate([np.ones(h), dq, du])
-    B = null_space(np.hstack([A_s, KJ, KG]), tol) / d[:, None]
-    B1, B2, B3 = B[:h], B[h : h + q], B[h + q :]
-    U, sv, V = leading(A_s @ B1, h - p)
-    flips = _sign_flips(U)
-    E_s = U * flips
-    lift = V / sv * flips  # coefficients in N(Q) giving each column of E~: A B1 lift = E~
-    unresisted = canonical(free) / sw[:, None]
-    if unresisted.size:
-        unresisted = unresisted / np.abs(unresisted).max(axis=0)
+    rank_G, A, E, P, GK_pinv, to_joints, to_object, unresisted, range_G = kernel.decompose(
+        m.G, m.J, m.K, m.unit_scale, m.length_scale, tol, probe
+    )
     return Decomposition(
         rank_G=rank_G,
-        A=A_s * s[:, None],
-        E=E_s * s[:, None],
-        P=P_s * s[:, None],
-        GK_pinv=_k_weighted_pinv(m, sw, rank_G),
-        active_to_joints=B2 @ lift,
-        active_to_object=(B3 @ lift) / sw[:, None],
+        A=A,
+        E=E,
+        P=P,
+        GK_pinv=GK_pinv,
+        active_to_joints=to_joints,
+        active_to_object=to_object,
         unresisted=unresisted,
         range_G=range_G,
         tolerance=tol,

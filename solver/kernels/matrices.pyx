@@ -1,0 +1,234 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
+"""The arithmetic of ``G``, ``J`` and ``K``: solver/kinematics/matrices.py states the conventions
+(selections, the tangent rule, displacements), tests/reference_matrices.py is the same computation
+in numpy (the tests' oracle).
+
+Products are written out, not left to BLAS: a fused multiply-add leaves ~1e-19 where
+``(c_i − p) × n`` cancels exactly (a normal through ``p``), and such a round-off arm would set
+the length scale. The build turns contraction off (``-ffp-contract=off``) for the same reason.
+"""
+
+include "dense.pxi"
+
+from scipy.linalg.cython_lapack cimport dpotrf, dpotri
+
+#: Components of ``t`` per contact model, by code: frictionless, hard finger, soft finger, complete.
+cdef int BLOCK[4]
+BLOCK[:] = [1, 3, 4, 6]
+
+
+cdef int same(Py_ssize_t got, Py_ssize_t wanted, str what) except -1:
+    """The arrays' shapes agree (the loops read without bounds checks)."""
+    if got != wanted:
+        raise ValueError(f"{what}: {got}, expected {wanted}")
+    return 0
+
+
+cdef inline void cross(const double* a, const double* b, double* out) noexcept:
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+def wrench_map(const int[::1] models, const double[:, ::1] normals):
+    """(6k, l): the block-diagonal ``S_i``, each contact's world ``(f, m)`` from its block of ``t``."""
+    cdef Py_ssize_t k = models.shape[0], i, j, l = 0, at = 0
+    same(normals.shape[0], k, "normals"), same(normals.shape[1], 3, "normals' columns")
+    for i in range(k):
+        if not 0 <= models[i] < 4:
+            raise ValueError(f"model code {models[i]}")
+        l += BLOCK[models[i]]
+    out = np.zeros((6 * k, l))
+    cdef double[:, ::1] s = out
+    for i in range(k):
+        if models[i] == 0:  # frictionless: the normal force
+            for j in range(3):
+                s[6 * i + j, at] = normals[i, j]
+        elif models[i] == 3:  # complete: every component
+            for j in range(6):
+                s[6 * i + j, at + j] = 1.0
+        else:  # hard finger: the force; soft finger: and the moment about the normal
+            for j in range(3):
+                s[6 * i + j, at + j] = 1.0
+            if models[i] == 2:
+                for j in range(3):
+                    s[6 * i + 3 + j, at + 3] = normals[i, j]
+        at += BLOCK[models[i]]
+    return out
+
+
+def grasp_matrix(const double[:, ::1] positions, const double[::1] reference, const double[:, ::1] selections):
+    """``G`` (6×l): column by column, a contact's force ``f`` gives ``(f, (c_i − p) × f)`` and its
+    moment ``m`` gives ``(0, m)``; ``positions`` (k, 3) [m], ``selections`` the (6k, l) wrench map."""
+    cdef Py_ssize_t k = positions.shape[0], l = selections.shape[1], i, j, col
+    cdef double arm[3]
+    cdef double f[3]
+    cdef double moment[3]
+    same(positions.shape[1], 3, "positions' columns"), same(reference.shape[0], 3, "reference point")
+    same(selections.shape[0], 6 * k, "wrench map rows")
+    out = np.zeros((6, l))
+    cdef double[:, ::1] G = out
+    for i in range(k):
+        for j in range(3):
+            arm[j] = positions[i, j] - reference[j]
+        for col in range(l):
+            for j in range(3):
+                f[j] = selections[6 * i + j, col]
+            cross(arm, f, moment)
+            for j in range(3):
+                G[j, col] += f[j]
+                G[3 + j, col] += selections[6 * i + 3 + j, col] + moment[j]
+    return out
+
+
+def link_point_jacobians(
+    const double[:, ::1] positions, const double[:, ::1] axes, const double[:, ::1] origins,
+    const unsigned char[::1] revolute, const unsigned char[:, ::1] on_path,
+):
+    """(k, 6, q): each contact's ``D_i``, the (linear [m], angular [rad]) displacement of its link
+    point per joint on its path: ``(s × (c − o), s)`` for a revolute joint, ``(s, 0)`` for a
+    prismatic one."""
+    cdef Py_ssize_t k = positions.shape[0], q = axes.shape[0], i, j, r
+    cdef double arm[3]
+    cdef double lin[3]
+    same(positions.shape[1], 3, "positions' columns"), same(axes.shape[1], 3, "axes' columns")
+    same(origins.shape[0], q, "origins"), same(origins.shape[1], 3, "origins' columns")
+    same(revolute.shape[0], q, "joint types"), same(on_path.shape[0], k, "paths"), same(on_path.shape[1], q, "paths")
+    out = np.zeros((k, 6, q))
+    cdef double[:, :, ::1] d = out
+    for i in range(k):
+        for j in range(q):
+            if not on_path[i, j]:
+                continue
+            if revolute[j]:
+                for r in range(3):
+                    arm[r] = positions[i, r] - origins[j, r]
+                cross(&axes[j, 0], arm, lin)
+                for r in range(3):
+                    d[i, r, j] = lin[r]
+                    d[i, 3 + r, j] = axes[j, r]
+            else:
+                for r in range(3):
+                    d[i, r, j] = axes[j, r]
+    return out
+
+
+def hand_jacobian(const int[::1] models, const double[:, ::1] normals, const double[:, :, ::1] d):
+    """``J`` (l×q) from the link points' displacements ``d`` (k, 6, q): ``J_i = S_i^T D_i``, the rows
+    a contact model transmits."""
+    cdef Py_ssize_t k = models.shape[0], q = d.shape[2], i, j, r, l = 0, at = 0
+    same(normals.shape[0], k, "normals"), same(normals.shape[1], 3, "normals' columns")
+    same(d.shape[0], k, "displacements"), same(d.shape[1], 6, "displacements' rows")
+    for i in range(k):
+        if not 0 <= models[i] < 4:
+            raise ValueError(f"model code {models[i]}")
+        l += BLOCK[models[i]]
+    out = np.zeros((l, q))
+    cdef double[:, ::1] J = out
+    for i in range(k):
+        for j in range(q):
+            if models[i] == 0:  # n · (linear displacement)
+                J[at, j] = normals[i, 0] * d[i, 0, j] + normals[i, 1] * d[i, 1, j] + normals[i, 2] * d[i, 2, j]
+                continue
+            for r in range(3):
+                J[at + r, j] = d[i, r, j]
+            if models[i] == 2:  # n · (angular displacement)
+                J[at + 3, j] = normals[i, 0] * d[i, 3, j] + normals[i, 1] * d[i, 4, j] + normals[i, 2] * d[i, 5, j]
+            elif models[i] == 3:
+                for r in range(3):
+                    J[at + 3 + r, j] = d[i, 3 + r, j]
+        at += BLOCK[models[i]]
+    return out
+
+
+def compliance(const double[::1] structural, const double[:, ::1] J, const double[::1] servo):
+    """``C_s + J C_q J^T`` (l×l) [m/N, rad/(N·m)]: the structural compliances (diagonal) plus the
+    servos' (``servo``, 1 / stiffness per joint) seen at the contacts."""
+    cdef Py_ssize_t l = J.shape[0], q = J.shape[1], a, b, j
+    cdef double acc
+    same(structural.shape[0], l, "structural compliances"), same(servo.shape[0], q, "servo compliances")
+    out = np.empty((l, l))
+    cdef double[:, ::1] C = out
+    for a in range(l):
+        for b in range(a, l):
+            acc = 0.0
+            for j in range(q):
+                acc += J[a, j] * servo[j] * J[b, j]
+            C[a, b] = acc
+            C[b, a] = acc
+        C[a, a] += structural[a]
+    return out
+
+
+def inverse_spd(const double[:, ::1] m):
+    """The inverse of a symmetric positive definite matrix, by its Cholesky factor (potrf, potri);
+    raises LinAlgError when it is not positive definite."""
+    cdef int n = m.shape[0], info = 0, i, j
+    same(m.shape[1], n, "columns of a square matrix")
+    out = np.array(m, dtype=np.float64, order="C", copy=True)
+    if n == 0:
+        return out
+    cdef double[:, ::1] a = out
+    # the C buffer read column-major is m^T = m: its upper triangle is m's lower one
+    dpotrf(b"U", &n, &a[0, 0], &n, &info)
+    if info != 0:
+        raise np.linalg.LinAlgError("Matrix is not positive definite")
+    dpotri(b"U", &n, &a[0, 0], &n, &info)
+    if info != 0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    for i in range(n):  # potri wrote the column-major upper triangle: C's lower one; mirror it
+        for j in range(i + 1, n):
+            a[i, j] = a[j, i]
+    return out
+
+
+def tangent_bases(const double[:, ::1] normals):
+    """(k, 2, 3): the tangents ``(o1, o2)`` of unit normals (k, 3): ``o1 = unit(n × e)`` with ``e``
+    the world axis least aligned with ``n`` (the first such axis on a tie), ``o2 = n × o1``."""
+    cdef Py_ssize_t k = normals.shape[0], i, j, least
+    cdef double axis[3]
+    cdef double o1[3]
+    cdef double o2[3]
+    cdef double norm
+    same(normals.shape[1], 3, "normals' columns")
+    out = np.empty((k, 2, 3))
+    cdef double[:, :, ::1] t = out
+    for i in range(k):
+        least = 0
+        for j in range(1, 3):
+            if fabs(normals[i, j]) < fabs(normals[i, least]):
+                least = j
+        axis[0] = axis[1] = axis[2] = 0.0
+        axis[least] = 1.0
+        cross(&normals[i, 0], axis, o1)
+        norm = sqrt(o1[0] * o1[0] + o1[1] * o1[1] + o1[2] * o1[2])
+        for j in range(3):
+            o1[j] = o1[j] / norm
+        cross(&normals[i, 0], o1, o2)
+        for j in range(3):
+            t[i, 0, j] = o1[j]
+            t[i, 1, j] = o2[j]
+    return out
+
+
+def length_scale(const double[:, ::1] G, const unsigned char[::1] is_moment, const double[:, ::1] compliance):
+    """L [m]: the larger of the longest moment arm in ``G`` (a force column's moment rows) and, when
+    some component is a moment, ``sqrt(mean c_linear / mean c_angular)`` of the compliance's
+    diagonal; 1 when neither is defined."""
+    cdef Py_ssize_t l = G.shape[1], j
+    cdef double top = 0.0, arm, linear = 0.0, angular = 0.0
+    cdef int forces = 0, moments = 0
+    same(G.shape[0], 6, "rows of G"), same(is_moment.shape[0], l, "moment mask")
+    same(compliance.shape[0], l, "compliance"), same(compliance.shape[1], l, "compliance")
+    for j in range(l):
+        if is_moment[j]:
+            moments += 1
+            angular += compliance[j, j]
+        else:
+            forces += 1
+            linear += compliance[j, j]
+            arm = sqrt(G[3, j] * G[3, j] + G[4, j] * G[4, j] + G[5, j] * G[5, j])
+            top = max(top, arm)
+    if moments and forces:
+        top = max(top, sqrt((linear / forces) / (angular / moments)))
+    return top if top > 0.0 else 1.0

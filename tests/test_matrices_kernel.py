@@ -1,0 +1,77 @@
+"""The compiled G, J, K (solver/kernels/matrices.pyx) against their numpy formulation
+(tests/reference_matrices.py), on random grasps and every shipped example of the geometry form."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from graspopt.solver import SpecError, grasp_matrices, parse_spec
+from graspopt.solver.kernels import matrices as kernel
+from graspopt.solver.model.examples import example, example_names
+from hypothesis import given, settings
+
+from tests import reference_matrices as numpy_matrices
+from tests.strategies import grasp_specs
+
+
+def _assert_matches(spec) -> None:
+    s = parse_spec(spec)
+    got, want = grasp_matrices(s), numpy_matrices.geometry(s)
+    for name in ("G", "J", "wrench_map", "tangents"):
+        np.testing.assert_allclose(getattr(got, name), want[name], rtol=0, atol=1e-15, err_msg=name)
+    for name in ("K", "compliance"):
+        expected = want[name]
+        np.testing.assert_allclose(
+            getattr(got, name), expected, rtol=0, atol=1e-12 * np.abs(expected).max(), err_msg=name
+        )
+    np.testing.assert_array_equal(got.is_moment, want["is_moment"])
+    assert got.length_scale == pytest.approx(want["length_scale"], rel=1e-15)
+    # exactly symmetric, both: the decomposition relies on it
+    np.testing.assert_array_equal(got.K, got.K.T)
+    np.testing.assert_array_equal(got.compliance, got.compliance.T)
+
+
+@settings(max_examples=300)
+@given(grasp_specs())
+def test_the_kernel_computes_what_the_numpy_formulation_does(spec):
+    _assert_matches(spec)
+
+
+@pytest.mark.parametrize("name", example_names())
+def test_the_kernel_matches_numpy_on_every_shipped_example(name):
+    spec = example(name)
+    try:
+        s = parse_spec(spec)
+    except SpecError:  # the examples of bad specs
+        return
+    if s.joints is None or s.robot is not None or s.matrices is not None:
+        return
+    _assert_matches(spec)
+
+
+def test_a_normal_through_the_reference_point_has_an_exactly_zero_arm():
+    """A contact at p: its moments cancel exactly, so no round-off arm can set the length scale."""
+    n = np.array([[0.6, 0.8, 0.0]])
+    S = kernel.wrench_map(np.array([0], dtype=np.intc), n)
+    G = kernel.grasp_matrix(np.array([[0.3, 0.1, -0.2]]), np.array([0.3, 0.1, -0.2]), S)
+    assert not G[3:].any()
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: kernel.wrench_map(np.array([0, 1], dtype=np.intc), np.ones((1, 3))),
+        lambda: kernel.wrench_map(np.array([7], dtype=np.intc), np.ones((1, 3))),
+        lambda: kernel.compliance(np.ones(3), np.ones((3, 2)), np.ones(1)),
+        lambda: kernel.inverse_spd(np.ones((2, 3))),
+        lambda: kernel.hand_jacobian(np.array([0], dtype=np.intc), np.ones((1, 3)), np.ones((2, 6, 1))),
+    ],
+)
+def test_shapes_that_disagree_are_refused_not_read_past(call):
+    with pytest.raises(ValueError):
+        call()
+
+
+def test_a_matrix_that_is_not_positive_definite_raises_linalg_error():
+    with pytest.raises(np.linalg.LinAlgError):
+        kernel.inverse_spd(np.array([[1.0, 2.0], [2.0, 1.0]]))
