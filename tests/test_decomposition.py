@@ -200,3 +200,12 @@ def test_the_compiled_kernel_matches_numpy_on_every_shipped_example(name):
     except SpecError:  # the examples of bad specs
         return
     _assert_kernel_matches_numpy(grasp_matrices(s))
+
+
+def test_the_kernel_refuses_shapes_that_disagree():
+    """Its loops read without bounds checks: a G of the wrong height must not be read past."""
+    from graspopt.solver.kernels import decomposition as kernel
+    from graspopt.solver.linalg import probe
+
+    with pytest.raises(ValueError, match="shapes disagree"):
+        kernel.decompose(np.ones((5, 3)), np.ones((3, 1)), np.eye(3), np.ones(3), 1.0, 1e-9, probe)

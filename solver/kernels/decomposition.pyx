@@ -89,8 +89,11 @@ cdef Mat negated(Arena* ar, Mat m) except *:
 
 cdef tuple _decompose(Arena* ar, object G_, object J_, object K_, object unit_scale, double L, double tol, object probe):
     cdef Mat G = from_array(ar, G_), J = from_array(ar, J_), K = from_array(ar, K_)
-    cdef double* s = vector_of(ar, unit_scale)
     cdef int l = J.r, q = J.c, r, h, p, e, i, j
+    # the loops read without bounds checks: the shapes must agree
+    if (G.r, G.c, K.r, K.c, len(unit_scale)) != (6, l, l, l, l):
+        raise ValueError(f"G {G.r}×{G.c}, J {l}×{q}, K {K.r}×{K.c}, unit scale {len(unit_scale)}: shapes disagree")
+    cdef double* s = vector_of(ar, unit_scale)
     cdef double sw[6]
     sw[:] = [1.0, 1.0, 1.0, L, L, L]
     cdef Mat U, Vt, blocks[3]
@@ -122,6 +125,8 @@ cdef tuple _decompose(Arena* ar, object G_, object J_, object K_, object unit_sc
         d[i] = 1.0 if i < h else (dq[i - h] if i < h + q else du[i - h - q])
     B = scaled(ar, B, d, True, True)
     svd(ar, matmul(ar, A_s, row_block(ar, B, 0, h)), &U, &sv, &Vt)
+    if e > min(U.r, Vt.r):  # N(Q) too small for E: the two rank decisions disagree
+        raise np.linalg.LinAlgError(f"rank decisions disagree: e = {e}, but N(Q) has {Vt.r} directions")
     U = column_block(ar, U, 0, e)
     cdef double* flips = sign_flips(ar, U)
     cdef Mat E_s = scaled(ar, U, flips, False, False)

@@ -15,21 +15,21 @@ so a :class:`Readout` stacks their maps once per compiled grasp:
   ``‖f_t‖`` and the margin's cone term (:func:`solver.results.margins.scalars`),
   then the joint torques ``J^T t``.
 
-Each contact's entry of the result is then written from its twelve numbers in
-plain Python: a result holds one dict per contact anyway, and at this size a
-float operation costs a tenth of a numpy call (~1 µs). Computed one quantity at
-a time in numpy, the same numbers took about sixty calls per solve; a control
-loop pays them on every call.
+The arithmetic of both products, the cuts, and the writing of the result's lists and
+per-contact dicts run in one compiled call (solver/kernels/readout.pyx): a control loop
+pays them on every solve, and computed one quantity at a time in numpy the same numbers
+took about sixty calls.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from ..kernels import readout as kernel
 from ..linalg import Array, largest
 from ..subspaces.decomposition import Decomposition
 from .margins import ROUND_OFF
@@ -68,63 +68,29 @@ class Readout:
     move_gains: Array | None  # (rows of first,): 0 on the parts, how far round-off of y moves each displacement
     second: Array  # (PER_CONTACT k + q, l)
     names: list[str]  # the contacts'
-    normal_gains: list[float]  # μ, or 1 on a frictionless contact (margin = f_n)
-    cone_gains: list[float]  # 1, or 0 on a frictionless contact
-    bonded: list[bool]  # complete contacts: no margin
+    normal_gains: Array  # (k,): μ, or 1 on a frictionless contact (margin = f_n)
+    cone_gains: Array  # (k,): 1, or 0 on a frictionless contact
+    bonded: NDArray[np.uint8]  # (k,): 1 on complete contacts: no margin
     length_scale: float  # L [m]: moments compare with forces as m / L
-    torque_gains: list[float]  # (q,): how far round-off of t moves each torque [m or 1]
+    torque_gains: Array  # (q,): how far round-off of t moves each torque [m or 1]
     l: int
     q: int
     b: int
 
     def read(self, y: Array, y0: Array, t0: Array, w: Array) -> Reading:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
-        l, q, b = self.l, self.q, self.b
-        z = np.concatenate([y, y0, t0, w])
-        v = self.first @ z
-        a = np.abs(v)
-        eps = ROUND_OFF * largest(a * self.inverse_units)
-        cut = eps * self.part_units
-        if self.move_gains is not None:
-            cut = cut + y_round_off(z[: 2 * b]) * self.move_gains
-        v = np.where(a <= cut, 0.0, v)
-        u = (self.second @ v[:l]).tolist()
-        parts = v.tolist()
-        end = PER_CONTACT * len(self.names)
-        torques = [0.0 if abs(x) <= eps * g else x for x, g in zip(u[end:], self.torque_gains, strict=True)]
+        l, q = self.l, self.q
+        parts, contacts, torques, _ = kernel.read(
+            self.first, self.inverse_units, self.part_units, self.move_gains, self.second,
+            np.concatenate([y, y0, t0, w]), l, q, self.b, self.names,
+            self.normal_gains, self.cone_gains, self.bonded, self.torque_gains, self.length_scale, ROUND_OFF,
+        )  # fmt: skip
         dq = du = None
         if self.move_gains is not None:
             dq, du = parts[4 * l : 4 * l + q], parts[4 * l + q :]
         return Reading(
-            parts[:l], parts[l : 2 * l], parts[2 * l : 3 * l], parts[3 * l : 4 * l],
-            self._contacts(u, eps), torques, dq, du,
-        )  # fmt: skip
-
-    def _contacts(self, u: list[float], eps: float) -> list[dict[str, Any]]:
-        """Each contact's entry from its rows of the second product; scalars within ``eps`` [N]
-        (``eps · L`` for the normal moment) of 0 reported as 0 (the margin formula of
-        :func:`solver.results.margins.scalars`, written for floats)."""
-        out, moment_eps = [], eps * self.length_scale
-        for i, name in enumerate(self.names):
-            fx, fy, fz, mx, my, mz, fn, mn, tx, ty, tz, tm = u[PER_CONTACT * i : PER_CONTACT * (i + 1)]
-            ft2 = tx * tx + ty * ty + tz * tz
-            ft = math.sqrt(ft2)
-            margin = None
-            if not self.bonded[i]:
-                margin = self.normal_gains[i] * fn - self.cone_gains[i] * math.sqrt(ft2 + tm * tm)
-                margin = 0.0 if abs(margin) <= eps else margin
-            out.append(
-                {
-                    "name": name,
-                    "force": [fx, fy, fz],
-                    "moment": [mx, my, mz],
-                    "normal_force": 0.0 if abs(fn) <= eps else fn,
-                    "tangential_force": 0.0 if ft <= eps else ft,
-                    "normal_moment": 0.0 if abs(mn) <= moment_eps else mn,
-                    "margin": margin,
-                }
-            )
-        return out
+            parts[:l], parts[l : 2 * l], parts[2 * l : 3 * l], parts[3 * l : 4 * l], contacts, torques, dq, du
+        )
 
 
 def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> Readout:
@@ -164,11 +130,11 @@ def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> R
         gains,
         np.vstack([rows.reshape(PER_CONTACT * k, l), m.J.T]),
         list(names),
-        np.where(frictional, m.friction, 1.0).tolist(),
-        frictional.astype(float).tolist(),
-        m.bonded.tolist(),
+        np.where(frictional, m.friction, 1.0),
+        frictional.astype(float),
+        m.bonded.astype(np.uint8),
         m.length_scale,
-        m.torque_gain.tolist(),
+        np.ascontiguousarray(m.torque_gain),
         l,
         q,
         b,

@@ -1,5 +1,8 @@
-"""The compiled G, J, K (solver/kernels/matrices.pyx) against their numpy formulation
-(tests/reference_matrices.py), on random grasps and every shipped example of the geometry form."""
+"""The compiled kernels (solver/kernels/): G, J, K against their numpy formulation
+(tests/reference_matrices.py) on random grasps and every shipped example of the geometry form,
+and each kernel's refusal of shapes that disagree. The decomposition kernel's comparison with
+its numpy formulation is in test_decomposition.py; the read-out's with the per-quantity
+definitions in test_solve.py."""
 
 from __future__ import annotations
 
@@ -75,3 +78,14 @@ def test_shapes_that_disagree_are_refused_not_read_past(call):
 def test_a_matrix_that_is_not_positive_definite_raises_linalg_error():
     with pytest.raises(np.linalg.LinAlgError):
         kernel.inverse_spd(np.array([[1.0, 2.0], [2.0, 1.0]]))
+
+
+def test_the_readout_kernel_refuses_shapes_that_disagree():
+    from graspopt.solver.kernels import readout
+
+    one, none = np.ones(1), np.ones(0)
+    with pytest.raises(ValueError, match="shapes disagree"):
+        readout.read(
+            np.ones((4, 3)), np.ones(4), np.ones(4), None, np.ones((12, 1)), np.ones(2), 1, 0, 1,
+            ["c"], one, one, np.zeros(1, dtype=np.uint8), none, 1.0, 1e-12,
+        )  # fmt: skip

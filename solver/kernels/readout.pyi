@@ -1,0 +1,25 @@
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..linalg import Array
+
+def read(
+    first: Array,
+    inverse_units: Array,
+    part_units: Array,
+    move_gains: Array | None,
+    second: Array,
+    z: Array,
+    l: int,
+    q: int,
+    b: int,
+    names: list[str],
+    normal_gains: Array,
+    cone_gains: Array,
+    bonded: NDArray[np.uint8],
+    torque_gains: Array,
+    length_scale: float,
+    round_off: float,
+) -> tuple[list[float], list[dict[str, Any]], list[float], float]: ...
