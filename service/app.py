@@ -13,6 +13,7 @@ from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from fastapi_offline import FastAPIOffline
 from graspopt.solver import cache
+from graspopt.solver.kernels import hold_blas_to_one_thread
 
 from . import compute, errors
 from .middleware import AccessLog, BodyLimit
@@ -55,6 +56,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        hold_blas_to_one_thread()  # the serving process is graspopt's: its matrices are small
         workers.warm()
         yield
         workers.close()

@@ -32,6 +32,7 @@ from typing import Any
 
 import orjson
 from graspopt.solver import cache
+from graspopt.solver.kernels import hold_blas_to_one_thread
 from graspopt.solver.model.errors import SpecError, error_body, status_of
 from graspopt.solver.model.jsontext import strict_json
 from pebble import ProcessExpired, ProcessPool
@@ -46,6 +47,7 @@ COST_UNIT_BYTES = 8192
 
 def _init_worker(cache_bytes: int, nice: int) -> None:
     cache.shared.resize(cache_bytes)
+    hold_blas_to_one_thread()  # the workers share the cores with the serving process
     # below the serving process's priority: a long computation must not delay the small inline
     # solves and /healthz that the serving process answers (on a 2-core machine they share cores)
     os.nice(nice)

@@ -6,6 +6,8 @@ definitions in test_solve.py."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from graspopt.solver import SpecError, grasp_matrices, parse_spec
@@ -89,3 +91,42 @@ def test_the_readout_kernel_refuses_shapes_that_disagree():
             np.ones((4, 3)), np.ones(4), np.ones(4), None, np.ones((12, 1)), np.ones(2), 1, 0, 1,
             ["c"], one, one, np.zeros(1, dtype=np.uint8), none, 1.0, 1e-12,
         )  # fmt: skip
+
+
+def _blas_threads() -> list[int]:
+    from threadpoolctl import threadpool_info
+
+    return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+
+def test_the_kernels_blas_runs_on_one_thread_and_is_set_back_after():
+    from graspopt.solver.kernels import one_blas_thread
+
+    before = _blas_threads()
+    assert before, "no BLAS library found: the limit would reach nothing"
+    with one_blas_thread():
+        assert set(_blas_threads()) == {1}
+    assert _blas_threads() == before
+
+
+@pytest.mark.parametrize(
+    "start",
+    [
+        "from graspopt.solver.tools.cli import main; main(['example'])",  # the CLI
+        "from graspopt.solver.tools.batchfile import _quiet_worker; _quiet_worker()",  # a batch worker
+        "from graspopt.service.compute import _init_worker; _init_worker(2**20, 0)",  # a service worker
+    ],
+)
+def test_the_processes_graspopt_runs_hold_blas_to_one_thread(start):
+    import subprocess
+    import sys
+
+    code = (
+        "import contextlib, io, json\n"
+        f"with contextlib.redirect_stdout(io.StringIO()):\n    {start}\n"
+        "from threadpoolctl import threadpool_info\n"
+        "print(json.dumps([i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas']))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    threads = json.loads(out.stdout.strip().splitlines()[-1])
+    assert threads and set(threads) == {1}, threads

@@ -12,4 +12,46 @@ back; the Python modules around it say what it computes and hold the results:
 
 tests/ keeps the numpy formulation of the first two and checks that each kernel agrees with
 it to round-off on random grasps.
+
+BLAS threads. OpenBLAS wakes its thread pool even at a grasp's size, and on the project's 2-core
+machine the threads only contend: a 12×12 SPD inverse took ~7 µs instead of ~2.5, a new
+64-contact grasp 170 ms instead of 71, and two batch workers ran at half the rate of one. So
+every kernel call that reaches BLAS or LAPACK runs inside :func:`one_blas_thread`, and the
+processes graspopt runs itself (the CLI, batch workers and Ray tasks, the service's workers)
+call :func:`hold_blas_to_one_thread`, which also covers numpy's own products.
 """
+
+from __future__ import annotations
+
+import functools
+from contextlib import AbstractContextManager
+from typing import Any
+
+
+@functools.cache
+def _controller() -> Any:
+    # made on first use, when the kernels (and with them scipy's BLAS) are loaded
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+def one_blas_thread() -> AbstractContextManager[Any]:
+    """The process's BLAS libraries held to one thread for the duration (threadpoolctl; ~10 µs),
+    then set back: graspopt leaves no lasting change to them."""
+    return _controller().limit(limits=1, user_api="blas")
+
+
+_held = False
+
+
+def hold_blas_to_one_thread() -> None:
+    """Hold the process's BLAS libraries to one thread from now on: for the processes graspopt
+    runs itself, not on import (a library must not change its caller's threads for good)."""
+    global _held
+    if not _held:
+        from . import decomposition  # noqa: F401 - loads scipy's BLAS, so that the limit reaches it
+
+        _controller.cache_clear()  # a controller made before that load would not know it
+        _controller().limit(limits=1, user_api="blas")
+        _held = True

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..kernels import hold_blas_to_one_thread
 from ..model.errors import GraspoptError, SpecError, error_body, status_of
 from ..model.jsontext import strict_json
 from ..model.spec import GraspSpec
@@ -82,6 +83,7 @@ def solve_line(item: tuple[int, str], task: Task = SOLVE) -> str:
 
 def solve_chunk(chunk: list[tuple[int, str]], task: Task = SOLVE) -> list[str]:
     """Lines in, lines out, in order (the unit of work of a worker or a Ray task)."""
+    hold_blas_to_one_thread()  # a Ray worker runs many tasks: this sets it once
     return [solve_line(item, task) for item in chunk]
 
 
@@ -121,6 +123,7 @@ def _lines(path: Path, skip: int) -> Iterator[tuple[int, str]]:
 
 def _quiet_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    hold_blas_to_one_thread()  # workers share the cores: BLAS threads would only contend
 
 
 @dataclass

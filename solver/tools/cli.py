@@ -15,6 +15,7 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
+from ..kernels import hold_blas_to_one_thread
 from ..model.errors import GraspoptError, SpecError
 from ..model.examples import example, example_names
 from ..model.jsontext import strict_json
@@ -311,6 +312,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    hold_blas_to_one_thread()  # graspopt's own process: its matrices are small (solver/kernels)
     try:
         out = args.fn(args)
     except SpecError as exc:
