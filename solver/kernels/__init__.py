@@ -23,6 +23,7 @@ call :func:`hold_blas_to_one_thread`, which also covers numpy's own products.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 from contextlib import AbstractContextManager
 from typing import Any
@@ -38,7 +39,9 @@ def _controller() -> Any:
 
 def one_blas_thread() -> AbstractContextManager[Any]:
     """The process's BLAS libraries held to one thread for the duration (threadpoolctl; ~10 µs),
-    then set back: graspopt leaves no lasting change to them."""
+    then set back: graspopt leaves no lasting change to them (nothing to do once held for good)."""
+    if _held:
+        return contextlib.nullcontext()
     return _controller().limit(limits=1, user_api="blas")
 
 
