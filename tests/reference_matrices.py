@@ -5,8 +5,11 @@
 from __future__ import annotations
 
 import numpy as np
+
+# the joints' paths and the structural compliances are Python's work, not the kernel's: shared
+from graspopt.solver.kinematics.matrices import _on_path, structural_compliance
 from graspopt.solver.linalg import Array, Mask
-from graspopt.solver.model.spec import BLOCK_SIZE, Contact, GraspSpec, Joint
+from graspopt.solver.model.spec import BLOCK_SIZE, GraspSpec
 
 _EYE3, _EYE6 = np.eye(3), np.eye(6)
 
@@ -100,21 +103,6 @@ def link_point_jacobians(joints, positions: Array, on_path) -> Array:
     return d.transpose(0, 2, 1)
 
 
-def structural_compliance(contacts: list[Contact]) -> Array:
-    """``C_s`` (l×l, diagonal): linear [m/N] on forces, angular [rad/(N·m)] on moments."""
-    diag = []
-    for c in contacts:
-        assert c.compliance is not None  # guaranteed by the spec check
-        lin, ang = c.compliance.linear, c.compliance.angular
-        diag += {
-            "frictionless": [lin],
-            "hard_finger": [lin] * 3,
-            "soft_finger": [lin] * 3 + [ang],
-            "complete": [lin] * 3 + [ang] * 3,
-        }[c.model]
-    return np.diag(diag)
-
-
 def length_scale(G: Array, is_moment: Mask, compliance: Array) -> float:
     """Length L [m] that makes moments comparable to forces (``m / L`` in N).
 
@@ -138,24 +126,6 @@ def _inverse_spd(m: Array) -> Array:
     return ci.T @ ci
 
 
-def on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
-    """(k, q): True where joint j lies between the base and contact i's link."""
-    index = {j.name: i for i, j in enumerate(joints)}
-    path: dict[str | None, list[int]] = {None: []}
-    for j in joints:  # parents may come after children: walk up each chain
-        chain, k = [], j
-        while True:
-            chain.append(index[k.name])
-            if k.parent is None:
-                break
-            k = joints[index[k.parent]]
-        path[j.name] = chain
-    mask = np.zeros((len(contacts), len(joints)), dtype=bool)
-    for i, c in enumerate(contacts):
-        mask[i, path[c.link]] = True
-    return mask
-
-
 def geometry(spec: GraspSpec) -> dict[str, object]:
     """A geometry-form spec's matrices, as ``grasp_matrices`` gives them."""
     contacts, joints = spec.contacts, spec.joints
@@ -169,7 +139,7 @@ def geometry(spec: GraspSpec) -> dict[str, object]:
     S = wrench_map(models, normals, tuple(blocks))
     G = grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), S)
     J = hand_jacobian(
-        models, normals, tuple(blocks), link_point_jacobians(joints, positions, on_path(contacts, joints))
+        models, normals, tuple(blocks), link_point_jacobians(joints, positions, _on_path(contacts, joints))
     )
     if spec.stiffness_matrix is not None:
         K = np.asarray(spec.stiffness_matrix, dtype=float)
@@ -177,7 +147,7 @@ def geometry(spec: GraspSpec) -> dict[str, object]:
         C = _inverse_spd(K)
     else:
         servo = np.array([1.0 / float(j.stiffness or 0.0) for j in joints])
-        C = structural_compliance(contacts) + (J * servo) @ J.T
+        C = np.diag(structural_compliance(contacts)) + (J * servo) @ J.T
         K = _inverse_spd(C)
     is_moment = np.array(
         [
