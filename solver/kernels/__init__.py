@@ -25,24 +25,38 @@ from __future__ import annotations
 
 import contextlib
 import functools
+from collections.abc import Iterator
 from contextlib import AbstractContextManager
 from typing import Any
 
 
 @functools.cache
-def _controller() -> Any:
-    # made on first use, when the kernels (and with them scipy's BLAS) are loaded
+def _blas() -> tuple[Any, ...]:
+    """threadpoolctl's controllers of the process's BLAS libraries, found on first use (when the
+    kernels, and with them scipy's BLAS, are loaded)."""
     from threadpoolctl import ThreadpoolController
 
-    return ThreadpoolController()
+    return tuple(c for c in ThreadpoolController().lib_controllers if c.user_api == "blas")
+
+
+@contextlib.contextmanager
+def _limited() -> Iterator[None]:
+    # each library's own call (~0.5 µs each way); ThreadpoolController.limit costs ~10–25 µs
+    libs = _blas()
+    before = [lib.get_num_threads() for lib in libs]
+    for lib in libs:
+        lib.set_num_threads(1)
+    try:
+        yield
+    finally:
+        for lib, n in zip(libs, before, strict=True):
+            lib.set_num_threads(n)
 
 
 def one_blas_thread() -> AbstractContextManager[Any]:
-    """The process's BLAS libraries held to one thread for the duration (threadpoolctl; ~10 µs),
-    then set back: graspopt leaves no lasting change to them (nothing to do once held for good)."""
-    if _held:
-        return contextlib.nullcontext()
-    return _controller().limit(limits=1, user_api="blas")
+    """The process's BLAS libraries held to one thread for the duration (~4 µs), then set back:
+    graspopt leaves no lasting change to them (nothing to do once held for good)."""
+    return contextlib.nullcontext() if _held else _limited()
 
 
 _held = False
@@ -55,6 +69,7 @@ def hold_blas_to_one_thread() -> None:
     if not _held:
         from . import decomposition  # noqa: F401 - loads scipy's BLAS, so that the limit reaches it
 
-        _controller.cache_clear()  # a controller made before that load would not know it
-        _controller().limit(limits=1, user_api="blas")
+        _blas.cache_clear()  # controllers found before that load would miss it
+        for lib in _blas():
+            lib.set_num_threads(1)
         _held = True
