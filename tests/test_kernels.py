@@ -93,58 +93,23 @@ def test_the_readout_kernel_refuses_shapes_that_disagree():
         )  # fmt: skip
 
 
-def _in_a_fresh_process(code: str) -> None:
-    """Run ``code`` in a new interpreter: in this one, another test may have held BLAS for good."""
+def test_a_library_caller_keeps_its_blas_threads():
+    """Solving in a process of the caller's own leaves its BLAS threads as they were (a fresh
+    interpreter: in this one, another test may have held them for good)."""
     import subprocess
     import sys
 
+    code = (
+        "from threadpoolctl import threadpool_info\n"
+        "def blas(): return [i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas']\n"
+        "from graspopt.solver import solve\n"
+        "from graspopt.solver.model.examples import example\n"
+        "import graspopt.solver.kernels.decomposition\n"
+        "before = blas()\n"
+        "solve(example('paper-4.4'))\n"
+        "assert blas() == before, (blas(), before)\n"
+    )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
-
-
-BLAS_THREADS = """
-from threadpoolctl import threadpool_info
-from graspopt.solver.kernels import one_blas_thread
-def blas_threads():
-    return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
-"""
-
-
-def test_the_kernels_blas_runs_on_one_thread_and_is_set_back_after():
-    _in_a_fresh_process(
-        BLAS_THREADS
-        + """
-before = blas_threads()
-assert before, "no BLAS library found: the limit would reach nothing"
-with one_blas_thread():
-    assert set(blas_threads()) == {1}
-assert blas_threads() == before
-"""
-    )
-
-
-def test_overlapping_limits_leave_blas_as_it_was():
-    """A limit inside another (a kernel call within another's limit) or entered from another
-    thread while one holds (the service's threads) must neither release the first early nor
-    leave BLAS at one thread after. threadpoolctl lets one thread at a time set OpenBLAS's
-    threads; another thread's limit changes nothing."""
-    _in_a_fresh_process(
-        BLAS_THREADS
-        + """
-import threading
-def nested():
-    with one_blas_thread():
-        pass
-before = blas_threads()
-with one_blas_thread():
-    nested()
-    assert set(blas_threads()) == {1}
-    t = threading.Thread(target=nested)
-    t.start()
-    t.join(10)
-    assert set(blas_threads()) == {1}
-assert blas_threads() == before
-"""
-    )
 
 
 @pytest.mark.parametrize(

@@ -10,7 +10,7 @@ the length scale. The build turns contraction off (``-ffp-contract=off``) for th
 
 include "dense.pxi"
 
-from scipy.linalg.cython_lapack cimport dpotrf, dpotri
+from scipy.linalg.cython_lapack cimport dlauu2, dpotf2, dtrti2
 
 #: Components of ``t`` per contact model, by code: frictionless, hard finger, soft finger, complete.
 cdef int BLOCK[4]
@@ -161,8 +161,14 @@ def compliance(const double[::1] structural, const double[:, ::1] J, const doubl
 
 
 def inverse_spd(const double[:, ::1] m):
-    """The inverse of a symmetric positive definite matrix, by its Cholesky factor (potrf, potri);
-    raises LinAlgError when it is not positive definite."""
+    """The inverse of a symmetric positive definite matrix, by its Cholesky factor; raises
+    LinAlgError when it is not positive definite.
+
+    LAPACK's unblocked steps (potf2, then potri's trti2 and lauu2): OpenBLAS's own blocked potrf
+    and potri wake its thread pool at any size, and on a busy machine the threads only contend (a
+    12×12 inverse took ~7 µs instead of ~2.5, and two processes inverting at once ran slower
+    together than one alone). At the sizes of grasps the blocked forms gain nothing.
+    """
     cdef int n = m.shape[0], info = 0, i, j
     same(m.shape[1], n, "columns of a square matrix")
     out = np.array(m, dtype=np.float64, order="C", copy=True)
@@ -170,13 +176,15 @@ def inverse_spd(const double[:, ::1] m):
         return out
     cdef double[:, ::1] a = out
     # the C buffer read column-major is m^T = m: its upper triangle is m's lower one
-    dpotrf(b"U", &n, &a[0, 0], &n, &info)
+    dpotf2(b"U", &n, &a[0, 0], &n, &info)
     if info != 0:
         raise np.linalg.LinAlgError("Matrix is not positive definite")
-    dpotri(b"U", &n, &a[0, 0], &n, &info)
+    dtrti2(b"U", b"N", &n, &a[0, 0], &n, &info)  # U^{-1}
+    if info == 0:
+        dlauu2(b"U", &n, &a[0, 0], &n, &info)  # U^{-1} U^{-T}
     if info != 0:
         raise np.linalg.LinAlgError("Singular matrix")
-    for i in range(n):  # potri wrote the column-major upper triangle: C's lower one; mirror it
+    for i in range(n):  # lauu2 wrote the column-major upper triangle: C's lower one; mirror it
         for j in range(i + 1, n):
             a[i, j] = a[j, i]
     return out

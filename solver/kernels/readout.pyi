@@ -23,3 +23,14 @@ def read(
     length_scale: float,
     round_off: float,
 ) -> tuple[list[float], list[dict[str, Any]], list[float], float]: ...
+def maps(
+    basis: Array,
+    load_map: Array,
+    moves: Array | None,
+    move_gain: Array | None,
+    unit_scale: Array,
+    normals: Array,
+    wrench_map: Array,
+    torsion: Array,
+    J: Array,
+) -> tuple[Array, Array, Array, Array | None, Array]: ...

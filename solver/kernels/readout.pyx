@@ -1,7 +1,8 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
 """The read-out of a solution: solver/results/readout.py says what the two products and the
-round-off cuts are; this is their arithmetic, and the writing of the result's lists and dicts,
-in one call (a control loop pays it on every solve)."""
+round-off cuts are. ``maps`` stacks the products' matrices once per compiled grasp; ``read`` does
+their arithmetic and writes the result's lists and dicts in one call (a control loop pays it on
+every solve)."""
 
 import numpy as np
 
@@ -92,3 +93,82 @@ def read(
             }
         )
     return buffer.tolist(), contacts, torques, eps
+
+
+def maps(
+    const double[:, ::1] basis, const double[:, ::1] load_map, moves, move_gain,
+    const double[::1] unit_scale, const double[:, ::1] normals, const double[:, ::1] wrench_map,
+    const double[::1] torsion, const double[:, ::1] J,
+):
+    """The read-out's stacked maps (solver/results/readout.py): ``(first, inverse_units,
+    part_units, move_gains, second)``.
+
+    ``basis`` (l, b); ``load_map`` G_K^+ (l, 6); ``moves`` the (q + 6, b) map of ``(Δq, Δu)`` and
+    ``move_gain`` its rows' gains, or both None; ``wrench_map`` (6k, l); ``J`` (l, q).
+    """
+    cdef Py_ssize_t l = basis.shape[0], b = basis.shape[1], k = normals.shape[0], q = J.shape[1]
+    cdef Py_ssize_t i, j, c, r, extra = 0
+    cdef const double[:, ::1] M
+    cdef const double[::1] g
+    if moves is not None:
+        M, g = moves, move_gain
+        extra = M.shape[0]
+        if M.shape[1] != b or g.shape[0] != extra:
+            raise ValueError("read-out maps: the moves' shape")
+    if (load_map.shape[0], load_map.shape[1], unit_scale.shape[0], normals.shape[1], wrench_map.shape[0],
+            wrench_map.shape[1], torsion.shape[0], J.shape[0]) != (l, 6, l, 3, 6 * k, l, k, l):
+        raise ValueError("read-out maps: shapes disagree")
+    cdef Py_ssize_t rows = 4 * l + extra, cols = 2 * b + l + 6
+    # columns: y (b), y0 (b), t0 (l), w (6); rows: t, load, active, preload (l each) [, Δq and Δu]
+    first_ = np.zeros((rows, cols))
+    cdef double[:, ::1] first = first_
+    for i in range(l):
+        for c in range(b):
+            first[i, c] = basis[i, c]  # t = t0 + B y
+            first[2 * l + i, c] = basis[i, c]  # active = B y
+        first[i, 2 * b + i] = 1.0
+        first[3 * l + i, 2 * b + i] = 1.0  # preload = t0 − load
+        for c in range(6):
+            first[l + i, 2 * b + l + c] = -load_map[i, c]  # load = −G_K^+ w
+            first[3 * l + i, 2 * b + l + c] = load_map[i, c]
+    for i in range(extra):  # (Δq, Δu) = M (y − y0)
+        for c in range(b):
+            first[4 * l + i, c] = M[i, c]
+            first[4 * l + i, b + c] = -M[i, c]
+    units_ = np.zeros(rows)
+    inverse_ = np.zeros(rows)
+    cdef double[::1] units = units_, inverse = inverse_
+    for r in range(4):
+        for i in range(l):
+            units[r * l + i] = unit_scale[i]
+            inverse[r * l + i] = 1.0 / unit_scale[i] if unit_scale[i] > 0.0 else 0.0
+    gains_ = None
+    cdef double[::1] gains
+    if moves is not None:
+        gains_ = np.zeros(rows)
+        gains = gains_
+        for i in range(extra):
+            gains[4 * l + i] = g[i]
+    # per contact: its rows of the wrench map; n^T and I − n n^T on its force; n^T on its moment
+    second_ = np.zeros((12 * k + q, l))
+    cdef double[:, ::1] second = second_
+    cdef double n0, n1, n2, f0, f1, f2, fn, mn
+    for i in range(k):
+        n0, n1, n2 = normals[i, 0], normals[i, 1], normals[i, 2]
+        r = 12 * i
+        for c in range(l):
+            for j in range(6):
+                second[r + j, c] = wrench_map[6 * i + j, c]
+            f0, f1, f2 = wrench_map[6 * i, c], wrench_map[6 * i + 1, c], wrench_map[6 * i + 2, c]
+            fn = n0 * f0 + n1 * f1 + n2 * f2
+            mn = n0 * wrench_map[6 * i + 3, c] + n1 * wrench_map[6 * i + 4, c] + n2 * wrench_map[6 * i + 5, c]
+            second[r + 6, c] = fn
+            second[r + 7, c] = mn
+            second[r + 8, c] = (1.0 - n0 * n0) * f0 - n0 * n1 * f1 - n0 * n2 * f2
+            second[r + 9, c] = -n1 * n0 * f0 + (1.0 - n1 * n1) * f1 - n1 * n2 * f2
+            second[r + 10, c] = -n2 * n0 * f0 - n2 * n1 * f1 + (1.0 - n2 * n2) * f2
+            second[r + 11, c] = torsion[i] * mn
+    for j in range(q):  # then J^T
+        for c in range(l):
+            second[12 * k + j, c] = J[c, j]
+    return first_, inverse_, units_, gains_, second_

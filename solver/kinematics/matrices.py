@@ -22,7 +22,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..kernels import matrices as kernel
-from ..kernels import one_blas_thread
 from ..linalg import Array, Mask
 from ..model.spec import BLOCK_SIZE, Contact, GraspSpec, Joint
 
@@ -150,12 +149,7 @@ def _moment_mask(contacts: list[Contact]) -> Mask:
 def _symmetric_and_inverse(k: list[list[float]]) -> tuple[Array, Array]:
     K = np.asarray(k, dtype=float)
     K = 0.5 * (K + K.T)  # checked symmetric to round-off at the boundary
-    return K, _inverse(K)
-
-
-def _inverse(m: Array) -> Array:
-    with one_blas_thread():  # potrf and potri are OpenBLAS's own, threaded at any size
-        return kernel.inverse_spd(m)
+    return K, kernel.inverse_spd(K)
 
 
 def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array]:
@@ -163,7 +157,7 @@ def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array]:
     if spec.stiffness_matrix is not None:
         return _symmetric_and_inverse(spec.stiffness_matrix)
     compliance = kernel.compliance(structural_compliance(spec.contacts), J, servo)
-    return _inverse(compliance), compliance
+    return kernel.inverse_spd(compliance), compliance
 
 
 def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, Array, Array]:

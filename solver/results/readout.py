@@ -15,10 +15,10 @@ so a :class:`Readout` stacks their maps once per compiled grasp:
   ``‖f_t‖`` and the margin's cone term (:func:`solver.results.margins.scalars`),
   then the joint torques ``J^T t``.
 
-The arithmetic of both products, the cuts, and the writing of the result's lists and
-per-contact dicts run in one compiled call (solver/kernels/readout.pyx): a control loop
-pays them on every solve, and computed one quantity at a time in numpy the same numbers
-took about sixty calls.
+The maps are stacked, and the arithmetic of both products, the cuts and the writing of the
+result's lists and per-contact dicts run, in compiled calls (solver/kernels/readout.pyx): a
+control loop pays the second on every solve, and computed one quantity at a time in numpy the
+same numbers took about sixty calls.
 """
 
 from __future__ import annotations
@@ -97,47 +97,26 @@ def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> R
     """The maps for a solve over ``basis`` (``E``, or ``A`` for every internal force);
     ``active``: report ``(Δq, Δu)`` (only the active subspace has them); ``names``: the contacts'."""
     m = d.matrices
-    l, b = basis.shape
-    k, q = len(m.models), m.J.shape[1]
-    gain = d.displacement_map[1] if active else np.zeros(0)
-    # columns: y (b), y0 (b), t0 (l), w (6); rows: t, load, active, preload (l each) [, Δq and Δu]
-    first = np.zeros((4 * l + len(gain), 2 * b + l + 6))
-    diagonal = np.arange(l)
-    first[:l, :b] = basis  # t = t0 + B y
-    first[diagonal, 2 * b + diagonal] = 1.0
-    first[l : 2 * l, 2 * b + l :] = -d.GK_pinv  # load = −G_K^+ w
-    first[2 * l : 3 * l, :b] = basis  # active = B y
-    first[3 * l + diagonal, 2 * b + diagonal] = 1.0  # preload = t0 − load
-    first[3 * l : 4 * l, 2 * b + l :] = d.GK_pinv
-    if active:
-        moves = d.displacement_map[0]  # (Δq, Δu) = M (y − y0)
-        first[4 * l :, :b], first[4 * l :, b : 2 * b] = moves, -moves
-    units = np.concatenate([np.tile(m.unit_scale, 4), np.zeros(len(gain))])
-    inverse = np.divide(1.0, units, out=np.zeros_like(units), where=units > 0)
-    gains = np.concatenate([np.zeros(4 * l), gain]) if active else None
-    # per contact: its rows of the wrench map; n^T and I − n n^T on its force; n^T on its moment
-    n = m.normals
-    wrench = m.wrench_map.reshape(k, 6, l)
-    normal = n[:, None, :] @ wrench[:, :3]  # (k, 1, l)
-    tangential = (np.eye(3) - n[:, :, None] * n[:, None, :]) @ wrench[:, :3]  # (k, 3, l)
-    twist = n[:, None, :] @ wrench[:, 3:]  # (k, 1, l)
-    rows = np.concatenate([wrench, normal, twist, tangential, m.torsion[:, None, None] * twist], axis=1)
+    moves, gain = d.displacement_map if active else (None, None)
+    first, inverse, units, gains, second = kernel.maps(
+        np.ascontiguousarray(basis), d.GK_pinv, moves, gain, m.unit_scale, m.normals, m.wrench_map, m.torsion, m.J
+    )
     frictional = m.friction > 0.0
     return Readout(
         first,
         inverse,
         units,
         gains,
-        np.vstack([rows.reshape(PER_CONTACT * k, l), m.J.T]),
+        second,
         list(names),
         np.where(frictional, m.friction, 1.0),
         frictional.astype(float),
         m.bonded.astype(np.uint8),
         m.length_scale,
         np.ascontiguousarray(m.torque_gain),
-        l,
-        q,
-        b,
+        basis.shape[0],
+        m.J.shape[1],
+        basis.shape[1],
     )
 
 

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels import decomposition as kernel
-from ..kernels import one_blas_thread
 from ..kinematics.matrices import GraspMatrices
 from ..linalg import Array, chop, largest, probe
 
@@ -172,10 +171,9 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
        coefficients give ``Δq = B2 lift Δy`` and ``Δu = B3 lift Δy``.
     4. ``G_K^+ = K G^T (G K G^T)^+``, the inverse cut at rank G in scaled wrench units.
     """
-    with one_blas_thread():
-        rank_G, A, E, P, GK_pinv, to_joints, to_object, unresisted, range_G = kernel.decompose(
-            m.G, m.J, m.K, m.unit_scale, m.length_scale, tol, probe
-        )
+    rank_G, A, E, P, GK_pinv, to_joints, to_object, unresisted, range_G = kernel.decompose(
+        m.G, m.J, m.K, m.unit_scale, m.length_scale, tol, probe
+    )
     return Decomposition(
         rank_G=rank_G,
         A=A,
