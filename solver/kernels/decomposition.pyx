@@ -1,6 +1,7 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
-"""The arithmetic of the active/preload decomposition: solver/subspaces/decomposition.py says what it
-computes and why, tests/reference.py is the same computation in numpy (the tests' oracle)."""
+"""The arithmetic of the active/preload decomposition: solver/subspaces/decomposition.py says what
+it computes and why, tests/reference_decomposition.py is the same computation in numpy (the
+tests' oracle)."""
 
 include "dense.pxi"
 
@@ -51,7 +52,7 @@ cdef Mat signed(Arena* ar, Mat m) except *:
 
 cdef Mat canonical(Arena* ar, Mat basis, object probe) except *:
     """An orthonormal basis of R(basis) that depends on the subspace alone: the Q factor of its
-    projector applied to fixed directions ``probe(n, k)`` (solver/linalg.py, canonical)."""
+    projector applied to fixed directions ``probe(n, k)`` (solver/linalg.py, probe, says why)."""
     if basis.c < 2:  # a line is its unit vector up to sign: the caller fixes the sign
         return basis
     cdef Mat Q, p = from_array(ar, probe(basis.r, basis.c))

@@ -1,8 +1,8 @@
 # Dense matrices the kernels share: row-major C buffers from an arena freed in one go, and the
 # BLAS and LAPACK routines scipy links (its OpenBLAS), each the one numpy's wrapper calls for the
 # same job (gemm; gesdd with jobz 'A', syevd on the lower triangle, geqrf + orgqr, on a
-# column-major copy; optimal workspace), so that a kernel computes what the numpy formulation in
-# tests/reference.py computes, to round-off. At a grasp's size a numpy call's wrapper costs as
+# column-major copy; optimal workspace), so that a kernel computes what the numpy formulations in
+# tests/reference_*.py compute, to round-off. At a grasp's size a numpy call's wrapper costs as
 # much as its arithmetic; here only LAPACK's own time is left. Included textually by each
 # kernel: Cython cannot cimport across this repository's package mapping.
 
