@@ -197,8 +197,8 @@ def test_the_compiled_kernel_computes_what_the_numpy_formulation_does(spec):
 def test_the_compiled_kernel_matches_numpy_on_every_shipped_example(name):
     try:
         s = parse_spec(example(name))
-    except SpecError:  # the examples of bad specs
-        return
+    except SpecError:
+        pytest.skip("an example of a bad spec")
     _assert_kernel_matches_numpy(grasp_matrices(s))
 
 

@@ -3,8 +3,8 @@
 # same job (gemm; gesdd with jobz 'A', syevd on the lower triangle, geqrf + orgqr, on a
 # column-major copy; optimal workspace), so that a kernel computes what the numpy formulations in
 # tests/reference_*.py compute, to round-off. At a grasp's size a numpy call's wrapper costs as
-# much as its arithmetic; here only LAPACK's own time is left. Included textually by each
-# kernel: Cython cannot cimport across this repository's package mapping.
+# much as its arithmetic; here only LAPACK's own time is left. Included textually by the kernels
+# that factorise (decomposition.pyx): Cython cannot cimport across this repository's package mapping.
 
 import numpy as np
 

@@ -8,8 +8,9 @@ Products are written out, not left to BLAS: a fused multiply-add leaves ~1e-19 w
 the length scale. The build turns contraction off (``-ffp-contract=off``) for the same reason.
 """
 
-include "dense.pxi"
+import numpy as np
 
+from libc.math cimport fabs, sqrt
 from scipy.linalg.cython_lapack cimport dlauu2, dpotf2, dtrti2
 
 #: Components of ``t`` per contact model, by code: frictionless, hard finger, soft finger, complete.

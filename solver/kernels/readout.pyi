@@ -22,7 +22,7 @@ def read(
     torque_gains: Array,
     length_scale: float,
     round_off: float,
-) -> tuple[list[float], list[dict[str, Any]], list[float], float]: ...
+) -> tuple[list[float], list[dict[str, Any]], list[float]]: ...
 def maps(
     basis: Array,
     load_map: Array,

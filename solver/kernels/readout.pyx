@@ -26,9 +26,9 @@ def read(
     list names, const double[::1] normal_gains, const double[::1] cone_gains, const unsigned char[::1] bonded,
     const double[::1] torque_gains, double length_scale, double round_off,
 ):
-    """``(parts, contacts, torques, eps)`` of ``z = (y, y0, t0, w)``: the first product's rows as a list
-    (``t``, load, active, preload [, Δq, Δu]) with round-off set to 0, each contact's entry, the
-    joint torques, and the force round-off ``eps`` [N]."""
+    """``(parts, contacts, torques)`` of ``z = (y, y0, t0, w)``: the first product's rows as a list
+    (``t``, load, active, preload [, Δq, Δu]) with round-off set to 0, each contact's entry (12 rows
+    of the second product each), and the joint torques."""
     cdef Py_ssize_t rows = first.shape[0], cols = first.shape[1], k = len(names), i, j
     cdef Py_ssize_t per = 12, end = per * k
     if (z.shape[0], inverse_units.shape[0], part_units.shape[0], second.shape[1], second.shape[0]) != (
@@ -92,7 +92,7 @@ def read(
                 "margin": reported,
             }
         )
-    return buffer.tolist(), contacts, torques, eps
+    return buffer.tolist(), contacts, torques
 
 
 def maps(

@@ -34,9 +34,6 @@ from ..linalg import Array, largest
 from ..subspaces.decomposition import Decomposition
 from .margins import ROUND_OFF
 
-#: Rows of the second product per contact: force (3), moment (3), f_n, m_n, (f_t (3), (μ/γ) m_n).
-PER_CONTACT = 12
-
 
 @dataclass(frozen=True)
 class Reading:
@@ -66,7 +63,7 @@ class Readout:
     inverse_units: Array  # (rows of first,): 1/unit on the parts (1 on forces, 1/L on moments), 0 on the moves
     part_units: Array  # (rows of first,): the units on the parts, 0 on the moves
     move_gains: Array | None  # (rows of first,): 0 on the parts, how far round-off of y moves each displacement
-    second: Array  # (PER_CONTACT k + q, l)
+    second: Array  # (12 k + q, l): per contact force (3), moment (3), f_n, m_n, f_t (3), (μ/γ) m_n; then J^T
     names: list[str]  # the contacts'
     normal_gains: Array  # (k,): μ, or 1 on a frictionless contact (margin = f_n)
     cone_gains: Array  # (k,): 1, or 0 on a frictionless contact
@@ -80,7 +77,7 @@ class Readout:
     def read(self, y: Array, y0: Array, t0: Array, w: Array) -> Reading:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
         l, q = self.l, self.q
-        parts, contacts, torques, _ = kernel.read(
+        parts, contacts, torques = kernel.read(
             self.first, self.inverse_units, self.part_units, self.move_gains, self.second,
             np.concatenate([y, y0, t0, w]), l, q, self.b, self.names,
             self.normal_gains, self.cone_gains, self.bonded, self.torque_gains, self.length_scale, ROUND_OFF,
