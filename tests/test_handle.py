@@ -89,11 +89,45 @@ def test_a_sweep_is_one_solve_per_load_in_order():
     assert handle.solve()["margin"] == solver.solve(example("paper-4.4"))["margin"]  # the spec's own load
 
 
-def test_the_handle_checks_its_arguments():
+@pytest.mark.parametrize(
+    "load",
+    [
+        [0, 0, float("nan"), 0, 0, 0],
+        [0, 0, float("inf"), 0, 0, 0],
+        [0, 0, -2e9, 0, 0, 0],
+        [0, 0, 1, 0, 0],  # five
+        "123456",  # six characters that read as numbers
+        [0, 0, "x", 0, 0, 0],
+        [0, 0, None, 0, 0, 0],
+        3.0,  # not a sequence
+    ],
+)
+def test_the_handle_refuses_a_load_that_is_not_six_finite_numbers(load):
     handle = solver.compile(example("paper-4.4"))
     with pytest.raises(SpecError, match="load: give six finite numbers"):
-        handle.solve(load=[0, 0, float("nan"), 0, 0, 0])
-    with pytest.raises(SpecError, match=r"current_forces: give 12 finite numbers"):
-        handle.solve(current_forces=[1.0] * 3)
+        handle.solve(load=load)
+
+
+def test_the_handle_checks_its_arguments():
+    handle = solver.compile(example("paper-4.4"))
+    assert handle.solve(load=(0, 0, -1e9, 0, 0, 0))["status"]  # the bound itself is allowed
+    for forces in ([1.0] * 3, [float("nan")] * 12, ["a"] * 12, "1" * 12):
+        with pytest.raises(SpecError, match=r"current_forces: give 12 finite numbers"):
+            handle.solve(current_forces=forces)
     with pytest.raises(SpecError, match="contacts"):
         solver.compile({"contacts": []})
+
+
+def test_threads_sharing_a_handle_get_each_their_own_answer():
+    """Threads re-solve one compiled grasp at once (its set-up solver serves one of them, the
+    others set up their own; the read-out's work space is each call's): every answer is the
+    one the same load gets alone."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    handle = solver.compile(example("paper-4.4"))
+    loads = [[0.3 * np.sin(k), 0.2 * np.cos(k), -9.81 - 0.1 * k, 0, 0, 0.01 * k] for k in range(24)]
+    alone = [handle.solve(load=w) for w in loads]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(lambda w: handle.solve(load=w), loads * 8))
+    for k, r in enumerate(together):
+        _same(r, alone[k % len(loads)])

@@ -342,6 +342,7 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
     eps = ROUND_OFF * max(sizes)
     ref = contact_forces(m, t, eps)
     assert [c["name"] for c in r.contacts] == [c.name for c in s.contacts]
+    assert r.margins == [c["margin"] for c in r.contacts]
     for key, want in [
         ("force", ref.force),
         ("moment", ref.moment),
@@ -365,3 +366,22 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
         assert np.all(np.abs(np.array(r.object_displacement) - du) <= np.maximum(cut[-6:], 1e-12 * np.abs(du)))
     else:
         assert r.joint_displacement is None and r.object_displacement is None
+
+
+@settings(max_examples=80)
+@given(st.integers(0, 9), st.integers(0, 9), st.floats(0.0, 1.0), st.integers(0, 2**31 - 1))
+def test_the_csc_clarabel_reads_is_scipys(rows, cols, density, seed):
+    """The light CSC handed to Clarabel holds what scipy's converter makes of the same dense
+    matrix: the same entries, rows and column starts (exact zeros dropped), canonical."""
+    from graspopt.solver.optimisation.backends.clarabel_ import Csc, csc
+    from scipy import sparse
+
+    rng = np.random.default_rng(seed)
+    m = np.where(rng.random((rows, cols)) < density, rng.normal(size=(rows, cols)), 0.0)
+    got, want = csc(m), sparse.csc_matrix(m)
+    want.sort_indices()
+    assert got.shape == want.shape and got.nnz == want.nnz and got.has_canonical_format
+    assert np.array_equal(got.data, want.data) and np.array_equal(got.indices, want.indices)
+    assert np.array_equal(got.indptr, want.indptr)
+    empty = Csc.zeros(rows, cols)
+    assert empty.nnz == 0 and np.array_equal(empty.indptr, np.zeros(cols + 1))

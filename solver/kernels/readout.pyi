@@ -5,24 +5,39 @@ from numpy.typing import NDArray
 
 from ..linalg import Array
 
-def read(
-    first: Array,
-    inverse_units: Array,
-    part_units: Array,
-    move_gains: Array | None,
-    second: Array,
-    z: Array,
-    l: int,
-    q: int,
-    b: int,
-    names: list[str],
-    normal_gains: Array,
-    cone_gains: Array,
-    bonded: NDArray[np.uint8],
-    torque_gains: Array,
-    length_scale: float,
-    round_off: float,
-) -> tuple[list[float], list[dict[str, Any]], list[float]]: ...
+class Reader:
+    def __init__(
+        self,
+        first: Array,
+        inverse_units: Array,
+        part_units: Array,
+        move_gains: Array | None,
+        second: Array,
+        l: int,
+        q: int,
+        b: int,
+        names: list[str],
+        normal_gains: Array,
+        cone_gains: Array,
+        bonded: NDArray[np.uint8],
+        torque_gains: Array,
+        length_scale: float,
+        round_off: float,
+    ) -> None: ...
+    def read(
+        self, y: Array, y0: Array, t0: Array, w: Array
+    ) -> tuple[
+        list[float],
+        list[float],
+        list[float],
+        list[float],
+        list[float] | None,
+        list[float] | None,
+        list[dict[str, Any]],
+        list[float],
+        list[float | None],
+    ]: ...
+
 def maps(
     basis: Array,
     load_map: Array,

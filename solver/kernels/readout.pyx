@@ -1,11 +1,12 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
 """The read-out of a solution: solver/results/readout.py says what the two products and the
-round-off cuts are. ``maps`` stacks the products' matrices once per compiled grasp; ``read`` does
-their arithmetic and writes the result's lists and dicts in one call (a control loop pays it on
-every solve)."""
+round-off cuts are. ``maps`` stacks the products' matrices once per compiled grasp; a
+``Reader`` holds them and its ``read`` does their arithmetic and writes the result's lists and
+dicts in one call (a control loop pays it on every solve)."""
 
 import numpy as np
 
+from cpython.mem cimport PyMem_Free, PyMem_Malloc
 from libc.math cimport fabs, sqrt
 
 
@@ -20,79 +21,137 @@ cdef double largest_abs(const double* x, Py_ssize_t n, const double* by) noexcep
     return top
 
 
-def read(
-    const double[:, ::1] first, const double[::1] inverse_units, const double[::1] part_units,
-    move_gains, const double[:, ::1] second, const double[::1] z, int l, int q, int b,
-    list names, const double[::1] normal_gains, const double[::1] cone_gains, const unsigned char[::1] bonded,
-    const double[::1] torque_gains, double length_scale, double round_off,
-):
-    """``(parts, contacts, torques)`` of ``z = (y, y0, t0, w)``: the first product's rows as a list
-    (``t``, load, active, preload [, Δq, Δu]) with round-off set to 0, each contact's entry (12 rows
-    of the second product each), and the joint torques."""
-    cdef Py_ssize_t rows = first.shape[0], cols = first.shape[1], k = len(names), i, j
-    cdef Py_ssize_t per = 12, end = per * k
-    if (z.shape[0], inverse_units.shape[0], part_units.shape[0], second.shape[1], second.shape[0]) != (
-        cols, rows, rows, l, end + q
-    ) or rows < 4 * l or 2 * b > cols or (normal_gains.shape[0], cone_gains.shape[0], bonded.shape[0]) != (k, k, k) \
-            or torque_gains.shape[0] != q:
-        raise ValueError("read-out: shapes disagree")
-    cdef const double[::1] gains
-    if move_gains is not None:
-        gains = move_gains
-        if gains.shape[0] != rows:
-            raise ValueError("read-out: move gains' length")
-    cdef double acc, eps, moves = 0.0, cut
-    buffer = np.empty(rows)
-    cdef double[::1] v = buffer
-    for i in range(rows):
-        acc = 0.0
-        for j in range(cols):
-            acc += first[i, j] * z[j]
-        v[i] = acc
-    eps = round_off * largest_abs(&v[0], rows, &inverse_units[0])
-    if move_gains is not None:
-        moves = round_off * largest_abs(&z[0], 2 * b, NULL)
-    for i in range(rows):
-        cut = eps * part_units[i]
-        if move_gains is not None:
-            cut = cut + moves * gains[i]
-        if fabs(v[i]) <= cut:
-            v[i] = 0.0
-    # the second product on the clean t
-    out = np.empty(end + q)
-    cdef double[::1] u = out
-    for i in range(end + q):
-        acc = 0.0
+cdef list floats(const double* v, Py_ssize_t n):
+    """``v[:n]`` as a list of Python floats."""
+    cdef list out = [0.0] * n
+    cdef Py_ssize_t i
+    for i in range(n):
+        out[i] = v[i]
+    return out
+
+
+cdef class Reader:
+    """``read(y, y0, t0, w)`` on one compiled grasp's maps (from :func:`maps`), their shapes
+    checked once here: a control loop reads on every solve, and passing the dozen arrays each
+    call cost more than the products' arithmetic."""
+
+    cdef const double[:, ::1] first, second
+    cdef const double[::1] inverse_units, part_units, gains, normal_gains, cone_gains, torque_gains
+    cdef const unsigned char[::1] bonded
+    cdef list names
+    cdef bint moves
+    cdef Py_ssize_t l, q, b, k
+    cdef double length_scale, round_off
+
+    def __init__(
+        self, const double[:, ::1] first, const double[::1] inverse_units, const double[::1] part_units,
+        move_gains, const double[:, ::1] second, int l, int q, int b, list names,
+        const double[::1] normal_gains, const double[::1] cone_gains, const unsigned char[::1] bonded,
+        const double[::1] torque_gains, double length_scale, double round_off,
+    ):
+        cdef Py_ssize_t rows = first.shape[0], cols = first.shape[1], k = len(names)
+        if (cols, inverse_units.shape[0], part_units.shape[0], second.shape[1], second.shape[0]) != (
+            2 * b + l + 6, rows, rows, l, 12 * k + q
+        ) or rows < 4 * l or (normal_gains.shape[0], cone_gains.shape[0], bonded.shape[0]) != (k, k, k) \
+                or torque_gains.shape[0] != q:
+            raise ValueError("read-out: shapes disagree")
+        self.moves = move_gains is not None
+        if self.moves:
+            self.gains = move_gains
+            if self.gains.shape[0] != rows or rows != 4 * l + q + 6:
+                raise ValueError("read-out: move gains' length")
+        elif rows != 4 * l:
+            raise ValueError("read-out: shapes disagree")
+        self.first, self.second, self.inverse_units, self.part_units = first, second, inverse_units, part_units
+        self.normal_gains, self.cone_gains, self.bonded, self.torque_gains = normal_gains, cone_gains, bonded, torque_gains
+        self.names, self.l, self.q, self.b, self.k = names, l, q, b, k
+        self.length_scale, self.round_off = length_scale, round_off
+
+    def read(self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w):
+        """``(t, load, active, preload, Δq, Δu, contacts, torques, margins)`` of the solution ``y`` at
+        ``(y0, t0)`` under the load ``w``: the first product's rows with round-off set to 0 (Δq and
+        Δu None without moves), each contact's entry (12 rows of the second product each), the
+        joint torques, and the contacts' margins in order (None on a complete contact).
+
+        Re-entrant: its work space is the call's own (threads share a compiled grasp)."""
+        cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k
+        cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1]
+        if (y.shape[0], y0.shape[0], t0.shape[0], w.shape[0]) != (b, b, l, 6):
+            raise ValueError("read-out: the solution's shapes disagree")
+        cdef double* work = <double*> PyMem_Malloc((cols + rows + 12 * k + q) * sizeof(double))
+        if work == NULL:
+            raise MemoryError()
+        try:
+            return self._read(y, y0, t0, w, work, work + cols, work + cols + rows)
+        finally:
+            PyMem_Free(work)
+
+    cdef tuple _read(
+        self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
+        double* z, double* v, double* u,
+    ):
+        cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k, i, j
+        cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1], per = 12, end = per * k
+        for j in range(b):
+            z[j], z[b + j] = y[j], y0[j]
         for j in range(l):
-            acc += second[i, j] * v[j]
-        u[i] = acc
-    torques = [0.0 if fabs(u[end + j]) <= eps * torque_gains[j] else u[end + j] for j in range(q)]
-    contacts = []
-    cdef double fn, mn, tx, ty, tz, tm, ft2, ft, margin, moment_eps = eps * length_scale
-    cdef Py_ssize_t r
-    for i in range(k):
-        r = per * i
-        fn, mn = u[r + 6], u[r + 7]
-        tx, ty, tz, tm = u[r + 8], u[r + 9], u[r + 10], u[r + 11]
-        ft2 = tx * tx + ty * ty + tz * tz
-        ft = sqrt(ft2)
-        if bonded[i]:
-            reported = None
-        else:
-            margin = normal_gains[i] * fn - cone_gains[i] * sqrt(ft2 + tm * tm)
-            reported = 0.0 if fabs(margin) <= eps else margin
-        contacts.append(
-            {
-                "name": names[i],
-                "force": [u[r], u[r + 1], u[r + 2]],
-                "moment": [u[r + 3], u[r + 4], u[r + 5]],
-                "normal_force": 0.0 if fabs(fn) <= eps else fn,
-                "tangential_force": 0.0 if ft <= eps else ft,
-                "normal_moment": 0.0 if fabs(mn) <= moment_eps else mn,
-                "margin": reported,
-            }
+            z[2 * b + j] = t0[j]
+        for j in range(6):
+            z[2 * b + l + j] = w[j]
+        cdef double acc, eps, moves = 0.0, cut
+        for i in range(rows):
+            acc = 0.0
+            for j in range(cols):
+                acc += self.first[i, j] * z[j]
+            v[i] = acc
+        eps = self.round_off * largest_abs(&v[0], rows, &self.inverse_units[0])
+        if self.moves:
+            moves = self.round_off * largest_abs(&z[0], 2 * b, NULL)
+        for i in range(rows):
+            cut = eps * self.part_units[i]
+            if self.moves:
+                cut = cut + moves * self.gains[i]
+            if fabs(v[i]) <= cut:
+                v[i] = 0.0
+        # the second product on the clean t
+        for i in range(end + q):
+            acc = 0.0
+            for j in range(l):
+                acc += self.second[i, j] * v[j]
+            u[i] = acc
+        torques = [0.0 if fabs(u[end + j]) <= eps * self.torque_gains[j] else u[end + j] for j in range(q)]
+        contacts, margins = [], []
+        cdef double fn, mn, tx, ty, tz, tm, ft2, ft, margin, moment_eps = eps * self.length_scale
+        cdef Py_ssize_t r
+        for i in range(k):
+            r = per * i
+            fn, mn = u[r + 6], u[r + 7]
+            tx, ty, tz, tm = u[r + 8], u[r + 9], u[r + 10], u[r + 11]
+            ft2 = tx * tx + ty * ty + tz * tz
+            ft = sqrt(ft2)
+            if self.bonded[i]:
+                reported = None
+            else:
+                margin = self.normal_gains[i] * fn - self.cone_gains[i] * sqrt(ft2 + tm * tm)
+                reported = 0.0 if fabs(margin) <= eps else margin
+            margins.append(reported)
+            contacts.append(
+                {
+                    "name": self.names[i],
+                    "force": [u[r], u[r + 1], u[r + 2]],
+                    "moment": [u[r + 3], u[r + 4], u[r + 5]],
+                    "normal_force": 0.0 if fabs(fn) <= eps else fn,
+                    "tangential_force": 0.0 if ft <= eps else ft,
+                    "normal_moment": 0.0 if fabs(mn) <= moment_eps else mn,
+                    "margin": reported,
+                }
+            )
+        dq = floats(&v[4 * l], q) if self.moves else None
+        du = floats(&v[4 * l + q], 6) if self.moves else None
+        return (
+            floats(&v[0], l), floats(&v[l], l), floats(&v[2 * l], l), floats(&v[3 * l], l),
+            dq, du, contacts, torques, margins,
         )
-    return buffer.tolist(), contacts, torques
 
 
 def maps(

@@ -11,7 +11,6 @@ subject to the shared cache's evictions.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
@@ -24,15 +23,25 @@ from .compiled import CompiledGrasp, build
 from .solve import Call, solve_compiled
 
 
+def _numbers(given: Any, count: int, field: str, what: str) -> list[float]:
+    """``given`` as ``count`` floats, each finite and within ±1e9 (the spec's bound), or a
+    :class:`SpecError` on ``field`` that says ``what`` to give."""
+    try:  # a string is iterable too, and "123456" is no six numbers
+        values = [] if isinstance(given, str | bytes) else [float(x) for x in given]
+    except (TypeError, ValueError):
+        values = []
+    # one chained comparison a number: NaN and ±inf fail it
+    if len(values) != count or not all(-1e9 <= x <= 1e9 for x in values):
+        raise SpecError([(field, what)])
+    return values
+
+
 def _wrench(load: Any) -> np.ndarray:
     """A load given as a 6-vector ``(force, moment)`` [N, N·m] or as ``{"force", "moment"}``, as an array."""
     if isinstance(load, Load | dict):
         given = load if isinstance(load, Load) else Load.model_validate(load)
         return np.array([*given.force, *given.moment])
-    values = [float(x) for x in load]
-    if len(values) != 6 or not all(math.isfinite(x) and abs(x) <= 1e9 for x in values):
-        raise SpecError([("load", "give six finite numbers (force [N], moment [N·m]) or {force, moment}")])
-    return np.array(values)
+    return np.array(_numbers(load, 6, "load", "give six finite numbers (force [N], moment [N·m]) or {force, moment}"))
 
 
 class CompiledHandle:
@@ -52,9 +61,8 @@ class CompiledHandle:
         w = self.spec.wrench() if load is None else _wrench(load)
         forces = self.spec.current_forces
         if current_forces is not None:
-            forces = [float(x) for x in current_forces]
-            if len(forces) != self.spec.l or not all(math.isfinite(x) and abs(x) <= 1e9 for x in forces):
-                raise SpecError([("current_forces", f"give {self.spec.l} finite numbers (l, in the order of t)")])
+            l = self.spec.l
+            forces = _numbers(current_forces, l, "current_forces", f"give {l} finite numbers (l, in the order of t)")
         # the fast path needs only w and the forces; a spec with them is made only for a problem stated
         # afresh (another backend, the infeasibility diagnosis): a copy costs ~10 µs a call
         return solve_compiled(self.spec, self.compiled, self.bases, start, Call(w, forces, self._with(w, forces)))

@@ -5,8 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -25,9 +24,9 @@ from .problem import build_problem, parameters_of
 HOLD_TOLERANCE = 1e-7
 
 
-@dataclass(frozen=True)
-class Call:
-    """One solve's load and current forces where they are not the spec's own (the compiled handle's)."""
+class Call(NamedTuple):
+    """One solve's load and current forces where they are not the spec's own (the compiled
+    handle's; a named tuple: made on every call of a control loop, it costs a fifth of a dataclass)."""
 
     wrench: Array  # (6,) [N, N·m]
     forces: list[float] | None  # the current t [N, N·m]; None: none
@@ -72,16 +71,18 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     t0, y0 = parameters_of(d, subspace, w, forces)
     sol, y, report = _optimise(spec_at, spec.solver, compiled, t0, y0)
     unbalanced = d.unbalanced_load(w)
+    off = unbalanced.tolist()  # tested in Python: numpy's any() on 6 numbers costs more than the list
     status = sol.status
-    if unbalanced.any():  # reported, not projected away: no contact force can hold it
+    if any(off):  # reported, not projected away: no contact force can hold it
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
     r = compiled.readout.read(y, y0, t0, w)
-    contacts = r.contacts
+    contacts, margins = r.contacts, r.margins
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
             c["margin"] = None
-    margin, weakest = grasp_margin(compiled.readout.names, [c["margin"] for c in contacts])
+        margins = [None] * len(contacts)
+    margin, weakest = grasp_margin(compiled.readout.names, margins)
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
     dq, du = r.joint_displacement, r.object_displacement
     valid = compiled.validity.report(dq, du)
@@ -98,7 +99,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         "message": said,
         "infeasibility": report,
         "validity": valid,
-        "analysis": compiled.analysis.block(unbalanced, bases),
+        "analysis": compiled.analysis.block(off, bases),
         "t": r.t,
         "parts": {"load": r.load, "active": r.active, "preload": r.preload},
         "y": y.tolist(),

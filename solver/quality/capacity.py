@@ -29,13 +29,12 @@ from typing import Any
 
 import clarabel
 import numpy as np
-from scipy import sparse
 
 from .. import cache
 from ..linalg import Array
 from ..model.incremental import PER_CALL_FIELDS
 from ..model.spec import GraspSpec
-from ..optimisation.backends.clarabel_ import CONES, Data, answered, csc, settings, status_of
+from ..optimisation.backends.clarabel_ import CONES, Csc, Data, answered, csc, settings, status_of
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem, build_problem
 from ..optimisation.program import cone_program
@@ -120,8 +119,8 @@ class CapacitySolver:
         n = len(self._q)
 
         def problem() -> Data:
-            A = sparse.csc_matrix((data, self._indices, self._indptr), shape=(len(b), n))
-            return sparse.csc_matrix((n, n)), self._q, A, b, self._cones
+            A = Csc(data, self._indices, self._indptr, (len(b), n))
+            return Csc.zeros(n, n), self._q, A, b, self._cones
 
         if self._solver is None:
             self._solver = clarabel.DefaultSolver(*problem(), settings(True))

@@ -72,9 +72,12 @@ def grasp_margin(names: list[str], margins: list[float | None]) -> tuple[float |
     Tie rule: margins within ``TIE_TOLERANCE`` (relative, and absolute in N) of the
     smallest count as equal, and the first such contact in input order is named.
     """
-    smallest = min((v for v in margins if v is not None), default=None)
-    if smallest is None:
+    given = [v for v in margins if v is not None]
+    if not given:
         return None, None
+    smallest = min(given)
     cut = smallest + TIE_TOLERANCE * max(1.0, abs(smallest))
-    first = next(name for name, v in zip(names, margins, strict=True) if v is not None and v <= cut)
-    return smallest, first
+    for name, v in zip(names, margins, strict=True):  # a loop, not next(…): paid on every solve
+        if v is not None and v <= cut:
+            return smallest, name
+    raise AssertionError("unreachable: the smallest margin is within its own cut")

@@ -24,7 +24,7 @@ same numbers took about sixty calls.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,21 +35,22 @@ from ..subspaces.decomposition import Decomposition
 from .margins import ROUND_OFF
 
 
-@dataclass(frozen=True)
-class Reading:
+class Reading(NamedTuple):
     """One solution's reported numbers, JSON-ready, round-off set to 0 [N, N·m, rad, m].
 
     ``contacts``: per contact, ``name``, ``force``, ``moment``, ``normal_force``,
-    ``tangential_force``, ``normal_moment`` and ``margin`` (None on a complete contact)."""
+    ``tangential_force``, ``normal_moment`` and ``margin`` (None on a complete contact).
+    A named tuple, not a frozen dataclass: made on every solve, it costs 0.3 µs, not 1.5."""
 
     t: list[float]
     load: list[float]
     active: list[float]
     preload: list[float]
-    contacts: list[dict[str, Any]]
-    torques: list[float]
     joint_displacement: list[float] | None
     object_displacement: list[float] | None
+    contacts: list[dict[str, Any]]
+    torques: list[float]
+    margins: list[float | None]  # the contacts' margins, in order
 
 
 @dataclass(frozen=True)
@@ -73,21 +74,11 @@ class Readout:
     l: int
     q: int
     b: int
+    reader: kernel.Reader  # the compiled read of the arrays above, their shapes checked once
 
     def read(self, y: Array, y0: Array, t0: Array, w: Array) -> Reading:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
-        l, q = self.l, self.q
-        parts, contacts, torques = kernel.read(
-            self.first, self.inverse_units, self.part_units, self.move_gains, self.second,
-            np.concatenate([y, y0, t0, w]), l, q, self.b, self.names,
-            self.normal_gains, self.cone_gains, self.bonded, self.torque_gains, self.length_scale, ROUND_OFF,
-        )  # fmt: skip
-        dq = du = None
-        if self.move_gains is not None:
-            dq, du = parts[4 * l : 4 * l + q], parts[4 * l + q :]
-        return Reading(
-            parts[:l], parts[l : 2 * l], parts[2 * l : 3 * l], parts[3 * l : 4 * l], contacts, torques, dq, du
-        )
+        return Reading(*self.reader.read(y, y0, t0, w))
 
 
 def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> Readout:
@@ -99,22 +90,17 @@ def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> R
         np.ascontiguousarray(basis), d.GK_pinv, moves, gain, m.unit_scale, m.normals, m.wrench_map, m.torsion, m.J
     )
     frictional = m.friction > 0.0
+    l, q, b = basis.shape[0], m.J.shape[1], basis.shape[1]
+    normal_gains, cone_gains = np.where(frictional, m.friction, 1.0), frictional.astype(float)
+    bonded, torque_gains = m.bonded.astype(np.uint8), np.ascontiguousarray(m.torque_gain)
+    reader = kernel.Reader(
+        first, inverse, units, gains, second, l, q, b, list(names),
+        normal_gains, cone_gains, bonded, torque_gains, m.length_scale, ROUND_OFF,
+    )  # fmt: skip
     return Readout(
-        first,
-        inverse,
-        units,
-        gains,
-        second,
-        list(names),
-        np.where(frictional, m.friction, 1.0),
-        frictional.astype(float),
-        m.bonded.astype(np.uint8),
-        m.length_scale,
-        np.ascontiguousarray(m.torque_gain),
-        basis.shape[0],
-        m.J.shape[1],
-        basis.shape[1],
-    )
+        first, inverse, units, gains, second, list(names), normal_gains, cone_gains, bonded,
+        m.length_scale, torque_gains, l, q, b, reader,
+    )  # fmt: skip
 
 
 def y_round_off(y_and_y0: Array) -> float:

@@ -40,7 +40,7 @@ def _largest(values: list[float], names: list[str] | tuple[str, ...]) -> tuple[f
     """The largest magnitude and its name, the first of equals (plain Python: a handful of numbers)."""
     if not values:
         return 0.0, None
-    sizes = [abs(v) for v in values]
+    sizes = list(map(abs, values))
     best = max(sizes)
     return best, names[sizes.index(best)]
 

@@ -47,15 +47,16 @@ class Analysis:
     d: Decomposition
     fixed: dict[str, Any]  # every key in the block's order; the per-result ones are None here
 
-    def block(self, unbalanced: np.ndarray, bases: bool) -> dict[str, Any]:
-        """The block for a load whose part outside R(G) is ``unbalanced`` (``bases``: include
-        ``E`` and ``P``, which grow as l², else null). Its lists are the caller's own."""
+    def block(self, unbalanced: list[float], bases: bool) -> dict[str, Any]:
+        """The block for a load whose part outside R(G) is ``unbalanced`` [N, N·m], a list the
+        block keeps (``bases``: include ``E`` and ``P``, which grow as l², else null). Its other
+        lists are copies: the caller's own."""
         out = self.fixed.copy()
         if bases:
             out["E"], out["P"] = rows(self.d.reported.E), rows(self.d.reported.P)
         out["unresisted_object_motions"] = [r.copy() for r in out["unresisted_object_motions"]]
-        out["load_balanced"] = not unbalanced.any()
-        out["unbalanced_load"] = unbalanced.tolist()
+        out["load_balanced"] = not any(unbalanced)
+        out["unbalanced_load"] = unbalanced
         out["joint_names"] = list(out["joint_names"])
         return out
 
@@ -89,7 +90,7 @@ def analysis_of(
     ``bases``: include ``E`` and ``P``, which grow as l², else null)."""
     if unbalanced is None:
         unbalanced = d.unbalanced_load(spec.wrench())
-    return analysis(d, spec).block(unbalanced, bases)
+    return analysis(d, spec).block(unbalanced.tolist(), bases)
 
 
 def analyse(spec: GraspSpec | dict[str, Any] | str | bytes) -> dict[str, Any]:

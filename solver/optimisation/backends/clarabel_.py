@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import clarabel
@@ -47,8 +48,34 @@ def status_of(sol: object) -> str:
     return STATUS.get(str(sol.status).split(".")[-1], "solver_error")  # type: ignore[attr-defined]
 
 
-#: A Clarabel problem's data: ``(P, q, A, b, cones)``, P and A in CSC.
-Data = tuple[sparse.csc_matrix, Array, sparse.csc_matrix, Array, list[Any]]
+@dataclass(frozen=True, slots=True)
+class Csc:
+    """A compressed-sparse-column matrix as Clarabel's Python binding reads one: its ``data``,
+    ``indices``, ``indptr`` and ``shape`` attributes, and ``has_canonical_format`` (columns' rows
+    sorted, no duplicates), the attributes of a scipy CSC matrix.
+
+    Why not scipy's: its constructor checks the arrays' format and chooses their index type,
+    ~20 µs a matrix on arrays built right here; that was a quarter of Clarabel's own set-up and
+    solve on a new geometry, paid in :func:`_data` on every first solve.
+    """
+
+    data: Array  # (nnz,)
+    indices: np.ndarray  # (nnz,) row of each entry, ascending within a column
+    indptr: np.ndarray  # (columns + 1,) where each column's entries start
+    shape: tuple[int, int]
+    has_canonical_format: bool = True
+
+    @property
+    def nnz(self) -> int:
+        return len(self.data)
+
+    @staticmethod
+    def zeros(rows: int, cols: int) -> Csc:
+        return Csc(np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(cols + 1, dtype=np.int64), (rows, cols))
+
+
+#: A Clarabel problem's data: ``(P, q, A, b, cones)``, P (upper triangle) and A in CSC.
+Data = tuple[Csc | sparse.csc_matrix, Array, Csc | sparse.csc_matrix, Array, list[Any]]
 
 
 def answered(sol: Any, data: Callable[[], Data]) -> Any:
@@ -67,12 +94,12 @@ def answered(sol: Any, data: Callable[[], Data]) -> Any:
     return again if status_of(again) != "solver_error" else sol
 
 
-def csc(m: Array) -> sparse.csc_matrix:
-    """Dense → CSC straight from the nonzero pattern (cheaper than scipy's converters)."""
-    rows, cols = np.nonzero(m.T)  # column-major order
+def csc(m: Array) -> Csc:
+    """Dense → CSC straight from the nonzero pattern (exact zeros dropped)."""
+    rows, cols = np.nonzero(m.T)  # column-major order: (column, row) pairs, rows ascending
     indptr = np.zeros(m.shape[1] + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows, minlength=m.shape[1]), out=indptr[1:])
-    return sparse.csc_matrix((m.T[rows, cols], cols, indptr), shape=m.shape)
+    return Csc(m.T[rows, cols], cols, indptr, m.shape)
 
 
 def _in_cones(z: Array, cones: tuple[tuple[str, int], ...], tol: float = 1e-9) -> bool:
@@ -89,7 +116,7 @@ def _in_cones(z: Array, cones: tuple[tuple[str, int], ...], tol: float = 1e-9) -
 
 def _data(program: ConeProgram) -> Data:
     n = len(program.q)
-    P = csc(np.triu(program.P)) if program.P is not None else sparse.csc_matrix((n, n))
+    P = csc(np.triu(program.P)) if program.P is not None else Csc.zeros(n, n)
     return P, program.q, csc(program.A), program.b, [CONES[kind](dim) for kind, dim in program.cones]
 
 
