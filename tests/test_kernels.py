@@ -88,16 +88,33 @@ def test_the_readout_kernel_refuses_shapes_that_disagree():
 
     one, none, bonded = np.ones(1), np.ones(0), np.zeros(1, dtype=np.uint8)
     # l = 1, q = 0, b = 1: first is (4l, 2b + l + 6) = (4, 9), second (12, 1)
-    good = (np.ones((4, 9)), np.ones(4), np.ones(4), None, np.ones((12, 1)), 1, 0, 1, ["c"], one, one, bonded, none)
-    reader = readout.Reader(*good, 1.0, 1e-12)
+    kinds = np.zeros(0, dtype=np.uint8)
+    good = (
+        np.ones((4, 9)),
+        np.ones(4),
+        np.ones(4),
+        None,
+        np.ones((12, 1)),
+        1,
+        0,
+        1,
+        ["c"],
+        one,
+        one,
+        bonded,
+        none,
+        kinds,
+    )
+    reader = readout.Reader(*good, 1.0, 1e-12, 1e-6)
     reader.read(one, one, one, np.ones(6))
-    for k, wrong in [(0, np.ones((4, 3))), (1, np.ones(3)), (4, np.ones((11, 1))), (8, ["c", "d"]), (12, one)]:
+    wrongs = [(0, np.ones((4, 3))), (1, np.ones(3)), (4, np.ones((11, 1))), (8, ["c", "d"]), (12, one), (13, bonded)]
+    for k, wrong in wrongs:
         bad = list(good)
         bad[k] = wrong
         with pytest.raises(ValueError, match="shapes disagree"):
-            readout.Reader(*bad, 1.0, 1e-12)
+            readout.Reader(*bad, 1.0, 1e-12, 1e-6)
     with pytest.raises(ValueError, match="move gains"):
-        readout.Reader(*good[:3], np.ones(3), *good[4:], 1.0, 1e-12)
+        readout.Reader(*good[:3], np.ones(3), *good[4:], 1.0, 1e-12, 1e-6)
     for y, y0, t0, w in [(none, one, one, np.ones(6)), (one, one, np.ones(2), np.ones(6)), (one, one, one, one)]:
         with pytest.raises(ValueError, match="solution's shapes"):
             reader.read(y, y0, t0, w)

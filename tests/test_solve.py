@@ -11,7 +11,7 @@ from graspopt.solver import SolverError, decompose, grasp_matrices, parse_spec
 from graspopt.solver.model.examples import example
 from graspopt.solver.optimisation.diagnosis import diagnose
 from graspopt.solver.optimisation.problem import build_problem
-from graspopt.solver.results.margins import ROUND_OFF
+from graspopt.solver.results.margins import ROUND_OFF, grasp_margin
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -364,8 +364,30 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
             np.abs(np.array(r.joint_displacement) - dq) <= cut[:-6]
         )
         assert np.all(np.abs(np.array(r.object_displacement) - du) <= np.maximum(cut[-6:], 1e-12 * np.abs(du)))
+        assert r.largest == _largest_displacements(r.joint_displacement, r.object_displacement, m.prismatic)
     else:
-        assert r.joint_displacement is None and r.object_displacement is None
+        assert r.joint_displacement is None and r.object_displacement is None and r.largest is None
+    assert r.margins == [c["margin"] for c in r.contacts]
+    assert (r.margin, r.weakest) == grasp_margin([c.name for c in s.contacts], r.margins)
+
+
+def _largest_displacements(dq: list[float], du: list[float], prismatic: np.ndarray) -> tuple:
+    """The validity block's extremes as docs/results.md defines them: the largest magnitude of
+    each kind and where it is, the first of equals (0.0 and -1 for none)."""
+
+    def largest(values: list[float], where: list[int]) -> tuple[float, int]:
+        sizes = [abs(v) for v in values]
+        return (max(sizes), where[sizes.index(max(sizes))]) if sizes else (0.0, -1)
+
+    kinds = prismatic.tolist()
+    revolute = [i for i, p in enumerate(kinds) if not p]
+    linear = [i for i, p in enumerate(kinds) if p]
+    return (
+        *largest([dq[i] for i in revolute], revolute),
+        *largest([dq[i] for i in linear], linear),
+        *largest(du[3:], [0, 1, 2]),
+        *largest(du[:3], [0, 1, 2]),
+    )
 
 
 @settings(max_examples=80)

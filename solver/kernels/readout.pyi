@@ -21,8 +21,10 @@ class Reader:
         cone_gains: Array,
         bonded: NDArray[np.uint8],
         torque_gains: Array,
+        prismatic: NDArray[np.uint8],
         length_scale: float,
         round_off: float,
+        tie: float,
     ) -> None: ...
     def read(
         self, y: Array, y0: Array, t0: Array, w: Array
@@ -36,6 +38,9 @@ class Reader:
         list[dict[str, Any]],
         list[float],
         list[float | None],
+        float | None,
+        str | None,
+        tuple[float, int, float, int, float, int, float, int] | None,
     ]: ...
 
 def maps(

@@ -21,6 +21,19 @@ cdef double largest_abs(const double* x, Py_ssize_t n, const double* by) noexcep
     return top
 
 
+cdef tuple largest_of(const double* x, Py_ssize_t n, const unsigned char* kinds, unsigned char kind):
+    """``(max |x_i|, i)`` over the ``i`` whose ``kinds[i] == kind`` (every ``i`` when ``kinds`` is
+    NULL), the first of equals; ``(0.0, -1)`` for none."""
+    cdef double top = 0.0
+    cdef Py_ssize_t i, at = -1
+    for i in range(n):
+        if kinds != NULL and kinds[i] != kind:
+            continue
+        if at < 0 or fabs(x[i]) > top:
+            top, at = fabs(x[i]), i
+    return top, at
+
+
 cdef list floats(const double* v, Py_ssize_t n):
     """``v[:n]`` as a list of Python floats."""
     cdef list out = [0.0] * n
@@ -37,23 +50,24 @@ cdef class Reader:
 
     cdef const double[:, ::1] first, second
     cdef const double[::1] inverse_units, part_units, gains, normal_gains, cone_gains, torque_gains
-    cdef const unsigned char[::1] bonded
+    cdef const unsigned char[::1] bonded, prismatic
     cdef list names
     cdef bint moves
     cdef Py_ssize_t l, q, b, k
-    cdef double length_scale, round_off
+    cdef double length_scale, round_off, tie
 
     def __init__(
         self, const double[:, ::1] first, const double[::1] inverse_units, const double[::1] part_units,
         move_gains, const double[:, ::1] second, int l, int q, int b, list names,
         const double[::1] normal_gains, const double[::1] cone_gains, const unsigned char[::1] bonded,
-        const double[::1] torque_gains, double length_scale, double round_off,
+        const double[::1] torque_gains, const unsigned char[::1] prismatic, double length_scale,
+        double round_off, double tie,
     ):
         cdef Py_ssize_t rows = first.shape[0], cols = first.shape[1], k = len(names)
         if (cols, inverse_units.shape[0], part_units.shape[0], second.shape[1], second.shape[0]) != (
             2 * b + l + 6, rows, rows, l, 12 * k + q
         ) or rows < 4 * l or (normal_gains.shape[0], cone_gains.shape[0], bonded.shape[0]) != (k, k, k) \
-                or torque_gains.shape[0] != q:
+                or (torque_gains.shape[0], prismatic.shape[0]) != (q, q):
             raise ValueError("read-out: shapes disagree")
         self.moves = move_gains is not None
         if self.moves:
@@ -64,14 +78,18 @@ cdef class Reader:
             raise ValueError("read-out: shapes disagree")
         self.first, self.second, self.inverse_units, self.part_units = first, second, inverse_units, part_units
         self.normal_gains, self.cone_gains, self.bonded, self.torque_gains = normal_gains, cone_gains, bonded, torque_gains
-        self.names, self.l, self.q, self.b, self.k = names, l, q, b, k
-        self.length_scale, self.round_off = length_scale, round_off
+        self.prismatic, self.names, self.l, self.q, self.b, self.k = prismatic, names, l, q, b, k
+        self.length_scale, self.round_off, self.tie = length_scale, round_off, tie
 
     def read(self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w):
-        """``(t, load, active, preload, Δq, Δu, contacts, torques, margins)`` of the solution ``y`` at
-        ``(y0, t0)`` under the load ``w``: the first product's rows with round-off set to 0 (Δq and
-        Δu None without moves), each contact's entry (12 rows of the second product each), the
-        joint torques, and the contacts' margins in order (None on a complete contact).
+        """``(t, load, active, preload, Δq, Δu, contacts, torques, margins, margin, weakest, largest)``
+        of the solution ``y`` at ``(y0, t0)`` under the load ``w``: the first product's rows with
+        round-off set to 0 (Δq and Δu None without moves), each contact's entry (12 rows of the
+        second product each), the joint torques, the contacts' margins in order (None on a complete
+        contact), the smallest margin and the first contact within ``tie`` of it (relative, and
+        absolute in N; None, None when no contact has one), and ``largest``: the largest |Δq| of a
+        revolute joint and its index, of a prismatic one and its index, |Δφ| and its axis, |Δr|
+        and its axis (0.0 and -1 where there is none; None without moves).
 
         Re-entrant: its work space is the call's own (threads share a compiled grasp)."""
         cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k
@@ -122,7 +140,8 @@ cdef class Reader:
         torques = [0.0 if fabs(u[end + j]) <= eps * self.torque_gains[j] else u[end + j] for j in range(q)]
         contacts, margins = [], []
         cdef double fn, mn, tx, ty, tz, tm, ft2, ft, margin, moment_eps = eps * self.length_scale
-        cdef Py_ssize_t r
+        cdef double smallest = 0.0
+        cdef Py_ssize_t r, first_margin = -1
         for i in range(k):
             r = per * i
             fn, mn = u[r + 6], u[r + 7]
@@ -133,7 +152,12 @@ cdef class Reader:
                 reported = None
             else:
                 margin = self.normal_gains[i] * fn - self.cone_gains[i] * sqrt(ft2 + tm * tm)
-                reported = 0.0 if fabs(margin) <= eps else margin
+                margin = 0.0 if fabs(margin) <= eps else margin
+                reported = margin
+                if first_margin < 0 or margin < smallest:
+                    smallest = margin
+                if first_margin < 0:
+                    first_margin = i
             margins.append(reported)
             contacts.append(
                 {
@@ -146,11 +170,25 @@ cdef class Reader:
                     "margin": reported,
                 }
             )
-        dq = floats(&v[4 * l], q) if self.moves else None
-        du = floats(&v[4 * l + q], 6) if self.moves else None
+        least = weakest = None
+        if first_margin >= 0:  # the tie rule of solver/results/margins.py grasp_margin
+            cut = smallest + self.tie * (fabs(smallest) if fabs(smallest) > 1.0 else 1.0)
+            for i in range(first_margin, k):
+                if not self.bonded[i] and margins[i] <= cut:
+                    least, weakest = smallest, self.names[i]
+                    break
+        dq = du = largest = None
+        if self.moves:
+            dq, du = floats(&v[4 * l], q), floats(&v[4 * l + q], 6)
+            largest = (
+                largest_of(&v[4 * l], q, &self.prismatic[0] if q else NULL, 0)
+                + largest_of(&v[4 * l], q, &self.prismatic[0] if q else NULL, 1)
+                + largest_of(&v[4 * l + q + 3], 3, NULL, 0)
+                + largest_of(&v[4 * l + q], 3, NULL, 0)
+            )
         return (
             floats(&v[0], l), floats(&v[l], l), floats(&v[2 * l], l), floats(&v[3 * l], l),
-            dq, du, contacts, torques, margins,
+            dq, du, contacts, torques, margins, least, weakest, largest,
         )
 
 

@@ -63,7 +63,7 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
         subspace,
         PersistentSolver(parametric),
         readout(d, basis, subspace == "active", [c.name for c in spec.contacts]),
-        validity(spec, m.length_scale, m.prismatic),
+        validity(spec, m.length_scale),
         analysis(d, spec),
     )
 

@@ -13,7 +13,6 @@ from ..linalg import Array
 from ..model import incremental
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec
-from ..results.margins import grasp_margin
 from ..results.messages import message, outside_linear_model
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
@@ -77,15 +76,14 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
     r = compiled.readout.read(y, y0, t0, w)
-    contacts, margins = r.contacts, r.margins
+    contacts, margin, weakest = r.contacts, r.margin, r.weakest
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
             c["margin"] = None
-        margins = [None] * len(contacts)
-    margin, weakest = grasp_margin(compiled.readout.names, margins)
+        margin = weakest = None
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
     dq, du = r.joint_displacement, r.object_displacement
-    valid = compiled.validity.report(dq, du)
+    valid = compiled.validity.report(r.largest)
     said = message(status, holds, margin, weakest, report)
     if valid["linear_model_ok"] is False:
         said = outside_linear_model(valid["warnings"]) + said

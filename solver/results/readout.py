@@ -13,7 +13,8 @@ so a :class:`Readout` stacks their maps once per compiled grasp:
 * the second product maps the clean ``t`` to, per contact, its wrench, normal
   force, normal moment and the vector ``(f_t, (μ/γ) m_n)`` whose norms give
   ``‖f_t‖`` and the margin's cone term (:func:`solver.results.margins.scalars`),
-  then the joint torques ``J^T t``.
+  then the joint torques ``J^T t``; from these, the smallest margin and its contact, and
+  the largest displacements the validity block reports.
 
 The maps are stacked, and the arithmetic of both products, the cuts and the writing of the
 result's lists and per-contact dicts run, in compiled calls (solver/kernels/readout.pyx): a
@@ -32,7 +33,21 @@ from numpy.typing import NDArray
 from ..kernels import readout as kernel
 from ..linalg import Array, largest
 from ..subspaces.decomposition import Decomposition
-from .margins import ROUND_OFF
+from .margins import ROUND_OFF, TIE_TOLERANCE
+
+
+class Largest(NamedTuple):
+    """The largest displacements of a solution, each with where it is (-1: nowhere), for the
+    validity block (solver/results/validity.py): the first of equals."""
+
+    revolute: float  # |Δq| of a revolute joint [rad]
+    revolute_at: int  # its joint's index
+    prismatic: float  # |Δq| of a prismatic joint [m]
+    prismatic_at: int
+    rotation: float  # |Δφ| of the object [rad]
+    rotation_axis: int  # 0, 1, 2: x, y, z
+    translation: float  # |Δr| of the object [m]
+    translation_axis: int
 
 
 class Reading(NamedTuple):
@@ -51,6 +66,9 @@ class Reading(NamedTuple):
     contacts: list[dict[str, Any]]
     torques: list[float]
     margins: list[float | None]  # the contacts' margins, in order
+    margin: float | None  # the smallest, None when no contact has one [N]
+    weakest: str | None  # the contact that has it (the tie rule of margins.grasp_margin)
+    largest: Largest | None  # None without (Δq, Δu)
 
 
 @dataclass(frozen=True)
@@ -78,7 +96,11 @@ class Readout:
 
     def read(self, y: Array, y0: Array, t0: Array, w: Array) -> Reading:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
-        return Reading(*self.reader.read(y, y0, t0, w))
+        t, load, active, preload, dq, du, contacts, torques, margins, least, weakest, largest = self.reader.read(
+            y, y0, t0, w
+        )
+        extremes = None if largest is None else Largest(*largest)
+        return Reading(t, load, active, preload, dq, du, contacts, torques, margins, least, weakest, extremes)
 
 
 def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> Readout:
@@ -94,8 +116,8 @@ def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> R
     normal_gains, cone_gains = np.where(frictional, m.friction, 1.0), frictional.astype(float)
     bonded, torque_gains = m.bonded.astype(np.uint8), np.ascontiguousarray(m.torque_gain)
     reader = kernel.Reader(
-        first, inverse, units, gains, second, l, q, b, list(names),
-        normal_gains, cone_gains, bonded, torque_gains, m.length_scale, ROUND_OFF,
+        first, inverse, units, gains, second, l, q, b, list(names), normal_gains, cone_gains, bonded,
+        torque_gains, m.prismatic.astype(np.uint8), m.length_scale, ROUND_OFF, TIE_TOLERANCE,
     )  # fmt: skip
     return Readout(
         first, inverse, units, gains, second, list(names), normal_gains, cone_gains, bonded,

@@ -10,11 +10,12 @@ the grasp's length scale for translations).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
-from ..linalg import Mask
 from ..model.spec import GraspSpec, LinearModel
+from .readout import Largest
 
 #: Translations up to this fraction of the grasp's length scale count as small.
 TRANSLATION_FRACTION = 0.1
@@ -36,15 +37,6 @@ def thresholds(spec: GraspSpec, length_scale: float) -> tuple[float, float]:
     return lm.max_rotation, translation
 
 
-def _largest(values: list[float], names: list[str] | tuple[str, ...]) -> tuple[float, str | None]:
-    """The largest magnitude and its name, the first of equals (plain Python: a handful of numbers)."""
-    if not values:
-        return 0.0, None
-    sizes = list(map(abs, values))
-    best = max(sizes)
-    return best, names[sizes.index(best)]
-
-
 @dataclass(frozen=True)
 class Validity:
     """The validity report of one grasp's results: its thresholds and joints, set once per
@@ -52,37 +44,32 @@ class Validity:
 
     rotation: float  # [rad]
     translation: float  # [m]
-    revolute: tuple[int, ...]  # indices of Δq in rad
-    prismatic: tuple[int, ...]  # indices of Δq in m
-    names: tuple[str, ...]
+    names: tuple[str, ...]  # the joints'
 
-    def report(self, dq: list[float] | None, du: list[float] | None) -> dict[str, Any]:
-        """The ``validity`` block for joint displacements ``dq`` [rad or m] and object twist ``du``
-        (``Δr`` [m], ``Δφ`` [rad]); both None when the result has none (``subspace: internal``)."""
-        rot_max, trans_max = self.rotation, self.translation
-        if dq is None or du is None:
+    def report(self, largest: Largest | None) -> dict[str, Any]:
+        """The ``validity`` block of a solution whose largest displacements are ``largest`` (the
+        read-out's: joints' ``Δq`` [rad or m], the object's ``Δφ`` [rad] and ``Δr`` [m]); None when
+        the result has none (``subspace: internal``)."""
+        if largest is None:
             none = "no displacements: with every internal force free there is no Δq to check"
             return self._block(None, None, None, None, None, [none])
-        names = self.names
-        if self.prismatic:
-            rj, rj_name = _largest([dq[i] for i in self.revolute], [names[i] for i in self.revolute])
-            pj, pj_name = _largest([dq[i] for i in self.prismatic], [names[i] for i in self.prismatic])
-        else:  # the common case, without the split
-            rj, rj_name = _largest(dq, names)
-            pj, pj_name = 0.0, None
-        ro, ro_axis = _largest(du[3:], _XYZ)
-        to, to_axis = _largest(du[:3], _XYZ)
-        rot_cut, trans_cut = rot_max * (1.0 + SLACK), trans_max * (1.0 + SLACK)
+        rj, rj_at, pj, pj_at, ro, ro_axis, to, to_axis = largest
+        rot_cut, trans_cut = self.rotation * (1.0 + SLACK), self.translation * (1.0 + SLACK)
         warnings = []
         if rj > rot_cut:
-            warnings.append(f"joint {rj_name} moves {rj:.3g} rad (small: ≤ {rot_max:.3g} rad)")
+            warnings.append(f"joint {self.names[rj_at]} moves {rj:.3g} rad {self._small[0]}")
         if pj > trans_cut:
-            warnings.append(f"joint {pj_name} moves {pj:.3g} m (small: ≤ {trans_max:.3g} m)")
+            warnings.append(f"joint {self.names[pj_at]} moves {pj:.3g} m {self._small[1]}")
         if ro > rot_cut:
-            warnings.append(f"the object rotates {ro:.3g} rad about {ro_axis} (small: ≤ {rot_max:.3g} rad)")
+            warnings.append(f"the object rotates {ro:.3g} rad about {_XYZ[ro_axis]} {self._small[0]}")
         if to > trans_cut:
-            warnings.append(f"the object moves {to:.3g} m along {to_axis} (small: ≤ {trans_max:.3g} m)")
+            warnings.append(f"the object moves {to:.3g} m along {_XYZ[to_axis]} {self._small[1]}")
         return self._block(rj, pj, ro, to, not warnings, warnings)
+
+    @functools.cached_property
+    def _small(self) -> tuple[str, str]:
+        """What the warnings say is small, written once: ``(rotations, translations)``."""
+        return f"(small: ≤ {self.rotation:.3g} rad)", f"(small: ≤ {self.translation:.3g} m)"
 
     def _block(
         self, joint: float | None, prismatic: float | None, rotation: float | None, translation: float | None,
@@ -99,14 +86,7 @@ class Validity:
         }
 
 
-def validity(spec: GraspSpec, length_scale: float, prismatic: Mask) -> Validity:
-    """The validity check of a grasp's results (``length_scale`` [m]; ``prismatic``: per joint)."""
+def validity(spec: GraspSpec, length_scale: float) -> Validity:
+    """The validity check of a grasp's results (``length_scale`` [m])."""
     rotation, translation = thresholds(spec, length_scale)
-    kinds = prismatic.tolist()
-    return Validity(
-        rotation,
-        translation,
-        tuple(i for i, p in enumerate(kinds) if not p),
-        tuple(i for i, p in enumerate(kinds) if p),
-        tuple(spec.joint_names),
-    )
+    return Validity(rotation, translation, tuple(spec.joint_names))
