@@ -17,9 +17,9 @@ from ..results.readout import Readout, readout
 from ..results.validity import Validity, validity
 from ..subspaces.analysis import NOT_GEOMETRY, Analysis, analysis, decomposition_of, geometry_of
 from ..subspaces.decomposition import Decomposition
+from .assembly import parametric_of
 from .backends.clarabel_ import PersistentSolver
-from .problem import build_problem, subspace_basis
-from .program import parametric_program
+from .problem import subspace_basis
 
 #: Spec fields besides the geometry that shape the program (limits, objective, friction model).
 PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
@@ -55,7 +55,7 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
     """Decompose a validated spec and set its fast-path solver up (uncached but for the
     decomposition; ``geometry``: :func:`geometry_of` the spec, when at hand)."""
     d = decomposition_of(spec, geometry)
-    parametric = parametric_program(build_problem(spec, d, subspace, parametric=True))
+    parametric = parametric_of(spec, d, subspace)
     basis = subspace_basis(d, subspace)
     m = d.matrices
     return CompiledGrasp(

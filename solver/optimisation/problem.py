@@ -205,8 +205,21 @@ def _box(kind: str, f: Affine, lower: Array, upper: Array, labels: list[str], pr
     return Box(kind, f, lower, upper, tuple(labels), np.zeros(len(lower)), prismatic)
 
 
-def _bounds(given: list[float] | None, k: int) -> Array | None:
+def bounds_of(given: list[float] | None, k: int) -> Array | None:
+    """A bound given as one number or one per row, as ``k`` rows (None: no bound)."""
     return None if given is None else np.resize(np.asarray(given, dtype=float), k)
+
+
+def position_bounds(spec: GraspSpec) -> tuple[Array, Array] | None:
+    """The URDF's position limits as bounds on ``Δq``, ``(q_min − q, q_max − q)`` [rad or m],
+    when the spec enforces them and one is finite; None otherwise."""
+    robot = spec.robot
+    if robot is None or robot.joint_limits != "enforce":
+        return None
+    kin = spec._kinematics
+    if not (np.isfinite(kin.lower).any() or np.isfinite(kin.upper).any()):
+        return None
+    return kin.lower - kin.position, kin.upper - kin.position
 
 
 def _boxes(spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine, active: bool) -> tuple[Box, ...]:
@@ -215,21 +228,19 @@ def _boxes(spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine, ac
     q = m.J.shape[1]
     names = spec.joint_names
     out = []
-    tau = _bounds(lim.joint_torque, q)
+    tau = bounds_of(lim.joint_torque, q)
     if tau is not None:
         out.append(_box("joint_torque", torque, -tau, tau, names, m.prismatic))
     if not active:
         return tuple(out)
     joints = Affine(d.active_to_joints @ change.a, d.active_to_joints @ change.c)  # Δq
-    dq = _bounds(lim.joint_displacement, q)
+    dq = bounds_of(lim.joint_displacement, q)
     if dq is not None:
         out.append(_box("joint_displacement", joints, -dq, dq, names, m.prismatic))
-    robot = spec.robot
-    if robot is not None and robot.joint_limits == "enforce":
-        kin = spec._kinematics
-        if np.isfinite(kin.lower).any() or np.isfinite(kin.upper).any():
-            box = _box("joint_position", joints, kin.lower - kin.position, kin.upper - kin.position, names, m.prismatic)
-            out.append(replace(box, offset=kin.position))
+    position = position_bounds(spec)
+    if position is not None:
+        box = _box("joint_position", joints, position[0], position[1], names, m.prismatic)
+        out.append(replace(box, offset=spec._kinematics.position))
     obj = lim.object_displacement
     if obj is not None:
         moves = Affine(d.active_to_object @ change.a, d.active_to_object @ change.c)  # Δu = (Δr, Δφ)

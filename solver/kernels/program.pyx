@@ -1,0 +1,290 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
+"""The parametric cone program of a grasp with exact friction cones, assembled in one call.
+
+solver/optimisation/problem.py states the problem and solver/optimisation/program.py assembles
+it (``build_problem(…, parametric=True)``, then ``parametric_program``): their docstrings say
+what each row means. This kernel writes the same rows, in the same order, with the same cones,
+straight from the grasp's matrices: a new geometry paid ~200 µs for the two in Python, most of
+it numpy's per-call overhead on rows of a dozen numbers. The Python pair stays the definition
+(tests/test_program_kernel.py checks this kernel against it) and serves everything else: the
+pyramids, the other backends, the infeasibility diagnosis.
+
+Variables ``x = (y, [s])``, parameters ``θ = (t0, y0)``; a constraint ``a·(x, θ) + c ∈ K`` is
+stored as Clarabel's ``b − A x ∈ K``: ``A = −a_x``, ``A_θ = −a_θ`` and ``b0 = c``.
+"""
+
+import numpy as np
+
+from libc.math cimport isfinite, sqrt
+
+cdef enum:  # objective codes (OBJECTIVE_CODE in solver/optimisation/assembly.py)
+    MAX_MARGIN = 0
+    NORMAL_SUM = 1
+    SQUARED = 2
+    MIN_EFFORT = 3
+    MIN_CHANGE = 4
+
+cdef enum:  # contact model codes (MODEL_CODE in solver/kinematics/matrices.py)
+    FRICTIONLESS = 0
+    HARD = 1
+    SOFT = 2
+    COMPLETE = 3
+
+
+cdef class Rows:
+    """The program's rows as they are written: ``A`` (rows, n), ``A_θ`` (rows, l + e), ``b0``,
+    and the cones, consecutive nonnegative blocks merged (as ``program._Rows`` does)."""
+
+    cdef double[:, ::1] A, At
+    cdef double[::1] b
+    cdef Py_ssize_t r, e
+    cdef list cones
+
+    def __init__(self, double[:, ::1] A, double[:, ::1] At, double[::1] b, Py_ssize_t e):
+        self.A, self.At, self.b, self.r, self.e, self.cones = A, At, b, 0, e, []
+
+    cdef void cone(self, str kind, Py_ssize_t size):
+        cdef Py_ssize_t last = len(self.cones) - 1
+        if kind == "nonneg" and last >= 0 and self.cones[last][0] == "nonneg":
+            self.cones[last] = ("nonneg", self.cones[last][1] + size)
+        else:
+            self.cones.append((kind, size))
+
+
+cdef void put(
+    Rows rows, const double* y, double y_scale, const double* t, double t_scale, const double* y0, double y0_scale,
+    double s, double c,
+) noexcept:
+    """Write the row ``a·(y, s, t0, y0) + c ∈ K`` with ``a = (y_scale y, s, t_scale t, y0_scale y0)``
+    (a NULL vector: zeros), negated as Clarabel stores it, and move to the next row."""
+    cdef Py_ssize_t j, r = rows.r, e = rows.e, l = rows.At.shape[1] - rows.e
+    for j in range(e):
+        rows.A[r, j] = -(y_scale * y[j]) if y != NULL else 0.0
+    if rows.A.shape[1] > e:
+        rows.A[r, e] = -s
+    for j in range(l):
+        rows.At[r, j] = -(t_scale * t[j]) if t != NULL else 0.0
+    for j in range(e):
+        rows.At[r, l + j] = -(y0_scale * y0[j]) if y0 != NULL else 0.0
+    rows.b[r] = c
+    rows.r = r + 1
+
+
+def parametric(
+    const double[:, ::1] basis, const double[:, ::1] wrench_map, const double[:, :, ::1] tangents,
+    const double[:, ::1] normals, const int[::1] models, const int[::1] starts, const double[::1] friction,
+    const double[::1] torsion, const double[:, ::1] J, moves, int objective, double margin, double f_min,
+    double f_max, torque_bound, displacement_bound, position_bounds, translation_bound, rotation_bound,
+):
+    """``(P, q0, A, b0, cones, margin_index, A_θ, P_θ, q_θ, P_θθ)`` of the program over ``basis``
+    (l, e) as ``parametric_program(build_problem(…, parametric=True))`` makes it (offsets are 0).
+
+    Per contact (k): ``models`` (codes), ``starts`` (its first row of t), ``friction`` (μ),
+    ``torsion`` (μ/γ on a soft finger, else 0), ``normals`` (k, 3), ``tangents`` (k, 2, 3);
+    ``wrench_map`` (6k, l); ``J`` (l, q). ``moves``: ``(Δq map (q, e), Δu map (6, e))`` in the
+    active subspace, else None (no displacement boxes). ``f_max``: NaN for none. Boxes: the
+    torque bound (q,) or None, the displacement bound (q,) or None, the position bounds
+    ``(lower, upper)`` relative to the current position (q,) each, or None, the object's
+    translation and rotation bounds (NaN: none).
+    """
+    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], k = normals.shape[0], q = J.shape[1]
+    cdef Py_ssize_t i, j, c, a, r
+    if (wrench_map.shape[0], wrench_map.shape[1], tangents.shape[0], tangents.shape[1], tangents.shape[2],
+            normals.shape[1], models.shape[0], starts.shape[0], friction.shape[0], torsion.shape[0],
+            J.shape[0]) != (6 * k, l, k, 2, 3, 3, k, k, k, k, l):
+        raise ValueError("program: shapes disagree")
+    for i in range(k):
+        if not 0 <= starts[i] < l or not FRICTIONLESS <= models[i] <= COMPLETE:
+            raise ValueError("program: a contact's start or model")
+    cdef const double[:, ::1] Mq
+    cdef const double[:, ::1] Mu
+    cdef bint active = moves is not None
+    if active:
+        Mq, Mu = moves[0], moves[1]
+        if (Mq.shape[0], Mq.shape[1], Mu.shape[0], Mu.shape[1]) != (q, e, 6, e):
+            raise ValueError("program: the moves' shape")
+    cdef const double[::1] tau, dq, lower, upper
+    cdef bint has_tau = torque_bound is not None, has_dq = active and displacement_bound is not None
+    cdef bint has_pos = active and position_bounds is not None
+    if has_tau:
+        tau = torque_bound
+    if has_dq:
+        dq = displacement_bound
+    if has_pos:
+        lower, upper = position_bounds[0], position_bounds[1]
+    if (has_tau and tau.shape[0] != q) or (has_dq and dq.shape[0] != q) or (
+            has_pos and (lower.shape[0], upper.shape[0]) != (q, q)):
+        raise ValueError("program: a bound's length")
+    cdef double tb = translation_bound if active else float("nan")
+    cdef double rb = rotation_bound if active else float("nan")
+
+    # each contact's rows over t (o1·f, o2·f, n·f, (μ/γ) n·m), then over y (times the basis)
+    rt_ = np.zeros((k, 4, l))
+    ry_ = np.zeros((k, 4, e))
+    cdef double[:, :, ::1] rt = rt_, ry = ry_
+    cdef double acc
+    for i in range(k):
+        if models[i] == FRICTIONLESS:  # t's one component is the normal force itself
+            rt[i, 2, starts[i]] = 1.0
+            for c in range(e):
+                ry[i, 2, c] = basis[starts[i], c]
+            continue
+        for c in range(l):
+            for a in range(2):
+                rt[i, a, c] = (tangents[i, a, 0] * wrench_map[6 * i, c] + tangents[i, a, 1] * wrench_map[6 * i + 1, c]
+                               + tangents[i, a, 2] * wrench_map[6 * i + 2, c])
+            rt[i, 2, c] = (normals[i, 0] * wrench_map[6 * i, c] + normals[i, 1] * wrench_map[6 * i + 1, c]
+                           + normals[i, 2] * wrench_map[6 * i + 2, c])
+            rt[i, 3, c] = torsion[i] * (normals[i, 0] * wrench_map[6 * i + 3, c]
+                                        + normals[i, 1] * wrench_map[6 * i + 4, c]
+                                        + normals[i, 2] * wrench_map[6 * i + 5, c])
+        for a in range(4):
+            for c in range(e):
+                acc = 0.0
+                for j in range(l):
+                    acc += rt[i, a, j] * basis[j, c]
+                ry[i, a, c] = acc
+
+    # τ = J^T t over (y, t0), entries of round-off of the factors' size zeroed (problem.build_problem)
+    ty_ = np.zeros((q, e))
+    tt_ = np.zeros((q, l))
+    cdef double[:, ::1] ty = ty_, tt = tt_
+    cdef double norm_J = 0.0, norm_B = <double> l, cut
+    for j in range(l):
+        for c in range(q):
+            norm_J += J[j, c] * J[j, c]
+        for c in range(e):
+            norm_B += basis[j, c] * basis[j, c]
+    cut = 1e-13 * (sqrt(norm_J) * sqrt(norm_B))
+    for i in range(q):
+        for c in range(e):
+            acc = 0.0
+            for j in range(l):
+                acc += J[j, i] * basis[j, c]
+            ty[i, c] = 0.0 if -cut <= acc <= cut else acc
+        for c in range(l):
+            tt[i, c] = 0.0 if -cut <= J[c, i] <= cut else J[c, i]
+
+    cdef bint maximise = False
+    for i in range(k):
+        maximise = maximise or (objective == MAX_MARGIN and models[i] != COMPLETE)
+    cdef Py_ssize_t n = e + 1 if maximise else e
+    cdef bint bounded = isfinite(f_max)
+
+    # count the rows, then write them
+    cdef Py_ssize_t count = 0
+    for i in range(k):
+        count += (0 if models[i] == COMPLETE else (1 if models[i] == FRICTIONLESS else (3 if models[i] == HARD else 4)))
+        count += (0 if models[i] == COMPLETE else 1) + (1 if bounded else 0)
+    for i in range(q):
+        count += 2 * has_tau + 2 * has_dq
+        if has_pos:
+            count += isfinite(upper[i]) + isfinite(lower[i])
+    count += (6 if isfinite(tb) else 0) + (6 if isfinite(rb) else 0)
+    A_ = np.zeros((count, n))
+    At_ = np.zeros((count, l + e))
+    b_ = np.zeros(count)
+    cdef Rows rows = Rows(A_, At_, b_, e)
+
+    # friction: margin_i ≥ s (maximised) or ≥ m; a frictionless contact's margin is f_n
+    cdef double s_const = 0.0 if maximise else margin, mu
+    cdef double s_coef = -1.0 if maximise else 0.0
+    for i in range(k):
+        if models[i] == COMPLETE:
+            continue
+        mu = 1.0 if models[i] == FRICTIONLESS else friction[i]
+        put(rows, &ry[i, 2, 0], mu, &rt[i, 2, 0], mu, NULL, 0.0, s_coef, 0.0 - s_const)
+        if models[i] == FRICTIONLESS:
+            rows.cone("nonneg", 1)
+            continue
+        for a in range(3 if models[i] == SOFT else 2):  # (f·o1, f·o2 [, (μ/γ) m_n])
+            j = a if a < 2 else 3
+            put(rows, &ry[i, j, 0], 1.0, &rt[i, j, 0], 1.0, NULL, 0.0, 0.0, 0.0)
+        rows.cone("soc", 4 if models[i] == SOFT else 3)
+
+    # f_n − f_min ≥ 0 (not on a bonded contact) and f_max − f_n ≥ 0, contact by contact
+    cdef Py_ssize_t start = rows.r
+    for i in range(k):
+        if models[i] != COMPLETE:
+            put(rows, &ry[i, 2, 0], 1.0, &rt[i, 2, 0], 1.0, NULL, 0.0, 0.0, 0.0 - f_min)
+        if bounded:
+            put(rows, &ry[i, 2, 0], -1.0, &rt[i, 2, 0], -1.0, NULL, 0.0, 0.0, f_max)
+    rows.cone("nonneg", rows.r - start)
+
+    # boxes lower ≤ f ≤ upper, row by row: upper − f ≥ 0, then f − lower ≥ 0 (an infinite side
+    # dropped). τ = (τ_y, τ_t) (y, t0); Δq = M_q (y − y0); Δu = M_u (y − y0)
+    if has_tau:
+        start = rows.r
+        for i in range(q):
+            put(rows, &ty[i, 0], -1.0, &tt[i, 0], -1.0, NULL, 0.0, 0.0, tau[i])
+            put(rows, &ty[i, 0], 1.0, &tt[i, 0], 1.0, NULL, 0.0, 0.0, 0.0 - -tau[i])
+        rows.cone("nonneg", rows.r - start)
+    if has_dq:
+        start = rows.r
+        for i in range(q):
+            put(rows, &Mq[i, 0], -1.0, NULL, 0.0, &Mq[i, 0], 1.0, 0.0, dq[i])
+            put(rows, &Mq[i, 0], 1.0, NULL, 0.0, &Mq[i, 0], -1.0, 0.0, 0.0 - -dq[i])
+        rows.cone("nonneg", rows.r - start)
+    if has_pos:
+        start = rows.r
+        for i in range(q):
+            if isfinite(upper[i]):
+                put(rows, &Mq[i, 0], -1.0, NULL, 0.0, &Mq[i, 0], 1.0, 0.0, upper[i])
+            if isfinite(lower[i]):
+                put(rows, &Mq[i, 0], 1.0, NULL, 0.0, &Mq[i, 0], -1.0, 0.0, 0.0 - lower[i])
+        rows.cone("nonneg", rows.r - start)
+    cdef double bound
+    for a in range(2):  # the object's translation (Δr: rows 0–2 of Δu), then its rotation (Δφ)
+        bound = tb if a == 0 else rb
+        if not isfinite(bound):
+            continue
+        start = rows.r
+        for i in range(3 * a, 3 * a + 3):
+            put(rows, &Mu[i, 0], -1.0, NULL, 0.0, &Mu[i, 0], 1.0, 0.0, bound)
+            put(rows, &Mu[i, 0], 1.0, NULL, 0.0, &Mu[i, 0], -1.0, 0.0, 0.0 - -bound)
+        rows.cone("nonneg", rows.r - start)
+    if rows.r != count:
+        raise AssertionError("program: rows counted and written disagree")
+
+    # the objective
+    q0_ = np.zeros(n)
+    qt_ = np.zeros(l + e)
+    cdef double[::1] q0 = q0_, qt = qt_
+    if maximise:
+        q0[e] = -1.0
+        return None, q0_, A_, b_, rows.cones, e, At_, np.zeros((n, l + e)), qt_, np.zeros((l + e, l + e))
+    if objective == NORMAL_SUM:  # Σ f_n over every contact, in order
+        for i in range(k):
+            for c in range(e):
+                q0[c] = q0[c] + ry[i, 2, c]
+            for c in range(l):
+                qt[c] = qt[c] + rt[i, 2, c]
+        return None, q0_, A_, b_, rows.cones, None, At_, np.zeros((n, l + e)), qt_, np.zeros((l + e, l + e))
+    # ‖M (y, t0, y0)‖²: M is t (basis, I, 0), τ (chopped), or y − y0 (I, 0, −I); P = 2 MᵀM
+    cdef Py_ssize_t m_rows = l if objective == SQUARED else (q if objective == MIN_EFFORT else e)
+    M_ = np.zeros((m_rows, e + l + e))
+    cdef double[:, ::1] M = M_
+    for i in range(m_rows):
+        if objective == SQUARED:
+            for c in range(e):
+                M[i, c] = basis[i, c]
+            M[i, e + i] = 1.0
+        elif objective == MIN_EFFORT:
+            for c in range(e):
+                M[i, c] = ty[i, c]
+            for c in range(l):
+                M[i, e + c] = tt[i, c]
+        else:
+            M[i, i] = 1.0
+            M[i, e + l + i] = -1.0
+    full_ = np.zeros((e + l + e, e + l + e))
+    cdef double[:, ::1] full = full_
+    for a in range(e + l + e):
+        for c in range(e + l + e):
+            acc = 0.0
+            for i in range(m_rows):
+                acc += M[i, a] * M[i, c]
+            full[a, c] = 2.0 * acc
+    return (
+        full_[:e, :e].copy(), q0_, A_, b_, rows.cones, None, At_, full_[:e, e:].copy(), qt_, full_[e:, e:].copy()
+    )

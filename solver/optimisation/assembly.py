@@ -1,0 +1,59 @@
+"""The parametric program of a compiled grasp, assembled in one compiled call when it can be.
+
+:func:`solver.optimisation.program.parametric_program` of :func:`build_problem` (``parametric=True``)
+is the definition: readable, row by row, and what every other backend, the diagnosis and the
+pyramids use. A new geometry solved with exact cones (the default) pays it once, ~200 µs in
+numpy calls on rows of a dozen numbers; solver/kernels/program.pyx writes the same rows in the
+same order from the grasp's matrices in a few µs (tests/test_assembly.py holds the two equal).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kernels import program as kernel
+from ..kinematics.matrices import MODEL_CODE
+from ..model.spec import GraspSpec
+from ..subspaces.decomposition import Decomposition
+from .problem import bounds_of, build_problem, position_bounds, subspace_basis
+from .program import ConeProgram, ParametricProgram, parametric_program
+
+#: The kernel's code of each objective (``min_force`` by its norm).
+OBJECTIVE_CODE = {"max_margin": 0, "normal_sum": 1, "squared": 2, "min_effort": 3, "min_change": 4}
+
+
+def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -> ParametricProgram:
+    """The parametric program of a validated spec over ``subspace`` (see the module docstring)."""
+    if spec.friction_model.kind != "cone":  # the pyramids: the definition itself
+        return parametric_program(build_problem(spec, d, subspace, parametric=True))
+    m, lim, obj = d.matrices, spec.limits, spec.objective
+    active = subspace == "active"
+    contacts = spec.contacts
+    q = m.J.shape[1]
+    f_max = lim.normal_force[1]
+    moved = lim.object_displacement
+    P, q0, A, b0, cones, margin_index, A_t, P_t, q_t, P_tt = kernel.parametric(
+        np.ascontiguousarray(subspace_basis(d, subspace)),
+        np.ascontiguousarray(m.wrench_map),
+        np.ascontiguousarray(m.tangents),
+        np.ascontiguousarray(m.normals),
+        np.array([MODEL_CODE[c.model] for c in contacts], dtype=np.intc),
+        np.array([b.start for b in m.blocks], dtype=np.intc),
+        np.array([c.friction or 0.0 for c in contacts]),
+        # μ/γ from the spec, not the matrices: the minimum-friction search scales μ on one decomposition
+        np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
+        np.ascontiguousarray(m.J),
+        (np.ascontiguousarray(d.active_to_joints), np.ascontiguousarray(d.active_to_object)) if active else None,
+        OBJECTIVE_CODE[obj.norm if obj.kind == "min_force" else obj.kind],
+        obj.margin or 0.0,
+        lim.normal_force[0],
+        np.nan if f_max is None else f_max,
+        bounds_of(lim.joint_torque, q),
+        bounds_of(lim.joint_displacement, q),
+        position_bounds(spec),
+        np.nan if moved is None or moved.translation is None else moved.translation,
+        np.nan if moved is None or moved.rotation is None else moved.rotation,
+    )
+    e = q0.shape[0] - (1 if margin_index is not None else 0)
+    program = ConeProgram(P, q0, A, b0, tuple(cones), e, 0.0, margin_index)
+    return ParametricProgram(program, A_t, P_t, q_t, P_tt)
