@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from graspopt.solver import SpecError, grasp_matrices, parse_spec
 from graspopt.solver.kernels import matrices as kernel
+from graspopt.solver.kernels import readout as readout_kernel
 from graspopt.solver.model.examples import example, example_names
 from hypothesis import given, settings
 
@@ -54,6 +55,21 @@ def test_the_kernel_matches_numpy_on_every_shipped_example(name):
     _assert_matches(spec)
 
 
+@settings(max_examples=150)
+@given(grasp_specs())
+def test_the_readouts_moves_are_the_decompositions_displacement_map(spec):
+    """solver/kernels/readout.pyx ``moves`` against ``Decomposition.displacement_map``: the same
+    entries kept and cut, the gains to round-off (numpy may sum a long row pairwise)."""
+    from graspopt.solver import decompose
+
+    s = parse_spec(spec)
+    d = decompose(grasp_matrices(s), s.rank_tolerance)
+    M, g = readout_kernel.moves(d.active_to_joints, d.active_to_object, d.matrices.length_scale)
+    want_M, want_g = d.displacement_map
+    np.testing.assert_array_equal(M, want_M)
+    np.testing.assert_allclose(g, want_g, rtol=1e-14, atol=0)
+
+
 def test_a_normal_through_the_reference_point_has_an_exactly_zero_arm():
     """A contact at p: its moments cancel exactly, so no round-off arm can set the length scale."""
     n = np.array([[0.6, 0.8, 0.0]])
@@ -69,6 +85,7 @@ def test_a_normal_through_the_reference_point_has_an_exactly_zero_arm():
         lambda: kernel.wrench_map(np.array([7], dtype=np.intc), np.ones((1, 3))),
         lambda: kernel.compliance(np.ones(3), np.ones((3, 2)), np.ones(1)),
         lambda: kernel.inverse_spd(np.ones((2, 3))),
+        lambda: readout_kernel.moves(np.ones((2, 3)), np.ones((6, 2)), 1.0),
         lambda: kernel.hand_jacobian(np.array([0], dtype=np.intc), np.ones((1, 3)), np.ones((2, 6, 1))),
     ],
 )

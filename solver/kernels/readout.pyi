@@ -43,6 +43,7 @@ class Reader:
         tuple[float, int, float, int, float, int, float, int] | None,
     ]: ...
 
+def moves(joints: Array, obj: Array, length_scale: float) -> tuple[Array, Array]: ...
 def maps(
     basis: Array,
     load_map: Array,

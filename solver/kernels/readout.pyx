@@ -192,6 +192,42 @@ cdef class Reader:
         )
 
 
+def moves(const double[:, ::1] joints, const double[:, ::1] obj, double length_scale):
+    """``(M, g)`` of ``Decomposition.displacement_map`` (solver/subspaces/decomposition.py says
+    why): ``(Δq, Δu) = M Δy`` stacked (q + 6, e), entries of round-off of the maps' own scale
+    (1e-12; rotations through L) zeroed, and ``g`` the row sums of ``|M|``."""
+    cdef Py_ssize_t q = joints.shape[0], e = joints.shape[1], i, j
+    if obj.shape[0] != 6 or obj.shape[1] != e:
+        raise ValueError("read-out moves: shapes disagree")
+    cdef double top = 0.0, cut, a, unit
+    M_ = np.empty((q + 6, e))
+    g_ = np.zeros(q + 6)
+    cdef double[:, ::1] M = M_
+    cdef double[::1] g = g_
+    for i in range(q):
+        for j in range(e):
+            top = fabs(joints[i, j]) if fabs(joints[i, j]) > top else top
+    cut = 1e-12 * top
+    for i in range(q):
+        for j in range(e):
+            a = joints[i, j]
+            M[i, j] = 0.0 if fabs(a) <= cut else a
+            g[i] += fabs(M[i, j])
+    top = 0.0
+    for i in range(6):
+        unit = 1.0 if i < 3 else length_scale
+        for j in range(e):
+            top = fabs(obj[i, j] * unit) if fabs(obj[i, j] * unit) > top else top
+    for i in range(6):
+        unit = 1.0 if i < 3 else length_scale
+        cut = 1e-12 * top / unit
+        for j in range(e):
+            a = obj[i, j]
+            M[q + i, j] = 0.0 if fabs(a) <= cut else a
+            g[q + i] += fabs(M[q + i, j])
+    return M_, g_
+
+
 def maps(
     const double[:, ::1] basis, const double[:, ::1] load_map, moves, move_gain,
     const double[::1] unit_scale, const double[:, ::1] normals, const double[:, ::1] wrench_map,
