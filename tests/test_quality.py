@@ -111,6 +111,13 @@ def test_capacity_agrees_with_a_cvxpy_formulation(spec, data):
                     assert reference_held(spec, subspace, load=beyond) is not True, (subspace, row, cap, lam)
 
 
+#: How closely two capacities from different programs compare (relative, and absolute in N):
+#: Clarabel's, at its default tolerances. On large capacities (10³–10⁴ N on random grasps) the
+#: two solves part by up to ~1e-6 relative (seen: 7256.5993 against 7256.6081, 1.2e-6), more
+#: when one comes from a set-up solver updated with new data and the other from a fresh one.
+CAPACITY_ACCURACY = 1e-5
+
+
 @settings(max_examples=60, deadline=None)
 @given(solve_specs(max_contacts=4), st.data())
 def test_active_capacity_never_exceeds_internal_capacity(spec, data):
@@ -119,7 +126,7 @@ def test_active_capacity_never_exceeds_internal_capacity(spec, data):
     assert not out["base_load_held"] or out["internal"]["base_load_held"]
     for a, i in zip(out["directions"], out["internal"]["directions"], strict=True):
         if a["capacity"] is not None and i["capacity"] is not None:
-            assert a["capacity"] <= i["capacity"] * (1 + 1e-6) + 1e-6
+            assert a["capacity"] <= i["capacity"] * (1 + CAPACITY_ACCURACY) + 1e-6
         if a["unbounded"]:
             assert i["unbounded"]
 
@@ -150,7 +157,7 @@ def test_adding_a_contact_never_lowers_internal_capacity(spec, data):
         if b["unbounded"]:
             assert a["unbounded"]
         elif b["capacity"] is not None and not a["unbounded"]:
-            assert a["capacity"] >= b["capacity"] * (1 - 1e-6) - 1e-6
+            assert a["capacity"] >= b["capacity"] * (1 - CAPACITY_ACCURACY) - 1e-6
 
 
 def _with_load(spec: dict[str, Any], w: np.ndarray) -> dict[str, Any]:
