@@ -6,7 +6,7 @@ it (``build_problem(…, parametric=True)``, then ``parametric_program``): their
 what each row means. This kernel writes the same rows, in the same order, with the same cones,
 straight from the grasp's matrices: a new geometry paid ~200 µs for the two in Python, most of
 it numpy's per-call overhead on rows of a dozen numbers. The Python pair stays the definition
-(tests/test_program_kernel.py checks this kernel against it) and serves everything else: the
+(tests/test_assembly.py checks this kernel against it) and serves everything else: the
 pyramids, the other backends, the infeasibility diagnosis.
 
 Variables ``x = (y, [s])``, parameters ``θ = (t0, y0)``; a constraint ``a·(x, θ) + c ∈ K`` is
@@ -70,6 +70,99 @@ cdef void put(
     rows.r = r + 1
 
 
+cdef void pair(Rows rows, const double* y, const double* t, const double* y0, double upper, double lower) noexcept:
+    """A box's row ``lower ≤ f ≤ upper`` for ``f = (y, t, −y0)`` (NULL: zeros), as the two rows
+    ``upper − f ≥ 0`` and ``f − lower ≥ 0`` (an infinite side dropped, as ``program._limits`` does)."""
+    if isfinite(upper):
+        put(rows, y, -1.0, t, -1.0, y0, 1.0, 0.0, upper)
+    if isfinite(lower):
+        put(rows, y, 1.0, t, 1.0, y0, -1.0, 0.0, 0.0 - lower)
+
+
+cdef void contact_rows(
+    const double[:, ::1] basis, const double[:, ::1] wrench_map, const double[:, :, ::1] tangents,
+    const double[:, ::1] normals, const int[::1] models, const int[::1] starts, const double[::1] torsion,
+    double[:, :, ::1] rt, double[:, :, ::1] ry,
+) noexcept:
+    """Each contact's rows ``(f·o1, f·o2, f·n, (μ/γ) m·n)`` over t (``rt``, (k, 4, l)) and over y
+    (``ry = rt · basis``, (k, 4, e)); a frictionless contact's normal force is its one row of t."""
+    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], k = normals.shape[0], i, a, c, j
+    cdef double acc
+    for i in range(k):
+        if models[i] == FRICTIONLESS:
+            rt[i, 2, starts[i]] = 1.0
+            for c in range(e):
+                ry[i, 2, c] = basis[starts[i], c]
+            continue
+        for c in range(l):
+            for a in range(2):
+                rt[i, a, c] = (tangents[i, a, 0] * wrench_map[6 * i, c] + tangents[i, a, 1] * wrench_map[6 * i + 1, c]
+                               + tangents[i, a, 2] * wrench_map[6 * i + 2, c])
+            rt[i, 2, c] = (normals[i, 0] * wrench_map[6 * i, c] + normals[i, 1] * wrench_map[6 * i + 1, c]
+                           + normals[i, 2] * wrench_map[6 * i + 2, c])
+            rt[i, 3, c] = torsion[i] * (normals[i, 0] * wrench_map[6 * i + 3, c]
+                                        + normals[i, 1] * wrench_map[6 * i + 4, c]
+                                        + normals[i, 2] * wrench_map[6 * i + 5, c])
+        for a in range(4):
+            for c in range(e):
+                acc = 0.0
+                for j in range(l):
+                    acc += rt[i, a, j] * basis[j, c]
+                ry[i, a, c] = acc
+
+
+cdef void torque_map(const double[:, ::1] J, const double[:, ::1] basis, double[:, ::1] ty, double[:, ::1] tt) noexcept:
+    """``τ = J^T t`` over y (``ty``, (q, e)) and t0 (``tt``, (q, l)), entries of round-off of the
+    factors' size (1e-13 of ``‖J‖ ‖(basis, I)‖``) zeroed, as ``problem.build_problem`` does."""
+    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], q = J.shape[1], i, j, c
+    cdef double norm_J = 0.0, norm_B = <double> l, cut, acc
+    for j in range(l):
+        for c in range(q):
+            norm_J += J[j, c] * J[j, c]
+        for c in range(e):
+            norm_B += basis[j, c] * basis[j, c]
+    cut = 1e-13 * (sqrt(norm_J) * sqrt(norm_B))
+    for i in range(q):
+        for c in range(e):
+            acc = 0.0
+            for j in range(l):
+                acc += J[j, i] * basis[j, c]
+            ty[i, c] = 0.0 if -cut <= acc <= cut else acc
+        for c in range(l):
+            tt[i, c] = 0.0 if -cut <= J[c, i] <= cut else J[c, i]
+
+
+cdef tuple quadratic(int objective, const double[:, ::1] basis, double[:, ::1] ty, double[:, ::1] tt):
+    """``(P, P_θ, P_θθ)`` of ``‖M (y, t0, y0)‖²``, ``P_full = 2 MᵀM``: M is t = (basis, I, 0)
+    (``min_force``, squared), τ = (τ_y, τ_t, 0) (``min_effort``) or y − y0 = (I, 0, −I)."""
+    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], q = ty.shape[0], w = e + l + e, i, a, c
+    cdef Py_ssize_t m_rows = l if objective == SQUARED else (q if objective == MIN_EFFORT else e)
+    M_ = np.zeros((m_rows, w))
+    full_ = np.zeros((w, w))
+    cdef double[:, ::1] M = M_, full = full_
+    cdef double acc
+    for i in range(m_rows):
+        if objective == SQUARED:
+            for c in range(e):
+                M[i, c] = basis[i, c]
+            M[i, e + i] = 1.0
+        elif objective == MIN_EFFORT:
+            for c in range(e):
+                M[i, c] = ty[i, c]
+            for c in range(l):
+                M[i, e + c] = tt[i, c]
+        else:
+            M[i, i] = 1.0
+            M[i, e + l + i] = -1.0
+    for a in range(w):
+        for c in range(w):
+            acc = 0.0
+            for i in range(m_rows):
+                acc += M[i, a] * M[i, c]
+            full[a, c] = 2.0 * acc
+    return full_[:e, :e].copy(), full_[:e, e:].copy(), full_[e:, e:].copy()
+
+
 def parametric(
     const double[:, ::1] basis, const double[:, ::1] wrench_map, const double[:, :, ::1] tangents,
     const double[:, ::1] normals, const int[::1] models, const int[::1] starts, const double[::1] friction,
@@ -87,8 +180,7 @@ def parametric(
     ``(lower, upper)`` relative to the current position (q,) each, or None, the object's
     translation and rotation bounds (NaN: none).
     """
-    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], k = normals.shape[0], q = J.shape[1]
-    cdef Py_ssize_t i, j, c, a, r
+    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], k = normals.shape[0], q = J.shape[1], i, a
     if (wrench_map.shape[0], wrench_map.shape[1], tangents.shape[0], tangents.shape[1], tangents.shape[2],
             normals.shape[1], models.shape[0], starts.shape[0], friction.shape[0], torsion.shape[0],
             J.shape[0]) != (6 * k, l, k, 2, 3, 3, k, k, k, k, l):
@@ -118,61 +210,19 @@ def parametric(
     cdef double tb = translation_bound if active else float("nan")
     cdef double rb = rotation_bound if active else float("nan")
 
-    # each contact's rows over t (o1·f, o2·f, n·f, (μ/γ) n·m), then over y (times the basis)
-    rt_ = np.zeros((k, 4, l))
-    ry_ = np.zeros((k, 4, e))
+    rt_, ry_ = np.zeros((k, 4, l)), np.zeros((k, 4, e))
+    ty_, tt_ = np.zeros((q, e)), np.zeros((q, l))
     cdef double[:, :, ::1] rt = rt_, ry = ry_
-    cdef double acc
-    for i in range(k):
-        if models[i] == FRICTIONLESS:  # t's one component is the normal force itself
-            rt[i, 2, starts[i]] = 1.0
-            for c in range(e):
-                ry[i, 2, c] = basis[starts[i], c]
-            continue
-        for c in range(l):
-            for a in range(2):
-                rt[i, a, c] = (tangents[i, a, 0] * wrench_map[6 * i, c] + tangents[i, a, 1] * wrench_map[6 * i + 1, c]
-                               + tangents[i, a, 2] * wrench_map[6 * i + 2, c])
-            rt[i, 2, c] = (normals[i, 0] * wrench_map[6 * i, c] + normals[i, 1] * wrench_map[6 * i + 1, c]
-                           + normals[i, 2] * wrench_map[6 * i + 2, c])
-            rt[i, 3, c] = torsion[i] * (normals[i, 0] * wrench_map[6 * i + 3, c]
-                                        + normals[i, 1] * wrench_map[6 * i + 4, c]
-                                        + normals[i, 2] * wrench_map[6 * i + 5, c])
-        for a in range(4):
-            for c in range(e):
-                acc = 0.0
-                for j in range(l):
-                    acc += rt[i, a, j] * basis[j, c]
-                ry[i, a, c] = acc
-
-    # τ = J^T t over (y, t0), entries of round-off of the factors' size zeroed (problem.build_problem)
-    ty_ = np.zeros((q, e))
-    tt_ = np.zeros((q, l))
     cdef double[:, ::1] ty = ty_, tt = tt_
-    cdef double norm_J = 0.0, norm_B = <double> l, cut
-    for j in range(l):
-        for c in range(q):
-            norm_J += J[j, c] * J[j, c]
-        for c in range(e):
-            norm_B += basis[j, c] * basis[j, c]
-    cut = 1e-13 * (sqrt(norm_J) * sqrt(norm_B))
-    for i in range(q):
-        for c in range(e):
-            acc = 0.0
-            for j in range(l):
-                acc += J[j, i] * basis[j, c]
-            ty[i, c] = 0.0 if -cut <= acc <= cut else acc
-        for c in range(l):
-            tt[i, c] = 0.0 if -cut <= J[c, i] <= cut else J[c, i]
+    contact_rows(basis, wrench_map, tangents, normals, models, starts, torsion, rt, ry)
+    torque_map(J, basis, ty, tt)
 
     cdef bint maximise = False
     for i in range(k):
         maximise = maximise or (objective == MAX_MARGIN and models[i] != COMPLETE)
     cdef Py_ssize_t n = e + 1 if maximise else e
     cdef bint bounded = isfinite(f_max)
-
-    # count the rows, then write them
-    cdef Py_ssize_t count = 0
+    cdef Py_ssize_t count = 0  # the rows, counted to size the arrays, then written
     for i in range(k):
         count += (0 if models[i] == COMPLETE else (1 if models[i] == FRICTIONLESS else (3 if models[i] == HARD else 4)))
         count += (0 if models[i] == COMPLETE else 1) + (1 if bounded else 0)
@@ -181,19 +231,17 @@ def parametric(
         if has_pos:
             count += isfinite(upper[i]) + isfinite(lower[i])
     count += (6 if isfinite(tb) else 0) + (6 if isfinite(rb) else 0)
-    A_ = np.zeros((count, n))
-    At_ = np.zeros((count, l + e))
-    b_ = np.zeros(count)
+    A_, At_, b_ = np.zeros((count, n)), np.zeros((count, l + e)), np.zeros(count)
     cdef Rows rows = Rows(A_, At_, b_, e)
 
     # friction: margin_i ≥ s (maximised) or ≥ m; a frictionless contact's margin is f_n
     cdef double s_const = 0.0 if maximise else margin, mu
-    cdef double s_coef = -1.0 if maximise else 0.0
+    cdef Py_ssize_t j
     for i in range(k):
         if models[i] == COMPLETE:
             continue
         mu = 1.0 if models[i] == FRICTIONLESS else friction[i]
-        put(rows, &ry[i, 2, 0], mu, &rt[i, 2, 0], mu, NULL, 0.0, s_coef, 0.0 - s_const)
+        put(rows, &ry[i, 2, 0], mu, &rt[i, 2, 0], mu, NULL, 0.0, -1.0 if maximise else 0.0, 0.0 - s_const)
         if models[i] == FRICTIONLESS:
             rows.cone("nonneg", 1)
             continue
@@ -211,80 +259,46 @@ def parametric(
             put(rows, &ry[i, 2, 0], -1.0, &rt[i, 2, 0], -1.0, NULL, 0.0, 0.0, f_max)
     rows.cone("nonneg", rows.r - start)
 
-    # boxes lower ≤ f ≤ upper, row by row: upper − f ≥ 0, then f − lower ≥ 0 (an infinite side
-    # dropped). τ = (τ_y, τ_t) (y, t0); Δq = M_q (y − y0); Δu = M_u (y − y0)
+    # the boxes, in problem._boxes's order: τ = (τ_y, τ_t); Δq = M_q (y − y0); Δu = M_u (y − y0)
     if has_tau:
         start = rows.r
         for i in range(q):
-            put(rows, &ty[i, 0], -1.0, &tt[i, 0], -1.0, NULL, 0.0, 0.0, tau[i])
-            put(rows, &ty[i, 0], 1.0, &tt[i, 0], 1.0, NULL, 0.0, 0.0, 0.0 - -tau[i])
+            pair(rows, &ty[i, 0], &tt[i, 0], NULL, tau[i], -tau[i])
         rows.cone("nonneg", rows.r - start)
     if has_dq:
         start = rows.r
         for i in range(q):
-            put(rows, &Mq[i, 0], -1.0, NULL, 0.0, &Mq[i, 0], 1.0, 0.0, dq[i])
-            put(rows, &Mq[i, 0], 1.0, NULL, 0.0, &Mq[i, 0], -1.0, 0.0, 0.0 - -dq[i])
+            pair(rows, &Mq[i, 0], NULL, &Mq[i, 0], dq[i], -dq[i])
         rows.cone("nonneg", rows.r - start)
     if has_pos:
         start = rows.r
         for i in range(q):
-            if isfinite(upper[i]):
-                put(rows, &Mq[i, 0], -1.0, NULL, 0.0, &Mq[i, 0], 1.0, 0.0, upper[i])
-            if isfinite(lower[i]):
-                put(rows, &Mq[i, 0], 1.0, NULL, 0.0, &Mq[i, 0], -1.0, 0.0, 0.0 - lower[i])
+            pair(rows, &Mq[i, 0], NULL, &Mq[i, 0], upper[i], lower[i])
         rows.cone("nonneg", rows.r - start)
     cdef double bound
     for a in range(2):  # the object's translation (Δr: rows 0–2 of Δu), then its rotation (Δφ)
         bound = tb if a == 0 else rb
-        if not isfinite(bound):
-            continue
-        start = rows.r
-        for i in range(3 * a, 3 * a + 3):
-            put(rows, &Mu[i, 0], -1.0, NULL, 0.0, &Mu[i, 0], 1.0, 0.0, bound)
-            put(rows, &Mu[i, 0], 1.0, NULL, 0.0, &Mu[i, 0], -1.0, 0.0, 0.0 - -bound)
-        rows.cone("nonneg", rows.r - start)
+        if isfinite(bound):
+            start = rows.r
+            for i in range(3 * a, 3 * a + 3):
+                pair(rows, &Mu[i, 0], NULL, &Mu[i, 0], bound, -bound)
+            rows.cone("nonneg", rows.r - start)
     if rows.r != count:
         raise AssertionError("program: rows counted and written disagree")
 
-    # the objective
-    q0_ = np.zeros(n)
-    qt_ = np.zeros(l + e)
+    # the objective: −s, Σ f_n over every contact (in order), or a square
+    q0_, qt_ = np.zeros(n), np.zeros(l + e)
     cdef double[::1] q0 = q0_, qt = qt_
+    cdef Py_ssize_t c
     if maximise:
         q0[e] = -1.0
         return None, q0_, A_, b_, rows.cones, e, At_, np.zeros((n, l + e)), qt_, np.zeros((l + e, l + e))
-    if objective == NORMAL_SUM:  # Σ f_n over every contact, in order
+    if objective == NORMAL_SUM:
         for i in range(k):
             for c in range(e):
                 q0[c] = q0[c] + ry[i, 2, c]
             for c in range(l):
                 qt[c] = qt[c] + rt[i, 2, c]
         return None, q0_, A_, b_, rows.cones, None, At_, np.zeros((n, l + e)), qt_, np.zeros((l + e, l + e))
-    # ‖M (y, t0, y0)‖²: M is t (basis, I, 0), τ (chopped), or y − y0 (I, 0, −I); P = 2 MᵀM
-    cdef Py_ssize_t m_rows = l if objective == SQUARED else (q if objective == MIN_EFFORT else e)
-    M_ = np.zeros((m_rows, e + l + e))
-    cdef double[:, ::1] M = M_
-    for i in range(m_rows):
-        if objective == SQUARED:
-            for c in range(e):
-                M[i, c] = basis[i, c]
-            M[i, e + i] = 1.0
-        elif objective == MIN_EFFORT:
-            for c in range(e):
-                M[i, c] = ty[i, c]
-            for c in range(l):
-                M[i, e + c] = tt[i, c]
-        else:
-            M[i, i] = 1.0
-            M[i, e + l + i] = -1.0
-    full_ = np.zeros((e + l + e, e + l + e))
-    cdef double[:, ::1] full = full_
-    for a in range(e + l + e):
-        for c in range(e + l + e):
-            acc = 0.0
-            for i in range(m_rows):
-                acc += M[i, a] * M[i, c]
-            full[a, c] = 2.0 * acc
-    return (
-        full_[:e, :e].copy(), q0_, A_, b_, rows.cones, None, At_, full_[:e, e:].copy(), qt_, full_[e:, e:].copy()
-    )
+    P, P_t, P_tt = quadratic(objective, basis, ty, tt)
+    return P, q0_, A_, b_, rows.cones, None, At_, P_t, qt_, P_tt

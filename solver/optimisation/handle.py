@@ -30,7 +30,7 @@ def _numbers(given: Any, count: int, field: str, what: str) -> list[float]:
         values = [] if isinstance(given, str | bytes) else [float(x) for x in given]
     except (TypeError, ValueError):
         values = []
-    # one chained comparison a number: NaN and ±inf fail it
+    # one chained comparison per number: NaN and ±inf fail it
     if len(values) != count or not all(-1e9 <= x <= 1e9 for x in values):
         raise SpecError([(field, what)])
     return values

@@ -70,7 +70,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     t0, y0 = parameters_of(d, subspace, w, forces)
     sol, y, report = _optimise(spec_at, spec.solver, compiled, t0, y0)
     unbalanced = d.unbalanced_load(w)
-    off = unbalanced.tolist()  # tested in Python: numpy's any() on 6 numbers costs more than the list
+    off = unbalanced.tolist()  # any() on the list: numpy's any() on 6 numbers costs more than the list
     status = sol.status
     if any(off):  # reported, not projected away: no contact force can hold it
         status = "unbalanced"

@@ -80,4 +80,4 @@ def grasp_margin(names: list[str], margins: list[float | None]) -> tuple[float |
     for name, v in zip(names, margins, strict=True):  # a loop, not next(…): paid on every solve
         if v is not None and v <= cut:
             return smallest, name
-    raise AssertionError("unreachable: the smallest margin is within its own cut")
+    raise ValueError(f"no smallest margin among {margins!r} (a NaN?)")
