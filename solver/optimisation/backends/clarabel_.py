@@ -52,7 +52,8 @@ def status_of(sol: object) -> str:
 class Csc:
     """A compressed-sparse-column matrix as Clarabel's Python binding reads one: its ``data``,
     ``indices``, ``indptr`` and ``shape`` attributes, and ``has_canonical_format`` (columns' rows
-    sorted, no duplicates), the attributes of a scipy CSC matrix.
+    sorted, no duplicates), the attributes of a scipy CSC matrix (its binding's
+    ``cscmatrix_py.rs`` reads those and no others; ``nnz`` is kept for older versions).
 
     Why not scipy's: its constructor checks the arrays' format and chooses their index type,
     ~20 µs a matrix on arrays built right here; that was a quarter of Clarabel's own set-up and
