@@ -8,7 +8,7 @@ matrices whose columns were equilibrated, absolute for products of orthonormal f
 from __future__ import annotations
 
 import numpy as np
-from graspopt.solver.linalg import Array, probe
+from graspopt.solver.linalg import Array, chop, largest, probe
 
 
 def _svd(m: Array) -> tuple[Array, Array, Array]:
@@ -126,3 +126,14 @@ def decompose(G, J, K, unit_scale, L, tol=1e-9):
         unresisted,
         range_G,
     )
+
+
+def displacement_map(joints: Array, obj: Array, L: float) -> tuple[Array, Array]:
+    """``Decomposition.displacement_map`` in numpy: ``(M, g)``, ``(Δq, Δu) = M Δy`` stacked, the
+    entries of round-off of the maps' own scale (1e-12; rotations through L) zeroed, and ``g`` the
+    row sums of ``|M|``."""
+    joints = chop(joints, 1e-12 * largest(np.abs(joints)))
+    unit = np.array([1.0, 1.0, 1.0, L, L, L])[:, None]
+    obj = chop(obj, 1e-12 * largest(np.abs(obj * unit)) / unit)
+    M = np.vstack([joints, obj])
+    return M, np.abs(M).sum(axis=1)

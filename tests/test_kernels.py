@@ -57,15 +57,18 @@ def test_the_kernel_matches_numpy_on_every_shipped_example(name):
 
 @settings(max_examples=150)
 @given(grasp_specs())
-def test_the_readouts_moves_are_the_decompositions_displacement_map(spec):
-    """solver/kernels/readout.pyx ``moves`` against ``Decomposition.displacement_map``: the same
-    entries kept and cut, the gains to round-off (numpy may sum a long row pairwise)."""
+def test_the_displacement_map_is_its_numpy_formulation(spec):
+    """``Decomposition.displacement_map`` (solver/kernels/readout.pyx ``moves``) against its numpy
+    formulation (tests/reference_decomposition.py): the same entries kept and cut, the gains to
+    round-off (numpy may sum a long row pairwise)."""
     from graspopt.solver import decompose
+
+    from tests.reference_decomposition import displacement_map
 
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
-    M, g = readout_kernel.moves(d.active_to_joints, d.active_to_object, d.matrices.length_scale)
-    want_M, want_g = d.displacement_map
+    M, g = d.displacement_map
+    want_M, want_g = displacement_map(d.active_to_joints, d.active_to_object, d.matrices.length_scale)
     np.testing.assert_array_equal(M, want_M)
     np.testing.assert_allclose(g, want_g, rtol=1e-14, atol=0)
 

@@ -107,8 +107,7 @@ def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> R
     """The maps for a solve over ``basis`` (``E``, or ``A`` for every internal force);
     ``active``: report ``(Δq, Δu)`` (only the active subspace has them); ``names``: the contacts'."""
     m = d.matrices
-    # the compiled Decomposition.displacement_map (which displacements() reads): ~30 µs on a new geometry
-    moves, gain = kernel.moves(d.active_to_joints, d.active_to_object, m.length_scale) if active else (None, None)
+    moves, gain = d.displacement_map if active else (None, None)
     first, inverse, units, gains, second = kernel.maps(
         np.ascontiguousarray(basis), d.GK_pinv, moves, gain, m.unit_scale, m.normals, m.wrench_map, m.torsion, m.J
     )

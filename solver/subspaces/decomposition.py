@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels import decomposition as kernel
+from ..kernels import readout as readout_kernel
 from ..kinematics.matrices import GraspMatrices
-from ..linalg import Array, chop, largest, probe
+from ..linalg import Array, chop, probe
 
 
 @dataclass(frozen=True)
@@ -70,16 +71,10 @@ class Decomposition:
     @functools.cached_property
     def displacement_map(self) -> tuple[Array, Array]:
         """``(M, g)``: ``(Δq, Δu) = M Δy`` stacked (q + 6, e), and the row sums of ``|M|``, how far
-        an error in ``y`` can move each component (for round-off bounds)."""
-        L = self.matrices.length_scale
-        # entries that are round-off of the maps' own scale (1e-12; rotations through L) are zeroed
-        joints = self.active_to_joints
-        obj = self.active_to_object
-        joints = chop(joints, 1e-12 * largest(np.abs(joints)))
-        unit = np.array([1.0, 1.0, 1.0, L, L, L])[:, None]
-        obj = chop(obj, 1e-12 * largest(np.abs(obj * unit)) / unit)
-        M = np.vstack([joints, obj])
-        return M, np.abs(M).sum(axis=1)
+        an error in ``y`` can move each component (for round-off bounds). Entries that are
+        round-off of the maps' own scale (1e-12; rotations through L) are zeroed. Compiled
+        (solver/kernels/readout.pyx ``moves``): a new geometry pays it for its read-out."""
+        return readout_kernel.moves(self.active_to_joints, self.active_to_object, self.matrices.length_scale)
 
     @property
     def h(self) -> int:
