@@ -342,7 +342,6 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
     eps = ROUND_OFF * max(sizes)
     ref = contact_forces(m, t, eps)
     assert [c["name"] for c in r.contacts] == [c.name for c in s.contacts]
-    assert r.margins == [c["margin"] for c in r.contacts]
     for key, want in [
         ("force", ref.force),
         ("moment", ref.moment),
@@ -367,8 +366,8 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
         assert r.largest == _largest_displacements(r.joint_displacement, r.object_displacement, m.prismatic)
     else:
         assert r.joint_displacement is None and r.object_displacement is None and r.largest is None
-    assert r.margins == [c["margin"] for c in r.contacts]
-    assert (r.margin, r.weakest) == grasp_margin([c.name for c in s.contacts], r.margins)
+    margins = [c["margin"] for c in r.contacts]
+    assert (r.margin, r.weakest) == grasp_margin([c.name for c in s.contacts], margins)
 
 
 def _largest_displacements(dq: list[float], du: list[float], prismatic: np.ndarray) -> tuple:

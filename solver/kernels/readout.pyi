@@ -37,7 +37,6 @@ class Reader:
         list[float] | None,
         list[dict[str, Any]],
         list[float],
-        list[float | None],
         float | None,
         str | None,
         tuple[float, int, float, int, float, int, float, int] | None,

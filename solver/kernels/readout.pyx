@@ -82,11 +82,11 @@ cdef class Reader:
         self.length_scale, self.round_off, self.tie = length_scale, round_off, tie
 
     def read(self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w):
-        """``(t, load, active, preload, Δq, Δu, contacts, torques, margins, margin, weakest, largest)``
+        """``(t, load, active, preload, Δq, Δu, contacts, torques, margin, weakest, largest)``
         of the solution ``y`` at ``(y0, t0)`` under the load ``w``: the first product's rows with
         round-off set to 0 (Δq and Δu None without moves), each contact's entry (12 rows of the
-        second product each), the joint torques, the contacts' margins in order (None on a complete
-        contact), the smallest margin and the first contact within ``tie`` of it (relative, and
+        second product each), the joint torques, the smallest of the contacts' margins and the
+        first contact within ``tie`` of it (relative, and
         absolute in N; None, None when no contact has one), and ``largest``: the largest |Δq| of a
         revolute joint and its index, of a prismatic one and its index, |Δφ| and its axis, |Δr|
         and its axis (0.0 and -1 where there is none; None without moves).
@@ -96,17 +96,17 @@ cdef class Reader:
         cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1]
         if (y.shape[0], y0.shape[0], t0.shape[0], w.shape[0]) != (b, b, l, 6):
             raise ValueError("read-out: the solution's shapes disagree")
-        cdef double* work = <double*> PyMem_Malloc((cols + rows + 12 * k + q) * sizeof(double))
+        cdef double* work = <double*> PyMem_Malloc((cols + rows + 12 * k + q + k) * sizeof(double))
         if work == NULL:
             raise MemoryError()
         try:
-            return self._read(y, y0, t0, w, work, work + cols, work + cols + rows)
+            return self._read(y, y0, t0, w, work, work + cols, work + cols + rows, work + cols + rows + 12 * k + q)
         finally:
             PyMem_Free(work)
 
     cdef tuple _read(
         self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
-        double* z, double* v, double* u,
+        double* z, double* v, double* u, double* margins,
     ):
         cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k, i, j
         cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1], per = 12, end = per * k
@@ -138,7 +138,7 @@ cdef class Reader:
                 acc += self.second[i, j] * v[j]
             u[i] = acc
         torques = [0.0 if fabs(u[end + j]) <= eps * self.torque_gains[j] else u[end + j] for j in range(q)]
-        contacts, margins = [], []
+        contacts = []
         cdef double fn, mn, tx, ty, tz, tm, ft2, ft, margin, moment_eps = eps * self.length_scale
         cdef double smallest = 0.0
         cdef Py_ssize_t r, first_margin = -1
@@ -153,12 +153,11 @@ cdef class Reader:
             else:
                 margin = self.normal_gains[i] * fn - self.cone_gains[i] * sqrt(ft2 + tm * tm)
                 margin = 0.0 if fabs(margin) <= eps else margin
-                reported = margin
+                reported = margins[i] = margin
                 if first_margin < 0 or margin < smallest:
                     smallest = margin
                 if first_margin < 0:
                     first_margin = i
-            margins.append(reported)
             contacts.append(
                 {
                     "name": self.names[i],
@@ -188,7 +187,7 @@ cdef class Reader:
             )
         return (
             floats(&v[0], l), floats(&v[l], l), floats(&v[2 * l], l), floats(&v[3 * l], l),
-            dq, du, contacts, torques, margins, least, weakest, largest,
+            dq, du, contacts, torques, least, weakest, largest,
         )
 
 

@@ -71,4 +71,4 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
 def _size(c: CompiledGrasp) -> int:
     """Its arrays, and as much again for the set-up Clarabel solver's factorisation."""
     p = c.clarabel.parametric
-    return cache.shallow(c.decomposition, c.decomposition.matrices, c.readout) + 2 * cache.shallow(p, p.program)
+    return cache.shallow(c.decomposition, c.decomposition.matrices) + c.readout.nbytes + 2 * cache.shallow(p, p.program)

@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ..kernels import readout as kernel
 from ..linalg import Array, largest
@@ -65,7 +64,6 @@ class Reading(NamedTuple):
     object_displacement: list[float] | None
     contacts: list[dict[str, Any]]
     torques: list[float]
-    margins: list[float | None]  # the contacts' margins, in order
     margin: float | None  # the smallest, None when no contact has one [N]
     weakest: str | None  # the contact that has it (the tie rule of margins.grasp_margin)
     largest: Largest | None  # None without (Δq, Δu)
@@ -73,56 +71,44 @@ class Reading(NamedTuple):
 
 @dataclass(frozen=True)
 class Readout:
-    """The stacked maps of one compiled grasp and the scales of their round-off (see the module docstring).
+    """One compiled grasp's read-out: the compiled reader of its stacked maps (see the module
+    docstring), their shapes checked once."""
 
-    ``l``: components of ``t``; ``q``: joints; ``b``: the basis's columns.
-    """
-
-    first: Array  # (4l [+ q + 6], 2b + l + 6)
-    inverse_units: Array  # (rows of first,): 1/unit on the parts (1 on forces, 1/L on moments), 0 on the moves
-    part_units: Array  # (rows of first,): the units on the parts, 0 on the moves
-    move_gains: Array | None  # (rows of first,): 0 on the parts, how far round-off of y moves each displacement
-    second: Array  # (12 k + q, l): per contact force (3), moment (3), f_n, m_n, f_t (3), (μ/γ) m_n; then J^T
-    names: list[str]  # the contacts'
-    normal_gains: Array  # (k,): μ, or 1 on a frictionless contact (margin = f_n)
-    cone_gains: Array  # (k,): 1, or 0 on a frictionless contact
-    bonded: NDArray[np.uint8]  # (k,): 1 on complete contacts: no margin
-    length_scale: float  # L [m]: moments compare with forces as m / L
-    torque_gains: Array  # (q,): how far round-off of t moves each torque [m or 1]
-    l: int
-    q: int
-    b: int
-    reader: kernel.Reader  # the compiled read of the arrays above, their shapes checked once
+    reader: kernel.Reader
+    nbytes: int  # the maps' [bytes], for the cache's budget
 
     def read(self, y: Array, y0: Array, t0: Array, w: Array) -> Reading:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
-        t, load, active, preload, dq, du, contacts, torques, margins, least, weakest, largest = self.reader.read(
-            y, y0, t0, w
-        )
+        t, load, active, preload, dq, du, contacts, torques, least, weakest, largest = self.reader.read(y, y0, t0, w)
         extremes = None if largest is None else Largest(*largest)
-        return Reading(t, load, active, preload, dq, du, contacts, torques, margins, least, weakest, extremes)
+        return Reading(t, load, active, preload, dq, du, contacts, torques, least, weakest, extremes)
 
 
 def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> Readout:
-    """The maps for a solve over ``basis`` (``E``, or ``A`` for every internal force);
-    ``active``: report ``(Δq, Δu)`` (only the active subspace has them); ``names``: the contacts'."""
+    """The read-out of a solve over ``basis`` (``E``, or ``A`` for every internal force);
+    ``active``: report ``(Δq, Δu)`` (only the active subspace has them); ``names``: the contacts'.
+
+    The maps: ``first`` (4l [+ q + 6], 2b + l + 6) of ``z = (y, y0, t0, w)``; per row, the
+    units of the parts (1 on forces, L on moments, 0 on the moves), their inverses, and how far
+    round-off of ``y`` moves each displacement; ``second`` (12 k + q, l): per contact force (3),
+    moment (3), f_n, m_n, f_t (3), (μ/γ) m_n, then J^T. Per contact: μ (1 on a frictionless
+    contact, whose margin is f_n), the cone term's gain (0 there), and 1 on a bonded one (no
+    margin); per joint, how far round-off of t moves its torque [m or 1]."""
     m = d.matrices
     moves, gain = d.displacement_map if active else (None, None)
     first, inverse, units, gains, second = kernel.maps(
         np.ascontiguousarray(basis), d.GK_pinv, moves, gain, m.unit_scale, m.normals, m.wrench_map, m.torsion, m.J
     )
     frictional = m.friction > 0.0
-    l, q, b = basis.shape[0], m.J.shape[1], basis.shape[1]
     normal_gains, cone_gains = np.where(frictional, m.friction, 1.0), frictional.astype(float)
     bonded, torque_gains = m.bonded.astype(np.uint8), np.ascontiguousarray(m.torque_gain)
+    prismatic = m.prismatic.astype(np.uint8)
     reader = kernel.Reader(
-        first, inverse, units, gains, second, l, q, b, list(names), normal_gains, cone_gains, bonded,
-        torque_gains, m.prismatic.astype(np.uint8), m.length_scale, ROUND_OFF, TIE_TOLERANCE,
+        first, inverse, units, gains, second, basis.shape[0], m.J.shape[1], basis.shape[1], list(names),
+        normal_gains, cone_gains, bonded, torque_gains, prismatic, m.length_scale, ROUND_OFF, TIE_TOLERANCE,
     )  # fmt: skip
-    return Readout(
-        first, inverse, units, gains, second, list(names), normal_gains, cone_gains, bonded,
-        m.length_scale, torque_gains, l, q, b, reader,
-    )  # fmt: skip
+    held = (first, inverse, units, gains, second, normal_gains, cone_gains, bonded, torque_gains, prismatic)
+    return Readout(reader, sum(a.nbytes for a in held if a is not None))
 
 
 def y_round_off(y_and_y0: Array) -> float:
