@@ -120,8 +120,8 @@ def test_the_handle_checks_its_arguments():
 
 def test_threads_sharing_a_handle_get_each_their_own_answer():
     """Threads re-solve one compiled grasp at once (its set-up solver serves one of them, the
-    others set up their own; the read-out's work space is each call's): every answer is the
-    one the same load gets alone."""
+    others set up their own): every answer is the one the same load gets alone. (The read-out
+    runs holding the GIL, so this cannot catch a shared work space; its own is per call.)"""
     from concurrent.futures import ThreadPoolExecutor
 
     handle = solver.compile(example("paper-4.4"))

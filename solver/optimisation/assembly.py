@@ -15,7 +15,7 @@ from ..kernels import program as kernel
 from ..kinematics.matrices import MODEL_CODE
 from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition
-from .problem import bounds_of, build_problem, position_bounds, subspace_basis
+from .problem import bounds_of, build_problem, position_bounds, subspace_basis, torsion_gains
 from .program import ConeProgram, ParametricProgram, parametric_program
 
 #: The kernel's code of each objective (``min_force`` by its norm).
@@ -40,8 +40,7 @@ def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -
         np.array([MODEL_CODE[c.model] for c in contacts], dtype=np.intc),
         np.array([b.start for b in m.blocks], dtype=np.intc),
         np.array([c.friction or 0.0 for c in contacts]),
-        # μ/γ from the spec, not the matrices: the minimum-friction search scales μ on one decomposition
-        np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
+        torsion_gains(spec),
         np.ascontiguousarray(m.J),
         (np.ascontiguousarray(d.active_to_joints), np.ascontiguousarray(d.active_to_object)) if active else None,
         OBJECTIVE_CODE[obj.norm if obj.kind == "min_force" else obj.kind],

@@ -139,6 +139,12 @@ class GraspProblem:
         return self.t0 + self.E[:, : self.e] @ y
 
 
+def torsion_gains(spec: GraspSpec) -> Array:
+    """(k,): μ/γ [1/m] on a soft finger's normal moment, 0 on other contacts. From the spec, not
+    the matrices: the minimum-friction search scales μ on one decomposition."""
+    return np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in spec.contacts])  # type: ignore[operator]
+
+
 def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -> tuple[ContactTerms, ...]:
     m = d.matrices
     k = len(m.models)
@@ -148,9 +154,7 @@ def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -
     w = (m.wrench_map @ cols).reshape(k, 6, cols.shape[1])
     frames = np.concatenate([m.tangents, m.normals[:, None, :]], axis=1)  # rows o1, o2, n
     local = frames @ w[:, :3]
-    # μ/γ from the spec, not the matrices: the minimum-friction search scales μ on one decomposition
-    gain = [c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in spec.contacts]  # type: ignore[operator]
-    torsion = np.array(gain)[:, None] * (m.normals[:, None, :] @ w[:, 3:])[:, 0]
+    torsion = torsion_gains(spec)[:, None] * (m.normals[:, None, :] @ w[:, 3:])[:, 0]
     out = []
     for i, c in enumerate(spec.contacts):
         if c.model == "frictionless":  # t's one component is the normal force itself
