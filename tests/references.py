@@ -37,7 +37,8 @@ def load_force(d: Any, m: Any, load: Any) -> tuple[Any, list]:
 
 def contact_constraints(s: GraspSpec, m: Any, t: Any, margin: Any, kappa: float = 1.0) -> list:
     """Every contact's margin ≥ ``margin`` (a number or a variable [N]), its normal-force limits,
-    and the joint-torque bounds, on ``t``; ``kappa`` scales every μ."""
+    and the joint-torque bounds, on ``t``; ``kappa`` scales every contact's friction, μ and a soft
+    finger's γ alike (docs/quality.md): ``‖(f_t, (μ/γ) m_n)‖ ≤ κ μ f_n − margin``."""
     f_min, f_max = s.limits.normal_force
     cons = []
     for i, c in enumerate(s.contacts):
@@ -50,11 +51,10 @@ def contact_constraints(s: GraspSpec, m: Any, t: Any, margin: Any, kappa: float 
             fn = n @ f[:3]
             if c.model != "complete":
                 cons.append(fn >= f_min)
-                mu = kappa * c.friction
                 tangential = f[:3] - fn * n
-                if c.model == "soft_finger":
-                    tangential = cp.hstack([tangential, (mu / c.torsional_friction) * f[3]])
-                cons.append(cp.norm(tangential) <= mu * fn - margin)
+                if c.model == "soft_finger":  # (κμ)/(κγ) = μ/γ
+                    tangential = cp.hstack([tangential, (c.friction / c.torsional_friction) * f[3]])
+                cons.append(cp.norm(tangential) <= kappa * c.friction * fn - margin)
         if f_max is not None:
             cons.append(fn <= f_max)
     if s.limits.joint_torque is not None:
@@ -70,3 +70,51 @@ def solved(prob: cp.Problem) -> str:
     except cp.SolverError:
         return "solver_error"
     return str(prob.status)
+
+
+def held_constraints(spec: dict[str, Any], load: Any, subspace: str, kappa: float = 1.0) -> tuple[list, Any]:
+    """cvxpy constraints of ``t = −G_K^+ w + B y + P s0`` holding ``load`` (an expression of the
+    wrench, or a 6-vector), every margin ≥ m, every limit met; ``kappa`` scales every contact's friction."""
+    s, m, d = grasp(spec)
+    basis = d.A if subspace == "internal" else d.E
+    t, cons = load_force(d, m, load)
+    if s.current_forces is not None and subspace == "active":
+        t = t + d.P @ d.preload_coordinates(np.asarray(s.current_forces))
+    if basis.shape[1]:
+        y = cp.Variable(basis.shape[1])
+        t = t + basis @ y
+    return cons + contact_constraints(s, m, t, s.objective.margin or 0.0, kappa), t
+
+
+def reference_held(
+    spec: dict[str, Any], subspace: str, kappa: float = 1.0, load: np.ndarray | None = None
+) -> bool | None:
+    """Whether the spec's load (or ``load``) is held at friction scale ``kappa`` (cvxpy);
+    None when the reference's own solver fails (then it has no word on it)."""
+    load = parse_spec(spec).wrench() if load is None else load
+    cons, _ = held_constraints(spec, load, subspace, kappa)
+    prob = cp.Problem(cp.Minimize(0), cons)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.SolverError:
+        return None
+    return prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+
+
+def reference_min_friction(spec: dict[str, Any], subspace: str, tolerance: float) -> float | None:
+    """The infimum of the friction scales ``κ`` that hold the spec's load, by bisection on
+    :func:`reference_held` (0 when ``κ = 0`` holds, None when 1024 does not; scales below 2⁻¹⁰
+    are not tried, as in docs/quality.md)."""
+    if reference_held(spec, subspace, 0.0):
+        return 0.0
+    lo, hi = 0.0, 1.0
+    while not reference_held(spec, subspace, hi):
+        if hi >= 1024.0:
+            return None
+        lo, hi = hi, 2.0 * hi
+    while lo == 0.0 and hi > 2.0**-10:
+        lo, hi = (0.0, hi / 2) if reference_held(spec, subspace, hi / 2) else (hi / 2, hi)
+    while lo > 0.0 and hi - lo > tolerance * hi:
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if reference_held(spec, subspace, mid) else (mid, hi)
+    return hi

@@ -84,6 +84,40 @@ def grasp_specs(draw: st.DrawFn, max_contacts: int = 6, max_joints: int = 6) -> 
     }
 
 
+@st.composite
+def fingertip_specs(draw: st.DrawFn, fingers: int = 5) -> dict[str, Any]:
+    """Soft fingertips on a sphere of 3 cm about the origin, normals inward (tilted by up to
+    ~0.3 rad), each on its own two-joint finger, under a random load: most such grasps need
+    friction, and some only torsion."""
+    joints, contacts = [], []
+    for i in range(fingers):
+        p = np.array(_direction(draw))
+        p = 0.03 * p / np.linalg.norm(p)
+        normal = -p / 0.03 + 0.3 * np.array(_vec(draw, -1.0, 1.0))
+        for k, parent in ((0, None), (1, f"f{i}j0")):
+            joints.append({"name": f"f{i}j{k}", "axis": _direction(draw), "origin": (p * (2 - k)).tolist(),
+                           "parent": parent, "stiffness": _log_uniform(draw, 1.0, 100.0)})  # fmt: skip
+        contacts.append(
+            {
+                "name": f"c{i}",
+                "link": f"f{i}j1",
+                "position": p.tolist(),
+                "normal": (normal / np.linalg.norm(normal)).tolist(),
+                "model": "soft_finger",
+                "friction": _log_uniform(draw, 0.2, 1.0),
+                "torsional_friction": _log_uniform(draw, 0.001, 0.01),
+                "compliance": {"linear": 1e-4, "angular": 0.1},
+            }
+        )
+    return {
+        "name": "fingertips",
+        "joints": joints,
+        "contacts": contacts,
+        "load": {"force": _vec(draw, -10.0, 10.0), "moment": _vec(draw, -0.2, 0.2)},
+        "limits": {"normal_force": [0.0, draw(st.sampled_from([20.0, 50.0, None]))]},
+    }
+
+
 def in_millimetres(spec: dict[str, Any]) -> dict[str, Any]:
     """The same scene with every length in mm (so moments in N·mm)."""
     s = copy.deepcopy(spec)

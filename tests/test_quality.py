@@ -15,54 +15,25 @@ from graspopt import solver
 from graspopt.solver import SpecError, parse_spec
 from graspopt.solver.model.examples import example
 from graspopt.solver.quality import evaluate
-from graspopt.solver.quality.friction import TOLERANCE, scaled
+from graspopt.solver.quality.friction import MIN_SCALE, TOLERANCE
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from tests.references import contact_constraints, grasp, load_force
-from tests.strategies import opposed_frictionless, solve_specs
-
-
-def _held_constraints(spec: dict[str, Any], load: Any, subspace: str, kappa: float = 1.0) -> tuple[list, Any]:
-    """cvxpy constraints of ``t = −G_K^+ w + B y + P s0`` holding ``load`` (an expression of the
-    wrench, or a 6-vector), every margin ≥ m, every limit met; ``kappa`` scales every μ."""
-    s, m, d = grasp(spec)
-    basis = d.A if subspace == "internal" else d.E
-    t, cons = load_force(d, m, load)
-    if s.current_forces is not None and subspace == "active":
-        t = t + d.P @ d.preload_coordinates(np.asarray(s.current_forces))
-    if basis.shape[1]:
-        y = cp.Variable(basis.shape[1])
-        t = t + basis @ y
-    return cons + contact_constraints(s, m, t, s.objective.margin or 0.0, kappa), t
+from tests.references import held_constraints, reference_held, reference_min_friction
+from tests.strategies import fingertip_specs, opposed_frictionless, solve_specs
 
 
 def reference_capacity(spec: dict[str, Any], direction: np.ndarray, subspace: str) -> tuple[str, float | None]:
     """``max λ`` holding ``w0 + λ d`` (cvxpy): ``(status, λ*)``."""
     lam = cp.Variable()
     w0 = parse_spec(spec).wrench()
-    cons, _ = _held_constraints(spec, w0 + lam * direction, subspace)
+    cons, _ = held_constraints(spec, w0 + lam * direction, subspace)
     prob = cp.Problem(cp.Maximize(lam), cons + [lam >= 0])
     try:
         prob.solve(solver=cp.CLARABEL)
     except cp.SolverError:  # the reference's own numerics: no comparison for this one
         return "solver_error", None
     return prob.status, None if lam.value is None else float(lam.value)
-
-
-def reference_held(
-    spec: dict[str, Any], subspace: str, kappa: float = 1.0, load: np.ndarray | None = None
-) -> bool | None:
-    """Whether the spec's load (or ``load``) is held at friction scale ``kappa`` (cvxpy);
-    None when the reference's own solver fails (then it has no word on it)."""
-    load = parse_spec(spec).wrench() if load is None else load
-    cons, _ = _held_constraints(spec, load, subspace, kappa)
-    prob = cp.Problem(cp.Minimize(0), cons)
-    try:
-        prob.solve(solver=cp.CLARABEL)
-    except cp.SolverError:
-        return None
-    return prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 
 
 def _exact(spec: dict[str, Any]) -> dict[str, Any]:
@@ -194,11 +165,68 @@ def test_min_friction_is_where_cvxpy_starts_to_hold(spec):
             continue
         # κ* is within the tolerance of where the cvxpy formulation starts to hold
         assert reference_held(spec, subspace, k * (1 + TOLERANCE)) is not False
-        if k > 0:
+        if k > MIN_SCALE:
             assert reference_held(spec, subspace, k * (1 - 2 * TOLERANCE)) is not True
+        elif k > 0:  # held down to the smallest scale tried, not without friction: an upper bound
+            assert found["reason"] and reference_held(spec, subspace, 0.0) is not True
+        else:  # κ* = 0: held with no tangential force and no torsion at all
+            assert reference_held(spec, subspace, 0.0) is not False
         held = out["base_load_held"] if subspace == "active" else out["internal"]["base_load_held"]
         if held:
             assert k <= 1.0 + 1e-9
+
+
+@settings(max_examples=25, deadline=None)
+@given(fingertip_specs(), st.sampled_from(["soft_finger", "hard_finger", "mixed"]))
+def test_min_friction_of_fingertips_is_the_reference_bisection(spec, models):
+    """Five fingertips, soft (torsion in the cone), hard or mixed: κ* is the cvxpy bisection's to
+    the tolerance, and 0 only where the load is held with no tangential force and no torsion."""
+    if models != "soft_finger":
+        for i, c in enumerate(spec["contacts"]):
+            c["model"] = "hard_finger" if models == "hard_finger" or i % 2 else "soft_finger"
+    out = evaluate(spec, directions=[[0, 0, 1, 0, 0, 0]], min_friction=True)
+    for subspace, found in (("active", out["min_friction"]), ("internal", out["min_friction"]["internal"])):
+        ref = reference_min_friction(spec, subspace, TOLERANCE)
+        if ref is None or found["scale"] is None:
+            assert ref is None and found["scale"] is None, (subspace, ref, found)
+        elif ref == 0.0 or found["scale"] == 0.0:
+            assert ref == found["scale"] == 0.0, (subspace, ref, found)
+        else:
+            assert found["scale"] == pytest.approx(ref, rel=3 * TOLERANCE), (subspace, found)
+
+
+def test_a_soft_finger_pinch_needs_friction_for_its_torsion():
+    """Two soft fingers pinching along y under a moment about y: only torsion holds it, so the
+    frictionless grasp (κ = 0) slips, and κ* is where κ γ f_n meets the moment."""
+    contact = {"link": None, "model": "soft_finger", "friction": 0.5, "torsional_friction": 0.01,
+               "compliance": {"linear": 1e-4, "angular": 0.1}}  # fmt: skip
+    spec = {
+        "contacts": [
+            contact | {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0]},
+            contact | {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0]},
+        ],
+        "load": {"moment": [0, 0.1, 0]},
+        "limits": {"normal_force": [0, 10]},
+    }
+    found = evaluate(spec, directions=[[1, 0, 0, 0, 0, 0]], min_friction=True)["min_friction"]["internal"]
+    # each finger takes half the moment: 0.05 N·m ≤ κ (0.01 m) (10 N), so κ* = 0.5
+    assert found["scale"] == pytest.approx(0.5, rel=2 * TOLERANCE)
+    assert found["reason"] is None
+
+
+def test_a_squeeze_with_no_bound_meets_any_friction_and_says_so():
+    """Two hard fingers holding a weight with no maximum normal force: every κ > 0 holds by
+    squeezing harder, κ = 0 does not; the scale is the smallest tried, an upper bound."""
+    contact = {"link": None, "model": "hard_finger", "friction": 0.5, "compliance": {"linear": 1e-4, "angular": 0.1}}
+    spec = {
+        "contacts": [
+            contact | {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0]},
+            contact | {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0]},
+        ],
+        "load": {"force": [0, 0, -1]},
+    }
+    found = evaluate(spec, directions=[[1, 0, 0, 0, 0, 0]], min_friction=True)["min_friction"]["internal"]
+    assert found["scale"] == MIN_SCALE and "upper bound" in found["reason"]
 
 
 def test_the_defective_gripper_pays_for_its_defectivity():
@@ -290,14 +318,6 @@ def test_bad_directions_are_refused_naming_the_field(directions, field):
     with pytest.raises(SpecError) as err:
         evaluate(example("paper-4.4"), directions=directions)
     assert err.value.errors[0][0] == field
-
-
-def test_scaled_friction_keeps_torsional_friction():
-    spec = parse_spec(example("paper-4.4"))
-    k = scaled(spec, 0.5)
-    for a, b in zip(spec.contacts, k.contacts, strict=True):
-        assert b.friction == (None if a.friction is None else 0.5 * a.friction)
-        assert b.torsional_friction == a.torsional_friction
 
 
 def test_the_cached_capacity_program_follows_the_base_load_and_the_preload():

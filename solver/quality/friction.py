@@ -1,11 +1,20 @@
 """Minimum friction (docs/quality.md, minimum friction): the smallest scale ``κ`` of every
-contact's friction coefficient (``μ_i → κ μ_i``, torsional ``γ_i`` unchanged) at which the
-load is held, every margin ``≥ m`` and every limit met.
+contact's friction at which the load is held, every margin ``≥ m`` and every limit met.
 
-Feasibility is monotone in ``κ`` (a wider cone admits every force a narrower one
-does), so a bisection on ``κ`` finds it: each step is one feasibility program
-over ``y`` (Clarabel, no objective). The answer ``κ*`` is the feasible end of the
-last bracket, within ``tolerance`` (relative) of the true value.
+``κ`` scales a contact's friction in every component: ``μ → κ μ`` and, for a soft finger,
+``γ → κ γ`` (its torsional friction comes from the same Coulomb friction over the patch). So a
+soft finger's cone ``‖(f_t, (μ/γ) m_n)‖ ≤ κ μ f_n − m`` keeps its shape and only its
+right-hand side scales, and ``κ = 0`` is frictionless in every component: no tangential force
+and no torsion. (Keeping ``γ`` would leave the torsion bound ``|m_n| ≤ γ f_n`` for every
+``κ > 0`` and no bound at all at ``κ = 0``.)
+
+Feasibility is monotone in ``κ ≥ 0`` (a wider cone admits every force a narrower one does),
+so ``κ*``, the infimum of the ``κ`` that hold, is found by bisection: each step is one
+feasibility program over ``y`` (Clarabel, no objective). The answer is the feasible end of the
+last bracket, within ``tolerance`` (relative) of ``κ*``. Where every ``κ > 0`` holds but
+``κ = 0`` does not (a pinch with no normal-force bound squeezes harder as friction falls),
+``κ*`` is 0 but not attained: the search stops at ``MIN_SCALE``, answers it as an upper bound,
+and says so.
 """
 
 from __future__ import annotations
@@ -17,7 +26,7 @@ import numpy as np
 
 from ..model.spec import GraspSpec
 from ..optimisation.backends.clarabel_ import solve_program
-from ..optimisation.problem import build_problem
+from ..optimisation.problem import GraspProblem, build_problem
 from ..optimisation.program import cone_program
 from ..subspaces.decomposition import Decomposition
 
@@ -27,26 +36,29 @@ TOLERANCE = 1e-4
 #: Scales above this are not tried: a load that needs more friction than 2¹⁰ times the given is not held.
 MAX_SCALE = 1024.0
 
+#: Scales below this are not tried: a grasp held there (not at 0) squeezes about 2¹⁰ times as hard as
+#: at κ = 1, and further down the answer would be the solver's accuracy on such forces, not the grasp's.
+MIN_SCALE = 2.0**-10
+
 
 @dataclass(frozen=True)
 class MinFriction:
     scale: float | None  # κ* [-]; None when no scale up to MAX_SCALE holds the load
     steps: int  # feasibility programs solved
-    reason: str | None = None  # why there is no κ*
+    reason: str | None = None  # why there is no κ*, or why it is only bounded (below MIN_SCALE)
 
 
-def scaled(spec: GraspSpec, kappa: float) -> GraspSpec:
-    """The spec with every friction coefficient μ multiplied by ``kappa`` (γ kept)."""
-    contacts = [
-        c.model_copy(update={"friction": kappa * c.friction}) if c.friction is not None else c for c in spec.contacts
-    ]
-    return spec.model_copy(update={"contacts": contacts})
+def scaled(problem: GraspProblem, kappa: float) -> GraspProblem:
+    """The problem with every contact's friction scaled by ``kappa ≥ 0`` (μ and γ alike: the
+    cone's terms, ``(f_t, (μ/γ) m_n)``, are kept and only ``μ f_n`` scales)."""
+    return dataclasses.replace(
+        problem, contacts=tuple(dataclasses.replace(c, friction=kappa * c.friction) for c in problem.contacts)
+    )
 
 
-def held(spec: GraspSpec, d: Decomposition, subspace: str) -> bool:
-    """Whether some ``y`` holds the spec's load with every margin ≥ m and every limit met."""
-    problem = dataclasses.replace(build_problem(spec, d, subspace), kind="min_change")
-    program = cone_program(problem)
+def held(problem: GraspProblem) -> bool:
+    """Whether some ``y`` meets every margin ``≥ m`` and every limit of ``problem``."""
+    program = cone_program(dataclasses.replace(problem, kind="min_change"))
     feasibility = dataclasses.replace(program, P=None, q=np.zeros_like(program.q), offset=0.0)
     return solve_program(feasibility).status == "optimal"
 
@@ -55,12 +67,13 @@ def min_friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: fl
     """``κ*`` by bisection: 0 if the load is held without friction, None if not by ``MAX_SCALE``."""
     if d.unbalanced_load(spec.wrench()).any():  # the programs project it away: say so instead
         return MinFriction(None, 0, "the load has a component no contact can balance, whatever the friction")
+    problem = build_problem(spec, d, subspace)
     steps = 0
 
     def ok(kappa: float) -> bool:
         nonlocal steps
         steps += 1
-        return held(scaled(spec, kappa), d, subspace)
+        return held(scaled(problem, kappa))
 
     if ok(0.0):
         return MinFriction(0.0, steps)
@@ -70,6 +83,14 @@ def min_friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: fl
             reason = f"no friction up to {MAX_SCALE:g} times the given holds the load (a limit or a pull blocks it)"
             return MinFriction(None, steps, reason)
         lo, hi = hi, 2.0 * hi
+    while lo == 0.0 and hi > MIN_SCALE:  # down by halves first: the bracket's relative width needs lo > 0
+        lo, hi = (0.0, 0.5 * hi) if ok(0.5 * hi) else (0.5 * hi, hi)
+    if lo == 0.0:
+        reason = (
+            f"held at every scale down to {hi:.3g} (the smallest tried) but not without friction: "
+            "less friction is met by squeezing harder, so the scale is an upper bound"
+        )
+        return MinFriction(hi, steps, reason)
     while hi - lo > tolerance * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if ok(mid) else (mid, hi)

@@ -98,13 +98,19 @@ class Capacities(_Model):
 
 
 class MinFrictionScale(_Model):
-    """The smallest scale κ* of every friction coefficient (μ → κ μ, γ kept) that holds the base load."""
+    """The smallest scale κ* of every friction coefficient (μ → κ μ and γ → κ γ) that holds the base load."""
 
-    scale: float | None = Field(description="κ* [-]: the feasible end of the last bisection bracket; null if none.")
+    scale: float | None = Field(
+        description="κ* [-]: the feasible end of the last bisection bracket; null if none. κ scales μ and a soft "
+        "finger's γ alike; 0 is frictionless in every component."
+    )
     friction: list[float | None] = Field(description="κ* μ per contact [-]; null for contacts without μ.")
     tolerance: float = Field(description="Relative tolerance of κ* [-].")
     steps: int = Field(description="Feasibility programs solved (a count).")
-    reason: str | None = Field(description="Why there is no κ*, when there is none.")
+    reason: str | None = Field(
+        description="Why there is no κ*, when there is none; or why scale is only an upper bound (a grasp held at "
+        "every scale tried, down to 2^-10, but not without friction)."
+    )
 
 
 class MinFriction(MinFrictionScale):

@@ -123,7 +123,12 @@ def evaluate_table(spec: GraspSpec, r: dict[str, Any]) -> str:
     f = r["min_friction"]
     if f is not None:
         for label, g in (("active", f), ("internal", f["internal"])):
-            said = g["reason"] if g["scale"] is None else f"κ* = {g['scale']:.4g} (±{g['tolerance']:g} relative)"
+            if g["scale"] is None:
+                said = g["reason"]
+            elif g["reason"]:  # held down to the smallest scale tried: an upper bound
+                said = f"κ* ≤ {g['scale']:.4g}: {g['reason']}"
+            else:
+                said = f"κ* = {g['scale']:.4g} (±{g['tolerance']:g} relative)"
             out.append(f"  minimum friction, {label}: {said}")
     out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
     return "\n".join(out)
