@@ -274,6 +274,30 @@ def test_a_force_limit_that_stops_the_load_is_named():
     assert d["limited_by"] == "contact b reaches its maximum normal force 40 N"
 
 
+def _reversed(spec: dict[str, Any]) -> dict[str, Any]:
+    """The same grasp with its contacts (and their current forces) listed in reverse."""
+    s = parse_spec(spec)
+    out = copy.deepcopy(spec)
+    out["contacts"] = spec["contacts"][::-1]
+    if spec.get("current_forces") is not None:
+        m = solver.grasp_matrices(s)
+        out["current_forces"] = [x for b in m.blocks[::-1] for x in spec["current_forces"][b]]
+    return out
+
+
+def test_limits_that_bind_together_are_all_named_in_input_order():
+    """The preloaded 4.1 gripper along −fy: c2 and c3 slip at once (they mirror each other),
+    whichever the duals favour; in reversed input order the same two, in that order."""
+    spec = example("paper-4.1-preloaded")
+    for s, order in ((spec, ["c2", "c3"]), (_reversed(spec), ["c3", "c2"])):
+        out = evaluate(s, directions=[[0, -1, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0]])
+        down, up = out["directions"]
+        assert down["limited_by"] == f"contacts {order[0]} and {order[1]} slip"
+        assert [e["contact"] for e in down["limits"]] == order and down["limit"] == down["limits"][0]
+        assert {e["kind"] for e in down["limits"]} == {"margin"}
+        assert up["limited_by"] == "contact c1 slips" and len(up["limits"]) == 1
+
+
 def test_a_torque_bound_that_stops_the_load_names_the_joint():
     spec = example("paper-4.4")
     spec["limits"] = spec.get("limits", {}) | {"joint_torque": 0.5}

@@ -15,9 +15,8 @@ grasp and only that column's values change between directions.
 
 What stops ``λ``: at the optimum ``Σ_k z_k A_kλ = 1`` (stationarity in ``λ``, ``z``
 the duals), so each limit's share of that sum says how much it holds ``λ``
-back; the limit with the largest share is reported. Shares within ``TIE_TOLERANCE``
-(relative) of the largest tie, and the first in the program's order wins: the contacts in
-input order, then the limits (the weakest contact's rule, docs/results.md).
+back. Every limit whose share is within ``SHARE_TIE`` (relative) of the largest is named, in the
+program's order: the contacts in input order, then the limits.
 """
 
 from __future__ import annotations
@@ -38,8 +37,13 @@ from ..optimisation.backends.clarabel_ import CONES, Csc, Data, answered, csc, s
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem, build_problem
 from ..optimisation.program import cone_program
-from ..results.margins import TIE_TOLERANCE
 from ..subspaces.decomposition import Decomposition
+
+#: Shares of the dual sum within this of the largest (relative) are a tie, and each such limit is
+#: named. Limits that bind together (two mirror contacts slipping at once) split the duals only as
+#: evenly as the interior-point path is centred: 0.6 % apart was seen on the 4.1 gripper's c2 and
+#: c3, and the other of the two came out larger on another machine or in reversed input order.
+SHARE_TIE = 0.05
 
 
 @dataclass(frozen=True)
@@ -49,7 +53,7 @@ class Capacity:
     status: str
     capacity: float | None  # λ* [units of the direction]
     y: Array | None  # active coordinates at capacity
-    limit: tuple[str, int, int] | None  # the row label that stops λ (see ConeProgram.row_labels)
+    limits: tuple[tuple[str, int, int], ...]  # the row labels that stop λ (see ConeProgram.row_labels)
 
 
 @dataclass(frozen=True)
@@ -131,13 +135,12 @@ class CapacitySolver:
         sol = answered(self._solver.solve(), problem)
         status = status_of(sol)
         if status != "optimal":
-            return Capacity(status, None, None, None)
+            return Capacity(status, None, None, ())
         x = np.asarray(sol.x)
         shares = np.bincount(self._group_of, weights=np.asarray(sol.z) * column, minlength=len(self._groups))
-        # a tie (symmetric contacts share alike, to the duals' accuracy) names the first in order
-        best = int(np.argmax(shares >= shares.max() * (1.0 - TIE_TOLERANCE)))
-        limit = self._groups[best] if shares[best] > 0.0 and self._groups[best][0] != "lambda" else None
-        return Capacity(status, max(float(x[-1]), 0.0), x[:-1], limit)
+        tied = np.flatnonzero(shares >= shares.max() * (1.0 - SHARE_TIE)) if shares.max() > 0.0 else []
+        limits = tuple(self._groups[k] for k in tied if self._groups[k][0] != "lambda")
+        return Capacity(status, max(float(x[-1]), 0.0), x[:-1], limits)
 
 
 def compiled_capacity(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacitySolver:
@@ -151,6 +154,31 @@ def _size(c: CapacitySolver) -> int:
     return 2 * cache.nbytes(c.program)
 
 
-def sentence(program: CapacityProgram, limit: tuple[str, int, int] | None) -> dict[str, Any] | None:
-    """The report of what stops a direction (see :func:`solver.optimisation.diagnosis.reached`)."""
-    return None if limit is None else reached(program.problem, limit)
+def reports(program: CapacityProgram, limits: tuple[tuple[str, int, int], ...]) -> list[dict[str, Any]]:
+    """The report of each limit that stops a direction (see :func:`solver.optimisation.diagnosis.reached`),
+    once each: a frictionless contact's margin and its ``f_n ≥ 0`` are one limit, ``would pull``."""
+    entries = {}
+    for label in limits:
+        entry = reached(program.problem, label)
+        entries.setdefault(entry["message"], entry)
+    return list(entries.values())
+
+
+def sentence(entries: list[dict[str, Any]]) -> str | None:
+    """What stops a direction in one sentence: ``contacts c2 and c3 slip`` where every limit is a
+    contact that slips (or would pull), else the limits' own sentences joined by ``and``."""
+    if not entries:
+        return None
+    if len(entries) > 1:
+        for verb, plural in ((" slips", " slip"), (" would pull", " would pull")):
+            said = [e["message"] for e in entries]
+            if all(
+                e.get("contact") and m == f"contact {e['contact']}{verb}" for e, m in zip(entries, said, strict=True)
+            ):
+                return f"contacts {_listed([e['contact'] for e in entries])}{plural}"
+    return _listed([e["message"] for e in entries])
+
+
+def _listed(words: list[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]

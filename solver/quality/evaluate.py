@@ -24,7 +24,7 @@ from ..results.messages import unbalanced
 from ..results.readout import displacements
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
-from .capacity import Capacity, CapacityProgram, compiled_capacity, sentence
+from .capacity import Capacity, CapacityProgram, compiled_capacity, reports, sentence
 from .directions import directions_of
 from .friction import TOLERANCE, min_friction
 
@@ -50,22 +50,23 @@ def _found(
     if c.status != "optimal" or c.y is None or c.capacity is None:
         # the base load is held (checked first), so λ = 0 is feasible: only the edge of it, or numerics
         return {"limited_by": f"the capacity program did not solve ({c.status})"}
-    limit = sentence(program, c.limit)
+    limits = reports(program, c.limits)
     capacity = c.capacity
     # a load change the solver cannot tell from none (its tolerances are about 1e-8 of the forces) is none
     if capacity * float(np.abs(t_d).max()) <= ROUND_OFF * max(1.0, float(np.abs(t0).max(initial=0.0))):
         capacity = 0.0
     return {
         "capacity": capacity,
-        "limited_by": None if limit is None else limit["message"],
-        "limit": limit,
+        "limited_by": sentence(limits),
+        "limit": limits[0] if limits else None,
+        "limits": limits,
         "joint_displacement": displacements(d, c.y, y0)[0].tolist() if active else None,
     }
 
 
 def _entry(name: str, row: Array) -> dict[str, Any]:
     return {"name": name, "direction": row.tolist(), "capacity": None, "unbounded": False,
-            "limited_by": None, "limit": None, "joint_displacement": None}  # fmt: skip
+            "limited_by": None, "limit": None, "limits": [], "joint_displacement": None}  # fmt: skip
 
 
 def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, names: list[str]) -> dict[str, Any]:
@@ -85,7 +86,8 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
         outside = d.unbalanced_load(row)
         if outside.any():  # no λ > 0 is balanced: the capacity is 0, and the reason is the free motion
             said = unbalanced(outside, d.unresisted, what="direction")
-            found[k] |= {"capacity": 0.0, "limited_by": said, "limit": {"kind": "equilibrium", "message": said}}
+            limit = {"kind": "equilibrium", "message": said}
+            found[k] |= {"capacity": 0.0, "limited_by": said, "limit": limit, "limits": [limit]}
         else:
             balanced.append(k)
     loads = [d.load_part(rows[k]) for k in balanced]

@@ -68,8 +68,15 @@ class DirectionCapacity(_Model):
         "null when unbounded or when the base load is not held."
     )
     unbounded: bool = Field(description="Nothing bounds λ along d.")
-    limited_by: str | None = Field(description="What stops λ, in one sentence.")
-    limit: LimitReached | None = Field(description="That limit, structured.")
+    limited_by: str | None = Field(
+        description="What stops λ, in one sentence; limits that bind together are all named, in order "
+        "(contacts c2 and c3 slip)."
+    )
+    limit: LimitReached | None = Field(description="The first of limits.")
+    limits: list[LimitReached] = Field(
+        description="Every limit that stops λ, structured: those whose share of the duals is within 5 % of the "
+        "largest, the contacts in input order, then the force and joint limits."
+    )
     joint_displacement: Vector | None = Field(
         description="Δq at capacity from the current state [rad or m]; null for subspace internal."
     )
