@@ -125,8 +125,16 @@ def test_non_finite_numbers_get_422(client, token):
     text = json.dumps(example("paper-4.4")).replace('"force": [0, 0, -9.81]', f'"force": [0, 0, {token}]')
     r = client.post("/v1/solve", content=text, headers={"content-type": "application/json"})
     assert r.status_code == 422
+    (err,) = r.json()["errors"]  # the field, as a planner's json.dumps wrote it there
+    assert err["field"] == "load.force[2]" and err["message"].startswith(f"{token} is not a number")
+
+
+def test_a_non_finite_number_in_a_wrapped_spec_names_its_path(client):
+    text = json.dumps({"spec": example("paper-4.4")}).replace('"moment": [0, 0, 0]', '"moment": [0, NaN, 0]')
+    r = client.post("/v1/evaluate", content=text, headers={"content-type": "application/json"})
+    assert r.status_code == 422
     (err,) = r.json()["errors"]
-    assert err["field"] == "body" and err["message"].startswith("not valid JSON: NaN and Infinity are not numbers")
+    assert err["field"] == "spec.load.moment[1]" and err["message"].startswith("NaN is not a number")
 
 
 def test_a_body_that_is_not_json_gets_422(client):

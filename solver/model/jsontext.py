@@ -47,6 +47,41 @@ def _depth(value: Any) -> int:
     return deepest
 
 
+class _Constant:
+    """A ``NaN``, ``Infinity`` or ``-Infinity`` literal, as the standard parser found it."""
+
+    def __init__(self, literal: str):
+        self.literal = literal
+
+
+def _path_of_constant(value: Any) -> tuple[str, str] | None:
+    """``(path, literal)`` of the first :class:`_Constant` in document order (``load.force[2]``)."""
+    stack: list[tuple[Any, str]] = [(value, "")]
+    while stack:
+        v, path = stack.pop()
+        if isinstance(v, _Constant):
+            return path, v.literal
+        if isinstance(v, dict):
+            stack += [(x, f"{path}.{k}" if path else str(k)) for k, x in reversed(v.items())]
+        elif isinstance(v, list):
+            stack += [(x, f"{path}[{i}]") for i, x in reversed(list(enumerate(v)))]
+    return None
+
+
+def _not_a_number(text: str, field: str, where: str) -> SpecError:
+    """The error of a ``NaN`` or ``Infinity`` literal, naming its field (a planner's ``json.dumps``
+    writes them when its own computation failed): ``load.force[2]: NaN is not a number``."""
+    try:
+        found = _path_of_constant(json.loads(text, parse_constant=_Constant))
+    except ValueError:  # invalid elsewhere too: the position is all there is to say
+        found = None
+    if found is None:
+        return SpecError([(field, f"not valid JSON: NaN and Infinity are not numbers in JSON ({where})")])
+    path, literal = found
+    at = path if field == "body" else f"{field}: {path}" if path else field
+    return SpecError([(at or field, f"{literal} is not a number (JSON has no NaN or Infinity; {where})")])
+
+
 def strict_json(body: bytes | str, field: str = "body") -> Any:
     """``body`` as JSON, refusing what a lenient parser would silently accept (errors on ``field``)."""
     try:
@@ -59,8 +94,7 @@ def strict_json(body: bytes | str, field: str = "body") -> Any:
         if "recursion" in str(exc).lower() or "depth limit" in str(exc).lower():
             raise SpecError([(field, f"not valid JSON: nested more than {MAX_DEPTH} levels deep")]) from None
         if text[exc.pos : exc.pos + 9].lstrip("-").startswith(("NaN", "Infinity")):
-            where = f"line {exc.lineno} column {exc.colno}"
-            raise SpecError([(field, f"not valid JSON: NaN and Infinity are not numbers in JSON ({where})")]) from None
+            raise _not_a_number(text, field, f"line {exc.lineno} column {exc.colno}") from None
         raise SpecError([(field, f"not valid JSON: {exc}")]) from None
     if _depth(data) > MAX_DEPTH:
         raise SpecError([(field, f"not valid JSON: nested more than {MAX_DEPTH} levels deep")])
