@@ -68,6 +68,15 @@ def test_one_line_out_per_line_in_with_the_clis_answers_and_numbered_errors(tmp_
     assert errors[8]["status_code"] == 413
 
 
+def test_a_line_of_binary_garbage_is_said_to_be_no_text(tmp_path):
+    source, out = tmp_path / "in.jsonl", tmp_path / "out.jsonl"
+    source.write_bytes(json.dumps(GOOD[0]).encode() + b"\n\xff\xfe\x00\x9c garbage\n")
+    assert graspopt("batch", str(source), "-o", str(out)).returncode == 0
+    first, second = (json.loads(x) for x in out.read_text().splitlines())
+    assert first["status"] == "optimal"
+    assert second["line"] == 2 and second["error"]["message"] == "spec: line 2 is not UTF-8 text"
+
+
 def _close(a, b, path: str = "") -> None:
     """Equal results up to the solver's round-off: numbers to 1e-9 (relative), all else exactly."""
     if isinstance(a, dict):

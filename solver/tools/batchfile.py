@@ -73,12 +73,24 @@ def solve_line(item: tuple[int, str], task: Task = SOLVE) -> str:
             raise SpecError([("spec", "empty line: give one spec per line")])
         # the line's object as it is: solve() remembers what it validated, so a file that sweeps one
         # grasp through many loads validates its geometry once (a new geometry costs the same)
-        return _dump(task(strict_json(text, field="spec")))
+        return _dump(task(_parsed(number, text)))
     except GraspoptError as exc:
         status, errors = status_of(exc)
         return _dump({"line": number, "status_code": status, "error": error_body(errors)})
     except Exception as exc:  # noqa: BLE001 - a bug of ours on one line must not lose the others
         return _dump({"line": number, "status_code": 500, "error": error_body([("", f"internal error: {exc!r}")])})
+
+
+def _parsed(number: int, text: str) -> Any:
+    """The line's JSON; a line that is not UTF-8 (read with surrogate escapes) says so by number."""
+    try:
+        return strict_json(text, field="spec")
+    except SpecError:
+        try:
+            text.encode("utf-8")
+        except UnicodeEncodeError:
+            raise SpecError([("spec", f"line {number} is not UTF-8 text")]) from None
+        raise
 
 
 def solve_chunk(chunk: list[tuple[int, str]], task: Task = SOLVE) -> list[str]:
