@@ -24,7 +24,9 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 BIN = Path(sys.executable).parent  # the venv's bin: as after `. .venv/bin/activate`
-TIMING = re.compile(r"\d+ µs")
+# what the machine decides, not the grasp: timings, and the solver's iteration count (its path
+# through the same program differs with BLAS's kernels: 8 iterations here, 10 under Prescott's)
+TIMING = re.compile(r"\d+ µs|\d+ iterations")
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 
 
@@ -76,7 +78,7 @@ def run(command: str) -> list[str]:
 
 def _matches(shown: str, actual: str) -> bool:
     """Same words; each shown number equal to the actual one to the precision shown
-    (timings, ``123 µs``, vary from run to run and are not compared)."""
+    (timings, ``123 µs``, and iteration counts vary from machine to machine and are not compared)."""
     shown, actual = TIMING.sub("µs", shown), TIMING.sub("µs", actual)
     s_parts, a_parts = NUMBER.split(shown), NUMBER.split(actual)
     s_nums, a_nums = NUMBER.findall(shown), NUMBER.findall(actual)
