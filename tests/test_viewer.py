@@ -61,7 +61,14 @@ def test_an_example_shows_the_services_verdict_table_and_scene(page, server, tmp
     page.goto(f"{server}/viewer?example=paper-4.4")
     _ready(page)
     want = httpx.post(f"{server}/v1/solve", json=example("paper-4.4"), timeout=30).json()
-    assert page.inner_text("#verdict") == f"holds ({want['status']})"
+    # paper-4.4's answer leaves the linear model (j1 moves 1.03 rad): the headline says so first,
+    # in the warning colour, as the CLI table does
+    assert not want["validity"]["linear_model_ok"]
+    assert page.inner_text("#verdict") == f"OUTSIDE THE LINEAR MODEL, {want['status']}, holds"
+    assert page.get_attribute("#verdict", "class") == "outside"
+    assert page.evaluate("() => document.querySelectorAll('[id]').length") == page.evaluate(
+        "() => new Set([...document.querySelectorAll('[id]')].map(e => e.id)).size"
+    ), "two elements share an id"
     assert page.inner_text("#message") == want["message"]
     rows = page.eval_on_selector_all("#contacts tbody tr", "rs => rs.map(r => [...r.cells].map(c => c.textContent))")
     assert [r[0] for r in rows] == [c["name"] for c in want["contacts"]]
@@ -72,9 +79,9 @@ def test_an_example_shows_the_services_verdict_table_and_scene(page, server, tmp
     assert [float(x) for x in joints] == pytest.approx(want["joint_displacement"], rel=1e-3)
     assert page.locator("#warnings li").count() == len(want["validity"]["warnings"]) > 0
     # the 3D scene: plotly drew the limbs, cones, forces and contacts (WebGL canvas), with a scale
-    traces = page.evaluate("() => document.getElementById('scene').data.map(t => t.name)")
+    traces = page.evaluate("() => document.getElementById('view3d').data.map(t => t.name)")
     assert {"limbs", "friction cones", "total contact force", "contacts"} <= set(traces)
-    assert page.locator("#scene canvas").count() > 0
+    assert page.locator("#view3d canvas").count() > 0
     assert "1 cm =" in page.inner_text("#scale")
     page.screenshot(path=str(tmp_path / "viewer.png"))
     assert page.outside == [] and page.errors == []
@@ -111,7 +118,7 @@ def test_a_urdf_hand_is_drawn_link_to_link(page, server):
     _ready(page)
     drawn = httpx.post(f"{server}/v1/scene", json=example("allegro-power"), timeout=60).json()
     traces = page.evaluate(
-        "() => Object.fromEntries(document.getElementById('scene').data.map(t => [t.name, t.x.length]))"
+        "() => Object.fromEntries(document.getElementById('view3d').data.map(t => [t.name, t.x.length]))"
     )
     assert traces["limbs"] == 3 * len(drawn["limbs"]) > 0  # each segment: two points and a gap
     assert traces["joints"] == len(drawn["joints"]) == 16

@@ -77,13 +77,13 @@ function scene(geometry, result) {
                 mode: "text", showlegend: false, textfont: { color: "#b42318" } });
   const layout = { margin: { l: 0, r: 0, t: 0, b: 0 }, showlegend: true, legend: { x: 0, y: 1 },
                    scene: { aspectmode: "data", xaxis: { title: "x [m]" }, yaxis: { title: "y [m]" }, zaxis: { title: "z [m]" } } };
-  Plotly.react($("scene"), traces, layout, { displaylogo: false, responsive: true });
+  Plotly.react($("view3d"), traces, layout, { displaylogo: false, responsive: true });
   $("scale").textContent = `Arrows: the total force on the object at each contact, 1 cm = ${fmt(0.01 / scale)} N. ` +
     "Drag to rotate, scroll to zoom.";
 }
 
 function noScene(text) {
-  Plotly.purge($("scene"));
+  Plotly.purge($("view3d"));
   $("scale").textContent = text;
 }
 
@@ -103,8 +103,10 @@ function rows(tbody, data) {
 
 function show(r) {
   const verdict = $("verdict");
-  verdict.textContent = `${r.holds ? "holds" : "does NOT hold"} (${r.status})`;
-  verdict.className = r.holds ? "holds" : "slips";
+  // the CLI table's order: a warning that the answer left the linear model comes first
+  const outside = r.validity.linear_model_ok === false;
+  verdict.textContent = `${outside ? "OUTSIDE THE LINEAR MODEL, " : ""}${r.status}, ${r.holds ? "holds" : "does NOT hold"}`;
+  verdict.className = !r.holds ? "slips" : outside ? "outside" : "holds";
   $("message").textContent = r.message;
   $("warnings").replaceChildren(...r.validity.warnings.map((w) => Object.assign(document.createElement("li"), { textContent: w })));
   rows($("contacts").tBodies[0], r.contacts.map((c) => [
