@@ -102,6 +102,15 @@ def test_a_malformed_spec_shows_the_field_named_message(page, server):
     assert page.outside == [] and page.errors == []
 
 
+@pytest.mark.parametrize("name", [".", "..", "nope"])
+def test_a_link_to_no_example_says_so(page, server, name):
+    page.goto(f"{server}/viewer?example={name}")
+    _ready(page)
+    page.wait_for_selector("#error:not([hidden])")
+    assert page.inner_text("#error").startswith(f"no example '{name}'; known: allegro-fingertip")
+    assert page.outside == [] and page.errors == []
+
+
 def test_choosing_an_example_solves_it_and_gives_a_link_to_share(page, server):
     page.goto(f"{server}/")  # the root leads to the viewer
     _ready(page)

@@ -150,10 +150,13 @@ function post(path, data) {
   return fetch(path, { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(data) });
 }
 
+let exampleNames = [];
+
 async function load(name) {
-  const answer = await fetch(`/v1/examples/${encodeURIComponent(name)}`);
-  if (!answer.ok) {
-    fail(`No example ${name}`);
+  // only a listed name is fetched: "." or ".." would be resolved by the browser to another path
+  const answer = exampleNames.includes(name) ? await fetch(`/v1/examples/${encodeURIComponent(name)}`) : null;
+  if (!answer || !answer.ok) {
+    fail(`no example '${name}'; known: ${exampleNames.join(", ")}`);
     return;
   }
   $("spec").value = JSON.stringify(await answer.json(), null, 2);
@@ -163,8 +166,8 @@ async function load(name) {
 }
 
 async function start() {
-  const names = await (await fetch("/v1/examples")).json();
-  for (const name of names) $("example").append(new Option(name, name));
+  exampleNames = await (await fetch("/v1/examples")).json();
+  for (const name of exampleNames) $("example").append(new Option(name, name));
   $("example").addEventListener("change", (e) => e.target.value && load(e.target.value));
   $("solve").addEventListener("click", solve);
   $("upload").addEventListener("change", async (e) => {
