@@ -16,7 +16,7 @@ from graspopt.solver import cache
 from graspopt.solver.kernels import hold_blas_to_one_thread
 
 from . import compute, errors
-from .middleware import AccessLog, BodyLimit
+from .middleware import AccessLog, BodyLimit, JsonBodies, SecurityHeaders
 from .routes import BODY_MODELS, router
 from .settings import Settings, get_settings
 from .viewer_routes import router as viewer_router
@@ -85,7 +85,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return {"status": "ok", "version": VERSION}
 
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
-    app.add_middleware(AccessLog)  # outermost: logs the 413s too
+    app.add_middleware(JsonBodies)  # before the body is read: a form's body is not worth reading
+    app.add_middleware(SecurityHeaders)  # on every answer, the 4xx of the two above included
+    app.add_middleware(AccessLog)  # outermost: logs the 413s and 415s too
     return app
 
 

@@ -1,10 +1,14 @@
-"""ASGI middleware: request-body limit (413) and structured access logs."""
+"""ASGI middleware: security headers, JSON-only bodies (415), request-body limit (413) and
+structured access logs."""
 
 from __future__ import annotations
 
 import asyncio
+import base64
+import hashlib
 import json
 import logging
+import re
 import time
 from typing import Any
 
@@ -13,8 +17,8 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 access = logging.getLogger("graspopt.access")
 
 
-async def _send_error(send: Send, status: int, message: str) -> None:
-    body = json.dumps({"message": f"body: {message}", "errors": [{"field": "body", "message": message}]}).encode()
+async def _send_error(send: Send, status: int, message: str, field: str = "body") -> None:
+    body = json.dumps({"message": f"{field}: {message}", "errors": [{"field": field, "message": message}]}).encode()
     await send(
         {
             "type": "http.response.start",
@@ -23,6 +27,88 @@ async def _send_error(send: Send, status: int, message: str) -> None:
         }
     )
     await send({"type": "http.response.body", "body": body})
+
+
+#: Every answer: no MIME sniffing, never framed (clickjacking), no referrer sent on.
+_ALWAYS = [(b"x-content-type-options", b"nosniff"), (b"x-frame-options", b"DENY"), (b"referrer-policy", b"no-referrer")]
+
+#: What a page may load: only the service's own files, plus the inline scripts the page itself
+#: carries (by hash, added per page). Styles may be inline: plotly, Swagger UI and ReDoc set them
+#: from script. No framing, no forms posting anywhere, no plugins.
+_PAGE_POLICY = (
+    "default-src 'self'; script-src 'self'{hashes}; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
+    "font-src 'self' data:; worker-src 'self' blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; "
+    "form-action 'none'; frame-ancestors 'none'"
+)
+#: Anything else (JSON, SVG plots): nothing runs or loads in it, even opened on its own.
+_DATA_POLICY = b"default-src 'none'; style-src 'unsafe-inline'; frame-ancestors 'none'; sandbox"
+
+_INLINE_SCRIPT = re.compile(rb"<script>(.*?)</script>", re.S)
+
+
+def _page_policy(html: bytes) -> bytes:
+    """The page policy with a hash of each of the page's inline scripts (/docs has one)."""
+    hashes = "".join(
+        f" 'sha256-{base64.b64encode(hashlib.sha256(code).digest()).decode()}'" for code in _INLINE_SCRIPT.findall(html)
+    )
+    return _PAGE_POLICY.format(hashes=hashes).encode()
+
+
+class SecurityHeaders:
+    """Set nosniff, no framing and a Content-Security-Policy on every answer: a page's policy
+    admits its own files and its own inline scripts by hash; every other answer's runs nothing."""
+
+    def __init__(self, app: ASGIApp):
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        start: Message | None = None
+        chunks: list[bytes] = []
+
+        async def secured(message: Message) -> None:
+            nonlocal start
+            if message["type"] == "http.response.start":
+                headers = list(message.get("headers", []))
+                kind = next((v for k, v in headers if k.lower() == b"content-type"), b"")
+                if not kind.startswith(b"text/html"):
+                    headers += [*_ALWAYS, (b"content-security-policy", _DATA_POLICY)]
+                    return await send(message | {"headers": headers})
+                start = message | {"headers": headers}  # a page: its policy needs its body
+                return None
+            if start is None:
+                return await send(message)
+            if message["type"] != "http.response.body":  # an extension's way to send it: no hashes then
+                start["headers"] += [*_ALWAYS, (b"content-security-policy", _page_policy(b""))]
+                await send(start)
+                start = None
+                return await send(message)
+            chunks.append(message.get("body", b""))
+            if message.get("more_body", False):
+                return None
+            html = b"".join(chunks)
+            start["headers"] += [*_ALWAYS, (b"content-security-policy", _page_policy(html))]
+            await send(start)
+            await send({"type": "http.response.body", "body": html})
+
+        await self.app(scope, receive, secured)
+
+
+class JsonBodies:
+    """Answer 415 to a POST under ``/v1/`` whose body is not declared ``application/json``: a
+    cross-site HTML form (text/plain, urlencoded, multipart) must not start computations."""
+
+    def __init__(self, app: ASGIApp):
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http" and scope.get("method") == "POST" and scope.get("path", "").startswith("/v1/"):
+            kind = next((v for k, v in scope.get("headers", []) if k == b"content-type"), b"")
+            if kind.split(b";")[0].strip().lower() != b"application/json":
+                said = kind.decode("latin-1") or "none"
+                return await _send_error(send, 415, f"must be application/json, got {said}", field="content-type")
+        await self.app(scope, receive, send)
 
 
 class BodyLimit:

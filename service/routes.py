@@ -29,6 +29,7 @@ router = APIRouter(prefix="/v1", tags=["grasp"])
 
 _ERRORS: dict[int | str, dict[str, Any]] = {
     413: {"model": ErrorBody, "description": "Body or spec over the size limits."},
+    415: {"model": ErrorBody, "description": "A body not declared application/json (field content-type)."},
     422: {"model": ErrorBody, "description": "Malformed spec: each offending field named."},
     503: {
         "model": ErrorBody,

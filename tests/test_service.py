@@ -354,3 +354,35 @@ def test_the_documentation_pages_work_offline(client):
         assert assets, page
         for asset in assets:
             assert client.get(asset).status_code == 200, asset
+
+
+@pytest.mark.parametrize(
+    "kind", ["text/plain", "application/x-www-form-urlencoded", "multipart/form-data; boundary=x", None]
+)
+def test_a_body_not_declared_json_gets_415_before_any_work(server, kind):
+    """What a cross-site HTML form can send (or no type at all) starts no computation."""
+    headers = {} if kind is None else {"content-type": kind}
+    for path in ("/v1/solve", "/v1/evaluate", "/v1/plot", "/v1/solve/batch"):
+        r = httpx.post(f"{server}{path}", content=json.dumps(example("paper-4.4")), headers=headers, timeout=30)
+        assert r.status_code == 415, (path, r.text)
+        (err,) = r.json()["errors"]
+        assert err["field"] == "content-type" and err["message"].startswith("must be application/json")
+    charset = {"content-type": "application/json; charset=utf-8"}
+    assert httpx.post(f"{server}/v1/solve", content=json.dumps(example("paper-4.4")), headers=charset).status_code == 200
+
+
+def test_every_answer_carries_the_security_headers(server):
+    answers = [
+        httpx.get(f"{server}/healthz"),
+        httpx.post(f"{server}/v1/plot", json=example("paper-4.2"), timeout=60),
+        httpx.post(f"{server}/v1/solve", content=b"{}", headers={"content-type": "text/plain"}),
+        httpx.get(f"{server}/viewer"),
+        httpx.get(f"{server}/docs"),
+    ]
+    assert answers[1].headers["content-type"].startswith("image/svg+xml")
+    for r in answers:
+        assert r.headers["x-content-type-options"] == "nosniff" and r.headers["x-frame-options"] == "DENY", r.url
+        assert "frame-ancestors 'none'" in r.headers["content-security-policy"], r.url
+    # a plot opened on its own runs nothing; a page runs its own files and inline scripts by hash
+    assert answers[1].headers["content-security-policy"].startswith("default-src 'none'")
+    assert "script-src 'self' 'sha256-" in answers[4].headers["content-security-policy"]

@@ -47,8 +47,15 @@ def page(browser, server):
             r.abort()
 
     page.route("**/*", route)
-    page.errors = []
+    page.errors = []  # uncaught exceptions, console errors (a CSP refusal is one) and CSP violations
     page.on("pageerror", lambda e: page.errors.append(str(e)))
+    page.on(  # a 4xx the page asked for is its answer, not an error of the page
+        "console",
+        lambda m: m.type == "error" and not m.text.startswith("Failed to load resource") and page.errors.append(m.text),
+    )
+    page.add_init_script(
+        "document.addEventListener('securitypolicyviolation', e => console.error('CSP: ' + e.violatedDirective))"
+    )
     yield page
     context.close()
 
@@ -98,7 +105,8 @@ def test_a_malformed_spec_shows_the_field_named_message(page, server):
     assert page.inner_text("#error") == "422: contacts[0].normal: must be a non-zero vector"
     page.fill("#spec", "{not json")
     page.click("#solve")
-    page.wait_for_function("document.getElementById('error').textContent.startsWith('The spec is not valid JSON')")
+    # selectors, not wait_for_function: that evaluates a string, which the page's CSP refuses
+    page.wait_for_selector("#error:has-text('The spec is not valid JSON')")
     assert page.outside == [] and page.errors == []
 
 
@@ -116,8 +124,8 @@ def test_choosing_an_example_solves_it_and_gives_a_link_to_share(page, server):
     _ready(page)
     assert page.url == f"{server}/viewer"
     page.select_option("#example", "paper-4.1")
-    page.wait_for_function("location.search === '?example=paper-4.1'")
-    page.wait_for_function("document.getElementById('verdict').textContent.includes('does NOT hold')")
+    page.wait_for_url(f"{server}/viewer?example=paper-4.1")
+    page.wait_for_selector("#verdict:has-text('does NOT hold')")
     assert page.locator("#contacts td.negative").count() > 0  # the slipping contacts stand out
     assert page.outside == [] and page.errors == []
 
@@ -133,6 +141,31 @@ def test_a_urdf_hand_is_drawn_link_to_link(page, server):
     assert traces["joints"] == len(drawn["joints"]) == 16
     assert page.locator("#contacts tbody tr").count() == len(drawn["contacts"])
     assert page.outside == [] and page.errors == []
+
+
+@pytest.mark.parametrize("path", ["/docs", "/redoc"])
+def test_the_offline_docs_work_under_the_security_policy(page, server, path, tmp_path):
+    answer = page.goto(f"{server}{path}")
+    headers = answer.headers
+    assert "frame-ancestors 'none'" in headers["content-security-policy"] and headers["x-frame-options"] == "DENY"
+    # each renders the service's operations from /openapi.json with its own scripts
+    page.wait_for_selector(
+        ".opblock-summary-path" if path == "/docs" else "text=The best contact forces the joints can reach",
+        timeout=30_000,
+    )
+    page.screenshot(path=str(tmp_path / "docs.png"))
+    # ReDoc's bundle asks for its own logo from its makers' site: the policy refuses that (and
+    # only that), so the page loads nothing from outside
+    refused = [e for e in page.errors if "cdn.redoc.ly" in e or e == "CSP: img-src"]
+    assert page.outside == [] and [e for e in page.errors if e not in refused] == []
+    assert all("img-src" in e for e in refused) and (path == "/redoc" or not refused)
+
+
+def test_the_viewer_cannot_be_framed_and_its_policy_is_strict(server):
+    r = httpx.get(f"{server}/viewer")
+    policy = r.headers["content-security-policy"]
+    assert "script-src 'self';" in policy and "unsafe-eval" not in policy and "frame-ancestors 'none'" in policy
+    assert r.headers["x-content-type-options"] == "nosniff" and r.headers["x-frame-options"] == "DENY"
 
 
 def test_the_page_and_its_own_assets_name_no_outside_address(server):
