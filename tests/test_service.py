@@ -368,7 +368,9 @@ def test_a_body_not_declared_json_gets_415_before_any_work(server, kind):
         (err,) = r.json()["errors"]
         assert err["field"] == "content-type" and err["message"].startswith("must be application/json")
     charset = {"content-type": "application/json; charset=utf-8"}
-    assert httpx.post(f"{server}/v1/solve", content=json.dumps(example("paper-4.4")), headers=charset).status_code == 200
+    assert (
+        httpx.post(f"{server}/v1/solve", content=json.dumps(example("paper-4.4")), headers=charset).status_code == 200
+    )
 
 
 def test_every_answer_carries_the_security_headers(server):
