@@ -219,3 +219,39 @@ def test_bad_options_are_refused_naming_the_field():
     with pytest.raises(SpecError) as err:
         design_preload(example("paper-4.1"), [[0] * 6], objective="min_preload")
     assert err.value.errors[0][0] == "margin"
+
+
+def _two_jaws(displacement: float) -> dict[str, Any]:
+    """A parallel jaw (two prismatic jaws, 4000 N/m servos, soft pads) holding a box by squeezing;
+    its only preload is a twist of the pads about the line between them, which lifts nothing."""
+    pad = {"model": "soft_finger", "friction": 0.5, "torsional_friction": 0.005,
+           "compliance": {"linear": 1e-5, "angular": 0.01}}  # fmt: skip
+    return {
+        "joints": [
+            {"name": "jaw_left", "type": "prismatic", "axis": [0, 1, 0], "origin": [0, -0.03, 0], "stiffness": 4000},
+            {"name": "jaw_right", "type": "prismatic", "axis": [0, -1, 0], "origin": [0, 0.03, 0], "stiffness": 4000},
+        ],
+        "contacts": [
+            pad | {"name": "left", "link": "jaw_left", "position": [0, -0.03, 0], "normal": [0, 1, 0]},
+            pad | {"name": "right", "link": "jaw_right", "position": [0, 0.03, 0], "normal": [0, -1, 0]},
+        ],
+        "load": {"force": [0, 0, -20]},
+        "limits": {"joint_displacement": displacement},
+    }
+
+
+def test_a_load_no_preload_can_hold_within_a_displacement_bound_names_that_bound():
+    """20 N lifted needs each jaw to close 5.2 mm, past the 5 mm bound: the design names that bound
+    in solve's words, not 'no one preload meets the limits for all of them'."""
+    spec = _two_jaws(0.005)
+    r = design_preload(spec, [[0, 0, -20, 0, 0, 0], [0, 0, 20, 0, 0, 0]], objective="min_preload", margin=0.0)
+    assert r["status"] == "infeasible"
+    alone = solver.solve(spec | {"objective": {"kind": "min_force", "margin": 0.0}})
+    assert alone["status"] == "infeasible" and "jaw_left would have to move +0.0052 m" in alone["message"]
+    blocked = alone["message"].removeprefix("the hard limits cannot all hold: ")
+    assert r["message"] == f"no preload holds every load: load 0: {blocked}; load 1: {blocked}"
+    # with room to move, the same design holds both loads
+    assert (
+        design_preload(_two_jaws(0.01), [[0, 0, -20, 0, 0, 0]], objective="min_preload", margin=0.0)["status"]
+        == "optimal"
+    )

@@ -10,6 +10,7 @@ with the current preload give the margins the design gains over.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -19,8 +20,9 @@ from ..linalg import Array, chop
 from ..model.errors import SolverError, SpecError
 from ..model.spec import GraspSpec, Load, Objective, parse_spec
 from ..optimisation.compiled import compiled_of
-from ..optimisation.problem import current_coordinates
-from ..optimisation.solve import solve, solve_compiled
+from ..optimisation.diagnosis import diagnose
+from ..optimisation.problem import build_problem, current_coordinates
+from ..optimisation.solve import solve_compiled
 from ..results.margins import ROUND_OFF, contact_forces, grasp_margin
 from ..results.messages import unbalanced
 from ..subspaces.analysis import decomposition_of
@@ -81,13 +83,16 @@ def _worst(results: list[dict[str, Any]], names: list[str]) -> tuple[float | Non
     return grasp_margin(names, margins)
 
 
-def _blocking(spec: GraspSpec, loads: Array, names: list[str]) -> str:
-    """Why no preload works: the loads that no internal force at all can hold, and what blocks them."""
+def _blocking(spec: GraspSpec, d: Decomposition, loads: Array, names: list[str], objective: str, m: float) -> str:
+    """Why no preload works: the loads that no preload can hold alone under the design's own limits
+    (and its required margin, for min_preload), each with what blocks it in ``solve``'s words."""
+    kind, margin = ("max_margin", 0.0) if objective == "max_margin" else ("min_change", m)
     said = []
     for w, name in zip(loads, names, strict=True):
-        alone = solve(spec.model_copy(update={"load": _as_load(w)}), subspace="internal")
-        if alone["status"] != "optimal":
-            said.append(f"{name}: {alone['message']}")
+        alone = build_problem(spec.model_copy(update={"load": _as_load(w)}), d, "designable")
+        _, report = diagnose(dataclasses.replace(alone, kind=kind, margin=margin))
+        if report:
+            said.append(f"{name}: " + "; ".join(r["message"] for r in report))
     if said:
         return "no preload holds every load: " + "; ".join(said)
     return "each load alone can be held with some preload, but no one preload meets the limits for all of them"
@@ -150,7 +155,7 @@ def _design(s: GraspSpec, d: Decomposition, W: Array, names: list[str], objectiv
     sol = solve_design(program)
     solver = {"status": sol.raw_status, "iterations": sol.iterations, "solve_time_s": sol.solve_time}
     if sol.status == "infeasible":
-        return {"status": "infeasible", "message": _blocking(s, W, names), **empty, "solver": solver}
+        return {"status": "infeasible", "message": _blocking(s, d, W, names, objective, m), **empty, "solver": solver}
     if sol.status != "optimal" or sol.x is None:
         said = "the preload is unbounded" if sol.status == "unbounded" else "the design program did not solve"
         return {"status": sol.status, "message": f"{said} ({sol.raw_status})", **empty, "solver": solver}

@@ -186,7 +186,10 @@ def coordinates_of(d: Decomposition, forces: Sequence[float] | None) -> tuple[Ar
 
 
 def subspace_basis(d: Decomposition, subspace: str) -> Array:
-    """``E`` for ``"active"``, ``A`` (all internal forces) for ``"internal"``."""
+    """``E`` for ``"active"``, ``A`` (all internal forces) for ``"internal"``, ``[E P]`` for
+    ``"designable"`` (the active forces and the preload both chosen: one load of a preload design)."""
+    if subspace == "designable":
+        return np.hstack([d.E, d.P])
     return d.A if subspace == "internal" else d.E
 
 
@@ -199,6 +202,8 @@ def parameters_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[fl
     """:func:`parameters` for a load ``w`` [N, N·m] and current forces (None: none)."""
     if subspace == "internal":
         return d.load_part(w), np.zeros(d.h)
+    if subspace == "designable":  # no preload held (it is chosen); Δq from the current y0
+        return d.load_part(w), np.concatenate([coordinates_of(d, forces)[0], np.zeros(d.p)])
     if forces is None:  # no preload to hold, nothing to add (+ 0.0 would only turn −0.0 into 0.0)
         return d.load_part(w), np.zeros(d.e)
     y0, s0 = coordinates_of(d, forces)
@@ -267,9 +272,11 @@ def build_problem(
     Parameters
     ----------
     subspace
-        ``"active"`` (the method: only ``E`` moves, preload held) or
+        ``"active"`` (the method: only ``E`` moves, preload held),
         ``"internal"`` (all of ``N(G)`` moves, as if every internal force were
-        controllable: the answer a non-defective analysis would give).
+        controllable: the answer a non-defective analysis would give), or
+        ``"designable"`` (``E`` and the preload ``P`` both chosen, every limit of the
+        active subspace kept, ``Δq`` from ``E``'s part: one load of a preload design).
     parametric
         State it with ``(t0, y0)`` as ``l + e`` extra columns (and ``t0 = 0``,
         ``y0 = 0``) for :func:`solver.optimisation.program.parametric_program`.
@@ -277,13 +284,17 @@ def build_problem(
     m = d.matrices
     basis = subspace_basis(d, subspace)
     l, e = basis.shape
+    if parametric and subspace == "designable":
+        raise ValueError("the designable subspace is stated for one load, not parametrically")
     if parametric:
         t0, y0 = np.zeros(l), np.zeros(e)
         basis = np.hstack([basis, np.eye(l), np.zeros((l, e))])
         change = Affine(np.hstack([np.eye(e), np.zeros((e, l)), -np.eye(e)]), np.zeros(e))
     else:
         t0, y0 = parameters(spec, d, subspace)
-        change = Affine(np.eye(e), -y0)
+        # y − y0 of the active coordinates (the first d.e; a designable preload moves no joint)
+        moving = d.e if subspace == "designable" else e
+        change = Affine(np.eye(e)[:moving], -y0[:moving])
     JT = m.J.T
     # entries that are round-off of the factors' size are zeroed (exact zeros keep torques exact)
     torque_map = chop(JT @ basis, 1e-13 * float(np.linalg.norm(JT) * np.linalg.norm(basis)))
@@ -299,7 +310,7 @@ def build_problem(
         f_max=spec.limits.normal_force[1],
         torque=torque,
         change=change,
-        boxes=_boxes(spec, d, torque, change, subspace == "active"),
+        boxes=_boxes(spec, d, torque, change, subspace != "internal"),
         kind=obj.kind,
         margin=obj.margin or 0.0,
         norm=obj.norm,
