@@ -9,6 +9,10 @@
   and the request is answered 503. A worker that crashes takes only its own
   request with it (answered 422: the spec cannot be computed). Workers run at
   a lower CPU priority (``compute_nice``) than the serving process.
+* **Deadline**: the budget counts from the request's arrival, time spent waiting for a free
+  worker included. A task still queued at its deadline is dropped; a running one is stopped
+  by ending its process: SIGTERM, then SIGKILL after ``TERM_GRACE_S`` (a worker inside one long
+  LAPACK call cannot run the SIGTERM handler until the call returns, seconds later).
 * **Batches** are split over the worker processes: each computes a contiguous share of
   the entries, and the shares are joined in order (so a batch uses every core).
 * **Admission**: each request costs ``1 + body bytes // 8 KiB`` units (a batch
@@ -31,6 +35,7 @@ from concurrent.futures import TimeoutError as FutureTimeout
 from typing import Any
 
 import orjson
+import pebble
 from graspopt.solver import cache
 from graspopt.solver.kernels import hold_blas_to_one_thread
 from graspopt.solver.model.errors import SpecError, error_body, status_of
@@ -43,6 +48,10 @@ from . import work
 from .settings import Settings, get_settings
 
 COST_UNIT_BYTES = 8192
+
+#: Seconds a stopped worker gets to exit on SIGTERM before SIGKILL: its work is discarded anyway,
+#: so the answer is due within the budget plus this (and pebble's 0.1 s poll).
+TERM_GRACE_S = 0.2
 
 
 def _init_worker(cache_bytes: int, nice: int) -> None:
@@ -66,6 +75,7 @@ class Compute:
     def pool(self) -> ProcessPool:
         with self._lock:
             if self._pool is None:
+                pebble.CONSTS.term_timeout = TERM_GRACE_S  # pebble's documented knob (3 s by default)
                 # spawn, not fork: the serving process has threads (and a running event loop)
                 self._pool = ProcessPool(
                     max_workers=self.settings.compute_processes,
@@ -94,6 +104,7 @@ class Compute:
         """Compute the request's answer where it belongs, within its budget."""
         body = await request.body()
         s = self.settings
+        deadline = asyncio.get_running_loop().time() + s.compute_budget_s
         if kind in ("solve", "analyse", "scene") and len(body) <= s.inline_max_bytes:
             try:
                 data = strict_json(body)
@@ -107,8 +118,8 @@ class Compute:
         self.in_flight += cost
         try:
             if kind in work.BATCHES:
-                return _response(await self._batch(kind, body, options))
-            return _response(await self._run(kind, body, options))
+                return _response(await self._batch(kind, body, options, deadline))
+            return _response(await self._run(kind, body, options, deadline))
         except FutureTimeout:
             return _busy(
                 f"the computation took longer than its budget of {s.compute_budget_s:g} s and was stopped: "
@@ -120,23 +131,30 @@ class Compute:
         finally:
             self.in_flight -= cost
 
-    async def _run(self, kind: str, body: bytes, options: dict[str, Any]) -> work.Reply:
-        """One task on the pool, within the compute budget; a client that goes away stops it."""
-        future = self.pool.schedule(
-            work.from_body, args=(kind, body), kwargs=options, timeout=self.settings.compute_budget_s
-        )
+    async def _run(self, kind: str, body: bytes, options: dict[str, Any], deadline: float) -> work.Reply:
+        """One task on the pool, done by ``deadline`` (the event loop's clock) or stopped; a client
+        that goes away stops it too."""
+        left = deadline - asyncio.get_running_loop().time()
+        if left <= 0.0:
+            raise FutureTimeout()
+        # pebble's own timeout counts from the task's start, so it only backs up the deadline
+        future = self.pool.schedule(work.from_body, args=(kind, body), kwargs=options, timeout=left)
         try:
-            return await asyncio.wrap_future(future)
+            return await asyncio.wait_for(asyncio.wrap_future(future), left)
+        except TimeoutError:  # queued or running at the deadline: dropped, or its worker ended
+            future.cancel()
+            raise FutureTimeout() from None
         except asyncio.CancelledError:
             future.cancel()
             raise
 
-    async def _batch(self, kind: str, body: bytes, options: dict[str, Any]) -> work.Reply:
+    async def _batch(self, kind: str, body: bytes, options: dict[str, Any], deadline: float) -> work.Reply:
         """A batch split over every worker process: each parses the body and computes its share
         of the entries (contiguous, in order); the shares' JSON arrays are joined here unparsed."""
         n = self.settings.compute_processes
         max_bytes = options.pop("max_bytes")
-        parts = await asyncio.gather(*(self._run(kind, body, options | {"part": (k, n)}) for k in range(n)))
+        shares = (self._run(kind, body, options | {"part": (k, n)}, deadline) for k in range(n))
+        parts = await asyncio.gather(*shares)
         refused = next((p for p in parts if p.status != 200), None)
         if refused is not None:  # the body itself is refused: every share says the same
             return refused

@@ -38,6 +38,9 @@ HEALTHZ_MAX_BOUND_S = 0.3
 # starved, p99 would read ≥ 1 s. Alone this reads 16-20 ms; a full CI run once read 51 ms (the shared
 # cores' scheduler), so the bound sits well above that noise and far below starvation
 SMALL_P99_BOUND_S = 0.15
+# a request over its budget is answered within the budget plus this: the worker gets 0.2 s to exit
+# on SIGTERM before SIGKILL, pebble polls every 0.1 s, and the 2-core machine's scheduler adds noise
+DEADLINE_MARGIN_S = 1.0
 
 
 def rss_mb(pid: int) -> float:
@@ -164,6 +167,47 @@ def test_work_over_the_budget_is_stopped_and_answered_503(watched):
             assert "longer than its budget of 2 s and was stopped" in r.json()["message"]
         assert time.perf_counter() - start < 10.0
     # the stopped worker was replaced: the service still computes
+    assert post(watched, "/v1/solve", json.dumps(random_grasp(20, seed=2)).encode()).status_code == 200
+
+
+def complete_contacts(n: int, seed: int = 1) -> dict[str, Any]:
+    """A random grasp of ``n`` complete contacts (6 force components each) over 64 joints: its
+    decomposition sits in LAPACK for seconds at a time."""
+    spec = random_grasp(n, seed=seed)
+    spec["joints"] = spec["joints"][:64]
+    names = {j["name"] for j in spec["joints"]}
+    for c in spec["contacts"]:
+        c["model"] = "complete"
+        if c["link"] not in names:
+            c["link"] = None
+    return spec
+
+
+def test_a_worker_inside_a_long_native_call_and_a_queued_request_answer_within_the_budget(watched):
+    """170 complete contacts (1020 components, within the limit) take ~4 s in one LAPACK-bound kernel,
+    whose worker cannot run its SIGTERM handler: it is killed at the 2 s budget. A second request,
+    sent while the first holds the only worker, counts its wait: it too is answered by its budget."""
+    stuck = json.dumps(complete_contacts(170)).encode()
+    answers: dict[str, tuple[float, httpx.Response]] = {}
+
+    def timed(name: str, path: str, delay: float) -> None:
+        time.sleep(delay)
+        start = time.perf_counter()
+        r = post(watched, path, stuck)
+        answers[name] = (time.perf_counter() - start, r)
+
+    threads = [
+        threading.Thread(target=timed, args=("running", "/v1/analyse", 0.0)),
+        threading.Thread(target=timed, args=("queued", "/v1/solve", 0.5)),
+    ]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for name, (took, r) in answers.items():
+        assert r.status_code == 503 and "budget of 2 s" in r.json()["message"], (name, r.text[:200])
+        assert took < 2.0 + DEADLINE_MARGIN_S, f"{name}: answered after {took:.2f} s"
+    time.sleep(3)  # the replaced worker's imports
     assert post(watched, "/v1/solve", json.dumps(random_grasp(20, seed=2)).encode()).status_code == 200
 
 
