@@ -15,7 +15,7 @@ from fastapi_offline import FastAPIOffline
 from graspopt.solver import cache
 from graspopt.solver.kernels import hold_blas_to_one_thread
 
-from . import compute, errors
+from . import compute, errors, work
 from .middleware import AccessLog, BodyLimit, JsonBodies, SecurityHeaders
 from .routes import BODY_MODELS, router
 from .settings import Settings, get_settings
@@ -52,6 +52,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     _configure_logging(settings)
     cache.shared.resize(settings.cache_bytes)
+    work.max_components = settings.max_components
     workers = compute.create(settings)
 
     @asynccontextmanager

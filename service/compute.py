@@ -54,8 +54,9 @@ COST_UNIT_BYTES = 8192
 TERM_GRACE_S = 0.2
 
 
-def _init_worker(cache_bytes: int, nice: int) -> None:
+def _init_worker(cache_bytes: int, nice: int, max_components: int) -> None:
     cache.shared.resize(cache_bytes)
+    work.max_components = max_components
     hold_blas_to_one_thread()  # the workers share the cores with the serving process
     # below the serving process's priority: a long computation must not delay the small inline
     # solves and /healthz that the serving process answers (on a 2-core machine they share cores)
@@ -80,7 +81,7 @@ class Compute:
                 self._pool = ProcessPool(
                     max_workers=self.settings.compute_processes,
                     initializer=_init_worker,
-                    initargs=(self.settings.cache_bytes, self.settings.compute_nice),
+                    initargs=(self.settings.cache_bytes, self.settings.compute_nice, self.settings.max_components),
                     context=multiprocessing.get_context("spawn"),
                 )
             return self._pool

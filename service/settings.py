@@ -30,6 +30,12 @@ class Settings(BaseSettings):
     compute_processes: int = Field(2, ge=1, le=64, description="worker processes for everything not inline")
     compute_nice: int = Field(10, ge=0, le=19, description="CPU niceness added to the worker processes [-]")
     compute_budget_s: float = Field(5.0, gt=0, description="compute time per request before it is stopped (503) [s]")
+    max_components: int = Field(
+        1024,
+        ge=6,
+        description="force components of a spec (1 per frictionless, 3 hard finger, 4 soft finger, 6 complete "
+        "contact) that are computed; more get 413 up front (the decomposition grows as their cube)",
+    )
     max_pending_cost: int = Field(
         512, ge=1, description="cost units in flight (1 + body bytes // 8 KiB per request) before 503 + Retry-After"
     )

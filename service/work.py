@@ -51,9 +51,22 @@ def is_small(data: Any, max_contacts: int) -> bool:
     )
 
 
-def _spec(data: Any) -> GraspSpec:
+#: Force components of a spec this process computes (Settings.max_components; set per process).
+max_components = 1024
+
+
+def _spec(data: Any, computed: bool = True) -> GraspSpec:
+    """The validated spec of a request body; one to be computed (not only drawn) is refused with
+    413 past ``max_components``, before any work: it could not be answered within the budget."""
     # validated as a request body (no context): robot.urdf may not name server files
-    return GraspSpec.model_validate(data)
+    spec = GraspSpec.model_validate(data)
+    if computed and spec.l > max_components:
+        said = (
+            f"{spec.l} force components (contacts' sizes: 1 frictionless, 3 hard, 4 soft, 6 complete), over the "
+            f"{max_components} this service computes (GRASPOPT_MAX_COMPONENTS)"
+        )
+        raise SpecError([("contacts", said)], oversized=True)
+    return spec
 
 
 def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -> Reply:
@@ -183,7 +196,7 @@ def design(data: Any) -> Reply:
 
 
 def scene(data: Any) -> Reply:
-    return _guarded(lambda: scene_json(_spec(data)))
+    return _guarded(lambda: scene_json(_spec(data, computed=False)))  # geometry only: no decomposition
 
 
 def plot(data: Any, fmt: str, parts: bool = False) -> Reply:

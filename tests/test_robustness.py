@@ -211,6 +211,20 @@ def test_a_worker_inside_a_long_native_call_and_a_queued_request_answer_within_t
     assert post(watched, "/v1/solve", json.dumps(random_grasp(20, seed=2)).encode()).status_code == 200
 
 
+def test_a_spec_too_large_to_compute_is_refused_up_front_but_still_drawn(watched):
+    """256 complete contacts (1536 components) would take ~14 s to decompose: 413 at once, naming the
+    limit; /v1/scene needs only the geometry and answers it."""
+    body = json.dumps(complete_contacts(256)).encode()
+    for path in ("/v1/analyse", "/v1/solve", "/v1/plot"):
+        start = time.perf_counter()
+        status, fld, msg = _error(post(watched, path, body))
+        assert (status, fld) == (413, "contacts") and msg.startswith("1536 force components"), (path, msg)
+        assert "over the 1024 this service computes (GRASPOPT_MAX_COMPONENTS)" in msg
+        assert time.perf_counter() - start < 1.5
+    r = post(watched, "/v1/scene", body)
+    assert r.status_code == 200 and len(r.json()["contacts"]) == 256
+
+
 def test_a_batch_that_took_25_s_is_stopped_and_a_big_answer_refused(watched):
     big = json.dumps({"specs": [random_grasp(256, seed=s) for s in range(30)]}).encode()  # ~3.5 MB
     start = time.perf_counter()

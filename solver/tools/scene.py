@@ -12,7 +12,6 @@ from ..kinematics import urdf
 from ..linalg import Array
 from ..model.errors import SpecError
 from ..model.spec import GraspSpec
-from ..subspaces.analysis import decomposition_of
 
 
 @dataclass(frozen=True)
@@ -70,9 +69,9 @@ def scene_json(spec: GraspSpec) -> dict[str, Any]:
     if spec.matrices is not None:
         raise SpecError([("matrices", "a scene needs the geometry or URDF form (contact positions)")])
     sc = scene_of(spec)
-    normals = decomposition_of(spec).matrices.normals
+    normals = [c.normal for c in spec.contacts]  # unit, in the base frame (validation normalised them)
     contacts = [
-        {"name": c.name, "model": c.model, "friction": c.friction, "position": p.tolist(), "normal": n.tolist()}
+        {"name": c.name, "model": c.model, "friction": c.friction, "position": p.tolist(), "normal": list(n)}
         for c, p, n in zip(spec.contacts, sc.positions, normals, strict=True)
     ]
     return {
