@@ -255,3 +255,12 @@ def test_a_load_no_preload_can_hold_within_a_displacement_bound_names_that_bound
         design_preload(_two_jaws(0.01), [[0, 0, -20, 0, 0, 0]], objective="min_preload", margin=0.0)["status"]
         == "optimal"
     )
+
+
+@pytest.mark.parametrize("given", [[], [[0, 0, -1, 0, 0, 0]] * 257, "weight"])
+def test_a_wrong_list_of_loads_names_every_form_of_loads(given):
+    with pytest.raises(SpecError) as err:
+        loads_of(given)
+    ((field, message),) = err.value.errors
+    assert field == "loads" and '{"weight": W, "orientations": [...]}' in message
+    assert '{"weight": W, "sample": n, "seed": s}' in message

@@ -99,5 +99,9 @@ def loads_of(given: Any) -> tuple[Array, list[str]]:
     if isinstance(given, dict) and "weight" in given:
         return _weight(given)
     if not isinstance(given, list) or not 1 <= len(given) <= MAX_LOADS:
-        raise _bad("loads", f'give a list of 1 to {MAX_LOADS} wrenches, or {{"weight": W, "orientations": [...]}}')
+        raise _bad(
+            "loads",
+            f'give a list of 1 to {MAX_LOADS} wrenches, {{"weight": W, "orientations": [...]}} '
+            'or {"weight": W, "sample": n, "seed": s}',
+        )
     return np.array([_wrench(w, f"loads[{k}]") for k, w in enumerate(given)]), [f"load {k}" for k in range(len(given))]
