@@ -14,6 +14,7 @@ from graspopt.solver import SpecError
 from graspopt.solver.design import design_preload
 from graspopt.solver.design.loads import loads_of
 from graspopt.solver.model.examples import example
+from graspopt.solver.results.margins import ROUND_OFF
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -74,16 +75,19 @@ def test_solve_with_the_designed_preload_reaches_each_design_margin(spec, data):
     r = design_preload(spec, loads)
     assume(r["status"] == "optimal")
     held = r["preload"]["current_forces"]
+    # the solver's accuracy on forces of the preload's size: two bonded contacts side by side can
+    # squeeze each other with 5e4 N that no limit bounds, and a 4 N margin is then known to ~1e-5 N
+    accuracy = ROUND_OFF * max(1.0, float(np.abs(held).max(initial=0.0)))
     margins = []
     for w, entry in zip(loads, r["loads"], strict=True):
         alone = solver.solve(spec | {"load": {"force": w[:3], "moment": w[3:]}, "current_forces": held})
         assert alone["status"] == entry["status"]
         if alone["margin"] is not None:
-            assert alone["margin"] >= r["worst_margin"] - 1e-6 * max(1.0, abs(r["worst_margin"]))
+            assert alone["margin"] >= r["worst_margin"] - 1e-6 * max(1.0, abs(r["worst_margin"])) - accuracy
             assert alone["margin"] == pytest.approx(entry["margin"], rel=1e-6, abs=1e-7)
             margins.append(alone["margin"])
     if margins and len(margins) == len(loads):  # exactly the worst one, on the hardest load
-        assert min(margins) == pytest.approx(r["worst_margin"], rel=1e-5, abs=1e-6)
+        assert min(margins) == pytest.approx(r["worst_margin"], rel=1e-5, abs=1e-6 + accuracy)
         hardest = next(e for e in r["loads"] if e["name"] == r["hardest_load"])
         assert hardest["margin"] == pytest.approx(min(margins), rel=1e-6, abs=1e-7)
 
