@@ -74,8 +74,8 @@ class SecurityHeaders:
                 kind = next((v for k, v in headers if k.lower() == b"content-type"), b"")
                 if not kind.startswith(b"text/html"):
                     headers += [*_ALWAYS, (b"content-security-policy", _DATA_POLICY)]
-                    return await send(message | {"headers": headers})
-                start = message | {"headers": headers}  # a page: its policy needs its body
+                    return await send({**message, "headers": headers})
+                start = {**message, "headers": headers}  # a page: its policy needs its body
                 return None
             if start is None:
                 return await send(message)
