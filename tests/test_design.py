@@ -268,3 +268,10 @@ def test_a_wrong_list_of_loads_names_every_form_of_loads(given):
     ((field, message),) = err.value.errors
     assert field == "loads" and '{"weight": W, "orientations": [...]}' in message
     assert '{"weight": W, "sample": n, "seed": s}' in message
+
+
+def test_mirror_loads_that_tie_as_the_hardest_are_both_named():
+    """The 4.1 gripper is mirror-symmetric about its y-z plane: ±x loads are equally hard."""
+    r = design_preload(example("paper-4.1-preloaded"), [[1, 0, -9.81, 0, 0, 0], [-1, 0, -9.81, 0, 0, 0]])
+    assert r["status"] == "optimal" and r["hardest_loads"] == ["load 0", "load 1"]
+    assert r["hardest_load"] == "load 0" and "at load 0 and load 1" in r["message"]

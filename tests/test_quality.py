@@ -298,6 +298,12 @@ def test_limits_that_bind_together_are_all_named_in_input_order():
         assert up["limited_by"] == "contact c1 slips" and len(up["limits"]) == 1
 
 
+def test_tied_weakest_directions_are_all_named():
+    out = evaluate(example("paper-4.1-preloaded"))
+    assert out["weakest_directions"] == ["+mz", "-mz"] and out["weakest_direction"] == "+mz"
+    assert out["message"].startswith(f"capacity score {out['score']:.4g}, along +mz and -mz (contact c2 slips)")
+
+
 def test_a_torque_bound_that_stops_the_load_names_the_joint():
     spec = example("paper-4.4")
     spec["limits"] = spec.get("limits", {}) | {"joint_torque": 0.5}

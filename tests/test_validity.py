@@ -196,7 +196,8 @@ def test_the_shipped_small_motion_example_stays_inside_the_linear_model():
     r = solver.solve(example("paper-4.4-small-motion"))
     assert r["status"] == "optimal" and r["holds"]
     assert r["validity"]["linear_model_ok"] is True and r["validity"]["warnings"] == []
-    assert r["message"] == "the grasp holds: worst margin 2.842 N, at c1"
+    # max_margin evens out c1 and c2: both are named
+    assert r["message"] == "the grasp holds: worst margin 2.842 N, at c1 and c2"
 
 
 def test_thresholds_come_from_the_spec():
@@ -292,11 +293,19 @@ def test_a_contact_at_the_edge_of_its_cone_shows_zero_normal_force():
     assert c2["normal_force"] == 0.0
 
 
-def test_tied_weakest_contacts_go_to_the_first_in_input_order():
+def test_tied_weakest_contacts_are_all_named_in_input_order():
     r = solver.solve(example("paper-4.1-preloaded"))
     margins = {c["name"]: c["margin"] for c in r["contacts"]}
     assert margins["c2"] == pytest.approx(margins["c3"], rel=1e-6)
-    assert r["weakest_contact"] == "c2"
+    assert r["weakest_contact"] == "c2" and r["weakest_contacts"] == ["c2", "c3"]
+    assert r["message"] == f"the grasp holds: worst margin {r['margin']:.4g} N, at c2 and c3"
+    spec = example("paper-4.1-preloaded")
+    m = solver.grasp_matrices(solver.parse_spec(spec))
+    flipped = spec | {
+        "contacts": spec["contacts"][::-1],
+        "current_forces": [x for b in m.blocks[::-1] for x in spec["current_forces"][b]],
+    }
+    assert solver.solve(flipped)["weakest_contacts"] == ["c3", "c2"]
 
 
 # --- strict input --------------------------------------------------------------

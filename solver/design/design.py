@@ -24,7 +24,7 @@ from ..optimisation.diagnosis import diagnose
 from ..optimisation.problem import build_problem, current_coordinates
 from ..optimisation.solve import solve_compiled
 from ..results.margins import ROUND_OFF, contact_forces, grasp_margin
-from ..results.messages import unbalanced
+from ..results.messages import listed, unbalanced
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .loads import loads_of
@@ -59,6 +59,7 @@ def _load_entry(name: str, w: Array, r: dict[str, Any]) -> dict[str, Any]:
         "holds": r["holds"],
         "margin": r["margin"],
         "weakest_contact": r["weakest_contact"],
+        "weakest_contacts": r["weakest_contacts"],
         "message": r["message"],
         "t": r["t"],
         "joint_displacement": r["joint_displacement"],
@@ -75,11 +76,11 @@ def _preload_contacts(spec: GraspSpec, d: Decomposition, forces: Array) -> list[
     return [{"name": k.name, "normal_force": fn, "tangential_force": ft, "normal_moment": mn} for k, fn, ft, mn in rows]
 
 
-def _worst(results: list[dict[str, Any]], names: list[str]) -> tuple[float | None, str | None]:
-    """The smallest per-load margin and the first load that has it (None if any load has none)."""
+def _worst(results: list[dict[str, Any]], names: list[str]) -> tuple[float | None, list[str]]:
+    """The smallest per-load margin and every load that has it, in order (None, [] if any load has none)."""
     margins = [r["margin"] if r["status"] == "optimal" else None for r in results]
     if any(m is None for m in margins):
-        return None, None
+        return None, []
     return grasp_margin(names, margins)
 
 
@@ -146,7 +147,7 @@ def design_preload(
 
 
 def _design(s: GraspSpec, d: Decomposition, W: Array, names: list[str], objective: str, m: float) -> dict[str, Any]:
-    empty: dict[str, Any] = {"worst_margin": None, "hardest_load": None, "preload": None,
+    empty: dict[str, Any] = {"worst_margin": None, "hardest_load": None, "hardest_loads": [], "preload": None,
                              "current_preload_worst_margin": None, "gain": None, "loads": []}  # fmt: skip
     said = _unbalanced(d, W, names)
     if said is not None:
@@ -175,7 +176,8 @@ def _design(s: GraspSpec, d: Decomposition, W: Array, names: list[str], objectiv
         "status": "optimal",
         "message": _message(objective, worst, hardest, now, m),
         "worst_margin": value,
-        "hardest_load": hardest,
+        "hardest_load": hardest[0] if hardest else None,
+        "hardest_loads": hardest,
         "preload": {
             "s": s_star.tolist(),
             "forces": forces.tolist(),
@@ -212,15 +214,14 @@ def _gain(worst: float | None, now: float | None) -> float | None:
     return 0.0 if -1e-6 * max(1.0, abs(now)) < gain < 0.0 else gain
 
 
-def _message(objective: str, worst: float | None, hardest: str | None, now: float | None, m: float) -> str:
+def _message(objective: str, worst: float | None, hardest: list[str], now: float | None, m: float) -> str:
     if worst is None:
         return "the designed preload does not give every load a solution (see the loads)"
     verdict = "holds every load" if worst >= 0 else "cannot make every load hold"
-    said = f"the designed preload {verdict}: worst margin {worst:.4g} N, at {hardest}"
+    at = listed(hardest)
+    said = f"the designed preload {verdict}: worst margin {worst:.4g} N, at {at}"
     if objective == "min_preload":
-        said = (
-            f"the least preload that keeps every margin ≥ {m:.4g} N {verdict}: worst margin {worst:.4g} N, at {hardest}"
-        )
+        said = f"the least preload that keeps every margin ≥ {m:.4g} N {verdict}: worst margin {worst:.4g} N, at {at}"
     if now is not None:
         said += f"; the current preload's worst margin is {now:.4g} N"
     return said

@@ -80,7 +80,8 @@ class DesignedLoad(_Model):
     status: str = Field(description="The solve's status.")
     holds: bool = Field(description="The solve's verdict.")
     margin: float | None = Field(description="The worst margin with this preload [N].")
-    weakest_contact: str | None = Field(description="The contact with that margin.")
+    weakest_contact: str | None = Field(description="The contact with that margin (the first of a tie).")
+    weakest_contacts: list[str] = Field(description="Every contact with that margin, in input order.")
     message: str = Field(description="The solve's sentence.")
     t: Vector = Field(description="Contact forces [N, N·m].")
     joint_displacement: Vector | None = Field(description="Δq from the spec's current state [rad or m].")
@@ -106,6 +107,7 @@ class DesignResult(_Model):
     message: str = Field(description="The verdict in one sentence.")
     worst_margin: float | None = Field(description="The worst margin over every contact and load [N].")
     hardest_load: str | None = Field(description="The load with the worst margin (ties: the first).")
+    hardest_loads: list[str] = Field(description="Every load with the worst margin (ties within 1e-6), in order.")
     preload: Preload | None = Field(description="The designed preload; null unless optimal.")
     current_preload_worst_margin: float | None = Field(
         description="The worst margin with the current preload held [N]; null if it cannot meet every limit."

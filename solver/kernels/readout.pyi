@@ -38,7 +38,7 @@ class Reader:
         list[dict[str, Any]],
         list[float],
         float | None,
-        str | None,
+        list[str],
         tuple[float, int, float, int, float, int, float, int] | None,
     ]: ...
 

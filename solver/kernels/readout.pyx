@@ -86,8 +86,8 @@ cdef class Reader:
         of the solution ``y`` at ``(y0, t0)`` under the load ``w``: the first product's rows with
         round-off set to 0 (Δq and Δu None without moves), each contact's entry (12 rows of the
         second product each), the joint torques, the smallest of the contacts' margins and the
-        first contact within ``tie`` of it (relative, and
-        absolute in N; None, None when no contact has one), and ``largest``: the largest |Δq| of a
+        contacts within ``tie`` of it in input order (relative, and
+        absolute in N; None, [] when no contact has one), and ``largest``: the largest |Δq| of a
         revolute joint and its index, of a prismatic one and its index, |Δφ| and its axis, |Δr|
         and its axis (0.0 and -1 where there is none; None without moves).
 
@@ -169,13 +169,13 @@ cdef class Reader:
                     "margin": reported,
                 }
             )
-        least = weakest = None
-        if first_margin >= 0:  # the tie rule of solver/results/margins.py grasp_margin
+        least, weakest = None, []
+        if first_margin >= 0:  # the tie rule of solver/results/margins.py grasp_margin: every tied one
+            least = smallest
             cut = smallest + self.tie * (fabs(smallest) if fabs(smallest) > 1.0 else 1.0)
             for i in range(first_margin, k):
                 if not self.bonded[i] and margins[i] <= cut:
-                    least, weakest = smallest, self.names[i]
-                    break
+                    weakest.append(self.names[i])
         dq = du = largest = None
         if self.moves:
             dq, du = floats(&v[4 * l], q), floats(&v[4 * l + q], 6)

@@ -148,6 +148,10 @@ class SolveResult(_Model):
     weakest_contact: str | None = Field(
         description="Name of the contact with the smallest margin (ties: the first in input order); null if none."
     )
+    weakest_contacts: list[str] = Field(
+        description="Every contact with the smallest margin (margins within 1e-6 relative, and absolute in N, "
+        "tie), in input order; empty if none."
+    )
     slips_first: str | None = Field(description="The contact with the most negative margin, when the grasp slips.")
     message: str = Field(description="The verdict in one sentence (validity warnings first).")
     infeasibility: list[InfeasibilityEntry] = Field(

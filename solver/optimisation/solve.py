@@ -80,7 +80,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
             c["margin"] = None
-        margin = weakest = None
+        margin, weakest = None, []
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
     dq, du = r.joint_displacement, r.object_displacement
     valid = compiled.validity.report(r.largest)
@@ -92,8 +92,9 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         "status": status,
         "holds": holds,
         "margin": margin,
-        "weakest_contact": weakest,
-        "slips_first": None if holds or margin is None or margin >= 0 else weakest,
+        "weakest_contact": weakest[0] if weakest else None,
+        "weakest_contacts": weakest,
+        "slips_first": None if holds or margin is None or margin >= 0 else weakest[0],
         "message": said,
         "infeasibility": report,
         "validity": valid,

@@ -37,6 +37,7 @@ from ..optimisation.backends.clarabel_ import CONES, Csc, Data, answered, csc, s
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem, build_problem
 from ..optimisation.program import cone_program
+from ..results.messages import listed
 from ..subspaces.decomposition import Decomposition
 
 #: Shares of the dual sum within this of the largest (relative) are a tie, and each such limit is
@@ -138,8 +139,8 @@ class CapacitySolver:
             return Capacity(status, None, None, ())
         x = np.asarray(sol.x)
         shares = np.bincount(self._group_of, weights=np.asarray(sol.z) * column, minlength=len(self._groups))
-        tied = np.flatnonzero(shares >= shares.max() * (1.0 - SHARE_TIE)) if shares.max() > 0.0 else []
-        limits = tuple(self._groups[k] for k in tied if self._groups[k][0] != "lambda")
+        tied = np.flatnonzero(shares >= shares.max() * (1.0 - SHARE_TIE)) if shares.max() > 0.0 else np.zeros(0, int)
+        limits = tuple(self._groups[k] for k in tied.tolist() if self._groups[k][0] != "lambda")
         return Capacity(status, max(float(x[-1]), 0.0), x[:-1], limits)
 
 
@@ -157,7 +158,7 @@ def _size(c: CapacitySolver) -> int:
 def reports(program: CapacityProgram, limits: tuple[tuple[str, int, int], ...]) -> list[dict[str, Any]]:
     """The report of each limit that stops a direction (see :func:`solver.optimisation.diagnosis.reached`),
     once each: a frictionless contact's margin and its ``f_n ≥ 0`` are one limit, ``would pull``."""
-    entries = {}
+    entries: dict[str, dict[str, Any]] = {}
     for label in limits:
         entry = reached(program.problem, label)
         entries.setdefault(entry["message"], entry)
@@ -175,10 +176,5 @@ def sentence(entries: list[dict[str, Any]]) -> str | None:
             if all(
                 e.get("contact") and m == f"contact {e['contact']}{verb}" for e, m in zip(entries, said, strict=True)
             ):
-                return f"contacts {_listed([e['contact'] for e in entries])}{plural}"
-    return _listed([e["message"] for e in entries])
-
-
-def _listed(words: list[str]) -> str:
-    """``a``, ``a and b``, ``a, b and c``."""
-    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]
+                return f"contacts {listed([e['contact'] for e in entries])}{plural}"
+    return listed([e["message"] for e in entries])

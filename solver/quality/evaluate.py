@@ -20,7 +20,7 @@ from ..optimisation.compiled import compiled_of
 from ..optimisation.problem import parameters
 from ..optimisation.solve import HOLD_TOLERANCE, solve_compiled
 from ..results.margins import ROUND_OFF, grasp_margin
-from ..results.messages import unbalanced
+from ..results.messages import listed, unbalanced
 from ..results.readout import displacements
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
@@ -72,7 +72,8 @@ def _entry(name: str, row: Array) -> dict[str, Any]:
 def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, names: list[str]) -> dict[str, Any]:
     margin = spec.objective.margin or 0.0
     base = _base(spec, subspace, margin)
-    out: dict[str, Any] = {"base_load_held": base["held"], "base": base, "score": None, "weakest_direction": None}
+    out: dict[str, Any] = {"base_load_held": base["held"], "base": base, "score": None, "weakest_direction": None,
+                           "weakest_directions": []}  # fmt: skip
     found = [_entry(n, r) for r, n in zip(rows, names, strict=True)]
     out["directions"] = found
     if not base["held"]:
@@ -93,8 +94,9 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
     loads = [d.load_part(rows[k]) for k in balanced]
     for k, t_d, c in zip(balanced, loads, solver.solve(t0, y0, loads), strict=True):
         found[k] |= _found(d, solver.program, c, t_d, t0, y0, subspace == "active")
-    # ties as for the weakest contact: within 1e-6 of the smallest, the first in order is named
-    out["score"], out["weakest_direction"] = grasp_margin([r["name"] for r in found], [r["capacity"] for r in found])
+    # ties as for the weakest contact: within 1e-6 of the smallest, each is named in order
+    out["score"], tied = grasp_margin([r["name"] for r in found], [r["capacity"] for r in found])
+    out["weakest_direction"], out["weakest_directions"] = (tied[0] if tied else None), tied
     return out
 
 
@@ -118,8 +120,13 @@ def _message(active: dict[str, Any], internal: dict[str, Any]) -> str:
     if active["score"] is None:
         said = "the grasp holds any multiple of every direction given (nothing bounds it)"
     else:
-        weakest = next(r for r in active["directions"] if r["name"] == active["weakest_direction"])
-        said = f"capacity score {active['score']:.4g}, along {weakest['name']} ({weakest['limited_by']})"
+        tied = [r for r in active["directions"] if r["name"] in active["weakest_directions"]]
+        stops = {r["limited_by"] for r in tied}
+        if len(stops) == 1:  # mirror directions stopped alike: the reason once
+            along = f"{listed([r['name'] for r in tied])} ({tied[0]['limited_by']})"
+        else:
+            along = listed([f"{r['name']} ({r['limited_by']})" for r in tied])
+        said = f"capacity score {active['score']:.4g}, along {along}"
     if internal["score"] is not None:
         said += f"; with every internal force free: {internal['score']:.4g}"
     return said

@@ -100,7 +100,10 @@ class Capacities(_Model):
         description="min λ* over the bounded directions [units of each direction]; null if none is bounded "
         "or the base load is not held."
     )
-    weakest_direction: str | None = Field(description="Name of the direction with the score.")
+    weakest_direction: str | None = Field(description="Name of the direction with the score (the first of a tie).")
+    weakest_directions: list[str] = Field(
+        description="Every direction with the score (within 1e-6 relative, and absolute), in order."
+    )
     directions: list[DirectionCapacity] = Field(description="Per direction, in the order given.")
 
 
@@ -134,7 +137,8 @@ class EvaluateResult(_Model):
     base_load_held: bool = Field(description="The base load is held in the active subspace.")
     base: BaseLoad = Field(description="The solve of the base load (active).")
     score: float | None = Field(description="The active capacity score [units of its direction] (Capacities.score).")
-    weakest_direction: str | None = Field(description="Name of the direction with the active score.")
+    weakest_direction: str | None = Field(description="Name of the direction with the active score (first of a tie).")
+    weakest_directions: list[str] = Field(description="Every direction with the active score, in order.")
     directions: list[DirectionCapacity] = Field(description="Active capacity per direction.")
     internal: Capacities = Field(description="The same with every internal force free.")
     min_friction: MinFriction | None = Field(description="The minimum friction, when asked for; else null.")

@@ -22,7 +22,7 @@ from ..linalg import Array, chop
 #: meets (seen: f_n = 1.9e-7 N beside 9 N forces in paper-4.2, for a bound f_n ≥ 0).
 ROUND_OFF = 1e-7
 
-#: Margins within this of the smallest (relative, and absolute in N) tie; the first contact wins.
+#: Margins within this of the smallest (relative, and absolute in N) tie: each is named, in input order.
 TIE_TOLERANCE = 1e-6
 
 
@@ -66,18 +66,17 @@ def scalars(m: GraspMatrices, fn: Array, ft: Array, mn: Array, tol: float) -> Ar
     return chop(np.array([fn, ft, mn, margin]), tol * m.scalar_units)
 
 
-def grasp_margin(names: list[str], margins: list[float | None]) -> tuple[float | None, str | None]:
-    """The smallest margin and the contact that has it (None when no contact has a margin).
+def grasp_margin(names: list[str], margins: list[float | None]) -> tuple[float | None, list[str]]:
+    """The smallest margin and every name that has it, in input order (None, [] when none has one).
 
     Tie rule: margins within ``TIE_TOLERANCE`` (relative, and absolute in N) of the
-    smallest count as equal, and the first such contact in input order is named.
+    smallest count as equal, and each such name is given.
     """
     given = [v for v in margins if v is not None]
     if not given:
-        return None, None
+        return None, []
     smallest = min(given)
+    if smallest != smallest:
+        raise ValueError(f"no smallest margin among {margins!r} (a NaN?)")
     cut = smallest + TIE_TOLERANCE * max(1.0, abs(smallest))
-    for name, v in zip(names, margins, strict=True):  # a loop, not next(…): paid on every solve
-        if v is not None and v <= cut:
-            return smallest, name
-    raise ValueError(f"no smallest margin among {margins!r} (a NaN?)")
+    return smallest, [name for name, v in zip(names, margins, strict=True) if v is not None and v <= cut]

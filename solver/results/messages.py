@@ -63,8 +63,14 @@ def unbalanced(load: Array, motions: Array, what: str = "load") -> str:
     return f"the {what} cannot be balanced: its {parts_said}, has no contact to resist it: the object can {free}"
 
 
-def message(status: str, holds: bool, margin: float | None, weakest: str | None, report: list[dict[str, Any]]) -> str:
-    """The sentence of a status (``report``: the diagnosis's entries)."""
+def listed(words: list[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``: names that tie, in order, in one sentence."""
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]
+
+
+def message(status: str, holds: bool, margin: float | None, weakest: list[str], report: list[dict[str, Any]]) -> str:
+    """The sentence of a status (``weakest``: the contacts with the smallest margin, every one of a
+    tie; ``report``: the diagnosis's entries)."""
     if status == "unbalanced":
         return report[0]["message"]
     if status == "infeasible":
@@ -76,8 +82,9 @@ def message(status: str, holds: bool, margin: float | None, weakest: str | None,
     if margin is None:
         return "no contact has a friction limit (all are complete contacts)"
     if holds:
-        return f"the grasp holds: worst margin {margin:.4g} N, at {weakest}"
-    return f"the grasp slips: {weakest} slips first (margin {margin:.4g} N)"
+        return f"the grasp holds: worst margin {margin:.4g} N, at {listed(weakest)}"
+    verb = "slips" if len(weakest) == 1 else "slip"
+    return f"the grasp slips: {listed(weakest)} {verb} first (margin {margin:.4g} N)"
 
 
 def outside_linear_model(warnings: list[str]) -> str:

@@ -65,7 +65,7 @@ class Reading(NamedTuple):
     contacts: list[dict[str, Any]]
     torques: list[float]
     margin: float | None  # the smallest, None when no contact has one [N]
-    weakest: str | None  # the contact that has it (the tie rule of margins.grasp_margin)
+    weakest: list[str]  # the contacts that have it, in input order (the tie rule of margins.grasp_margin)
     largest: Largest | None  # None without (Δq, Δu)
 
 
