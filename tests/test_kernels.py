@@ -164,7 +164,7 @@ def test_a_library_caller_keeps_its_blas_threads():
     [
         "from graspopt.solver.tools.cli import main; main(['example'])",  # the CLI
         "from graspopt.solver.tools.batchfile import _quiet_worker; _quiet_worker()",  # a batch worker
-        "from graspopt.service.compute import _init_worker; _init_worker(2**20, 0)",  # a service worker
+        "from graspopt.service.compute import _init_worker; _init_worker(2**20, 0, 1024)",  # a service worker
     ],
 )
 def test_the_processes_graspopt_runs_hold_blas_to_one_thread(start):
