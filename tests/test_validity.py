@@ -251,7 +251,7 @@ def test_each_status_has_its_own_sentence():
     unbounded = solver.solve(_limited(example("paper-4.4"), normal_force=[0.0, None]))["message"]
     unbalanced = solver.solve(_two_fingers() | {"load": {"moment": [0, 0.5, 0]}})["message"]
     failed = message("solver_error", False, None, None, [])
-    assert holds.endswith("the grasp holds: worst margin 34.66 N, at c2")
+    assert holds.endswith("the grasp holds: worst margin 34.66 N, at c2 and c3")
     assert slips == "the grasp slips: c2 slips first (margin -3.964 N)"
     assert bonded == "no contact has a friction limit (all are complete contacts)"
     assert capped.startswith("the hard limits cannot all hold: contact c2 would have to pull with")
