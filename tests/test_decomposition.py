@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg
 from graspopt.solver import SpecError, decompose, grasp_matrices, parse_spec
 from graspopt.solver.model.examples import example, example_names
 from graspopt.solver.subspaces.decomposition import Decomposition
@@ -69,6 +70,47 @@ def test_subspace_invariants(spec):
     dy = np.linspace(1.0, 2.0, d.e)
     dq, du = d.active_to_joints @ dy, d.active_to_object @ dy
     assert np.allclose(K @ (m.J @ dq - G.T @ du), d.E @ dy, rtol=0, atol=1e-7 * max(1.0, scale))
+
+
+@SETTINGS
+@given(grasp_specs(max_joints=6))
+def test_the_joint_map_is_the_least_norm_one_and_the_fiber_moves_no_force(spec):
+    """Δq = active_to_joints Δy produces E Δy through the forward map M and is the pseudo-inverse's
+    least-norm solution; the fiber N spans N(M) (r = q − e), and along it the object follows."""
+    d = decomposition(spec)
+    m = d.matrices
+    M = forward_map(m)
+    q = m.J.shape[1]
+    scale = max(1.0, float(np.abs(d.E).max(initial=0.0)))
+    np.testing.assert_allclose(M @ d.active_to_joints, d.E, rtol=0, atol=1e-9 * scale)
+    least = np.linalg.pinv(M / m.unit_scale[:, None], rcond=1e-10) @ (d.E / m.unit_scale[:, None])
+    big = max(1e-300, float(np.abs(least).max(initial=0.0)))
+    np.testing.assert_allclose(d.active_to_joints, least, rtol=0, atol=1e-9 * big)
+    N = d.fiber
+    assert N.shape == (q, q - d.e)
+    np.testing.assert_allclose(N.T @ N, np.eye(q - d.e), atol=1e-12)
+    # M's singular values beyond e are what the rank decision (on the equilibrated Q) cut as round-off
+    Ms = M / m.unit_scale[:, None]
+    sv = np.linalg.svd(Ms, compute_uv=False)
+    # (and where M is all round-off, e = 0, its size is K J's times the rank tolerance)
+    floor = 1e-9 * float(np.abs(m.K @ m.J / m.unit_scale[:, None]).max(initial=0.0))
+    assert np.abs(Ms @ N).max(initial=0.0) <= 1e-7 * sv.max(initial=0.0) + floor, (sv, d.e)
+    np.testing.assert_allclose(m.J @ N, m.G.T @ d.fiber_to_object, atol=1e-12)
+    np.testing.assert_allclose(N.T @ d.active_to_joints, 0.0, atol=1e-12 * big)
+
+
+def test_of_the_paper_examples_only_4_3_has_a_joint_motion_that_moves_no_force():
+    for name in ("paper-4.1", "paper-4.2", "paper-4.4"):
+        d = decomposition(example(name))
+        assert d.fiber.shape[1] == 0 == d.matrices.J.shape[1] - d.e
+    # 4.3: turning the whole finger about joint 1 carries the object rigidly (about x, through 0)
+    spec = example("paper-4.3")
+    d = decomposition(spec)
+    (n,) = d.fiber.T
+    assert np.allclose(np.abs(n), [1, 0, 0])
+    du = d.fiber_to_object[:, 0] * n[0]
+    assert np.allclose(du[3:], [1, 0, 0]) and np.allclose(du[:3], np.cross(du[3:], spec["reference_point"]))
+    assert np.allclose(d.active_to_joints[0], 0.0)  # the least Δq does not turn it
 
 
 @SETTINGS
@@ -164,6 +206,22 @@ def _signs(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.where((x * y).sum(axis=0) < 0.0, -1.0, 1.0)
 
 
+def forward_map(m) -> np.ndarray:
+    """``M`` with ``Δt = M Δq`` when ``Δu`` follows from equilibrium (``G Δt = 0``), from its
+    definition ``K (I − G^T (G K G^T)^+ G K) J``."""
+    K, G, J = m.K, m.G, m.J
+    return K @ (J - G.T @ np.linalg.pinv(G @ K @ G.T) @ G @ K @ J)
+
+
+def least_norm(m, to_joints: np.ndarray, to_object: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Maps of one particular Δq per Δy made least-norm: their part along N(M) removed (scipy's
+    null space of ``M``, rows scaled to N), with the object's rigid motion along it."""
+    N = scipy.linalg.null_space(forward_map(m) / m.unit_scale[:, None], rcond=1e-9)
+    along = N.T @ to_joints
+    X = np.linalg.lstsq(m.G.T, m.J @ N, rcond=None)[0]
+    return to_joints - N @ along, to_object - X @ along
+
+
 def _assert_kernel_matches_numpy(m) -> None:
     """The compiled kernel against the numpy formulation of the same steps, to round-off: the same
     ranks; the canonical bases (P, unresisted: up to a tie's sign) and G_K^+ entry by entry; A, E and R(G), whose SVD
@@ -182,8 +240,8 @@ def _assert_kernel_matches_numpy(m) -> None:
         assert_same_span(mine, theirs, tol=1e-9)
     assert_same_span(scaled(got, got.E), scaled(got, E), tol=1e-9)
     turn = _coefficients(scaled(got, E), scaled(got, got.E))  # got.E = E turn
-    for mine, theirs in [(got.active_to_joints, to_joints), (got.active_to_object, to_object)]:
-        expected = theirs @ turn
+    to_joints, to_object = least_norm(m, to_joints @ turn, to_object @ turn)
+    for mine, expected in [(got.active_to_joints, to_joints), (got.active_to_object, to_object)]:
         np.testing.assert_allclose(mine, expected, rtol=0, atol=1e-8 * max(1.0, np.abs(expected).max(initial=0.0)))
 
 

@@ -35,6 +35,14 @@ class Analysis(_Model):
         description="Basis of the preload internal forces, l × p, list of rows [N, N·m]; "
         "in a solve result only when asked for (bases), else null."
     )
+    joint_redundancy: int = Field(
+        description="r = q − e: dimensions of joint motion that change no contact force (the hand carrying the "
+        "object rigidly, or links that touch nothing move); Δq is the least-norm one of its fiber."
+    )
+    fiber: Matrix | None = Field(
+        description="Orthonormal basis N of those joint motions, q × r, list of rows [rad or m]; only when asked "
+        "for (bases), else null."
+    )
     rank_tolerance: float = Field(description="Tolerance of every rank decision [-].")
     length_scale: float = Field(description="L [m]: moments divided by L compare with forces.")
     unresisted_object_motions: Matrix = Field(

@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import cache
 from ..kinematics.matrices import grasp_matrices
+from ..linalg import chop
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec, parse_spec
 from .decomposition import Decomposition, decompose
@@ -54,6 +55,7 @@ class Analysis:
         out = self.fixed.copy()
         if bases:
             out["E"], out["P"] = rows(self.d.reported.E), rows(self.d.reported.P)
+            out["fiber"] = rows(chop(self.d.fiber, 1e-12))
         out["unresisted_object_motions"] = [r.copy() for r in out["unresisted_object_motions"]]
         out["load_balanced"] = not any(unbalanced)
         out["unbalanced_load"] = unbalanced
@@ -73,6 +75,8 @@ def analysis(d: Decomposition, spec: GraspSpec) -> Analysis:
         "p": d.p,
         "E": None,
         "P": None,
+        "joint_redundancy": d.fiber.shape[1],
+        "fiber": None,
         "rank_tolerance": d.tolerance,
         "length_scale": d.matrices.length_scale,
         "unresisted_object_motions": rows(d.reported.unresisted.T),

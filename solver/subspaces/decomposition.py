@@ -43,8 +43,13 @@ class Decomposition:
     E : (l, e) basis of the active internal forces.
     P : (l, p) basis of the preload (passive) internal forces.
     GK_pinv : (l, 6) K-weighted pseudo-inverse ``K G^T (G K G^T)^+``.
-    active_to_joints : (q, e) ``Δq = active_to_joints @ Δy`` [rad or m per N].
-    active_to_object : (6, e) ``Δu = active_to_object @ Δy`` (``Δr`` [m], ``Δφ`` [rad]).
+    active_to_joints : (q, e) ``Δq = active_to_joints @ Δy`` [rad or m per N], the least-norm
+        ``Δq`` that produces ``Δt = E Δy`` (orthogonal to ``fiber``).
+    active_to_object : (6, e) ``Δu = active_to_object @ Δy`` (``Δr`` [m], ``Δφ`` [rad]) of that ``Δq``.
+    fiber : (q, r) orthonormal basis ``N`` of the joint motions that change no contact force, the
+        null space of ``M = K (I − G^T (G K G^T)^+ G K) J`` (``r = q − e``): the hand carrying the
+        object rigidly, or links that touch nothing move.
+    fiber_to_object : (6, r) the object's motion along each of them.
     unresisted : (6, k) object twists no contact resists (columns, max entry 1).
     range_G : (6, rank_G) orthonormal basis of R(G) in scaled wrench coordinates.
     """
@@ -56,6 +61,8 @@ class Decomposition:
     GK_pinv: Array
     active_to_joints: Array
     active_to_object: Array
+    fiber: Array
+    fiber_to_object: Array
     unresisted: Array
     range_G: Array
     tolerance: float
@@ -169,6 +176,10 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
     rank_G, A, E, P, GK_pinv, to_joints, to_object, unresisted, range_G = kernel.decompose(
         m.G, m.J, m.K, m.unit_scale, m.length_scale, tol, probe
     )
+    fiber, fiber_to_object = joint_fiber(m, GK_pinv, E.shape[1])
+    if fiber.shape[1]:  # the least-norm Δq: the maps' part along the fiber moves no force
+        along = fiber.T @ to_joints
+        to_joints, to_object = to_joints - fiber @ along, to_object - fiber_to_object @ along
     return Decomposition(
         rank_G=rank_G,
         A=A,
@@ -177,8 +188,35 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
         GK_pinv=GK_pinv,
         active_to_joints=to_joints,
         active_to_object=to_object,
+        fiber=fiber,
+        fiber_to_object=fiber_to_object,
         unresisted=unresisted,
         range_G=range_G,
         tolerance=tol,
         matrices=m,
     )
+
+
+def joint_fiber(m: GraspMatrices, GK_pinv: Array, e: int) -> tuple[Array, Array]:
+    """``(N, X)``: an orthonormal basis of the joint motions that change no contact force, and the
+    object's motion along each (docs/method.md, the fiber).
+
+    ``M = (I − G_K^+ G) K J`` maps ``Δq`` to ``Δt`` with ``Δu`` from equilibrium; its range is
+    R(E), so its null space has dimension ``r = q − e``, taken as the last ``r`` right singular
+    vectors (rows in scaled units, moments divided by ``L``). Along them ``J N = G^T X``: the
+    object follows the hand rigidly, ``X`` the least-squares solution (no free-motion part).
+    """
+    J, K, G = m.J, m.K, m.G
+    q = J.shape[1]
+    if q == e:  # every joint motion changes the forces (the paper's examples)
+        return np.zeros((q, 0)), np.zeros((6, 0))
+    KJ = K @ J
+    M = (KJ - GK_pinv @ (G @ KJ)) / m.unit_scale[:, None]
+    N = np.linalg.svd(M, full_matrices=True)[2][e:].T
+    # a basis of the subspace alone (an SVD's rotates with round-off): the Q factor of its
+    # projector applied to fixed directions, each column's largest entry positive
+    N, r = np.linalg.qr(N @ (N.T @ probe(q, q - e)))
+    N = N * np.where(np.diag(r) < 0.0, -1.0, 1.0)
+    N = N * np.where(N[np.abs(N).argmax(axis=0), np.arange(q - e)] < 0.0, -1.0, 1.0)
+    X = np.linalg.lstsq(G.T, J @ N, rcond=None)[0]
+    return N, X
