@@ -118,3 +118,50 @@ def reference_min_friction(spec: dict[str, Any], subspace: str, tolerance: float
         mid = (lo + hi) / 2
         lo, hi = (lo, mid) if reference_held(spec, subspace, mid) else (mid, hi)
     return hi
+
+
+def reference_over_every_dq(spec: dict[str, Any]) -> tuple[str, float | None, Any]:
+    """The solve's optimum over every joint displacement within the bounds (cvxpy), written from
+    the definitions: ``Δq`` and ``Δu`` both free, ``Δt = K (J Δq − G^T Δu)`` with ``G Δt = 0``,
+    ``t = −G_K^+ w + P s0 + E y0 + Δt`` in every cone and limit, ``|Δq_j| ≤ d_j``, the object's
+    bounds on ``Δu``. ``(status, objective value, Δq variable)``; the value is the solve's own:
+    the worst margin for max_margin, else the minimised objective."""
+    s, m, d = grasp(spec)
+    q = m.J.shape[1]
+    dq, du = cp.Variable(q), cp.Variable(6)
+    dt = m.K @ (m.J @ dq - m.G.T @ du)
+    t, cons = load_force(d, m, s.wrench())
+    y0 = np.zeros(d.e)
+    if s.current_forces is not None:
+        current = np.asarray(s.current_forces)
+        y0 = d.active_coordinates(current)
+        t = t + d.P @ d.preload_coordinates(current) + d.E @ y0
+    t = t + dt
+    cons.append(m.G @ dt == 0)
+    kind = s.objective.kind
+    margin = cp.Variable() if kind == "max_margin" else (s.objective.margin or 0.0)
+    cons += contact_constraints(s, m, t, margin)
+    lim = s.limits
+    if lim.joint_displacement is not None:
+        bound = np.resize(np.asarray(lim.joint_displacement, dtype=float), q)
+        cons += [dq <= bound, dq >= -bound]
+    moved = lim.object_displacement
+    if moved is not None and moved.translation is not None:
+        cons += [du[:3] <= moved.translation, du[:3] >= -moved.translation]
+    if moved is not None and moved.rotation is not None:
+        cons += [du[3:] <= moved.rotation, du[3:] >= -moved.rotation]
+    if kind == "max_margin":
+        objective = cp.Maximize(margin)
+    elif kind == "min_force" and s.objective.norm == "normal_sum":
+        normals = [m.normals[i] @ t[m.blocks[i]][:3] if c.model != "frictionless" else t[m.blocks[i]][0]
+                   for i, c in enumerate(s.contacts)]  # fmt: skip
+        objective = cp.Minimize(sum(normals))
+    elif kind == "min_force":
+        objective = cp.Minimize(cp.sum_squares(t))
+    elif kind == "min_effort":
+        objective = cp.Minimize(cp.sum_squares(m.J.T @ t))
+    else:  # ‖y − y0‖², y − y0 the coordinates of Δt in E
+        objective = cp.Minimize(cp.sum_squares(np.linalg.pinv(d.E) @ dt) if d.e else 0.0)
+    prob = cp.Problem(objective, cons)
+    status = solved(prob)
+    return status, None if prob.value is None else float(prob.value), dq

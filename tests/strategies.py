@@ -118,6 +118,33 @@ def fingertip_specs(draw: st.DrawFn, fingers: int = 5) -> dict[str, Any]:
     }
 
 
+@st.composite
+def redundant_specs(draw: st.DrawFn) -> dict[str, Any]:
+    """Fingertips on a wrist of two revolute joints, each finger of two or three joints, with a
+    random objective and contact models: turning the wrist carries the object rigidly, so the
+    joints are redundant for the task (r ≥ 1), and five fingertips leave no motion unresisted."""
+    spec = draw(fingertip_specs())
+    wrist = [{"name": f"w{k}", "axis": _direction(draw), "origin": _vec(draw, -0.1, 0.1),
+              "parent": "w0" if k else None, "stiffness": _log_uniform(draw, 10.0, 100.0)} for k in range(2)]  # fmt: skip
+    for j in spec["joints"]:
+        if j["parent"] is None:
+            j["parent"] = "w1"
+    if draw(st.booleans()):  # a third joint on the first finger, between its two
+        spec["joints"].append({"name": "f0j2", "axis": _direction(draw), "origin": [0.0, 0.0, 0.0],
+                               "parent": "f0j0", "stiffness": 20.0})  # fmt: skip
+    spec["joints"] = wrist + spec["joints"]
+    for c in spec["contacts"]:
+        c["model"] = draw(st.sampled_from(["hard_finger", "soft_finger"]))
+    kind = draw(st.sampled_from(["max_margin", "min_force", "min_effort", "min_change"]))
+    spec["objective"] = {"kind": kind}
+    if kind != "max_margin":
+        spec["objective"]["margin"] = draw(st.sampled_from([0.0, 0.5]))
+    if kind == "min_force":
+        spec["objective"]["norm"] = draw(st.sampled_from(["normal_sum", "squared"]))
+    spec["limits"]["normal_force"] = [0.0, draw(st.sampled_from([20.0, 50.0]))]
+    return spec
+
+
 def in_millimetres(spec: dict[str, Any]) -> dict[str, Any]:
     """The same scene with every length in mm (so moments in N·mm)."""
     s = copy.deepcopy(spec)

@@ -19,7 +19,9 @@ from tests.strategies import solve_specs
 
 
 def _definition(spec, d, subspace: str) -> ParametricProgram:
-    return parametric_program(build_problem(spec, d, subspace, parametric=True))
+    """Over y alone, as the kernel writes it (the compiled grasp states the fiber's z by the
+    definition itself where a displacement is bounded and joints are redundant)."""
+    return parametric_program(build_problem(spec, d, subspace, parametric=True, fiber=False))
 
 
 def _same(got: ParametricProgram, want: ParametricProgram) -> None:

@@ -19,7 +19,9 @@ from ..subspaces.analysis import NOT_GEOMETRY, Analysis, analysis, decomposition
 from ..subspaces.decomposition import Decomposition
 from .assembly import parametric_of
 from .backends.clarabel_ import PersistentSolver
-from .problem import subspace_basis
+from .least_motion import FiberRows, fiber_rows
+from .problem import build_problem, fiber_width, subspace_basis
+from .program import parametric_program
 
 #: Spec fields besides the geometry that shape the program (limits, objective, friction model).
 PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
@@ -36,6 +38,12 @@ class CompiledGrasp:
     readout: Readout
     validity: Validity
     analysis: Analysis
+    fiber: FiberRows | None = None  # where a displacement is bounded: the program's z, r of them
+
+    @property
+    def fiber_width(self) -> int:
+        """``r``: the fiber's coordinates among the program's variables (0: none)."""
+        return 0 if self.fiber is None else self.fiber.F_z.shape[1]
 
 
 def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None = None) -> CompiledGrasp:
@@ -55,16 +63,23 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
     """Decompose a validated spec and set its fast-path solver up (uncached but for the
     decomposition; ``geometry``: :func:`geometry_of` the spec, when at hand)."""
     d = decomposition_of(spec, geometry)
-    parametric = parametric_of(spec, d, subspace)
+    r = fiber_width(spec, d, subspace)
+    rows = None
+    if r:  # the program also moves along the fiber: stated by its definition, with the z-QP's rows
+        problem = build_problem(spec, d, subspace, parametric=True)
+        parametric, rows = parametric_program(problem), fiber_rows(problem, r)
+    else:
+        parametric = parametric_of(spec, d, subspace)
     basis = subspace_basis(d, subspace)
     m = d.matrices
     return CompiledGrasp(
         d,
         subspace,
         PersistentSolver(parametric),
-        readout(d, basis, subspace == "active", [c.name for c in spec.contacts]),
+        readout(d, basis, subspace == "active", [c.name for c in spec.contacts], r),
         validity(spec, m.length_scale),
         analysis(d, spec),
+        rows,
     )
 
 

@@ -100,7 +100,7 @@ class Slack:
 class GraspProblem:
     """The whole problem over ``y`` (see the module docstring)."""
 
-    e: int
+    e: int  # the variables: y, and the fiber's z where a displacement is bounded
     t0: Array  # (l,) [N, N·m]
     E: Array  # (l, e)
     y0: Array  # (e,) active coordinates of the current forces
@@ -108,7 +108,7 @@ class GraspProblem:
     f_min: float
     f_max: float | None
     torque: Affine  # τ = J^T t as a function of y, (q, e) and (q,)
-    change: Affine  # y − y0, (e, width) and (e,)
+    change: Affine  # y − y0 of the active coordinates, (d.e, width) and (d.e,)
     boxes: tuple[Box, ...]
     kind: str
     margin: float  # required margin m [N] (objectives other than max_margin)
@@ -210,6 +210,25 @@ def parameters_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[fl
     return d.load_part(w) + d.P @ s0, y0
 
 
+def displacement_bounded(spec: GraspSpec) -> bool:
+    """Whether any limit bounds a displacement: ``limits.joint_displacement``, the URDF's position
+    limits (enforced, one finite) or ``limits.object_displacement``."""
+    moved = spec.limits.object_displacement
+    return (
+        spec.limits.joint_displacement is not None
+        or position_bounds(spec) is not None
+        or (moved is not None and (moved.translation is not None or moved.rotation is not None))
+    )
+
+
+def fiber_width(spec: GraspSpec, d: Decomposition, subspace: str) -> int:
+    """``r``, the fiber's coordinates ``z`` the program optimises over, or 0: joint motions that move
+    no force matter only where a displacement is bounded (docs/method.md, the joint displacements)."""
+    if subspace == "internal" or not displacement_bounded(spec):
+        return 0
+    return int(d.fiber.shape[1])
+
+
 def _box(kind: str, f: Affine, lower: Array, upper: Array, labels: list[str], prismatic: Mask) -> Box:
     return Box(kind, f, lower, upper, tuple(labels), np.zeros(len(lower)), prismatic)
 
@@ -231,8 +250,12 @@ def position_bounds(spec: GraspSpec) -> tuple[Array, Array] | None:
     return kin.lower - kin.position, kin.upper - kin.position
 
 
-def _boxes(spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine, active: bool) -> tuple[Box, ...]:
-    """The box limits of a spec; displacement limits only in the active subspace (where Δq exists)."""
+def _boxes(
+    spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine | None, along: Affine | None
+) -> tuple[Box, ...]:
+    """The box limits of a spec; displacement limits only where ``Δq`` exists (``along``: the fiber's
+    coordinates ``z`` as a function of the variables, when the program moves along it; else None,
+    and ``change`` None in the internal subspace)."""
     m, lim = d.matrices, spec.limits
     q = m.J.shape[1]
     names = spec.joint_names
@@ -240,9 +263,11 @@ def _boxes(spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine, ac
     tau = bounds_of(lim.joint_torque, q)
     if tau is not None:
         out.append(_box("joint_torque", torque, -tau, tau, names, m.prismatic))
-    if not active:
+    if change is None:
         return tuple(out)
-    joints = Affine(d.active_to_joints @ change.a, d.active_to_joints @ change.c)  # Δq
+    joints = Affine(d.active_to_joints @ change.a, d.active_to_joints @ change.c)  # Δq = M_q (y − y0) + N z
+    if along is not None:
+        joints = Affine(joints.a + d.fiber @ along.a, joints.c)
     dq = bounds_of(lim.joint_displacement, q)
     if dq is not None:
         out.append(_box("joint_displacement", joints, -dq, dq, names, m.prismatic))
@@ -253,6 +278,8 @@ def _boxes(spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine, ac
     obj = lim.object_displacement
     if obj is not None:
         moves = Affine(d.active_to_object @ change.a, d.active_to_object @ change.c)  # Δu = (Δr, Δφ)
+        if along is not None:
+            moves = Affine(moves.a + d.fiber_to_object @ along.a, moves.c)
         xyz = ["x", "y", "z"]
         for kind, rows, bound in (
             ("object_translation", slice(0, 3), obj.translation),
@@ -265,7 +292,7 @@ def _boxes(spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine, ac
 
 
 def build_problem(
-    spec: GraspSpec, d: Decomposition, subspace: str = "active", parametric: bool = False
+    spec: GraspSpec, d: Decomposition, subspace: str = "active", parametric: bool = False, fiber: bool = True
 ) -> GraspProblem:
     """State the optimisation of a validated spec over its active coordinates.
 
@@ -280,21 +307,30 @@ def build_problem(
     parametric
         State it with ``(t0, y0)`` as ``l + e`` extra columns (and ``t0 = 0``,
         ``y0 = 0``) for :func:`solver.optimisation.program.parametric_program`.
+    fiber
+        Move along the fiber where a displacement is bounded (:func:`fiber_width`); False: over
+        ``y`` alone, as the compiled assembly writes it (which serves only where ``r`` is 0).
     """
     m = d.matrices
+    # the variables: the coordinates of the basis (y, and the preload's for "designable"), then
+    # the fiber's z where a displacement is bounded; z moves joints and the object, no force
+    r = fiber_width(spec, d, subspace) if fiber else 0
     basis = subspace_basis(d, subspace)
-    l, e = basis.shape
+    l, free = basis.shape
+    e = free + r
+    basis = np.hstack([basis, np.zeros((l, r))])
     if parametric and subspace == "designable":
         raise ValueError("the designable subspace is stated for one load, not parametrically")
-    if parametric:
-        t0, y0 = np.zeros(l), np.zeros(e)
-        basis = np.hstack([basis, np.eye(l), np.zeros((l, e))])
-        change = Affine(np.hstack([np.eye(e), np.zeros((e, l)), -np.eye(e)]), np.zeros(e))
+    if parametric:  # columns (y, z, t0, y0): the parameters are t0 and the current y (d.e of them)
+        t0, y0 = np.zeros(l), np.zeros(free)
+        basis = np.hstack([basis, np.eye(l), np.zeros((l, free))])
+        change = Affine(np.hstack([np.eye(free, e), np.zeros((free, l)), -np.eye(free)]), np.zeros(free))
+        along = Affine(np.hstack([np.zeros((r, free)), np.eye(r), np.zeros((r, l + free))]), np.zeros(r))
     else:
         t0, y0 = parameters(spec, d, subspace)
         # y − y0 of the active coordinates (the first d.e; a designable preload moves no joint)
-        moving = d.e if subspace == "designable" else e
-        change = Affine(np.eye(e)[:moving], -y0[:moving])
+        change = Affine(np.eye(d.e, e), -y0[: d.e])
+        along = Affine(np.eye(e)[free:], np.zeros(r))
     JT = m.J.T
     # entries that are round-off of the factors' size are zeroed (exact zeros keep torques exact)
     torque_map = chop(JT @ basis, 1e-13 * float(np.linalg.norm(JT) * np.linalg.norm(basis)))
@@ -310,11 +346,11 @@ def build_problem(
         f_max=spec.limits.normal_force[1],
         torque=torque,
         change=change,
-        boxes=_boxes(spec, d, torque, change, subspace != "internal"),
+        boxes=_boxes(spec, d, torque, None if subspace == "internal" else change, along if r else None),
         kind=obj.kind,
         margin=obj.margin or 0.0,
         norm=obj.norm,
         pyramid_facets=spec.friction_model.facets if spec.friction_model.kind == "pyramid" else None,
         length_scale=m.length_scale,
-        n_param=l + e if parametric else 0,
+        n_param=l + free if parametric else 0,
     )

@@ -61,6 +61,21 @@ def _optimise(
     return dataclasses.replace(best, status="infeasible"), best.y, report
 
 
+def _with_fiber(compiled: CompiledGrasp, y: Array, y0: Array, t0: Array, feasible: bool) -> tuple[Array, Array]:
+    """``(y, y0)`` as the read-out takes them: with the fiber's ``z`` after ``y`` (the least-norm
+    one within the bounds, for a feasible answer; :mod:`.least_motion`) and zeros after ``y0``."""
+    rows = compiled.fiber
+    if rows is None:
+        return y, y0
+    r = compiled.fiber_width
+    if len(y) == len(y0):  # no solution of the program: the current state, no motion along the fiber
+        return np.concatenate([y, np.zeros(r)]), np.concatenate([y0, np.zeros(r)])
+    z = y[len(y0) :]
+    if feasible:
+        z = rows.least(np.concatenate([y[: len(y0)], t0, y0]), z)
+    return np.concatenate([y[: len(y0)], z]), np.concatenate([y0, np.zeros(r)])
+
+
 def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None) -> dict[str, Any]:
     d, subspace = compiled.decomposition, compiled.subspace
     if call is None:
@@ -69,13 +84,14 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         w, forces, spec_at = call.wrench, call.forces, call.spec
     t0, y0 = parameters_of(d, subspace, w, forces)
     sol, y, report = _optimise(spec_at, spec.solver, compiled, t0, y0)
+    y, y0_read = _with_fiber(compiled, y, y0, t0, feasible=sol.status == "optimal" and not report)
     unbalanced = d.unbalanced_load(w)
     off = unbalanced.tolist()  # any() on the list: numpy's any() on 6 numbers costs more than the list
     status = sol.status
     if any(off):  # reported, not projected away: no contact force can hold it
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
-    r = compiled.readout.read(y, y0, t0, w)
+    r = compiled.readout.read(y, y0_read, t0, w)
     contacts, margin, weakest = r.contacts, r.margin, r.weakest
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
@@ -101,7 +117,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         "analysis": compiled.analysis.block(off, bases),
         "t": r.t,
         "parts": {"load": r.load, "active": r.active, "preload": r.preload},
-        "y": y.tolist(),
+        "y": y[: len(y0)].tolist(),
         "y0": y0.tolist(),
         "contacts": contacts,
         "joint_displacement": dq,

@@ -35,7 +35,8 @@ from ..model.incremental import PER_CALL_FIELDS
 from ..model.spec import GraspSpec
 from ..optimisation.backends.clarabel_ import CONES, Csc, Data, answered, csc, settings, status_of
 from ..optimisation.diagnosis import reached
-from ..optimisation.problem import GraspProblem, build_problem
+from ..optimisation.least_motion import FiberRows, fiber_rows
+from ..optimisation.problem import GraspProblem, build_problem, fiber_width
 from ..optimisation.program import cone_program
 from ..results.messages import listed
 from ..subspaces.decomposition import Decomposition
@@ -63,12 +64,13 @@ class CapacityProgram:
     and required margin; the base load (``t0``) and current forces (``y0``) are data."""
 
     problem: GraspProblem  # margins ≥ m and the limits, stated parametric (for the sentences)
-    A_y: Array  # (rows, e)
+    A_y: Array  # (rows, e): e variables, y and the fiber's z where a displacement is bounded
     A_t: Array  # (rows, l): how t0 enters
     A_y0: Array  # (rows, e): how y0 enters
     b: Array  # (rows,) at t0 = 0, y0 = 0
     cones: tuple[tuple[str, int], ...]
     labels: tuple[tuple[str, int, int], ...]
+    fiber: FiberRows | None = None  # the z-QP's rows, when the program moves along the fiber
 
     def base(self, t0: Array, y0: Array) -> Array:
         """``b`` at the base load's part and preload ``t0`` [N, N·m] and the current ``y0``."""
@@ -82,7 +84,9 @@ def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> Capaci
     full = cone_program(p)
     e, l = p.e, len(p.t0)
     A = full.A
-    return CapacityProgram(p, A[:, :e], A[:, e : e + l], A[:, e + l :], full.b, full.cones, full.row_labels)
+    r = fiber_width(spec, d, subspace)
+    rows = fiber_rows(p, r) if r else None
+    return CapacityProgram(p, A[:, :e], A[:, e : e + l], A[:, e + l :], full.b, full.cones, full.row_labels, rows)
 
 
 class CapacitySolver:

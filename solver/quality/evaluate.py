@@ -55,12 +55,17 @@ def _found(
     # a load change the solver cannot tell from none (its tolerances are about 1e-8 of the forces) is none
     if capacity * float(np.abs(t_d).max()) <= ROUND_OFF * max(1.0, float(np.abs(t0).max(initial=0.0))):
         capacity = 0.0
+    y = c.y
+    if active and program.fiber is not None:  # the least Δq at capacity: the forces fix y alone
+        free = len(y0)
+        t = t0 + c.capacity * t_d
+        y = np.concatenate([y[:free], program.fiber.least(np.concatenate([y[:free], t, y0]), y[free:])])
     return {
         "capacity": capacity,
         "limited_by": sentence(limits),
         "limit": limits[0] if limits else None,
         "limits": limits,
-        "joint_displacement": displacements(d, c.y, y0)[0].tolist() if active else None,
+        "joint_displacement": displacements(d, y, y0)[0].tolist() if active else None,
     }
 
 

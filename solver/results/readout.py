@@ -84,9 +84,11 @@ class Readout:
         return Reading(t, load, active, preload, dq, du, contacts, torques, least, weakest, extremes)
 
 
-def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> Readout:
+def readout(d: Decomposition, basis: Array, active: bool, names: list[str], fiber: int = 0) -> Readout:
     """The read-out of a solve over ``basis`` (``E``, or ``A`` for every internal force);
-    ``active``: report ``(Δq, Δu)`` (only the active subspace has them); ``names``: the contacts'.
+    ``active``: report ``(Δq, Δu)`` (only the active subspace has them); ``names``: the contacts';
+    ``fiber``: the solution also has the fiber's ``r`` coordinates ``z`` after ``y`` (and ``y0``
+    is read with ``r`` zeros after it).
 
     The maps: ``first`` (4l [+ q + 6], 2b + l + 6) of ``z = (y, y0, t0, w)``; per row, the
     units of the parts (1 on forces, L on moments, 0 on the moves), their inverses, and how far
@@ -95,7 +97,9 @@ def readout(d: Decomposition, basis: Array, active: bool, names: list[str]) -> R
     contact, whose margin is f_n), the cone term's gain (0 there), and 1 on a bonded one (no
     margin); per joint, how far round-off of t moves its torque [m or 1]."""
     m = d.matrices
-    moves, gain = d.displacement_map if active else (None, None)
+    moves, gain = moves_of(d, fiber) if active else (None, None)
+    if fiber:  # the solution is (y, z): z moves no force
+        basis = np.hstack([basis, np.zeros((basis.shape[0], fiber))])
     first, inverse, units, gains, second = kernel.maps(
         np.ascontiguousarray(basis), d.GK_pinv, moves, gain, m.unit_scale, m.normals, m.wrench_map, m.torsion, m.J
     )
@@ -116,10 +120,22 @@ def y_round_off(y_and_y0: Array) -> float:
     return ROUND_OFF * largest(np.abs(y_and_y0))
 
 
+def moves_of(d: Decomposition, fiber: int = 0) -> tuple[Array, Array]:
+    """``(M, g)``: ``(Δq, Δu) = M (y − y0)`` stacked, and its rows' gains (``displacement_map``);
+    with ``fiber``, of ``(y, z)``: ``Δq = M_q (y − y0) + N z``, ``Δu = M_u (y − y0) + X z``."""
+    if not fiber:
+        return d.displacement_map
+    joints, obj = np.hstack([d.active_to_joints, d.fiber]), np.hstack([d.active_to_object, d.fiber_to_object])
+    return kernel.moves(joints, obj, d.matrices.length_scale)
+
+
 def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
     """``(Δq, Δu)`` of an active change from ``y0`` to ``y`` [rad or m, (m, rad)], as a result reports
-    them: what round-off of ``y`` can move (:func:`y_round_off` through each row's gain) set to 0."""
-    moves, gain = d.displacement_map
+    them: what round-off of ``y`` can move (:func:`y_round_off` through each row's gain) set to 0.
+    A ``y`` longer than ``y0`` ends in the fiber's coordinates ``z``."""
+    r = len(y) - len(y0)
+    moves, gain = moves_of(d, r)
+    y0 = np.concatenate([y0, np.zeros(r)]) if r else y0
     dx = moves @ (y - y0)
     dx = np.where(np.abs(dx) <= y_round_off(np.concatenate([y, y0])) * gain, 0.0, dx)
     return dx[:-6], dx[-6:]

@@ -1,0 +1,84 @@
+"""The least joint motion that gives the optimal forces (docs/method.md, the joint displacements).
+
+Where a displacement is bounded, the program moves along the fiber too: its variables are
+``(y, z)`` and ``Δq = M_q (y − y0) + N z``, so that a bound never makes the forces worse than
+some ``Δq`` within it allows. The forces depend on ``y`` alone; once it is found, every ``z``
+within the bounds gives the same forces, and since ``M_q``'s columns are orthogonal to ``N``,
+``‖Δq‖² = ‖M_q (y − y0)‖² + ‖z‖²``: the least ``Δq`` is the least-norm ``z`` of the polytope
+
+    lower ≤ F_other x_other + F_z z + c ≤ upper
+
+that the displacement boxes leave at that ``y``: one small QP in ``r`` variables (Clarabel).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+
+from ..linalg import Array
+from .backends.clarabel_ import csc, settings, status_of
+from .problem import GraspProblem
+
+#: Boxes that bound a displacement (and so involve z); torques do not depend on z.
+MOVES = ("joint_displacement", "joint_position", "object_translation", "object_rotation")
+
+
+@dataclass(frozen=True)
+class FiberRows:
+    """Every finite side of the displacement boxes as ``g − F_z z ≥ 0`` with ``g = h − F_x x``,
+    ``x`` the problem's other columns (``y``, and in the parametric form ``t0`` and ``y0``)."""
+
+    F_x: Array  # (k, width − r)
+    F_z: Array  # (k, r)
+    h: Array  # (k,)
+    free: int  # columns before z: the y's
+
+    def least(self, x: Array, found: Array) -> Array:
+        """The least-norm ``z`` within the boxes at the other columns ``x``; ``found`` (the
+        program's own ``z``, within them) when the QP has no answer."""
+        r = self.F_z.shape[1]
+        g = self.h - self.F_x @ x
+        if np.all(g >= 0.0):  # z = 0 is within every bound: no joint moves along the fiber
+            return np.zeros(r)
+        # the bounds as the program met them: an interior-point answer may sit a hair outside one
+        # it rests on (~1e-9 of it), and where two bounds pin z that hair leaves no z at all
+        g = g + max(0.0, float(np.max(self.F_z @ found - g)))
+        P = csc(2.0 * np.eye(r))
+        sol = clarabel.DefaultSolver(
+            P, np.zeros(r), csc(self.F_z), g, [clarabel.NonnegativeConeT(len(g))], _accurate()
+        ).solve()
+        return np.asarray(sol.x) if status_of(sol) == "optimal" else found
+
+
+def _accurate() -> clarabel.DefaultSettings:
+    """Clarabel's settings, its tolerances tightened: the answer is a joint command, and this QP of a
+    few variables costs the same to 1e-10 as to its default 1e-8."""
+    s = settings(False)
+    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+    return s
+
+
+def fiber_rows(problem: GraspProblem, r: int) -> FiberRows:
+    """The displacement boxes of a problem whose variables end in the fiber's ``r`` coordinates
+    (before any parameter columns)."""
+    e, width = problem.e, problem.width
+    free = e - r
+    rows, h = [], []
+    for box in problem.boxes:
+        if box.kind not in MOVES:
+            continue
+        for j in range(len(box.lower)):
+            a, c = box.f.a[j], box.f.c[j]
+            if np.isfinite(box.upper[j]):  # upper − f ≥ 0
+                rows.append(-a)
+                h.append(box.upper[j] - c)
+            if np.isfinite(box.lower[j]):  # f − lower ≥ 0
+                rows.append(a)
+                h.append(c - box.lower[j])
+    A = np.array(rows).reshape(len(rows), width)
+    # g − F z ≥ 0 with g = h + A_x x and F = −A_z
+    others = np.r_[0:free, e:width]
+    return FiberRows(-A[:, others], -A[:, free:e], np.array(h), free)

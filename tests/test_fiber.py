@@ -1,0 +1,135 @@
+"""Joint commands over the fiber (docs/method.md, the joint displacements): against a cvxpy
+formulation with Δq and Δu both free (tests/references.py), on random grasps with redundant and
+non-redundant limbs and every objective, and the least Δq within the bounds."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+import pytest
+from graspopt import solver
+from graspopt.solver.model.examples import example
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from tests.references import grasp, reference_over_every_dq, solved
+from tests.strategies import redundant_specs, solve_specs
+
+
+def _base_forces(spec: dict[str, Any]) -> tuple[Any, Any, Any, np.ndarray]:
+    """``(s, m, d, t_base)``: the forces with no joint moved from the current state."""
+    s, m, d = grasp(spec)
+    t = d.load_part(s.wrench())
+    if s.current_forces is not None:
+        current = np.asarray(s.current_forces)
+        t = t + d.P @ d.preload_coordinates(current) + d.E @ d.active_coordinates(current)
+    return s, m, d, t
+
+
+def _forward_map(m) -> np.ndarray:
+    K, G, J = m.K, m.G, m.J
+    return K @ (J - G.T @ np.linalg.pinv(G @ K @ G.T) @ G @ K @ J)
+
+
+def _exact(spec: dict[str, Any]) -> dict[str, Any]:
+    spec = copy.deepcopy(spec)
+    spec.pop("friction_model", None)
+    return spec
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.one_of(solve_specs(max_contacts=4), redundant_specs()))
+def test_unbounded_dq_produces_the_forces_and_is_the_least_norm_one(spec):
+    spec = _exact(spec)
+    r = solver.solve(spec)
+    assume(r["status"] == "optimal" and r["joint_displacement"])
+    s, m, d, t_base = _base_forces(spec)
+    # the active change from y (the reported t is rounded to 1e-7 of its largest force)
+    dq, change = np.array(r["joint_displacement"]), d.E @ (np.array(r["y"]) - np.array(r["y0"]))
+    scale = max(1.0, float(np.abs(r["t"]).max()))
+    M = _forward_map(m)
+    np.testing.assert_allclose(M @ dq, change, rtol=0, atol=1e-9 * scale * max(1.0, float(np.abs(M).max())))
+    least = np.linalg.pinv(M / m.unit_scale[:, None], rcond=1e-10) @ (change / m.unit_scale)
+    assert np.linalg.norm(dq) == pytest.approx(np.linalg.norm(least), rel=1e-9, abs=1e-12 * scale)
+
+
+def _bounded(spec: dict[str, Any], draw: st.DrawFn) -> dict[str, Any]:
+    """Some joints bounded to a fifth of their unbounded motion, the others to ten times it, and
+    sometimes the object's rotation to half of it: where the joints are redundant the best answer
+    moves along the fiber to meet them (the wrist turning the object back, say)."""
+    free = solver.solve(spec)
+    assume(free["status"] == "optimal" and free["joint_displacement"])
+    # a command a robot could take (hypothesis likes fingers at one point, turning 1e4 rad), on a
+    # grasp whose rank is not a matter of the tolerance (M's singular values clear of 1e-9)
+    assume(max(abs(x) for x in free["joint_displacement"]) < 2.0)
+    _, m, _ = grasp(spec)
+    sv = np.linalg.svd(_forward_map(m) / m.unit_scale[:, None], compute_uv=False)
+    assume(not np.any((sv > 1e-12 * sv[0]) & (sv < 1e-6 * sv[0])))
+    tight = [draw(st.booleans()) for _ in free["joint_displacement"]]
+    bound = [max((0.2 if t else 10.0) * abs(x), 1e-3) for x, t in zip(free["joint_displacement"], tight, strict=True)]
+    spec = spec | {"limits": spec.get("limits", {}) | {"joint_displacement": bound}}
+    turned = float(np.abs(free["object_displacement"][3:]).max())
+    if draw(st.booleans()) and turned > 1e-4:  # the object turns half as far: the hand can turn it back
+        spec["limits"]["object_displacement"] = {"rotation": 0.5 * turned}
+    return spec
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.one_of(solve_specs(max_contacts=4), redundant_specs()), st.data())
+def test_bounded_the_optimum_is_the_best_over_every_dq_within_the_bounds(spec, data):
+    spec = _bounded(_exact(spec), data.draw)
+    s, m, d = grasp(spec)
+    assume(d.unresisted.shape[1] == 0)  # an object free to move makes its bound meaningless
+    r = solver.solve(spec)
+    status, value, _ = reference_over_every_dq(spec)
+    if status != cp.OPTIMAL or r["status"] != "optimal":
+        assert not (status == cp.INFEASIBLE and r["status"] == "optimal"), r["message"]
+        return
+    got = r["objective"]["value"]
+    # to the solvers' accuracy: Clarabel's "almost solved" ends within 5e-5 of the gap (seen: a
+    # 12-joint grasp's margin -107.303756 N here, -107.303628 N in cvxpy's formulation)
+    assert got == pytest.approx(value, rel=1e-5, abs=1e-6 * max(1.0, float(np.abs(r["t"]).max()))), r["message"]
+    bound = np.resize(np.asarray(spec["limits"]["joint_displacement"]), len(r["joint_displacement"]))
+    # an interior-point answer meets a bound it sits on to ~1e-8 of it (seen: 1.0000021 mm of 1 mm)
+    assert np.all(np.abs(r["joint_displacement"]) <= bound * (1 + 1e-5) + 1e-9)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(redundant_specs(), st.data())
+def test_bounded_dq_is_the_least_that_gives_the_optimal_forces(spec, data):
+    spec = _bounded(_exact(spec) | {"objective": {"kind": "max_margin"}}, data.draw)
+    r = solver.solve(spec)
+    assume(r["status"] == "optimal")
+    s, m, d, t_base = _base_forces(spec)
+    assume(d.unresisted.shape[1] == 0)
+    q = m.J.shape[1]
+    dq, du = cp.Variable(q), cp.Variable(6)
+    target = d.E @ (np.array(r["y"]) - np.array(r["y0"]))  # not the reported t: that is rounded
+    cons = [m.K @ (m.J @ dq - m.G.T @ du) == target]
+    bound = np.resize(np.asarray(spec["limits"]["joint_displacement"]), q)
+    cons += [dq <= bound, dq >= -bound]
+    rotation = (spec["limits"].get("object_displacement") or {}).get("rotation")
+    if rotation is not None:
+        cons += [du[3:] <= rotation, du[3:] >= -rotation]
+    prob = cp.Problem(cp.Minimize(cp.sum_squares(dq)), cons)
+    assume(solved(prob) == cp.OPTIMAL)  # the read t is rounded: equality may be out of reach
+    mine = np.linalg.norm(r["joint_displacement"])
+    assert mine == pytest.approx(np.sqrt(max(prob.value, 0.0)), rel=1e-6, abs=1e-7 * max(1.0, float(bound.max())))
+
+
+def test_a_bound_on_the_object_is_met_by_the_hand_carrying_it_back():
+    """4.3: turning the whole finger about joint 1 carries the object rigidly. A bound on the
+    object's rotation is met by that turn, at no cost in margin."""
+    spec = example("paper-4.3")
+    free = solver.solve(spec)
+    turned = abs(free["object_displacement"][3])
+    assert turned > 0.1
+    bounded = spec | {"limits": spec.get("limits", {}) | {"object_displacement": {"rotation": 0.5 * turned}}}
+    r = solver.solve(bounded)
+    assert r["status"] == "optimal" and r["margin"] == pytest.approx(free["margin"], rel=1e-6)
+    assert abs(r["object_displacement"][3]) <= 0.5 * turned * (1 + 1e-6)
+    assert abs(r["joint_displacement"][0]) > 0.0  # joint 1 turns to carry it back
+    assert r["analysis"]["joint_redundancy"] == 1
