@@ -43,9 +43,10 @@ class FiberRows:
         g = self.h - self.F_x @ x
         if np.all(g >= 0.0):  # z = 0 is within every bound: no joint moves along the fiber
             return np.zeros(r)
-        # the bounds as the program met them: an interior-point answer may sit a hair outside one
-        # it rests on (~1e-9 of it), and where two bounds pin z that hair leaves no z at all
-        g = g + max(0.0, float(np.max(self.F_z @ found - g)))
+        # each bound as the program met it: an interior-point answer may sit a hair outside one it
+        # rests on (its feasibility tolerance on the program's scale), and where two bounds pin z
+        # that hair would leave no z at all
+        g = np.maximum(g, self.F_z @ found)
         P = csc(2.0 * np.eye(r))
         sol = clarabel.DefaultSolver(
             P, np.zeros(r), csc(self.F_z), g, [clarabel.NonnegativeConeT(len(g))], _accurate()
