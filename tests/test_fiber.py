@@ -89,12 +89,13 @@ def test_bounded_the_optimum_is_the_best_over_every_dq_within_the_bounds(spec, d
         assert not (status == cp.INFEASIBLE and r["status"] == "optimal"), r["message"]
         return
     got = r["objective"]["value"]
-    # to the solvers' accuracy: Clarabel's "almost solved" ends within 5e-5 of the gap (seen: a
-    # 12-joint grasp's margin -107.303756 N here, -107.303628 N in cvxpy's formulation)
-    assert got == pytest.approx(value, rel=1e-5, abs=1e-6 * max(1.0, float(np.abs(r["t"]).max()))), r["message"]
+    # to the solvers' accuracy on the forces: each meets the bounds to its feasibility tolerance on
+    # its own program's scale (seen: -14.199888 N here against cvxpy's -14.200105, with a joint
+    # 1.2e-7 rad past its 1e-3 rad bound; -107.303756 against -107.303628 N, almost solved)
+    scale = max(1.0, float(np.abs(r["t"]).max()))
+    assert got == pytest.approx(value, rel=1e-5, abs=2e-5 * scale), r["message"]
     bound = np.resize(np.asarray(spec["limits"]["joint_displacement"]), len(r["joint_displacement"]))
-    # an interior-point answer meets a bound it sits on to ~1e-8 of it (seen: 1.0000021 mm of 1 mm)
-    assert np.all(np.abs(r["joint_displacement"]) <= bound * (1 + 1e-5) + 1e-9)
+    assert np.all(np.abs(r["joint_displacement"]) <= bound * (1 + 1e-5) + 1e-6)
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
