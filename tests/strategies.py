@@ -85,6 +85,18 @@ def grasp_specs(draw: st.DrawFn, max_contacts: int = 6, max_joints: int = 6) -> 
 
 
 @st.composite
+def objectives(draw: st.DrawFn) -> dict[str, Any]:
+    """Any objective: a kind, and the margin and norm where the kind takes them."""
+    kind = draw(st.sampled_from(["max_margin", "min_force", "min_effort", "min_change"]))
+    objective: dict[str, Any] = {"kind": kind}
+    if kind != "max_margin":
+        objective["margin"] = draw(st.sampled_from([0.0, 0.5]))
+    if kind == "min_force":
+        objective["norm"] = draw(st.sampled_from(["normal_sum", "squared"]))
+    return objective
+
+
+@st.composite
 def fingertip_specs(draw: st.DrawFn, fingers: int = 5) -> dict[str, Any]:
     """Soft fingertips on a sphere of 3 cm about the origin, normals inward (tilted by up to
     ~0.3 rad), each on its own two-joint finger, under a random load: most such grasps need
@@ -135,12 +147,7 @@ def redundant_specs(draw: st.DrawFn) -> dict[str, Any]:
     spec["joints"] = wrist + spec["joints"]
     for c in spec["contacts"]:
         c["model"] = draw(st.sampled_from(["hard_finger", "soft_finger"]))
-    kind = draw(st.sampled_from(["max_margin", "min_force", "min_effort", "min_change"]))
-    spec["objective"] = {"kind": kind}
-    if kind != "max_margin":
-        spec["objective"]["margin"] = draw(st.sampled_from([0.0, 0.5]))
-    if kind == "min_force":
-        spec["objective"]["norm"] = draw(st.sampled_from(["normal_sum", "squared"]))
+    spec["objective"] = draw(objectives())
     spec["limits"]["normal_force"] = [0.0, draw(st.sampled_from([20.0, 50.0]))]
     return spec
 
@@ -202,12 +209,7 @@ def solve_specs(draw: st.DrawFn, max_contacts: int = 6) -> dict[str, Any]:
         "normal_force": [0.0, draw(st.sampled_from([20.0, 100.0]))],
         "joint_torque": draw(st.sampled_from([None, 5.0])) if q else None,
     }
-    kind = draw(st.sampled_from(["max_margin", "min_force", "min_effort", "min_change"]))
-    spec["objective"] = {"kind": kind}
-    if kind != "max_margin":
-        spec["objective"]["margin"] = draw(st.sampled_from([0.0, 0.5]))
-    if kind == "min_force":
-        spec["objective"]["norm"] = draw(st.sampled_from(["normal_sum", "squared"]))
+    spec["objective"] = draw(objectives())
     if draw(st.booleans()):
         spec["friction_model"] = {"kind": "pyramid", "facets": draw(st.sampled_from([4, 8]))}
     return spec
