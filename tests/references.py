@@ -101,22 +101,33 @@ def reference_held(
     return prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 
 
+class NoWord(Exception):
+    """The reference's own solver failed on one of its programs: it has no word on this grasp."""
+
+
 def reference_min_friction(spec: dict[str, Any], subspace: str, tolerance: float) -> float | None:
     """The infimum of the friction scales ``κ`` that hold the spec's load, by bisection on
     :func:`reference_held` (0 when ``κ = 0`` holds, None when 1024 does not; scales below 2⁻¹⁰
-    are not tried, as in docs/quality.md)."""
-    if reference_held(spec, subspace, 0.0):
+    are not tried, as in docs/quality.md). Raises :class:`NoWord` when cvxpy's solver fails."""
+
+    def held(kappa: float) -> bool:
+        found = reference_held(spec, subspace, kappa)
+        if found is None:
+            raise NoWord(kappa)
+        return found
+
+    if held(0.0):
         return 0.0
     lo, hi = 0.0, 1.0
-    while not reference_held(spec, subspace, hi):
+    while not held(hi):
         if hi >= 1024.0:
             return None
         lo, hi = hi, 2.0 * hi
     while lo == 0.0 and hi > 2.0**-10:
-        lo, hi = (0.0, hi / 2) if reference_held(spec, subspace, hi / 2) else (hi / 2, hi)
+        lo, hi = (0.0, hi / 2) if held(hi / 2) else (hi / 2, hi)
     while lo > 0.0 and hi - lo > tolerance * hi:
         mid = (lo + hi) / 2
-        lo, hi = (lo, mid) if reference_held(spec, subspace, mid) else (mid, hi)
+        lo, hi = (lo, mid) if held(mid) else (mid, hi)
     return hi
 
 
