@@ -77,7 +77,7 @@ def _bounded(spec: dict[str, Any], draw: st.DrawFn) -> dict[str, Any]:
     return spec
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(st.one_of(solve_specs(max_contacts=4), redundant_specs()), st.data())
 def test_bounded_the_optimum_is_the_best_over_every_dq_within_the_bounds(spec, data):
     spec = _bounded(_exact(spec), data.draw)

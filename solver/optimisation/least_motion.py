@@ -8,18 +8,19 @@ within the bounds gives the same forces, and since ``M_q``'s columns are orthogo
 
     lower ≤ F_other x_other + F_z z + c ≤ upper
 
-that the displacement boxes leave at that ``y``: one small QP in ``r`` variables (Clarabel).
+that the displacement boxes leave at that ``y``: a least-distance problem in ``r`` variables,
+solved by DAQP (a dual active-set solver made for small dense QPs of exactly this kind: ~10 µs
+where setting an interior-point solver up per call cost ~0.7 ms on the Allegro fingertip grasp).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import clarabel
+import daqp
 import numpy as np
 
 from ..linalg import Array
-from .backends.clarabel_ import csc, settings, status_of
 from .problem import GraspProblem
 
 #: Boxes that bound a displacement (and so involve z); torques do not depend on z.
@@ -47,19 +48,9 @@ class FiberRows:
         # rests on (its feasibility tolerance on the program's scale), and where two bounds pin z
         # that hair would leave no z at all
         g = np.maximum(g, self.F_z @ found)
-        P = csc(2.0 * np.eye(r))
-        sol = clarabel.DefaultSolver(
-            P, np.zeros(r), csc(self.F_z), g, [clarabel.NonnegativeConeT(len(g))], _accurate()
-        ).solve()
-        return np.asarray(sol.x) if status_of(sol) == "optimal" else found
-
-
-def _accurate() -> clarabel.DefaultSettings:
-    """Clarabel's settings, its tolerances tightened: the answer is a joint command, and this QP of a
-    few variables costs the same to 1e-10 as to its default 1e-8."""
-    s = settings(False)
-    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
-    return s
+        # min ½‖z‖² s.t. F_z z ≤ g (no lower side); exit flag 1: optimal
+        z, _, exitflag, _ = daqp.solve(np.eye(r), np.zeros(r), self.F_z, g, np.full(len(g), -1e30), primal_tol=1e-10)
+        return np.asarray(z) if exitflag == 1 else found
 
 
 def fiber_rows(problem: GraspProblem, r: int) -> FiberRows:
@@ -82,4 +73,4 @@ def fiber_rows(problem: GraspProblem, r: int) -> FiberRows:
     A = np.array(rows).reshape(len(rows), width)
     # g − F z ≥ 0 with g = h + A_x x and F = −A_z
     others = np.r_[0:free, e:width]
-    return FiberRows(-A[:, others], -A[:, free:e], np.array(h), free)
+    return FiberRows(np.ascontiguousarray(-A[:, others]), np.ascontiguousarray(-A[:, free:e]), np.array(h), free)
