@@ -166,8 +166,7 @@ def test_work_over_the_budget_is_stopped_and_answered_503(watched):
         if r.status_code == 503:
             assert "longer than its budget of 2 s and was stopped" in r.json()["message"]
         assert time.perf_counter() - start < 10.0
-    # the stopped worker was replaced: the service still computes
-    assert post(watched, "/v1/solve", json.dumps(random_grasp(20, seed=2)).encode()).status_code == 200
+    _settled(watched)  # the stopped worker was replaced: the service still computes
 
 
 def complete_contacts(n: int, seed: int = 1) -> dict[str, Any]:
@@ -207,8 +206,7 @@ def test_a_worker_inside_a_long_native_call_and_a_queued_request_answer_within_t
     for name, (took, r) in answers.items():
         assert r.status_code == 503 and "budget of 2 s" in r.json()["message"], (name, r.text[:200])
         assert took < 2.0 + DEADLINE_MARGIN_S, f"{name}: answered after {took:.2f} s"
-    time.sleep(3)  # the replaced worker's imports
-    assert post(watched, "/v1/solve", json.dumps(random_grasp(20, seed=2)).encode()).status_code == 200
+    _settled(watched)  # the killed worker was replaced
 
 
 def test_a_spec_too_large_to_compute_is_refused_up_front_but_still_drawn(watched):
@@ -231,6 +229,7 @@ def test_a_batch_that_took_25_s_is_stopped_and_a_big_answer_refused(watched):
     r = post(watched, "/v1/solve/batch", big)
     assert r.status_code == 503 and "budget" in r.json()["message"]
     assert time.perf_counter() - start < 10.0
+    _settled(watched)
     r = post(watched, "/v1/solve/batch?bases=true", json.dumps({"specs": [random_grasp(24, seed=1)] * 3}).encode())
     assert r.status_code == 200 and all(x["analysis"]["E"] is not None for x in r.json()["results"])
 
@@ -262,7 +261,16 @@ def test_small_solves_stay_fast_while_two_clients_hammer_big_specs(watched):
     assert p99 < SMALL_P99_BOUND_S, f"small solves p99 {p99 * 1e3:.1f} ms over {len(small)} requests"
 
 
+def _settled(w: Watch, within: float = 30.0) -> None:
+    """Wait until a worker answers again: a request's budget counts its wait for a worker, and a
+    worker stopped by an earlier test is replaced by a fresh process that first imports (~2-3 s)."""
+    body, deadline = json.dumps(random_grasp(20, seed=2)).encode(), time.monotonic() + within
+    while post(w, "/v1/solve", body).status_code != 200:
+        assert time.monotonic() < deadline, "no worker answered again"
+
+
 def test_careless_bodies_are_refused_with_the_field_named(watched):
+    _settled(watched)  # after the hammering above: the deep body is parsed in a worker
     spec = json.dumps(example("paper-4.4"))
     duplicated = spec[:-1] + ', "load": {"force": [0, 0, 500]}}'
     assert _error(post(watched, "/v1/solve", duplicated.encode())) == (
@@ -279,6 +287,7 @@ def test_careless_bodies_are_refused_with_the_field_named(watched):
 
 
 def test_results_are_proportionate_to_requests(watched):
+    _settled(watched)
     spec = random_grasp(24, seed=4)  # over the inline limit, and well inside the 2 s budget
     body = json.dumps(spec).encode()
     small = post(watched, "/v1/solve", body)
