@@ -406,3 +406,12 @@ def test_the_csc_clarabel_reads_is_scipys(rows, cols, density, seed):
     assert np.array_equal(got.indptr, want.indptr)
     empty = Csc.zeros(rows, cols)
     assert empty.nnz == 0 and np.array_equal(empty.indptr, np.zeros(cols + 1))
+
+
+def test_every_internal_coordinate_counts_in_min_change_on_every_backend():
+    """Over every internal force, min_change is ‖y − y0‖² over all h coordinates, stated afresh
+    (cvxpy) as in the compiled program (clarabel)."""
+    spec = example("paper-4.4") | {"objective": {"kind": "min_change", "margin": 0.5}}
+    fast = solver.solve(spec, subspace="internal")
+    slow = solver.solve(spec | {"solver": "cvxpy"}, subspace="internal")
+    assert slow["objective"]["value"] == pytest.approx(fast["objective"]["value"], rel=1e-6)

@@ -328,8 +328,10 @@ def build_problem(
         along = Affine(np.hstack([np.zeros((r, free)), np.eye(r), np.zeros((r, l + free))]), np.zeros(r))
     else:
         t0, y0 = parameters(spec, d, subspace)
-        # y − y0 of the active coordinates (the first d.e; a designable preload moves no joint)
-        change = Affine(np.eye(d.e, e), -y0[: d.e])
+        # y − y0 of the basis's coordinates, but of a designable one only the first d.e (a chosen
+        # preload moves no joint)
+        moving = d.e if subspace == "designable" else free
+        change = Affine(np.eye(moving, e), -y0[:moving])
         along = Affine(np.eye(e)[free:], np.zeros(r))
     JT = m.J.T
     # entries that are round-off of the factors' size are zeroed (exact zeros keep torques exact)
