@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.linalg
 from graspopt.solver import SpecError, decompose, grasp_matrices, parse_spec
+from graspopt.solver.kernels import decomposition as kernel
+from graspopt.solver.linalg import probe
 from graspopt.solver.model.examples import example, example_names
 from graspopt.solver.subspaces.decomposition import Decomposition
 from hypothesis import given, settings
@@ -213,15 +214,6 @@ def forward_map(m) -> np.ndarray:
     return K @ (J - G.T @ np.linalg.pinv(G @ K @ G.T) @ G @ K @ J)
 
 
-def least_norm(m, to_joints: np.ndarray, to_object: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Maps of one particular Δq per Δy made least-norm: their part along N(M) removed (scipy's
-    null space of ``M``, rows scaled to N), with the object's rigid motion along it."""
-    N = scipy.linalg.null_space(forward_map(m) / m.unit_scale[:, None], rcond=1e-9)
-    along = N.T @ to_joints
-    X = np.linalg.lstsq(m.G.T, m.J @ N, rcond=None)[0]
-    return to_joints - N @ along, to_object - X @ along
-
-
 def _assert_kernel_matches_numpy(m) -> None:
     """The compiled kernel against the numpy formulation of the same steps, to round-off: the same
     ranks; the canonical bases (P, unresisted: up to a tie's sign) and G_K^+ entry by entry; A, E and R(G), whose SVD
@@ -240,8 +232,11 @@ def _assert_kernel_matches_numpy(m) -> None:
         assert_same_span(mine, theirs, tol=1e-9)
     assert_same_span(scaled(got, got.E), scaled(got, E), tol=1e-9)
     turn = _coefficients(scaled(got, E), scaled(got, got.E))  # got.E = E turn
-    to_joints, to_object = least_norm(m, to_joints @ turn, to_object @ turn)
-    for mine, expected in [(got.active_to_joints, to_joints), (got.active_to_object, to_object)]:
+    # the kernel's own maps (decompose() then takes their part along the fiber out, in numpy;
+    # test_the_joint_map_is_the_least_norm_one_… holds that step against the pseudo-inverse)
+    kernel_maps = kernel.decompose(m.G, m.J, m.K, m.unit_scale, m.length_scale, got.tolerance, probe)[5:7]
+    for mine, theirs in zip(kernel_maps, (to_joints, to_object), strict=True):
+        expected = theirs @ turn
         np.testing.assert_allclose(mine, expected, rtol=0, atol=1e-8 * max(1.0, np.abs(expected).max(initial=0.0)))
 
 
