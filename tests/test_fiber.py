@@ -40,7 +40,7 @@ def _exact(spec: dict[str, Any]) -> dict[str, Any]:
     return spec
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(st.one_of(solve_specs(max_contacts=4), redundant_specs()))
 def test_unbounded_dq_produces_the_forces_and_is_the_least_norm_one(spec):
     spec = _exact(spec)
