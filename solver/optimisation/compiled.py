@@ -86,4 +86,10 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
 def _size(c: CompiledGrasp) -> int:
     """Its arrays, and as much again for the set-up Clarabel solver's factorisation."""
     p = c.clarabel.parametric
-    return cache.shallow(c.decomposition, c.decomposition.matrices) + c.readout.nbytes + 2 * cache.shallow(p, p.program)
+    fiber = 0 if c.fiber is None else cache.shallow(c.fiber)
+    return (
+        cache.shallow(c.decomposition, c.decomposition.matrices)
+        + c.readout.nbytes
+        + 2 * cache.shallow(p, p.program)
+        + fiber
+    )

@@ -37,6 +37,13 @@ class FiberRows:
     h: Array  # (k,)
     free: int  # columns before z: the y's
 
+    def settled(self, y: Array, t0: Array, y0: Array) -> Array:
+        """A solution ``(y, z)`` of the program with its ``z`` the least-norm one within the bounds
+        at that ``y`` (the parameters: ``t0`` [N, N·m] and the current ``y0``)."""
+        free = self.free
+        z = self.least(np.concatenate([y[:free], t0, y0]), y[free:])
+        return np.concatenate([y[:free], z])
+
     def least(self, x: Array, found: Array) -> Array:
         """The least-norm ``z`` within the boxes at the other columns ``x``; ``found`` (the
         program's own ``z``, within them) when the QP has no answer."""

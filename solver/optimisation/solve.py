@@ -70,10 +70,7 @@ def _with_fiber(compiled: CompiledGrasp, y: Array, y0: Array, t0: Array, feasibl
     r = compiled.fiber_width
     if len(y) == len(y0):  # no solution of the program: the current state, no motion along the fiber
         return np.concatenate([y, np.zeros(r)]), np.concatenate([y0, np.zeros(r)])
-    z = y[len(y0) :]
-    if feasible:
-        z = rows.least(np.concatenate([y[: len(y0)], t0, y0]), z)
-    return np.concatenate([y[: len(y0)], z]), np.concatenate([y0, np.zeros(r)])
+    return (rows.settled(y, t0, y0) if feasible else y), np.concatenate([y0, np.zeros(r)])
 
 
 def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None) -> dict[str, Any]:

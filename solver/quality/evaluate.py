@@ -57,9 +57,7 @@ def _found(
         capacity = 0.0
     y = c.y
     if active and program.fiber is not None:  # the least Δq at capacity: the forces fix y alone
-        free = len(y0)
-        t = t0 + c.capacity * t_d
-        y = np.concatenate([y[:free], program.fiber.least(np.concatenate([y[:free], t, y0]), y[free:])])
+        y = program.fiber.settled(y, t0 + c.capacity * t_d, y0)
     return {
         "capacity": capacity,
         "limited_by": sentence(limits),

@@ -123,10 +123,7 @@ def y_round_off(y_and_y0: Array) -> float:
 def moves_of(d: Decomposition, fiber: int = 0) -> tuple[Array, Array]:
     """``(M, g)``: ``(Δq, Δu) = M (y − y0)`` stacked, and its rows' gains (``displacement_map``);
     with ``fiber``, of ``(y, z)``: ``Δq = M_q (y − y0) + N z``, ``Δu = M_u (y − y0) + X z``."""
-    if not fiber:
-        return d.displacement_map
-    joints, obj = np.hstack([d.active_to_joints, d.fiber]), np.hstack([d.active_to_object, d.fiber_to_object])
-    return kernel.moves(joints, obj, d.matrices.length_scale)
+    return d.fiber_displacement_map if fiber else d.displacement_map
 
 
 def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:

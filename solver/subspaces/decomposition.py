@@ -83,6 +83,14 @@ class Decomposition:
         (solver/kernels/readout.pyx ``moves``): a new geometry pays it for its read-out."""
         return readout_kernel.moves(self.active_to_joints, self.active_to_object, self.matrices.length_scale)
 
+    @functools.cached_property
+    def fiber_displacement_map(self) -> tuple[Array, Array]:
+        """:attr:`displacement_map` of ``(Δy, z)``: ``Δq = M_q Δy + N z``, ``Δu = M_u Δy + X z``
+        (q + 6, e + r), for programs that also move along the fiber."""
+        joints = np.hstack([self.active_to_joints, self.fiber])
+        obj = np.hstack([self.active_to_object, self.fiber_to_object])
+        return readout_kernel.moves(joints, obj, self.matrices.length_scale)
+
     @property
     def h(self) -> int:
         return self.A.shape[1]
@@ -215,8 +223,7 @@ def joint_fiber(m: GraspMatrices, GK_pinv: Array, e: int) -> tuple[Array, Array]
     N = np.linalg.svd(M, full_matrices=True)[2][e:].T
     # a basis of the subspace alone (an SVD's rotates with round-off): the Q factor of its
     # projector applied to fixed directions, each column's largest entry positive
-    N, r = np.linalg.qr(N @ (N.T @ probe(q, q - e)))
-    N = N * np.where(np.diag(r) < 0.0, -1.0, 1.0)
+    N = np.linalg.qr(N @ (N.T @ probe(q, q - e)))[0]
     N = N * np.where(N[np.abs(N).argmax(axis=0), np.arange(q - e)] < 0.0, -1.0, 1.0)
     X = np.linalg.lstsq(G.T, J @ N, rcond=None)[0]
     return N, X
