@@ -131,12 +131,23 @@ def reference_min_friction(spec: dict[str, Any], subspace: str, tolerance: float
     return hi
 
 
+def load_motion(spec: GraspSpec, m: Any) -> np.ndarray:
+    """The object's displacement under the load change from the reference state, the joints'
+    set-points held: ``G K G^T Δu = Δw`` with ``Δw = w − w_c``, ``w_c = −G t_c`` the load the
+    current forces balance (none: the unloaded state). G must have rank 6."""
+    change = spec.wrench()
+    if spec.current_forces is not None:
+        change = change + m.G @ np.asarray(spec.current_forces)
+    return np.linalg.solve(m.G @ m.K @ m.G.T, change)
+
+
 def reference_over_every_dq(spec: dict[str, Any]) -> tuple[str, float | None, Any]:
     """The solve's optimum over every joint displacement within the bounds (cvxpy), written from
     the definitions: ``Δq`` and ``Δu`` both free, ``Δt = K (J Δq − G^T Δu)`` with ``G Δt = 0``,
     ``t = −G_K^+ w + P s0 + E y0 + Δt`` in every cone and limit, ``|Δq_j| ≤ d_j``, the object's
-    bounds on ``Δu``. ``(status, objective value, Δq variable)``; the value is the solve's own:
-    the worst margin for max_margin, else the minimised objective."""
+    bounds on its whole displacement ``Δu + (G K G^T)^{-1} Δw`` (:func:`load_motion`; G of rank
+    6). ``(status, objective value, Δq variable)``; the value is the solve's own: the worst
+    margin for max_margin, else the minimised objective."""
     s, m, d = grasp(spec)
     q = m.J.shape[1]
     dq, du = cp.Variable(q), cp.Variable(6)
@@ -157,10 +168,11 @@ def reference_over_every_dq(spec: dict[str, Any]) -> tuple[str, float | None, An
         bound = np.resize(np.asarray(lim.joint_displacement, dtype=float), q)
         cons += [dq <= bound, dq >= -bound]
     moved = lim.object_displacement
+    whole = du + load_motion(s, m) if moved is not None else du
     if moved is not None and moved.translation is not None:
-        cons += [du[:3] <= moved.translation, du[:3] >= -moved.translation]
+        cons += [whole[:3] <= moved.translation, whole[:3] >= -moved.translation]
     if moved is not None and moved.rotation is not None:
-        cons += [du[3:] <= moved.rotation, du[3:] >= -moved.rotation]
+        cons += [whole[3:] <= moved.rotation, whole[3:] >= -moved.rotation]
     if kind == "max_margin":
         objective = cp.Maximize(margin)
     elif kind == "min_force" and s.objective.norm == "normal_sum":

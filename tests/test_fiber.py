@@ -15,7 +15,7 @@ from graspopt.solver.model.examples import example
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from tests.references import grasp, reference_over_every_dq, solved
+from tests.references import grasp, load_motion, reference_over_every_dq, solved
 from tests.strategies import redundant_specs, solve_specs
 
 
@@ -113,8 +113,9 @@ def test_bounded_dq_is_the_least_that_gives_the_optimal_forces(spec, data):
     bound = np.resize(np.asarray(spec["limits"]["joint_displacement"]), q)
     cons += [dq <= bound, dq >= -bound]
     rotation = (spec["limits"].get("object_displacement") or {}).get("rotation")
-    if rotation is not None:
-        cons += [du[3:] <= rotation, du[3:] >= -rotation]
+    if rotation is not None:  # on the object's whole displacement, the load change's part included
+        whole = du + load_motion(s, m)
+        cons += [whole[3:] <= rotation, whole[3:] >= -rotation]
     prob = cp.Problem(cp.Minimize(cp.sum_squares(dq)), cons)
     assume(solved(prob) == cp.OPTIMAL)  # the read t is rounded: equality may be out of reach
     mine = np.linalg.norm(r["joint_displacement"])

@@ -107,13 +107,14 @@ def test_the_readout_kernel_refuses_shapes_that_disagree():
     from graspopt.solver.kernels import readout
 
     one, none, bonded = np.ones(1), np.ones(0), np.zeros(1, dtype=np.uint8)
-    # l = 1, q = 0, b = 1: first is (4l, 2b + l + 6) = (4, 9), second (12, 1)
+    # l = 1, q = 0, b = 1: first is (4l, 2b + l + 12) = (4, 15), second (12, 1)
     kinds = np.zeros(0, dtype=np.uint8)
     good = (
-        np.ones((4, 9)),
+        np.ones((4, 15)),
         np.ones(4),
         np.ones(4),
-        None,
+        np.zeros(4),
+        np.zeros(4),
         np.ones((12, 1)),
         1,
         0,
@@ -126,18 +127,23 @@ def test_the_readout_kernel_refuses_shapes_that_disagree():
         kinds,
     )
     reader = readout.Reader(*good, 1.0, 1e-12, 1e-6)
-    reader.read(one, one, one, np.ones(6))
-    wrongs = [(0, np.ones((4, 3))), (1, np.ones(3)), (4, np.ones((11, 1))), (8, ["c", "d"]), (12, one), (13, bonded)]
+    reader.read(one, one, one, np.ones(6), np.ones(6))
+    wrongs = [(0, np.ones((4, 9))), (1, np.ones(3)), (3, np.ones(3)), (4, np.ones(5)), (5, np.ones((11, 1))),
+              (9, ["c", "d"]), (13, one), (14, bonded)]  # fmt: skip
     for k, wrong in wrongs:
         bad = list(good)
         bad[k] = wrong
         with pytest.raises(ValueError, match="shapes disagree"):
             readout.Reader(*bad, 1.0, 1e-12, 1e-6)
-    with pytest.raises(ValueError, match="move gains"):
-        readout.Reader(*good[:3], np.ones(3), *good[4:], 1.0, 1e-12, 1e-6)
-    for y, y0, t0, w in [(none, one, one, np.ones(6)), (one, one, np.ones(2), np.ones(6)), (one, one, one, one)]:
+    # moves rows that are neither Δq and the object's three nor those and the joints' motion
+    odd = (np.ones((5, 15)), *(np.ones(5),) * 4)
+    with pytest.raises(ValueError, match="shapes disagree"):
+        readout.Reader(*odd, *good[5:], 1.0, 1e-12, 1e-6)
+    six = np.ones(6)
+    for y, y0, t0, w, u in [(none, one, one, six, six), (one, one, np.ones(2), six, six), (one, one, one, one, six),
+                            (one, one, one, six, one)]:  # fmt: skip
         with pytest.raises(ValueError, match="solution's shapes"):
-            reader.read(y, y0, t0, w)
+            reader.read(y, y0, t0, w, u)
 
 
 def test_a_library_caller_keeps_its_blas_threads():

@@ -72,9 +72,9 @@ def test_result_invariants(spec, values, with_current):
     # equilibrium, when the load can be balanced
     if r["analysis"]["load_balanced"]:
         assert np.allclose(m.G @ t, -w, atol=1e-6 * scale)
-    # eq. 11: the joint and object displacements produce the active change
+    # eq. 11: the joint displacements and the object's active part produce the active change
     dy = np.array(r["y"]) - np.array(r["y0"])
-    dq, du = np.array(r["joint_displacement"]), np.array(r["object_displacement"])
+    dq, du = np.array(r["joint_displacement"]), np.array(r["object_displacement_parts"]["active"])
     assert np.allclose(m.K @ (m.J @ dq - m.G.T @ du), d.E @ dy, atol=1e-6 * scale * max(1.0, np.abs(m.K).max()))
     # torques within round-off of the forces (ROUND_OFF of their size, through each joint's gain) read 0
     assert np.allclose(
@@ -321,7 +321,7 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
     """The read-out's stacked maps against the per-quantity definitions: contact_forces on the reported t,
     J^T t, and displacements() (each with the round-off rule of its docstring)."""
     from graspopt.solver.optimisation.compiled import build
-    from graspopt.solver.optimisation.problem import parameters_of
+    from graspopt.solver.optimisation.problem import load_displacement_of, parameters_of
     from graspopt.solver.results.margins import contact_forces
     from graspopt.solver.results.readout import displacements
 
@@ -331,10 +331,11 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
     w = s.wrench()
     forces = np.linspace(-5.0, 5.0, s.l).tolist()  # current forces: y0 away from 0, as a measured grasp has it
     t0, y0 = parameters_of(d, subspace, w, forces)
+    u = load_displacement_of(d, subspace, w, forces)
     basis = d.E if subspace == "active" else d.A
     # any point will do; a small step puts displacements near their round-off cut
     y = y0 + step * np.linspace(-1.0, 1.0, len(y0)) * (1.0 + np.abs(y0).max(initial=0.0))
-    r = c.readout.read(y, y0, t0, w)
+    r = c.readout.read(y, y0, t0, w, u)
     t = np.array(r.t)
     scale = 1.0 + np.abs(t / m.unit_scale).max(initial=0.0)
     assert np.allclose(t, t0 + basis @ y, atol=2 * ROUND_OFF * scale * m.length_scale + 1e-12 * scale)
@@ -362,10 +363,28 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
         assert np.allclose(r.joint_displacement, dq, rtol=1e-12, atol=0.0) or np.all(
             np.abs(np.array(r.joint_displacement) - dq) <= cut[:-6]
         )
-        assert np.all(np.abs(np.array(r.object_displacement) - du) <= np.maximum(cut[-6:], 1e-12 * np.abs(du)))
-        assert r.largest == _largest_displacements(r.joint_displacement, r.object_displacement, m.prismatic)
+        assert np.all(np.abs(np.array(r.object_active) - du) <= np.maximum(cut[-6:], 1e-12 * np.abs(du)))
+        # the load's part is u, the whole the sum of the two (each within its round-off cut)
+        units = np.array([1.0, 1.0, 1.0, m.length_scale, m.length_scale, m.length_scale])
+        u_cut = ROUND_OFF * np.abs(u * units).max() / units
+        assert np.all(np.abs(np.array(r.object_load) - u) <= u_cut)
+        total = np.array(r.object_load) + np.array(r.object_active)
+        assert np.all(np.abs(np.array(r.object_displacement) - total) <= 2 * (cut[-6:] + u_cut) + 1e-12 * np.abs(total))
+        # the joints' motion from its definition: the set-points less the servos' wind-up C_q J^T (t − t_c)
+        servo = np.array([1.0 / j.stiffness for j in s.joints]) if s.stiffness_matrix is None else None
+        if servo is None:
+            assert r.joint_motion is None
+        else:
+            wound = servo * (m.J.T @ (t - np.array(forces)))
+            gain = (
+                np.abs(r.joint_motion).max(initial=0.0) + np.abs(wound).max(initial=0.0) + np.abs(dq).max(initial=0.0)
+            )
+            assert np.allclose(r.joint_motion, np.array(r.joint_displacement) - wound, rtol=1e-7, atol=1e-6 * gain)
+        moved = r.joint_displacement if servo is None else r.joint_motion
+        assert r.largest == _largest_displacements(moved, r.object_displacement, m.prismatic)
     else:
         assert r.joint_displacement is None and r.object_displacement is None and r.largest is None
+        assert r.joint_motion is None and r.object_load is None
     margins = [c["margin"] for c in r.contacts]
     assert (r.margin, r.weakest) == grasp_margin([c.name for c in s.contacts], margins)
 

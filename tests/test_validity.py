@@ -81,14 +81,18 @@ def test_a_displacement_bound_that_blocks_names_the_joint_and_the_amount():
 
 
 def test_an_object_displacement_bound_that_blocks_is_named():
-    # the gripper's one joint squeezes c1 against the palm, which moves the object along y
+    # the gripper's one joint squeezes c1 against the palm, which moves the object along y; its
+    # weight sinks it along z on the contacts' springs, whatever the joint does
     spec = _limited(example("paper-4.1"), normal_force=[3.0, 100.0], object_displacement={"translation": 1e-6})
     r = solver.solve(spec)
     assert r["status"] == "infeasible"
-    (entry,) = [e for e in r["infeasibility"] if e["kind"].startswith("object_translation")]
-    assert entry["constraint"] == "limits.object_displacement.translation"
-    assert entry["message"].startswith("the object would have to move ")
-    assert entry["message"].endswith(" m along y, beyond the maximum ±1e-06 m")
+    along_y, along_z = [e for e in r["infeasibility"] if e["kind"].startswith("object_translation")]
+    for entry, axis in ((along_y, "y"), (along_z, "z")):
+        assert entry["constraint"] == "limits.object_displacement.translation"
+        assert entry["message"].startswith("the object would have to move ")
+        assert entry["message"].endswith(f" m along {axis}, beyond the maximum ±1e-06 m")
+    sink = r["object_displacement_parts"]["load"][2]
+    assert sink < 0 and along_z["violation"] == pytest.approx(-sink - 1e-6, rel=1e-5)  # the diagnosis LP's accuracy
 
 
 def test_displacement_limits_do_not_apply_with_every_internal_force_free():
@@ -168,7 +172,9 @@ def test_validity_recomputes_from_the_displacements():
     for name in ("paper-4.1", "paper-4.4", "allegro-power"):
         r = solver.solve(example(name))
         v = r["validity"]
-        dq, du = np.abs(r["joint_displacement"]), np.abs(r["object_displacement"])
+        # what moves: the joints' motion (their servos' compliance is known) and the whole object
+        dq, du = np.abs(r["joint_motion"]), np.abs(r["object_displacement"])
+        assert v["joints_judged"] == "motion"
         assert v["max_joint_displacement"] == pytest.approx(dq.max())  # all revolute here
         assert v["max_object_translation"] == pytest.approx(du[:3].max())
         assert v["max_object_rotation"] == pytest.approx(du[3:].max())
@@ -184,8 +190,11 @@ def test_the_paper_numbers_leave_the_linear_model_and_say_so_first():
     r = solver.solve(example("paper-4.4"))
     assert r["holds"]  # the model's verdict stands
     assert r["validity"]["linear_model_ok"] is False
-    assert r["message"].startswith("outside the linear model: joint j1 moves 1.03 rad (small: ≤ 0.1 rad)")
-    assert "the object rotates 0.735 rad about x" in r["message"]
+    # j1's set-point turns 1.03 rad, of which its servo's spring takes 0.16; the load turns the
+    # object 0.0103 rad more than the joints do
+    assert r["joint_displacement"][0] == pytest.approx(-1.035, abs=1e-3)
+    assert r["message"].startswith("outside the linear model: joint j1 moves 0.877 rad (small: ≤ 0.1 rad)")
+    assert "the object rotates 0.745 rad about x" in r["message"]
     from graspopt.solver.tools.report import solve_table
 
     first = solve_table(solver.parse_spec(example("paper-4.4")), r).splitlines()[0]
@@ -212,7 +221,8 @@ def test_prismatic_joints_are_reported_in_metres():
     r = solver.solve(spec)
     v = r["validity"]
     assert v["max_joint_displacement"] == 0.0
-    assert v["max_prismatic_displacement"] == pytest.approx(abs(r["joint_displacement"][0]))
+    assert v["max_prismatic_displacement"] == pytest.approx(abs(r["joint_motion"][0]))
+    assert abs(r["joint_motion"][0]) < abs(r["joint_displacement"][0])  # the servo's spring takes the rest
 
 
 # --- one sentence per status ---------------------------------------------------

@@ -82,8 +82,9 @@ def test_an_example_shows_the_services_verdict_table_and_scene(page, server, tmp
     for row, c in zip(rows, want["contacts"], strict=True):
         for shown, value in zip(row[1:], (c["normal_force"], c["tangential_force"], c["margin"]), strict=True):
             assert float(shown) == pytest.approx(value, rel=1e-3, abs=1e-9)
-    joints = page.eval_on_selector_all("#joints tbody tr", "rs => rs.map(r => r.cells[1].textContent)")
-    assert [float(x) for x in joints] == pytest.approx(want["joint_displacement"], rel=1e-3)
+    joints = page.eval_on_selector_all("#joints tbody tr", "rs => rs.map(r => [...r.cells].map(c => c.textContent))")
+    assert [float(x[1]) for x in joints] == pytest.approx(want["joint_displacement"], rel=1e-3)
+    assert [float(x[2]) for x in joints] == pytest.approx(want["joint_motion"], rel=1e-3)
     assert page.locator("#warnings li").count() == len(want["validity"]["warnings"]) > 0
     # the 3D scene: plotly drew the limbs, cones, forces and contacts (WebGL canvas), with a scale
     traces = page.evaluate("() => document.getElementById('view3d').data.map(t => t.name)")

@@ -112,8 +112,8 @@ function show(r) {
   rows($("contacts").tBodies[0], r.contacts.map((c) => [
     [c.name], [fmt(c.normal_force)], [fmt(c.tangential_force)], [fmt(c.margin), c.margin !== null && c.margin < 0 ? "negative" : ""],
   ]));
-  const dq = r.joint_displacement || [];
-  rows($("joints").tBodies[0], r.analysis.joint_names.map((n, i) => [[n], [fmt(dq[i])], [fmt(r.joint_torques[i])]]));
+  const dq = r.joint_displacement || [], moves = r.joint_motion || [];
+  rows($("joints").tBodies[0], r.analysis.joint_names.map((n, i) => [[n], [fmt(dq[i])], [fmt(moves[i])], [fmt(r.joint_torques[i])]]));
   $("info").textContent = `e = ${r.analysis.e}, p = ${r.analysis.p}; ${r.solver.backend}, ` +
     `${Math.round(r.solver.total_time_s * 1e6)} µs`;
 }

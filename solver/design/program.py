@@ -27,7 +27,7 @@ from scipy import sparse
 from ..linalg import Array
 from ..model.spec import GraspSpec
 from ..optimisation.backends.clarabel_ import CONES, answered, settings, status_of
-from ..optimisation.problem import GraspProblem, build_problem, current_coordinates
+from ..optimisation.problem import GraspProblem, build_problem, current_coordinates, load_displacement_of
 from ..optimisation.program import cone_program
 from ..subspaces.decomposition import Decomposition
 
@@ -74,10 +74,13 @@ def design_program(
     e, l, K = problem.e, len(problem.t0), len(loads)
     w = problem.width
     A = full.A
-    A_y, A_t, A_y0 = A[:, :e], A[:, e : e + l], A[:, e + l : w]
+    A_y, A_t, A_y0, A_u = A[:, :e], A[:, e : e + l], A[:, e + l : w - 6], A[:, w - 6 : w]
     y0, _ = current_coordinates(spec, d)
-    # each load's constant rows, at its load part and the current y0
-    b = np.concatenate([full.b - A_t @ d.load_part(wk) - A_y0 @ y0 for wk in loads])
+    # each load's constant rows, at its load part, the current y0 and its object displacement
+    moved = [load_displacement_of(d, "active", wk, spec.current_forces) for wk in loads]
+    b = np.concatenate(
+        [full.b - A_t @ d.load_part(wk) - A_y0 @ y0 - A_u @ u for wk, u in zip(loads, moved, strict=True)]
+    )
     column_blocks = [sparse.kron(np.ones((K, 1)), sparse.csc_matrix(A_t @ d.P)), sparse.kron(sparse.eye(K), A_y)]
     has_margin = full.margin_index is not None
     if has_margin:

@@ -32,16 +32,17 @@ cdef enum:  # contact model codes (MODEL_CODE in solver/kinematics/matrices.py)
 
 
 cdef class Rows:
-    """The program's rows as they are written: ``A`` (rows, n), ``A_θ`` (rows, l + e), ``b0``,
-    and the cones, consecutive nonnegative blocks merged (as ``program._Rows`` does)."""
+    """The program's rows as they are written: ``A`` (rows, n), ``A_θ`` (rows, l + e + 6) over
+    ``θ = (t0, y0, u_w)``, ``b0``, and the cones, consecutive nonnegative blocks merged (as
+    ``program._Rows`` does)."""
 
     cdef double[:, ::1] A, At
     cdef double[::1] b
-    cdef Py_ssize_t r, e
+    cdef Py_ssize_t r, e, l
     cdef list cones
 
     def __init__(self, double[:, ::1] A, double[:, ::1] At, double[::1] b, Py_ssize_t e):
-        self.A, self.At, self.b, self.r, self.e, self.cones = A, At, b, 0, e, []
+        self.A, self.At, self.b, self.r, self.e, self.l, self.cones = A, At, b, 0, e, At.shape[1] - e - 6, []
 
     cdef void cone(self, str kind, Py_ssize_t size):
         cdef Py_ssize_t last = len(self.cones) - 1
@@ -57,7 +58,7 @@ cdef void put(
 ) noexcept:
     """Write the row ``a·(y, s, t0, y0) + c ∈ K`` with ``a = (y_scale y, s, t_scale t, y0_scale y0)``
     (a NULL vector: zeros), negated as Clarabel stores it, and move to the next row."""
-    cdef Py_ssize_t j, r = rows.r, e = rows.e, l = rows.At.shape[1] - rows.e
+    cdef Py_ssize_t j, r = rows.r, e = rows.e, l = rows.l
     for j in range(e):
         rows.A[r, j] = -(y_scale * y[j]) if y != NULL else 0.0
     if rows.A.shape[1] > e:
@@ -133,9 +134,9 @@ cdef void torque_map(const double[:, ::1] J, const double[:, ::1] basis, double[
 
 
 cdef tuple quadratic(int objective, const double[:, ::1] basis, double[:, ::1] ty, double[:, ::1] tt):
-    """``(P, P_θ, P_θθ)`` of ``‖M (y, t0, y0)‖²``, ``P_full = 2 MᵀM``: M is t = (basis, I, 0)
-    (``min_force``, squared), τ = (τ_y, τ_t, 0) (``min_effort``) or y − y0 = (I, 0, −I)."""
-    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], q = ty.shape[0], w = e + l + e, i, a, c
+    """``(P, P_θ, P_θθ)`` of ``‖M (y, t0, y0, u_w)‖²``, ``P_full = 2 MᵀM``: M is t = (basis, I, 0, 0)
+    (``min_force``, squared), τ = (τ_y, τ_t, 0, 0) (``min_effort``) or y − y0 = (I, 0, −I, 0)."""
+    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], q = ty.shape[0], w = e + l + e + 6, i, a, c
     cdef Py_ssize_t m_rows = l if objective == SQUARED else (q if objective == MIN_EFFORT else e)
     M_ = np.zeros((m_rows, w))
     full_ = np.zeros((w, w))
@@ -231,7 +232,7 @@ def parametric(
         if has_pos:
             count += isfinite(upper[i]) + isfinite(lower[i])
     count += (6 if isfinite(tb) else 0) + (6 if isfinite(rb) else 0)
-    A_, At_, b_ = np.zeros((count, n)), np.zeros((count, l + e)), np.zeros(count)
+    A_, At_, b_ = np.zeros((count, n)), np.zeros((count, l + e + 6)), np.zeros(count)
     cdef Rows rows = Rows(A_, At_, b_, e)
 
     # friction: margin_i ≥ s (maximised) or ≥ m; a frictionless contact's margin is f_n
@@ -280,25 +281,26 @@ def parametric(
         bound = tb if a == 0 else rb
         if isfinite(bound):
             start = rows.r
-            for i in range(3 * a, 3 * a + 3):
+            for i in range(3 * a, 3 * a + 3):  # Δu_i = u_w,i + M_u (y − y0): u_w enters as t0 does
                 pair(rows, &Mu[i, 0], NULL, &Mu[i, 0], bound, -bound)
+                rows.At[rows.r - 2, l + e + i], rows.At[rows.r - 1, l + e + i] = 1.0, -1.0
             rows.cone("nonneg", rows.r - start)
     if rows.r != count:
         raise AssertionError("program: rows counted and written disagree")
 
     # the objective: −s, Σ f_n over every contact (in order), or a square
-    q0_, qt_ = np.zeros(n), np.zeros(l + e)
+    q0_, qt_ = np.zeros(n), np.zeros(l + e + 6)
     cdef double[::1] q0 = q0_, qt = qt_
     cdef Py_ssize_t c
     if maximise:
         q0[e] = -1.0
-        return None, q0_, A_, b_, rows.cones, e, At_, np.zeros((n, l + e)), qt_, np.zeros((l + e, l + e))
+        return None, q0_, A_, b_, rows.cones, e, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6))
     if objective == NORMAL_SUM:
         for i in range(k):
             for c in range(e):
                 q0[c] = q0[c] + ry[i, 2, c]
             for c in range(l):
                 qt[c] = qt[c] + rt[i, 2, c]
-        return None, q0_, A_, b_, rows.cones, None, At_, np.zeros((n, l + e)), qt_, np.zeros((l + e, l + e))
+        return None, q0_, A_, b_, rows.cones, None, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6))
     P, P_t, P_tt = quadratic(objective, basis, ty, tt)
     return P, q0_, A_, b_, rows.cones, None, At_, P_t, qt_, P_tt

@@ -11,7 +11,8 @@ class Reader:
         first: Array,
         inverse_units: Array,
         part_units: Array,
-        move_gains: Array | None,
+        y_gains: Array,
+        u_gains: Array,
         second: Array,
         l: int,
         q: int,
@@ -27,12 +28,15 @@ class Reader:
         tie: float,
     ) -> None: ...
     def read(
-        self, y: Array, y0: Array, t0: Array, w: Array
+        self, y: Array, y0: Array, t0: Array, w: Array, u: Array
     ) -> tuple[
         list[float],
         list[float],
         list[float],
         list[float],
+        list[float] | None,
+        list[float] | None,
+        list[float] | None,
         list[float] | None,
         list[float] | None,
         list[dict[str, Any]],
@@ -46,11 +50,12 @@ def moves(joints: Array, obj: Array, length_scale: float) -> tuple[Array, Array]
 def maps(
     basis: Array,
     load_map: Array,
-    moves: Array | None,
-    move_gain: Array | None,
+    moving_y: Array | None,
+    moving_u: Array | None,
     unit_scale: Array,
     normals: Array,
     wrench_map: Array,
     torsion: Array,
     J: Array,
-) -> tuple[Array, Array, Array, Array | None, Array]: ...
+    length_scale: float,
+) -> tuple[Array, Array, Array, Array, Array, Array]: ...

@@ -44,69 +44,71 @@ cdef list floats(const double* v, Py_ssize_t n):
 
 
 cdef class Reader:
-    """``read(y, y0, t0, w)`` on one compiled grasp's maps (from :func:`maps`), their shapes
+    """``read(y, y0, t0, w, u)`` on one compiled grasp's maps (from :func:`maps`), their shapes
     checked once here: a control loop reads on every solve, and passing the dozen arrays each
     call cost more than the products' arithmetic."""
 
     cdef const double[:, ::1] first, second
-    cdef const double[::1] inverse_units, part_units, gains, normal_gains, cone_gains, torque_gains
+    cdef const double[::1] inverse_units, part_units, y_gains, u_gains, normal_gains, cone_gains, torque_gains
     cdef const unsigned char[::1] bonded, prismatic
     cdef list names
-    cdef bint moves
+    cdef bint moves, motion
     cdef Py_ssize_t l, q, b, k
     cdef double length_scale, round_off, tie
 
     def __init__(
         self, const double[:, ::1] first, const double[::1] inverse_units, const double[::1] part_units,
-        move_gains, const double[:, ::1] second, int l, int q, int b, list names,
-        const double[::1] normal_gains, const double[::1] cone_gains, const unsigned char[::1] bonded,
+        const double[::1] y_gains, const double[::1] u_gains, const double[:, ::1] second, int l, int q, int b,
+        list names, const double[::1] normal_gains, const double[::1] cone_gains, const unsigned char[::1] bonded,
         const double[::1] torque_gains, const unsigned char[::1] prismatic, double length_scale,
         double round_off, double tie,
     ):
         cdef Py_ssize_t rows = first.shape[0], cols = first.shape[1], k = len(names)
-        if (cols, inverse_units.shape[0], part_units.shape[0], second.shape[1], second.shape[0]) != (
-            2 * b + l + 6, rows, rows, l, 12 * k + q
-        ) or rows < 4 * l or (normal_gains.shape[0], cone_gains.shape[0], bonded.shape[0]) != (k, k, k) \
-                or (torque_gains.shape[0], prismatic.shape[0]) != (q, q):
+        if (cols, inverse_units.shape[0], part_units.shape[0], y_gains.shape[0], u_gains.shape[0], second.shape[1],
+                second.shape[0]) != (2 * b + l + 12, rows, rows, rows, rows, l, 12 * k + q) \
+                or (normal_gains.shape[0], cone_gains.shape[0], bonded.shape[0]) != (k, k, k) \
+                or (torque_gains.shape[0], prismatic.shape[0]) != (q, q) \
+                or rows not in (4 * l, 4 * l + q + 18, 4 * l + 2 * q + 18):
             raise ValueError("read-out: shapes disagree")
-        self.moves = move_gains is not None
-        if self.moves:
-            self.gains = move_gains
-            if self.gains.shape[0] != rows or rows != 4 * l + q + 6:
-                raise ValueError("read-out: move gains' length")
-        elif rows != 4 * l:
-            raise ValueError("read-out: shapes disagree")
+        self.moves, self.motion = rows > 4 * l, rows == 4 * l + 2 * q + 18
         self.first, self.second, self.inverse_units, self.part_units = first, second, inverse_units, part_units
+        self.y_gains, self.u_gains = y_gains, u_gains
         self.normal_gains, self.cone_gains, self.bonded, self.torque_gains = normal_gains, cone_gains, bonded, torque_gains
         self.prismatic, self.names, self.l, self.q, self.b, self.k = prismatic, names, l, q, b, k
         self.length_scale, self.round_off, self.tie = length_scale, round_off, tie
 
-    def read(self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w):
-        """``(t, load, active, preload, Δq, Δu, contacts, torques, margin, weakest, largest)``
-        of the solution ``y`` at ``(y0, t0)`` under the load ``w``: the first product's rows with
-        round-off set to 0 (Δq and Δu None without moves), each contact's entry (12 rows of the
-        second product each), the joint torques, the smallest of the contacts' margins and the
-        contacts within ``tie`` of it in input order (relative, and
-        absolute in N; None, [] when no contact has one), and ``largest``: the largest |Δq| of a
-        revolute joint and its index, of a prismatic one and its index, |Δφ| and its axis, |Δr|
-        and its axis (0.0 and -1 where there is none; None without moves).
+    def read(
+        self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
+        const double[::1] u,
+    ):
+        """``(t, load, active, preload, Δq, Δu, Δu_load, Δu_active, motion, contacts, torques, margin,
+        weakest, largest)`` of the solution ``y`` at ``(y0, t0)`` under the load ``w``, whose object
+        displacement with the set-points held is ``u``: the first product's rows with round-off
+        set to 0 (the four displacements None without moves, the joints' motion None without
+        the servos' compliance), each contact's entry (12 rows of the second product each), the
+        joint torques, the smallest of the contacts' margins and the contacts within ``tie`` of
+        it in input order (relative, and absolute in N; None, [] when no contact has one), and
+        ``largest``: of the joints' motion (their set-points' without it), the largest |·| of a
+        revolute joint and its index, of a prismatic one and its index, then of the object's
+        whole displacement |Δφ| and its axis, |Δr| and its axis (0.0 and -1 where there is none;
+        None without moves).
 
         Re-entrant: its work space is the call's own (threads share a compiled grasp)."""
         cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k
         cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1]
-        if (y.shape[0], y0.shape[0], t0.shape[0], w.shape[0]) != (b, b, l, 6):
+        if (y.shape[0], y0.shape[0], t0.shape[0], w.shape[0], u.shape[0]) != (b, b, l, 6, 6):
             raise ValueError("read-out: the solution's shapes disagree")
         cdef double* work = <double*> PyMem_Malloc((cols + rows + 12 * k + q + k) * sizeof(double))
         if work == NULL:
             raise MemoryError()
         try:
-            return self._read(y, y0, t0, w, work, work + cols, work + cols + rows, work + cols + rows + 12 * k + q)
+            return self._read(y, y0, t0, w, u, work, work + cols, work + cols + rows, work + cols + rows + 12 * k + q)
         finally:
             PyMem_Free(work)
 
     cdef tuple _read(
         self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
-        double* z, double* v, double* u, double* margins,
+        const double[::1] u, double* z, double* v, double* s, double* margins,
     ):
         cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k, i, j
         cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1], per = 12, end = per * k
@@ -116,7 +118,8 @@ cdef class Reader:
             z[2 * b + j] = t0[j]
         for j in range(6):
             z[2 * b + l + j] = w[j]
-        cdef double acc, eps, moves = 0.0, cut
+            z[2 * b + l + 6 + j] = u[j]
+        cdef double acc, eps, y_cut = 0.0, u_cut = 0.0, cut
         for i in range(rows):
             acc = 0.0
             for j in range(cols):
@@ -124,11 +127,13 @@ cdef class Reader:
             v[i] = acc
         eps = self.round_off * largest_abs(&v[0], rows, &self.inverse_units[0])
         if self.moves:
-            moves = self.round_off * largest_abs(&z[0], 2 * b, NULL)
+            y_cut = self.round_off * largest_abs(&z[0], 2 * b, NULL)
+            for j in range(6):  # rotations through L, as the maps' gains take them
+                acc = fabs(u[j]) * (1.0 if j < 3 else self.length_scale)
+                u_cut = acc if acc > u_cut else u_cut
+            u_cut = self.round_off * u_cut
         for i in range(rows):
-            cut = eps * self.part_units[i]
-            if self.moves:
-                cut = cut + moves * self.gains[i]
+            cut = eps * self.part_units[i] + y_cut * self.y_gains[i] + u_cut * self.u_gains[i]
             if fabs(v[i]) <= cut:
                 v[i] = 0.0
         # the second product on the clean t
@@ -136,16 +141,16 @@ cdef class Reader:
             acc = 0.0
             for j in range(l):
                 acc += self.second[i, j] * v[j]
-            u[i] = acc
-        torques = [0.0 if fabs(u[end + j]) <= eps * self.torque_gains[j] else u[end + j] for j in range(q)]
+            s[i] = acc
+        torques = [0.0 if fabs(s[end + j]) <= eps * self.torque_gains[j] else s[end + j] for j in range(q)]
         contacts = []
         cdef double fn, mn, tx, ty, tz, tm, ft2, ft, margin, moment_eps = eps * self.length_scale
         cdef double smallest = 0.0
         cdef Py_ssize_t r, first_margin = -1
         for i in range(k):
             r = per * i
-            fn, mn = u[r + 6], u[r + 7]
-            tx, ty, tz, tm = u[r + 8], u[r + 9], u[r + 10], u[r + 11]
+            fn, mn = s[r + 6], s[r + 7]
+            tx, ty, tz, tm = s[r + 8], s[r + 9], s[r + 10], s[r + 11]
             ft2 = tx * tx + ty * ty + tz * tz
             ft = sqrt(ft2)
             if self.bonded[i]:
@@ -161,8 +166,8 @@ cdef class Reader:
             contacts.append(
                 {
                     "name": self.names[i],
-                    "force": [u[r], u[r + 1], u[r + 2]],
-                    "moment": [u[r + 3], u[r + 4], u[r + 5]],
+                    "force": [s[r], s[r + 1], s[r + 2]],
+                    "moment": [s[r + 3], s[r + 4], s[r + 5]],
                     "normal_force": 0.0 if fabs(fn) <= eps else fn,
                     "tangential_force": 0.0 if ft <= eps else ft,
                     "normal_moment": 0.0 if fabs(mn) <= moment_eps else mn,
@@ -176,18 +181,23 @@ cdef class Reader:
             for i in range(first_margin, k):
                 if not self.bonded[i] and margins[i] <= cut:
                     weakest.append(self.names[i])
-        dq = du = largest = None
-        if self.moves:
-            dq, du = floats(&v[4 * l], q), floats(&v[4 * l + q], 6)
+        dq = du = du_load = du_active = motion = largest = None
+        cdef Py_ssize_t at_q = 4 * l, at_u = 4 * l + q, at_joints
+        if self.moves:  # rows: Δq, Δu, its load and active parts, then the joints' motion
+            dq, du, du_load, du_active = floats(&v[at_q], q), floats(&v[at_u], 6), floats(&v[at_u + 6], 6), floats(&v[at_u + 12], 6)
+            at_joints = at_q
+            if self.motion:
+                at_joints = at_u + 18
+                motion = floats(&v[at_joints], q)
             largest = (
-                largest_of(&v[4 * l], q, &self.prismatic[0] if q else NULL, 0)
-                + largest_of(&v[4 * l], q, &self.prismatic[0] if q else NULL, 1)
-                + largest_of(&v[4 * l + q + 3], 3, NULL, 0)
-                + largest_of(&v[4 * l + q], 3, NULL, 0)
+                largest_of(&v[at_joints], q, &self.prismatic[0] if q else NULL, 0)
+                + largest_of(&v[at_joints], q, &self.prismatic[0] if q else NULL, 1)
+                + largest_of(&v[at_u + 3], 3, NULL, 0)
+                + largest_of(&v[at_u], 3, NULL, 0)
             )
         return (
             floats(&v[0], l), floats(&v[l], l), floats(&v[2 * l], l), floats(&v[3 * l], l),
-            dq, du, contacts, torques, least, weakest, largest,
+            dq, du, du_load, du_active, motion, contacts, torques, least, weakest, largest,
         )
 
 
@@ -228,30 +238,32 @@ def moves(const double[:, ::1] joints, const double[:, ::1] obj, double length_s
 
 
 def maps(
-    const double[:, ::1] basis, const double[:, ::1] load_map, moves, move_gain,
+    const double[:, ::1] basis, const double[:, ::1] load_map, moving_y, moving_u,
     const double[::1] unit_scale, const double[:, ::1] normals, const double[:, ::1] wrench_map,
-    const double[::1] torsion, const double[:, ::1] J,
+    const double[::1] torsion, const double[:, ::1] J, double length_scale,
 ):
     """The read-out's stacked maps (solver/results/readout.py): ``(first, inverse_units,
-    part_units, move_gains, second)``.
+    part_units, y_gains, u_gains, second)``.
 
-    ``basis`` (l, b); ``load_map`` G_K^+ (l, 6); ``moves`` the (q + 6, b) map of ``(Δq, Δu)`` and
-    ``move_gain`` its rows' gains, or both None; ``wrench_map`` (6k, l); ``J`` (l, q).
+    ``basis`` (l, b); ``load_map`` G_K^+ (l, 6); ``moving_y`` (m, b) and ``moving_u`` (m, 6) the
+    displacements' rows as maps of ``y − y0`` and of the load's object displacement ``u``, or
+    both None; ``wrench_map`` (6k, l); ``J`` (l, q). A row's gains, how far round-off of
+    ``(y, y0)`` and of ``u`` (rotations through ``length_scale``) moves it, are its row sums.
     """
     cdef Py_ssize_t l = basis.shape[0], b = basis.shape[1], k = normals.shape[0], q = J.shape[1]
     cdef Py_ssize_t i, j, c, r, extra = 0
-    cdef const double[:, ::1] M
-    cdef const double[::1] g
-    if moves is not None:
-        M, g = moves, move_gain
-        extra = M.shape[0]
-        if M.shape[1] != b or g.shape[0] != extra:
+    cdef const double[:, ::1] My
+    cdef const double[:, ::1] Mu
+    if moving_y is not None:
+        My, Mu = moving_y, moving_u
+        extra = My.shape[0]
+        if My.shape[1] != b or (Mu.shape[0], Mu.shape[1]) != (extra, 6):
             raise ValueError("read-out maps: the moves' shape")
     if (load_map.shape[0], load_map.shape[1], unit_scale.shape[0], normals.shape[1], wrench_map.shape[0],
             wrench_map.shape[1], torsion.shape[0], J.shape[0]) != (l, 6, l, 3, 6 * k, l, k, l):
         raise ValueError("read-out maps: shapes disagree")
-    cdef Py_ssize_t rows = 4 * l + extra, cols = 2 * b + l + 6
-    # columns: y (b), y0 (b), t0 (l), w (6); rows: t, load, active, preload (l each) [, Δq and Δu]
+    cdef Py_ssize_t rows = 4 * l + extra, cols = 2 * b + l + 12
+    # columns: y (b), y0 (b), t0 (l), w (6), u (6); rows: t, load, active, preload (l each) [, moves]
     first_ = np.zeros((rows, cols))
     cdef double[:, ::1] first = first_
     for i in range(l):
@@ -263,24 +275,21 @@ def maps(
         for c in range(6):
             first[l + i, 2 * b + l + c] = -load_map[i, c]  # load = −G_K^+ w
             first[3 * l + i, 2 * b + l + c] = load_map[i, c]
-    for i in range(extra):  # (Δq, Δu) = M (y − y0)
+    units_, inverse_ = np.zeros(rows), np.zeros(rows)
+    y_gains_, u_gains_ = np.zeros(rows), np.zeros(rows)
+    cdef double[::1] units = units_, inverse = inverse_, y_gains = y_gains_, u_gains = u_gains_
+    for i in range(extra):  # a move = My (y − y0) + Mu u
         for c in range(b):
-            first[4 * l + i, c] = M[i, c]
-            first[4 * l + i, b + c] = -M[i, c]
-    units_ = np.zeros(rows)
-    inverse_ = np.zeros(rows)
-    cdef double[::1] units = units_, inverse = inverse_
+            first[4 * l + i, c] = My[i, c]
+            first[4 * l + i, b + c] = -My[i, c]
+            y_gains[4 * l + i] += fabs(My[i, c])
+        for c in range(6):
+            first[4 * l + i, 2 * b + l + 6 + c] = Mu[i, c]
+            u_gains[4 * l + i] += fabs(Mu[i, c]) / (1.0 if c < 3 else length_scale)
     for r in range(4):
         for i in range(l):
             units[r * l + i] = unit_scale[i]
             inverse[r * l + i] = 1.0 / unit_scale[i] if unit_scale[i] > 0.0 else 0.0
-    gains_ = None
-    cdef double[::1] gains
-    if moves is not None:
-        gains_ = np.zeros(rows)
-        gains = gains_
-        for i in range(extra):
-            gains[4 * l + i] = g[i]
     # per contact: its rows of the wrench map; n^T and I − n n^T on its force; n^T on its moment
     second_ = np.zeros((12 * k + q, l))
     cdef double[:, ::1] second = second_
@@ -303,4 +312,4 @@ def maps(
     for j in range(q):  # then J^T
         for c in range(l):
             second[12 * k + j, c] = J[c, j]
-    return first_, inverse_, units_, gains_, second_
+    return first_, inverse_, units_, y_gains_, u_gains_, second_

@@ -90,6 +90,8 @@ class GraspMatrices:
     friction, torsion : (n_contacts,) μ and μ/γ [1/m] (0 where they do not apply).
     bonded : (n_contacts,) True for complete contacts (no friction limit, no margin).
     prismatic : (q,) True for a prismatic joint (Δq in m), False for a revolute one (rad).
+    servo_compliance : (q,) ``C_q``'s diagonal [rad/(N·m) or m/N] (0 on a rigid servo), or None
+        where ``K`` is given whole (matrix form, ``stiffness_matrix``): the servos' share unknown.
     """
 
     G: Array
@@ -107,6 +109,7 @@ class GraspMatrices:
     torsion: Array
     bonded: Mask
     prismatic: Mask
+    servo_compliance: Array | None
 
     @functools.cached_property
     def unit_scale(self) -> Array:
@@ -152,16 +155,17 @@ def _symmetric_and_inverse(k: list[list[float]]) -> tuple[Array, Array]:
     return K, kernel.inverse_spd(K)
 
 
-def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array]:
-    """``(K, K^{-1})``: the given stiffness matrix, or ``(C_s + J C_q J^T)^{-1}``."""
+def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array, Array | None]:
+    """``(K, K^{-1}, C_q)``: the given stiffness matrix (``C_q`` unknown: None), or
+    ``(C_s + J C_q J^T)^{-1}`` with ``C_q = diag(servo)`` (empty: every servo rigid)."""
     if spec.stiffness_matrix is not None:
-        return _symmetric_and_inverse(spec.stiffness_matrix)
+        return (*_symmetric_and_inverse(spec.stiffness_matrix), None)
     compliance = kernel.compliance(structural_compliance(spec.contacts), J, servo)
-    return kernel.inverse_spd(compliance), compliance
+    return kernel.inverse_spd(compliance), compliance, servo if len(servo) else np.zeros(J.shape[1])
 
 
-def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, Array, Array]:
-    """``G``, ``J``, ``K``, ``K^{-1}`` of the URDF form (kinematics by pinocchio)."""
+def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, Array, Array, Array | None]:
+    """``G``, ``J``, ``K``, ``K^{-1}``, ``C_q`` of the URDF form (kinematics by pinocchio)."""
     from . import urdf
 
     assert spec.robot is not None
@@ -194,18 +198,18 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     selections = kernel.wrench_map(codes, normals)
     is_moment = _moment_mask(contacts)
     if spec.robot is not None:
-        G, J, K, compliance = _robot_matrices(spec, selections)
+        G, J, K, compliance, servo = _robot_matrices(spec, selections)
     elif spec.matrices is not None:
         G = np.asarray(spec.matrices.G, dtype=float)
         J = np.asarray(spec.matrices.J, dtype=float).reshape(spec.l, spec.q)
-        K, compliance = _symmetric_and_inverse(spec.matrices.K)
+        (K, compliance), servo = _symmetric_and_inverse(spec.matrices.K), None
     else:
         positions = np.array([c.position for c in contacts], dtype=float).reshape(-1, 3)
         G = kernel.grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
         J = kernel.hand_jacobian(codes, normals, link_point_jacobians(contacts, spec.joints, positions))
         # with no stiffness matrix every joint has a stiffness: the spec check requires it
-        servo = [] if spec.stiffness_matrix is not None else [1.0 / float(j.stiffness or 0.0) for j in spec.joints]
-        K, compliance = _stiffness(spec, J, np.array(servo))
+        given = [] if spec.stiffness_matrix is not None else [1.0 / float(j.stiffness or 0.0) for j in spec.joints]
+        K, compliance, servo = _stiffness(spec, J, np.array(given))
     return GraspMatrices(
         G=G,
         J=J,
@@ -220,6 +224,7 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         torsion=np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
         bonded=np.array([c.model == "complete" for c in contacts]),
         prismatic=_prismatic(spec),
+        servo_compliance=servo,
         is_moment=is_moment,
         length_scale=kernel.length_scale(G, is_moment.view(np.uint8), compliance),
     )

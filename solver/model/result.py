@@ -112,15 +112,31 @@ class Thresholds(_Model):
 class Validity(_Model):
     """Is the answer inside the small-displacement (linear) model? (null values: no displacements)."""
 
-    max_joint_displacement: float | None = Field(description="Largest |Δq| of a revolute joint [rad].")
-    max_prismatic_displacement: float | None = Field(description="Largest |Δq| of a prismatic joint [m].")
-    max_object_rotation: float | None = Field(description="Largest component of |Δφ| [rad].")
-    max_object_translation: float | None = Field(description="Largest component of |Δr| [m].")
+    max_joint_displacement: float | None = Field(
+        description="Largest motion of a revolute joint [rad]: of joint_motion, or of Δq where joints_judged "
+        "is set_point."
+    )
+    max_prismatic_displacement: float | None = Field(description="Largest motion of a prismatic joint [m], likewise.")
+    max_object_rotation: float | None = Field(
+        description="Largest component of |Δφ| [rad], of the whole object displacement (load part included)."
+    )
+    max_object_translation: float | None = Field(description="Largest component of |Δr| [m], likewise.")
+    joints_judged: Literal["motion", "set_point"] = Field(
+        description="motion: the joints' actual motion is judged (the servos' compliance is known); set_point: "
+        "their set-point change Δq (matrix form or stiffness_matrix: the servos' share of K is not known)."
+    )
     thresholds: Thresholds = Field(description="The thresholds used (spec field linear_model).")
     linear_model_ok: bool | None = Field(
         description="Every displacement within its threshold; null when there are none (subspace internal)."
     )
     warnings: list[str] = Field(description="One sentence per displacement beyond its threshold.")
+
+
+class DisplacementParts(_Model):
+    """The object's displacement as the sum of what the load change and the joints do."""
+
+    load: Vector = Field(description="(G K G^T)^+ Δw: under the load change Δw, the set-points held [m, rad].")
+    active: Vector = Field(description="What Δq adds with the load held [m, rad].")
 
 
 class ObjectiveValue(_Model):
@@ -174,8 +190,20 @@ class SolveResult(_Model):
     )
     y0: Vector = Field(description="Active coordinates of current_forces [N] (zeros if none).")
     contacts: list[ContactResult] = Field(description="Per contact, in input order.")
-    joint_displacement: Vector | None = Field(description="Δq: joint reference change [rad or m].")
-    object_displacement: Vector | None = Field(description="Δu: object twist (Δr [m], Δφ [rad]).")
+    joint_displacement: Vector | None = Field(
+        description="Δq: the joints' set-point (servo reference) change to send [rad or m]; the least-norm one."
+    )
+    joint_motion: Vector | None = Field(
+        description="The joints' actual motion Δq − C_q J^T Δt [rad or m] (the servos' springs wind up); null "
+        "where the servos' compliance is not known (matrix form, stiffness_matrix) or there is no Δq."
+    )
+    object_displacement: Vector | None = Field(
+        description="Δu: the object's whole displacement (Δr [m], Δφ [rad]) from the reference state (the "
+        "current_forces' when given, else the unloaded one), its load part included."
+    )
+    object_displacement_parts: DisplacementParts | None = Field(
+        description="The split of object_displacement: the load change's part and the active part."
+    )
     joint_torques: Vector = Field(description="τ = J^T t [N·m or N].")
     objective: ObjectiveValue = Field(description="The objective and its value.")
     solver: SolverInfo = Field(description="The backend's report.")

@@ -77,7 +77,7 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
         subspace,
         PersistentSolver(parametric),
         readout(d, basis, subspace == "active", [c.name for c in spec.contacts], r),
-        validity(spec, m.length_scale),
+        validity(spec, m.length_scale, m.servo_compliance is not None),
         analysis(d, spec),
         rows,
     )

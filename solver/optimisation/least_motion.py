@@ -30,18 +30,18 @@ MOVES = ("joint_displacement", "joint_position", "object_translation", "object_r
 @dataclass(frozen=True)
 class FiberRows:
     """Every finite side of the displacement boxes as ``g − F_z z ≥ 0`` with ``g = h − F_x x``,
-    ``x`` the problem's other columns (``y``, and in the parametric form ``t0`` and ``y0``)."""
+    ``x`` the problem's other columns (``y``, and in the parametric form ``t0``, ``y0``, ``u_w``)."""
 
     F_x: Array  # (k, width − r)
     F_z: Array  # (k, r)
     h: Array  # (k,)
     free: int  # columns before z: the y's
 
-    def settled(self, y: Array, t0: Array, y0: Array) -> Array:
+    def settled(self, y: Array, t0: Array, y0: Array, u_w: Array) -> Array:
         """A solution ``(y, z)`` of the program with its ``z`` the least-norm one within the bounds
-        at that ``y`` (the parameters: ``t0`` [N, N·m] and the current ``y0``)."""
+        at that ``y`` (the parameters: ``t0`` [N, N·m], the current ``y0``, ``u_w`` [m, rad])."""
         free = self.free
-        z = self.least(np.concatenate([y[:free], t0, y0]), y[free:])
+        z = self.least(np.concatenate([y[:free], t0, y0, u_w]), y[free:])
         return np.concatenate([y[:free], z])
 
     def least(self, x: Array, found: Array) -> Array:

@@ -21,9 +21,11 @@ Objectives (``kind``)
 f_max`` (a ``complete`` contact is bonded and may pull: only ``f_max`` applies
 to it), and boxes ``lower ≤ f(y) ≤ upper`` on affine functions of ``y``
 (:class:`Box`): joint torques ``|τ_j| ≤ τ_max,j``, and, since ``Δq = M_q (y − y0)``
-and ``Δu = M_u (y − y0)`` are linear too (docs/results.md, validity), joint displacements
-``|Δq_j| ≤ d_j``, the URDF's position limits ``q_min − q ≤ Δq ≤ q_max − q``
-and object displacements ``|Δr_k| ≤ a``, ``|Δφ_k| ≤ b``.
+and ``Δu = u_w + M_u (y − y0)`` are linear too (docs/results.md, validity), joint
+displacements ``|Δq_j| ≤ d_j``, the URDF's position limits ``q_min − q ≤ Δq ≤ q_max − q``
+and object displacements ``|Δr_k| ≤ a``, ``|Δφ_k| ≤ b``. ``Δq`` is the change of the
+joints' set-points (what a driver clips); ``Δu`` the object's whole displacement from the
+reference state, ``u_w = (G K G^T)^+ Δw`` the load change's part of it.
 """
 
 from __future__ import annotations
@@ -116,11 +118,11 @@ class GraspProblem:
     pyramid_facets: int | None  # None: exact cones
     length_scale: float
     slack: Slack | None = field(default=None)
-    n_param: int = 0  # parametric form: the affine maps have n_param more columns, for (t0, y0)
+    n_param: int = 0  # parametric form: the affine maps have n_param more columns, for (t0, y0, u_w)
 
     @property
     def width(self) -> int:
-        """Columns of every affine map: ``e``, plus ``l + e`` in the parametric form."""
+        """Columns of every affine map: ``e``, plus ``l + e + 6`` in the parametric form."""
         return self.e + self.n_param
 
     @property
@@ -210,6 +212,15 @@ def parameters_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[fl
     return d.load_part(w) + d.P @ s0, y0
 
 
+def load_displacement_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[float] | None) -> Array:
+    """``u_w`` (6,): the object's displacement (``Δr`` [m], ``Δφ`` [rad]) under the load ``w``
+    [N, N·m] from the reference state (the current forces' when given, else the unloaded one),
+    the joints' set-points held; zeros in the internal subspace (no displacements there)."""
+    if subspace == "internal":
+        return np.zeros(6)
+    return d.load_displacement(w, None if forces is None else np.asarray(forces, dtype=float))
+
+
 def displacement_bounded(spec: GraspSpec) -> bool:
     """Whether any limit bounds a displacement: ``limits.joint_displacement``, the URDF's position
     limits (enforced, one finite) or ``limits.object_displacement``."""
@@ -251,11 +262,12 @@ def position_bounds(spec: GraspSpec) -> tuple[Array, Array] | None:
 
 
 def _boxes(
-    spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine | None, along: Affine | None
+    spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine | None, along: Affine | None, loaded: Affine
 ) -> tuple[Box, ...]:
     """The box limits of a spec; displacement limits only where ``Δq`` exists (``along``: the fiber's
     coordinates ``z`` as a function of the variables, when the program moves along it; else None,
-    and ``change`` None in the internal subspace)."""
+    and ``change`` None in the internal subspace; ``loaded``: ``u_w``, the object's displacement
+    under the load change, as a function of the variables, (6, width) and (6,))."""
     m, lim = d.matrices, spec.limits
     q = m.J.shape[1]
     names = spec.joint_names
@@ -277,7 +289,8 @@ def _boxes(
         out.append(replace(box, offset=spec._kinematics.position))
     obj = lim.object_displacement
     if obj is not None:
-        moves = Affine(d.active_to_object @ change.a, d.active_to_object @ change.c)  # Δu = (Δr, Δφ)
+        # Δu = (Δr, Δφ) = u_w + M_u (y − y0) [+ X z]
+        moves = Affine(d.active_to_object @ change.a + loaded.a, d.active_to_object @ change.c + loaded.c)
         if along is not None:
             moves = Affine(moves.a + d.fiber_to_object @ along.a, moves.c)
         xyz = ["x", "y", "z"]
@@ -305,7 +318,7 @@ def build_problem(
         ``"designable"`` (``E`` and the preload ``P`` both chosen, every limit of the
         active subspace kept, ``Δq`` from ``E``'s part: one load of a preload design).
     parametric
-        State it with ``(t0, y0)`` as ``l + e`` extra columns (and ``t0 = 0``,
+        State it with ``(t0, y0, u_w)`` as ``l + e + 6`` extra columns (and ``t0 = 0``,
         ``y0 = 0``) for :func:`solver.optimisation.program.parametric_program`.
     fiber
         Move along the fiber where a displacement is bounded (:func:`fiber_width`); False: over
@@ -321,11 +334,13 @@ def build_problem(
     basis = np.hstack([basis, np.zeros((l, r))])
     if parametric and subspace == "designable":
         raise ValueError("the designable subspace is stated for one load, not parametrically")
-    if parametric:  # columns (y, z, t0, y0): the parameters are t0 and the current y (d.e of them)
+    if parametric:  # columns (y, z, t0, y0, u_w): the parameters are t0, the current y, u_w
         t0, y0 = np.zeros(l), np.zeros(free)
-        basis = np.hstack([basis, np.eye(l), np.zeros((l, free))])
-        change = Affine(np.hstack([np.eye(free, e), np.zeros((free, l)), -np.eye(free)]), np.zeros(free))
-        along = Affine(np.hstack([np.zeros((r, free)), np.eye(r), np.zeros((r, l + free))]), np.zeros(r))
+        basis = np.hstack([basis, np.eye(l), np.zeros((l, free + 6))])
+        change = Affine(np.hstack([np.eye(free, e), np.zeros((free, l)), -np.eye(free), np.zeros((free, 6))]),
+                        np.zeros(free))  # fmt: skip
+        along = Affine(np.hstack([np.zeros((r, free)), np.eye(r), np.zeros((r, l + free + 6))]), np.zeros(r))
+        loaded = Affine(np.hstack([np.zeros((6, e + l + free)), np.eye(6)]), np.zeros(6))
     else:
         t0, y0 = parameters(spec, d, subspace)
         # y − y0 of the basis's coordinates, but of a designable one only the first d.e (a chosen
@@ -333,6 +348,8 @@ def build_problem(
         moving = d.e if subspace == "designable" else free
         change = Affine(np.eye(moving, e), -y0[:moving])
         along = Affine(np.eye(e)[free:], np.zeros(r))
+        w, forces = spec.wrench(), spec.current_forces
+        loaded = Affine(np.zeros((6, e)), load_displacement_of(d, subspace, w, forces))
     JT = m.J.T
     # entries that are round-off of the factors' size are zeroed (exact zeros keep torques exact)
     torque_map = chop(JT @ basis, 1e-13 * float(np.linalg.norm(JT) * np.linalg.norm(basis)))
@@ -348,11 +365,11 @@ def build_problem(
         f_max=spec.limits.normal_force[1],
         torque=torque,
         change=change,
-        boxes=_boxes(spec, d, torque, None if subspace == "internal" else change, along if r else None),
+        boxes=_boxes(spec, d, torque, None if subspace == "internal" else change, along if r else None, loaded),
         kind=obj.kind,
         margin=obj.margin or 0.0,
         norm=obj.norm,
         pyramid_facets=spec.friction_model.facets if spec.friction_model.kind == "pyramid" else None,
         length_scale=m.length_scale,
-        n_param=l + free if parametric else 0,
+        n_param=l + free + 6 if parametric else 0,
     )

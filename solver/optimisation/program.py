@@ -258,8 +258,8 @@ def _count_limits(p: GraspProblem) -> int:
 @dataclass(frozen=True)
 class ParametricProgram:
     """A cone program over ``x = (y, s)`` whose data are affine in the parameters
-    ``θ = (t0, y0)``: the load/preload part ``t0`` (l,) and the current active
-    coordinates ``y0`` (e,)::
+    ``θ = (t0, y0, u_w)``: the load/preload part ``t0`` (l,), the current active
+    coordinates ``y0`` (e,) and the object's displacement under the load change ``u_w`` (6,)::
 
         b = b0 − A_θ θ,   q = q0 + P_θ θ,   offset = offset0 + ½ θᵀ P_θθ θ + q_θ θ
 
@@ -274,10 +274,10 @@ class ParametricProgram:
     q_t: Array
     P_tt: Array
 
-    def data(self, t0: Array, y0: Array) -> tuple[Array, Array, float]:
-        """``(q, b, offset)`` for given ``t0`` and ``y0``."""
+    def data(self, t0: Array, y0: Array, u_w: Array) -> tuple[Array, Array, float]:
+        """``(q, b, offset)`` for given ``t0``, ``y0`` and ``u_w``."""
         prog = self.program
-        theta = np.concatenate([t0, y0])
+        theta = np.concatenate([t0, y0, u_w])
         q = prog.q + self.P_t @ theta
         offset = prog.offset + 0.5 * theta @ self.P_tt @ theta + self.q_t @ theta
         return q, prog.b - self.A_t @ theta, float(offset)

@@ -17,7 +17,7 @@ from ..results.messages import message, outside_linear_model
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
 from .diagnosis import diagnose, equilibrium_entry
-from .problem import build_problem, parameters_of
+from .problem import build_problem, load_displacement_of, parameters_of
 
 #: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
 HOLD_TOLERANCE = 1e-7
@@ -33,7 +33,7 @@ class Call(NamedTuple):
 
 
 def _optimise(
-    spec_at: Callable[[], GraspSpec], solver: str, compiled: CompiledGrasp, t0: Array, y0: Array
+    spec_at: Callable[[], GraspSpec], solver: str, compiled: CompiledGrasp, t0: Array, y0: Array, u_w: Array
 ) -> tuple[Solution, Array, list[dict[str, Any]]]:
     """Run the backend; when the limits cannot hold, diagnose and solve the widened problem.
 
@@ -43,7 +43,7 @@ def _optimise(
     """
     d, subspace = compiled.decomposition, compiled.subspace
     problem = None if solver == "clarabel" else build_problem(spec_at(), d, subspace)
-    sol = compiled.clarabel.solve(t0, y0) if problem is None else backend(solver)(problem)
+    sol = compiled.clarabel.solve(t0, y0, u_w) if problem is None else backend(solver)(problem)
     if sol.status == "optimal" and sol.y is not None:
         return sol, sol.y, []
     if sol.status == "unbounded":
@@ -61,7 +61,9 @@ def _optimise(
     return dataclasses.replace(best, status="infeasible"), best.y, report
 
 
-def _with_fiber(compiled: CompiledGrasp, y: Array, y0: Array, t0: Array, feasible: bool) -> tuple[Array, Array]:
+def _with_fiber(
+    compiled: CompiledGrasp, y: Array, y0: Array, t0: Array, u_w: Array, feasible: bool
+) -> tuple[Array, Array]:
     """``(y, y0)`` as the read-out takes them: with the fiber's ``z`` after ``y`` (the least-norm
     one within the bounds, for a feasible answer; :mod:`.least_motion`) and zeros after ``y0``."""
     rows = compiled.fiber
@@ -70,7 +72,7 @@ def _with_fiber(compiled: CompiledGrasp, y: Array, y0: Array, t0: Array, feasibl
     r = compiled.fiber_width
     if len(y) == len(y0):  # no solution of the program: the current state, no motion along the fiber
         return np.concatenate([y, np.zeros(r)]), np.concatenate([y0, np.zeros(r)])
-    return (rows.settled(y, t0, y0) if feasible else y), np.concatenate([y0, np.zeros(r)])
+    return (rows.settled(y, t0, y0, u_w) if feasible else y), np.concatenate([y0, np.zeros(r)])
 
 
 def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None) -> dict[str, Any]:
@@ -80,15 +82,16 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     else:
         w, forces, spec_at = call.wrench, call.forces, call.spec
     t0, y0 = parameters_of(d, subspace, w, forces)
-    sol, y, report = _optimise(spec_at, spec.solver, compiled, t0, y0)
-    y, y0_read = _with_fiber(compiled, y, y0, t0, feasible=sol.status == "optimal" and not report)
+    u_w = load_displacement_of(d, subspace, w, forces)
+    sol, y, report = _optimise(spec_at, spec.solver, compiled, t0, y0, u_w)
+    y, y0_read = _with_fiber(compiled, y, y0, t0, u_w, feasible=sol.status == "optimal" and not report)
     unbalanced = d.unbalanced_load(w)
     off = unbalanced.tolist()  # any() on the list: numpy's any() on 6 numbers costs more than the list
     status = sol.status
     if any(off):  # reported, not projected away: no contact force can hold it
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
-    r = compiled.readout.read(y, y0_read, t0, w)
+    r = compiled.readout.read(y, y0_read, t0, w, u_w)
     contacts, margin, weakest = r.contacts, r.margin, r.weakest
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
@@ -118,7 +121,9 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         "y0": y0.tolist(),
         "contacts": contacts,
         "joint_displacement": dq,
+        "joint_motion": r.joint_motion,
         "object_displacement": du,
+        "object_displacement_parts": None if du is None else {"load": r.object_load, "active": r.object_active},
         "joint_torques": r.torques,
         "objective": {"kind": spec.objective.kind, "value": None if status == "unbalanced" else sol.value},
         "solver": {

@@ -9,8 +9,8 @@ preload held::
 
 ``t`` is affine in ``(y, λ)``, so this is one SOCP. The program is the solve's
 parametric program (:func:`solver.optimisation.program.parametric_program`'s source, with
-``θ = (t0, y0)`` as columns) at ``θ = θ0 + λ θ_d``: its matrix is fixed but for
-the column of ``λ``, which is ``A_t t_d``. One Clarabel solver is set up for a
+``θ = (t0, y0, u_w)`` as columns) at ``θ = θ0 + λ θ_d``, ``θ_d = (t_d, 0, (G K G^T)^+ d)``: its
+matrix is fixed but for the column of ``λ``, which is ``A_t t_d + A_u u_d``. One Clarabel solver is set up for a
 grasp and only that column's values change between directions.
 
 What stops ``λ``: at the optimum ``Σ_k z_k A_kλ = 1`` (stationarity in ``λ``, ``z``
@@ -60,21 +60,28 @@ class Capacity:
 
 @dataclass(frozen=True)
 class CapacityProgram:
-    """``b − A_t t0 − A_y0 y0 − A_y y − λ A_t t_d ∈ K`` and ``λ ≥ 0`` for one grasp, its limits
-    and required margin; the base load (``t0``) and current forces (``y0``) are data."""
+    """``b − A_t t0 − A_y0 y0 − A_u u0 − A_y y − λ (A_t t_d + A_u u_d) ∈ K`` and ``λ ≥ 0`` for one
+    grasp, its limits and required margin; the base load (``t0``, and ``u0`` its object
+    displacement) and current forces (``y0``) are data."""
 
     problem: GraspProblem  # margins ≥ m and the limits, stated parametric (for the sentences)
     A_y: Array  # (rows, e): e variables, y and the fiber's z where a displacement is bounded
     A_t: Array  # (rows, l): how t0 enters
     A_y0: Array  # (rows, e): how y0 enters
+    A_u: Array  # (rows, 6): how the object's displacement under the load enters
     b: Array  # (rows,) at t0 = 0, y0 = 0
     cones: tuple[tuple[str, int], ...]
     labels: tuple[tuple[str, int, int], ...]
     fiber: FiberRows | None = None  # the z-QP's rows, when the program moves along the fiber
 
-    def base(self, t0: Array, y0: Array) -> Array:
-        """``b`` at the base load's part and preload ``t0`` [N, N·m] and the current ``y0``."""
-        return self.b - self.A_t @ t0 - self.A_y0 @ y0
+    def base(self, t0: Array, y0: Array, u0: Array) -> Array:
+        """``b`` at the base load's part and preload ``t0`` [N, N·m], the current ``y0`` and the base
+        load's object displacement ``u0`` [m, rad]."""
+        return self.b - self.A_t @ t0 - self.A_y0 @ y0 - self.A_u @ u0
+
+    def column(self, t_d: Array, u_d: Array) -> Array:
+        """λ's column for a direction whose load part is ``t_d`` and object displacement ``u_d``."""
+        return self.A_t @ t_d + self.A_u @ u_d
 
 
 def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacityProgram:
@@ -86,7 +93,10 @@ def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> Capaci
     A = full.A
     r = fiber_width(spec, d, subspace)
     rows = fiber_rows(p, r) if r else None
-    return CapacityProgram(p, A[:, :e], A[:, e : e + l], A[:, e + l :], full.b, full.cones, full.row_labels, rows)
+    w = p.width
+    return CapacityProgram(
+        p, A[:, :e], A[:, e : e + l], A[:, e + l : w - 6], A[:, w - 6 : w], full.b, full.cones, full.row_labels, rows
+    )
 
 
 class CapacitySolver:
@@ -111,19 +121,19 @@ class CapacitySolver:
         self._lock = threading.Lock()
         self._solver: clarabel.DefaultSolver | None = None
 
-    def solve(self, t0: Array, y0: Array, directions_t: list[Array]) -> list[Capacity]:
-        """The capacity along each direction, given as its load part ``t_d = −G_K^+ d`` [N, N·m],
-        on top of the base ``t0`` and ``y0``."""
-        b = np.append(self.program.base(t0, y0), 0.0)
+    def solve(self, t0: Array, y0: Array, u0: Array, directions: list[tuple[Array, Array]]) -> list[Capacity]:
+        """The capacity along each direction, given as its load part ``t_d = −G_K^+ d`` [N, N·m] and
+        object displacement ``u_d = (G K G^T)^+ d`` [m, rad], on top of the base ``t0``, ``y0``, ``u0``."""
+        b = np.append(self.program.base(t0, y0, u0), 0.0)
         if not self._lock.acquire(blocking=False):
-            return CapacitySolver(self.program).solve(t0, y0, directions_t)
+            return CapacitySolver(self.program).solve(t0, y0, u0, directions)
         try:
-            return [self._one(b, t_d, first=k == 0) for k, t_d in enumerate(directions_t)]
+            return [self._one(b, self.program.column(*dk), first=k == 0) for k, dk in enumerate(directions)]
         finally:
             self._lock.release()
 
-    def _one(self, b: Array, direction_t: Array, first: bool) -> Capacity:
-        column = np.append(self.program.A_t @ direction_t, -1.0)
+    def _one(self, b: Array, direction: Array, first: bool) -> Capacity:
+        column = np.append(direction, -1.0)
         data = np.concatenate([self._head, column])
         n = len(self._q)
 

@@ -17,7 +17,7 @@ from ..linalg import Array
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec, parse_spec
 from ..optimisation.compiled import compiled_of
-from ..optimisation.problem import parameters
+from ..optimisation.problem import load_displacement_of, parameters
 from ..optimisation.solve import HOLD_TOLERANCE, solve_compiled
 from ..results.margins import ROUND_OFF, grasp_margin
 from ..results.messages import listed, unbalanced
@@ -42,9 +42,12 @@ def _base(spec: GraspSpec, subspace: str, margin: float) -> dict[str, Any]:
 
 
 def _found(
-    d: Decomposition, program: CapacityProgram, c: Capacity, t_d: Array, t0: Array, y0: Array, active: bool
-) -> dict[str, Any]:
-    """A direction's entry from its solved capacity (the keys ``_entry`` leaves to fill)."""
+    d: Decomposition, program: CapacityProgram, c: Capacity, base: tuple[Array, Array, Array],
+    direction: tuple[Array, Array], active: bool,
+) -> dict[str, Any]:  # fmt: skip
+    """A direction's entry from its solved capacity (the keys ``_entry`` leaves to fill): ``base``
+    the parameters ``(t0, y0, u0)`` of the base load, ``direction`` its ``(t_d, u_d)``."""
+    (t0, y0, u0), (t_d, u_d) = base, direction
     if c.status == "unbounded":
         return {"unbounded": True, "limited_by": "nothing: the grasp holds any multiple of this direction"}
     if c.status != "optimal" or c.y is None or c.capacity is None:
@@ -57,7 +60,7 @@ def _found(
         capacity = 0.0
     y = c.y
     if active and program.fiber is not None:  # the least Δq at capacity: the forces fix y alone
-        y = program.fiber.settled(y, t0 + c.capacity * t_d, y0)
+        y = program.fiber.settled(y, t0 + c.capacity * t_d, y0, u0 + c.capacity * u_d)
     return {
         "capacity": capacity,
         "limited_by": sentence(limits),
@@ -85,6 +88,7 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
         return out
     solver = compiled_capacity(spec, d, subspace)
     t0, y0 = parameters(spec, d, subspace)
+    u0 = load_displacement_of(d, subspace, spec.wrench(), spec.current_forces)
     balanced = []
     for k, row in enumerate(rows):
         outside = d.unbalanced_load(row)
@@ -94,9 +98,9 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
             found[k] |= {"capacity": 0.0, "limited_by": said, "limit": limit, "limits": [limit]}
         else:
             balanced.append(k)
-    loads = [d.load_part(rows[k]) for k in balanced]
-    for k, t_d, c in zip(balanced, loads, solver.solve(t0, y0, loads), strict=True):
-        found[k] |= _found(d, solver.program, c, t_d, t0, y0, subspace == "active")
+    parts = [(d.load_part(rows[k]), load_displacement_of(d, subspace, rows[k], None)) for k in balanced]
+    for k, part, c in zip(balanced, parts, solver.solve(t0, y0, u0, parts), strict=True):
+        found[k] |= _found(d, solver.program, c, (t0, y0, u0), part, subspace == "active")
     # ties as for the weakest contact: within 1e-6 of the smallest, each is named in order
     out["score"], tied = grasp_margin([r["name"] for r in found], [r["capacity"] for r in found])
     out["weakest_direction"], out["weakest_directions"] = (tied[0] if tied else None), tied

@@ -5,11 +5,12 @@ tangential force, normal moment and margin, the joint torques and ``(Δq, Δu)``
 (docs/results.md). All but the norms and margins are linear in the solution,
 so a :class:`Readout` stacks their maps once per compiled grasp:
 
-* the first product maps ``z = (y, y0, t0, w)`` to ``t``, the load, active and
-  preload parts, and ``(Δq, Δu) = M (y − y0)``; round-off is then set to 0 in
-  one pass: on the parts, ``margins.ROUND_OFF`` of the largest force (as
-  :func:`solver.results.margins.contact_forces` does), on ``(Δq, Δu)`` what
-  round-off of ``y`` moves them (:func:`y_round_off`);
+* the first product maps ``z = (y, y0, t0, w, u)`` to ``t``, the load, active and
+  preload parts, and the displacements (:func:`moving_rows`): the set-points' ``Δq``, the
+  object's whole ``Δu`` from the reference state and its load part ``u`` and active part,
+  and the joints' actual motion; round-off is then set to 0 in one pass: on the parts,
+  ``margins.ROUND_OFF`` of the largest force (as :func:`solver.results.margins.contact_forces`
+  does), on the displacements what round-off of ``y`` and ``u`` moves them (:func:`y_round_off`);
 * the second product maps the clean ``t`` to, per contact, its wrench, normal
   force, normal moment and the vector ``(f_t, (μ/γ) m_n)`` whose norms give
   ``‖f_t‖`` and the margin's cone term (:func:`solver.results.margins.scalars`),
@@ -39,11 +40,11 @@ class Largest(NamedTuple):
     """The largest displacements of a solution, each with where it is (-1: nowhere), for the
     validity block (solver/results/validity.py): the first of equals."""
 
-    revolute: float  # |Δq| of a revolute joint [rad]
+    revolute: float  # the motion of a revolute joint (its set-point's when the servo is unknown) [rad]
     revolute_at: int  # its joint's index
     prismatic: float  # |Δq| of a prismatic joint [m]
     prismatic_at: int
-    rotation: float  # |Δφ| of the object [rad]
+    rotation: float  # |Δφ| of the object, the whole displacement [rad]
     rotation_axis: int  # 0, 1, 2: x, y, z
     translation: float  # |Δr| of the object [m]
     translation_axis: int
@@ -60,8 +61,11 @@ class Reading(NamedTuple):
     load: list[float]
     active: list[float]
     preload: list[float]
-    joint_displacement: list[float] | None
-    object_displacement: list[float] | None
+    joint_displacement: list[float] | None  # Δq, the set-points' change [rad or m]
+    object_displacement: list[float] | None  # Δu from the reference state [m, rad]
+    object_load: list[float] | None  # its part under the load change, set-points held
+    object_active: list[float] | None  # its part from Δq
+    joint_motion: list[float] | None  # Δq − C_q J^T Δt; None where C_q is not known
     contacts: list[dict[str, Any]]
     torques: list[float]
     margin: float | None  # the smallest, None when no contact has one [N]
@@ -77,42 +81,69 @@ class Readout:
     reader: kernel.Reader
     nbytes: int  # the maps' [bytes], for the cache's budget
 
-    def read(self, y: Array, y0: Array, t0: Array, w: Array) -> Reading:
-        """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``."""
-        t, load, active, preload, dq, du, contacts, torques, least, weakest, largest = self.reader.read(y, y0, t0, w)
+    def read(self, y: Array, y0: Array, t0: Array, w: Array, u: Array) -> Reading:
+        """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``, whose
+        object displacement with the set-points held is ``u`` (``Decomposition.load_displacement``)."""
+        t, load, active, preload, dq, du, du_load, du_active, motion, contacts, torques, least, weakest, largest = (
+            self.reader.read(y, y0, t0, w, u)
+        )
         extremes = None if largest is None else Largest(*largest)
-        return Reading(t, load, active, preload, dq, du, contacts, torques, least, weakest, extremes)
+        return Reading(
+            t, load, active, preload, dq, du, du_load, du_active, motion, contacts, torques, least, weakest, extremes
+        )
 
 
 def readout(d: Decomposition, basis: Array, active: bool, names: list[str], fiber: int = 0) -> Readout:
     """The read-out of a solve over ``basis`` (``E``, or ``A`` for every internal force);
-    ``active``: report ``(Δq, Δu)`` (only the active subspace has them); ``names``: the contacts';
-    ``fiber``: the solution also has the fiber's ``r`` coordinates ``z`` after ``y`` (and ``y0``
-    is read with ``r`` zeros after it).
+    ``active``: report the displacements (only the active subspace has them); ``names``: the
+    contacts'; ``fiber``: the solution also has the fiber's ``r`` coordinates ``z`` after ``y``
+    (and ``y0`` is read with ``r`` zeros after it).
 
-    The maps: ``first`` (4l [+ q + 6], 2b + l + 6) of ``z = (y, y0, t0, w)``; per row, the
-    units of the parts (1 on forces, L on moments, 0 on the moves), their inverses, and how far
-    round-off of ``y`` moves each displacement; ``second`` (12 k + q, l): per contact force (3),
-    moment (3), f_n, m_n, f_t (3), (μ/γ) m_n, then J^T. Per contact: μ (1 on a frictionless
-    contact, whose margin is f_n), the cone term's gain (0 there), and 1 on a bonded one (no
-    margin); per joint, how far round-off of t moves its torque [m or 1]."""
+    The maps: ``first`` (4l [+ 2q + 18 or q + 18], 2b + l + 12) of ``z = (y, y0, t0, w, u)``; per
+    row, the units of the parts (1 on forces, L on moments, 0 on the moves), their inverses, and
+    how far round-off of ``y`` and of ``u`` moves each displacement; ``second`` (12 k + q, l): per
+    contact force (3), moment (3), f_n, m_n, f_t (3), (μ/γ) m_n, then J^T. Per contact: μ (1 on a
+    frictionless contact, whose margin is f_n), the cone term's gain (0 there), and 1 on a bonded
+    one (no margin); per joint, how far round-off of t moves its torque [m or 1]."""
     m = d.matrices
-    moves, gain = moves_of(d, fiber) if active else (None, None)
     if fiber:  # the solution is (y, z): z moves no force
         basis = np.hstack([basis, np.zeros((basis.shape[0], fiber))])
-    first, inverse, units, gains, second = kernel.maps(
-        np.ascontiguousarray(basis), d.GK_pinv, moves, gain, m.unit_scale, m.normals, m.wrench_map, m.torsion, m.J
-    )
+    moving_y, moving_u = moving_rows(d, basis, fiber) if active else (None, None)
+    first, inverse, units, y_gains, u_gains, second = kernel.maps(
+        np.ascontiguousarray(basis), d.GK_pinv, moving_y, moving_u, m.unit_scale, m.normals, m.wrench_map,
+        m.torsion, m.J, m.length_scale,
+    )  # fmt: skip
     frictional = m.friction > 0.0
     normal_gains, cone_gains = np.where(frictional, m.friction, 1.0), frictional.astype(float)
     bonded, torque_gains = m.bonded.astype(np.uint8), np.ascontiguousarray(m.torque_gain)
     prismatic = m.prismatic.astype(np.uint8)
     reader = kernel.Reader(
-        first, inverse, units, gains, second, basis.shape[0], m.J.shape[1], basis.shape[1], list(names),
+        first, inverse, units, y_gains, u_gains, second, basis.shape[0], m.J.shape[1], basis.shape[1], list(names),
         normal_gains, cone_gains, bonded, torque_gains, prismatic, m.length_scale, ROUND_OFF, TIE_TOLERANCE,
     )  # fmt: skip
-    held = (first, inverse, units, gains, second, normal_gains, cone_gains, bonded, torque_gains, prismatic)
-    return Readout(reader, sum(a.nbytes for a in held if a is not None))
+    held = (first, inverse, units, y_gains, u_gains, second, normal_gains, cone_gains, bonded, torque_gains)
+    return Readout(reader, sum(a.nbytes for a in held) + prismatic.nbytes)
+
+
+def moving_rows(d: Decomposition, basis: Array, fiber: int = 0) -> tuple[Array, Array]:
+    """``(Y, U)``: the displacements a result reports as ``Y (y − y0) + U u``, ``u`` the object's
+    displacement under the load change with the set-points held (docs/method.md, what moves).
+
+    Rows: the set-points' ``Δq`` (q); the object's whole ``Δu`` (6), its load part ``u`` (6) and
+    its active part (6); then, where the servos' compliance ``C_q`` is known, the joints' motion
+    ``Δq − C_q J^T Δt`` with ``Δt = B (y − y0) − K G^T u`` (q). ``basis`` (l, b) is the solve's,
+    ``fiber`` columns of it ``z`` (zero columns)."""
+    m = d.matrices
+    moves = moves_of(d, fiber)[0]
+    q = m.J.shape[1]
+    M_q, M_u = moves[:q], moves[q:]
+    eye, none = np.eye(6), np.zeros((6, basis.shape[1]))
+    Y, U = [M_q, M_u, none, M_u], [np.zeros((q, 6)), eye, eye, np.zeros((6, 6))]
+    if m.servo_compliance is not None:
+        wind = m.servo_compliance[:, None] * m.J.T  # C_q J^T
+        Y.append(M_q - wind @ basis)
+        U.append(wind @ (m.K @ m.G.T))
+    return np.ascontiguousarray(np.vstack(Y)), np.ascontiguousarray(np.vstack(U))
 
 
 def y_round_off(y_and_y0: Array) -> float:

@@ -1,11 +1,17 @@
 """Is the answer inside the linear model? The validity report of every result (docs/results.md, validity).
 
 Bicchi's method is linear: ``Δt = K (J Δq − G^T Δu)`` holds for small joint and
-object displacements about the reference configuration. A result whose ``Δq``
-or ``Δu`` is large still satisfies the model's equations, but the model no
-longer describes the hand: the report says so, in plain sentences, with the
-thresholds it used (``linear_model`` in the spec; defaults 0.1 rad, and 0.1 ×
-the grasp's length scale for translations).
+object displacements about the reference configuration. A result whose joints or
+object move far still satisfies the model's equations, but the model no longer
+describes the hand: the report says so, in plain sentences, with the thresholds it
+used (``linear_model`` in the spec; defaults 0.1 rad, and 0.1 × the grasp's length
+scale for translations).
+
+The small-displacement assumption is about what moves: the joints' actual motion
+``Δq − C_q J^T Δt`` (``Δq`` is the servos' set-point change; their springs wind up by
+``C_q J^T Δt``), and the object's whole displacement from the reference state, the load
+change's part included. Where the servos' compliance is not known (``K`` given whole),
+the set-points' change is judged, and the warning says so.
 """
 
 from __future__ import annotations
@@ -45,21 +51,23 @@ class Validity:
     rotation: float  # [rad]
     translation: float  # [m]
     names: tuple[str, ...]  # the joints'
+    motion: bool  # the joints' motion is judged (else their set-points': C_q not known)
 
     def report(self, largest: Largest | None) -> dict[str, Any]:
         """The ``validity`` block of a solution whose largest displacements are ``largest`` (the
-        read-out's: joints' ``Δq`` [rad or m], the object's ``Δφ`` [rad] and ``Δr`` [m]); None when
-        the result has none (``subspace: internal``)."""
+        read-out's: the joints' motion, or their set-points' [rad or m], the object's whole ``Δφ``
+        [rad] and ``Δr`` [m]); None when the result has none (``subspace: internal``)."""
         if largest is None:
             none = "no displacements: with every internal force free there is no Δq to check"
             return self._block(None, None, None, None, None, [none])
         rj, rj_at, pj, pj_at, ro, ro_axis, to, to_axis = largest
         rot_cut, trans_cut = self.rotation * (1.0 + SLACK), self.translation * (1.0 + SLACK)
         warnings = []
+        joint = "joint {}" if self.motion else "the set-point of joint {}"
         if rj > rot_cut:
-            warnings.append(f"joint {self.names[rj_at]} moves {rj:.3g} rad {self._small[0]}")
+            warnings.append(f"{joint.format(self.names[rj_at])} moves {rj:.3g} rad {self._small[0]}")
         if pj > trans_cut:
-            warnings.append(f"joint {self.names[pj_at]} moves {pj:.3g} m {self._small[1]}")
+            warnings.append(f"{joint.format(self.names[pj_at])} moves {pj:.3g} m {self._small[1]}")
         if ro > rot_cut:
             warnings.append(f"the object rotates {ro:.3g} rad about {_XYZ[ro_axis]} {self._small[0]}")
         if to > trans_cut:
@@ -80,13 +88,15 @@ class Validity:
             "max_prismatic_displacement": prismatic,
             "max_object_rotation": rotation,
             "max_object_translation": translation,
+            "joints_judged": "motion" if self.motion else "set_point",
             "thresholds": {"rotation": self.rotation, "translation": self.translation},
             "linear_model_ok": ok,
             "warnings": warnings,
         }
 
 
-def validity(spec: GraspSpec, length_scale: float) -> Validity:
-    """The validity check of a grasp's results (``length_scale`` [m])."""
+def validity(spec: GraspSpec, length_scale: float, motion: bool) -> Validity:
+    """The validity check of a grasp's results (``length_scale`` [m]; ``motion``: the servos'
+    compliance is known, so the joints' motion is judged)."""
     rotation, translation = thresholds(spec, length_scale)
-    return Validity(rotation, translation, tuple(spec.joint_names))
+    return Validity(rotation, translation, tuple(spec.joint_names), motion)

@@ -91,6 +91,21 @@ class Decomposition:
         obj = np.hstack([self.active_to_object, self.fiber_to_object])
         return readout_kernel.moves(joints, obj, self.matrices.length_scale)
 
+    @functools.cached_property
+    def load_to_object(self) -> Array:
+        """(6, 6) ``(G K G^T)^+``: the object's displacement ``Δu`` (``Δr`` [m], ``Δφ`` [rad]) under a
+        load change ``Δw`` [N, N·m] with the joints' set-points held, the ``X`` with
+        ``K G^T X = G_K^+`` (unique when G has rank 6; else the least-norm one, no motion along
+        the twists no contact resists)."""
+        KGt = self.matrices.K @ self.matrices.G.T
+        return np.asarray(np.linalg.lstsq(KGt, self.GK_pinv, rcond=None)[0])
+
+    def load_displacement(self, w: Array, reference: Array | None) -> Array:
+        """``Δu`` of the load ``w`` [N, N·m] from the reference state: the current forces
+        ``reference`` (l,) [N, N·m], which balance ``−G t_c``, or the unloaded state (None)."""
+        change = w if reference is None else w + self.matrices.G @ reference
+        return self.load_to_object @ change
+
     @property
     def h(self) -> int:
         return self.A.shape[1]

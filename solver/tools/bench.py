@@ -42,7 +42,7 @@ from ..model.spec import parse_spec
 from ..optimisation.backends import clarabel_, cvxpy_
 from ..optimisation.compiled import build
 from ..optimisation.handle import compile as compile_grasp
-from ..optimisation.problem import build_problem, parameters
+from ..optimisation.problem import build_problem, load_displacement_of, parameters
 from ..optimisation.solve import solve
 from ..subspaces.decomposition import decompose
 
@@ -184,7 +184,11 @@ def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], A
     s = parse_spec(spec)
     c = build(s)
     d = c.decomposition
-    data = [parameters(parse_spec(_with_load(spec, k)), d, "active") for k in range(16)]
+    loaded = [parse_spec(_with_load(spec, k)) for k in range(16)]
+    data = [
+        (*parameters(sk, d, "active"), load_displacement_of(d, "active", sk.wrench(), sk.current_forces))
+        for sk in loaded
+    ]
     program = c.clarabel.parametric.program
 
     def update(k: int) -> Any:

@@ -82,15 +82,18 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
             f"  {c['name']:<10} {_opt(c['normal_force'])} {_opt(c['tangential_force'])}"
             f" {_opt(c['normal_moment'])} {_opt(c['margin'])}{flag}"
         )
-    dq = r["joint_displacement"] or [None] * len(a["joint_names"])
-    if a["joint_names"]:
-        out.append(f"  {'joint':<10} {'Δq [rad|m]':>10} {'τ [N·m|N]':>10}")
+    none = [None] * len(a["joint_names"])
+    dq, moves = r["joint_displacement"] or none, r["joint_motion"] or none
+    if a["joint_names"]:  # the set-point to send, what the joint then does, and its torque
+        out.append(f"  {'joint':<10} {'Δq [rad|m]':>10} {'moves':>10} {'τ [N·m|N]':>10}")
         out += [
-            f"  {n:<10} {_opt(q)} {_opt(tau)}"
-            for n, q, tau in zip(a["joint_names"], dq, r["joint_torques"], strict=True)
+            f"  {n:<10} {_opt(q)} {_opt(x)} {_opt(tau)}"
+            for n, q, x, tau in zip(a["joint_names"], dq, moves, r["joint_torques"], strict=True)
         ]
     if r["object_displacement"] is not None:
+        parts = r["object_displacement_parts"]
         out.append(f"  object displacement Δu [m, rad]: {_vec(r['object_displacement'])}")
+        out.append(f"    of which the load's {_vec(parts['load'])}, the joints' {_vec(parts['active'])}")
     s = r["solver"]
     iters = "" if s["iterations"] is None else f", {s['iterations']} iterations"
     out.append(

@@ -163,8 +163,8 @@ class PersistentSolver:
         self._lock = threading.Lock()
         self._solver: clarabel.DefaultSolver | None = None
 
-    def solve(self, t0: Array, y0: Array) -> Solution:
-        q, b, offset = self.parametric.data(t0, y0)
+    def solve(self, t0: Array, y0: Array, u_w: Array) -> Solution:
+        q, b, offset = self.parametric.data(t0, y0, u_w)
         program = self.parametric.program  # its n_y and margin_index hold; q, b are per call
         if len(q) == 0 or not self._lock.acquire(blocking=False):
             return solve_program(dataclasses.replace(program, q=q, b=b, offset=offset))
