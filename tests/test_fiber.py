@@ -135,3 +135,95 @@ def test_a_bound_on_the_object_is_met_by_the_hand_carrying_it_back():
     assert abs(r["object_displacement"][3]) <= 0.5 * turned * (1 + 1e-6)
     assert abs(r["joint_displacement"][0]) > 0.0  # joint 1 turns to carry it back
     assert r["analysis"]["joint_redundancy"] == 1
+
+
+# --- per-joint weights: the least ‖W Δq‖ --------------------------------------------------
+
+
+def _weights(spec: dict[str, Any], draw: st.DrawFn) -> list[float]:
+    return [draw(st.sampled_from([0.1, 1.0, 3.0, 30.0])) for _ in spec["joints"]]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(redundant_specs(), st.data())
+def test_weighted_unbounded_dq_is_the_least_weighted_norm_one(spec, data):
+    """Among the Δq with M Δq = Δt, the one of least ‖W Δq‖: W^{-1} (M W^{-1})^+ Δt."""
+    spec = _exact(spec)
+    w = np.array(_weights(spec, data.draw))
+    r = solver.solve(spec | {"objective": spec["objective"] | {"joint_weights": w.tolist()}})
+    assume(r["status"] == "optimal")
+    s, m, d, _ = _base_forces(spec)
+    dq, change = np.array(r["joint_displacement"]), d.E @ (np.array(r["y"]) - np.array(r["y0"]))
+    scale = max(1.0, float(np.abs(r["t"]).max()))
+    M = _forward_map(m)
+    np.testing.assert_allclose(M @ dq, change, rtol=0, atol=1e-9 * scale * max(1.0, float(np.abs(M).max())))
+    least = np.linalg.pinv((M / w) / m.unit_scale[:, None], rcond=1e-10) @ (change / m.unit_scale) / w
+    assert np.linalg.norm(w * dq) == pytest.approx(np.linalg.norm(w * least), rel=1e-9, abs=1e-12 * scale)
+    # and the weights do not change what the fiber is, only which of its points is returned
+    plain = solver.solve(spec)
+    assert r["objective"]["value"] == pytest.approx(plain["objective"]["value"], rel=1e-9, abs=1e-9)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(redundant_specs(), st.data())
+def test_weighted_bounded_dq_is_the_least_weighted_one_within_the_bounds(spec, data):
+    spec = _bounded(_exact(spec) | {"objective": {"kind": "max_margin"}}, data.draw)
+    w = np.array(_weights(spec, data.draw))
+    r = solver.solve(spec | {"objective": {"kind": "max_margin", "joint_weights": w.tolist()}})
+    assume(r["status"] == "optimal")
+    s, m, d, t_base = _base_forces(spec)
+    assume(d.unresisted.shape[1] == 0)
+    q = m.J.shape[1]
+    dq, du = cp.Variable(q), cp.Variable(6)
+    target = d.E @ (np.array(r["y"]) - np.array(r["y0"]))
+    bound = np.resize(np.asarray(spec["limits"]["joint_displacement"]), q)
+    cons = [m.K @ (m.J @ dq - m.G.T @ du) == target, dq <= bound, dq >= -bound]
+    rotation = (spec["limits"].get("object_displacement") or {}).get("rotation")
+    if rotation is not None:
+        whole = du + load_motion(s, m)
+        cons += [whole[3:] <= rotation, whole[3:] >= -rotation]
+    prob = cp.Problem(cp.Minimize(cp.sum_squares(cp.multiply(w, dq))), cons)
+    assume(solved(prob) == cp.OPTIMAL)
+    mine = np.linalg.norm(w * np.array(r["joint_displacement"]))
+    assert mine == pytest.approx(np.sqrt(max(prob.value, 0.0)), rel=1e-6, abs=1e-7 * max(1.0, float((w * bound).max())))
+
+
+def _telescoping_finger() -> dict[str, Any]:
+    """A slide carrying a prismatic finger along the same axis, pressing a block against the palm
+    with at least 10 N: only the sum of the two motions matters (the fiber is (1, −1)/√2)."""
+    comp = {"linear": 1e-4, "angular": 0.1}
+    touch = {"model": "frictionless", "compliance": comp}
+    return {
+        "joints": [
+            {"name": "slide", "type": "prismatic", "axis": [1, 0, 0], "stiffness": 2000.0},
+            {"name": "finger", "type": "prismatic", "axis": [1, 0, 0], "parent": "slide", "stiffness": 2000.0},
+        ],
+        "contacts": [
+            {"name": "tip", "link": "finger", "position": [-0.04, 0, 0], "normal": [1, 0, 0], **touch},
+            {"name": "palm", "link": None, "position": [0.04, 0, 0], "normal": [-1, 0, 0], **touch},
+        ],
+        "load": {"force": [0, 0, 0]},
+        "objective": {"kind": "min_force", "margin": 0.0},
+        "limits": {"normal_force": [10.0, None]},
+    }
+
+
+def test_a_heavy_weight_on_the_slide_moves_the_finger_instead():
+    """Unweighted, the two joints share the motion; the slide weighted 100 moves 1/10001 of it
+    (least 100² a² + b² with a + b fixed), and the fiber's basis is W-orthonormal."""
+    spec = _telescoping_finger()
+    plain = solver.solve(spec)
+    total = sum(plain["joint_displacement"])
+    assert plain["joint_displacement"] == pytest.approx([total / 2] * 2, rel=1e-9)
+    heavy = solver.solve(spec | {"objective": spec["objective"] | {"joint_weights": [100.0, 1.0]}}, bases=True)
+    assert heavy["objective"]["value"] == pytest.approx(plain["objective"]["value"], rel=1e-9)
+    assert heavy["joint_displacement"] == pytest.approx([total / 10001, total * 10000 / 10001], rel=1e-6)
+    basis, w = np.array(heavy["analysis"]["fiber"]), np.array([100.0, 1.0])
+    np.testing.assert_allclose(basis.T @ (w[:, None] ** 2 * basis), np.eye(1), atol=1e-12)
+
+
+def test_joint_weights_need_one_per_joint():
+    with pytest.raises(solver.SpecError, match=r"objective.joint_weights: expected 3 weights \(one per joint\), got 2"):
+        solver.parse_spec(example("paper-4.3") | {"objective": {"joint_weights": [1.0, 2.0]}})
+    with pytest.raises(solver.SpecError, match=r"objective.joint_weights\[1\]"):
+        solver.parse_spec(example("paper-4.3") | {"objective": {"joint_weights": [1.0, 0.0, 1.0]}})

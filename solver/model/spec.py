@@ -81,6 +81,7 @@ Compliance_ = Annotated[float, Field(ge=1e-15, le=1e6, strict=True)]
 Coefficient = Annotated[float, Field(gt=0.0, le=1e3, strict=True)]
 Bound = Annotated[float, Field(gt=0.0, le=1e9, strict=True)]
 BoundList = Annotated[list[Bound], Field(max_length=MAX_JOINTS)]
+Weight = Annotated[float, Field(ge=1e-6, le=1e6, strict=True)]
 Matrix = Annotated[list[Row], Field(max_length=MAX_COMPONENTS)]
 
 
@@ -195,6 +196,11 @@ class Objective(_Model):
     )
     norm: Literal["normal_sum", "squared"] = Field(
         "normal_sum", description="min_force: Σ f_n (normal_sum) or ‖t‖² (squared)."
+    )
+    joint_weights: Annotated[list[Weight], Field(max_length=MAX_JOINTS)] | None = Field(
+        None,
+        description="Per joint, w_j [1/rad or 1/m]: of the Δq that give the optimal forces, the one of least "
+        "‖W Δq‖ (W = diag(w)) is returned; null = all 1 (a rad and a metre count alike).",
     )
 
 
@@ -470,6 +476,9 @@ def _cross_errors(spec: GraspSpec, urdf_paths: bool = False) -> list[tuple[str, 
         bounds = getattr(spec.limits, name)
         if bounds is not None and len(bounds) not in (1, spec.q):
             out.append((f"limits.{name}", f"expected 1 or {spec.q} bounds, got {len(bounds)}"))
+    weights = spec.objective.joint_weights
+    if weights is not None and len(weights) != spec.q:
+        out.append(("objective.joint_weights", f"expected {spec.q} weights (one per joint), got {len(weights)}"))
     if spec.objective.kind == "min_force" and spec.objective.margin is None:
         out.append(("objective.margin", "required for min_force"))
     if spec.solver not in KNOWN_SOLVERS:

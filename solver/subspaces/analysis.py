@@ -26,9 +26,16 @@ def geometry_of(spec: GraspSpec) -> str:
 
 def decomposition_of(spec: GraspSpec, geometry: str | None = None) -> Decomposition:
     """The decomposition of a validated spec, reused when the geometry repeats (``geometry``:
-    :func:`geometry_of` the spec, when the caller has it already)."""
-    key = cache.digest("decomposition", geometry_of(spec) if geometry is None else geometry)
-    return cache.shared.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance), _size)
+    :func:`geometry_of` the spec, when the caller has it already), its ``Δq`` maps in the metric of
+    ``objective.joint_weights`` when given."""
+    geometry = geometry_of(spec) if geometry is None else geometry
+    key = cache.digest("decomposition", geometry)
+    d = cache.shared.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance), _size)
+    weights = spec.objective.joint_weights
+    if weights is None:
+        return d
+    weighted = cache.digest("weighted decomposition", geometry, repr(weights))
+    return cache.shared.get(weighted, lambda: d.weighted(np.asarray(weights)), _size)
 
 
 def _size(d: Decomposition) -> int:

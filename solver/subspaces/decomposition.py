@@ -13,6 +13,7 @@ Bases returned are in physical units: ``E = S E~`` and ``P = S P~`` where
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -90,6 +91,26 @@ class Decomposition:
         joints = np.hstack([self.active_to_joints, self.fiber])
         obj = np.hstack([self.active_to_object, self.fiber_to_object])
         return readout_kernel.moves(joints, obj, self.matrices.length_scale)
+
+    def weighted(self, weights: Array) -> Decomposition:
+        """The decomposition whose ``Δq`` maps give the least ``‖W Δq‖`` (``W = diag(weights)``,
+        [1/rad or 1/m]) rather than the least ``‖Δq‖``: the fiber's basis made W-orthonormal
+        (``N^T W² N = I``, the same subspace) and the maps' part along it, in that metric,
+        removed (docs/method.md, the joint displacements)."""
+        if not self.fiber.shape[1]:  # one Δq per force change: nothing to choose
+            return self
+        w2 = np.asarray(weights, dtype=float) ** 2
+        R = np.linalg.cholesky(self.fiber.T @ (w2[:, None] * self.fiber)).T  # N^T W² N = R^T R
+        fiber = np.linalg.solve(R.T, self.fiber.T).T  # N R^{-1}
+        to_fiber = np.linalg.solve(R.T, self.fiber_to_object.T).T
+        along = fiber.T @ (w2[:, None] * self.active_to_joints)
+        return dataclasses.replace(
+            self,
+            active_to_joints=self.active_to_joints - fiber @ along,
+            active_to_object=self.active_to_object - to_fiber @ along,
+            fiber=fiber,
+            fiber_to_object=to_fiber,
+        )
 
     @functools.cached_property
     def load_to_object(self) -> Array:
