@@ -13,6 +13,7 @@ form can solve it, and tests can inspect it.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -278,9 +279,16 @@ class ParametricProgram:
         """``(q, b, offset)`` for given ``t0``, ``y0`` and ``u_w``."""
         prog = self.program
         theta = np.concatenate([t0, y0, u_w])
-        q = prog.q + self.P_t @ theta
-        offset = prog.offset + 0.5 * theta @ self.P_tt @ theta + self.q_t @ theta
+        q, offset = prog.q, prog.offset
+        if self._moves_objective:  # a linear objective (max_margin) has no θ terms
+            q = q + self.P_t @ theta
+            offset = offset + 0.5 * theta @ self.P_tt @ theta + self.q_t @ theta
         return q, prog.b - self.A_t @ theta, float(offset)
+
+    @functools.cached_property
+    def _moves_objective(self) -> bool:
+        """Whether θ enters the objective (``q`` or its constant)."""
+        return bool(self.P_t.any() or self.P_tt.any() or self.q_t.any())
 
 
 def parametric_program(p: GraspProblem) -> ParametricProgram:
