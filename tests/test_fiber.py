@@ -227,3 +227,31 @@ def test_joint_weights_need_one_per_joint():
         solver.parse_spec(example("paper-4.3") | {"objective": {"joint_weights": [1.0, 2.0]}})
     with pytest.raises(solver.SpecError, match=r"objective.joint_weights\[1\]"):
         solver.parse_spec(example("paper-4.3") | {"objective": {"joint_weights": [1.0, 0.0, 1.0]}})
+
+
+@pytest.mark.parametrize("name", ["allegro-fingertip", "paper-4.3"])
+def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
+    """Where the program moves along the fiber it is solved over x' = M_q y + N z (unit rows for
+    the joint boxes); read back, its (y, z) is a solution of the definition's program with the
+    definition's optimum (the max-margin optimum need not be unique: its value is compared)."""
+    from graspopt.solver.optimisation.backends import clarabel_
+    from graspopt.solver.optimisation.compiled import build
+    from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters
+    from graspopt.solver.optimisation.program import cone_program
+
+    spec = example(name)
+    if name == "paper-4.3":
+        spec = spec | {"limits": spec.get("limits", {}) | {"object_displacement": {"rotation": 0.3}}}
+    s = solver.parse_spec(spec)
+    c = build(s)
+    assert c.fiber is not None and c.clarabel.parametric.coordinates is not None
+    d = c.decomposition
+    t0, y0 = parameters(s, d, "active")
+    fast = c.clarabel.solve(t0, y0, load_displacement_of(d, "active", s.wrench(), s.current_forces))
+    problem = build_problem(s, d, "active")
+    plain = clarabel_.solve(problem)
+    assert fast.status == plain.status == "optimal"
+    assert fast.value == pytest.approx(plain.value, rel=1e-6)
+    program = cone_program(problem)
+    slack = program.b - program.A @ np.append(fast.y, fast.value)  # x = (y, z, s)
+    assert clarabel_._in_cones(slack, program.cones, tol=1e-6 * max(1.0, float(np.abs(program.b).max())))

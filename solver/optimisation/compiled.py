@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from .. import cache
 from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.spec import GraspSpec
@@ -21,7 +23,7 @@ from .assembly import parametric_of
 from .backends.clarabel_ import PersistentSolver
 from .least_motion import FiberRows, fiber_rows
 from .problem import build_problem, fiber_width, subspace_basis
-from .program import parametric_program
+from .program import in_coordinates, parametric_program
 
 #: Spec fields besides the geometry that shape the program (limits, objective, friction model).
 PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
@@ -65,9 +67,11 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
     d = decomposition_of(spec, geometry)
     r = fiber_width(spec, d, subspace)
     rows = None
-    if r:  # the program also moves along the fiber: stated by its definition, with the z-QP's rows
+    if r:  # the program also moves along the fiber: stated by its definition, with the z-QP's rows,
+        # and solved over x' = M_q y + N z = Δq + M_q y0, whose displacement boxes are unit rows
         problem = build_problem(spec, d, subspace, parametric=True)
-        parametric, rows = parametric_program(problem), fiber_rows(problem, r)
+        T = np.hstack([d.active_to_joints, d.fiber])
+        parametric, rows = in_coordinates(parametric_program(problem), T), fiber_rows(problem, r)
     else:
         parametric = parametric_of(spec, d, subspace)
     basis = subspace_basis(d, subspace)

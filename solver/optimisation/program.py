@@ -14,7 +14,7 @@ form can solve it, and tests can inspect it.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -274,6 +274,7 @@ class ParametricProgram:
     P_t: Array
     q_t: Array
     P_tt: Array
+    coordinates: Array | None = None  # stated over x' = T x: the first variables are T^{-1} x' (see in_coordinates)
 
     def data(self, t0: Array, y0: Array, u_w: Array) -> tuple[Array, Array, float]:
         """``(q, b, offset)`` for given ``t0``, ``y0`` and ``u_w``."""
@@ -289,6 +290,21 @@ class ParametricProgram:
     def _moves_objective(self) -> bool:
         """Whether θ enters the objective (``q`` or its constant)."""
         return bool(self.P_t.any() or self.P_tt.any() or self.q_t.any())
+
+
+def in_coordinates(p: ParametricProgram, T: Array) -> ParametricProgram:
+    """The same program over ``x' = T x`` for its first ``k`` variables (``T`` (k, k) invertible;
+    the rest, the margin, as they are), with ``T^{-1}`` kept to read ``x`` back. Entries of the
+    new matrix within 1e-15 of their row's largest are round-off of exact zeros (a row that is
+    ``T``'s own becomes a unit row) and are dropped, so that its sparsity is the new form's."""
+    k, prog = T.shape[0], p.program
+    back = np.eye(len(prog.q))
+    back[:k, :k] = np.linalg.inv(T)
+    A = prog.A @ back
+    A[np.abs(A) <= 1e-15 * np.abs(A).max(axis=1, initial=0.0)[:, None]] = 0.0
+    P = None if prog.P is None else back.T @ prog.P @ back
+    program = replace(prog, A=A, q=back.T @ prog.q, P=None if P is None else 0.5 * (P + P.T))
+    return ParametricProgram(program, p.A_t, back.T @ p.P_t, p.q_t, p.P_tt, back[:k, :k])
 
 
 def parametric_program(p: GraspProblem) -> ParametricProgram:

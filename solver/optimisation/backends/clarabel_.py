@@ -163,17 +163,24 @@ class PersistentSolver:
         self._lock = threading.Lock()
         self._solver: clarabel.DefaultSolver | None = None
 
+    def _read(self, sol: Solution) -> Solution:
+        """The solution in the problem's own variables (a program stated in other coordinates)."""
+        back = self.parametric.coordinates
+        if back is None or sol.y is None:
+            return sol
+        return dataclasses.replace(sol, y=back @ sol.y)
+
     def solve(self, t0: Array, y0: Array, u_w: Array) -> Solution:
         q, b, offset = self.parametric.data(t0, y0, u_w)
         program = self.parametric.program  # its n_y and margin_index hold; q, b are per call
         if len(q) == 0 or not self._lock.acquire(blocking=False):
-            return solve_program(dataclasses.replace(program, q=q, b=b, offset=offset))
+            return self._read(solve_program(dataclasses.replace(program, q=q, b=b, offset=offset)))
         try:
             if self._solver is None:
                 self._solver = clarabel.DefaultSolver(*_data(dataclasses.replace(program, q=q, b=b)), settings(True))
             else:
                 self._solver.update(q=q, b=b)
             sol = answered(self._solver.solve(), lambda: _data(dataclasses.replace(program, q=q, b=b)))
-            return _solution(program, sol, offset)
+            return self._read(_solution(program, sol, offset))
         finally:
             self._lock.release()
