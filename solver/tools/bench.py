@@ -47,6 +47,10 @@ from ..optimisation.solve import solve
 from ..subspaces.decomposition import decompose
 
 PAPER = ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
+#: Shipped grasps whose displacements are bounded: the 4.4 finger within 0.1 rad, and the Allegro
+#: fingertip grasp within its URDF limits, whose 16 joints are redundant (the program moves along
+#: the fiber too).
+BOUNDED = ["paper-4.4-small-motion", "allegro-fingertip"]
 SIZES = [3, 8, 16, 32, 64]
 METHODS = ["fast", "handle", "bare", "cold", "bare_cold", "cvxpy", "baseline", "osqp", "highs"]
 
@@ -241,7 +245,7 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
 
 def run(sizes: list[int] = SIZES, out_dir: Path | None = None, budget: float = 2.0) -> list[dict[str, Any]]:
     """Run the benchmark; write CSV (and a plot, when matplotlib is there) to ``out_dir``."""
-    cases = [(n, example(n)) for n in PAPER] + [(f"random-{n}", random_grasp(n, seed=n)) for n in sizes]
+    cases = [(n, example(n)) for n in PAPER + BOUNDED] + [(f"random-{n}", random_grasp(n, seed=n)) for n in sizes]
     rows = [bench_case(name, spec, budget) for name, spec in cases]
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -259,13 +263,14 @@ def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
 
 def table(rows: list[dict[str, Any]]) -> str:
     """Medians in µs and the ratio of each method to ``fast``."""
-    head = f"{'case':<11} {'n':>3} {'e':>3} " + " ".join(f"{m:>14}" for m in METHODS)
+    c = max(11, *(len(r["case"]) for r in rows))  # the case column's width
+    head = f"{'case':<{c}} {'n':>3} {'e':>3} " + " ".join(f"{m:>14}" for m in METHODS)
     head += f" {'clarabel':>9} {'total/cl':>8} {'agree':>5}"
     out = [head, "-" * len(head)]
     for r in rows:
         cells = [f"{r[m] * 1e6:7.0f} ({r[m] / r['fast']:4.1f}x)" for m in METHODS]
         out.append(
-            f"{r['case']:<11} {r['contacts']:>3} {r['e']:>3} "
+            f"{r['case']:<{c}} {r['contacts']:>3} {r['e']:>3} "
             + " ".join(f"{c:>14}" for c in cells)
             + f" {r['clarabel_solve'] * 1e6:9.0f} {r['fast_total'] / r['clarabel_solve']:8.1f} {str(r['agree']):>5}"
         )
@@ -273,10 +278,10 @@ def table(rows: list[dict[str, Any]]) -> str:
     out.append("total/cl: solve()'s own total time over Clarabel's solve time; agree: fast == baseline optimum")
     out.append("")
     out.append("against Clarabel alone on the same program (the floor):")
-    out.append(f"{'case':<11} {'fast/bare':>10} {'handle/bare':>12} {'cold/bare_cold':>15} {'handle rate':>12}")
+    out.append(f"{'case':<{c}} {'fast/bare':>10} {'handle/bare':>12} {'cold/bare_cold':>15} {'handle rate':>12}")
     for r in rows:
         out.append(
-            f"{r['case']:<11} {r['fast'] / r['bare']:9.1f}x {r['handle'] / r['bare']:11.1f}x"
+            f"{r['case']:<{c}} {r['fast'] / r['bare']:9.1f}x {r['handle'] / r['bare']:11.1f}x"
             f" {r['cold'] / r['bare_cold']:14.1f}x {1e-3 / r['handle']:9.1f} kHz"
         )
     return "\n".join(out)
