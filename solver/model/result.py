@@ -37,7 +37,8 @@ class Analysis(_Model):
     )
     joint_redundancy: int = Field(
         description="r = q − e: dimensions of joint motion that change no contact force (the hand carrying the "
-        "object rigidly, or links that touch nothing move); Δq is the least-norm one of its fiber."
+        "object rigidly, or links that touch nothing move); Δq is the least-norm one of its fiber (least ‖W Δq‖ "
+        "with objective.joint_weights)."
     )
     fiber: Matrix | None = Field(
         description="Orthonormal basis N of those joint motions, q × r, list of rows [rad or m]; only when asked "
@@ -191,7 +192,8 @@ class SolveResult(_Model):
     y0: Vector = Field(description="Active coordinates of current_forces [N] (zeros if none).")
     contacts: list[ContactResult] = Field(description="Per contact, in input order.")
     joint_displacement: Vector | None = Field(
-        description="Δq: the joints' set-point (servo reference) change to send [rad or m]; the least-norm one."
+        description="Δq: the joints' set-point (servo reference) change to send [rad or m]; the least-norm one "
+        "(least ‖W Δq‖ with objective.joint_weights)."
     )
     joint_motion: Vector | None = Field(
         description="The joints' actual motion Δq − C_q J^T Δt [rad or m] (the servos' springs wind up); null "
