@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from graspopt import solver
 from graspopt.solver import SpecError, analyse, parse_spec
 from graspopt.solver.model.examples import example
 
@@ -32,7 +33,7 @@ def edit(path: str, value) -> dict:
     ("path", "value", "message"),
     [
         ("contacts.1.normal", [0, 0, 0], r"contacts\[1\]\.normal: must be a non-zero vector"),
-        ("contacts.1.normal", [0, 1], r"contacts\[1\]\.normal\[2\]: Field required"),
+        ("contacts.1.normal", [0, 1], r"contacts\[1\]\.normal: must have 3 numbers"),
         ("joints.0.axis", [0, 0, 0], r"joints\[0\]\.axis: must be a non-zero vector"),
         ("contacts.0.link", "j9", r"contacts\[0\]\.link: unknown joint 'j9'"),
         ("joints.1.parent", "nope", r"joints\[1\]\.parent: unknown joint 'nope'"),
@@ -56,6 +57,9 @@ def edit(path: str, value) -> dict:
         ),
         ("joints.0.type", "spherical", r"joints\[0\]\.type: Input should be 'revolute' or 'prismatic'"),
         ("current_forces", [0.0] * 11, r"current_forces: expected 12 components \(l\), got 11"),
+        ("load", [0.0, 0.0, -9.81], r"load: a load as a list has 6 numbers, got 3; give \{\"force\""),
+        ("load", "heavy", r"^load: give \{\"force\": \[fx, fy, fz\], \"moment\": \[mx, my, mz\]\} or \[fx, fy"),
+        ("limits", 3, r"^limits: must be an object$"),
         ("limits.normal_force", [5.0, 1.0], r"limits.normal_force: upper bound 1.0 is below lower bound 5.0"),
         ("limits.joint_torque", [1.0, 2.0, 3.0], r"limits.joint_torque: expected 1 or 2 bounds, got 3"),
         ("limits.joint_torque", -1.0, r"limits.joint_torque\[0\]: Input should be greater than 0"),
@@ -111,7 +115,7 @@ def test_several_errors_are_all_reported():
 
 
 def test_a_spec_that_is_not_an_object_is_refused():
-    assert refused("[1, 2, 3]") == "spec: Input should be an object"
+    assert refused("[1, 2, 3]") == "spec: must be an object"
     assert refused("{not json").startswith("spec: Invalid JSON: key must be a string at line 1 column 2")
     assert refused("{}") == "contacts: Field required"
 
@@ -188,3 +192,12 @@ def test_an_ill_conditioned_stiffness_matrix_is_refused():
     spec = matrix_form()
     spec["matrices"]["K"] = np.diag([1e15] + [1e-15] * 11).tolist()
     assert "matrices.K: condition number 1e+30 is above 1e+12: check its units" in refused(spec)
+
+
+def test_a_load_may_be_the_6_vector_the_handle_takes():
+    """[fx, fy, fz, mx, my, mz] is the same load as {force, moment}: the same spec, the same answer."""
+    spec = base() | {"load": {"force": [0.5, 0.0, -9.81], "moment": [0.0, 0.01, 0.0]}}
+    vector = base() | {"load": [0.5, 0.0, -9.81, 0.0, 0.01, 0.0]}
+    assert parse_spec(vector) == parse_spec(spec)
+    a, b = solver.solve(spec), solver.solve(vector)
+    assert b["status"] == a["status"] and b["margin"] == pytest.approx(a["margin"], rel=1e-9)

@@ -141,6 +141,29 @@ class Load(_Model):
     moment: Vec3 = Field((0.0, 0.0, 0.0), description="[N·m]")
 
 
+#: What a load may be, said when it is neither.
+LOAD_SHAPES = 'give {"force": [fx, fy, fz], "moment": [mx, my, mz]} or [fx, fy, fz, mx, my, mz] [N, N·m]'
+
+
+def _load_shape(v: Any) -> Any:
+    """A load given as a 6-vector, as the compiled handle and ``--loads`` take it, in the dict form."""
+    if isinstance(v, list | tuple):
+        if len(v) != 6:
+            raise PydanticCustomError("load_shape", f"a load as a list has 6 numbers, got {len(v)}; {LOAD_SHAPES}")
+        return {"force": list(v[:3]), "moment": list(v[3:])}
+    if not isinstance(v, dict | Load):
+        raise PydanticCustomError("load_shape", LOAD_SHAPES)
+    return v
+
+
+def _either_load_shape(schema: dict[str, Any]) -> None:
+    """The load's schema says both shapes it takes (the 6-vector is made the dict before validation)."""
+    ref = schema.pop("$ref", None)
+    shapes = schema.pop("allOf", None) or ([{"$ref": ref}] if ref else [])
+    vector = {"type": "array", "items": {"type": "number"}, "minItems": 6, "maxItems": 6}
+    schema["anyOf"] = [*shapes, vector]
+
+
 def _scalar_to_list(v: Any) -> Any:
     return [v] if isinstance(v, int | float) and not isinstance(v, bool) else v
 
@@ -267,7 +290,12 @@ class GraspSpec(_Model):
     contacts: list[Contact] = Field(
         min_length=1, max_length=MAX_CONTACTS, description="The contacts, in the order of t's blocks (a list)."
     )
-    load: Load = Field(default_factory=Load, description="External wrench on the object (gravity, inertia, …).")
+    load: Annotated[Load, BeforeValidator(_load_shape)] = Field(
+        default_factory=Load,
+        description="External wrench on the object (gravity, inertia, …): {force, moment}, or the 6-vector "
+        "[fx, fy, fz, mx, my, mz] [N, N·m].",
+        json_schema_extra=_either_load_shape,
+    )
     current_forces: list[Number] | None = Field(
         None, max_length=MAX_COMPONENTS, description="Current t (l), e.g. measured [N, N·m]."
     )
@@ -505,6 +533,10 @@ def spec_errors(exc: ValidationError) -> list[tuple[str, str]]:
             out += [(f, m) for f, m in err["ctx"]["errors"]]
         elif err["type"] == "string_pattern_mismatch" and err["ctx"].get("pattern") == PRINTABLE:
             out.append((field_path(err["loc"]), "must not contain control characters"))
+        elif err["type"] == "missing" and err["loc"] and isinstance(err["loc"][-1], int):  # a short vector
+            out.append((field_path(err["loc"][:-1]), "must have 3 numbers"))
+        elif err["type"] == "model_type":  # pydantic names its class ("… or instance of Limits")
+            out.append((field_path(err["loc"]) or "spec", "must be an object"))
         else:
             out.append((field_path(err["loc"]) or "spec", err["msg"]))
     return out
