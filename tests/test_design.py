@@ -165,6 +165,16 @@ def test_orientations_as_matrices_and_quaternions_agree():
     assert np.linalg.norm(as_matrix[0][:3]) == pytest.approx(2.0)
 
 
+def test_a_quaternion_typed_to_six_digits_is_normalised_and_one_further_off_says_how_far():
+    half = 0.5**0.5  # a quarter turn about x: [cos 45°, sin 45°, 0, 0]
+    near = [round(half, 6), round(half, 6), 0.0, 0.0]  # norm 1 − 4e-7
+    exact, _ = loads_of({"weight": 2.0, "orientations": [[half, half, 0.0, 0.0]]})
+    typed, _ = loads_of({"weight": 2.0, "orientations": [near]})
+    assert typed == pytest.approx(exact, abs=1e-12)
+    with pytest.raises(SpecError, match=r"loads.orientations\[0\]: .* must have norm 1 to 1e-06, got 1.000004552"):
+        loads_of({"weight": 2.0, "orientations": [[0.70711, 0.70711, 0.0, 0.0]]})
+
+
 def test_an_unbalanced_load_is_named():
     spec = {
         "contacts": [

@@ -54,12 +54,19 @@ def _wrench(given: Any, field: str) -> Array:
     return np.array(given, dtype=float)
 
 
+#: A quaternion this close to unit norm is one typed to six digits, and is normalised.
+QUATERNION_SLACK = 1e-6
+
+
 def _rotation(given: Any, field: str) -> Rotation:
     if _finite(given, 4):
         q = np.array(given, dtype=float)
-        if abs(np.linalg.norm(q) - 1.0) > 1e-6:
-            raise _bad(field, f"a quaternion [w, x, y, z] must have norm 1, got {np.linalg.norm(q):.6g}")
-        return Rotation.from_quat(q, scalar_first=True)
+        norm = float(np.linalg.norm(q))
+        if abs(norm - 1.0) > QUATERNION_SLACK:  # digits enough to see how far: 1.0000032 shows, 1 did not
+            raise _bad(
+                field, f"a quaternion [w, x, y, z] must have norm 1 to {QUATERNION_SLACK:g}, got {norm:.10g}"
+            )
+        return Rotation.from_quat(q / norm, scalar_first=True)
     if isinstance(given, list) and len(given) == 3 and all(_finite(r, 3) for r in given):
         R = np.array(given, dtype=float)
         if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
