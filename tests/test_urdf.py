@@ -290,3 +290,21 @@ def test_the_urdf_scan_is_linear_in_the_text():
     start = time.perf_counter()
     assert scan(text).movable == 1
     assert time.perf_counter() - start < 2.0
+
+
+def test_a_thumb_left_at_zero_below_its_lower_limit_is_refused_naming_it_and_its_range():
+    """A newcomer's Allegro spec that leaves the thumb's rotation out of the configuration: 0 rad
+    is below its URDF lower limit, so the spec is refused when read, not solved into nonsense."""
+    from graspopt import solver
+    from graspopt.solver.model.examples import example
+
+    spec = example("allegro-power")
+    del spec["robot"]["configuration"]["joint_12.0"]
+    with pytest.raises(solver.SpecError) as info:
+        solver.parse_spec(spec)
+    assert str(info.value) == (
+        "robot.configuration.joint_12.0: 0 rad (left out of robot.configuration, so 0) is outside its URDF "
+        "limits [0.263, 1.396] rad (or set robot.joint_limits to ignore)"
+    )
+    spec["robot"]["joint_limits"] = "ignore"
+    assert solver.parse_spec(spec).robot.configuration.get("joint_12.0") is None

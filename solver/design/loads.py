@@ -63,9 +63,7 @@ def _rotation(given: Any, field: str) -> Rotation:
         q = np.array(given, dtype=float)
         norm = float(np.linalg.norm(q))
         if abs(norm - 1.0) > QUATERNION_SLACK:  # digits enough to see how far: 1.0000032 shows, 1 did not
-            raise _bad(
-                field, f"a quaternion [w, x, y, z] must have norm 1 to {QUATERNION_SLACK:g}, got {norm:.10g}"
-            )
+            raise _bad(field, f"a quaternion [w, x, y, z] must have norm 1 to {QUATERNION_SLACK:g}, got {norm:.10g}")
         return Rotation.from_quat(q / norm, scalar_first=True)
     if isinstance(given, list) and len(given) == 3 and all(_finite(r, 3) for r in given):
         R = np.array(given, dtype=float)

@@ -148,6 +148,29 @@ def _joint_limits(model: Any, q: Array, names: tuple[str, ...]) -> tuple[Array, 
     return np.array(prismatic, dtype=bool), np.array(position), np.array(lower), np.array(upper)
 
 
+#: A configuration this far past a limit [rad or m] is round-off of one typed at it.
+LIMIT_SLACK = 1e-9
+
+
+def _within_limits(model: Any, q: Array, movable: list[str], given: dict[str, float]) -> None:
+    """Refuse a configuration outside a joint's URDF limits, naming the joint and its range: a
+    joint left out is at 0, which can lie outside (the Allegro thumb's lower limit is 0.263 rad)."""
+    for name in movable:
+        j = model.joints[model.getJointId(name)]
+        if j.nq != 1:  # continuous: no limits
+            continue
+        lo, hi, value = model.lowerPositionLimit[j.idx_q], model.upperPositionLimit[j.idx_q], q[j.idx_q]
+        if lo - LIMIT_SLACK <= value <= hi + LIMIT_SLACK:
+            continue
+        unit = "m" if j.shortname().startswith("JointModelP") else "rad"
+        left_out = "" if name in given else " (left out of robot.configuration, so 0)"
+        raise URDFError(
+            f"robot.configuration.{name}",
+            f"{value:.6g} {unit}{left_out} is outside its URDF limits [{lo:.6g}, {hi:.6g}] {unit} "
+            "(or set robot.joint_limits to ignore)",
+        )
+
+
 def link_frame(model: Any, link: str, field: str) -> int:
     pin = _pinocchio()
     if not model.existFrame(link, pin.FrameType.BODY):
@@ -169,6 +192,8 @@ def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
             q[j.idx_q : j.idx_q + 2] = np.cos(value), np.sin(value)
         else:
             q[j.idx_q] = value
+    if robot.joint_limits == "enforce":
+        _within_limits(model, q, movable, robot.configuration)
     actuated = robot.actuated if robot.actuated is not None else movable
     for i, name in enumerate(actuated):
         if name not in movable:
