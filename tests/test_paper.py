@@ -65,6 +65,8 @@ def test_examples_are_all_listed_and_valid():
         "paper-4.3",
         "paper-4.4",
         "paper-4.4-small-motion",
+        "parallel-jaw",
+        "parallel-jaw-flipped",
     ]
     for name in example_names():
         if name == "bad-normal":  # malformed on purpose, to show an error

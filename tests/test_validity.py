@@ -366,3 +366,44 @@ def test_bound_lists_are_checked_against_the_joints():
     assert "limits.joint_displacement: expected 1 or 3 bounds, got 2" in _refused(spec)
     spec = _limited(example("paper-4.4"), joint_displacement=0.0)
     assert _refused(spec).startswith("limits.joint_displacement[0]: Input should be greater than 0")
+
+
+# --- the spec's physical checks --------------------------------------------------
+
+
+def test_jaws_with_flipped_normals_are_told_to_check_the_spec():
+    """Two jaws whose normals point out of the box: the model still "holds" (it squeezes by
+    opening), and the result says first that the normals point away."""
+    from tests.test_motion import parallel_jaw
+
+    spec = parallel_jaw([0.0, 0.0, -9.81])
+    assert solver.solve(spec)["checks"] == []
+    for c in spec["contacts"]:
+        c["normal"] = [-x for x in c["normal"]]
+    r = solver.solve(spec)
+    assert [c["field"] for c in r["checks"]] == ["contacts[0].normal", "contacts[1].normal"]
+    assert "normal points away from the object" in r["checks"][0]["message"]
+    assert r["message"].startswith("check the spec (contacts[0].normal and contacts[1].normal; see checks)")
+    from graspopt.solver.tools.report import solve_table
+
+    first = solve_table(solver.parse_spec(spec), r).splitlines()
+    assert first[0].startswith("grasp parallel jaw: CHECK THE SPEC, ") and first[1].startswith("  ! contacts[0].normal")
+
+
+def test_positions_typed_in_mm_are_asked_about():
+    from tests.strategies import in_millimetres
+
+    r = solver.solve(in_millimetres(example("paper-4.4")))
+    (check,) = r["checks"]
+    assert check["field"] == "contacts[].position"
+    assert check["message"].startswith("the grasp's length scale is 22.3 m, far beyond a hand's or a robot's: are the "
+                                       "positions in mm?")  # fmt: skip
+    assert "translation threshold (0.1 × length scale = 2.23 m)" in check["message"]
+    assert solver.solve(example("paper-4.4"))["checks"] == []
+
+
+@pytest.mark.parametrize(
+    "name", ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4", "allegro-power", "allegro-fingertip"]
+)
+def test_the_shipped_grasps_pass_their_checks(name):
+    assert solver.solve(example(name))["checks"] == []

@@ -104,11 +104,13 @@ function rows(tbody, data) {
 function show(r) {
   const verdict = $("verdict");
   // the CLI table's order: a warning that the answer left the linear model comes first
-  const outside = r.validity.linear_model_ok === false;
-  verdict.textContent = `${outside ? "OUTSIDE THE LINEAR MODEL, " : ""}${r.status}, ${r.holds ? "holds" : "does NOT hold"}`;
-  verdict.className = !r.holds ? "slips" : outside ? "outside" : "holds";
+  const outside = r.validity.linear_model_ok === false, check = r.checks.length > 0;
+  verdict.textContent = `${check ? "CHECK THE SPEC, " : ""}${outside ? "OUTSIDE THE LINEAR MODEL, " : ""}` +
+    `${r.status}, ${r.holds ? "holds" : "does NOT hold"}`;
+  verdict.className = !r.holds ? "slips" : check || outside ? "outside" : "holds";
   $("message").textContent = r.message;
-  $("warnings").replaceChildren(...r.validity.warnings.map((w) => Object.assign(document.createElement("li"), { textContent: w })));
+  const warned = [...r.checks.map((c) => `${c.field}: ${c.message}`), ...r.validity.warnings];
+  $("warnings").replaceChildren(...warned.map((w) => Object.assign(document.createElement("li"), { textContent: w })));
   rows($("contacts").tBodies[0], r.contacts.map((c) => [
     [c.name], [fmt(c.normal_force)], [fmt(c.tangential_force)], [fmt(c.margin), c.margin !== null && c.margin < 0 ? "negative" : ""],
   ]));

@@ -105,6 +105,13 @@ class InfeasibilityEntry(_Model):
     message: str = Field(description="The limit, the value it would need and its bound, in one sentence.")
 
 
+class Check(_Model):
+    """One physical check a well-formed spec fails."""
+
+    field: str = Field(description="The spec field it is about, e.g. contacts[1].normal.")
+    message: str = Field(description="What looks wrong, and what to check, in one sentence.")
+
+
 class Thresholds(_Model):
     rotation: float = Field(description="Largest joint or object rotation counted as small [rad].")
     translation: float = Field(description="Largest prismatic-joint or object translation counted as small [m].")
@@ -178,7 +185,11 @@ class SolveResult(_Model):
         "tie), in input order; empty if none."
     )
     slips_first: str | None = Field(description="The contact with the most negative margin, when the grasp slips.")
-    message: str = Field(description="The verdict in one sentence (validity warnings first).")
+    message: str = Field(description="The verdict in one sentence (the spec's checks, then validity warnings first).")
+    checks: list[Check] = Field(
+        description="A well-formed spec that looks physically wrong: a normal pointing away from the object, "
+        "positions that look like mm; empty when none. The answer is computed as given."
+    )
     infeasibility: list[InfeasibilityEntry] = Field(
         description="What blocks, one entry per limit that cannot hold (empty when none)."
     )

@@ -9,12 +9,14 @@ the cone program's matrix and a set-up Clarabel solver are built once per
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from .. import cache
 from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.spec import GraspSpec
+from ..results.checks import checks
 from ..results.readout import Readout, readout
 from ..results.validity import Validity, validity
 from ..subspaces.analysis import NOT_GEOMETRY, Analysis, analysis, decomposition_of, geometry_of
@@ -40,6 +42,7 @@ class CompiledGrasp:
     readout: Readout
     validity: Validity
     analysis: Analysis
+    checks: tuple[dict[str, Any], ...]  # the spec's physical sanity (solver/results/checks.py)
     fiber: FiberRows | None = None  # where a displacement is bounded: the program's z, r of them
 
     @property
@@ -83,6 +86,7 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
         readout(d, basis, subspace == "active", [c.name for c in spec.contacts], r),
         validity(spec, m.length_scale, m.servo_compliance is not None),
         analysis(d, spec),
+        tuple(checks(spec, m)),
         rows,
     )
 

@@ -13,7 +13,7 @@ from ..linalg import Array
 from ..model import incremental
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec
-from ..results.messages import message, outside_linear_model
+from ..results.messages import check_the_spec, message, outside_linear_model
 from .backends import Solution, backend
 from .compiled import CompiledGrasp, compiled_of
 from .diagnosis import diagnose, equilibrium_entry
@@ -103,6 +103,8 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     said = message(status, holds, margin, weakest, report)
     if valid["linear_model_ok"] is False:
         said = outside_linear_model(valid["warnings"]) + said
+    if compiled.checks:
+        said = check_the_spec(compiled.checks) + said
     return {
         "name": spec.name,
         "status": status,
@@ -112,6 +114,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         "weakest_contacts": weakest,
         "slips_first": None if holds or margin is None or margin >= 0 else weakest[0],
         "message": said,
+        "checks": [dict(c) for c in compiled.checks],
         "infeasibility": report,
         "validity": valid,
         "analysis": compiled.analysis.block(off, bases),

@@ -94,3 +94,8 @@ def outside_linear_model(warnings: list[str]) -> str:
         + "; ".join(warnings)
         + " (bound limits.joint_displacement or limits.object_displacement to stay inside it). Within the model: "
     )
+
+
+def check_the_spec(checks: tuple[dict[str, Any], ...]) -> str:
+    """The prefix of a message whose spec fails a physical check (solver/results/checks.py)."""
+    return f"check the spec ({listed([c['field'] for c in checks])}; see checks). Computed as given: "

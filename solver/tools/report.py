@@ -67,8 +67,10 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
     a = r["analysis"]
     verdict = "holds" if r["holds"] else "does NOT hold"
     outside = "OUTSIDE THE LINEAR MODEL, " if r["validity"]["linear_model_ok"] is False else ""
+    check = "CHECK THE SPEC, " if r["checks"] else ""
     out = [
-        f"grasp {spec.name}: {outside}{r['status']}, {verdict}",
+        f"grasp {spec.name}: {check}{outside}{r['status']}, {verdict}",
+        *(f"  ! {c['field']}: {c['message']}" for c in r["checks"]),
         f"  {r['message']}",
         f"  e = {a['e']}, p = {a['p']}; objective {r['objective']['kind']} = "
         + ("-" if r["objective"]["value"] is None else f"{r['objective']['value']:.4g}"),

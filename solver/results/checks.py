@@ -1,0 +1,69 @@
+"""Is a well-formed spec physically plausible? The ``checks`` of every solve (docs/results.md, checks).
+
+A spec can pass every field's validation and still describe no real grasp: one normal typed
+with the wrong sign, or positions typed in millimetres. The answer to such a spec is still
+computed (it is what the model says), but a careful engineer wants to be told before the
+joints move: each check is a field and a sentence, and the result's message and table put
+them first.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..kinematics.matrices import GraspMatrices
+from ..model.spec import GraspSpec
+
+#: A length scale beyond this [m] is no hand's or robot's: the positions are likely in mm.
+MAX_LENGTH_SCALE = 5.0
+
+#: A normal whose cosine with the direction to the object's inside is below this, seen from both
+#: estimates of that inside, points away from the object (a little past perpendicular: a palm
+#: contact far to the side of the reference point is still a contact).
+AWAY = -0.1
+
+
+def checks(spec: GraspSpec, m: GraspMatrices) -> list[dict[str, Any]]:
+    """The checks of a validated spec and its matrices, in field order: the contacts' normals
+    (where positions are given), then the units."""
+    out = _normals(spec) if all(c.position is not None for c in spec.contacts) else []
+    L = m.length_scale
+    if L > MAX_LENGTH_SCALE:
+        field = "matrices.G" if spec.matrices is not None else "contacts[].position"
+        out.append(
+            {
+                "field": field,
+                "message": f"the grasp's length scale is {L:.3g} m, far beyond a hand's or a robot's: are the "
+                f"positions in mm? Lengths are in metres, and the linear model's translation threshold "
+                f"(0.1 × length scale = {0.1 * L:.3g} m) and the moments' scale follow from them",
+            }
+        )
+    return out
+
+
+def _normals(spec: GraspSpec) -> list[dict[str, Any]]:
+    """A contact whose normal points away from the object, judged from the reference point and
+    from the contacts' centroid (both must say so: either alone can sit beside the contact)."""
+    positions = np.array([c.position for c in spec.contacts], dtype=float)
+    normals = np.array([c.normal for c in spec.contacts], dtype=float)
+    insides = np.array([spec.reference_point, positions.mean(axis=0)])
+    size = max(float(np.abs(positions - insides[0]).max(initial=0.0)), 1e-300)
+    out = []
+    for i, c in enumerate(spec.contacts):
+        towards = insides - positions[i]
+        lengths = np.linalg.norm(towards, axis=1)
+        seen = lengths > 1e-9 * size  # an estimate at the contact itself says nothing
+        if not seen.any():
+            continue
+        cosines = (towards[seen] @ normals[i]) / lengths[seen]
+        if np.all(cosines < AWAY):
+            out.append(
+                {
+                    "field": f"contacts[{i}].normal",
+                    "message": f"contact {c.name}'s normal points away from the object (seen from the reference "
+                    "point and the contacts' centroid): normals point into the object; is its sign flipped?",
+                }
+            )
+    return out
