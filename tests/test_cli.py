@@ -23,7 +23,9 @@ def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProces
 def test_example_lists_and_prints_specs():
     r = graspopt("example")
     assert r.returncode == 0
-    assert r.stdout.split() == example_names()
+    lines = r.stdout.splitlines()  # each with its description's first sentence
+    assert [line.split()[0] for line in lines] == example_names()
+    assert lines[example_names().index("paper-4.1-capped")].endswith("with its normal forces capped at 2 N: infeasible")
     r = graspopt("example", "paper-4.4")
     assert json.loads(r.stdout) == example("paper-4.4")
 
@@ -184,3 +186,31 @@ def test_solve_with_every_internal_force_free():
     internal = json.loads(graspopt("solve", "-", "--subspace", "internal", stdin=spec).stdout)
     assert not active["holds"] and internal["holds"]
     assert internal["joint_displacement"] is None and len(internal["y"]) == internal["analysis"]["h"]
+
+
+def test_the_evaluate_table_shows_each_contacts_least_friction():
+    r = graspopt(
+        "evaluate", "-", "--format", "table", "--min-friction", stdin=json.dumps(example("paper-4.1-preloaded"))
+    )
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    at = next(i for i, line in enumerate(lines) if line.startswith("  minimum friction, active: κ* = 0.07848"))
+    assert lines[at + 1] == "    least μ per contact: c1 0.03924, c2 0.03924, c3 0.03924"  # κ* × μ = 0.07848 × 0.5
+
+
+def test_the_design_table_tells_loads_with_equal_forces_apart_by_their_moments():
+    loads = [[0, 0, -9.81, 0.02, 0, 0], [0, 0, -9.81, -0.02, 0, 0]]
+    r = graspopt("design", "-", "--loads", json.dumps(loads), "--format", "table",
+                 stdin=json.dumps(example("paper-4.1-preloaded")))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    rows = [line for line in r.stdout.splitlines() if line.startswith(("  load 0", "  load 1"))]
+    assert "moment [N·m]" in r.stdout
+    assert "(0.02, 0, 0)" in rows[0] and "(-0.02, 0, 0)" in rows[1]
+
+
+def test_a_design_gain_within_round_off_reads_0():
+    from graspopt.solver.design.design import _gain
+
+    assert _gain(46.07603 + 1.169e-08, 46.07603) == 0.0
+    assert _gain(46.07603 - 1.169e-08, 46.07603) == 0.0
+    assert _gain(47.0, 46.0) == 1.0

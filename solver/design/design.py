@@ -206,12 +206,13 @@ def _current(program: DesignProgram, spec: GraspSpec, d: Decomposition, loads: A
 
 def _gain(worst: float | None, now: float | None) -> float | None:
     """How much the worst margin rises over the current preload's [N]. For max_margin it is never
-    negative, since the current preload is one the design could choose (a shortfall within
-    round-off reads 0); min_preload may trade margin for less preload."""
+    negative, since the current preload is one the design could choose; min_preload may trade
+    margin for less preload. A gain within the design's accuracy (1e-6 of the margins, and of
+    1 N) either way is round-off and reads 0: the current preload is already the design."""
     if worst is None or now is None:
         return None
     gain = worst - now
-    return 0.0 if -1e-6 * max(1.0, abs(now)) < gain < 0.0 else gain
+    return 0.0 if abs(gain) <= 1e-6 * max(1.0, abs(now)) else gain
 
 
 def _message(objective: str, worst: float | None, hardest: list[str], now: float | None, m: float) -> str:

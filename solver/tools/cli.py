@@ -140,9 +140,16 @@ def cmd_batch(args: argparse.Namespace) -> str:
     )
 
 
+def _first_sentence(text: str) -> str:
+    """A description's first sentence."""
+    return text.split(". ")[0].rstrip(".")
+
+
 def cmd_example(args: argparse.Namespace) -> str:
-    if args.name is None:
-        return "\n".join(example_names())
+    if args.name is None:  # each with its one line, so that a newcomer can pick one
+        names = example_names()
+        width = max(len(n) for n in names)
+        return "\n".join(f"{n:<{width}}  {_first_sentence(example(n).get('description') or '')}" for n in names)
     return _dump(example(args.name))
 
 

@@ -135,6 +135,10 @@ def evaluate_table(spec: GraspSpec, r: dict[str, Any]) -> str:
             else:
                 said = f"κ* = {g['scale']:.4g} (±{g['tolerance']:g} relative)"
             out.append(f"  minimum friction, {label}: {said}")
+            if g["scale"] is not None:  # what the multiplier means per contact: κ* μ_i
+                each = ", ".join(f"{c.name} {'-' if mu is None else format(mu, '.4g')}"
+                                 for c, mu in zip(spec.contacts, g["friction"], strict=True))  # fmt: skip
+                out.append(f"    least μ per contact: {each}")
     out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
     return "\n".join(out)
 
@@ -154,14 +158,16 @@ def design_table(spec: GraspSpec, r: dict[str, Any]) -> str:
         out.append(
             f"  {c['name']:<10} {_opt(c['normal_force'])} {_opt(c['tangential_force'])} {_opt(c['normal_moment'])}"
         )
-    out.append(f"  {'load':<14} {'force [N]':<26} {'margin [N]':>10}  {'weakest':<8} {'max|Δq|':>8}  linear")
+    head = f"  {'load':<14} {'force [N]':<26} {'moment [N·m]':<26} {'margin [N]':>10}  {'weakest':<8} {'max|Δq|':>8}"
+    out.append(head + "  linear")
     for e in r["loads"]:
         dq = e["joint_displacement"]
         big = max((abs(x) for x in dq), default=0.0) if dq else None
         ok = {True: "ok", False: "NO", None: "-"}[e["validity"]["linear_model_ok"]]
         flag = "  <- hardest" if e["name"] == r["hardest_load"] else ""
         out.append(
-            f"  {e['name']:<14} {_vec(e['load'][:3]):<26} {_opt(e['margin'])}  {e['weakest_contact'] or '-':<8}"
+            f"  {e['name']:<14} {_vec(e['load'][:3]):<26} {_vec(e['load'][3:]):<26} {_opt(e['margin'])}"
+            f"  {e['weakest_contact'] or '-':<8}"
             f" {_opt(big, '8.3g')}  {ok}{flag}"
         )
     out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
