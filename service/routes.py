@@ -40,10 +40,15 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
 Bases = Query(False, description="Include analysis.E and analysis.P in each result (they grow as l²).")
 
 
-def _body(model: type[BaseModel]) -> dict[str, Any]:
-    """The OpenAPI request body of a route that reads its body itself."""
-    ref = {"$ref": f"#/components/schemas/{model.__name__}"}
-    return {"requestBody": {"required": True, "content": {"application/json": {"schema": ref}}}}
+def _body(*models: type[BaseModel]) -> dict[str, Any]:
+    """The OpenAPI request body of a route that reads its body itself: one model, or any of several."""
+    refs = [{"$ref": f"#/components/schemas/{m.__name__}"} for m in models]
+    schema = refs[0] if len(refs) == 1 else {"anyOf": refs}
+    return {"requestBody": {"required": True, "content": {"application/json": {"schema": schema}}}}
+
+
+#: The options of /v1/evaluate and /v1/design when the body is the bare spec, as /v1/solve takes it.
+BARE = 'with a bare spec as the body (as /v1/solve takes it); with {"spec": …} give it in the body instead'
 
 
 class BatchRequest(BaseModel):
@@ -111,12 +116,17 @@ async def solve_batch(request: Request, bases: bool = Bases) -> Response:
     response_model=EvaluateResult,
     operation_id="evaluate",
     responses=_ERRORS,
-    openapi_extra=_body(EvaluateRequest),
+    openapi_extra=_body(EvaluateRequest, GraspSpec),
 )
-async def evaluate(request: Request) -> Response:
+async def evaluate(
+    request: Request,
+    directions: str | None = Query(None, description=f'"axes" (default) or the directions as JSON text, {BARE}.'),
+    min_friction: bool | None = Query(None, description=f"Also find the minimum friction, {BARE}."),
+) -> Response:
     """Grasp quality: load capacity per direction (active and with every internal force free,
-    side by side) and optionally the minimum friction (docs/quality.md)."""
-    return await compute_of(request).reply(request, "evaluate")
+    side by side) and optionally the minimum friction (docs/quality.md). The body is
+    ``{"spec": …, "directions": …, "min_friction": …}`` or the bare spec with the options in the query."""
+    return await compute_of(request).reply(request, "evaluate", directions=directions, min_friction=min_friction)
 
 
 @router.post(
@@ -139,12 +149,18 @@ async def evaluate_batch(request: Request) -> Response:
     response_model=DesignResult,
     operation_id="design",
     responses=_ERRORS,
-    openapi_extra=_body(DesignRequest),
+    openapi_extra=_body(DesignRequest, GraspSpec),
 )
-async def design(request: Request) -> Response:
+async def design(
+    request: Request,
+    loads: str | None = Query(None, description=f"The loads as JSON text (required), {BARE}."),
+    objective: Literal["max_margin", "min_preload"] | None = Query(None, description=f"max_margin (default), {BARE}."),
+    margin: float | None = Query(None, description=f"The margin every contact keeps, for min_preload [N], {BARE}."),
+) -> Response:
     """The one preload that makes a grasp hold across all the loads it must carry, and each
-    load's answer with it (docs/design.md)."""
-    return await compute_of(request).reply(request, "design")
+    load's answer with it (docs/design.md). The body is ``{"spec": …, "loads": …, …}`` or the bare
+    spec with the options in the query."""
+    return await compute_of(request).reply(request, "design", loads=loads, objective=objective, margin=margin)
 
 
 @router.post("/scene", response_model=Scene, operation_id="scene", responses=_ERRORS, openapi_extra=_body(GraspSpec))

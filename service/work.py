@@ -129,12 +129,34 @@ def batch(
 def _evaluation(data: Any, keys: set[str], what: str) -> tuple[dict[str, Any], Any, bool]:
     """``(data, directions, min_friction)`` of an evaluate body; SpecError names the field."""
     if not isinstance(data, dict) or what not in data or not set(data) <= keys:
-        listed = ", ".join(sorted(keys))
-        raise SpecError([("body", f'give an object with "{what}" and optionally the others of: {listed}')])
+        others = ", ".join(f'"{k}"' for k in sorted(keys - {what}))
+        raise SpecError([("body", f'give an object with "{what}" and optionally {others}')])
     min_friction = data.get("min_friction", False)
     if not isinstance(min_friction, bool):
         raise SpecError([("min_friction", "give true or false")])
     return data, data.get("directions", "axes"), min_friction
+
+
+def _enveloped(data: Any, query: dict[str, Any]) -> bool:
+    """Whether a body is ``{"spec": …, options}`` (else it is the spec itself, as /v1/solve takes it,
+    and its options come from the query); options in both places are refused, naming them."""
+    if not isinstance(data, dict):
+        raise SpecError([("body", 'give the spec (an object), or {"spec": …} with the options beside it')])
+    enveloped = "spec" in data
+    given = [k for k, v in query.items() if v is not None]
+    if enveloped and given:
+        raise SpecError([(given[0], 'give the options in the body beside "spec", or in the query with a bare spec')])
+    return enveloped
+
+
+def _query_json(text: str | None, field: str, default: Any) -> Any:
+    """A query parameter that holds JSON (a list of wrenches, say); ``default`` when absent."""
+    if text is None:
+        return default
+    try:
+        return strict_json(text.encode())
+    except SpecError:
+        raise SpecError([(field, "give JSON text (a list, or an object)")]) from None
 
 
 def _inner_spec(data: Any) -> GraspSpec:
@@ -150,10 +172,16 @@ def _evaluate_one(spec: Any, directions: Any, min_friction: bool) -> dict[str, A
     return evaluate(_inner_spec(spec), directions=directions, min_friction=min_friction)
 
 
-def evaluate_one(data: Any) -> Reply:
+def evaluate_one(data: Any, directions: str | None = None, min_friction: bool | None = None) -> Reply:
+    """An evaluate body ``{"spec": …, "directions": …, "min_friction": …}``, or the bare spec with
+    its options in the query (``directions``: "axes" or JSON text)."""
+
     def compute() -> dict[str, Any]:
-        body, directions, min_friction = _evaluation(data, {"spec", "directions", "min_friction"}, "spec")
-        return _evaluate_one(body["spec"], directions, min_friction)
+        if _enveloped(data, {"directions": directions, "min_friction": min_friction}):
+            body, given, friction = _evaluation(data, {"spec", "directions", "min_friction"}, "spec")
+            return _evaluate_one(body["spec"], given, friction)
+        given = "axes" if directions in (None, "axes") else _query_json(directions, "directions", "axes")
+        return evaluate(_spec(data), directions=given, min_friction=bool(min_friction))
 
     return _guarded(compute)
 
@@ -182,10 +210,20 @@ def evaluate_batch(
     return _results([entry(s) for s in share(body["specs"], part)], part, max_bytes)
 
 
-def design(data: Any) -> Reply:
+def design(data: Any, loads: str | None = None, objective: str | None = None, margin: float | None = None) -> Reply:
+    """A design body ``{"spec": …, "loads": …, "objective": …, "margin": …}``, or the bare spec with
+    its options in the query (``loads``: JSON text, required)."""
+
     def compute() -> dict[str, Any]:
+        if not _enveloped(data, {"loads": loads, "objective": objective, "margin": margin}):
+            if loads is None:
+                raise SpecError(
+                    [("loads", "required: give it in the query with a bare spec, or the body {spec, loads}")]
+                )
+            given = _query_json(loads, "loads", None)
+            return design_preload(_spec(data), given, objective=objective or "max_margin", margin=margin)
         keys = {"spec", "loads", "objective", "margin"}
-        if not isinstance(data, dict) or not {"spec", "loads"} <= set(data) or not set(data) <= keys:
+        if not {"spec", "loads"} <= set(data) or not set(data) <= keys:
             raise SpecError([("body", 'give an object with "spec" and "loads", and optionally "objective", "margin"')])
         spec = _inner_spec(data["spec"])
         return design_preload(

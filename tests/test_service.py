@@ -388,3 +388,32 @@ def test_every_answer_carries_the_security_headers(server):
     # a plot opened on its own runs nothing; a page runs its own files and inline scripts by hash
     assert answers[1].headers["content-security-policy"].startswith("default-src 'none'")
     assert "script-src 'self' 'sha256-" in answers[4].headers["content-security-policy"]
+
+
+def test_evaluate_and_design_take_a_bare_spec_as_solve_does(client):
+    """A newcomer posts the spec itself, as to /v1/solve: the options go in the query."""
+    from graspopt.solver.design import design_preload
+    from graspopt.solver.quality import evaluate
+
+    spec = example("paper-4.1-preloaded")
+    r = client.post("/v1/evaluate", json=spec)
+    assert r.status_code == 200, r.text
+    _same_evaluation(r.json(), evaluate(spec))
+    r = client.post(
+        "/v1/evaluate", params={"min_friction": "true", "directions": '{"sample": 3, "seed": 2}'}, json=spec
+    )
+    assert r.status_code == 200 and r.json()["min_friction"] is not None
+    assert [d["name"] for d in r.json()["directions"]] == [f"sample {k}" for k in range(3)]
+    loads = [[0, 0, -9.81, 0, 0, 0], [0, 1, -9.81, 0, 0, 0]]
+    r = client.post("/v1/design", params={"loads": json.dumps(loads)}, json=spec)
+    assert r.status_code == 200, r.text
+    assert r.json()["worst_margin"] == pytest.approx(design_preload(spec, loads)["worst_margin"], rel=1e-9)
+    # a bare spec's errors are the spec's own fields; options in both places are refused
+    r = client.post("/v1/evaluate", json=_bad("contacts.0.normal", [0, 0, 0]))
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "contacts[0].normal"
+    r = client.post("/v1/evaluate", params={"min_friction": "true"}, json={"spec": spec})
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "min_friction"
+    r = client.post("/v1/design", json=spec)
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "loads"
+    r = client.post("/v1/design", params={"loads": "[[0, 0"}, json=spec)
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "loads"
