@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -308,3 +309,28 @@ def test_a_thumb_left_at_zero_below_its_lower_limit_is_refused_naming_it_and_its
     )
     spec["robot"]["joint_limits"] = "ignore"
     assert solver.parse_spec(spec).robot.configuration.get("joint_12.0") is None
+
+
+def test_a_relative_urdf_path_is_the_file_beside_the_spec(tmp_path):
+    """robot.urdf: "p44.urdf" in a spec file means the URDF beside it, from any working directory;
+    from stdin it is the working directory's."""
+    folder = tmp_path / "grasps"
+    folder.mkdir()
+    (folder / "p44.urdf").write_text(PAPER_44)
+    spec = paper_44_as_urdf()
+    spec["robot"]["urdf"] = "p44.urdf"
+    (folder / "p44.json").write_text(json.dumps(spec))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+
+    def analyse(arg: str, cwd: Path, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, "-m", "graspopt.solver.tools.cli", "analyse", arg], input=stdin,
+                              capture_output=True, text=True, cwd=cwd)  # fmt: skip
+
+    r = analyse(str(folder / "p44.json"), elsewhere)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["e"] == 3
+    r = analyse("-", elsewhere, json.dumps(spec))  # stdin: the working directory's, which has none
+    assert r.returncode == 2 and r.stderr.startswith("graspopt: invalid spec: robot.urdf: p44.urdf: No such file")
+    assert analyse("-", folder, json.dumps(spec)).returncode == 0
+

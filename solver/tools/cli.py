@@ -49,7 +49,19 @@ def read_spec(path: str) -> GraspSpec:
         data = strict_json(text, field=path)
     except SpecError as exc:
         raise CliError(str(exc)) from None
+    if path != "-":
+        data = _urdf_beside(data, Path(path).parent)
     return parse_spec(data)
+
+
+def _urdf_beside(data: Any, folder: Path) -> Any:
+    """The spec with a relative ``robot.urdf`` path made the file beside the spec (a spec and its
+    robot travel together; from stdin a path is the working directory's, as in Python)."""
+    robot = data.get("robot") if isinstance(data, dict) else None
+    urdf = robot.get("urdf") if isinstance(robot, dict) else None
+    if not isinstance(urdf, str) or "<robot" in urdf or urdf.startswith("graspopt:") or Path(urdf).is_absolute():
+        return data
+    return data | {"robot": robot | {"urdf": str((folder / urdf).resolve())}}
 
 
 def _dump(obj: Any) -> str:
