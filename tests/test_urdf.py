@@ -334,3 +334,33 @@ def test_a_relative_urdf_path_is_the_file_beside_the_spec(tmp_path):
     assert r.returncode == 2 and r.stderr.startswith("graspopt: invalid spec: robot.urdf: p44.urdf: No such file")
     assert analyse("-", folder, json.dumps(spec)).returncode == 0
 
+
+def test_graspopt_links_matches_pinocchios_placements():
+    """Every link of the shipped Allegro at a configuration, in the root frame: pinocchio's own."""
+    import pinocchio as pin
+    from graspopt.solver.kinematics.urdf import model_of, urdf_text
+
+    configuration = {"joint_1.0": 0.9, "joint_12.0": 0.5, "joint_13.0": 0.4}
+    r = subprocess.run(
+        [sys.executable, "-m", "graspopt.solver.tools.cli", "links", "graspopt:allegro_right_hand",
+         "--configuration", json.dumps(configuration), "--format", "json"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    frames = {f["link"]: f for f in json.loads(r.stdout)}
+    model = model_of(urdf_text("graspopt:allegro_right_hand"))
+    data = model.createData()
+    q = pin.neutral(model)
+    for name, value in configuration.items():
+        q[model.joints[model.getJointId(name)].idx_q] = value
+    pin.framesForwardKinematics(model, data, q)
+    bodies = [f for f in model.frames if f.type == pin.FrameType.BODY]
+    assert list(frames) == [f.name for f in bodies]
+    for k, f in enumerate(model.frames):
+        if f.type == pin.FrameType.BODY:
+            np.testing.assert_allclose(frames[f.name]["position"], data.oMf[k].translation, atol=1e-12)
+            np.testing.assert_allclose(frames[f.name]["rotation"], data.oMf[k].rotation, atol=1e-12)
+    # a joint left at 0 below its limit is refused, naming it, as in a spec
+    r = subprocess.run([sys.executable, "-m", "graspopt.solver.tools.cli", "links", "graspopt:allegro_right_hand"],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 2 and "--configuration.joint_12.0: 0 rad" in r.stderr

@@ -216,6 +216,35 @@ def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
     return Kinematics(model, ordered, columns, q, *_joint_limits(model, q, ordered))
 
 
+def link_frames(robot: Robot, allow_paths: bool = False) -> list[dict[str, Any]]:
+    """Every link's frame at ``robot.configuration``, in the frame of a spec's positions (``robot.base_link``,
+    or the root), in the URDF's order: ``link``, ``position`` [m] and ``rotation`` (3 × 3 rows: the
+    link's x, y, z axes are its columns), ``quaternion`` ``[w, x, y, z]``. Contacts placed at a
+    link's frame or along its axes need no forward kinematics of the user's own."""
+    pin = _pinocchio()
+    kin = kinematics(robot, allow_paths)
+    model, data = kin.model, kin.model.createData()
+    pin.framesForwardKinematics(model, data, kin.q)
+    base = pin.SE3.Identity()
+    if robot.base_link is not None:
+        base = data.oMf[link_frame(model, robot.base_link, "robot.base_link")]
+    out = []
+    for k, frame in enumerate(model.frames):
+        if frame.type != pin.FrameType.BODY:
+            continue
+        placed = base.actInv(data.oMf[k])
+        q = pin.Quaternion(placed.rotation)
+        out.append(
+            {
+                "link": frame.name,
+                "position": placed.translation.tolist(),
+                "rotation": placed.rotation.tolist(),
+                "quaternion": [q.w, q.x, q.y, q.z],
+            }
+        )
+    return out
+
+
 def _base_placement(spec: GraspSpec, model: Any, data: Any) -> Any:
     """The placement (SE3) of the frame of the spec's positions and normals: ``robot.base_link``, or the root."""
     pin = _pinocchio()

@@ -15,14 +15,16 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
+from pydantic import ValidationError
+
 from ..kernels import hold_blas_to_one_thread
 from ..model.errors import GraspoptError, SpecError
 from ..model.examples import example, example_names
 from ..model.jsontext import strict_json
-from ..model.spec import GraspSpec, parse_spec
+from ..model.spec import GraspSpec, parse_spec, spec_errors
 from ..optimisation.solve import solve
 from ..subspaces.analysis import analyse
-from .report import analysis_table, design_table, evaluate_table, solve_table
+from .report import analysis_table, design_table, evaluate_table, links_table, solve_table
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 70
@@ -225,6 +227,27 @@ def cmd_plot(args: argparse.Namespace) -> str:
     return f"wrote {out} ({len(data)} bytes)"
 
 
+def cmd_links(args: argparse.Namespace) -> str:
+    from ..kinematics import urdf
+    from ..model.spec import Robot
+
+    configuration = {}
+    if args.configuration is not None:
+        try:
+            configuration = strict_json(args.configuration, field="--configuration")
+        except SpecError as exc:
+            raise CliError(str(exc)) from None
+    try:
+        given = {"urdf": args.urdf, "configuration": configuration, "base_link": args.base_link}
+        robot = Robot.model_validate(given | {"joint_limits": args.joint_limits})
+        frames = urdf.link_frames(robot, allow_paths=True)
+    except ValidationError as exc:
+        raise SpecError(spec_errors(exc)) from None
+    except urdf.URDFError as exc:
+        raise SpecError([(exc.field.replace("robot.", "--", 1).replace("--urdf", "URDF"), str(exc))]) from None
+    return links_table(frames, args.base_link) if args.format == "table" else _dump(frames)
+
+
 def cmd_serve(args: argparse.Namespace) -> str:
     # Imported here so that the numerical package never loads the web stack.
     from graspopt.service.main import run
@@ -321,6 +344,18 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument(
         "--batch-lines", type=int, default=1000, help="random grasps per batch run (1 and 2 workers); 0: no batch line"
     )
+
+    sp = add("links", cmd_links, "each link's frame of a URDF at a configuration, in the frame of a spec's positions")
+    sp.add_argument("urdf", metavar="URDF", help="a URDF file, or a shipped robot as graspopt:NAME")
+    sp.add_argument(
+        "--configuration", metavar="JSON", default=None, help='joint values by name [rad or m], e.g. {"joint_1.0": 0.9}'
+    )
+    sp.add_argument("--base-link", default=None, help="the frame of the positions (robot.base_link); default: the root")
+    sp.add_argument(
+        "--joint-limits", choices=["enforce", "ignore"], default="enforce",
+        help="enforce (default): refuse a configuration outside a joint's URDF limits, as a spec does",
+    )  # fmt: skip
+    sp.add_argument("--format", choices=["json", "table"], default="table")
 
     sp = add("serve", cmd_serve, "run the REST service (uvicorn)")
     sp.add_argument("--host", default=None, help="default: GRASPOPT_HOST or 127.0.0.1")

@@ -172,3 +172,14 @@ def design_table(spec: GraspSpec, r: dict[str, Any]) -> str:
         )
     out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
     return "\n".join(out)
+
+
+def links_table(frames: list[dict[str, Any]], base: str | None) -> str:
+    """The links' frames as text: each origin [m] and its z axis (a revolute joint's usual axis)."""
+    out = [f"link frames in the frame of {base or 'the root'} (positions for a spec's contacts) [m]"]
+    width = max(12, *(len(f["link"]) for f in frames))
+    out.append(f"  {'link':<{width}} {'origin':<32} {'z axis':<26} quaternion [w, x, y, z]")
+    for f in frames:
+        z = [row[2] for row in f["rotation"]]
+        out.append(f"  {f['link']:<{width}} {_vec(f['position']):<32} {_vec(z):<26} {_vec(f['quaternion'])}")
+    return "\n".join(out)
