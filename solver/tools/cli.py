@@ -60,7 +60,9 @@ def _urdf_beside(data: Any, folder: Path) -> Any:
     """The spec with a relative ``robot.urdf`` path made the file beside the spec (a spec and its
     robot travel together; from stdin a path is the working directory's, as in Python)."""
     robot = data.get("robot") if isinstance(data, dict) else None
-    urdf = robot.get("urdf") if isinstance(robot, dict) else None
+    if not isinstance(robot, dict):
+        return data
+    urdf = robot.get("urdf")
     if not isinstance(urdf, str) or "<robot" in urdf or urdf.startswith("graspopt:") or Path(urdf).is_absolute():
         return data
     return data | {"robot": robot | {"urdf": str((folder / urdf).resolve())}}
