@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
 import pytest
@@ -434,3 +435,16 @@ def test_every_internal_coordinate_counts_in_min_change_on_every_backend():
     fast = solver.solve(spec, subspace="internal")
     slow = solver.solve(spec | {"solver": "cvxpy"}, subspace="internal")
     assert slow["objective"]["value"] == pytest.approx(fast["objective"]["value"], rel=1e-6)
+
+
+def test_a_program_clarabel_stalls_on_is_solved_by_a_retry():
+    """Found by hypothesis (test_quality): min_effort over every internal force of a grasp with two
+    bonded contacts at one point. Clarabel's defaults stalled (InsufficientProgress) with and without
+    equilibration; the retry with its static regularisation at 1e-7 solves it, and cvxpy agrees."""
+    spec = json.loads(
+        '{"name": "random", "reference_point": [-0.02, -0.02, -0.02], "joints": [{"name": "j0", "type": "revolute", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "parent": null, "stiffness": 1.0}, {"name": "j1", "type": "prismatic", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "parent": null, "stiffness": 1000.0}], "contacts": [{"name": "c0", "link": null, "position": [-0.05, -0.05, -0.022600000000000002], "normal": [-0.956, 0.9239999999999999, -0.764], "model": "complete", "friction": 0.2, "torsional_friction": 0.001, "compliance": {"linear": 1e-05, "angular": 0.05}}, {"name": "c1", "link": null, "position": [-0.05, -0.05, -0.05], "normal": [0.43399999999999994, -0.8220000000000001, -0.998], "model": "frictionless", "friction": 0.2, "torsional_friction": 0.001, "compliance": {"linear": 1e-05, "angular": 0.05}}, {"name": "c2", "link": null, "position": [-0.05, -0.05, -0.05], "normal": [-1.0, -1.0, -1.0], "model": "complete", "friction": 0.2, "torsional_friction": 0.001, "compliance": {"linear": 1e-05, "angular": 0.05}}, {"name": "c3", "link": "j1", "position": [-0.05, -0.05, -0.05], "normal": [-0.894, 0.5920000000000001, -1.0], "model": "frictionless", "friction": 0.2, "torsional_friction": 0.001, "compliance": {"linear": 1e-05, "angular": 0.05}}], "load": {"force": [-10.0, -10.0, -10.0], "moment": [-0.1, -0.1, -0.1]}, "limits": {"normal_force": [0.0, 100.0], "joint_torque": null}, "objective": {"kind": "min_effort", "margin": 0.0}}'
+    )
+    r = solver.solve(spec, subspace="internal")
+    assert r["status"] == "optimal" and r["holds"], r["message"]
+    ref = solver.solve(spec | {"solver": "cvxpy"}, subspace="internal")
+    assert r["objective"]["value"] == pytest.approx(ref["objective"]["value"], abs=1e-6)

@@ -34,13 +34,21 @@ STATUS = {
 CONES = {"nonneg": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
 
 
-def settings(persistent: bool, equilibrate: bool = True) -> clarabel.DefaultSettings:
+def settings(
+    persistent: bool, equilibrate: bool = True, regularisation: float | None = None
+) -> clarabel.DefaultSettings:
     s = clarabel.DefaultSettings()
     s.verbose = False
     s.presolve_enable = not persistent  # data updates need the problem as given
     s.input_sparse_dropzeros = False
     s.equilibrate_enable = equilibrate
+    if regularisation is not None:
+        s.static_regularization_constant = regularisation
     return s
+
+
+#: The settings a solve without an answer is tried again with, in turn (see :func:`answered`).
+RETRIES = ({"equilibrate": False}, {"equilibrate": False, "regularisation": 1e-7})
 
 
 def status_of(sol: object) -> str:
@@ -81,18 +89,24 @@ Data = tuple[Csc | sparse.csc_matrix, Array, Csc | sparse.csc_matrix, Array, lis
 
 def answered(sol: Any, data: Callable[[], Data]) -> Any:
     """Clarabel's ``sol``; when it ended without an answer (out of iterations, numerical trouble),
-    the same problem (``data()``, built only then) solved once more without equilibration, if that
-    one has an answer. Every Clarabel solve of the package goes through here.
+    the same problem (``data()``, built only then) solved again with each of :data:`RETRIES` in
+    turn, the first answer kept. Every Clarabel solve of the package goes through here.
 
     Seen: ``min ‖y‖²`` under bounds that ``y = 0`` meets strictly (every contact bonded, no load)
-    ran out of iterations with it and solved in 7 without; a capacity direction the grasp holds
-    without end read "did not solve" instead of unbounded.
+    ran out of iterations with equilibration and solved in 7 without; a capacity direction the
+    grasp holds without end read "did not solve" instead of unbounded. A min_effort program over
+    every internal force of two bonded contacts at one point (a matrix entry of 6e-18 beside ones
+    of 0.8) stalled (InsufficientProgress) both ways, and solved with the static regularisation
+    at 1e-7 instead of 1e-8.
     """
     if status_of(sol) != "solver_error":
         return sol
     P, q, A, b, cones = data()
-    again = clarabel.DefaultSolver(P, q, A, b, cones, settings(False, equilibrate=False)).solve()
-    return again if status_of(again) != "solver_error" else sol
+    for retry in RETRIES:
+        again = clarabel.DefaultSolver(P, q, A, b, cones, settings(False, **retry)).solve()
+        if status_of(again) != "solver_error":
+            return again
+    return sol
 
 
 def csc(m: Array) -> Csc:
