@@ -141,6 +141,9 @@ def test_an_interrupted_run_resumes_without_redoing_or_losing_a_line(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # Ctrl-C as a terminal sends it: a test run in the background of a shell inherits SIGINT
+        # ignored, and Python then installs no KeyboardInterrupt for it (the run finished, exit 0)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
