@@ -47,10 +47,11 @@ def limited_specs(draw: st.DrawFn) -> dict:
     q = len(spec["joints"])
     limits = spec["limits"]
     limits["normal_force"] = [draw(st.sampled_from([0.0, 0.5])), draw(st.sampled_from([None, 20.0]))]
+    # one number, one per joint, or keyed by name (the joints left out unbounded: no rows)
     if q and draw(st.booleans()):
-        limits["joint_torque"] = draw(st.sampled_from([3.0, [float(1 + j) for j in range(q)]]))
+        limits["joint_torque"] = draw(st.sampled_from([3.0, [float(1 + j) for j in range(q)], {"j0": 2.0}]))
     if q and draw(st.booleans()):
-        limits["joint_displacement"] = draw(st.sampled_from([0.05, [0.01 * (1 + j) for j in range(q)]]))
+        limits["joint_displacement"] = draw(st.sampled_from([0.05, [0.01 * (1 + j) for j in range(q)], {"j0": 0.02}]))
     if draw(st.booleans()):
         limits["object_displacement"] = {
             "translation": draw(st.sampled_from([None, 0.002])),

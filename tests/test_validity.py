@@ -407,3 +407,22 @@ def test_positions_typed_in_mm_are_asked_about():
 )
 def test_the_shipped_grasps_pass_their_checks(name):
     assert solver.solve(example(name))["checks"] == []
+
+
+def test_joint_bounds_keyed_by_name_are_the_list_with_the_others_unbounded():
+    """The Allegro's joints by URDF name: bounding two of them is the per-joint list with the others
+    free (1e9), on the compiled program and on cvxpy's."""
+    spec = example("allegro-power")
+    names = solver.analyse(spec)["joint_names"]
+    keyed = {"joint_1.0": 0.01, "joint_12.0": 0.02}
+    listed = [keyed.get(n, 1e9) for n in names]
+    by_name = solver.solve(_limited(spec, joint_displacement=keyed))
+    by_list = solver.solve(_limited(spec, joint_displacement=listed))
+    assert by_name["status"] == by_list["status"] == "optimal"
+    assert by_name["margin"] == pytest.approx(by_list["margin"], rel=1e-5)
+    ref = solver.solve(_limited(spec, joint_displacement=keyed) | {"solver": "cvxpy"})
+    assert by_name["margin"] == pytest.approx(ref["margin"], rel=1e-5)
+    moved = dict(zip(names, by_name["joint_displacement"], strict=True))
+    assert abs(moved["joint_1.0"]) <= 0.01 * (1 + 1e-6) and abs(moved["joint_12.0"]) <= 0.02 * (1 + 1e-6)
+    with pytest.raises(solver.SpecError, match=r"^limits.joint_torque.thumb: no joint 'thumb'; joints: joint_0.0, "):
+        solver.parse_spec(_limited(spec, joint_torque={"thumb": 1.0}))

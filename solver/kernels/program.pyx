@@ -227,8 +227,11 @@ def parametric(
     for i in range(k):
         count += (0 if models[i] == COMPLETE else (1 if models[i] == FRICTIONLESS else (3 if models[i] == HARD else 4)))
         count += (0 if models[i] == COMPLETE else 1) + (1 if bounded else 0)
-    for i in range(q):
-        count += 2 * has_tau + 2 * has_dq
+    for i in range(q):  # a bound's infinite sides (a joint left out of a keyed bound) have no row
+        if has_tau:
+            count += 2 * isfinite(tau[i])
+        if has_dq:
+            count += 2 * isfinite(dq[i])
         if has_pos:
             count += isfinite(upper[i]) + isfinite(lower[i])
     count += (6 if isfinite(tb) else 0) + (6 if isfinite(rb) else 0)

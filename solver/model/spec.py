@@ -25,9 +25,11 @@ from pydantic import (
     BaseModel,
     BeforeValidator,
     ConfigDict,
+    Discriminator,
     Field,
     PrivateAttr,
     StringConstraints,
+    Tag,
     ValidationError,
     ValidationInfo,
     model_validator,
@@ -82,6 +84,25 @@ Coefficient = Annotated[float, Field(gt=0.0, le=1e3, strict=True)]
 Bound = Annotated[float, Field(gt=0.0, le=1e9, strict=True)]
 BoundList = Annotated[list[Bound], Field(max_length=MAX_JOINTS)]
 Weight = Annotated[float, Field(ge=1e-6, le=1e6, strict=True)]
+KeyedBounds = Annotated[dict[Name, Bound], Field(max_length=MAX_JOINTS)]
+
+#: The tags of the joint bounds' two shapes: in an error's location, dropped (field_path).
+PER_JOINT, BY_NAME = "per joint", "by name"
+
+
+def _bounds_shape(v: Any) -> str | None:
+    return BY_NAME if isinstance(v, dict) else (PER_JOINT if isinstance(v, list | tuple) else None)
+
+
+#: Joint bounds: one number (made a list of one), one per joint, or keyed by joint name.
+JointBounds = Annotated[
+    Annotated[BoundList, Tag(PER_JOINT)] | Annotated[KeyedBounds, Tag(BY_NAME)],
+    Discriminator(
+        _bounds_shape,
+        custom_error_type="bounds_shape",
+        custom_error_message='give one number, one per joint [..], or by joint name {"joint": bound}',
+    ),
+]
 Matrix = Annotated[list[Row], Field(max_length=MAX_COMPONENTS)]
 
 
@@ -181,14 +202,15 @@ class Limits(_Model):
     normal_force: tuple[Number, Number | None] = Field(
         (0.0, None), description="[f_min, f_max] on every normal force [N]; null = no upper bound."
     )
-    joint_torque: Annotated[BoundList | None, BeforeValidator(_scalar_to_list)] = Field(
+    joint_torque: Annotated[JointBounds | None, BeforeValidator(_scalar_to_list)] = Field(
         None,
-        description="|τ_j| bound [N·m or N]: one number for all joints, or one per joint.",
+        description="|τ_j| bound [N·m or N]: one number for all joints, one per joint (in the order of "
+        "analysis.joint_names: the URDF's for a robot), or by joint name (joints left out are unbounded).",
     )
-    joint_displacement: Annotated[BoundList | None, BeforeValidator(_scalar_to_list)] = Field(
+    joint_displacement: Annotated[JointBounds | None, BeforeValidator(_scalar_to_list)] = Field(
         None,
-        description="|Δq_j| bound [rad for revolute, m for prismatic joints]: one number for all joints, "
-        "or one per joint. Keeps the answer inside the small-displacement model.",
+        description="|Δq_j| bound on the set-points [rad for revolute, m for prismatic joints]: one number for all "
+        "joints, one per joint, or by joint name (joints left out are unbounded).",
     )
     object_displacement: ObjectDisplacement | None = Field(
         None, description="Bounds on the object's displacement Δu; null = none."
@@ -500,9 +522,13 @@ def _cross_errors(spec: GraspSpec, urdf_paths: bool = False) -> list[tuple[str, 
     lo, hi = spec.limits.normal_force
     if hi is not None and hi < lo:
         out.append(("limits.normal_force", f"upper bound {hi} is below lower bound {lo}"))
+    names = spec.joint_names
     for name in ("joint_torque", "joint_displacement"):
         bounds = getattr(spec.limits, name)
-        if bounds is not None and len(bounds) not in (1, spec.q):
+        if isinstance(bounds, dict):
+            known = ", ".join(names)
+            out += [(f"limits.{name}.{k}", f"no joint {k!r}; joints: {known}") for k in bounds if k not in names]
+        elif bounds is not None and len(bounds) not in (1, spec.q):
             out.append((f"limits.{name}", f"expected 1 or {spec.q} bounds, got {len(bounds)}"))
     weights = spec.objective.joint_weights
     if weights is not None and len(weights) != spec.q:
@@ -521,6 +547,8 @@ def field_path(loc: tuple[Any, ...]) -> str:
     """Render a pydantic location as ``contacts[2].normal[0]``."""
     out = ""
     for part in loc:
+        if part in (PER_JOINT, BY_NAME):  # which shape of a joint bound: not a field
+            continue
         out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
     return out
 

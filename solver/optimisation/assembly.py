@@ -29,7 +29,6 @@ def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -
     m, lim, obj = d.matrices, spec.limits, spec.objective
     active = subspace == "active"
     contacts = spec.contacts
-    q = m.J.shape[1]
     f_max = lim.normal_force[1]
     moved = lim.object_displacement
     P, q0, A, b0, cones, margin_index, A_t, P_t, q_t, P_tt = kernel.parametric(
@@ -47,8 +46,8 @@ def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -
         obj.margin or 0.0,
         lim.normal_force[0],
         np.nan if f_max is None else f_max,
-        bounds_of(lim.joint_torque, q),
-        bounds_of(lim.joint_displacement, q),
+        bounds_of(lim.joint_torque, spec.joint_names),
+        bounds_of(lim.joint_displacement, spec.joint_names),
         position_bounds(spec),
         np.nan if moved is None or moved.translation is None else moved.translation,
         np.nan if moved is None or moved.rotation is None else moved.rotation,

@@ -244,9 +244,14 @@ def _box(kind: str, f: Affine, lower: Array, upper: Array, labels: list[str], pr
     return Box(kind, f, lower, upper, tuple(labels), np.zeros(len(lower)), prismatic)
 
 
-def bounds_of(given: list[float] | None, k: int) -> Array | None:
-    """A bound given as one number or one per row, as ``k`` rows (None: no bound)."""
-    return None if given is None else np.resize(np.asarray(given, dtype=float), k)
+def bounds_of(given: list[float] | dict[str, float] | None, names: Sequence[str]) -> Array | None:
+    """A bound given as one number, one per row or by name, as one per name (None: no bound; a name
+    left out of the keyed form: inf, no row)."""
+    if given is None:
+        return None
+    if isinstance(given, dict):
+        return np.array([given.get(n, np.inf) for n in names], dtype=float)
+    return np.resize(np.asarray(given, dtype=float), len(names))
 
 
 def position_bounds(spec: GraspSpec) -> tuple[Array, Array] | None:
@@ -269,10 +274,9 @@ def _boxes(
     and ``change`` None in the internal subspace; ``loaded``: ``u_w``, the object's displacement
     under the load change, as a function of the variables, (6, width) and (6,))."""
     m, lim = d.matrices, spec.limits
-    q = m.J.shape[1]
     names = spec.joint_names
     out = []
-    tau = bounds_of(lim.joint_torque, q)
+    tau = bounds_of(lim.joint_torque, names)
     if tau is not None:
         out.append(_box("joint_torque", torque, -tau, tau, names, m.prismatic))
     if change is None:
@@ -280,7 +284,7 @@ def _boxes(
     joints = Affine(d.active_to_joints @ change.a, d.active_to_joints @ change.c)  # Δq = M_q (y − y0) + N z
     if along is not None:
         joints = Affine(joints.a + d.fiber @ along.a, joints.c)
-    dq = bounds_of(lim.joint_displacement, q)
+    dq = bounds_of(lim.joint_displacement, names)
     if dq is not None:
         out.append(_box("joint_displacement", joints, -dq, dq, names, m.prismatic))
     position = position_bounds(spec)
