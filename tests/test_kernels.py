@@ -50,7 +50,7 @@ def test_the_kernel_matches_numpy_on_every_shipped_example(name):
         s = parse_spec(spec)
     except SpecError:
         pytest.skip("an example of a bad spec")
-    if s.joints is None or s.robot is not None or s.matrices is not None:
+    if s.robot is not None or s.matrices is not None:
         pytest.skip("not the geometry form: its G and J do not come from the joints")
     _assert_matches(spec)
 

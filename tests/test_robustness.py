@@ -158,14 +158,14 @@ def test_a_body_that_stalled_the_event_loop_is_refused_quickly(watched):
 
 
 def test_work_over_the_budget_is_stopped_and_answered_503(watched):
-    big = random_grasp(256, seed=1)
-    for variant in ({"solver": "cvxpy"}, {"friction_model": {"kind": "pyramid", "facets": 64}, "solver": "osqp"}):
-        start = time.perf_counter()
-        r = post(watched, "/v1/solve", json.dumps(big | variant).encode())
-        assert r.status_code in (200, 503), r.text[:200]
-        if r.status_code == 503:
-            assert "longer than its budget of 2 s and was stopped" in r.json()["message"]
-        assert time.perf_counter() - start < 10.0
+    # 256 contacts under 64-facet pyramids through OSQP: 138 s solved directly here, ~70 times the
+    # budget, so no machine answers it in time (cvxpy's 5.5 s could, on a fast one: not used)
+    big = random_grasp(256, seed=1) | {"friction_model": {"kind": "pyramid", "facets": 64}, "solver": "osqp"}
+    start = time.perf_counter()
+    r = post(watched, "/v1/solve", json.dumps(big).encode())
+    assert r.status_code == 503, r.text[:200]
+    assert "longer than its budget of 2 s and was stopped" in r.json()["message"]
+    assert time.perf_counter() - start < 10.0
     _settled(watched)  # the stopped worker was replaced: the service still computes
 
 
