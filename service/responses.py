@@ -1,6 +1,6 @@
 """JSON responses rendered by orjson: results are mostly floats, which orjson
-formats several times faster than the standard library (measured: ~130 µs → ~15 µs
-for a 4.4 result), and that is a good part of a request's time."""
+formats several times faster than the standard library, and that is a good part
+of a request's time."""
 
 from __future__ import annotations
 

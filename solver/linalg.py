@@ -32,8 +32,8 @@ def probe(n: int, k: int) -> Array:
 
 
 def largest(x: Array) -> float:
-    """The largest entry of a nonnegative array, 0 when it is empty (``x.max(initial=0.0)`` takes
-    ~3 µs through numpy's Python wrapper, this ~0.5 µs)."""
+    """The largest entry of a nonnegative array, 0 when it is empty (``x.max(initial=0.0)`` goes
+    through numpy's Python wrapper of the reduction; this does not)."""
     return float(x.max()) if x.size else 0.0
 
 

@@ -16,8 +16,8 @@ tests/ keeps the numpy formulation of the first two and checks that each kernel 
 it to round-off on random grasps; the program's is the package's own Python assembly.
 
 BLAS threads. OpenBLAS wakes its thread pool even at a grasp's size, and on a busy machine the
-threads only contend: on the project's 2-core machine a new 64-contact grasp took 94–140 ms
-instead of 71, and two batch workers ran at half the rate of one. The kernels avoid OpenBLAS's
+threads only contend: a new grasp's decomposition slows down, and two batch workers ran at half
+the rate of one (the bench's batch line shows it). The kernels avoid OpenBLAS's
 own threaded routines where a grasp is small (the SPD inverse is unblocked), and the processes
 graspopt runs itself (the CLI, batch workers and Ray tasks, the service and its workers) call
 :func:`hold_blas_to_one_thread` when they start. A library does not change its caller's

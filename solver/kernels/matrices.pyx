@@ -166,9 +166,9 @@ def inverse_spd(const double[:, ::1] m):
     LinAlgError when it is not positive definite.
 
     LAPACK's unblocked steps (potf2, then potri's trti2 and lauu2): OpenBLAS's own blocked potrf
-    and potri wake its thread pool at any size, and on a busy machine the threads only contend (a
-    12×12 inverse took ~7 µs instead of ~2.5, and two processes inverting at once ran slower
-    together than one alone). At the sizes of grasps the blocked forms gain nothing.
+    and potri wake its thread pool at any size, and on a busy machine the threads only contend (two
+    processes inverting at once ran slower together than one alone). At the sizes of grasps the
+    blocked forms gain nothing.
     """
     cdef int n = m.shape[0], info = 0, i, j
     same(m.shape[1], n, "columns of a square matrix")

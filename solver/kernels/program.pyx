@@ -4,12 +4,12 @@
 solver/optimisation/problem.py states the problem and solver/optimisation/program.py assembles
 it (``build_problem(…, parametric=True)``, then ``parametric_program``): their docstrings say
 what each row means. This kernel writes the same rows, in the same order, with the same cones,
-straight from the grasp's matrices: a new geometry paid ~200 µs for the two in Python, most of
-it numpy's per-call overhead on rows of a dozen numbers. The Python pair stays the definition
+straight from the grasp's matrices: in Python most of a new geometry's cost for the two was
+numpy's per-call overhead on rows of a dozen numbers (the bench times it). The Python pair stays the definition
 (tests/test_assembly.py checks this kernel against it) and serves everything else: the
 pyramids, the other backends, the infeasibility diagnosis.
 
-Variables ``x = (y, [s])``, parameters ``θ = (t0, y0)``; a constraint ``a·(x, θ) + c ∈ K`` is
+Variables ``x = (y, [s])``, parameters ``θ = (t0, y0, u_w)``; a constraint ``a·(x, θ) + c ∈ K`` is
 stored as Clarabel's ``b − A x ∈ K``: ``A = −a_x``, ``A_θ = −a_θ`` and ``b0 = c``.
 """
 

@@ -118,4 +118,4 @@ def _with_call(known: Known, data: dict[str, Any]) -> GraspSpec | None:
         return None
     if given.solver not in KNOWN_SOLVERS:  # type: ignore[attr-defined]
         return None
-    return known.spec.model_copy(update=given.__dict__)  # its fields, as a plain dict (dict(given) costs ~4 µs)
+    return known.spec.model_copy(update=given.__dict__)  # its fields, as a plain dict (dict(given) iterates them)

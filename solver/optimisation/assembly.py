@@ -2,9 +2,9 @@
 
 :func:`solver.optimisation.program.parametric_program` of :func:`build_problem` (``parametric=True``)
 is the definition: readable, row by row, and what every other backend, the diagnosis and the
-pyramids use. A new geometry solved with exact cones (the default) pays it once, ~200 µs in
-numpy calls on rows of a dozen numbers; solver/kernels/program.pyx writes the same rows in the
-same order from the grasp's matrices in a few µs (tests/test_assembly.py holds the two equal).
+pyramids use. A new geometry solved with exact cones (the default) pays it once, in numpy calls
+on rows of a dozen numbers; solver/kernels/program.pyx writes the same rows in the same order
+from the grasp's matrices in one compiled call (tests/test_assembly.py holds the two equal).
 """
 
 from __future__ import annotations

@@ -64,7 +64,7 @@ class CompiledHandle:
             l = self.spec.l
             forces = _numbers(current_forces, l, "current_forces", f"give {l} finite numbers (l, in the order of t)")
         # the fast path needs only w and the forces; a spec with them is made only for a problem stated
-        # afresh (another backend, the infeasibility diagnosis): a copy costs ~10 µs a call
+        # afresh (another backend, the infeasibility diagnosis): a copy per call would cost a control loop
         return solve_compiled(self.spec, self.compiled, self.bases, start, Call(w, forces, self._with(w, forces)))
 
     def _with(self, w: np.ndarray, forces: list[float] | None) -> Callable[[], GraspSpec]:

@@ -9,8 +9,8 @@ within the bounds gives the same forces, and since ``M_q``'s columns are orthogo
     lower ≤ F_other x_other + F_z z + c ≤ upper
 
 that the displacement boxes leave at that ``y``: a least-distance problem in ``r`` variables,
-solved by DAQP (a dual active-set solver made for small dense QPs of exactly this kind: ~10 µs
-where setting an interior-point solver up per call cost ~0.7 ms on the Allegro fingertip grasp).
+solved by DAQP (a dual active-set solver made for small dense QPs of exactly this kind, where
+setting an interior-point solver up per call cost more than the grasp's own solve).
 """
 
 from __future__ import annotations

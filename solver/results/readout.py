@@ -55,7 +55,7 @@ class Reading(NamedTuple):
 
     ``contacts``: per contact, ``name``, ``force``, ``moment``, ``normal_force``,
     ``tangential_force``, ``normal_moment`` and ``margin`` (None on a complete contact).
-    A named tuple, not a frozen dataclass: made on every solve, it costs 0.3 µs, not 1.5."""
+    A named tuple, not a frozen dataclass: it is made on every solve, and a tuple is made faster."""
 
     t: list[float]
     load: list[float]

@@ -161,8 +161,8 @@ class Decomposition:
     @functools.cached_property
     def coordinate_maps(self) -> tuple[Array, Array]:
         """``(Y_E, Y_P)``, (e, l) and (p, l): the coefficients of the K^{-1}-orthogonal projections
-        of a ``t`` onto ``E`` and ``P`` are ``Y t`` (a controller passes measured forces every call;
-        factoring per call cost ~20 µs)."""
+        of a ``t`` onto ``E`` and ``P`` are ``Y t`` (a controller passes measured forces every call,
+        and a product is cheaper than factoring each time)."""
 
         def coefficients(basis: Array) -> Array:
             cb = self.matrices.compliance @ basis

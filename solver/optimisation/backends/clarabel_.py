@@ -63,9 +63,9 @@ class Csc:
     sorted, no duplicates), the attributes of a scipy CSC matrix (its binding's
     ``cscmatrix_py.rs`` reads those and no others; ``nnz`` is kept for older versions).
 
-    Why not scipy's: its constructor checks the arrays' format and chooses their index type,
-    ~20 µs a matrix on arrays built right here; that was a quarter of Clarabel's own set-up and
-    solve on a new geometry, paid in :func:`_data` on every first solve.
+    Why not scipy's: its constructor checks the arrays' format and chooses their index type, work
+    already done for arrays built right here, and a large share of a new geometry's first solve
+    (:func:`_data` pays it every time).
     """
 
     data: Array  # (nnz,)
