@@ -225,9 +225,7 @@ def link_frames(robot: Robot, allow_paths: bool = False) -> list[dict[str, Any]]
     kin = kinematics(robot, allow_paths)
     model, data = kin.model, kin.model.createData()
     pin.framesForwardKinematics(model, data, kin.q)
-    base = pin.SE3.Identity()
-    if robot.base_link is not None:
-        base = data.oMf[link_frame(model, robot.base_link, "robot.base_link")]
+    base = _base_placement(robot, model, data)
     out = []
     for k, frame in enumerate(model.frames):
         if frame.type != pin.FrameType.BODY:
@@ -245,12 +243,12 @@ def link_frames(robot: Robot, allow_paths: bool = False) -> list[dict[str, Any]]
     return out
 
 
-def _base_placement(spec: GraspSpec, model: Any, data: Any) -> Any:
-    """The placement (SE3) of the frame of the spec's positions and normals: ``robot.base_link``, or the root."""
+def _base_placement(robot: Robot | None, model: Any, data: Any) -> Any:
+    """The placement (SE3) of the frame of a spec's positions and normals: ``robot.base_link``, or the root."""
     pin = _pinocchio()
-    if spec.robot is None or spec.robot.base_link is None:
+    if robot is None or robot.base_link is None:
         return pin.SE3.Identity()
-    return data.oMf[link_frame(model, spec.robot.base_link, "robot.base_link")]
+    return data.oMf[link_frame(model, robot.base_link, "robot.base_link")]
 
 
 def link_point_jacobians(spec: GraspSpec, kin: Kinematics) -> list[Array]:
@@ -260,7 +258,7 @@ def link_point_jacobians(spec: GraspSpec, kin: Kinematics) -> list[Array]:
     data = model.createData()
     pin.computeJointJacobians(model, data, kin.q)
     pin.updateFramePlacements(model, data)
-    base = _base_placement(spec, model, data)
+    base = _base_placement(spec.robot, model, data)
     R, origin = base.rotation, base.translation
     out = []
     for i, c in enumerate(spec.contacts):
@@ -294,7 +292,7 @@ def joint_positions(spec: GraspSpec, kin: Kinematics) -> tuple[list[str], Array,
     data = model.createData()
     pin.forwardKinematics(model, data, kin.q)
     pin.updateFramePlacements(model, data)
-    inverse = _base_placement(spec, model, data).inverse()
+    inverse = _base_placement(spec.robot, model, data).inverse()
     names = [model.names[i] for i in range(1, model.njoints)]
     origins = np.array([(inverse * data.oMi[i]).translation for i in range(1, model.njoints)]).reshape(-1, 3)
     parents = [int(model.parents[i]) - 1 for i in range(1, model.njoints)]
