@@ -71,10 +71,9 @@ def design_program(
     if kind == "max_margin" and not problem.maximises_margin:  # no contact has a margin: limits only
         problem = dataclasses.replace(problem, kind="min_change")
     full = cone_program(problem)
-    e, l, K = problem.e, len(problem.t0), len(loads)
-    w = problem.width
+    e, l, K, w = problem.e, len(problem.t0), len(loads), problem.width
     A = full.A
-    A_y, A_t, A_y0, A_u = A[:, :e], A[:, e : e + l], A[:, e + l : w - 6], A[:, w - 6 : w]
+    A_y, A_t, A_y0, A_u = problem.column_blocks(A)
     y0, _ = current_coordinates(spec, d)
     # each load's constant rows, at its load part, the current y0 and its object displacement
     moved = [load_displacement_of(d, "active", wk, spec.current_forces) for wk in loads]

@@ -125,6 +125,12 @@ class GraspProblem:
         """Columns of every affine map: ``e``, plus ``l + e + 6`` in the parametric form."""
         return self.e + self.n_param
 
+    def column_blocks(self, A: Array) -> tuple[Array, Array, Array, Array]:
+        """A parametric program's matrix (its variables' columns first) split as the columns of
+        ``(y, t0, y0, u_w)``: the variables, then each parameter's."""
+        e, l, w = self.e, len(self.t0), self.width
+        return A[:, :e], A[:, e : e + l], A[:, e + l : w - 6], A[:, w - 6 : w]
+
     @property
     def margin_contacts(self) -> tuple[ContactTerms, ...]:
         return tuple(c for c in self.contacts if c.has_margin)

@@ -89,14 +89,9 @@ def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> Capaci
     # min_change with the required margin: margins ≥ m, no margin variable (its objective is dropped)
     p = dataclasses.replace(build_problem(spec, d, subspace, parametric=True), kind="min_change")
     full = cone_program(p)
-    e, l = p.e, len(p.t0)
-    A = full.A
     r = fiber_width(spec, d, subspace)
     rows = fiber_rows(p, r) if r else None
-    w = p.width
-    return CapacityProgram(
-        p, A[:, :e], A[:, e : e + l], A[:, e + l : w - 6], A[:, w - 6 : w], full.b, full.cones, full.row_labels, rows
-    )
+    return CapacityProgram(p, *p.column_blocks(full.A), full.b, full.cones, full.row_labels, rows)
 
 
 class CapacitySolver:
