@@ -448,3 +448,14 @@ def test_a_program_clarabel_stalls_on_is_solved_by_a_retry():
     assert r["status"] == "optimal" and r["holds"], r["message"]
     ref = solver.solve(spec | {"solver": "cvxpy"}, subspace="internal")
     assert r["objective"]["value"] == pytest.approx(ref["objective"]["value"], abs=1e-6)
+
+
+def test_a_feasible_program_clarabel_stalls_on_even_with_retries_falls_back_to_cvxpy():
+    """Found by hypothesis (test_quality), the same family as above: min_effort over every internal
+    force of bonded contacts, whose optimal set is a whole subspace. Clarabel stalled with every retry;
+    the grasp is feasible (the diagnosis widens nothing), so cvxpy's own form of it is solved."""
+    spec = json.loads(
+        '{"name": "random", "reference_point": [-0.02, -0.02, -0.02], "joints": [{"name": "j0", "type": "revolute", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "parent": null, "stiffness": 1.0}, {"name": "j1", "type": "prismatic", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "parent": null, "stiffness": 1000.0}], "contacts": [{"name": "c0", "link": null, "position": [-0.05, 0.026800000000000004, -0.042800000000000005], "normal": [-0.99, 0.966, 0.246], "model": "complete", "friction": 0.2132989884416735, "torsional_friction": 0.0010471285480508996, "compliance": {"linear": 1e-05, "angular": 0.053575965261880326}}, {"name": "c1", "link": "j0", "position": [-0.0499, -0.05, -0.05], "normal": [0.556, -0.874, -0.79], "model": "frictionless", "friction": 0.2, "torsional_friction": 0.0029512092266663855, "compliance": {"linear": 1.0964781961431852e-05, "angular": 0.05482390980715926}}, {"name": "c2", "link": null, "position": [-0.05, -0.05, -0.05], "normal": [-1.0, -1.0, -1.0], "model": "complete", "friction": 0.2, "torsional_friction": 0.001, "compliance": {"linear": 1e-05, "angular": 0.07744083094562408}}, {"name": "c3", "link": "j1", "position": [0.0314, -0.0488, -0.05], "normal": [-0.996, -1.0, -0.8280000000000001], "model": "frictionless", "friction": 0.2, "torsional_friction": 0.0012589254117941673, "compliance": {"linear": 1.3182567385564071e-05, "angular": 0.05}}], "load": {"force": [-10.0, -10.0, -10.0], "moment": [-0.1, -0.1, -0.1]}, "limits": {"normal_force": [0.0, 100.0], "joint_torque": null}, "objective": {"kind": "min_effort", "margin": 0.0}}'
+    )
+    r = solver.solve(spec, subspace="internal")
+    assert r["status"] == "optimal" and r["holds"] and r["solver"]["backend"] == "cvxpy", r["message"]

@@ -54,6 +54,11 @@ def _optimise(
     slack, report = diagnose(problem)
     # the objective and solver fields then describe the widened problem's solve
     best = backend(solver)(problem.relaxed(slack))
+    if best.status == "solver_error" and solver == "clarabel":
+        # a feasible program Clarabel stalls on, with every retry (backends/clarabel_.py answered):
+        # seen on min_effort over every internal force of bonded contacts, whose optimal set is a
+        # whole subspace; cvxpy states the same problem in its own form, which it solves
+        best = backend("cvxpy")(problem.relaxed(slack))
     if not report:  # every widening is round-off: the grasp sits on its limits, and that is allowed
         return (best, best.y, []) if best.status == "optimal" and best.y is not None else (sol, y0, [])
     if best.y is None:
