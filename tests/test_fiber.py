@@ -159,9 +159,10 @@ def test_weighted_unbounded_dq_is_the_least_weighted_norm_one(spec, data):
     np.testing.assert_allclose(M @ dq, change, rtol=0, atol=1e-9 * scale * max(1.0, float(np.abs(M).max())))
     least = np.linalg.pinv((M / w) / m.unit_scale[:, None], rcond=1e-10) @ (change / m.unit_scale) / w
     assert np.linalg.norm(w * dq) == pytest.approx(np.linalg.norm(w * least), rel=1e-9, abs=1e-12 * scale)
-    # and the weights do not change what the fiber is, only which of its points is returned
+    # and the weights do not change what the fiber is, only which of its points is returned: the
+    # same program, solved by another persistent solver, to Clarabel's accuracy
     plain = solver.solve(spec)
-    assert r["objective"]["value"] == pytest.approx(plain["objective"]["value"], rel=1e-9, abs=1e-9)
+    assert r["objective"]["value"] == pytest.approx(plain["objective"]["value"], rel=1e-6, abs=1e-9)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
