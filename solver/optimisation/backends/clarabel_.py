@@ -48,7 +48,11 @@ def settings(
 
 
 #: The settings a solve without an answer is tried again with, in turn (see :func:`answered`).
-RETRIES = ({"equilibrate": False}, {"equilibrate": False, "regularisation": 1e-7})
+RETRIES = (
+    {"equilibrate": False},
+    {"equilibrate": False, "regularisation": 1e-7},
+    {"regularisation": 1e-6},
+)
 
 
 def status_of(sol: object) -> str:
@@ -97,7 +101,9 @@ def answered(sol: Any, data: Callable[[], Data]) -> Any:
     grasp holds without end read "did not solve" instead of unbounded. A min_effort program over
     every internal force of two bonded contacts at one point (a matrix entry of 6e-18 beside ones
     of 0.8) stalled (InsufficientProgress) both ways, and solved with the static regularisation
-    at 1e-7 instead of 1e-8.
+    at 1e-7 instead of 1e-8. A min_effort program over every internal force of a random grasp
+    whose best margin is 0 (two flipped frictionless normals) stalled with every setting but a
+    regularisation of 1e-6 with equilibration.
     """
     if status_of(sol) != "solver_error":
         return sol
