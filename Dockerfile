@@ -13,6 +13,7 @@ RUN apt-get update \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY pyproject.toml README.md ./
+COPY delivery ./delivery
 COPY solver ./solver
 COPY service ./service
 RUN pip wheel --no-deps --wheel-dir /wheels .
@@ -33,11 +34,13 @@ RUN apt-get update \
 WORKDIR /app
 RUN useradd --create-home --uid 10001 graspopt
 
-# The dependencies first, read from pyproject.toml alone (with the URDF extra), in their own
-# layer: a change to the source then reinstalls only graspopt itself.
+# The dependencies first, read from pyproject.toml alone (the core, and the service, plots and URDF
+# extras, whose references to graspopt's own extras are dropped), in their own layer: a change to
+# the source then reinstalls only graspopt itself.
 COPY pyproject.toml ./
 RUN python -c "import tomllib; p = tomllib.load(open('pyproject.toml', 'rb'))['project']; \
-print('\n'.join(p['dependencies'] + p['optional-dependencies']['urdf']))" > /tmp/requirements.txt \
+extra = p['optional-dependencies']; wanted = [r for e in ('service', 'plots', 'urdf') for r in extra[e]]; \
+print('\n'.join(p['dependencies'] + [r for r in wanted if not r.startswith('graspopt')]))" > /tmp/requirements.txt \
     && pip install -r /tmp/requirements.txt \
     && python -c "import pinocchio"
 
@@ -45,7 +48,7 @@ print('\n'.join(p['dependencies'] + p['optional-dependencies']['urdf']))" > /tmp
 # build (the kernel's import among them: it links scipy's LAPACK when loaded)
 COPY --from=build /wheels /wheels
 RUN pip install --no-deps /wheels/*.whl \
-    && python -c "import pinocchio, graspopt.solver, graspopt.service.app, graspopt.solver.kernels.decomposition" \
+    && python -c "import pinocchio, graspopt.solver, graspopt.cli, graspopt.service.app, graspopt.solver.kernels.decomposition" \
     && rm -rf /wheels
 
 USER graspopt

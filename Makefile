@@ -6,28 +6,44 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TYPECHECK := $(VENV)/typecheck/graspopt
 
-.PHONY: venv test lint typecheck serve bench openapi clean
+.PHONY: venv test lint typecheck serve bench openapi clean FORCE
+
+SOURCES := delivery solver service
+# the package's files, listed: a file added or removed reinstalls (see the strict install below)
+FILES := $(VENV)/.files
+LISTED := $(sort $(shell find $(SOURCES) -type f \( -name '*.py' -o -name '*.pyx' -o -name '*.pxi' \
+	-o -name '*.pyi' -o -name '*.json' -o -name '*.urdf' -o -name '*.html' -o -name '*.js' -o -name '*.css' \)))
 
 venv: $(STAMP)
 
+$(FILES): FORCE
+	@mkdir -p $(VENV)
+	@echo '$(LISTED)' | cmp -s - $@ || echo '$(LISTED)' > $@
+
 # pip prints each package as it goes (a first install takes a minute or two); it also compiles the
-# kernels (solver/kernels/*.pyx, a C compiler is needed), so a change to them reinstalls
-$(STAMP): pyproject.toml $(wildcard solver/kernels/*.pyx solver/kernels/*.pxi)
+# kernels (solver/kernels/*.pyx, a C compiler is needed), so a change to them reinstalls. Strict
+# editable mode links each file into a tree on sys.path, where the import system finds the regular
+# package graspopt before a folder named graspopt in the working directory (the lenient mode's
+# finder comes after it); it sees edits at once, and a new file after `make venv`.
+$(STAMP): pyproject.toml $(FILES) $(wildcard solver/kernels/*.pyx solver/kernels/*.pxi)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
-	$(BIN)/python -m pip install --progress-bar on -e '.[test,urdf,ray]'
+	$(BIN)/python -m pip install --progress-bar on -e '.[all,test]' --config-settings editable_mode=strict
 	touch $(STAMP)
 
 lint: venv
-	$(BIN)/ruff check solver service tests benchmarks examples
-	$(BIN)/ruff format --check solver service tests benchmarks examples
+	$(BIN)/ruff check $(SOURCES) tests benchmarks examples
+	$(BIN)/ruff format --check $(SOURCES) tests benchmarks examples
 
-# mypy checks the package under its import name: a link tree graspopt/{solver,service}
+# mypy and import-linter read the package under its import name, as the folders are now: a link
+# tree graspopt/{cli,…,solver,service} of whole folders (the strict install links file by file)
 typecheck: venv
-	mkdir -p $(TYPECHECK)
-	ln -sfn $(CURDIR)/solver $(TYPECHECK)/solver
-	ln -sfn $(CURDIR)/service $(TYPECHECK)/service
+	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)
+	for f in $(CURDIR)/delivery/*; do ln -s $$f $(TYPECHECK)/; done
+	ln -s $(CURDIR)/solver $(TYPECHECK)/solver
+	ln -s $(CURDIR)/service $(TYPECHECK)/service
 	$(BIN)/mypy
+	PYTHONPATH=$(dir $(TYPECHECK)) $(BIN)/lint-imports
 
 test: lint typecheck
 	$(BIN)/python -m pytest

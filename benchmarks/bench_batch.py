@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_batch.py [--lines 600] [--contacts 8] [--ray]
 
-The measurement is ``graspopt.solver.tools.batch_bench`` (also the batch line of
+The measurement is ``graspopt.bench.batch`` (also the batch line of
 ``graspopt bench``); this script runs it alone, with Ray if asked.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from graspopt.solver.tools import batch_bench
+from graspopt.bench import batch as batch_bench
 
 
 def main() -> None:

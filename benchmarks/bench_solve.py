@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from graspopt.solver.tools import bench
+from graspopt.bench import solve as bench
 
 if __name__ == "__main__":
     sizes = [int(a) for a in sys.argv[1:]] or bench.SIZES

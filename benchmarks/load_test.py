@@ -40,7 +40,7 @@ def free_port() -> int:
 
 
 def start_server(port: int, workers: int | None) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "graspopt.solver.tools.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
+    cmd = [sys.executable, "-m", "graspopt.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
     if workers:
         cmd += ["--workers", str(workers)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

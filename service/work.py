@@ -16,14 +16,14 @@ from typing import Any
 
 import orjson
 from graspopt import solver
+from graspopt.plots.grasp import FORMATS, plot_grasp
+from graspopt.plots.scene import scene_json
 from graspopt.solver.design import design_preload
 from graspopt.solver.model.errors import GraspoptError, SpecError, error_body, status_of
 from graspopt.solver.model.jsontext import strict_json
 from graspopt.solver.model.spec import GraspSpec
 from graspopt.solver.quality import evaluate
 from graspopt.solver.quality.directions import directions_of
-from graspopt.solver.tools.plot import FORMATS, plot_grasp
-from graspopt.solver.tools.scene import scene_json
 from pydantic import ValidationError
 
 

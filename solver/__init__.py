@@ -1,36 +1,61 @@
-"""graspopt: grasp force optimisation for whole-limb manipulation (Bicchi's method).
+"""graspopt's numerics: grasp force optimisation for whole-limb manipulation (Bicchi's method).
 
 Python API: :func:`analyse` and :func:`solve` take a grasp spec (a dict, JSON
 text or :class:`GraspSpec`) and return the JSON-ready result of docs/results.md;
 :func:`compile` validates and builds a grasp once for many solves (control
 loops, load sweeps); :func:`example` gives a shipped spec by name.
+
+The names are loaded when first used, so that importing one module of the package (the CLI's
+``graspopt example``, a batch worker) does not import all of them.
 """
 
-from .kinematics.matrices import GraspMatrices, grasp_matrices
-from .model.errors import GraspoptError, SolverError, SolverNotFound, SpecError
-from .model.examples import example, example_names
-from .model.spec import GraspSpec, parse_spec
-from .optimisation.handle import CompiledHandle, compile
-from .optimisation.solve import solve
-from .subspaces.analysis import analyse, analysis_of
-from .subspaces.decomposition import Decomposition, decompose
+from __future__ import annotations
 
-__all__ = [
-    "CompiledHandle",
-    "Decomposition",
-    "GraspMatrices",
-    "GraspSpec",
-    "GraspoptError",
-    "SolverError",
-    "SolverNotFound",
-    "SpecError",
-    "analyse",
-    "analysis_of",
-    "compile",
-    "decompose",
-    "example",
-    "example_names",
-    "grasp_matrices",
-    "parse_spec",
-    "solve",
-]
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the names __getattr__ loads, for type checkers
+    from .kinematics.matrices import GraspMatrices, grasp_matrices  # noqa: F401
+    from .model.errors import GraspoptError, SolverError, SolverNotFound, SpecError  # noqa: F401
+    from .model.examples import example, example_names  # noqa: F401
+    from .model.spec import GraspSpec, parse_spec  # noqa: F401
+    from .optimisation.handle import CompiledHandle, compile  # noqa: F401
+    from .optimisation.solve import solve  # noqa: F401
+    from .subspaces.analysis import analyse, analysis_of  # noqa: F401
+    from .subspaces.decomposition import Decomposition, decompose  # noqa: F401
+
+#: Each public name and the module that defines it.
+_HOMES = {
+    "GraspMatrices": ".kinematics.matrices",
+    "grasp_matrices": ".kinematics.matrices",
+    "GraspoptError": ".model.errors",
+    "SolverError": ".model.errors",
+    "SolverNotFound": ".model.errors",
+    "SpecError": ".model.errors",
+    "example": ".model.examples",
+    "example_names": ".model.examples",
+    "GraspSpec": ".model.spec",
+    "parse_spec": ".model.spec",
+    "CompiledHandle": ".optimisation.handle",
+    "compile": ".optimisation.handle",
+    "solve": ".optimisation.solve",
+    "analyse": ".subspaces.analysis",
+    "analysis_of": ".subspaces.analysis",
+    "Decomposition": ".subspaces.decomposition",
+    "decompose": ".subspaces.decomposition",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str) -> Any:
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(home, __name__), name)
+    globals()[name] = value  # looked up once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOMES))

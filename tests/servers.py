@@ -22,7 +22,7 @@ def start(**settings: str) -> tuple[subprocess.Popen, str]:
     port = free_port()
     env = os.environ | {"GRASPOPT_ACCESS_LOG": "false"} | {f"GRASPOPT_{k.upper()}": v for k, v in settings.items()}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "graspopt.solver.tools.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
+        [sys.executable, "-m", "graspopt.cli", "serve", "--host", "127.0.0.1", "--port", str(port)],
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,

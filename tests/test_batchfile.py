@@ -10,14 +10,15 @@ import sys
 import time
 from pathlib import Path
 
+from graspopt.batch import local
+from graspopt.batch.lines import CHUNK
+from graspopt.bench.grasps import random_grasp
 from graspopt.solver.model.examples import example
-from graspopt.solver.tools import batchfile
-from graspopt.solver.tools.bench import random_grasp
 
 
 def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.tools.cli", *args],
+        [sys.executable, "-m", "graspopt.cli", *args],
         input=stdin,
         capture_output=True,
         text=True,
@@ -137,7 +138,7 @@ def test_an_interrupted_run_resumes_without_redoing_or_losing_a_line(tmp_path):
     specs = [random_grasp(8 + k % 8, seed=k) for k in range(400)]
     source.write_text("".join(json.dumps(s) + "\n" for s in specs))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "graspopt.solver.tools.cli", "batch", str(source), "-o", str(out)],
+        [sys.executable, "-m", "graspopt.cli", "batch", str(source), "-o", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -180,11 +181,11 @@ def test_memory_stays_flat_the_reader_never_runs_ahead_of_the_window():
             next(read)
             yield n, json.dumps(example("paper-4.1"))
 
-    results = batchfile._results(endless(), workers=2)
+    results = local.results(endless(), workers=2)
     first = [next(results) for _ in range(20)]
     results.close()
     assert len(first) == 20
-    assert next(read) <= 20 + 2 * batchfile.WINDOW_PER_WORKER + 2 * batchfile.CHUNK  # the window, and a chunk or two
+    assert next(read) <= 20 + 2 * local.WINDOW_PER_WORKER + 2 * CHUNK  # the window, and a chunk or two
 
 
 def test_file_mistakes_are_one_line(tmp_path):
@@ -253,7 +254,7 @@ def test_the_ray_engine_joins_an_existing_cluster_and_refuses_one_that_is_not_th
 
 def test_the_batch_benchmark_runs_both_engines_and_checks_they_agree():
     """graspopt bench's batch line: 1 and 2 workers on the same distinct grasps, outputs compared."""
-    from graspopt.solver.tools import batch_bench
+    from graspopt.bench import batch as batch_bench
 
     rates = batch_bench.run(lines=100, contacts=3)
     assert set(rates) == {"1", "2"} and all(r.rate > 0 and r.startup >= 0 for r in rates.values())

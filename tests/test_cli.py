@@ -12,7 +12,7 @@ from graspopt.solver.model.examples import example, example_names
 
 def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.tools.cli", *args],
+        [sys.executable, "-m", "graspopt.cli", *args],
         input=stdin,
         capture_output=True,
         text=True,
@@ -86,12 +86,6 @@ def test_errors_are_one_line_and_exit_non_zero(args, stdin, message):
     assert r.returncode == 2
     assert r.stdout == ""
     assert r.stderr.splitlines() == [message]
-
-
-def test_solver_package_imports_no_web_stack():
-    code = "import sys, graspopt.solver, graspopt.solver.tools.cli; print(sorted(m for m in ('fastapi', 'starlette', 'uvicorn') if m in sys.modules))"
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert r.stdout.strip() == "[]"
 
 
 def test_solve_gives_the_python_apis_answer():

@@ -168,8 +168,10 @@ def test_a_library_caller_keeps_its_blas_threads():
 @pytest.mark.parametrize(
     "start",
     [
-        "from graspopt.solver.tools.cli import main; main(['example'])",  # the CLI
-        "from graspopt.solver.tools.batchfile import _quiet_worker; _quiet_worker()",  # a batch worker
+        # the CLI, on a command that computes (graspopt example loads no numerics)
+        "import sys; from graspopt.cli import main; from graspopt.solver import example; "
+        "sys.stdin = io.StringIO(json.dumps(example('paper-4.4'))); main(['solve', '-'])",
+        "from graspopt.batch.local import _quiet_worker; _quiet_worker()",  # a batch worker
         "from graspopt.service.compute import _init_worker; _init_worker(2**20, 0, 1024)",  # a service worker
     ],
 )

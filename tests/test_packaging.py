@@ -29,11 +29,13 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
     )
     top = sorted(p.name for p in tmp_path.iterdir() if not p.name.endswith(".dist-info") and p.name != "bin")
     assert top == ["graspopt"]
-    assert sorted(p.name for p in (tmp_path / "graspopt").iterdir() if p.name != "__pycache__") == ["service", "solver"]
+    inside = sorted(p.name for p in (tmp_path / "graspopt").iterdir() if p.name != "__pycache__")
+    assert inside == ["__init__.py", "batch", "bench", "cli", "plots", "service", "solver"]
     # every subpackage of the source is in the wheel (pyproject lists them one by one)
-    for source in ("solver", "service"):
+    for source, package in (("delivery", ""), ("solver", "solver"), ("service", "service")):
         for init in (ROOT / source).rglob("__init__.py"):
-            assert (tmp_path / "graspopt" / init.relative_to(ROOT)).is_file(), f"{init.parent} is not in the wheel"
+            placed = tmp_path / "graspopt" / package / init.relative_to(ROOT / source)
+            assert placed.is_file(), f"{init.parent} is not in the wheel"
     for page in ("index.html", "viewer.js", "viewer.css"):  # the viewer's own files
         assert (tmp_path / "graspopt" / "service" / "viewer" / page).is_file(), page
     data = tmp_path / "graspopt" / "solver" / "data"
@@ -52,3 +54,97 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
         check=True,
     )
     assert int(out.stdout) >= 10
+
+
+#: What the numerics must not bring: the service's, the pictures' and the cluster's dependencies.
+DELIVERY_ONLY = {"fastapi", "starlette", "uvicorn", "pebble", "plotly", "matplotlib", "ray"}
+
+
+def _requirement_closure(names: list[str]) -> set[str]:
+    """The distributions ``pip install`` brings for these requirements (no extras), read from the
+    installed packages' own metadata."""
+    from importlib.metadata import PackageNotFoundError, requires
+
+    from packaging.requirements import Requirement
+
+    seen: set[str] = set()
+    todo = list(names)
+    while todo:
+        name = todo.pop().lower().replace("_", "-")
+        if name in seen:
+            continue
+        seen.add(name)
+        try:
+            listed = requires(name) or []
+        except PackageNotFoundError:
+            continue  # a platform-only requirement not installed here
+        for line in listed:
+            r = Requirement(line)
+            if r.marker is None or r.marker.evaluate({"extra": ""}):
+                todo.append(r.name)
+    return seen
+
+
+def test_the_core_install_brings_none_of_the_delivery_dependencies():
+    import tomllib
+
+    from packaging.requirements import Requirement
+
+    core = [
+        Requirement(r).name for r in tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    ]
+    closure = _requirement_closure(core)
+    assert "numpy" in closure and "clarabel" in closure  # the walk reads the metadata
+    assert closure & DELIVERY_ONLY == set()
+
+
+def test_a_solve_imports_none_of_the_delivery_dependencies():
+    code = (
+        "import sys, graspopt.solver as s; s.solve(s.example('paper-4.4')); s.solve(s.example('allegro-power')); "
+        f"print(sorted(m for m in {sorted(DELIVERY_ONLY)!r} if m in sys.modules))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert r.stdout.strip() == "[]"
+
+
+def test_the_version_and_the_examples_import_no_numerics():
+    code = (
+        "import sys\nfrom graspopt.cli import main\ntry:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
+        "print('numpy' in sys.modules, 'pydantic' in sys.modules)\n"
+        "main(['example']); print('numpy' in sys.modules, 'scipy' in sys.modules)"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    said = r.stdout.splitlines()
+    assert said[1] == "False False" and said[-1] == "False False", r.stdout
+
+
+def test_the_installed_package_wins_over_a_folder_of_its_name(tmp_path):
+    """From the parent of a clone named graspopt, the clone is a folder without __init__.py
+    (and without compiled kernels): the import system must take the installed package."""
+    clone = tmp_path / "graspopt"
+    for folder in ("solver/kernels", "service", "delivery"):
+        (clone / folder).mkdir(parents=True)
+    (clone / "solver" / "kernels" / "__init__.py").write_text("")
+    code = "import graspopt.solver as s; print(s.solve(s.example('paper-4.4'))['status'])"
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == "optimal", r.stderr[-500:]
+
+
+def test_a_missing_kernel_says_what_to_do(tmp_path):
+    """A source tree on the path whose kernels were never compiled: the error names the fix."""
+    package = tmp_path / "graspopt"
+    (package / "solver" / "kernels").mkdir(parents=True)
+    (package / "__init__.py").write_text("")
+    (package / "solver" / "__init__.py").write_text("")
+    (package / "solver" / "kernels" / "__init__.py").write_text(
+        (ROOT / "solver" / "kernels" / "__init__.py").read_text()
+    )
+    code = "from graspopt.solver.kernels import matrices"
+    r = subprocess.run(
+        [sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(tmp_path)!r}); {code}"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 1
+    assert "compiled kernel 'matrices' is not built: install graspopt with pip" in r.stderr.splitlines()[-1]

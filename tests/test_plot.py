@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 from graspopt import solver
+from graspopt.plots.grasp import draw, plot_grasp, render, view_direction
 from graspopt.service.app import app
 from graspopt.solver.model.examples import example, example_names
-from graspopt.solver.tools.plot import draw, plot_grasp, render, view_direction
 
 
 def png_size(data: bytes) -> tuple[int, int]:
@@ -66,7 +66,7 @@ def test_the_figure_holds_the_forces_cones_flags_and_labels(name):
 
 @pytest.mark.parametrize("name", ["paper-4.1", "paper-4.4", "allegro-power", "allegro-fingertip"])
 def test_arrows_are_to_one_scale_from_the_grasps_size_and_labels_stand_apart(name):
-    from graspopt.solver.tools.scene import scene_of
+    from graspopt.plots.scene import scene_of
 
     spec = solver.parse_spec(example(name))
     g = draw(spec)
@@ -112,7 +112,7 @@ def test_planar_grasps_are_seen_face_on():
 def test_cli_plot_writes_png_svg_and_the_benchmark_figure(tmp_path):
     def run(*args):
         return subprocess.run(
-            [sys.executable, "-m", "graspopt.solver.tools.cli", *args], capture_output=True, text=True, timeout=120
+            [sys.executable, "-m", "graspopt.cli", *args], capture_output=True, text=True, timeout=120
         )
 
     spec = tmp_path / "paper-4.4.json"
@@ -125,7 +125,7 @@ def test_cli_plot_writes_png_svg_and_the_benchmark_figure(tmp_path):
     r = run("plot", str(spec), "-o", str(tmp_path / "g.png"))
     assert png_size((tmp_path / "g.png").read_bytes())[0] > 600
     csv = tmp_path / "solve.csv"
-    from graspopt.solver.tools import bench
+    from graspopt.bench import solve as bench
 
     rows = [
         {

@@ -24,8 +24,8 @@ from typing import Any
 
 import httpx
 import pytest
+from graspopt.bench.grasps import random_grasp
 from graspopt.solver.model.examples import example
-from graspopt.solver.tools.bench import random_grasp
 
 from tests import servers
 from tests.urdfs import chain, on_robot

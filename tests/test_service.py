@@ -68,7 +68,7 @@ def test_analyse_and_examples(client):
 
 
 def test_a_larger_grasp_goes_through_the_thread_pool_and_answers(client):
-    from graspopt.solver.tools.bench import random_grasp
+    from graspopt.bench.grasps import random_grasp
 
     spec = random_grasp(20, seed=3)  # over inline_max_contacts
     r = client.post("/v1/solve", json=spec)
@@ -298,7 +298,7 @@ def test_real_server_gives_the_clis_answer(server):
     spec = example("paper-4.2")
     http = httpx.post(f"{server}/v1/solve", json=spec, timeout=30).json()
     cli = subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.tools.cli", "solve", "-"],
+        [sys.executable, "-m", "graspopt.cli", "solve", "-"],
         input=json.dumps(spec),
         capture_output=True,
         text=True,

@@ -179,7 +179,7 @@ def test_cli_reads_a_urdf_file_and_the_service_refuses_paths(tmp_path):
     spec = paper_44_as_urdf()
     spec["robot"]["urdf"] = str(path)
     r = subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.tools.cli", "analyse", "-"],
+        [sys.executable, "-m", "graspopt.cli", "analyse", "-"],
         input=json.dumps(spec),
         capture_output=True,
         text=True,
@@ -324,7 +324,7 @@ def test_a_relative_urdf_path_is_the_file_beside_the_spec(tmp_path):
     elsewhere.mkdir()
 
     def analyse(arg: str, cwd: Path, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
-        return subprocess.run([sys.executable, "-m", "graspopt.solver.tools.cli", "analyse", arg], input=stdin,
+        return subprocess.run([sys.executable, "-m", "graspopt.cli", "analyse", arg], input=stdin,
                               capture_output=True, text=True, cwd=cwd)  # fmt: skip
 
     r = analyse(str(folder / "p44.json"), elsewhere)
@@ -342,7 +342,7 @@ def test_graspopt_links_matches_pinocchios_placements():
 
     configuration = {"joint_1.0": 0.9, "joint_12.0": 0.5, "joint_13.0": 0.4}
     r = subprocess.run(
-        [sys.executable, "-m", "graspopt.solver.tools.cli", "links", "graspopt:allegro_right_hand",
+        [sys.executable, "-m", "graspopt.cli", "links", "graspopt:allegro_right_hand",
          "--configuration", json.dumps(configuration), "--format", "json"],
         capture_output=True, text=True,
     )  # fmt: skip
@@ -361,6 +361,6 @@ def test_graspopt_links_matches_pinocchios_placements():
             np.testing.assert_allclose(frames[f.name]["position"], data.oMf[k].translation, atol=1e-12)
             np.testing.assert_allclose(frames[f.name]["rotation"], data.oMf[k].rotation, atol=1e-12)
     # a joint left at 0 below its limit is refused, naming it, as in a spec
-    r = subprocess.run([sys.executable, "-m", "graspopt.solver.tools.cli", "links", "graspopt:allegro_right_hand"],
+    r = subprocess.run([sys.executable, "-m", "graspopt.cli", "links", "graspopt:allegro_right_hand"],
                        capture_output=True, text=True)  # fmt: skip
     assert r.returncode == 2 and "--configuration.joint_12.0: 0 rad" in r.stderr

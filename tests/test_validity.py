@@ -195,7 +195,7 @@ def test_the_paper_numbers_leave_the_linear_model_and_say_so_first():
     assert r["joint_displacement"][0] == pytest.approx(-1.035, abs=1e-3)
     assert r["message"].startswith("outside the linear model: joint j1 moves 0.877 rad (small: ≤ 0.1 rad)")
     assert "the object rotates 0.745 rad about x" in r["message"]
-    from graspopt.solver.tools.report import solve_table
+    from graspopt.cli.tables import solve_table
 
     first = solve_table(solver.parse_spec(example("paper-4.4")), r).splitlines()[0]
     assert "OUTSIDE THE LINEAR MODEL" in first
@@ -384,7 +384,7 @@ def test_jaws_with_flipped_normals_are_told_to_check_the_spec():
     assert [c["field"] for c in r["checks"]] == ["contacts[0].normal", "contacts[1].normal"]
     assert "normal points away from the object" in r["checks"][0]["message"]
     assert r["message"].startswith("check the spec (contacts[0].normal and contacts[1].normal; see checks)")
-    from graspopt.solver.tools.report import solve_table
+    from graspopt.cli.tables import solve_table
 
     first = solve_table(solver.parse_spec(spec), r).splitlines()
     assert first[0].startswith("grasp parallel jaw: CHECK THE SPEC, ") and first[1].startswith("  ! contacts[0].normal")

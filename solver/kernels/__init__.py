@@ -26,7 +26,28 @@ threads: docs/scale.md tells a planner's own process how to do the same.
 
 from __future__ import annotations
 
+from importlib import import_module
+
+#: The compiled modules (one .pyx each).
+KERNELS = ("decomposition", "matrices", "program", "readout")
+
 _held = False
+
+
+def __getattr__(name: str) -> object:
+    # ``from graspopt.solver.kernels import <name>`` asks here before it imports the module: import it
+    # here, so that a kernel never built gets a message that says what to do, not Python's own
+    if name not in KERNELS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    try:
+        return import_module(f"{__name__}.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise
+        raise ImportError(
+            f"graspopt's compiled kernel {name!r} is not built: install graspopt with pip (it compiles "
+            "solver/kernels/*.pyx, a C compiler is needed), e.g. `make venv` in a clone"
+        ) from None
 
 
 def hold_blas_to_one_thread() -> None:

@@ -30,6 +30,10 @@ class SpecError(GraspoptError, ValueError):
         super().__init__("; ".join(f"{f}: {m}" if f else m for f, m in self.errors))
 
 
+class CliError(GraspoptError):
+    """A command-line input problem (a file, an option's JSON, a missing extra), in one line."""
+
+
 class SolverNotFound(GraspoptError):
     """The requested backend is unknown or not installed."""
 

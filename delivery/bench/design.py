@@ -6,7 +6,7 @@
             that report each load;
 ``design_cold``  the same with every cache cleared.
 
-Timed in turn, round after round, like :mod:`solver.tools.bench`.
+Timed in turn, round after round, like :mod:`graspopt.bench.solve`.
 """
 
 from __future__ import annotations
@@ -14,11 +14,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from ..design.design import design_preload
-from ..model.examples import example
-from ..model.spec import parse_spec
-from ..optimisation.solve import solve
-from .bench import medians, ms_table, uncached
+from graspopt.solver.design.design import design_preload
+from graspopt.solver.model.examples import example
+from graspopt.solver.model.spec import parse_spec
+from graspopt.solver.optimisation.solve import solve
+
+from .timing import medians, ms_table, uncached
 
 CASES = ["paper-4.1-small-motion", "paper-4.4"]
 LOADS = {"weight": 9.81, "sample": 24, "seed": 1}

@@ -12,15 +12,15 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from graspopt.solver.linalg import Array
+from graspopt.solver.model.errors import SpecError
+from graspopt.solver.model.spec import GraspSpec, parse_spec
+from graspopt.solver.optimisation.solve import solve
+from graspopt.solver.subspaces.analysis import decomposition_of
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..linalg import Array
-from ..model.errors import SpecError
-from ..model.spec import GraspSpec, parse_spec
-from ..optimisation.solve import solve
-from ..subspaces.analysis import decomposition_of
 from .scene import scene_of
 
 MODEL_COLOURS = {

@@ -8,7 +8,7 @@
 ``min_friction``   ``evaluate(spec, min_friction=True)`` minus nothing: the full call with
                    the bisection in both subspaces.
 
-Timed in turn, round after round, like :mod:`solver.tools.bench`: the ratios are the result.
+Timed in turn, round after round, like :mod:`graspopt.bench.solve`: the ratios are the result.
 """
 
 from __future__ import annotations
@@ -16,11 +16,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from ..model.examples import example
-from ..model.spec import parse_spec
-from ..optimisation.solve import solve
-from ..quality.evaluate import capacities, evaluate
-from .bench import medians, ms_table, uncached
+from graspopt.solver.model.examples import example
+from graspopt.solver.model.spec import parse_spec
+from graspopt.solver.optimisation.solve import solve
+from graspopt.solver.quality.evaluate import capacities, evaluate
+
+from .timing import medians, ms_table, uncached
 
 CASES = ["paper-4.1-preloaded", "paper-4.4", "allegro-power"]
 METHODS = ["solve", "capacity", "evaluate", "solve_cold", "evaluate_cold", "min_friction"]

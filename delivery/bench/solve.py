@@ -17,34 +17,32 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
 
 Reported: medians, each method's ratio to ``fast``, Clarabel's own solve time,
 and whether ``fast`` and ``baseline`` agree. The methods are timed in turn, in
-blocks, round after round (see :func:`_interleaved`), so that the machine's
+blocks, round after round (see :func:`graspopt.bench.timing.interleaved`), so that the machine's
 noise falls on all of them alike: absolute times on shared machines are noisy;
 the ratios are the result.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import statistics
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from graspopt.solver.kinematics.matrices import grasp_matrices
+from graspopt.solver.model.examples import example
+from graspopt.solver.model.spec import parse_spec
+from graspopt.solver.optimisation.backends import clarabel_, cvxpy_
+from graspopt.solver.optimisation.compiled import build
+from graspopt.solver.optimisation.handle import compile as compile_grasp
+from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters
+from graspopt.solver.optimisation.solve import solve
+from graspopt.solver.subspaces.decomposition import decompose
 
-from .. import cache
-from ..kinematics.matrices import grasp_matrices
-from ..model.errors import GraspoptError
-from ..model.examples import example
-from ..model.spec import parse_spec
-from ..optimisation.backends import clarabel_, cvxpy_
-from ..optimisation.compiled import build
-from ..optimisation.handle import compile as compile_grasp
-from ..optimisation.problem import build_problem, load_displacement_of, parameters
-from ..optimisation.solve import solve
-from ..subspaces.decomposition import decompose
+from .grasps import random_grasp
+from .timing import clear_caches, interleaved, write_csv
 
 PAPER = ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
 #: Shipped grasps whose displacements are bounded: the 4.4 finger within 0.1 rad, and the Allegro
@@ -55,58 +53,9 @@ SIZES = [3, 8, 16, 32, 64]
 METHODS = ["fast", "handle", "bare", "cold", "bare_cold", "cvxpy", "baseline", "osqp", "highs"]
 
 
-def random_grasp(n_contacts: int, seed: int = 0) -> dict[str, Any]:
-    """Fingers of three revolute joints around a sphere (r = 50 mm), soft and hard
-    fingertip and phalanx contacts, some on the palm; the object's weight as load."""
-    rng = np.random.default_rng(seed)
-    n_fingers = max(1, n_contacts // 3)
-    joints = []
-    for f in range(n_fingers):
-        axis = rng.normal(size=3)
-        base = 0.09 * rng.normal(size=3) / 1.7
-        for k in range(3):
-            joints.append(
-                {
-                    "name": f"f{f}j{k}",
-                    "axis": axis.tolist(),
-                    "origin": (base * (1 - 0.25 * k)).tolist(),
-                    "parent": f"f{f}j{k - 1}" if k else None,
-                    "stiffness": 5.73,
-                }
-            )
-    contacts = []
-    for i in range(n_contacts):
-        p = rng.normal(size=3)
-        p *= 0.05 / np.linalg.norm(p)
-        link = None if i % 5 == 4 else f"f{i % n_fingers}j{min(2, i // n_fingers)}"
-        contacts.append(
-            {
-                "name": f"c{i}",
-                "link": link,
-                "position": p.tolist(),
-                "normal": (-p / 0.05).tolist(),
-                "model": "soft_finger" if i % 2 else "hard_finger",
-                "friction": 0.6,
-                "torsional_friction": 0.005,
-                "compliance": {"linear": 5e-5, "angular": 0.17},
-            }
-        )
-    return {
-        "name": f"random-{n_contacts}",
-        "joints": joints,
-        "contacts": contacts,
-        "load": {"force": [0.0, 0.0, -9.81]},
-        "limits": {"normal_force": [0.0, 100.0]},
-    }
-
-
-def _clear_caches() -> None:
-    cache.shared.clear()
-
-
 def _cold(spec: dict[str, Any]) -> dict[str, Any]:
     """The first solve of a new geometry: nothing cached."""
-    _clear_caches()
+    clear_caches()
     return solve(spec)
 
 
@@ -115,63 +64,6 @@ def _baseline(spec: dict[str, Any]) -> float | None:
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
     return cvxpy_.solve(build_problem(s, d)).value
-
-
-def _interleaved(runs: dict[str, Callable[[int], Any]], budget: float, max_rounds: int) -> dict[str, list[float]]:
-    """Time the methods in turn, a block of calls each (~20 ms), round after round.
-
-    Blocks keep each method in its steady state (as a planner calling it in a
-    loop sees it), the rounds spread the machine's noise over every method alike.
-    The first call of a block is not counted: it pays for the previous method's
-    cold caches.
-    """
-    block = {}
-    for method, fn in runs.items():
-        fn(0)  # warm: imports, and the caches of the methods that keep them
-        t = time.perf_counter()
-        fn(0)
-        block[method] = max(1, min(200, int(0.02 / max(time.perf_counter() - t, 1e-6))))
-    times: dict[str, list[float]] = {m: [] for m in runs}
-    start, k = time.perf_counter(), 0
-    for _ in range(max_rounds):
-        for method, fn in runs.items():
-            for j in range(block[method] + (1 if block[method] > 1 else 0)):
-                k += 1
-                t = time.perf_counter()
-                fn(k)
-                if j or block[method] == 1:
-                    times[method].append(time.perf_counter() - t)
-        if min(len(v) for v in times.values()) >= 5 and time.perf_counter() - start > budget:
-            break
-    return times
-
-
-def medians(runs: dict[str, Callable[[int], Any]], budget: float, max_rounds: int = 100) -> dict[str, float]:
-    """Each method's median time per call [s], timed as :func:`_interleaved` does."""
-    return {method: statistics.median(times) for method, times in _interleaved(runs, budget, max_rounds).items()}
-
-
-def ms_table(
-    rows: list[dict[str, Any]], methods: list[str], base: str, columns: list[tuple[str, str, int]]
-) -> list[str]:
-    """Rows of medians in ms with each one's ratio to ``base``; ``columns``: (key, heading, width) first."""
-    head = " ".join(f"{title:<{w}}" if k == 0 else f"{title:>{w}}" for k, (_, title, w) in enumerate(columns))
-    head += " " + " ".join(f"{m:>16}" for m in methods)
-    out = [head, "-" * len(head)]
-    for r in rows:
-        lead = " ".join(f"{r[key]:<{w}}" if k == 0 else f"{r[key]:>{w}}" for k, (key, _, w) in enumerate(columns))
-        out.append(lead + " " + " ".join(f"{f'{r[m] * 1e3:7.2f} ({r[m] / r[base]:5.1f}x)':>16}" for m in methods))
-    return out
-
-
-def uncached(fn: Callable[[], Any]) -> Callable[[int], Any]:
-    """``fn`` as a method timed with every cache cleared first (what a new geometry pays)."""
-
-    def run(_: int) -> Any:
-        _clear_caches()
-        return fn()
-
-    return run
 
 
 def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:
@@ -228,7 +120,7 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
         "highs": lambda k: solve(by["highs"][k % 16]),
     }
     row: dict[str, Any] = {"case": name, "contacts": len(spec["contacts"])}
-    for method, times in _interleaved(runs, budget, max_rounds).items():
+    for method, times in interleaved(runs, budget, max_rounds).items():
         row[method] = statistics.median(times)
     fast = [solve(_with_load(spec, k)) for k in range(1, 21)]
     row["clarabel_solve"] = statistics.median(r["solver"]["solve_time_s"] for r in fast)
@@ -252,13 +144,6 @@ def run(sizes: list[int] = SIZES, out_dir: Path | None = None, budget: float = 2
         write_csv(rows, out_dir / "solve.csv")
         plot(rows, out_dir / "solve.png")
     return rows
-
-
-def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
 
 
 def table(rows: list[dict[str, Any]]) -> str:
@@ -285,34 +170,6 @@ def table(rows: list[dict[str, Any]]) -> str:
             f" {r['cold'] / r['bare_cold']:14.1f}x {1e-3 / r['handle']:9.1f} kHz"
         )
     return "\n".join(out)
-
-
-class BenchFileError(GraspoptError):
-    """A benchmark CSV that cannot be read."""
-
-
-def read_csv(path: Path) -> list[dict[str, Any]]:
-    """Rows written by :func:`write_csv`, numbers as numbers.
-
-    Raises
-    ------
-    BenchFileError
-        The file cannot be read or is not a benchmark CSV (one line, naming the file).
-    """
-    try:
-        with path.open(newline="") as f:
-            rows = list(csv.DictReader(f))
-        for r in rows:
-            for k, v in r.items():
-                if k not in ("case", "agree"):
-                    r[k] = float(v)
-    except OSError as exc:
-        raise BenchFileError(f"{path}: {exc.strerror or exc} (run graspopt bench first)") from None
-    except (ValueError, TypeError, csv.Error) as exc:
-        raise BenchFileError(f"{path}: not a benchmark CSV written by graspopt bench ({exc})") from None
-    if not rows:
-        raise BenchFileError(f"{path}: no rows (run graspopt bench first)")
-    return rows
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> bool:

@@ -7,11 +7,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
-from ..kinematics import urdf
-from ..linalg import Array
-from ..model.errors import SpecError
-from ..model.spec import GraspSpec
+from graspopt.solver.kinematics import urdf
+from graspopt.solver.linalg import Array
+from graspopt.solver.model.errors import SpecError
+from graspopt.solver.model.spec import GraspSpec
 
 
 @dataclass(frozen=True)

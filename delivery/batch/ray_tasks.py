@@ -1,6 +1,6 @@
 """The Ray engine of JSON Lines batches: ``graspopt batch … --engine ray [--address …]``.
 
-Lines are cut into chunks, each chunk is one Ray task (:func:`solver.tools.batchfile.solve_chunk`),
+Lines are cut into chunks, each chunk is one Ray task (:func:`graspopt.batch.lines.solve_chunk`),
 and the results are taken back in input order. At most a window of chunks is in flight
 (four per CPU of the cluster), so memory stays flat however long the file is, and the
 output, the error lines and ``--resume`` are those of the local engine.
@@ -18,8 +18,9 @@ from collections import deque
 from collections.abc import Iterator
 from typing import Any
 
-from ..model.errors import GraspoptError
-from .batchfile import CHUNK, SOLVE, Task, solve_chunk
+from graspopt.solver.model.errors import GraspoptError
+
+from .lines import CHUNK, SOLVE, Task, solve_chunk
 
 #: Chunks in flight per CPU of the cluster.
 CHUNKS_PER_CPU = 4

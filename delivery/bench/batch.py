@@ -22,9 +22,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import cache
-from . import batchfile
-from .bench import random_grasp
+from graspopt import batch
+from graspopt.solver import cache
+
+from .grasps import random_grasp
 
 
 def _strip(line: str) -> tuple[str, float]:
@@ -56,7 +57,7 @@ def _timed(source: Path, out: Path, name: str, lines: int) -> Rate:
             marks[n] = time.perf_counter()
 
     start = time.perf_counter()
-    batchfile.run(source, out, workers=workers, progress=False, engine=engine, on_line=mark)
+    batch.run(source, out, workers=workers, progress=False, engine=engine, on_line=mark)
     rate = (lines - SHORT) / max(marks[lines] - marks[SHORT], 1e-9)
     return Rate(rate, max(marks[SHORT] - start - SHORT / rate, 0.0))
 

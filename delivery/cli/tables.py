@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..model.spec import GraspSpec
+from graspopt.solver.model.spec import GraspSpec
 
 _COMPONENTS = {
     "frictionless": ["fn"],

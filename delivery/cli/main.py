@@ -1,0 +1,175 @@
+"""The graspopt command line: JSON grasp specs in, JSON (or a table) out.
+
+Errors never show a traceback: a bad spec, file or format prints one line
+naming it and exits 2; anything unexpected prints one line and exits 70.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable
+from importlib.metadata import version
+
+from graspopt.solver.model.errors import GraspoptError, SpecError
+
+from . import commands
+
+EXIT_USAGE = 2
+EXIT_INTERNAL = 70
+
+DESCRIPTION = """\
+Grasp force optimisation for whole-limb manipulation: which internal forces
+the joints control, the best contact forces they can reach, and the joint
+displacements that produce them. Try:
+
+  graspopt example paper-4.4 | graspopt solve - --format table"""
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="graspopt", description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--version", action="version", version=f"graspopt {version('graspopt')}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def add(
+        name: str, fn: Callable[[argparse.Namespace], str], help: str, computes: bool = True
+    ) -> argparse.ArgumentParser:
+        sp = sub.add_parser(name, help=help, description=help)
+        sp.set_defaults(fn=fn, computes=computes)
+        return sp
+
+    sp = add("analyse", commands.cmd_analyse, "active/preload decomposition of a grasp spec")
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
+
+    sp = add("solve", commands.cmd_solve, "optimise the contact forces over the active subspace")
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
+    sp.add_argument(
+        "--subspace",
+        choices=["active", "internal"],
+        default="active",
+        help="active (default): the joints move only the active forces, the preload is held; "
+        "internal: every internal force free, what an analysis ignoring the hand's defectivity promises",
+    )
+    sp.add_argument("--bases", action="store_true", help="include analysis.E and analysis.P (l × e, l × p)")
+
+    sp = add("evaluate", commands.cmd_evaluate, "grasp quality: load capacity per direction, and the minimum friction")
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin (its load is the base load)")
+    sp.add_argument(
+        "--directions",
+        default="axes",
+        metavar="axes|sample:N[:SEED]|ROWS.json",
+        help="the 12 ± axes (default; moments scaled by the grasp's length scale), N seeded random "
+        "directions, or a JSON file with a list of 6-vectors (force [N], moment [N·m])",
+    )
+    sp.add_argument("--min-friction", action="store_true", help="also find the smallest friction scale that holds")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
+
+    sp = add(
+        "design", commands.cmd_design, "the one preload that makes a grasp hold across all the loads it must carry"
+    )
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin (current_forces: the current state)")
+    sp.add_argument(
+        "--loads",
+        required=True,
+        metavar="LOADS.json|JSON",
+        help='a file or inline JSON: a list of wrenches [fx, fy, fz, mx, my, mz], or {"weight": W, '
+        '"orientations": [...]} or {"weight": W, "sample": N, "seed": S}',
+    )
+    sp.add_argument("--objective", choices=["max_margin", "min_preload"], default="max_margin")
+    sp.add_argument("--margin", type=float, default=None, help="the margin every contact keeps, for min_preload [N]")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
+
+    sp = add(
+        "batch", commands.cmd_batch, "solve (or evaluate) a JSON Lines file of specs into a JSON Lines file, in order"
+    )
+    sp.add_argument("input", metavar="IN.jsonl", help="one spec per line")
+    sp.add_argument("-o", "--output", required=True, metavar="OUT.jsonl", help="one result or error object per line")
+    sp.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    sp.add_argument("--resume", action="store_true", help="continue an interrupted run: keep OUT's complete lines")
+    sp.add_argument(
+        "--task", choices=["solve", "evaluate"], default="solve", help="solve (default) or evaluate each spec"
+    )
+    sp.add_argument("--directions", default="axes", help="for --task evaluate: as graspopt evaluate's")
+    sp.add_argument("--min-friction", action="store_true", help="for --task evaluate: also the minimum friction")
+    sp.add_argument(
+        "--engine",
+        choices=["local", "ray"],
+        default="local",
+        help="local worker processes (default), or Ray tasks (pip install 'graspopt[ray]')",
+    )
+    sp.add_argument("--address", default=None, help="with --engine ray: a cluster to join (auto, ray://host:10001)")
+
+    sp = add("example", commands.cmd_example, "print a shipped example spec (no name: list them)", computes=False)
+    sp.add_argument("name", nargs="?")
+
+    sp = add(
+        "plot", commands.cmd_plot, "draw a grasp (contacts, cones, limbs, forces to scale) or the benchmark figure"
+    )
+    sp.add_argument("spec", nargs="?", help="grasp spec JSON file, or - for stdin")
+    sp.add_argument("-o", "--output", required=True, help="grasp.png or grasp.svg")
+    sp.add_argument("--format", choices=["png", "svg"], default=None, help="default: from the output's suffix")
+    sp.add_argument("--parts", action="store_true", help="also draw each force's load / active / preload parts")
+    sp.add_argument("--bench", metavar="CSV", help="draw the benchmark's time-against-contacts figure instead")
+
+    sp = add("bench", commands.cmd_bench, "time the fast path against the straightforward alternative")
+    sp.add_argument("--sizes", type=int, nargs="+", default=[3, 8, 16, 32, 64], help="random grasp sizes")
+    sp.add_argument("--out", default="benchmarks/results", help="folder for the CSV and the plot")
+    sp.add_argument("--budget", type=float, default=2.0, help="seconds of interleaved rounds per case")
+    sp.add_argument(
+        "--batch-lines", type=int, default=1000, help="random grasps per batch run (1 and 2 workers); 0: no batch line"
+    )
+
+    sp = add(
+        "links",
+        commands.cmd_links,
+        "each link's frame of a URDF at a configuration, in the frame of a spec's positions",
+    )
+    sp.add_argument("urdf", metavar="URDF", help="a URDF file, or a shipped robot as graspopt:NAME")
+    sp.add_argument(
+        "--configuration", metavar="JSON", default=None, help='joint values by name [rad or m], e.g. {"joint_1.0": 0.9}'
+    )
+    sp.add_argument("--base-link", default=None, help="the frame of the positions (robot.base_link); default: the root")
+    sp.add_argument(
+        "--joint-limits", choices=["enforce", "ignore"], default="enforce",
+        help="enforce (default): refuse a configuration outside a joint's URDF limits, as a spec does",
+    )  # fmt: skip
+    sp.add_argument("--format", choices=["json", "table"], default="table")
+
+    sp = add("serve", commands.cmd_serve, "run the REST service (uvicorn)", computes=False)
+    sp.add_argument("--host", default=None, help="default: GRASPOPT_HOST or 127.0.0.1")
+    sp.add_argument("--port", type=int, default=None, help="default: GRASPOPT_PORT or 8000")
+    sp.add_argument("--workers", type=int, default=None, help="default: GRASPOPT_WORKERS or 1")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.computes:  # graspopt's own process: its matrices are small (solver/kernels)
+            from graspopt.solver.kernels import hold_blas_to_one_thread
+
+            hold_blas_to_one_thread()
+        out = args.fn(args)
+    except SpecError as exc:
+        print(f"graspopt: invalid spec: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except GraspoptError as exc:
+        print(f"graspopt: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:  # noqa: BLE001 - the promise is: never a traceback
+        print(f"graspopt: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_INTERNAL
+    if out:
+        try:
+            print(out, flush=True)
+        except BrokenPipeError:  # the reader (e.g. head) closed early: not an error of ours
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - so that the exit flush is quiet too
+            return 0
+    return 0
