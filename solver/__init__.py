@@ -19,8 +19,8 @@ if TYPE_CHECKING:  # the names __getattr__ loads, for type checkers
     from .model.errors import GraspoptError, SolverError, SolverNotFound, SpecError  # noqa: F401
     from .model.examples import example, example_names  # noqa: F401
     from .model.spec import GraspSpec, parse_spec  # noqa: F401
-    from .optimisation.handle import CompiledHandle, compile  # noqa: F401
-    from .optimisation.solve import solve  # noqa: F401
+    from .results.handle import CompiledHandle, compile  # noqa: F401
+    from .results.solve import solve  # noqa: F401
     from .subspaces.analysis import analyse, analysis_of  # noqa: F401
     from .subspaces.decomposition import Decomposition, decompose  # noqa: F401
 
@@ -36,9 +36,9 @@ _HOMES = {
     "example_names": ".model.examples",
     "GraspSpec": ".model.spec",
     "parse_spec": ".model.spec",
-    "CompiledHandle": ".optimisation.handle",
-    "compile": ".optimisation.handle",
-    "solve": ".optimisation.solve",
+    "CompiledHandle": ".results.handle",
+    "compile": ".results.handle",
+    "solve": ".results.solve",
     "analyse": ".subspaces.analysis",
     "analysis_of": ".subspaces.analysis",
     "Decomposition": ".subspaces.decomposition",

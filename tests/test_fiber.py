@@ -236,9 +236,9 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     the joint boxes); read back, its (y, z) is a solution of the definition's program with the
     definition's optimum (the max-margin optimum need not be unique: its value is compared)."""
     from graspopt.solver.optimisation.backends import clarabel_
-    from graspopt.solver.optimisation.compiled import build
     from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters
     from graspopt.solver.optimisation.program import cone_program
+    from graspopt.solver.results.compiled import build
 
     spec = example(name)
     if name == "paper-4.3":

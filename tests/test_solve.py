@@ -321,8 +321,8 @@ def test_a_solve_that_runs_out_of_iterations_is_tried_again_unscaled():
 def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, step):
     """The read-out's stacked maps against the per-quantity definitions: contact_forces on the reported t,
     J^T t, and displacements() (each with the round-off rule of its docstring)."""
-    from graspopt.solver.optimisation.compiled import build
     from graspopt.solver.optimisation.problem import load_displacement_of, parameters_of
+    from graspopt.solver.results.compiled import build
     from graspopt.solver.results.margins import contact_forces
     from graspopt.solver.results.readout import displacements
 
@@ -459,3 +459,11 @@ def test_a_feasible_program_clarabel_stalls_on_even_with_retries_falls_back_to_c
     )
     r = solver.solve(spec, subspace="internal")
     assert r["status"] == "optimal" and r["holds"] and r["solver"]["backend"] == "cvxpy", r["message"]
+
+
+def test_the_spec_names_every_backend_there_is_and_no_other():
+    """The spec's list (the model layer, below the optimiser) and the backends' registry agree."""
+    from graspopt.solver.model.spec import KNOWN_SOLVERS
+    from graspopt.solver.optimisation.backends import NAMES
+
+    assert KNOWN_SOLVERS == NAMES

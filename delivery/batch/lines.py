@@ -11,7 +11,7 @@ from graspopt.solver.kernels import hold_blas_to_one_thread
 from graspopt.solver.model.errors import GraspoptError, SpecError, error_body, status_of
 from graspopt.solver.model.jsontext import strict_json
 from graspopt.solver.model.spec import GraspSpec
-from graspopt.solver.optimisation.solve import solve
+from graspopt.solver.results.solve import solve
 
 #: Lines sent to a worker at a time.
 CHUNK = 16

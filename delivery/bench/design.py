@@ -17,7 +17,7 @@ from typing import Any
 from graspopt.solver.design.design import design_preload
 from graspopt.solver.model.examples import example
 from graspopt.solver.model.spec import parse_spec
-from graspopt.solver.optimisation.solve import solve
+from graspopt.solver.results.solve import solve
 
 from .timing import medians, ms_table, uncached
 

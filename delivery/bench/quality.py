@@ -18,8 +18,8 @@ from typing import Any
 
 from graspopt.solver.model.examples import example
 from graspopt.solver.model.spec import parse_spec
-from graspopt.solver.optimisation.solve import solve
 from graspopt.solver.quality.evaluate import capacities, evaluate
+from graspopt.solver.results.solve import solve
 
 from .timing import medians, ms_table, uncached
 

@@ -35,10 +35,10 @@ from graspopt.solver.kinematics.matrices import grasp_matrices
 from graspopt.solver.model.examples import example
 from graspopt.solver.model.spec import parse_spec
 from graspopt.solver.optimisation.backends import clarabel_, cvxpy_
-from graspopt.solver.optimisation.compiled import build
-from graspopt.solver.optimisation.handle import compile as compile_grasp
 from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters
-from graspopt.solver.optimisation.solve import solve
+from graspopt.solver.results.compiled import build
+from graspopt.solver.results.handle import compile as compile_grasp
+from graspopt.solver.results.solve import solve
 from graspopt.solver.subspaces.decomposition import decompose
 
 from .grasps import random_grasp

@@ -66,7 +66,7 @@ def cmd_analyse(args: argparse.Namespace) -> str:
 
 
 def cmd_solve(args: argparse.Namespace) -> str:
-    from graspopt.solver.optimisation.solve import solve
+    from graspopt.solver.results.solve import solve
 
     from .tables import solve_table
 

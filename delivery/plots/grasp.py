@@ -15,7 +15,7 @@ import numpy as np
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SpecError
 from graspopt.solver.model.spec import GraspSpec, parse_spec
-from graspopt.solver.optimisation.solve import solve
+from graspopt.solver.results.solve import solve
 from graspopt.solver.subspaces.analysis import decomposition_of
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure

@@ -19,12 +19,12 @@ import numpy as np
 from ..linalg import Array, chop
 from ..model.errors import SolverError, SpecError
 from ..model.spec import GraspSpec, Load, Objective, parse_spec
-from ..optimisation.compiled import compiled_of
+from ..model.words import listed, unbalanced
 from ..optimisation.diagnosis import diagnose
 from ..optimisation.problem import build_problem, current_coordinates
-from ..optimisation.solve import solve_compiled
+from ..results.compiled import compiled_of
 from ..results.margins import ROUND_OFF, contact_forces, grasp_margin
-from ..results.messages import listed, unbalanced
+from ..results.solve import solve_compiled
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .loads import loads_of

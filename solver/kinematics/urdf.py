@@ -25,12 +25,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..linalg import Array
+from ..model.spec import SHIPPED_ROBOT
 from .urdf_scan import URDFScanError, scan
 
 if TYPE_CHECKING:
     from ..model.spec import GraspSpec, Robot
 
-SHIPPED = "graspopt:"
+SHIPPED = SHIPPED_ROBOT
 SUPPORTED = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 SUPPORTED |= {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
 SUPPORTED |= {"JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned"}

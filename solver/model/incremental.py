@@ -29,7 +29,7 @@ from typing import Any
 from pydantic import ValidationError, create_model
 
 from .. import cache
-from .spec import KNOWN_SOLVERS, GraspSpec, parse_spec
+from .spec import KNOWN_SOLVERS, SHIPPED_ROBOT, GraspSpec, parse_spec
 
 #: Spec fields that vary between calls on the same grasp (a solve's load, forces and labels).
 PER_CALL_FIELDS = ("name", "description", "load", "current_forces", "solver")
@@ -102,10 +102,8 @@ def _static(spec: GraspSpec) -> bool:
     """Whether the spec's validation depends on its data alone (not on a file a URDF path names)."""
     if spec.robot is None:
         return True
-    from ..kinematics.urdf import SHIPPED  # the URDF form only: pinocchio's module stays unloaded otherwise
-
     urdf = spec.robot.urdf
-    return "<robot" in urdf or urdf.startswith(SHIPPED)
+    return "<robot" in urdf or urdf.startswith(SHIPPED_ROBOT)
 
 
 def _with_call(known: Known, data: dict[str, Any]) -> GraspSpec | None:

@@ -36,7 +36,6 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from ..optimisation.backends import NAMES
 from .errors import SpecError
 
 MAX_CONTACTS = 256
@@ -56,7 +55,11 @@ BLOCK_SIZE: dict[str, int] = {
 }
 
 #: Backends a spec may name; whether one is installed is checked at solve time.
-KNOWN_SOLVERS = NAMES
+#: The backends a spec's ``solver`` may name (each is a module of solver/optimisation/backends,
+#: whose registry a test holds to this list; whether one is installed is checked when it is used).
+KNOWN_SOLVERS = ("clarabel", "cvxpy", "osqp", "highs", "scs", "qpsolvers-clarabel")
+#: A ``robot.urdf`` naming a robot shipped with graspopt: ``graspopt:NAME``.
+SHIPPED_ROBOT = "graspopt:"
 
 
 def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:

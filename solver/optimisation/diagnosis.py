@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..model.errors import SolverError
-from ..results.messages import unbalanced
+from ..model.words import unbalanced
 from .backends.clarabel_ import solve_program
 from .problem import GraspProblem, Slack
 from .program import violation_program

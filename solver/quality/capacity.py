@@ -33,12 +33,12 @@ from .. import cache
 from ..linalg import Array
 from ..model.incremental import PER_CALL_FIELDS
 from ..model.spec import GraspSpec
+from ..model.words import listed
 from ..optimisation.backends.clarabel_ import CONES, Csc, Data, answered, csc, settings, status_of
 from ..optimisation.diagnosis import reached
 from ..optimisation.least_motion import FiberRows, fiber_rows
 from ..optimisation.problem import GraspProblem, build_problem, fiber_width
 from ..optimisation.program import cone_program
-from ..results.messages import listed
 from ..subspaces.decomposition import Decomposition
 
 #: Shares of the dual sum within this of the largest (relative) are a tie, and each such limit is

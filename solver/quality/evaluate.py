@@ -16,12 +16,12 @@ import numpy as np
 from ..linalg import Array
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec, parse_spec
-from ..optimisation.compiled import compiled_of
+from ..model.words import listed, unbalanced
 from ..optimisation.problem import load_displacement_of, parameters
-from ..optimisation.solve import HOLD_TOLERANCE, solve_compiled
+from ..results.compiled import compiled_of
 from ..results.margins import ROUND_OFF, grasp_margin
-from ..results.messages import listed, unbalanced
 from ..results.readout import displacements
+from ..results.solve import HOLD_TOLERANCE, solve_compiled
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .capacity import Capacity, CapacityProgram, compiled_capacity, reports, sentence

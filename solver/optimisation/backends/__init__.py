@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 from ...linalg import Array
 from ...model.errors import SolverNotFound
 
-if TYPE_CHECKING:  # the spec imports the names below: no run-time import of the problem here
+if TYPE_CHECKING:  # a backend module imports the problem; the registry needs only its name
     from ..problem import GraspProblem
 
 STATUSES = ("optimal", "infeasible", "unbounded", "solver_error")
@@ -59,7 +59,7 @@ _REGISTRY: dict[str, tuple[str, dict[str, str]]] = {
     "qpsolvers-clarabel": ("qpsolvers_", {"solver": "clarabel"}),
 }
 
-#: The names a spec's ``solver`` may take (whether one is installed is checked when used).
+#: The backends there are (the spec's KNOWN_SOLVERS, which tests/test_solve.py holds to these).
 NAMES = tuple(_REGISTRY)
 
 

@@ -16,16 +16,16 @@ import numpy as np
 from .. import cache
 from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.spec import GraspSpec
-from ..results.checks import checks
-from ..results.readout import Readout, readout
-from ..results.validity import Validity, validity
+from ..optimisation.assembly import parametric_of
+from ..optimisation.backends.clarabel_ import PersistentSolver
+from ..optimisation.least_motion import FiberRows, fiber_rows
+from ..optimisation.problem import build_problem, fiber_width, subspace_basis
+from ..optimisation.program import in_coordinates, parametric_program
 from ..subspaces.analysis import NOT_GEOMETRY, Analysis, analysis, decomposition_of, geometry_of
 from ..subspaces.decomposition import Decomposition
-from .assembly import parametric_of
-from .backends.clarabel_ import PersistentSolver
-from .least_motion import FiberRows, fiber_rows
-from .problem import build_problem, fiber_width, subspace_basis
-from .program import in_coordinates, parametric_program
+from .checks import checks
+from .readout import Readout, readout
+from .validity import Validity, validity
 
 #: Spec fields besides the geometry that shape the program (limits, objective, friction model).
 PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)

@@ -13,11 +13,11 @@ from ..linalg import Array
 from ..model import incremental
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec
-from ..results.messages import check_the_spec, message, outside_linear_model
-from .backends import Solution, backend
+from ..optimisation.backends import Solution, backend
+from ..optimisation.diagnosis import diagnose, equilibrium_entry
+from ..optimisation.problem import build_problem, load_displacement_of, parameters_of
 from .compiled import CompiledGrasp, compiled_of
-from .diagnosis import diagnose, equilibrium_entry
-from .problem import build_problem, load_displacement_of, parameters_of
+from .messages import check_the_spec, message, outside_linear_model
 
 #: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
 HOLD_TOLERANCE = 1e-7
