@@ -36,9 +36,10 @@ from typing import Any
 
 import orjson
 import pebble
+from graspopt.service.statuses import error_body, http_status
 from graspopt.solver import cache
 from graspopt.solver.kernels import hold_blas_to_one_thread
-from graspopt.solver.model.errors import SpecError, error_body, status_of
+from graspopt.solver.model.errors import SpecError
 from graspopt.solver.model.jsontext import strict_json
 from pebble import ProcessExpired, ProcessPool
 from starlette.requests import Request
@@ -110,7 +111,7 @@ class Compute:
             try:
                 data = strict_json(body)
             except SpecError as exc:
-                return _response(work.error_reply(*status_of(exc)))
+                return _response(work.error_reply(*http_status(exc)))
             if work.is_small(data, s.inline_max_contacts):
                 return _response(work.KINDS[kind](data, **options))
         cost = self.cost(body)

@@ -1,4 +1,4 @@
-"""The exception handlers: graspopt's errors (by :func:`graspopt.solver.model.errors.status_of`, the
+"""The exception handlers: graspopt's errors (by :func:`graspopt.service.statuses.http_status`, the
 one mapping, shared with the request bodies' own work and with batch files) and FastAPI's.
 
 Malformed spec → 422 naming each field; oversized body or spec → 413;
@@ -13,7 +13,8 @@ import logging
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from graspopt.solver.model.errors import GraspoptError, error_body, status_of
+from graspopt.service.statuses import error_body, http_status
+from graspopt.solver.model.errors import GraspoptError
 from graspopt.solver.model.spec import field_path
 from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -75,7 +76,7 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(GraspoptError)
     async def _graspopt(request: Request, exc: GraspoptError) -> JSONResponse:
-        return error_response(*status_of(exc))
+        return error_response(*http_status(exc))
 
     @app.exception_handler(Exception)
     async def _bug(request: Request, exc: Exception) -> JSONResponse:

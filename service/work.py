@@ -18,8 +18,9 @@ import orjson
 from graspopt import solver
 from graspopt.plots.grasp import FORMATS, plot_grasp
 from graspopt.plots.scene import scene_json
+from graspopt.service.statuses import entry_error, error_body, http_status
 from graspopt.solver.design import design_preload
-from graspopt.solver.model.errors import GraspoptError, SpecError, error_body, status_of
+from graspopt.solver.model.errors import GraspoptError, SpecError
 from graspopt.solver.model.jsontext import strict_json
 from graspopt.solver.model.spec import GraspSpec
 from graspopt.solver.quality import evaluate
@@ -75,7 +76,7 @@ def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -
         out = compute()
         return Reply(200, out if isinstance(out, bytes) else orjson.dumps(out), media_type)
     except (GraspoptError, ValidationError) as exc:
-        return error_reply(*status_of(exc))
+        return error_reply(*http_status(exc))
 
 
 def solve(data: Any, bases: bool = False) -> Reply:
@@ -90,8 +91,7 @@ def _entry(data: Any, bases: bool) -> dict[str, Any]:
     try:
         return solver.solve(_spec(data), bases=bases)
     except (GraspoptError, ValidationError) as exc:
-        status, errors = status_of(exc)
-        return {"status_code": status, "error": error_body(errors)}
+        return entry_error(exc)
 
 
 def share(items: list[Any], part: tuple[int, int] | None) -> list[Any]:
@@ -164,7 +164,7 @@ def _inner_spec(data: Any) -> GraspSpec:
     try:
         return _spec(data)
     except (ValidationError, SpecError) as exc:
-        status, errors = status_of(exc)
+        status, errors = http_status(exc)
         raise SpecError([(f"spec.{f}" if f else "spec", m) for f, m in errors], oversized=status == 413) from None
 
 
@@ -198,14 +198,13 @@ def evaluate_batch(
             raise SpecError([("specs", f"at most {max_batch} specs, got {len(body['specs'])}")], oversized=True)
         directions_of(directions, 1.0)  # the same for all: refuse it once, not per entry
     except SpecError as exc:
-        return error_reply(*status_of(exc))
+        return error_reply(*http_status(exc))
 
     def entry(spec: Any) -> dict[str, Any]:
         try:
             return _evaluate_one(spec, directions, min_friction)
         except (GraspoptError, ValidationError) as exc:
-            status, errors = status_of(exc)
-            return {"status_code": status, "error": error_body(errors)}
+            return entry_error(exc)
 
     return _results([entry(s) for s in share(body["specs"], part)], part, max_bytes)
 
@@ -246,7 +245,7 @@ def from_body(kind: str, body: bytes, **options: Any) -> Reply:
     try:
         data = strict_json(body)
     except SpecError as exc:
-        return error_reply(*status_of(exc))
+        return error_reply(*http_status(exc))
     return KINDS[kind](data, **options)
 
 

@@ -148,3 +148,28 @@ def test_a_missing_kernel_says_what_to_do(tmp_path):
     )
     assert r.returncode == 1
     assert "compiled kernel 'matrices' is not built: install graspopt with pip" in r.stderr.splitlines()[-1]
+
+
+def test_every_error_graspopt_raises_on_purpose_is_in_the_one_tree():
+    """Every public exception class of the package is a GraspoptError defined in model/errors."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import graspopt
+    from graspopt.solver.model import errors
+
+    found = {}
+    for info in pkgutil.walk_packages(graspopt.__path__, "graspopt."):
+        if info.name.endswith("__main__"):  # runs the CLI
+            continue
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if inspect.isclass(obj) and issubclass(obj, Exception) and obj.__module__.startswith("graspopt"):
+                if not name.startswith("_"):
+                    found[f"{obj.__module__}.{obj.__qualname__}"] = obj
+    outside = sorted(
+        k for k, v in found.items() if v.__module__ != errors.__name__ or not issubclass(v, errors.GraspoptError)
+    )
+    assert outside == []
+    assert len(found) >= 9  # the walk saw the tree

@@ -7,8 +7,9 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
+from graspopt.service.statuses import entry_error, error_body
 from graspopt.solver.kernels import hold_blas_to_one_thread
-from graspopt.solver.model.errors import GraspoptError, SpecError, error_body, status_of
+from graspopt.solver.model.errors import GraspoptError, SpecError
 from graspopt.solver.model.jsontext import strict_json
 from graspopt.solver.model.spec import GraspSpec
 from graspopt.solver.results.solve import solve
@@ -50,8 +51,7 @@ def solve_line(item: tuple[int, str], task: Task = SOLVE) -> str:
         # grasp through many loads validates its geometry once (a new geometry costs the same)
         return _dump(task(_parsed(number, text)))
     except GraspoptError as exc:
-        status, errors = status_of(exc)
-        return _dump({"line": number, "status_code": status, "error": error_body(errors)})
+        return _dump({"line": number} | entry_error(exc))
     except Exception as exc:  # noqa: BLE001 - a bug of ours on one line must not lose the others
         return _dump({"line": number, "status_code": 500, "error": error_body([("", f"internal error: {exc!r}")])})
 

@@ -18,16 +18,12 @@ from collections import deque
 from collections.abc import Iterator
 from typing import Any
 
-from graspopt.solver.model.errors import GraspoptError
+from graspopt.solver.model.errors import RayNotAvailable
 
 from .lines import CHUNK, SOLVE, Task, solve_chunk
 
 #: Chunks in flight per CPU of the cluster.
 CHUNKS_PER_CPU = 4
-
-
-class RayNotAvailable(GraspoptError):
-    """Ray is not installed, or the cluster cannot be reached."""
 
 
 def _ray() -> Any:

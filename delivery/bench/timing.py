@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from graspopt.solver import cache
-from graspopt.solver.model.errors import GraspoptError
+from graspopt.solver.model.errors import BenchFileError
 
 
 def clear_caches() -> None:
@@ -79,10 +79,6 @@ def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-
-
-class BenchFileError(GraspoptError):
-    """A benchmark CSV that cannot be read."""
 
 
 def read_csv(path: Path) -> list[dict[str, Any]]:

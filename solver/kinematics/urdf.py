@@ -25,8 +25,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..linalg import Array
+from ..model.errors import URDFError
 from ..model.spec import SHIPPED_ROBOT
-from .urdf_scan import URDFScanError, scan
+from .urdf_scan import scan
 
 if TYPE_CHECKING:
     from ..model.spec import GraspSpec, Robot
@@ -35,15 +36,6 @@ SHIPPED = SHIPPED_ROBOT
 SUPPORTED = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 SUPPORTED |= {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
 SUPPORTED |= {"JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned"}
-
-
-class URDFError(ValueError):
-    """A URDF problem, with the spec field it concerns (``oversized``: a size limit)."""
-
-    def __init__(self, field: str, message: str, oversized: bool = False):
-        super().__init__(message)
-        self.field = field
-        self.oversized = oversized
 
 
 def _pinocchio() -> Any:
@@ -86,10 +78,7 @@ def model_of(text: str) -> Any:
     The text is scanned first (:mod:`solver.kinematics.urdf_scan`): nothing the scan refuses
     reaches pinocchio's parser.
     """
-    try:
-        found = scan(text)
-    except URDFScanError as exc:
-        raise URDFError("robot.urdf", str(exc), oversized=exc.oversized) from None
+    found = scan(text)
     if found.mimic:
         raise URDFError("robot.urdf", f"mimic joints are not supported: {', '.join(found.mimic)}")
     pin = _pinocchio()

@@ -15,6 +15,8 @@ import io
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
+from ..model.errors import URDFError
+
 MAX_BYTES = 4_000_000
 MAX_ELEMENTS = 50_000
 MAX_LINKS = 1024
@@ -25,12 +27,9 @@ MAX_DEPTH = 256  # joints (fixed ones included) from the root to the deepest lin
 MOVABLE = {"revolute", "continuous", "prismatic"}
 
 
-class URDFScanError(ValueError):
-    """A URDF refused before parsing; ``oversized`` when a size limit was exceeded."""
-
-    def __init__(self, message: str, oversized: bool = False):
-        super().__init__(message)
-        self.oversized = oversized
+def _refused(message: str, oversized: bool = False) -> URDFError:
+    """A URDF refused before parsing (``oversized``: a size limit), on the field that holds it."""
+    return URDFError("robot.urdf", message, oversized=oversized)
 
 
 @dataclass(frozen=True)
@@ -50,7 +49,7 @@ def _depth(parent_of: dict[str, str]) -> int:
         on_path = set()
         while link in parent_of and link not in depth:
             if link in on_path:
-                raise URDFScanError(f"the joints form a cycle through link {link!r}")
+                raise _refused(f"the joints form a cycle through link {link!r}")
             on_path.add(link)
             path.append(link)
             link = parent_of[link]
@@ -62,12 +61,12 @@ def _depth(parent_of: dict[str, str]) -> int:
 
 
 def scan(text: str) -> Scan:
-    """Check a URDF text against the limits above; raise :class:`URDFScanError` if it breaks one."""
+    """Check a URDF text against the limits above; raise :class:`URDFError` on ``robot.urdf`` if it breaks one."""
     data = text.encode("utf-8")
     if len(data) > MAX_BYTES:
-        raise URDFScanError(f"larger than {MAX_BYTES} bytes", oversized=True)
+        raise _refused(f"larger than {MAX_BYTES} bytes", oversized=True)
     if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
-        raise URDFScanError("DOCTYPE and ENTITY declarations are not accepted in a URDF")
+        raise _refused("DOCTYPE and ENTITY declarations are not accepted in a URDF")
     elements = links = joints = movable = 0
     parent_of: dict[str, str] = {}
     mimic: list[str] = []
@@ -77,7 +76,7 @@ def scan(text: str) -> Scan:
             if event == "start":
                 elements += 1
                 if elements > MAX_ELEMENTS:
-                    raise URDFScanError(f"more than {MAX_ELEMENTS} XML elements", oversized=True)
+                    raise _refused(f"more than {MAX_ELEMENTS} XML elements", oversized=True)
                 if el.tag == "joint" and open_joint is None:
                     open_joint = {"name": el.get("name"), "type": el.get("type"), "parent": None, "child": None}
                 elif el.tag == "link" and open_joint is None:
@@ -95,13 +94,13 @@ def scan(text: str) -> Scan:
                 open_joint = None
             el.clear()  # keep memory flat however long the text
     except ET.ParseError as exc:
-        raise URDFScanError(f"not a valid URDF: {exc}") from None
+        raise _refused(f"not a valid URDF: {exc}") from None
     for what, n, cap in (("links", links, MAX_LINKS), ("joints", joints, MAX_JOINTS_ALL)):
         if n > cap:
-            raise URDFScanError(f"{n} {what}, more than the {cap} accepted", oversized=True)
+            raise _refused(f"{n} {what}, more than the {cap} accepted", oversized=True)
     if movable > MAX_MOVABLE:
-        raise URDFScanError(f"{movable} movable joints, more than the {MAX_MOVABLE} accepted", oversized=True)
+        raise _refused(f"{movable} movable joints, more than the {MAX_MOVABLE} accepted", oversized=True)
     depth = _depth(parent_of)
     if depth > MAX_DEPTH:
-        raise URDFScanError(f"a kinematic chain of {depth} joints, more than the {MAX_DEPTH} accepted", oversized=True)
+        raise _refused(f"a kinematic chain of {depth} joints, more than the {MAX_DEPTH} accepted", oversized=True)
     return Scan(links, joints, movable, depth, tuple(mimic))

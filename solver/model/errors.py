@@ -1,7 +1,18 @@
-"""One exception tree for the whole package.
+"""One exception tree for the whole package, defined here.
 
 Every failure a caller can provoke is a :class:`GraspoptError`; the CLI and the
-service map these (and only these) to user-facing errors.
+service map these (and only these) to user-facing errors: the CLI to one line and
+exit 2, the service to an HTTP status (graspopt.service.statuses).
+
+    GraspoptError
+    ├── SpecError (also a ValueError)      a malformed spec, naming each field
+    ├── URDFError (also a ValueError)      a robot's URDF, naming the spec field
+    ├── UnknownExample (also a KeyError)   no shipped example of that name
+    ├── SolverNotFound                     a backend unknown or not installed
+    ├── SolverError                        a backend could not take or solve it
+    ├── CliError                           a command-line input (file, option, extra)
+    ├── RayNotAvailable                    graspopt batch --engine ray without Ray
+    └── BenchFileError                     a benchmark CSV that cannot be read
 """
 
 from __future__ import annotations
@@ -30,6 +41,22 @@ class SpecError(GraspoptError, ValueError):
         super().__init__("; ".join(f"{f}: {m}" if f else m for f, m in self.errors))
 
 
+class URDFError(GraspoptError, ValueError):
+    """A URDF problem, with the spec field it concerns (``oversized``: a size limit)."""
+
+    def __init__(self, field: str, message: str, oversized: bool = False):
+        super().__init__(message)
+        self.field = field
+        self.oversized = oversized
+
+
+class UnknownExample(GraspoptError, KeyError):
+    """No example of that name ships with graspopt."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
 class CliError(GraspoptError):
     """A command-line input problem (a file, an option's JSON, a missing extra), in one line."""
 
@@ -50,33 +77,9 @@ class SolverError(GraspoptError):
         self.field = field
 
 
-def status_of(exc: Exception) -> tuple[int, list[tuple[str, str]]]:
-    """The HTTP status the service answers for one of graspopt's errors, and its field errors.
-
-    413 for a size limit, 404 for an unknown example, 422 for everything else the caller
-    can mend; pydantic's ValidationError is read as a spec error. Anything else is re-raised.
-    """
-    from pydantic import ValidationError
-
-    from .examples import UnknownExample
-    from .spec import spec_error
-
-    if isinstance(exc, ValidationError):
-        exc = spec_error(exc)
-    if isinstance(exc, SpecError):
-        return (413 if exc.oversized else 422), exc.errors
-    if isinstance(exc, UnknownExample):
-        return 404, [("name", str(exc))]
-    if isinstance(exc, SolverNotFound):
-        return 422, [("solver", str(exc))]
-    if isinstance(exc, SolverError):
-        return 422, [(exc.field, str(exc))]
-    raise exc
+class RayNotAvailable(GraspoptError):
+    """Ray is not installed, or the cluster cannot be reached."""
 
 
-def error_body(errors: list[tuple[str, str]]) -> dict[str, object]:
-    """The body of every error answer: ``{"message", "errors": [{"field", "message"}]}``."""
-    return {
-        "message": "; ".join(f"{f}: {m}" if f else m for f, m in errors),
-        "errors": [{"field": f, "message": m} for f, m in errors],
-    }
+class BenchFileError(GraspoptError):
+    """A benchmark CSV that cannot be read."""

@@ -6,14 +6,7 @@ import json
 from importlib import resources
 from typing import Any
 
-from .errors import GraspoptError
-
-
-class UnknownExample(GraspoptError, KeyError):
-    """No example of that name ships with graspopt."""
-
-    def __str__(self) -> str:
-        return str(self.args[0])
+from .errors import UnknownExample
 
 
 def example_names() -> list[str]:
