@@ -47,7 +47,6 @@ def _request_errors(exc: RequestValidationError) -> tuple[list[tuple[str, str]],
     for err in exc.errors():
         if err.get("type") == "invalid_spec":
             out += [(f, m) for f, m in err["ctx"]["errors"]]
-            oversized |= bool(err["ctx"].get("oversized"))
             continue
         oversized |= err.get("type") == "too_long"
         loc = tuple(err.get("loc", ()))

@@ -16,9 +16,10 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the names __getattr__ loads, for type checkers
     from .kinematics.matrices import GraspMatrices, grasp_matrices  # noqa: F401
+    from .kinematics.resolve import parse_spec  # noqa: F401
     from .model.errors import GraspoptError, SolverError, SolverNotFound, SpecError  # noqa: F401
     from .model.examples import example, example_names  # noqa: F401
-    from .model.spec import GraspSpec, parse_spec  # noqa: F401
+    from .model.spec import GraspSpec  # noqa: F401
     from .results.handle import CompiledHandle, compile  # noqa: F401
     from .results.solve import solve  # noqa: F401
     from .subspaces.analysis import analyse, analysis_of  # noqa: F401
@@ -35,7 +36,7 @@ _HOMES = {
     "example": ".model.examples",
     "example_names": ".model.examples",
     "GraspSpec": ".model.spec",
-    "parse_spec": ".model.spec",
+    "parse_spec": ".kinematics.resolve",
     "CompiledHandle": ".results.handle",
     "compile": ".results.handle",
     "solve": ".results.solve",

@@ -8,9 +8,9 @@ from typing import Any
 
 import pytest
 from graspopt.solver import cache, example, solve
+from graspopt.solver.kinematics.resolve import parse_spec, resolved
 from graspopt.solver.model import incremental
 from graspopt.solver.model.errors import SpecError
-from graspopt.solver.model.spec import parse_spec
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -30,10 +30,10 @@ def _hit(data: dict[str, Any]) -> tuple[Any, incremental.Known | None]:
     """Parse ``data`` after a spec with its static part has been remembered (a hit, if any)."""
     base = {k: v for k, v in data.items() if k not in incremental.PER_CALL_FIELDS}
     try:
-        incremental.parse(copy.deepcopy(base))
+        incremental.parse(copy.deepcopy(base), resolved)
     except SpecError:  # a bad static part: nothing remembered, the call below says what is wrong
         pass
-    return incremental.parse(data)
+    return incremental.parse(data, resolved)
 
 
 per_call = st.fixed_dictionaries(
@@ -70,12 +70,12 @@ def test_a_hit_is_the_spec_a_full_validation_gives(spec, call):
 def test_the_static_part_is_keyed_exactly():
     """Values that pickle tells apart and validation may treat differently are different keys."""
     spec = example("paper-4.1")
-    incremental.parse(spec)
+    incremental.parse(spec, resolved)
     for path, bad in [("friction", math.nan), ("friction", "0.5"), ("friction", True), ("friction", None)]:
         changed = copy.deepcopy(spec)
         changed["contacts"][0][path] = bad
         with pytest.raises(SpecError) as exc:
-            incremental.parse(changed)
+            incremental.parse(changed, resolved)
         assert exc.value.errors == _error(changed)
         assert "contacts[0].friction" in exc.value.errors[0][0]
 
@@ -109,17 +109,17 @@ def test_a_urdf_file_is_read_again_on_every_call(tmp_path):
     path.write_text(chain(3, "revolute"))
     spec = on_robot(str(path), link="l3")
     assert parse_spec(spec).q == 3
-    assert incremental.parse(spec)[1] is None
+    assert incremental.parse(spec, resolved)[1] is None
     path.write_text(chain(2, "revolute"))
     with pytest.raises(SpecError, match="l3"):  # the link is gone: seen, not remembered
-        incremental.parse(spec)
+        incremental.parse(spec, resolved)
 
 
 def test_entries_count_against_the_cache_budget(tmp_path):
     """A remembered spec counts what it holds, and a not-remembered one (a URDF file's) its slot:
     the budget bounds both, however many distinct specs a batch brings."""
     cache.shared.clear()
-    incremental.parse(example("paper-4.4"))
+    incremental.parse(example("paper-4.4"), resolved)
     assert cache.shared.bytes >= 10_000  # a validated paper-4.4 holds ~13 kB (tracemalloc)
     path = tmp_path / "robot.urdf"
     path.write_text(chain(3, "revolute"))
@@ -129,7 +129,7 @@ def test_entries_count_against_the_cache_budget(tmp_path):
         for k in range(200):  # distinct static parts: each a new key
             spec = on_robot(str(path), link="l3")
             spec["contacts"][0]["position"][0] += 1e-3 * k
-            assert incremental.parse(spec)[1] is None
+            assert incremental.parse(spec, resolved)[1] is None
         assert 0 < len(cache.shared) <= 50
     finally:
         cache.shared.resize(before)
@@ -137,8 +137,8 @@ def test_entries_count_against_the_cache_budget(tmp_path):
 
 def test_an_inline_urdf_is_remembered():
     spec = on_robot(chain(3, "revolute"), link="l3")
-    assert incremental.parse(spec)[1] is not None
-    got, known = incremental.parse(spec | {"load": {"force": [0, 0, -1]}})
+    assert incremental.parse(spec, resolved)[1] is not None
+    got, known = incremental.parse(spec | {"load": {"force": [0, 0, -1]}}, resolved)
     assert known is not None
     assert got.model_dump() == parse_spec(spec | {"load": {"force": [0, 0, -1]}}).model_dump()
     assert got.joint_names == ["j0", "j1", "j2"]  # the kinematics come along
@@ -147,6 +147,6 @@ def test_an_inline_urdf_is_remembered():
 def test_what_pickle_refuses_is_validated_afresh():
     spec = example("paper-4.1")
     spec["reference_point"] = (x for x in [0.0, 0.0, 0.01])  # a generator: pickle refuses it, pydantic reads it
-    got, known = incremental.parse(spec)
+    got, known = incremental.parse(spec, resolved)
     assert known is None
     assert got == parse_spec(spec | {"reference_point": [0.0, 0.0, 0.01]})

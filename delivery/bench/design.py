@@ -15,8 +15,8 @@ from collections.abc import Callable
 from typing import Any
 
 from graspopt.solver.design.design import design_preload
+from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.model.examples import example
-from graspopt.solver.model.spec import parse_spec
 from graspopt.solver.results.solve import solve
 
 from .timing import medians, ms_table, uncached

@@ -16,8 +16,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.model.examples import example
-from graspopt.solver.model.spec import parse_spec
 from graspopt.solver.quality.evaluate import capacities, evaluate
 from graspopt.solver.results.solve import solve
 

@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 from graspopt.solver.kinematics.matrices import grasp_matrices
+from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.model.examples import example
-from graspopt.solver.model.spec import parse_spec
 from graspopt.solver.optimisation.backends import clarabel_, cvxpy_
 from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters
 from graspopt.solver.results.compiled import build

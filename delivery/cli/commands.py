@@ -34,7 +34,7 @@ def read_spec(path: str) -> GraspSpec:
         raise CliError(str(exc)) from None
     if path != "-":
         data = _urdf_beside(data, Path(path).parent)
-    from graspopt.solver.model.spec import parse_spec
+    from graspopt.solver.kinematics.resolve import parse_spec
 
     return parse_spec(data)
 

@@ -12,9 +12,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SpecError
-from graspopt.solver.model.spec import GraspSpec, parse_spec
+from graspopt.solver.model.spec import GraspSpec
 from graspopt.solver.results.solve import solve
 from graspopt.solver.subspaces.analysis import decomposition_of
 from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 from graspopt.solver.kinematics import urdf
+from graspopt.solver.kinematics.resolve import kinematics_of
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SpecError
 from graspopt.solver.model.spec import GraspSpec
@@ -37,7 +38,7 @@ def _geometry(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
 
 
 def _urdf(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
-    kin = spec._kinematics
+    kin = kinematics_of(spec)
     names, origins, parents = urdf.joint_positions(spec, kin)
     prismatic = dict(zip(kin.joint_names, kin.prismatic.tolist(), strict=True))
     joints = [Joint(n, o, bool(prismatic.get(n, False))) for n, o in zip(names, origins, strict=True)]

@@ -16,9 +16,10 @@ from typing import Any
 
 import numpy as np
 
+from ..kinematics.resolve import parse_spec
 from ..linalg import Array, chop
 from ..model.errors import SolverError, SpecError
-from ..model.spec import GraspSpec, Load, Objective, parse_spec
+from ..model.spec import GraspSpec, Load, Objective
 from ..model.words import listed, unbalanced
 from ..optimisation.diagnosis import diagnose
 from ..optimisation.problem import build_problem, current_coordinates

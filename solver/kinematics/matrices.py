@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from ..kernels import matrices as kernel
 from ..linalg import Array, Mask
 from ..model.spec import BLOCK_SIZE, Contact, GraspSpec, Joint
+from .resolve import kinematics_of
 
 #: The kernel's code of each contact model.
 MODEL_CODE = {"frictionless": 0, "hard_finger": 1, "soft_finger": 2, "complete": 3}
@@ -169,7 +170,7 @@ def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, A
     from . import urdf
 
     assert spec.robot is not None
-    kin = spec._kinematics
+    kin = kinematics_of(spec)
     positions = np.array([c.position for c in spec.contacts], dtype=float)
     G = kernel.grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
     codes, normals = _codes(spec.contacts), np.array([c.normal for c in spec.contacts], dtype=float)
@@ -183,7 +184,7 @@ def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, A
 
 def _prismatic(spec: GraspSpec) -> Mask:
     if spec.robot is not None:
-        return np.asarray(spec._kinematics.prismatic, dtype=bool)
+        return np.asarray(kinematics_of(spec).prismatic, dtype=bool)
     if spec.matrices is not None:
         types = spec.matrices.joint_types or ["revolute"] * spec.q
         return np.array([t == "prismatic" for t in types], dtype=bool)

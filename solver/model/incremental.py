@@ -23,13 +23,14 @@ from __future__ import annotations
 
 import hashlib
 import pickle
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from pydantic import ValidationError, create_model
 
 from .. import cache
-from .spec import KNOWN_SOLVERS, SHIPPED_ROBOT, GraspSpec, parse_spec
+from .spec import KNOWN_SOLVERS, SHIPPED_ROBOT, GraspSpec, validate_spec
 
 #: Spec fields that vary between calls on the same grasp (a solve's load, forces and labels).
 PER_CALL_FIELDS = ("name", "description", "load", "current_forces", "solver")
@@ -63,16 +64,24 @@ class Known:
     keys: dict[str, str] = field(default_factory=dict)
 
 
-def parse(data: GraspSpec | dict[str, Any] | str | bytes) -> tuple[GraspSpec, Known | None]:
-    """:func:`~solver.model.spec.parse_spec`, remembering dict specs by their static part.
+def parse(
+    data: GraspSpec | dict[str, Any] | str | bytes, prepare: Callable[[GraspSpec], GraspSpec]
+) -> tuple[GraspSpec, Known | None]:
+    """:func:`~graspopt.solver.model.spec.validate_spec` then ``prepare`` (the caller's next step:
+    reading a URDF form's robot), remembering dict specs by their static part, prepared.
 
-    Returns the validated spec and its :class:`Known` entry (None when not remembered).
+    Returns the spec and its :class:`Known` entry (None when not remembered).
 
     Raises
     ------
     SpecError
-        As :func:`~solver.model.spec.parse_spec`, naming every offending field.
+        As :func:`~graspopt.solver.model.spec.validate_spec` and ``prepare``, naming every
+        offending field.
     """
+
+    def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
+        return prepare(validate_spec(data))
+
     if not isinstance(data, dict):
         return parse_spec(data), None
     static = {k: v for k, v in data.items() if k not in PER_CALL_FIELDS}

@@ -331,8 +331,10 @@ class GraspSpec(_Model):
     stiffness_matrix: Matrix | None = Field(None, description="K (l×l) instead of compliances.")
     matrices: Matrices | None = Field(None, description="Matrix form: G, J and K given directly.")
     robot: Robot | None = Field(None, description="URDF form: the robot's URDF and configuration.")
-    _kinematics: Any = PrivateAttr(None)  # the URDF form's, set when the spec is checked
-    _oversized: bool = PrivateAttr(False)  # a size limit of the URDF was exceeded
+    # The URDF form's kinematics, set by the step that reads the URDF (solver/kinematics/resolve.py),
+    # and whether its robot.urdf may name a file (a local caller's spec, not a request body's).
+    _kinematics: Any = PrivateAttr(None)
+    _urdf_paths: bool = PrivateAttr(False)
     rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, strict=True, description="Rank decisions [-].")
     # None, not a default instance: pydantic deep-copies a model default on every validation
     linear_model: LinearModel | None = Field(
@@ -354,7 +356,9 @@ class GraspSpec(_Model):
     @property
     def joint_names(self) -> list[str]:
         if self.robot is not None:
-            return list(self._kinematics.joint_names) if self._kinematics else []
+            if self._kinematics is None:  # a bug of ours: every path to the numbers resolves first
+                raise RuntimeError("the URDF form's joints are known once its URDF is read (solver.parse_spec)")
+            return list(self._kinematics.joint_names)
         if self.matrices is None:
             return [j.name for j in self.joints]
         q = len(self.matrices.J[0])
@@ -362,13 +366,13 @@ class GraspSpec(_Model):
 
     @model_validator(mode="after")
     def _check(self, info: ValidationInfo) -> GraspSpec:
-        # robot.urdf may name a file only when the caller says so (parse_spec does)
-        errors = _cross_errors(self, bool((info.context or {}).get("urdf_paths")))
+        # robot.urdf may name a file only when the caller says so (validate_spec does): the spec
+        # remembers it for the step that reads the URDF
+        self._urdf_paths = bool((info.context or {}).get("urdf_paths"))
+        errors = _cross_errors(self)
         if errors:
             raise PydanticCustomError(
-                "invalid_spec",
-                "; ".join(f"{f}: {m}" for f, m in errors),
-                {"errors": [list(e) for e in errors], "oversized": self._oversized},
+                "invalid_spec", "; ".join(f"{f}: {m}" for f, m in errors), {"errors": [list(e) for e in errors]}
             )
         return self
 
@@ -448,32 +452,23 @@ def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     return out
 
 
-def _robot_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
-    """Check the URDF form against its URDF (and keep the kinematics on the spec)."""
-    from ..kinematics import urdf
-
+def _robot_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+    """The URDF form's checks that need no URDF (the rest: solver/kinematics/resolve.py)."""
     robot = spec.robot
     assert robot is not None
     if spec.joints or spec.matrices is not None:
         return [("robot", "give joints, matrices or robot, not several")]
-    try:
-        kin = urdf.kinematics(robot, urdf_paths)
-        for i, c in enumerate(spec.contacts):
-            if c.link is not None:
-                urdf.link_frame(kin.model, c.link, f"contacts[{i}].link")
-    except urdf.URDFError as exc:
-        spec._oversized = exc.oversized
-        return [(exc.field, str(exc))]
+    if not spec._urdf_paths and "<robot" not in robot.urdf and not robot.urdf.startswith(SHIPPED_ROBOT):
+        return [("robot.urdf", "give the URDF text or a shipped robot (graspopt:NAME), not a file path")]
     if robot.joint_stiffness is None and spec.stiffness_matrix is None:
         return [("robot.joint_stiffness", "required unless stiffness_matrix is given")]
-    spec._kinematics = kin
     return []
 
 
-def _form_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
+def _form_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     l = spec.l  # noqa: E741
     if spec.robot is not None:
-        out = _robot_errors(spec, urdf_paths)
+        out = _robot_errors(spec)
         if not out and spec.stiffness_matrix is not None:
             out += _matrix_errors(spec.stiffness_matrix, (l, l), "stiffness_matrix")
             if not out:
@@ -512,12 +507,12 @@ def _form_errors(spec: GraspSpec, urdf_paths: bool) -> list[tuple[str, str]]:
     return out
 
 
-def _cross_errors(spec: GraspSpec, urdf_paths: bool = False) -> list[tuple[str, str]]:
+def _cross_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     out = _duplicates([j.name for j in spec.joints], "joints")
     out += _duplicates([c.name for c in spec.contacts], "contacts")
     out += _joint_tree_errors(spec.joints)
     out += _contact_errors(spec)
-    out += _form_errors(spec, urdf_paths)
+    out += _form_errors(spec)
     if out:
         return out
     if spec.current_forces is not None and len(spec.current_forces) != spec.l:
@@ -525,21 +520,29 @@ def _cross_errors(spec: GraspSpec, urdf_paths: bool = False) -> list[tuple[str, 
     lo, hi = spec.limits.normal_force
     if hi is not None and hi < lo:
         out.append(("limits.normal_force", f"upper bound {hi} is below lower bound {lo}"))
-    names = spec.joint_names
+    if spec.robot is None:  # the URDF form's joints are the URDF's: checked when it is read
+        out += joint_errors(spec, spec.joint_names)
+    if spec.objective.kind == "min_force" and spec.objective.margin is None:
+        out.append(("objective.margin", "required for min_force"))
+    if spec.solver not in KNOWN_SOLVERS:
+        out.append(("solver", f"unknown solver {spec.solver!r}; known: {', '.join(KNOWN_SOLVERS)}"))
+    return out
+
+
+def joint_errors(spec: GraspSpec, names: list[str]) -> list[tuple[str, str]]:
+    """The fields sized or keyed by the joints, against the joints' ``names``."""
+    out: list[tuple[str, str]] = []
+    q = len(names)
     for name in ("joint_torque", "joint_displacement"):
         bounds = getattr(spec.limits, name)
         if isinstance(bounds, dict):
             known = ", ".join(names)
             out += [(f"limits.{name}.{k}", f"no joint {k!r}; joints: {known}") for k in bounds if k not in names]
-        elif bounds is not None and len(bounds) not in (1, spec.q):
-            out.append((f"limits.{name}", f"expected 1 or {spec.q} bounds, got {len(bounds)}"))
+        elif bounds is not None and len(bounds) not in (1, q):
+            out.append((f"limits.{name}", f"expected 1 or {q} bounds, got {len(bounds)}"))
     weights = spec.objective.joint_weights
-    if weights is not None and len(weights) != spec.q:
-        out.append(("objective.joint_weights", f"expected {spec.q} weights (one per joint), got {len(weights)}"))
-    if spec.objective.kind == "min_force" and spec.objective.margin is None:
-        out.append(("objective.margin", "required for min_force"))
-    if spec.solver not in KNOWN_SOLVERS:
-        out.append(("solver", f"unknown solver {spec.solver!r}; known: {', '.join(KNOWN_SOLVERS)}"))
+    if weights is not None and len(weights) != q:
+        out.append(("objective.joint_weights", f"expected {q} weights (one per joint), got {len(weights)}"))
     return out
 
 
@@ -573,9 +576,10 @@ def spec_errors(exc: ValidationError) -> list[tuple[str, str]]:
     return out
 
 
-def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
+def validate_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
     """Validate a spec given as a model, a dict or JSON text (as a local caller:
-    ``robot.urdf`` may be a file path).
+    ``robot.urdf`` may be a file path), without reading a URDF form's robot: that is
+    :func:`graspopt.solver.kinematics.resolve.parse_spec`'s next step.
 
     Raises
     ------
@@ -595,8 +599,5 @@ def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
 
 def spec_error(exc: ValidationError) -> SpecError:
     """Our error for pydantic's, marking size-limit violations as oversized."""
-    oversized = any(
-        e["type"] == "too_long" or (e["type"] == "invalid_spec" and e["ctx"].get("oversized"))
-        for e in exc.errors(include_url=False)
-    )
+    oversized = any(e["type"] == "too_long" for e in exc.errors(include_url=False))
     return SpecError(spec_errors(exc), oversized=oversized)

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..kinematics.resolve import kinematics_of
 from ..linalg import Array, Mask, chop
 from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition
@@ -266,7 +267,7 @@ def position_bounds(spec: GraspSpec) -> tuple[Array, Array] | None:
     robot = spec.robot
     if robot is None or robot.joint_limits != "enforce":
         return None
-    kin = spec._kinematics
+    kin = kinematics_of(spec)
     if not (np.isfinite(kin.lower).any() or np.isfinite(kin.upper).any()):
         return None
     return kin.lower - kin.position, kin.upper - kin.position
@@ -296,7 +297,7 @@ def _boxes(
     position = position_bounds(spec)
     if position is not None:
         box = _box("joint_position", joints, position[0], position[1], names, m.prismatic)
-        out.append(replace(box, offset=spec._kinematics.position))
+        out.append(replace(box, offset=kinematics_of(spec).position))
     obj = lim.object_displacement
     if obj is not None:
         # Δu = (Δr, Δφ) = u_w + M_u (y − y0) [+ X z]

@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from ..kinematics.resolve import parse_spec
 from ..linalg import Array
 from ..model.errors import SolverError
-from ..model.spec import GraspSpec, parse_spec
+from ..model.spec import GraspSpec
 from ..model.words import listed, unbalanced
 from ..optimisation.problem import load_displacement_of, parameters
 from ..results.compiled import compiled_of

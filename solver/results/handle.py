@@ -17,8 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from ..kinematics.resolve import parse_spec
 from ..model.errors import SpecError
-from ..model.spec import GraspSpec, Load, parse_spec
+from ..model.spec import GraspSpec, Load
 from .compiled import CompiledGrasp, build
 from .solve import Call, solve_compiled
 

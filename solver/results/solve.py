@@ -9,6 +9,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..kinematics.resolve import resolved
 from ..linalg import Array
 from ..model import incremental
 from ..model.errors import SolverError
@@ -174,7 +175,7 @@ def solve(
     start = time.perf_counter()
     if subspace not in ("active", "internal"):
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
-    s, known = incremental.parse(spec)
+    s, known = incremental.parse(spec, resolved)
     try:
         compiled = compiled_of(s, subspace, known)
     except np.linalg.LinAlgError as exc:

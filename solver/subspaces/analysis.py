@@ -9,9 +9,10 @@ import numpy as np
 
 from .. import cache
 from ..kinematics.matrices import grasp_matrices
+from ..kinematics.resolve import parse_spec
 from ..linalg import chop
 from ..model.errors import SolverError
-from ..model.spec import GraspSpec, parse_spec
+from ..model.spec import GraspSpec
 from .decomposition import Decomposition, decompose
 
 #: Spec fields that do not change G, J, K (so not the decomposition). Listed by
