@@ -173,3 +173,20 @@ def test_every_error_graspopt_raises_on_purpose_is_in_the_one_tree():
     )
     assert outside == []
     assert len(found) >= 9  # the walk saw the tree
+
+
+def test_no_module_of_the_package_imports_itself_back():
+    """No import cycle among graspopt's modules, lazy and TYPE_CHECKING imports counted (grimp
+    reads every import statement); the layers contracts in pyproject say which way they go."""
+    import grimp
+
+    graph = grimp.build_graph("graspopt")
+    cycles = []
+    for module in sorted(graph.modules):
+        for imported in graph.find_modules_directly_imported_by(module):
+            if imported == module or imported.startswith(module + ".") or module.startswith(imported + "."):
+                continue  # a package and its own modules (graspopt.solver's lazy names)
+            back = graph.find_shortest_chain(importer=imported, imported=module)
+            if back:
+                cycles.append(" -> ".join([module, *back]))
+    assert cycles == []
