@@ -17,9 +17,8 @@ from graspopt.solver.kernels import hold_blas_to_one_thread
 
 from . import compute, errors, work
 from .middleware import AccessLog, BodyLimit, JsonBodies, SecurityHeaders
-from .routes import BODY_MODELS, router
+from .routes import BODY_MODELS, ROUTERS
 from .settings import Settings, get_settings
-from .viewer_routes import router as viewer_router
 
 VERSION = version("graspopt")
 
@@ -75,8 +74,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.state.compute = workers
-    app.include_router(router)
-    app.include_router(viewer_router)
+    for router in ROUTERS:
+        app.include_router(router)
     errors.install(app)
     app.openapi = lambda: _document(app)  # type: ignore[method-assign]
 

@@ -31,12 +31,12 @@ import asyncio
 import multiprocessing
 import os
 import threading
+from collections.abc import Awaitable, Callable
 from concurrent.futures import TimeoutError as FutureTimeout
 from typing import Any
 
-import orjson
 import pebble
-from graspopt.service.statuses import error_body, http_status
+from graspopt.service.statuses import http_status
 from graspopt.solver import cache
 from graspopt.solver.kernels import hold_blas_to_one_thread
 from graspopt.solver.model.errors import SpecError
@@ -90,7 +90,7 @@ class Compute:
     def warm(self) -> None:
         """Start the workers now (their first import takes a second or two), not on the first request."""
         for _ in range(self.settings.compute_processes):
-            self.pool.schedule(work.from_body, args=("analyse", b"{}"))
+            self.pool.schedule(work.from_body, args=(work.analyse, b"{}"))
 
     def close(self) -> None:
         with self._lock:
@@ -102,26 +102,35 @@ class Compute:
     def cost(self, body: bytes) -> int:
         return min(1 + len(body) // COST_UNIT_BYTES, self.settings.max_pending_cost)
 
-    async def reply(self, request: Request, kind: str, **options: Any) -> Response:
-        """Compute the request's answer where it belongs, within its budget."""
+    async def reply(self, request: Request, compute: work.Work, inline: bool = False, **options: Any) -> Response:
+        """Compute the request's answer where it belongs, within its budget (``inline``: on the
+        event loop when the body is provably small, see :func:`service.work.is_small`)."""
         body = await request.body()
         s = self.settings
-        deadline = asyncio.get_running_loop().time() + s.compute_budget_s
-        if kind in ("solve", "analyse", "scene") and len(body) <= s.inline_max_bytes:
+        if inline and len(body) <= s.inline_max_bytes:
             try:
                 data = strict_json(body)
             except SpecError as exc:
                 return _response(work.error_reply(*http_status(exc)))
             if work.is_small(data, s.inline_max_contacts):
-                return _response(work.KINDS[kind](data, **options))
+                return _response(compute(data, **options))
+        return await self._admitted(body, lambda deadline: self._run(compute, body, options, deadline))
+
+    async def reply_batch(self, request: Request, compute: work.Work, **options: Any) -> Response:
+        """A batch's answer: its entries split over every worker process (``compute`` takes ``part``)."""
+        body = await request.body()
+        return await self._admitted(body, lambda deadline: self._batch(compute, body, options, deadline))
+
+    async def _admitted(self, body: bytes, run: Callable[[float], Awaitable[work.Reply]]) -> Response:
+        """``run(deadline)`` if the service has room for ``body``'s cost, else 503 at once."""
+        s = self.settings
+        deadline = asyncio.get_running_loop().time() + s.compute_budget_s
         cost = self.cost(body)
         if self.in_flight + cost > s.max_pending_cost:
             return _busy(f"the service is at capacity ({self.in_flight} of {s.max_pending_cost} units in flight)")
         self.in_flight += cost
         try:
-            if kind in work.BATCHES:
-                return _response(await self._batch(kind, body, options, deadline))
-            return _response(await self._run(kind, body, options, deadline))
+            return _response(await run(deadline))
         except FutureTimeout:
             return _busy(
                 f"the computation took longer than its budget of {s.compute_budget_s:g} s and was stopped: "
@@ -133,14 +142,14 @@ class Compute:
         finally:
             self.in_flight -= cost
 
-    async def _run(self, kind: str, body: bytes, options: dict[str, Any], deadline: float) -> work.Reply:
+    async def _run(self, compute: work.Work, body: bytes, options: dict[str, Any], deadline: float) -> work.Reply:
         """One task on the pool, done by ``deadline`` (the event loop's clock) or stopped; a client
         that goes away stops it too."""
         left = deadline - asyncio.get_running_loop().time()
         if left <= 0.0:
             raise FutureTimeout()
         # pebble's own timeout counts from the task's start, so it only backs up the deadline
-        future = self.pool.schedule(work.from_body, args=(kind, body), kwargs=options, timeout=left)
+        future = self.pool.schedule(work.from_body, args=(compute, body), kwargs=options, timeout=left)
         try:
             return await asyncio.wait_for(asyncio.wrap_future(future), left)
         except TimeoutError:  # queued or running at the deadline: dropped, or its worker ended
@@ -150,21 +159,18 @@ class Compute:
             future.cancel()
             raise
 
-    async def _batch(self, kind: str, body: bytes, options: dict[str, Any], deadline: float) -> work.Reply:
+    async def _batch(self, compute: work.Work, body: bytes, options: dict[str, Any], deadline: float) -> work.Reply:
         """A batch split over every worker process: each parses the body and computes its share
         of the entries (contiguous, in order); the shares' JSON arrays are joined here unparsed."""
         n = self.settings.compute_processes
         max_bytes = options.pop("max_bytes")
-        shares = (self._run(kind, body, options | {"part": (k, n)}, deadline) for k in range(n))
+        shares = (self._run(compute, body, options | {"part": (k, n)}, deadline) for k in range(n))
         parts = await asyncio.gather(*shares)
         refused = next((p for p in parts if p.status != 200), None)
         if refused is not None:  # the body itself is refused: every share says the same
             return refused
         content = b'{"results":[' + b",".join(p.content[1:-1] for p in parts if p.content != b"[]") + b"]}"
-        if len(content) > max_bytes:
-            reason = f"the results would take {len(content)} bytes, over the {max_bytes} answered at once"
-            return work.error_reply(413, [("specs", reason)])
-        return work.Reply(200, content)
+        return work.results_reply(content, max_bytes)
 
 
 def _response(reply: work.Reply) -> Response:
@@ -172,9 +178,10 @@ def _response(reply: work.Reply) -> Response:
 
 
 def _busy(message: str, retry: bool = True) -> Response:
-    headers = {"Retry-After": "1"} if retry else {}
-    content = orjson.dumps(error_body([("", message)]))
-    return Response(content, status_code=503, media_type="application/json", headers=headers)
+    response = _response(work.error_reply(503, [("", message)]))
+    if retry:
+        response.headers["Retry-After"] = "1"
+    return response
 
 
 def compute_of(request: Request) -> Compute:

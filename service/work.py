@@ -106,11 +106,14 @@ def _results(entries: list[dict[str, Any]], part: tuple[int, int] | None, max_by
     """A batch's answer: ``{"results": [...]}``, or for a share its bare JSON array (joined by the caller)."""
     if part is not None:
         return Reply(200, orjson.dumps(entries))
-    content = orjson.dumps({"results": entries})
+    return results_reply(orjson.dumps({"results": entries}), max_bytes)
+
+
+def results_reply(content: bytes, max_bytes: int | None) -> Reply:
+    """A batch's whole answer ``content``, or 413 when it is larger than ``max_bytes``."""
     if max_bytes is not None and len(content) > max_bytes:
-        return error_reply(
-            413, [("specs", f"the results would take {len(content)} bytes, over the {max_bytes} answered at once")]
-        )
+        reason = f"the results would take {len(content)} bytes, over the {max_bytes} answered at once"
+        return error_reply(413, [("specs", reason)])
     return Reply(200, content)
 
 
@@ -240,25 +243,14 @@ def plot(data: Any, fmt: str, parts: bool = False) -> Reply:
     return _guarded(lambda: plot_grasp(_spec(data), fmt, parts=parts), FORMATS[fmt])
 
 
-def from_body(kind: str, body: bytes, **options: Any) -> Reply:
-    """Parse and compute a request of ``kind`` (one of :data:`KINDS`)."""
+#: What a request computes: one of the functions above, of the parsed body and the route's options.
+Work = Callable[..., Reply]
+
+
+def from_body(compute: Work, body: bytes, **options: Any) -> Reply:
+    """Parse a request's body and ``compute`` its answer (in a worker process, or inline)."""
     try:
         data = strict_json(body)
     except SpecError as exc:
         return error_reply(*http_status(exc))
-    return KINDS[kind](data, **options)
-
-
-#: Kinds whose entries are split over the worker processes (they take ``part``).
-BATCHES = ("batch", "evaluate_batch")
-
-KINDS: dict[str, Callable[..., Reply]] = {
-    "solve": solve,
-    "analyse": analyse,
-    "batch": batch,
-    "plot": plot,
-    "evaluate": evaluate_one,
-    "evaluate_batch": evaluate_batch,
-    "design": design,
-    "scene": scene,
-}
+    return compute(data, **options)

@@ -11,7 +11,7 @@ from fastapi.responses import FileResponse, RedirectResponse, Response
 
 router = APIRouter(include_in_schema=False)
 
-_HERE = Path(__file__).resolve().parent / "viewer"
+_HERE = Path(__file__).resolve().parent.parent / "viewer"  # service/viewer: the page
 _PLOTLY = Path(str(importlib.resources.files("plotly") / "package_data" / "plotly.min.js"))
 _ASSETS = {
     "viewer.js": (_HERE / "viewer.js", "text/javascript"),

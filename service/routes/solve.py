@@ -1,0 +1,55 @@
+"""Solving a grasp: its decomposition (/v1/analyse), its best forces (/v1/solve), and many at once."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter, Request, Response
+from graspopt.solver.model.result import Analysis, SolveResult
+from graspopt.solver.model.spec import GraspSpec
+from pydantic import BaseModel, Field
+
+from .. import work
+from ..compute import compute_of
+from .shared import BASES, ERRORS, BatchError, request_body
+
+router = APIRouter(prefix="/v1", tags=["grasp"])
+
+
+class BatchRequest(BaseModel):
+    specs: list[dict[str, Any]] = Field(description="Grasp specs, each validated on its own (a list).")
+
+
+class BatchResponse(BaseModel):
+    results: list[SolveResult | BatchError] = Field(description="One entry per spec, in order.")
+
+
+@router.post(
+    "/analyse", response_model=Analysis, operation_id="analyse", responses=ERRORS, openapi_extra=request_body(GraspSpec)
+)
+async def analyse(request: Request) -> Response:
+    """The active/preload decomposition of a grasp (docs/method.md, the decomposition)."""
+    return await compute_of(request).reply(request, work.analyse, inline=True)
+
+
+@router.post(
+    "/solve", response_model=SolveResult, operation_id="solve", responses=ERRORS, openapi_extra=request_body(GraspSpec)
+)
+async def solve(request: Request, bases: bool = BASES) -> Response:
+    """The best contact forces the joints can reach, the joint displacements that produce them."""
+    return await compute_of(request).reply(request, work.solve, inline=True, bases=bases)
+
+
+@router.post(
+    "/solve/batch",
+    response_model=BatchResponse,
+    operation_id="solve_batch",
+    responses=ERRORS,
+    openapi_extra=request_body(BatchRequest),
+)
+async def solve_batch(request: Request, bases: bool = BASES) -> Response:
+    """Solve several specs; a bad one gets its error entry and spoils nothing else."""
+    s = compute_of(request).settings
+    return await compute_of(request).reply_batch(
+        request, work.batch, bases=bases, max_batch=s.max_batch, max_bytes=s.max_response_bytes
+    )
