@@ -18,7 +18,7 @@ from graspopt.solver.kernels import hold_blas_to_one_thread
 from . import compute, errors, work
 from .middleware import AccessLog, BodyLimit, JsonBodies, SecurityHeaders
 from .routes import BODY_MODELS, ROUTERS
-from .settings import Settings, get_settings
+from .settings import Settings, get_settings, served_settings
 
 VERSION = version("graspopt")
 
@@ -91,4 +91,4 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     return app
 
 
-app = create_app()
+app = create_app(served_settings())

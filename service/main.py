@@ -5,12 +5,12 @@ from __future__ import annotations
 import uvicorn
 
 from .protocols import HeaderDeadlineProtocol
-from .settings import get_settings
+from .settings import served_settings
 
 
 def run(host: str | None = None, port: int | None = None, workers: int | None = None) -> None:
     """Serve ``service.app:app``; arguments left out come from the settings (environment)."""
-    s = get_settings()
+    s = served_settings()
     uvicorn.run(
         "graspopt.service.app:app",
         host=host or s.host,

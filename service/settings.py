@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Literal
 
 from pydantic import Field
@@ -49,3 +50,10 @@ class Settings(BaseSettings):
 
 def get_settings() -> Settings:
     return Settings()
+
+
+@functools.cache
+def served_settings() -> Settings:
+    """The settings of the app this process serves (``service.app:app``) and of its protocol,
+    read from the environment once, when first needed."""
+    return get_settings()

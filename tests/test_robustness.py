@@ -323,6 +323,24 @@ def test_slow_clients_are_cut_off(watched):
         assert s.recv(100).startswith(b"HTTP/1.1 408")
 
 
+def test_the_header_deadline_extends_only_methods_uvicorns_protocol_has():
+    """HeaderDeadlineProtocol overrides asyncio's and httptools' callbacks on uvicorn's class and
+    uses its loop and transport: if uvicorn renames one, this fails rather than the deadline
+    silently never firing."""
+    import inspect
+
+    from graspopt.service.protocols import HeaderDeadlineProtocol
+    from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
+
+    overridden = [n for n, v in vars(HeaderDeadlineProtocol).items() if callable(v) and not n.startswith("_")]
+    assert sorted(overridden) == ["connection_lost", "connection_made", "on_headers_complete", "on_response_complete"]
+    for name in overridden:
+        ours, theirs = getattr(HeaderDeadlineProtocol, name), getattr(HttpToolsProtocol, name)
+        assert list(inspect.signature(ours).parameters) == list(inspect.signature(theirs).parameters), name
+    source = inspect.getsource(HttpToolsProtocol)
+    assert "self.loop = " in source and "self.transport = " in source
+
+
 def test_throughout_healthz_answered_fast_and_the_process_stayed_small(watched):
     watched.stop_polling()
     assert watched.process.poll() is None, "the server died"
