@@ -15,33 +15,33 @@ from graspopt.solver.model.spec import GraspSpec
 
 
 @dataclass(frozen=True)
-class Joint:
+class DrawnJoint:
     name: str
     origin: Array  # (3,) [m]
     prismatic: bool
 
 
 @dataclass(frozen=True)
-class Scene:
+class DrawnScene:
     positions: Array  # (n_contacts, 3) [m]
-    joints: tuple[Joint, ...]
+    joints: tuple[DrawnJoint, ...]
     limbs: tuple[tuple[Array, Array], ...]  # segments [m]: joint to joint, joint to the contacts on its link
     extent: float  # [m]: the largest distance between any two of the points above (at least 1 mm)
 
 
-def _geometry(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
-    joints = [Joint(j.name, np.asarray(j.origin, dtype=float), j.type == "prismatic") for j in spec.joints]
+def _geometry(spec: GraspSpec) -> tuple[list[DrawnJoint], list[tuple[Array, Array]]]:
+    joints = [DrawnJoint(j.name, np.asarray(j.origin, dtype=float), j.type == "prismatic") for j in spec.joints]
     at = {j.name: j.origin for j in joints}
     limbs = [(at[j.parent], at[j.name]) for j in spec.joints if j.parent is not None]
     limbs += [(at[c.link], np.asarray(c.position, dtype=float)) for c in spec.contacts if c.link in at]
     return joints, limbs
 
 
-def _urdf(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
+def _urdf(spec: GraspSpec) -> tuple[list[DrawnJoint], list[tuple[Array, Array]]]:
     kin = kinematics_of(spec)
     names, origins, parents = urdf.joint_positions(spec, kin)
     prismatic = dict(zip(kin.joint_names, kin.prismatic.tolist(), strict=True))
-    joints = [Joint(n, o, bool(prismatic.get(n, False))) for n, o in zip(names, origins, strict=True)]
+    joints = [DrawnJoint(n, o, bool(prismatic.get(n, False))) for n, o in zip(names, origins, strict=True)]
     limbs = [(origins[p], origins[k]) for k, p in enumerate(parents) if p >= 0]
     for c in spec.contacts:
         if c.link is not None and c.position is not None:
@@ -52,7 +52,7 @@ def _urdf(spec: GraspSpec) -> tuple[list[Joint], list[tuple[Array, Array]]]:
     return joints, limbs
 
 
-def scene_of(spec: GraspSpec) -> Scene:
+def scene_of(spec: GraspSpec) -> DrawnScene:
     """The scene of a validated spec in the geometry or URDF form (the matrix form has none)."""
     positions = np.array([c.position for c in spec.contacts], dtype=float).reshape(-1, 3)
     joints, limbs = _urdf(spec) if spec.robot is not None else _geometry(spec)
@@ -61,7 +61,7 @@ def scene_of(spec: GraspSpec) -> Scene:
     )
     gaps = points[:, None, :] - points[None, :, :]
     extent = max(float(np.sqrt((gaps * gaps).sum(axis=2)).max()), 1e-3)
-    return Scene(positions, tuple(joints), tuple(limbs), extent)
+    return DrawnScene(positions, tuple(joints), tuple(limbs), extent)
 
 
 def scene_json(spec: GraspSpec) -> dict[str, Any]:

@@ -29,7 +29,7 @@ from ..results.solve import solve_compiled
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .loads import loads_of
-from .program import OBJECTIVES, DesignProgram, design_program, solve_design
+from .preload_program import OBJECTIVES, DesignProgram, design_program, solve_design
 
 
 def _options(objective: str, margin: float | None) -> float:

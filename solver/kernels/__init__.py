@@ -7,7 +7,7 @@ back; the Python modules around it say what it computes and hold the results:
 
 * ``matrices``: G, J, K and the tangents (solver/kinematics/matrices.py);
 * ``decomposition``: E, P and the maps between them (solver/subspaces/decomposition.py);
-* ``program``: the parametric cone program with exact cones (solver/optimisation/assembly.py),
+* ``parametric``: the parametric cone program with exact cones (solver/optimisation/assembly.py),
   which a new geometry pays once;
 * ``readout``: the read-out's maps, and every number of a result from its solution
   (solver/results/readout.py), which a control loop pays on every solve.
@@ -29,7 +29,7 @@ from __future__ import annotations
 from importlib import import_module
 
 #: The compiled modules (one .pyx each).
-KERNELS = ("decomposition", "matrices", "program", "readout")
+KERNELS = ("decomposition", "matrices", "parametric", "readout")
 
 _held = False
 

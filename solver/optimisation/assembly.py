@@ -3,7 +3,7 @@
 :func:`solver.optimisation.program.parametric_program` of :func:`build_problem` (``parametric=True``)
 is the definition: readable, row by row, and what every other backend, the diagnosis and the
 pyramids use. A new geometry solved with exact cones (the default) pays it once, in numpy calls
-on rows of a dozen numbers; solver/kernels/program.pyx writes the same rows in the same order
+on rows of a dozen numbers; solver/kernels/parametric.pyx writes the same rows in the same order
 from the grasp's matrices in one compiled call (tests/test_assembly.py holds the two equal).
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kernels import program as kernel
+from ..kernels import parametric as kernel
 from ..kinematics.matrices import MODEL_CODE
 from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition

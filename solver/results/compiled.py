@@ -21,11 +21,11 @@ from ..optimisation.backends.clarabel_ import PersistentSolver
 from ..optimisation.least_motion import FiberRows, fiber_rows
 from ..optimisation.problem import build_problem, fiber_width, subspace_basis
 from ..optimisation.program import in_coordinates, parametric_program
-from ..subspaces.analysis import NOT_GEOMETRY, Analysis, analysis, decomposition_of, geometry_of
+from ..subspaces.analysis import NOT_GEOMETRY, AnalysisBlock, analysis, decomposition_of, geometry_of
 from ..subspaces.decomposition import Decomposition
 from .checks import checks
 from .readout import Readout, readout
-from .validity import Validity, validity
+from .validity import ValidityThresholds, validity
 
 #: Spec fields besides the geometry that shape the program (limits, objective, friction model).
 PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
@@ -40,8 +40,8 @@ class CompiledGrasp:
     subspace: str
     clarabel: PersistentSolver
     readout: Readout
-    validity: Validity
-    analysis: Analysis
+    validity: ValidityThresholds
+    analysis: AnalysisBlock
     checks: tuple[dict[str, Any], ...]  # the spec's physical sanity (solver/results/checks.py)
     fiber: FiberRows | None = None  # where a displacement is bounded: the program's z, r of them
 

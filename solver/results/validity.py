@@ -44,7 +44,7 @@ def thresholds(spec: GraspSpec, length_scale: float) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
-class Validity:
+class ValidityThresholds:
     """The validity report of one grasp's results: its thresholds and joints, set once per
     compiled grasp (they depend on the geometry and ``linear_model`` alone)."""
 
@@ -95,8 +95,8 @@ class Validity:
         }
 
 
-def validity(spec: GraspSpec, length_scale: float, motion: bool) -> Validity:
+def validity(spec: GraspSpec, length_scale: float, motion: bool) -> ValidityThresholds:
     """The validity check of a grasp's results (``length_scale`` [m]; ``motion``: the servos'
     compliance is known, so the joints' motion is judged)."""
     rotation, translation = thresholds(spec, length_scale)
-    return Validity(rotation, translation, tuple(spec.joint_names), motion)
+    return ValidityThresholds(rotation, translation, tuple(spec.joint_names), motion)

@@ -49,7 +49,7 @@ def rows(m: np.ndarray) -> list[list[float]]:
 
 
 @dataclass(frozen=True)
-class Analysis:
+class AnalysisBlock:
     """The ``analysis`` block of a grasp's results: what depends on the geometry alone is set
     once (per compiled grasp), the load's part and the bases per result."""
 
@@ -71,8 +71,8 @@ class Analysis:
         return out
 
 
-def analysis(d: Decomposition, spec: GraspSpec) -> Analysis:
-    """The :class:`Analysis` of a decomposed grasp."""
+def analysis(d: Decomposition, spec: GraspSpec) -> AnalysisBlock:
+    """The :class:`AnalysisBlock` of a decomposed grasp."""
     l, q = d.matrices.J.shape
     fixed = {
         "l": l,
@@ -92,7 +92,7 @@ def analysis(d: Decomposition, spec: GraspSpec) -> Analysis:
         "unbalanced_load": None,
         "joint_names": spec.joint_names,
     }
-    return Analysis(d, fixed)
+    return AnalysisBlock(d, fixed)
 
 
 def analysis_of(
