@@ -188,3 +188,13 @@ def test_the_processes_graspopt_runs_hold_blas_to_one_thread(start):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
     threads = json.loads(out.stdout.strip().splitlines()[-1])
     assert threads and set(threads) == {1}, threads
+
+
+def test_the_kernels_know_the_contact_models_as_the_spec_writes_them():
+    """The spec's table is the one the package reads; the kernels' own codes and sizes match it."""
+    from graspopt.solver.kernels import matrices, parametric
+    from graspopt.solver.model.spec import CONTACT_MODELS
+
+    assert parametric.MODEL_CODES == {name: m.code for name, m in CONTACT_MODELS.items()}
+    by_code = sorted(CONTACT_MODELS.values(), key=lambda m: m.code)
+    assert matrices.BLOCK_SIZES == tuple(m.size for m in by_code)

@@ -3,6 +3,8 @@ from numpy.typing import NDArray
 
 from ..linalg import Array
 
+BLOCK_SIZES: tuple[int, ...]
+
 Codes = NDArray[np.intc]
 Bytes = NDArray[np.uint8]
 

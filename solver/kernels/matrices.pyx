@@ -13,9 +13,11 @@ import numpy as np
 from libc.math cimport fabs, sqrt
 from scipy.linalg.cython_lapack cimport dlauu2, dpotf2, dtrti2
 
-#: Components of ``t`` per contact model, by code: frictionless, hard finger, soft finger, complete.
+#: Components of ``t`` per contact model, by code: frictionless, hard finger, soft finger, complete
+#: (CONTACT_MODELS in solver/model/spec.py; tests/test_kernels.py holds them to it).
 cdef int BLOCK[4]
 BLOCK[:] = [1, 3, 4, 6]
+BLOCK_SIZES = tuple(BLOCK)
 
 
 cdef int same(Py_ssize_t got, Py_ssize_t wanted, str what) except -1:

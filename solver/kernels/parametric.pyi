@@ -1,5 +1,7 @@
 from ..linalg import Array
 
+MODEL_CODES: dict[str, int]
+
 def parametric(
     basis: Array,
     wrench_map: Array,

@@ -24,11 +24,14 @@ cdef enum:  # objective codes (OBJECTIVE_CODE in solver/optimisation/assembly.py
     MIN_EFFORT = 3
     MIN_CHANGE = 4
 
-cdef enum:  # contact model codes (MODEL_CODE in solver/kinematics/matrices.py)
+cdef enum:  # contact model codes (CONTACT_MODELS in solver/model/spec.py)
     FRICTIONLESS = 0
     HARD = 1
     SOFT = 2
     COMPLETE = 3
+
+#: The codes above by model name, for tests/test_kernels.py to hold to the spec's table.
+MODEL_CODES = {"frictionless": FRICTIONLESS, "hard_finger": HARD, "soft_finger": SOFT, "complete": COMPLETE}
 
 
 cdef class Rows:

@@ -23,11 +23,10 @@ from numpy.typing import NDArray
 
 from ..kernels import matrices as kernel
 from ..linalg import Array, Mask
-from ..model.spec import BLOCK_SIZE, Contact, GraspSpec, Joint
+from ..model.spec import BLOCK_SIZE, CONTACT_MODELS, MODEL_CODE, Contact, GraspSpec, Joint
 from .resolve import kinematics_of
 
 #: The kernel's code of each contact model.
-MODEL_CODE = {"frictionless": 0, "hard_finger": 1, "soft_finger": 2, "complete": 3}
 
 
 def _on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
@@ -63,12 +62,7 @@ def structural_compliance(contacts: list[Contact]) -> Array:
     for c in contacts:
         assert c.compliance is not None  # guaranteed by the spec check
         lin, ang = c.compliance.linear, c.compliance.angular
-        diag += {
-            "frictionless": [lin],
-            "hard_finger": [lin] * 3,
-            "soft_finger": [lin] * 3 + [ang],
-            "complete": [lin] * 3 + [ang] * 3,
-        }[c.model]
+        diag += [ang if moment else lin for moment in CONTACT_MODELS[c.model].moments]
     return np.array(diag, dtype=float)
 
 
@@ -141,13 +135,7 @@ def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
 
 
 def _moment_mask(contacts: list[Contact]) -> Mask:
-    mask = {
-        "frictionless": [False],
-        "hard_finger": [False] * 3,
-        "soft_finger": [False] * 3 + [True],
-        "complete": [False] * 3 + [True] * 3,
-    }
-    return np.array(sum((mask[c.model] for c in contacts), []), dtype=bool)
+    return np.array([m for c in contacts for m in CONTACT_MODELS[c.model].moments], dtype=bool)
 
 
 def _symmetric_and_inverse(k: list[list[float]]) -> tuple[Array, Array]:
@@ -221,9 +209,9 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         normals=normals,
         tangents=kernel.tangent_bases(normals),
         wrench_map=selections,
-        friction=np.array([c.friction if c.model in ("hard_finger", "soft_finger") else 0.0 for c in contacts]),
-        torsion=np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in contacts]),  # type: ignore[operator]
-        bonded=np.array([c.model == "complete" for c in contacts]),
+        friction=np.array([c.mu for c in contacts]),
+        torsion=np.array([c.torsion_gain for c in contacts]),
+        bonded=np.array([CONTACT_MODELS[c.model].bonded for c in contacts]),
         prismatic=_prismatic(spec),
         servo_compliance=servo,
         is_moment=is_moment,

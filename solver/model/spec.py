@@ -17,6 +17,7 @@ message reads ``contacts[2].link: unknown joint 'j9'``.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -46,13 +47,40 @@ MAX_CONDITION = 1e12
 
 ContactModel = Literal["frictionless", "hard_finger", "soft_finger", "complete"]
 
-#: Size of a contact's block of ``t`` (docs/method.md, conventions).
-BLOCK_SIZE: dict[str, int] = {
-    "frictionless": 1,
-    "hard_finger": 3,
-    "soft_finger": 4,
-    "complete": 6,
+
+@dataclass(frozen=True)
+class ContactModelInfo:
+    """What a contact model transmits (docs/method.md, conventions), written once for the package.
+
+    ``code``: the number the compiled kernels know it by (solver/kernels, whose enums a test holds
+    to these); ``moments``: per component of its block of ``t``, whether it is a moment (so the
+    block's size is its length); ``friction``: μ bounds it (hard and soft fingers);
+    ``torsion``: a moment about the normal, bounded by μ/γ (soft finger); ``bonded``: no friction
+    limit and no margin, it may pull (complete).
+    """
+
+    code: int
+    moments: tuple[bool, ...]
+    friction: bool = False
+    torsion: bool = False
+    bonded: bool = False
+
+    @property
+    def size(self) -> int:
+        return len(self.moments)
+
+
+CONTACT_MODELS: dict[str, ContactModelInfo] = {
+    "frictionless": ContactModelInfo(0, (False,)),
+    "hard_finger": ContactModelInfo(1, (False,) * 3, friction=True),
+    "soft_finger": ContactModelInfo(2, (False,) * 3 + (True,), friction=True, torsion=True),
+    "complete": ContactModelInfo(3, (False,) * 3 + (True,) * 3, bonded=True),
 }
+
+#: Size of a contact's block of ``t``, by model.
+BLOCK_SIZE: dict[str, int] = {name: m.size for name, m in CONTACT_MODELS.items()}
+#: The kernels' code of each model.
+MODEL_CODE: dict[str, int] = {name: m.code for name, m in CONTACT_MODELS.items()}
 
 #: Backends a spec may name; whether one is installed is checked at solve time.
 #: The backends a spec's ``solver`` may name (each is a module of solver/optimisation/backends,
@@ -156,6 +184,19 @@ class Contact(_Model):
     compliance: Compliance | None = Field(
         None, description="Structural compliance of the contact (geometry and URDF forms, unless stiffness_matrix)."
     )
+
+    @property
+    def mu(self) -> float:
+        """μ where it bounds the contact's force (hard and soft fingers), else 0 [-]."""
+        return self.friction if CONTACT_MODELS[self.model].friction and self.friction is not None else 0.0
+
+    @property
+    def torsion_gain(self) -> float:
+        """μ/γ on a soft finger's moment about the normal [1/m], else 0: the cone's third component
+        is this times the moment (docs/method.md, the friction cones)."""
+        if not CONTACT_MODELS[self.model].torsion or self.friction is None or self.torsional_friction is None:
+            return 0.0
+        return self.friction / self.torsional_friction
 
 
 class Load(_Model):
@@ -435,9 +476,9 @@ def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     out = []
     for i, c in enumerate(spec.contacts):
         at = f"contacts[{i}]"
-        if c.model in ("hard_finger", "soft_finger") and c.friction is None:
+        if CONTACT_MODELS[c.model].friction and c.friction is None:
             out.append((f"{at}.friction", f"required for a {c.model} contact"))
-        if c.model == "soft_finger" and c.torsional_friction is None:
+        if CONTACT_MODELS[c.model].torsion and c.torsional_friction is None:
             out.append((f"{at}.torsional_friction", "required for a soft_finger contact"))
         if not geometry:
             continue

@@ -12,8 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels import parametric as kernel
-from ..kinematics.matrices import MODEL_CODE
-from ..model.spec import GraspSpec
+from ..model.spec import MODEL_CODE, GraspSpec
 from ..subspaces.decomposition import Decomposition
 from .problem import bounds_of, build_problem, position_bounds, subspace_basis, torsion_gains
 from .program import ConeProgram, ParametricProgram, parametric_program

@@ -151,7 +151,7 @@ class GraspProblem:
 def torsion_gains(spec: GraspSpec) -> Array:
     """(k,): μ/γ [1/m] on a soft finger's normal moment, 0 on other contacts. From the spec, not
     the matrices: the minimum-friction search scales μ on one decomposition."""
-    return np.array([c.friction / c.torsional_friction if c.model == "soft_finger" else 0.0 for c in spec.contacts])  # type: ignore[operator]
+    return np.array([c.torsion_gain for c in spec.contacts])
 
 
 def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -> tuple[ContactTerms, ...]:
