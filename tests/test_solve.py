@@ -339,7 +339,8 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
     r = c.readout.read(y, y0, t0, w, u)
     t = np.array(r.t)
     scale = 1.0 + np.abs(t / m.unit_scale).max(initial=0.0)
-    assert np.allclose(t, t0 + basis @ y, atol=2 * ROUND_OFF * scale * m.length_scale + 1e-12 * scale)
+    # the read-out's round-off rule: within ROUND_OFF of the largest, per unit (N, and N·m through L)
+    assert np.allclose(t, t0 + basis @ y, atol=2 * ROUND_OFF * scale * m.unit_scale + 1e-12 * scale)
     sizes = [np.abs(np.array(v) / m.unit_scale).max(initial=0.0) for v in (r.t, r.load, r.active, r.preload)]
     eps = ROUND_OFF * max(sizes)
     ref = contact_forces(m, t, eps)
