@@ -52,6 +52,7 @@ RETRIES = (
     {"equilibrate": False},
     {"equilibrate": False, "regularisation": 1e-7},
     {"regularisation": 1e-6},
+    {"equilibrate": False, "regularisation": 1e-6},
 )
 
 
@@ -103,7 +104,7 @@ def answered(sol: Any, data: Callable[[], Data]) -> Any:
     of 0.8) stalled (InsufficientProgress) both ways, and solved with the static regularisation
     at 1e-7 instead of 1e-8. A min_effort program over every internal force of a random grasp
     whose best margin is 0 (two flipped frictionless normals) stalled with every setting but a
-    regularisation of 1e-6 with equilibration.
+    regularisation of 1e-6 with equilibration; another such grasp only with 1e-6 without it.
     """
     if status_of(sol) != "solver_error":
         return sol
