@@ -381,7 +381,10 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
             gain = (
                 np.abs(r.joint_motion).max(initial=0.0) + np.abs(wound).max(initial=0.0) + np.abs(dq).max(initial=0.0)
             )
-            assert np.allclose(r.joint_motion, np.array(r.joint_displacement) - wound, rtol=1e-7, atol=1e-6 * gain)
+            # the motion is read from the set-points before their round-off cut: within it of the reported ones
+            assert np.allclose(
+                r.joint_motion, np.array(r.joint_displacement) - wound, rtol=1e-7, atol=1e-6 * gain + cut[:-6]
+            )
         moved = r.joint_displacement if servo is None else r.joint_motion
         assert r.largest == _largest_displacements(moved, r.object_displacement, m.prismatic)
     else:
