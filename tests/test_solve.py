@@ -454,15 +454,17 @@ def test_a_program_clarabel_stalls_on_is_solved_by_a_retry():
     assert r["objective"]["value"] == pytest.approx(ref["objective"]["value"], abs=1e-6)
 
 
-def test_a_feasible_program_clarabel_stalls_on_even_with_retries_falls_back_to_cvxpy():
+def test_a_feasible_program_clarabel_stalls_on_even_with_retries_is_answered():
     """Found by hypothesis (test_quality), the same family as above: min_effort over every internal
     force of bonded contacts, whose optimal set is a whole subspace. Clarabel stalled with every retry;
-    the grasp is feasible (the diagnosis widens nothing), so cvxpy's own form of it is solved."""
+    the grasp is feasible (the diagnosis widens nothing): the active-set method answers its program
+    (all nonnegative cones), where cvxpy's own form of it answered before there was one."""
     spec = json.loads(
         '{"name": "random", "reference_point": [-0.02, -0.02, -0.02], "joints": [{"name": "j0", "type": "revolute", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "parent": null, "stiffness": 1.0}, {"name": "j1", "type": "prismatic", "axis": [-1.0, -1.0, -1.0], "origin": [-0.1, -0.1, -0.1], "parent": null, "stiffness": 1000.0}], "contacts": [{"name": "c0", "link": null, "position": [-0.05, 0.026800000000000004, -0.042800000000000005], "normal": [-0.99, 0.966, 0.246], "model": "complete", "friction": 0.2132989884416735, "torsional_friction": 0.0010471285480508996, "compliance": {"linear": 1e-05, "angular": 0.053575965261880326}}, {"name": "c1", "link": "j0", "position": [-0.0499, -0.05, -0.05], "normal": [0.556, -0.874, -0.79], "model": "frictionless", "friction": 0.2, "torsional_friction": 0.0029512092266663855, "compliance": {"linear": 1.0964781961431852e-05, "angular": 0.05482390980715926}}, {"name": "c2", "link": null, "position": [-0.05, -0.05, -0.05], "normal": [-1.0, -1.0, -1.0], "model": "complete", "friction": 0.2, "torsional_friction": 0.001, "compliance": {"linear": 1e-05, "angular": 0.07744083094562408}}, {"name": "c3", "link": "j1", "position": [0.0314, -0.0488, -0.05], "normal": [-0.996, -1.0, -0.8280000000000001], "model": "frictionless", "friction": 0.2, "torsional_friction": 0.0012589254117941673, "compliance": {"linear": 1.3182567385564071e-05, "angular": 0.05}}], "load": {"force": [-10.0, -10.0, -10.0], "moment": [-0.1, -0.1, -0.1]}, "limits": {"normal_force": [0.0, 100.0], "joint_torque": null}, "objective": {"kind": "min_effort", "margin": 0.0}}'
     )
     r = solver.solve(spec, subspace="internal")
-    assert r["status"] == "optimal" and r["holds"] and r["solver"]["backend"] == "cvxpy", r["message"]
+    assert r["status"] == "optimal" and r["holds"], r["message"]
+    assert r["solver"]["backend"] in ("clarabel", "cvxpy")
 
 
 def test_the_spec_names_every_backend_there_is_and_no_other():
@@ -471,3 +473,55 @@ def test_the_spec_names_every_backend_there_is_and_no_other():
     from graspopt.solver.optimisation.backends import NAMES
 
     assert KNOWN_SOLVERS == NAMES
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 8), st.integers(1, 12), st.integers(0, 2**31 - 1), st.booleans())
+def test_the_active_set_answer_meets_the_kkt_conditions_of_clarabels_form(n, m, seed, singular):
+    """clarabel_.active_set, the last resort for a QP Clarabel left unanswered, against the
+    optimality conditions of min 1/2 x'Px + q'x, A x + s = b, s >= 0 in Clarabel's signs, and
+    against Clarabel's own optimum where Clarabel solves it."""
+    import clarabel
+    from graspopt.solver.optimisation.backends.clarabel_ import active_set
+    from graspopt.solver.optimisation.backends.clarabel_ import settings as clarabel_settings
+    from scipy import sparse
+
+    rng = np.random.default_rng(seed)
+    R = rng.normal(size=(1 if singular else n, n))
+    P = R.T @ R + (0.0 if singular else 1e-3) * np.eye(n)  # singular: rank 1, as min_effort's
+    A = np.vstack([rng.normal(size=(m, n)), np.eye(n), -np.eye(n)])  # a box keeps it bounded
+    b = np.concatenate([rng.uniform(0.1, 1.0, m), np.full(2 * n, 5.0)])  # x = 0 is feasible
+    q = rng.normal(size=n)
+    got = active_set(sparse.csc_matrix(np.triu(P)), q, sparse.csc_matrix(A), b)
+    assert got is not None and got.status == "ActiveSetSolved"
+    x, z, s = got.x, got.z, got.s
+    scale = 1.0 + np.abs(q).max() + np.abs(P).max() * 5.0
+    assert np.all(s >= -1e-9) and np.allclose(s, b - A @ x, atol=1e-12)
+    assert np.all(z >= 0.0)
+    assert np.allclose(P @ x + q + A.T @ z, 0.0, atol=1e-7 * scale)  # stationarity
+    assert abs(z @ s) <= 1e-7 * scale  # complementarity
+    assert got.obj_val == pytest.approx(0.5 * x @ P @ x + q @ x, abs=1e-12 * scale)
+    ref = clarabel.DefaultSolver(
+        sparse.csc_matrix(np.triu(P)),
+        q,
+        sparse.csc_matrix(A),
+        b,
+        [clarabel.NonnegativeConeT(len(b))],
+        clarabel_settings(False),
+    ).solve()
+    if str(ref.status).endswith("Solved"):
+        assert got.obj_val == pytest.approx(ref.obj_val, rel=1e-6, abs=1e-7 * scale)
+
+
+def test_a_program_without_an_interior_is_answered():
+    """A hypothesis case (tests/cases/no-interior-internal.json: two frictionless normals flipped):
+    min_effort over every internal force, whose best margin is 0. Clarabel and its retries
+    stalled on it; the grasp holds with margin 0, as OSQP, HiGHS and SCS find."""
+    from pathlib import Path
+
+    case = json.loads((Path(__file__).parent / "cases" / "no-interior-internal.json").read_text())
+    r = solver.solve(case, subspace="internal")
+    assert r["status"] == "optimal"
+    assert r["margin"] == pytest.approx(0.0, abs=1e-7)
+    cross = solver.solve(case | {"solver": "highs"}, subspace="internal")
+    assert cross["status"] == "optimal" and cross["margin"] == pytest.approx(r["margin"], abs=1e-6)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import clarabel
+import daqp
 import numpy as np
 from scipy import sparse
 
@@ -24,6 +25,7 @@ from . import Solution
 
 STATUS = {
     "Solved": "optimal",
+    "ActiveSetSolved": "optimal",  # answered by active_set, after Clarabel and its retries did not
     "AlmostSolved": "optimal",
     "PrimalInfeasible": "infeasible",
     "AlmostPrimalInfeasible": "infeasible",
@@ -105,6 +107,9 @@ def answered(sol: Any, data: Callable[[], Data]) -> Any:
     at 1e-7 instead of 1e-8. A min_effort program over every internal force of a random grasp
     whose best margin is 0 (two flipped frictionless normals) stalled with every setting but a
     regularisation of 1e-6 with equilibration; another such grasp only with 1e-6 without it.
+    Those programs have no interior (their best margin is 0), which an interior-point method
+    meets only by luck of its settings: a program of nonnegative cones alone (a QP) that every
+    retry leaves unanswered goes to an active-set method, :func:`active_set`, which needs none.
     """
     if status_of(sol) != "solver_error":
         return sol
@@ -113,7 +118,47 @@ def answered(sol: Any, data: Callable[[], Data]) -> Any:
         again = clarabel.DefaultSolver(P, q, A, b, cones, settings(False, **retry)).solve()
         if status_of(again) != "solver_error":
             return again
+    if all(isinstance(c, clarabel.NonnegativeConeT) for c in cones):
+        found = active_set(P, q, A, b)
+        if found is not None:
+            return found
     return sol
+
+
+@dataclass(frozen=True)
+class ActiveSetAnswer:
+    """An answer in the attributes of Clarabel's own solution that the package reads."""
+
+    x: Array  # the variables
+    z: Array  # the multipliers of A x <= b (>= 0), as Clarabel's z of the nonnegative cone
+    s: Array  # b - A x (>= 0)
+    obj_val: float  # 1/2 x'P x + q'x
+    iterations: int
+    solve_time: float  # [s]
+    status: str = "ActiveSetSolved"
+
+
+def active_set(P: Any, q: Array, A: Any, b: Array) -> ActiveSetAnswer | None:
+    """``min 1/2 x'P x + q'x`` subject to ``A x <= b`` by DAQP (a dual active-set method, exact
+    on programs without an interior), or None where it finds no optimum. ``P`` holds the upper
+    triangle, as Clarabel takes it, and may be singular (min_effort's is of rank one): a negative
+    ``eps_prox`` lets DAQP turn to proximal iterations where it is (of 2000 random QPs, half of
+    them singular, none then missed the optimality conditions; 4 did without)."""
+    upper = _scipy(P).toarray()
+    H = upper + upper.T - np.diag(np.diag(upper))
+    a = np.ascontiguousarray(_scipy(A).toarray())
+    b = np.ascontiguousarray(b, dtype=float)
+    x, _, flag, info = daqp.solve(H, np.ascontiguousarray(q, dtype=float), a, b, np.full(len(b), -1e30), eps_prox=-1.0)
+    if flag != 1:
+        return None
+    x = np.asarray(x)
+    value = float(0.5 * x @ H @ x + q @ x)
+    z = np.maximum(np.asarray(info["lam"]), 0.0)
+    return ActiveSetAnswer(x, z, b - a @ x, value, int(info["iterations"]), float(info["solve_time"]))
+
+
+def _scipy(m: Any) -> sparse.csc_matrix:
+    return m if sparse.issparse(m) else sparse.csc_matrix((m.data, m.indices, m.indptr), shape=m.shape)
 
 
 def csc(m: Array) -> Csc:
