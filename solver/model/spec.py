@@ -82,7 +82,6 @@ BLOCK_SIZE: dict[str, int] = {name: m.size for name, m in CONTACT_MODELS.items()
 #: The kernels' code of each model.
 MODEL_CODE: dict[str, int] = {name: m.code for name, m in CONTACT_MODELS.items()}
 
-#: Backends a spec may name; whether one is installed is checked at solve time.
 #: The backends a spec's ``solver`` may name (each is a module of solver/optimisation/backends,
 #: whose registry a test holds to this list; whether one is installed is checked when it is used).
 KNOWN_SOLVERS = ("clarabel", "cvxpy", "osqp", "highs", "scs", "qpsolvers-clarabel")
