@@ -10,18 +10,12 @@ from graspopt.solver.model.spec import GraspSpec
 
 from .. import work
 from ..compute import compute_of
-from .shared import BARE, ERRORS, request_body
+from .shared import BARE, posted
 
 router = APIRouter(prefix="/v1", tags=["grasp"])
 
 
-@router.post(
-    "/design",
-    response_model=DesignResult,
-    operation_id="design",
-    responses=ERRORS,
-    openapi_extra=request_body(DesignRequest, GraspSpec),
-)
+@posted(router, "/design", DesignResult, "design", DesignRequest, GraspSpec)
 async def design(
     request: Request,
     loads: str | None = Query(None, description=f"The loads as JSON text (required), {BARE}."),

@@ -9,7 +9,7 @@ from pydantic import BaseModel, Field
 
 from .. import work
 from ..compute import compute_of
-from .shared import BARE, ERRORS, BatchError, request_body
+from .shared import BARE, BatchError, posted
 
 router = APIRouter(prefix="/v1", tags=["grasp"])
 
@@ -18,13 +18,7 @@ class EvaluateBatchResponse(BaseModel):
     results: list[EvaluateResult | BatchError] = Field(description="One entry per spec, in order.")
 
 
-@router.post(
-    "/evaluate",
-    response_model=EvaluateResult,
-    operation_id="evaluate",
-    responses=ERRORS,
-    openapi_extra=request_body(EvaluateRequest, GraspSpec),
-)
+@posted(router, "/evaluate", EvaluateResult, "evaluate", EvaluateRequest, GraspSpec)
 async def evaluate(
     request: Request,
     directions: str | None = Query(None, description=f'"axes" (default) or the directions as JSON text, {BARE}.'),
@@ -36,13 +30,7 @@ async def evaluate(
     return await compute_of(request).reply(request, work.evaluate_one, directions=directions, min_friction=min_friction)
 
 
-@router.post(
-    "/evaluate/batch",
-    response_model=EvaluateBatchResponse,
-    operation_id="evaluate_batch",
-    responses=ERRORS,
-    openapi_extra=request_body(EvaluateBatchRequest),
-)
+@posted(router, "/evaluate/batch", EvaluateBatchResponse, "evaluate_batch", EvaluateBatchRequest)
 async def evaluate_batch(request: Request) -> Response:
     """Evaluate candidate grasps with the same directions; a bad one gets its error entry."""
     s = compute_of(request).settings

@@ -10,14 +10,12 @@ from graspopt.solver.model.spec import GraspSpec
 
 from .. import work
 from ..compute import compute_of
-from .shared import ERRORS, request_body
+from .shared import ERRORS, posted, request_body
 
 router = APIRouter(prefix="/v1", tags=["grasp"])
 
 
-@router.post(
-    "/scene", response_model=Scene, operation_id="scene", responses=ERRORS, openapi_extra=request_body(GraspSpec)
-)
+@posted(router, "/scene", Scene, "scene", GraspSpec)
 async def scene(request: Request) -> Response:
     """The grasp's geometry as drawn: contacts with unit normals, joints and limbs (for a URDF, from
     the robot's kinematics at its configuration), in the frame of the spec's positions [m]."""

@@ -3,9 +3,10 @@ and the entries of a batch's answer."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
-from fastapi import Query
+from fastapi import APIRouter, Query
 from pydantic import BaseModel, Field
 
 from ..errors import ErrorBody
@@ -39,3 +40,17 @@ class BatchError(BaseModel):
 
     status_code: int = Field(description="The HTTP status this spec alone would get (a code: 413 or 422).")
     error: ErrorBody = Field(description="Its error body, as /v1/solve would answer it.")
+
+
+def posted(
+    router: APIRouter, path: str, response_model: Any, operation_id: str, *bodies: type[BaseModel]
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """``router.post`` for a route that reads its body itself: its answer's model, the error
+    answers every such route shares, and its body documented as one of ``bodies``."""
+    return router.post(
+        path,
+        response_model=response_model,
+        operation_id=operation_id,
+        responses=ERRORS,
+        openapi_extra=request_body(*bodies),
+    )

@@ -11,7 +11,7 @@ from pydantic import BaseModel, Field
 
 from .. import work
 from ..compute import compute_of
-from .shared import BASES, ERRORS, BatchError, request_body
+from .shared import BASES, BatchError, posted
 
 router = APIRouter(prefix="/v1", tags=["grasp"])
 
@@ -24,29 +24,19 @@ class BatchResponse(BaseModel):
     results: list[SolveResult | BatchError] = Field(description="One entry per spec, in order.")
 
 
-@router.post(
-    "/analyse", response_model=Analysis, operation_id="analyse", responses=ERRORS, openapi_extra=request_body(GraspSpec)
-)
+@posted(router, "/analyse", Analysis, "analyse", GraspSpec)
 async def analyse(request: Request) -> Response:
     """The active/preload decomposition of a grasp (docs/method.md, the decomposition)."""
     return await compute_of(request).reply(request, work.analyse, inline=True)
 
 
-@router.post(
-    "/solve", response_model=SolveResult, operation_id="solve", responses=ERRORS, openapi_extra=request_body(GraspSpec)
-)
+@posted(router, "/solve", SolveResult, "solve", GraspSpec)
 async def solve(request: Request, bases: bool = BASES) -> Response:
     """The best contact forces the joints can reach, the joint displacements that produce them."""
     return await compute_of(request).reply(request, work.solve, inline=True, bases=bases)
 
 
-@router.post(
-    "/solve/batch",
-    response_model=BatchResponse,
-    operation_id="solve_batch",
-    responses=ERRORS,
-    openapi_extra=request_body(BatchRequest),
-)
+@posted(router, "/solve/batch", BatchResponse, "solve_batch", BatchRequest)
 async def solve_batch(request: Request, bases: bool = BASES) -> Response:
     """Solve several specs; a bad one gets its error entry and spoils nothing else."""
     s = compute_of(request).settings
