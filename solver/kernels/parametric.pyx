@@ -17,6 +17,8 @@ import numpy as np
 
 from libc.math cimport isfinite, sqrt
 
+from .records import ProgramRows
+
 cdef enum:  # objective codes (OBJECTIVE_CODE in solver/optimisation/assembly.py)
     MAX_MARGIN = 0
     NORMAL_SUM = 1
@@ -167,23 +169,22 @@ cdef tuple quadratic(int objective, const double[:, ::1] basis, double[:, ::1] t
     return full_[:e, :e].copy(), full_[:e, e:].copy(), full_[e:, e:].copy()
 
 
-def parametric(
-    const double[:, ::1] basis, const double[:, ::1] wrench_map, const double[:, :, ::1] tangents,
-    const double[:, ::1] normals, const int[::1] models, const int[::1] starts, const double[::1] friction,
-    const double[::1] torsion, const double[:, ::1] J, moves, int objective, double margin, double f_min,
-    double f_max, torque_bound, displacement_bound, position_bounds, translation_bound, rotation_bound,
-):
-    """``(P, q0, A, b0, cones, margin_index, A_θ, P_θ, q_θ, P_θθ)`` of the program over ``basis``
-    (l, e) as ``parametric_program(build_problem(…, parametric=True))`` makes it (offsets are 0).
+def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, moves, objective, limits):
+    """The :class:`~.records.ProgramRows` of the program over ``basis`` (l, e) as
+    ``parametric_program(build_problem(…, parametric=True))`` makes it (offsets are 0).
 
-    Per contact (k): ``models`` (codes), ``starts`` (its first row of t), ``friction`` (μ),
-    ``torsion`` (μ/γ on a soft finger, else 0), ``normals`` (k, 3), ``tangents`` (k, 2, 3);
-    ``wrench_map`` (6k, l); ``J`` (l, q). ``moves``: ``(Δq map (q, e), Δu map (6, e))`` in the
-    active subspace, else None (no displacement boxes). ``f_max``: NaN for none. Boxes: the
-    torque bound (q,) or None, the displacement bound (q,) or None, the position bounds
-    ``(lower, upper)`` relative to the current position (q,) each, or None, the object's
-    translation and rotation bounds (NaN: none).
+    ``contacts``: a :class:`~.records.ContactRows`; ``J`` (l, q); ``moves``: ``(Δq map (q, e),
+    Δu map (6, e))`` in the active subspace, else None (no displacement boxes); ``objective``: an
+    :class:`~.records.Objective`; ``limits``: the :class:`~.records.Limits` (solver/kernels/records.py).
     """
+    cdef const double[:, ::1] wrench_map = contacts.wrench_map, normals = contacts.normals
+    cdef const double[:, :, ::1] tangents = contacts.tangents
+    cdef const int[::1] models = contacts.models, starts = contacts.starts
+    cdef const double[::1] friction = contacts.friction, torsion = contacts.torsion
+    cdef int code = objective.code
+    cdef double margin = objective.margin, f_min = limits.f_min, f_max = limits.f_max
+    torque_bound, displacement_bound, position_bounds = limits.torque, limits.displacement, limits.positions
+    translation_bound, rotation_bound = limits.translation, limits.rotation
     cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], k = normals.shape[0], q = J.shape[1], i, a
     if (wrench_map.shape[0], wrench_map.shape[1], tangents.shape[0], tangents.shape[1], tangents.shape[2],
             normals.shape[1], models.shape[0], starts.shape[0], friction.shape[0], torsion.shape[0],
@@ -223,7 +224,7 @@ def parametric(
 
     cdef bint maximise = False
     for i in range(k):
-        maximise = maximise or (objective == MAX_MARGIN and models[i] != COMPLETE)
+        maximise = maximise or (code == MAX_MARGIN and models[i] != COMPLETE)
     cdef Py_ssize_t n = e + 1 if maximise else e
     cdef bint bounded = isfinite(f_max)
     cdef Py_ssize_t count = 0  # the rows, counted to size the arrays, then written
@@ -300,13 +301,13 @@ def parametric(
     cdef Py_ssize_t c
     if maximise:
         q0[e] = -1.0
-        return None, q0_, A_, b_, rows.cones, e, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6))
-    if objective == NORMAL_SUM:
+        return ProgramRows(None, q0_, A_, b_, rows.cones, e, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
+    if code == NORMAL_SUM:
         for i in range(k):
             for c in range(e):
                 q0[c] = q0[c] + ry[i, 2, c]
             for c in range(l):
                 qt[c] = qt[c] + rt[i, 2, c]
-        return None, q0_, A_, b_, rows.cones, None, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6))
-    P, P_t, P_tt = quadratic(objective, basis, ty, tt)
-    return P, q0_, A_, b_, rows.cones, None, At_, P_t, qt_, P_tt
+        return ProgramRows(None, q0_, A_, b_, rows.cones, None, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
+    P, P_t, P_tt = quadratic(code, basis, ty, tt)
+    return ProgramRows(P, q0_, A_, b_, rows.cones, None, At_, P_t, qt_, P_tt)

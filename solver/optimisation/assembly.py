@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels import parametric as kernel
+from ..kernels.records import ContactRows, Limits, Objective
 from ..model.spec import MODEL_CODE, GraspSpec
 from ..subspaces.decomposition import Decomposition
 from .problem import bounds_of, build_problem, position_bounds, subspace_basis, torsion_gains
@@ -30,8 +31,7 @@ def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -
     contacts = spec.contacts
     f_max = lim.normal_force[1]
     moved = lim.object_displacement
-    P, q0, A, b0, cones, margin_index, A_t, P_t, q_t, P_tt = kernel.parametric(
-        np.ascontiguousarray(subspace_basis(d, subspace)),
+    contact_rows = ContactRows(
         np.ascontiguousarray(m.wrench_map),
         np.ascontiguousarray(m.tangents),
         np.ascontiguousarray(m.normals),
@@ -39,10 +39,8 @@ def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -
         np.array([b.start for b in m.blocks], dtype=np.intc),
         np.array([c.friction or 0.0 for c in contacts]),
         torsion_gains(spec),
-        np.ascontiguousarray(m.J),
-        (np.ascontiguousarray(d.active_to_joints), np.ascontiguousarray(d.active_to_object)) if active else None,
-        OBJECTIVE_CODE[obj.norm if obj.kind == "min_force" else obj.kind],
-        obj.margin or 0.0,
+    )
+    limits = Limits(
         lim.normal_force[0],
         np.nan if f_max is None else f_max,
         bounds_of(lim.joint_torque, spec.joint_names),
@@ -51,6 +49,16 @@ def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -
         np.nan if moved is None or moved.translation is None else moved.translation,
         np.nan if moved is None or moved.rotation is None else moved.rotation,
     )
-    e = q0.shape[0] - (1 if margin_index is not None else 0)
-    program = ConeProgram(P, q0, A, b0, tuple(cones), e, 0.0, margin_index)
-    return ParametricProgram(program, A_t, P_t, q_t, P_tt)
+    moves = (np.ascontiguousarray(d.active_to_joints), np.ascontiguousarray(d.active_to_object)) if active else None
+    objective = Objective(OBJECTIVE_CODE[obj.norm if obj.kind == "min_force" else obj.kind], obj.margin or 0.0)
+    rows = kernel.parametric(
+        np.ascontiguousarray(subspace_basis(d, subspace)),
+        contact_rows,
+        np.ascontiguousarray(m.J),
+        moves,
+        objective,
+        limits,
+    )
+    e = rows.q0.shape[0] - (1 if rows.margin_index is not None else 0)
+    program = ConeProgram(rows.P, rows.q0, rows.A, rows.b0, tuple(rows.cones), e, 0.0, rows.margin_index)
+    return ParametricProgram(program, rows.A_theta, rows.P_theta, rows.q_theta, rows.P_theta_theta)
