@@ -105,6 +105,11 @@ def test_a_matrix_that_is_not_positive_definite_raises_linalg_error():
 def test_the_readout_kernel_refuses_shapes_that_disagree():
     """Its loops read without bounds checks: the maps are checked once, the solution on every read."""
     from graspopt.solver.kernels import readout
+    from graspopt.solver.kernels.records import ReadGains, ReadoutMaps
+
+    def reader_of(parts: tuple | list, *scales: float) -> readout.Reader:
+        """The reader of the flat parts below: six maps, (l, q, b), the names, five gains."""
+        return readout.Reader(ReadoutMaps(*parts[:6]), ReadGains(*parts[10:15]), tuple(parts[6:9]), parts[9], *scales)
 
     one, none, bonded = np.ones(1), np.ones(0), np.zeros(1, dtype=np.uint8)
     # l = 1, q = 0, b = 1: first is (4l, 2b + l + 12) = (4, 15), second (12, 1)
@@ -126,7 +131,7 @@ def test_the_readout_kernel_refuses_shapes_that_disagree():
         none,
         kinds,
     )
-    reader = readout.Reader(*good, 1.0, 1e-12, 1e-6)
+    reader = reader_of(good, 1.0, 1e-12, 1e-6)
     reader.read(one, one, one, np.ones(6), np.ones(6))
     wrongs = [(0, np.ones((4, 9))), (1, np.ones(3)), (3, np.ones(3)), (4, np.ones(5)), (5, np.ones((11, 1))),
               (9, ["c", "d"]), (13, one), (14, bonded)]  # fmt: skip
@@ -134,11 +139,11 @@ def test_the_readout_kernel_refuses_shapes_that_disagree():
         bad = list(good)
         bad[k] = wrong
         with pytest.raises(ValueError, match="shapes disagree"):
-            readout.Reader(*bad, 1.0, 1e-12, 1e-6)
+            reader_of(bad, 1.0, 1e-12, 1e-6)
     # moves rows that are neither Δq and the object's three nor those and the joints' motion
     odd = (np.ones((5, 15)), *(np.ones(5),) * 4)
     with pytest.raises(ValueError, match="shapes disagree"):
-        readout.Reader(*odd, *good[5:], 1.0, 1e-12, 1e-6)
+        reader_of((*odd, *good[5:]), 1.0, 1e-12, 1e-6)
     six = np.ones(6)
     for y, y0, t0, w, u in [(none, one, one, six, six), (one, one, np.ones(2), six, six), (one, one, one, one, six),
                             (one, one, one, six, one)]:  # fmt: skip

@@ -9,6 +9,8 @@ import numpy as np
 from cpython.mem cimport PyMem_Free, PyMem_Malloc
 from libc.math cimport fabs, sqrt
 
+from .records import Largest, Reading, ReadoutMaps
+
 
 cdef double largest_abs(const double* x, Py_ssize_t n, const double* by) noexcept:
     """max |x_i| (times ``by_i`` when given), 0 for none."""
@@ -56,13 +58,16 @@ cdef class Reader:
     cdef Py_ssize_t l, q, b, k
     cdef double length_scale, round_off, tie
 
-    def __init__(
-        self, const double[:, ::1] first, const double[::1] inverse_units, const double[::1] part_units,
-        const double[::1] y_gains, const double[::1] u_gains, const double[:, ::1] second, int l, int q, int b,
-        list names, const double[::1] normal_gains, const double[::1] cone_gains, const unsigned char[::1] bonded,
-        const double[::1] torque_gains, const unsigned char[::1] prismatic, double length_scale,
-        double round_off, double tie,
-    ):
+    def __init__(self, maps, gains, sizes, list names, double length_scale, double round_off, double tie):
+        """``maps``: a :class:`~.records.ReadoutMaps` (from :func:`maps`); ``gains``: the
+        :class:`~.records.ReadGains`; ``sizes``: ``(l, q, b)``, the components of t, the joints
+        and the solution's coordinates; ``names``: the contacts'."""
+        cdef const double[:, ::1] first = maps.first, second = maps.second
+        cdef const double[::1] inverse_units = maps.inverse_units, part_units = maps.part_units
+        cdef const double[::1] y_gains = maps.y_gains, u_gains = maps.u_gains
+        cdef const double[::1] normal_gains = gains.normal, cone_gains = gains.cone, torque_gains = gains.torque
+        cdef const unsigned char[::1] bonded = gains.bonded, prismatic = gains.prismatic
+        cdef int l = sizes[0], q = sizes[1], b = sizes[2]
         cdef Py_ssize_t rows = first.shape[0], cols = first.shape[1], k = len(names)
         if (cols, inverse_units.shape[0], part_units.shape[0], y_gains.shape[0], u_gains.shape[0], second.shape[1],
                 second.shape[0]) != (2 * b + l + 12, rows, rows, rows, rows, l, 12 * k + q) \
@@ -81,9 +86,9 @@ cdef class Reader:
         self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
         const double[::1] u,
     ):
-        """``(t, load, active, preload, Δq, Δu, Δu_load, Δu_active, motion, contacts, torques, margin,
-        weakest, largest)`` of the solution ``y`` at ``(y0, t0)`` under the load ``w``, whose object
-        displacement with the set-points held is ``u``: the first product's rows with round-off
+        """The :class:`~.records.Reading` (t, load, active, preload, Δq, Δu, Δu_load, Δu_active,
+        motion, contacts, torques, margin, weakest, largest) of the solution ``y`` at ``(y0, t0)``
+        under the load ``w``, whose object displacement with the set-points held is ``u``: the first product's rows with round-off
         set to 0 (the four displacements None without moves, the joints' motion None without
         the servos' compliance), each contact's entry (12 rows of the second product each), the
         joint torques, the smallest of the contacts' margins and the contacts within ``tie`` of
@@ -106,7 +111,7 @@ cdef class Reader:
         finally:
             PyMem_Free(work)
 
-    cdef tuple _read(
+    cdef object _read(
         self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
         const double[::1] u, double* z, double* v, double* s, double* margins,
     ):
@@ -195,9 +200,10 @@ cdef class Reader:
                 + largest_of(&v[at_u + 3], 3, NULL, 0)
                 + largest_of(&v[at_u], 3, NULL, 0)
             )
-        return (
+        return Reading(
             floats(&v[0], l), floats(&v[l], l), floats(&v[2 * l], l), floats(&v[3 * l], l),
-            dq, du, du_load, du_active, motion, contacts, torques, least, weakest, largest,
+            dq, du, du_load, du_active, motion, contacts, torques, least, weakest,
+            None if largest is None else Largest(*largest),
         )
 
 
@@ -242,8 +248,7 @@ def maps(
     const double[::1] unit_scale, const double[:, ::1] normals, const double[:, ::1] wrench_map,
     const double[::1] torsion, const double[:, ::1] J, double length_scale,
 ):
-    """The read-out's stacked maps (solver/results/readout.py): ``(first, inverse_units,
-    part_units, y_gains, u_gains, second)``.
+    """The read-out's stacked maps (solver/results/readout.py), a :class:`~.records.ReadoutMaps`.
 
     ``basis`` (l, b); ``load_map`` G_K^+ (l, 6); ``moving_y`` (m, b) and ``moving_u`` (m, 6) the
     displacements' rows as maps of ``y − y0`` and of the load's object displacement ``u``, or
@@ -312,4 +317,4 @@ def maps(
     for j in range(q):  # then J^T
         for c in range(l):
             second[12 * k + j, c] = J[c, j]
-    return first_, inverse_, units_, y_gains_, u_gains_, second_
+    return ReadoutMaps(first_, inverse_, units_, y_gains_, u_gains_, second_)

@@ -1,4 +1,4 @@
-"""The named records the parametric-program kernel takes and returns (solver/kernels/parametric.pyx).
+"""The named records the kernels take and return (solver/kernels/parametric.pyx and readout.pyx).
 
 Arrays are C-contiguous float64 (codes and row starts: C ints), sized by the grasp's contacts
 ``k``, components ``l``, joints ``q`` and the basis's ``e`` columns.
@@ -6,7 +6,7 @@ Arrays are C-contiguous float64 (codes and row starts: C ints), sized by the gra
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,3 +57,67 @@ class ProgramRows(NamedTuple):
     P_theta: Array
     q_theta: Array
     P_theta_theta: Array
+
+
+class ReadoutMaps(NamedTuple):
+    """The read-out's stacked maps (readout.pyx ``maps``; solver/results/readout.py says what each
+    row is): ``first`` of ``z = (y, y0, t0, w, u)``, per row the units of the parts and their
+    inverses and how far round-off of ``y`` and of ``u`` moves it, and ``second`` of ``t``."""
+
+    first: Array
+    inverse_units: Array
+    part_units: Array
+    y_gains: Array
+    u_gains: Array
+    second: Array
+
+
+class ReadGains(NamedTuple):
+    """Per contact: μ (1 on a frictionless contact, whose margin is f_n), the cone term's gain (0
+    there), 1 on a bonded one (no margin); per joint: how far round-off of t moves its torque
+    [m or 1], 1 on a prismatic one."""
+
+    normal: Array
+    cone: Array
+    bonded: NDArray[np.uint8]
+    torque: Array
+    prismatic: NDArray[np.uint8]
+
+
+class Largest(NamedTuple):
+    """The largest displacements of a solution, each with where it is (-1: nowhere), for the
+    validity block (solver/results/validity.py): the first of equals."""
+
+    revolute: float  # the motion of a revolute joint (its set-point's when the servo is unknown) [rad]
+    revolute_at: int  # its joint's index
+    prismatic: float  # |Δq| of a prismatic joint [m]
+    prismatic_at: int
+    rotation: float  # |Δφ| of the object, the whole displacement [rad]
+    rotation_axis: int  # 0, 1, 2: x, y, z
+    translation: float  # |Δr| of the object [m]
+    translation_axis: int
+
+
+class Reading(NamedTuple):
+    """One solution's reported numbers, JSON-ready, round-off set to 0 [N, N·m, rad, m].
+
+    ``contacts``: per contact, ``name``, ``force``, ``moment``, ``normal_force``,
+    ``tangential_force``, ``normal_moment`` and ``margin`` (None on a complete contact).
+    A named tuple, not a frozen dataclass: it is made on every solve, and a tuple is made faster."""
+
+    t: list[float]
+    load: list[float]
+    active: list[float]
+    preload: list[float]
+    joint_displacement: list[float] | None  # Δq, the set-points' change [rad or m]
+    object_displacement: list[float] | None  # Δu from the reference state [m, rad]
+    object_load: list[float] | None  # its part under the load change, set-points held
+    object_active: list[float] | None  # its part from Δq
+    joint_motion: list[float] | None  # Δq − C_q J^T Δt; None where C_q is not known
+    contacts: list[dict[str, Any]]
+    torques: list[float]
+    margin: float | None  # the smallest, None when no contact has one [N]
+    weakest: list[
+        str
+    ]  # the contacts that have it, in input order (the tie rule of solver/results/margins.py grasp_margin)
+    largest: Largest | None  # None without (Δq, Δu)

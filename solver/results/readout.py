@@ -26,51 +26,14 @@ same numbers took about sixty calls.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..kernels import readout as kernel
+from ..kernels.records import ReadGains, Reading
 from ..linalg import Array, largest
 from ..subspaces.decomposition import Decomposition
 from .margins import ROUND_OFF, TIE_TOLERANCE
-
-
-class Largest(NamedTuple):
-    """The largest displacements of a solution, each with where it is (-1: nowhere), for the
-    validity block (solver/results/validity.py): the first of equals."""
-
-    revolute: float  # the motion of a revolute joint (its set-point's when the servo is unknown) [rad]
-    revolute_at: int  # its joint's index
-    prismatic: float  # |Δq| of a prismatic joint [m]
-    prismatic_at: int
-    rotation: float  # |Δφ| of the object, the whole displacement [rad]
-    rotation_axis: int  # 0, 1, 2: x, y, z
-    translation: float  # |Δr| of the object [m]
-    translation_axis: int
-
-
-class Reading(NamedTuple):
-    """One solution's reported numbers, JSON-ready, round-off set to 0 [N, N·m, rad, m].
-
-    ``contacts``: per contact, ``name``, ``force``, ``moment``, ``normal_force``,
-    ``tangential_force``, ``normal_moment`` and ``margin`` (None on a complete contact).
-    A named tuple, not a frozen dataclass: it is made on every solve, and a tuple is made faster."""
-
-    t: list[float]
-    load: list[float]
-    active: list[float]
-    preload: list[float]
-    joint_displacement: list[float] | None  # Δq, the set-points' change [rad or m]
-    object_displacement: list[float] | None  # Δu from the reference state [m, rad]
-    object_load: list[float] | None  # its part under the load change, set-points held
-    object_active: list[float] | None  # its part from Δq
-    joint_motion: list[float] | None  # Δq − C_q J^T Δt; None where C_q is not known
-    contacts: list[dict[str, Any]]
-    torques: list[float]
-    margin: float | None  # the smallest, None when no contact has one [N]
-    weakest: list[str]  # the contacts that have it, in input order (the tie rule of margins.grasp_margin)
-    largest: Largest | None  # None without (Δq, Δu)
 
 
 @dataclass(frozen=True)
@@ -84,13 +47,7 @@ class Readout:
     def read(self, y: Array, y0: Array, t0: Array, w: Array, u: Array) -> Reading:
         """The reported numbers of the solution ``y`` at ``(y0, t0)`` under the load ``w``, whose
         object displacement with the set-points held is ``u`` (``Decomposition.load_displacement``)."""
-        t, load, active, preload, dq, du, du_load, du_active, motion, contacts, torques, least, weakest, largest = (
-            self.reader.read(y, y0, t0, w, u)
-        )
-        extremes = None if largest is None else Largest(*largest)
-        return Reading(
-            t, load, active, preload, dq, du, du_load, du_active, motion, contacts, torques, least, weakest, extremes
-        )
+        return self.reader.read(y, y0, t0, w, u)
 
 
 def readout(d: Decomposition, basis: Array, active: bool, names: list[str], fiber: int = 0) -> Readout:
@@ -109,7 +66,7 @@ def readout(d: Decomposition, basis: Array, active: bool, names: list[str], fibe
     if fiber:  # the solution is (y, z): z moves no force
         basis = np.hstack([basis, np.zeros((basis.shape[0], fiber))])
     moving_y, moving_u = moving_rows(d, basis, fiber) if active else (None, None)
-    first, inverse, units, y_gains, u_gains, second = kernel.maps(
+    maps = kernel.maps(
         np.ascontiguousarray(basis), d.GK_pinv, moving_y, moving_u, m.unit_scale, m.normals, m.wrench_map,
         m.torsion, m.J, m.length_scale,
     )  # fmt: skip
@@ -117,12 +74,10 @@ def readout(d: Decomposition, basis: Array, active: bool, names: list[str], fibe
     normal_gains, cone_gains = np.where(frictional, m.friction, 1.0), frictional.astype(float)
     bonded, torque_gains = m.bonded.astype(np.uint8), np.ascontiguousarray(m.torque_gain)
     prismatic = m.prismatic.astype(np.uint8)
-    reader = kernel.Reader(
-        first, inverse, units, y_gains, u_gains, second, basis.shape[0], m.J.shape[1], basis.shape[1], list(names),
-        normal_gains, cone_gains, bonded, torque_gains, prismatic, m.length_scale, ROUND_OFF, TIE_TOLERANCE,
-    )  # fmt: skip
-    held = (first, inverse, units, y_gains, u_gains, second, normal_gains, cone_gains, bonded, torque_gains)
-    return Readout(reader, sum(a.nbytes for a in held) + prismatic.nbytes)
+    gains = ReadGains(normal_gains, cone_gains, bonded, torque_gains, prismatic)
+    sizes = (basis.shape[0], m.J.shape[1], basis.shape[1])
+    reader = kernel.Reader(maps, gains, sizes, list(names), m.length_scale, ROUND_OFF, TIE_TOLERANCE)
+    return Readout(reader, sum(a.nbytes for a in (*maps, *gains)))
 
 
 def moving_rows(d: Decomposition, basis: Array, fiber: int = 0) -> tuple[Array, Array]:

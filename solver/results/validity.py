@@ -20,8 +20,8 @@ import functools
 from dataclasses import dataclass
 from typing import Any
 
+from ..kernels.records import Largest
 from ..model.spec import GraspSpec, LinearModel
-from .readout import Largest
 
 #: Translations up to this fraction of the grasp's length scale count as small.
 TRANSLATION_FRACTION = 0.1
