@@ -203,3 +203,15 @@ def test_the_kernels_know_the_contact_models_as_the_spec_writes_them():
     assert parametric.MODEL_CODES == {name: m.code for name, m in CONTACT_MODELS.items()}
     by_code = sorted(CONTACT_MODELS.values(), key=lambda m: m.code)
     assert matrices.BLOCK_SIZES == tuple(m.size for m in by_code)
+
+
+def test_the_tie_rule_is_the_kernels_for_contacts_loads_and_directions():
+    """grasp_margin (loads, directions) cuts where the read-out (contacts) does: one rule."""
+    from graspopt.solver.kernels.readout import tie_cut
+    from graspopt.solver.results.margins import TIE_TOLERANCE, grasp_margin
+
+    for smallest in (-1e3, -2.0, -1.0, -1e-3, 0.0, 1e-3, 1.0, 5.0, 1e4):
+        cut = tie_cut(smallest, TIE_TOLERANCE)
+        assert cut == smallest + TIE_TOLERANCE * max(1.0, abs(smallest))
+        nxt = np.nextafter(cut, np.inf)
+        assert grasp_margin(["a", "b", "c"], [smallest, cut, nxt]) == (smallest, ["a", "b"])

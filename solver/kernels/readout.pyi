@@ -1,6 +1,8 @@
 from ..linalg import Array
 from .records import ReadGains, Reading, ReadoutMaps
 
+def tie_cut(smallest: float, tie: float) -> float: ...
+
 class Reader:
     def __init__(
         self,

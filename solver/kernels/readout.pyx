@@ -45,6 +45,13 @@ cdef list floats(const double* v, Py_ssize_t n):
     return out
 
 
+cpdef double tie_cut(double smallest, double tie):
+    """The largest value that ties with ``smallest``: within ``tie`` of it, relative and absolute
+    (in N for margins). The one tie rule of the package: the weakest contacts of a result here,
+    the weakest loads of a design and directions of an evaluation (results/margins.py)."""
+    return smallest + tie * (fabs(smallest) if fabs(smallest) > 1.0 else 1.0)
+
+
 cdef class Reader:
     """``read(y, y0, t0, w, u)`` on one compiled grasp's maps (from :func:`maps`), their shapes
     checked once here: a control loop reads on every solve, and passing the dozen arrays each
@@ -180,9 +187,9 @@ cdef class Reader:
                 }
             )
         least, weakest = None, []
-        if first_margin >= 0:  # the tie rule of solver/results/margins.py grasp_margin: every tied one
+        if first_margin >= 0:  # every contact tied with the smallest, in input order
             least = smallest
-            cut = smallest + self.tie * (fabs(smallest) if fabs(smallest) > 1.0 else 1.0)
+            cut = tie_cut(smallest, self.tie)
             for i in range(first_margin, k):
                 if not self.bonded[i] and margins[i] <= cut:
                     weakest.append(self.names[i])

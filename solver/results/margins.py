@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels.readout import tie_cut
 from ..kinematics.matrices import GraspMatrices
 from ..linalg import Array, chop
 
@@ -78,5 +79,5 @@ def grasp_margin(names: list[str], margins: list[float | None]) -> tuple[float |
     smallest = min(given)
     if smallest != smallest:
         raise ValueError(f"no smallest margin among {margins!r} (a NaN?)")
-    cut = smallest + TIE_TOLERANCE * max(1.0, abs(smallest))
+    cut = tie_cut(smallest, TIE_TOLERANCE)
     return smallest, [name for name, v in zip(names, margins, strict=True) if v is not None and v <= cut]
