@@ -5,10 +5,11 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
 ``fast``      ``solver.solve(spec)`` re-solving the same geometry with a new load
               each call (decomposition, program and Clarabel set-up reused);
 ``handle``    ``solver.compile(spec).solve(load=…)``: the compiled handle of a control loop;
-``bare``      Clarabel alone, its set-up solver updated with the new data and solved:
-              the floor of ``fast`` and ``handle``;
+``bare``      Clarabel alone, its set-up solver updated with the new ``q`` and ``b`` (made
+              beforehand) and solved: the floor of ``fast`` and ``handle``;
 ``cold``      the same with every cache cleared: the first solve of a new geometry;
-``bare_cold`` Clarabel alone, set up from the assembled arrays and solved: the floor of ``cold``;
+``bare_cold`` Clarabel alone, set up from the matrices in its own form (made beforehand) and
+              solved: the floor of ``cold``;
 ``cvxpy``     ``solver.solve`` with ``solver: cvxpy`` (decomposition reused, the
               reference formulation rebuilt per call);
 ``baseline``  the straightforward alternative: decompose, then write the same
@@ -30,6 +31,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import clarabel
 import numpy as np
 from graspopt.solver.kinematics.matrices import grasp_matrices
 from graspopt.solver.kinematics.resolve import parse_spec
@@ -74,25 +76,33 @@ def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:
 def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], Any]]:
     """Clarabel alone on this grasp's program: ``(update + solve, set-up + solve)`` for the k-th load.
 
-    What the fast path cannot beat: the persistent solver updated with the new
-    data, and a solver set up from the already assembled arrays.
+    What the fast path cannot beat, with none of graspopt's Python in the timed call: each
+    load's ``q`` and ``b``, and the program's matrices in Clarabel's form, are made beforehand;
+    timed are Clarabel's own ``update`` and ``solve`` of one set-up solver, and its constructor
+    and ``solve``.
     """
     s = parse_spec(spec)
     c = build(s)
     d = c.decomposition
     loaded = [parse_spec(_with_load(spec, k)) for k in range(16)]
-    data = [
-        (*parameters(sk, d, "active"), load_displacement_of(d, "active", sk.wrench(), sk.current_forces))
-        for sk in loaded
-    ]
-    program = c.clarabel.parametric.program
+    parametric = c.clarabel.parametric
+    program = parametric.program
+    per_load = []
+    for sk in loaded:
+        theta = (*parameters(sk, d, "active"), load_displacement_of(d, "active", sk.wrench(), sk.current_forces))
+        q, b, _ = parametric.data(*theta)
+        per_load.append(clarabel_.clarabel_data(dataclasses.replace(program, q=q, b=b)))
+    P, _, A, _, cones = per_load[0]
+    persistent = clarabel.DefaultSolver(*per_load[0], clarabel_.settings(True))
+    cold = clarabel_.settings(False)
 
     def update(k: int) -> Any:
-        return c.clarabel.solve(*data[k % 16])
+        _, q, _, b, _ = per_load[k % 16]
+        persistent.update(q=q, b=b)
+        return persistent.solve()
 
     def setup(k: int) -> Any:
-        q, b, _ = c.clarabel.parametric.data(*data[k % 16])
-        return clarabel_.solve_program(dataclasses.replace(program, q=q, b=b))
+        return clarabel.DefaultSolver(*per_load[k % 16], cold).solve()
 
     return update, setup
 

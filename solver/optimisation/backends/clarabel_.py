@@ -72,7 +72,7 @@ class Csc:
 
     Why not scipy's: its constructor checks the arrays' format and chooses their index type, work
     already done for arrays built right here, and a large share of a new geometry's first solve
-    (:func:`_data` pays it every time).
+    (:func:`clarabel_data` pays it every time).
     """
 
     data: Array  # (nnz,)
@@ -181,7 +181,9 @@ def _in_cones(z: Array, cones: tuple[tuple[str, int], ...], tol: float = 1e-9) -
     return True
 
 
-def _data(program: ConeProgram) -> Data:
+def clarabel_data(program: ConeProgram) -> Data:
+    """The program in the form Clarabel's constructor takes: ``(P, q, A, b, cones)``, P's upper
+    triangle (the benchmark's floors time Clarabel on it, made beforehand)."""
     n = len(program.q)
     P = csc(np.triu(program.P)) if program.P is not None else Csc.zeros(n, n)
     return P, program.q, csc(program.A), program.b, [CONES[kind](dim) for kind, dim in program.cones]
@@ -208,7 +210,7 @@ def solve_program(program: ConeProgram) -> Solution:
     """Set up and solve one cone program."""
     if len(program.q) == 0:
         return _solution(program, None, program.offset)
-    data = _data(program)
+    data = clarabel_data(program)
     sol = clarabel.DefaultSolver(*data, settings(persistent=False)).solve()
     return _solution(program, answered(sol, lambda: data), program.offset)
 
@@ -243,10 +245,12 @@ class PersistentSolver:
             return self._read(solve_program(dataclasses.replace(program, q=q, b=b, offset=offset)))
         try:
             if self._solver is None:
-                self._solver = clarabel.DefaultSolver(*_data(dataclasses.replace(program, q=q, b=b)), settings(True))
+                self._solver = clarabel.DefaultSolver(
+                    *clarabel_data(dataclasses.replace(program, q=q, b=b)), settings(True)
+                )
             else:
                 self._solver.update(q=q, b=b)
-            sol = answered(self._solver.solve(), lambda: _data(dataclasses.replace(program, q=q, b=b)))
+            sol = answered(self._solver.solve(), lambda: clarabel_data(dataclasses.replace(program, q=q, b=b)))
             return self._read(_solution(program, sol, offset))
         finally:
             self._lock.release()
