@@ -45,8 +45,10 @@ def _urdf_beside(data: Any, folder: Path) -> Any:
     robot = data.get("robot") if isinstance(data, dict) else None
     if not isinstance(robot, dict):
         return data
+    from graspopt.solver.model.spec import SHIPPED_ROBOT
+
     urdf = robot.get("urdf")
-    if not isinstance(urdf, str) or "<robot" in urdf or urdf.startswith("graspopt:") or Path(urdf).is_absolute():
+    if not isinstance(urdf, str) or "<robot" in urdf or urdf.startswith(SHIPPED_ROBOT) or Path(urdf).is_absolute():
         return data
     return data | {"robot": robot | {"urdf": str((folder / urdf).resolve())}}
 
