@@ -57,13 +57,35 @@ def link_point_jacobians(contacts: list[Contact], joints: list[Joint], positions
 
 
 def structural_compliance(contacts: list[Contact]) -> Array:
-    """The diagonal of ``C_s`` (l,): linear [m/N] on forces, angular [rad/(N·m)] on moments."""
-    diag = []
+    """The diagonal of ``C_s`` (l,): linear [m/N] on forces, angular [rad/(N·m)] on moments; 0 on
+    the blocks of contacts whose compliance is split along the normal (:func:`oriented_compliance`)."""
+    diag: list[float] = []
     for c in contacts:
         assert c.compliance is not None  # guaranteed by the spec check
-        lin, ang = c.compliance.linear, c.compliance.angular
-        diag += [ang if moment else lin for moment in CONTACT_MODELS[c.model].moments]
+        if not c.compliance.diagonal(c.model):
+            diag += [0.0] * BLOCK_SIZE[c.model]
+            continue
+        comp, moments = c.compliance, CONTACT_MODELS[c.model].moments
+        # a soft finger's one moment is about the normal: its torsional compliance where given
+        on_moments = comp.torsional if len(moments) == 4 and comp.torsional is not None else comp.angular
+        assert comp.linear is not None and (on_moments is not None or not any(moments))  # the spec check
+        diag += [float(on_moments or 0.0) if moment else comp.linear for moment in moments]
     return np.array(diag, dtype=float)
+
+
+def oriented_compliance(contacts: list[Contact], blocks: tuple[slice, ...]) -> Array | None:
+    """``C_s``'s blocks (l×l) of the contacts whose compliance is split along the normal
+    (:meth:`Compliance.block`), zero elsewhere; None when every block is diagonal."""
+    split = [i for i, c in enumerate(contacts) if c.compliance is not None and not c.compliance.diagonal(c.model)]
+    if not split:
+        return None
+    l = blocks[-1].stop
+    out = np.zeros((l, l))
+    for i in split:
+        c, b = contacts[i], blocks[i]
+        assert c.compliance is not None
+        out[b, b] = c.compliance.block(c.model, np.asarray(c.normal, dtype=float))
+    return out
 
 
 @dataclass(frozen=True)
@@ -150,6 +172,9 @@ def _stiffness(spec: GraspSpec, J: Array, servo: Array) -> tuple[Array, Array, A
     if spec.stiffness_matrix is not None:
         return (*_symmetric_and_inverse(spec.stiffness_matrix), None)
     compliance = kernel.compliance(structural_compliance(spec.contacts), J, servo)
+    oriented = oriented_compliance(spec.contacts, _blocks(spec.contacts))
+    if oriented is not None:
+        compliance += oriented
     return kernel.inverse_spd(compliance), compliance, servo if len(servo) else np.zeros(J.shape[1])
 
 
@@ -191,7 +216,11 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     elif spec.matrices is not None:
         G = np.asarray(spec.matrices.G, dtype=float)
         J = np.asarray(spec.matrices.J, dtype=float).reshape(spec.l, spec.q)
-        (K, compliance), servo = _symmetric_and_inverse(spec.matrices.K), None
+        if spec.matrices.K is not None:
+            (K, compliance), servo = _symmetric_and_inverse(spec.matrices.K), None
+        else:  # the spec check requires joint_stiffness and every contact's compliance
+            assert spec.matrices.joint_stiffness is not None
+            K, compliance, servo = _stiffness(spec, J, 1.0 / np.array(spec.matrices.joint_stiffness, dtype=float))
     else:
         positions = np.array([c.position for c in contacts], dtype=float).reshape(-1, 3)
         G = kernel.grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)

@@ -141,10 +141,62 @@ class _Model(BaseModel):
 
 
 class Compliance(_Model):
-    """Structural compliance of a contact (diagonal virtual springs)."""
+    """Structural compliance of a contact (virtual springs): the same in every direction, or split
+    along the normal (a simulator's contact, a pad that is stiffer in shear than in pressure)."""
 
-    linear: Compliance_ = Field(description="Translational compliance [m/N].")
-    angular: Compliance_ = Field(description="Rotational compliance [rad/(N·m)].")
+    linear: Compliance_ | None = Field(
+        None, description="Translational compliance, the same in every direction [m/N]; or give normal and tangential."
+    )
+    normal: Compliance_ | None = Field(None, description="Translational compliance along the normal [m/N].")
+    tangential: Compliance_ | None = Field(None, description="Translational compliance in the tangent plane [m/N].")
+    angular: Compliance_ | None = Field(
+        None, description="Rotational compliance [rad/(N·m)]: soft finger and complete contacts (their moments)."
+    )
+    torsional: Compliance_ | None = Field(
+        None, description="Rotational compliance about the normal [rad/(N·m)], instead of angular there."
+    )
+
+    def errors(self, model: str) -> list[tuple[str, str]]:
+        """What the contact's ``model`` needs and this does not give, as (field, message) under ``compliance``."""
+        out = []
+        split = self.normal is not None or self.tangential is not None
+        if self.linear is not None and split:
+            out.append(("linear", "give linear, or normal and tangential, not both"))
+        elif self.linear is None and (self.normal is None or self.tangential is None):
+            missing = "tangential" if self.normal is not None else ("normal" if split else "linear")
+            out.append((missing, "required: give linear, or normal and tangential [m/N]"))
+        info = CONTACT_MODELS[model]
+        needs_angular = info.size == 6 or (info.torsion and self.torsional is None)
+        if needs_angular and self.angular is None:
+            out.append(("angular", f"required for a {model} contact [rad/(N·m)]"))
+        return out
+
+    def block(self, model: str, normal: np.ndarray) -> np.ndarray:
+        """``C_s``'s block of one contact (b × b) in its components of ``t`` [m/N, rad/(N·m)]."""
+        nn = np.outer(normal, normal)
+        if self.linear is not None:
+            forces = self.linear * np.eye(3)
+        else:
+            assert self.normal is not None and self.tangential is not None  # checked by errors()
+            forces = self.tangential * np.eye(3) + (self.normal - self.tangential) * nn
+        angular = self.angular if self.angular is not None else 0.0
+        about_normal = self.torsional if self.torsional is not None else angular
+        moments = angular * np.eye(3) + (about_normal - angular) * nn
+        size = CONTACT_MODELS[model].size
+        if size == 1:
+            return np.array([[normal @ forces @ normal]])
+        out = np.zeros((size, size))
+        out[:3, :3] = forces
+        if size == 4:
+            out[3, 3] = about_normal
+        elif size == 6:
+            out[3:, 3:] = moments
+        return out
+
+    def diagonal(self, model: str) -> bool:
+        """Whether ``C_s``'s block is diagonal in the world frame: no split along the normal
+        (a soft finger's one moment is about the normal already)."""
+        return self.linear is not None and (self.torsional is None or CONTACT_MODELS[model].size != 6)
 
 
 class Joint(_Model):
@@ -209,7 +261,7 @@ class Load(_Model):
 LOAD_SHAPES = 'give {"force": [fx, fy, fz], "moment": [mx, my, mz]} or [fx, fy, fz, mx, my, mz] [N, N·m]'
 
 
-def _load_shape(v: Any) -> Any:
+def load_shape(v: Any) -> Any:
     """A load given as a 6-vector, as the compiled handle and ``--loads`` take it, in the dict form."""
     if isinstance(v, list | tuple):
         if len(v) != 6:
@@ -306,7 +358,16 @@ class Matrices(_Model):
 
     G: Matrix = Field(description="Grasp matrix, 6 × l, list of rows [1 on forces; m on moments from forces].")
     J: Matrix = Field(description="Hand Jacobian, l × q, list of rows [m/rad or 1, rad/rad].")
-    K: Matrix = Field(description="Stiffness, l × l, symmetric positive definite, list of rows [N/m, N·m/rad].")
+    K: Matrix | None = Field(
+        None,
+        description="Stiffness, l × l, symmetric positive definite, list of rows [N/m, N·m/rad]; null = built "
+        "from joint_stiffness and the contacts' compliance as in the geometry form.",
+    )
+    joint_stiffness: Annotated[list[Stiffness], Field(max_length=MAX_JOINTS)] | None = Field(
+        None,
+        description="Per column of J, the servo's stiffness [N·m/rad or N/m], instead of K: then K = (C_s + J C_q "
+        "J^T)^-1 and the joints' actual motion is known.",
+    )
     joint_names: list[Name] | None = Field(
         None, max_length=MAX_JOINTS, description="Names of J's columns (the joints); null = j1, j2, …"
     )
@@ -355,7 +416,7 @@ class GraspSpec(_Model):
     contacts: list[Contact] = Field(
         min_length=1, max_length=MAX_CONTACTS, description="The contacts, in the order of t's blocks (a list)."
     )
-    load: Annotated[Load, BeforeValidator(_load_shape)] = Field(
+    load: Annotated[Load, BeforeValidator(load_shape)] = Field(
         default_factory=Load,
         description="External wrench on the object (gravity, inertia, …): {force, moment}, or the 6-vector "
         "[fx, fy, fz, mx, my, mz] [N, N·m].",
@@ -492,6 +553,15 @@ def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     return out
 
 
+def _compliance_errors(spec: GraspSpec) -> list[tuple[str, str]]:
+    return [
+        (f"contacts[{i}].compliance.{field}", message)
+        for i, c in enumerate(spec.contacts)
+        if c.compliance is not None
+        for field, message in c.compliance.errors(c.model)
+    ]
+
+
 def _robot_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     """The URDF form's checks that need no URDF (the rest: solver/kinematics/resolve.py)."""
     robot = spec.robot
@@ -537,10 +607,23 @@ def _form_errors(spec: GraspSpec) -> list[tuple[str, str]]:
         return [("matrices.J", f"at most {MAX_JOINTS} columns, got {q}")]
     out = _matrix_errors(m.G, (6, l), "matrices.G")
     out += _matrix_errors(m.J, (l, q), "matrices.J")
-    out += _matrix_errors(m.K, (l, l), "matrices.K")
-    if not out:
-        out += _spd_errors(m.K, "matrices.K")
-    for name, what in (("joint_names", "names"), ("joint_types", "types")):
+    if m.K is not None:
+        out += _matrix_errors(m.K, (l, l), "matrices.K")
+        if not out:
+            out += _spd_errors(m.K, "matrices.K")
+        if m.joint_stiffness is not None:
+            out.append(
+                ("matrices.joint_stiffness", "give K, or joint_stiffness and the contacts' compliance, not both")
+            )
+    elif m.joint_stiffness is None:
+        out.append(("matrices.K", "required unless matrices.joint_stiffness is given"))
+    else:
+        out += [
+            (f"contacts[{i}].compliance", "required with matrices.joint_stiffness (K is built from it)")
+            for i, c in enumerate(spec.contacts)
+            if c.compliance is None
+        ]
+    for name, what in (("joint_names", "names"), ("joint_types", "types"), ("joint_stiffness", "stiffnesses")):
         given = getattr(m, name)
         if given is not None and len(given) != q:
             out.append((f"matrices.{name}", f"expected {q} {what} (columns of J), got {len(given)}"))
@@ -552,6 +635,7 @@ def _cross_errors(spec: GraspSpec) -> list[tuple[str, str]]:
     out += _duplicates([c.name for c in spec.contacts], "contacts")
     out += _joint_tree_errors(spec.joints)
     out += _contact_errors(spec)
+    out += _compliance_errors(spec)
     out += _form_errors(spec)
     if out:
         return out
