@@ -30,7 +30,7 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
     top = sorted(p.name for p in tmp_path.iterdir() if not p.name.endswith(".dist-info") and p.name != "bin")
     assert top == ["graspopt"]
     inside = sorted(p.name for p in (tmp_path / "graspopt").iterdir() if p.name != "__pycache__")
-    assert inside == ["__init__.py", "batch", "bench", "cli", "plots", "service", "solver"]
+    assert inside == ["__init__.py", "batch", "bench", "cli", "mujoco", "plots", "service", "solver"]
     # every subpackage of the source is in the wheel (pyproject lists them one by one)
     for source, package in (("delivery", ""), ("solver", "solver"), ("service", "service")):
         for init in (ROOT / source).rglob("__init__.py"):
@@ -41,6 +41,7 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
     data = tmp_path / "graspopt" / "solver" / "data"
     assert (data / "paper-4.1-preloaded.json").is_file()
     assert (data / "robots" / "allegro_right_hand.urdf").is_file()
+    assert (tmp_path / "graspopt" / "mujoco" / "scenes" / "three-finger-box.xml").is_file()
     # the installed copy runs on its own, from elsewhere, without the repository on the path
     code = (
         "from graspopt.solver.model.examples import example, example_names; from graspopt.solver.quality import evaluate; "
@@ -57,7 +58,7 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
 
 
 #: What the numerics must not bring: the service's, the pictures' and the cluster's dependencies.
-DELIVERY_ONLY = {"fastapi", "starlette", "uvicorn", "pebble", "plotly", "matplotlib", "ray"}
+DELIVERY_ONLY = {"fastapi", "starlette", "uvicorn", "pebble", "plotly", "matplotlib", "ray", "mujoco"}
 
 
 def _requirement_closure(names: list[str]) -> set[str]:

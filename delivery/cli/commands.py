@@ -258,6 +258,36 @@ def cmd_links(args: argparse.Namespace) -> str:
     return links_table(frames, args.base_link) if args.format == "table" else _dump(frames)
 
 
+def cmd_mujoco(args: argparse.Namespace) -> str:
+    _extra("mujoco", "mujoco", "graspopt mujoco")
+    from graspopt.mujoco import SCENES, check, initial_state, settle, spec_from_mujoco
+    from graspopt.solver.model.spec import SHIPPED_ROBOT
+    from graspopt.solver.results.solve import solve
+
+    from .tables import mujoco_table
+
+    if args.settle < 0:
+        raise CliError(f"--settle: must be ≥ 0 seconds, got {args.settle:g}")
+    load = json_arg(args.load, "--load") if args.load is not None else None
+    fields = json_arg(args.spec, "--spec") if args.spec is not None else {}
+    if not isinstance(fields, dict):
+        raise CliError("--spec: give a JSON object of spec fields")
+    model, data = initial_state(args.scene, args.key)
+    shipped = SCENES.get(args.scene.removeprefix(SHIPPED_ROBOT)) if args.scene.startswith(SHIPPED_ROBOT) else None
+    body = args.object or (shipped[1] if shipped else None)
+    if body is None:
+        raise CliError("--object: required: the body the scene grasps")
+    settled = settle(model, data, body, longest=args.settle) if args.settle > 0 else 0.0
+    spec = spec_from_mujoco(model, data, body, hand=args.hand, load=load, **fields)
+    if args.spec_only:
+        return _dump(spec.model_dump(mode="json", exclude_none=True))
+    result = solve(spec)
+    result["scene"] = {"file": args.scene, "object": body, "settled_s": settled, "time_s": float(data.time)}
+    if args.check:
+        result["simulation"] = check(model, data, result, body, hand=args.hand, load=load)
+    return mujoco_table(spec, result) if args.format == "table" else _dump(result)
+
+
 def cmd_serve(args: argparse.Namespace) -> str:
     _extra("uvicorn", "service", "graspopt serve")
     from graspopt.service.main import run

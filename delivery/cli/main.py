@@ -104,6 +104,31 @@ def _parser() -> argparse.ArgumentParser:
     )
     sp.add_argument("--address", default=None, help="with --engine ray: a cluster to join (auto, ray://host:10001)")
 
+    sp = add(
+        "mujoco",
+        commands.cmd_mujoco,
+        "read a grasp from a MuJoCo scene, solve it, and with --check run the answer in the scene's physics",
+    )
+    sp.add_argument(
+        "scene", help="an MJCF file, or a shipped scene: graspopt:three-finger-box, graspopt:parallel-jaw-soft"
+    )
+    sp.add_argument("--object", default=None, help="the grasped body (default for a shipped scene: its box)")
+    sp.add_argument("--hand", default=None, help="the hand's root body (default: every moving body but the object)")
+    sp.add_argument("--key", default="grasp", help="the keyframe to start from, if the scene has it (default: grasp)")
+    sp.add_argument(
+        "--settle", type=float, default=5.0, metavar="SECONDS",
+        help="simulate at most this long until the scene is still before reading it (default 5; 0: read as loaded)",
+    )  # fmt: skip
+    sp.add_argument(
+        "--load", default=None, metavar="JSON", help='an extra load on the object, e.g. {"force": [0, 0, -1]}'
+    )
+    sp.add_argument(
+        "--spec", default=None, metavar="JSON", help='spec fields to set, e.g. {"objective": {"kind": "min_change"}}'
+    )
+    sp.add_argument("--check", action="store_true", help="run the answer in the simulation: the simulation block")
+    sp.add_argument("--spec-only", action="store_true", help="print the spec read from the scene instead of solving it")
+    sp.add_argument("--format", choices=["json", "table"], default="json")
+
     sp = add("example", commands.cmd_example, "print a shipped example spec (no name: list them)", computes=False)
     sp.add_argument("name", nargs="?")
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any
 
+import numpy as np
 from graspopt.solver.model.spec import GraspSpec
 
 _COMPONENTS = {
@@ -77,19 +79,21 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
     ]
     for entry in r["infeasibility"]:
         out.append(f"  ! {entry['message']}")
-    out.append(f"  {'contact':<10} {'f_n [N]':>10} {'f_t [N]':>10} {'m_n [N·m]':>10} {'margin [N]':>10}")
+    w = _name_width(c["name"] for c in r["contacts"])
+    out.append(f"  {'contact':<{w}} {'f_n [N]':>10} {'f_t [N]':>10} {'m_n [N·m]':>10} {'margin [N]':>10}")
     for c in r["contacts"]:
         flag = "  <- slips first" if c["name"] == r["slips_first"] else ""
         out.append(
-            f"  {c['name']:<10} {_opt(c['normal_force'])} {_opt(c['tangential_force'])}"
+            f"  {c['name']:<{w}} {_opt(c['normal_force'])} {_opt(c['tangential_force'])}"
             f" {_opt(c['normal_moment'])} {_opt(c['margin'])}{flag}"
         )
     none = [None] * len(a["joint_names"])
     dq, moves = r["joint_displacement"] or none, r["joint_motion"] or none
     if a["joint_names"]:  # the set-point to send, what the joint then does, and its torque
-        out.append(f"  {'joint':<10} {'Δq [rad|m]':>10} {'moves':>10} {'τ [N·m|N]':>10}")
+        w = _name_width(a["joint_names"])
+        out.append(f"  {'joint':<{w}} {'Δq [rad|m]':>10} {'moves':>10} {'τ [N·m|N]':>10}")
         out += [
-            f"  {n:<10} {_opt(q)} {_opt(x)} {_opt(tau)}"
+            f"  {n:<{w}} {_opt(q)} {_opt(x)} {_opt(tau)}"
             for n, q, x, tau in zip(a["joint_names"], dq, moves, r["joint_torques"], strict=True)
         ]
     if r["object_displacement"] is not None:
@@ -182,4 +186,52 @@ def links_table(frames: list[dict[str, Any]], base: str | None) -> str:
     for f in frames:
         z = [row[2] for row in f["rotation"]]
         out.append(f"  {f['link']:<{width}} {_vec(f['position']):<32} {_vec(z):<26} {_vec(f['quaternion'])}")
+    return "\n".join(out)
+
+
+def _name_width(names: Iterable[str]) -> int:
+    return max([10, *(len(n) for n in names)])
+
+
+#: Below these the simulation does not resolve a motion (its friction is rigid): shown as 0 [m, m/s, rad].
+SIMULATED_FLOOR = {"slip": 1e-6, "speed": 1e-6, "translation": 1e-7, "rotation": 1e-6}
+
+
+def _measured(x: float, floor: float, fmt: str = ".3g") -> str:
+    return f"< {floor:g}" if abs(x) < floor else format(x, fmt)
+
+
+def mujoco_table(spec: GraspSpec, r: dict[str, Any]) -> str:
+    """A MuJoCo scene's solve result as text, with the simulation's measurement beside it."""
+    scene = r["scene"]
+    out = [
+        f"scene {scene['file']}: object {scene['object']}, settled for {scene['settled_s']:.3g} s",
+        solve_table(spec, r),
+    ]
+    sim = r.get("simulation")
+    if sim is None:
+        return "\n".join(out)
+    verdict = "held" if sim["held"] else "NOT held"
+    error = sim["force_error_relative"]
+    out.append(
+        f"simulation: {verdict} (largest slip {_measured(sim['max_slip'], SIMULATED_FLOOR['slip'])} m, object speed "
+        f"{_measured(sim['object_speed'], SIMULATED_FLOOR['speed'])} m/s)"
+        + ("" if error is None else f"; forces within {100 * error:.2g} % of the largest predicted")
+    )
+    out += [f"  ! {w}" for w in sim["warnings"]]
+    w = _name_width(c["name"] for c in sim["contacts"])
+    out.append(f"  {'contact':<{w}} {'f_n sim [N]':>11} {'f_n model':>10} {'slip [m]':>10}")
+    for c in sim["contacts"]:
+        slip = _measured(c["slip"], SIMULATED_FLOOR["slip"])
+        out.append(
+            f"  {c['name']:<{w}} {_opt(c['normal_force_measured'], '11.4g')} {_opt(c['normal_force_predicted'])}"
+            f" {slip:>10}"
+        )
+    moved = np.asarray(sim["object_displacement"]["measured"])
+    floors = np.repeat([SIMULATED_FLOOR["translation"], SIMULATED_FLOOR["rotation"]], 3)
+    out.append(
+        f"  object displacement Δu [m, rad]: simulation {_vec(np.where(np.abs(moved) < floors, 0.0, moved).tolist())}"
+    )
+    if sim["object_displacement"]["predicted"] is not None:
+        out.append(f"                                   model      {_vec(sim['object_displacement']['predicted'])}")
     return "\n".join(out)

@@ -12,6 +12,7 @@ exit 2, the service to an HTTP status (graspopt.service.statuses).
     ├── SolverError                        a backend could not take or solve it
     ├── CliError                           a command-line input (file, option, extra)
     ├── RayNotAvailable                    graspopt batch --engine ray without Ray
+    ├── SceneError (also a ValueError)     a MuJoCo scene the bridge cannot read, naming what
     └── BenchFileError                     a benchmark CSV that cannot be read
 """
 
@@ -75,6 +76,15 @@ class SolverError(GraspoptError):
     def __init__(self, message: str, field: str = "solver"):
         super().__init__(message)
         self.field = field
+
+
+class SceneError(GraspoptError, ValueError):
+    """A MuJoCo scene or state the bridge cannot turn into a grasp (graspopt.mujoco), with
+    ``what`` it concerns: ``object``, ``hand``, a joint, actuator or contact by its MuJoCo name."""
+
+    def __init__(self, what: str, message: str):
+        super().__init__(f"{what}: {message}")
+        self.what = what
 
 
 class RayNotAvailable(GraspoptError):

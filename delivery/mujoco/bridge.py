@@ -1,0 +1,352 @@
+"""A MuJoCo state as a grasp spec: contacts, ``G``, ``J`` and the springs read from the simulation
+(docs/mujoco.md).
+
+MuJoCo's contact frame: ``frame[0:3]`` is the normal, pointing from geom1 to geom2, and
+``mj_contactForce`` gives the force geom1 exerts on geom2 in that frame (normal, two tangents,
+torsion, two rolling). The spec's normal points into the object and its forces act on the object,
+so a contact whose object side is geom1 is turned round (:attr:`Touch.sign`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+from graspopt.solver.kernels import matrices as kernel
+from graspopt.solver.kinematics.resolve import parse_spec
+from graspopt.solver.linalg import Array
+from graspopt.solver.model.errors import SceneError, SpecError
+from graspopt.solver.model.spec import MODEL_CODE, GraspSpec, Load, load_shape, spec_errors
+from pydantic import ValidationError
+from pydantic_core import PydanticCustomError
+
+#: The spec's contact model of MuJoCo's ``condim``.
+CONDIM_MODELS = {1: "frictionless", 3: "hard_finger", 4: "soft_finger", 6: "complete"}
+#: Shear and torsion have no spring in MuJoCo (friction is a velocity constraint, rigid with
+#: noslip iterations): the spec states them as this fraction of the normal compliance.
+TANGENTIAL_RATIO = 1e-4
+_OBJ = mujoco.mjtObj
+
+
+def name_of(model: mujoco.MjModel, kind: mujoco.mjtObj, index: int) -> str:
+    """MuJoCo's name of an element, or ``geom7`` for an unnamed one."""
+    return mujoco.mj_id2name(model, kind, index) or f"{kind.name.removeprefix('mjOBJ_').lower()}{index}"
+
+
+def body_id(model: mujoco.MjModel, name: str, what: str) -> int:
+    index = mujoco.mj_name2id(model, _OBJ.mjOBJ_BODY, name)
+    if index < 0:
+        names = [name_of(model, _OBJ.mjOBJ_BODY, b) for b in range(1, model.nbody)]
+        shown = ", ".join(names[:12]) + (f", … ({len(names)} in all)" if len(names) > 12 else "")
+        raise SceneError(what, f"no body {name!r} in the scene; bodies: {shown}")
+    return int(index)
+
+
+def subtree(model: mujoco.MjModel, root: int) -> set[int]:
+    """The bodies of ``root``'s subtree (itself included)."""
+    out = {root}
+    for b in range(root + 1, model.nbody):  # a parent's index is below its children's
+        if int(model.body_parentid[b]) in out:
+            out.add(b)
+    return out
+
+
+@dataclass(frozen=True)
+class Touch:
+    """One active contact of the object: MuJoCo's index, the other body, and the orientation."""
+
+    index: int
+    name: str
+    body: int  # the body the object touches (a hand body, or a fixed one)
+    sign: float  # +1: the object is geom2 (MuJoCo's frame as the spec's), -1: it is geom1
+    model: str
+
+
+@dataclass(frozen=True)
+class HandJoint:
+    """A hinge or slide joint of the hand, with its servos' stiffness."""
+
+    name: str
+    dof: int
+    qpos: int
+    prismatic: bool
+    stiffness: float  # [N·m/rad or N/m]: position servos (kp gear²) plus the joint's own spring
+    actuators: tuple[int, ...]  # its position servos
+    gears: tuple[float, ...]
+    torque_bound: float | None  # [N·m or N]: the servos' force ranges through their gears; None: unlimited
+
+
+def hand_joints(model: mujoco.MjModel, hand: set[int]) -> list[HandJoint]:
+    """The hand's joints in MuJoCo's order, refusing what the method cannot take."""
+    out = []
+    for j in range(model.njnt):
+        if int(model.jnt_bodyid[j]) not in hand:
+            continue
+        name, kind = name_of(model, _OBJ.mjOBJ_JOINT, j), mujoco.mjtJoint(model.jnt_type[j])
+        if kind not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            raise SceneError(
+                f"joint {name!r}",
+                f"a {kind.name.removeprefix('mjJNT_').lower()} joint: the bridge takes hinge and slide joints "
+                "(give hand= a body below it, or model it as hinges)",
+            )
+        actuators, gears, stiffness, bound = [], [], float(model.jnt_stiffness[j]), 0.0
+        for a in range(model.nu):
+            if model.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT or int(model.actuator_trnid[a, 0]) != j:
+                continue
+            kp = _position_gain(model, a)
+            if kp is not None:
+                gear = float(model.actuator_gear[a, 0])
+                actuators.append(a)
+                gears.append(gear)
+                stiffness += kp * gear * gear
+                lo, hi = model.actuator_forcerange[a]
+                limited = model.actuator_forcelimited[a] == 1 or (  # 2: auto, limited where a range is given
+                    model.actuator_forcelimited[a] == 2 and lo < hi
+                )
+                bound += min(-lo, hi) * abs(gear) if limited else np.inf
+        if not actuators:
+            raise SceneError(
+                f"joint {name!r}",
+                "has no position servo (a <position> actuator): the method needs each hand joint's stiffness "
+                "and set-point; give hand= a body that leaves it out, or add the servo",
+            )
+        out.append(
+            HandJoint(
+                name,
+                int(model.jnt_dofadr[j]),
+                int(model.jnt_qposadr[j]),
+                kind == mujoco.mjtJoint.mjJNT_SLIDE,
+                stiffness,
+                tuple(actuators),
+                tuple(gears),
+                float(bound) if np.isfinite(bound) else None,
+            )
+        )
+    return out
+
+
+def _position_gain(model: mujoco.MjModel, a: int) -> float | None:
+    """``kp`` of a position servo (force = kp (ctrl − length) − kv velocity), else None."""
+    fixed = model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED
+    affine = model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE
+    kp = float(model.actuator_gainprm[a, 0])
+    if fixed and affine and kp > 0 and np.isclose(float(model.actuator_biasprm[a, 1]), -kp):
+        return kp
+    return None
+
+
+def touches(
+    model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], hand: set[int], allow_none: bool = False
+) -> list[Touch]:
+    """The object's active contacts, in MuJoCo's order; several on one geom pair are numbered."""
+    out: list[Touch] = []
+    seen: dict[str, int] = {}
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if c.efc_address < 0 or c.exclude:
+            continue
+        b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
+        if (b1 in obj) == (b2 in obj):
+            continue
+        mine, other = (c.geom2, c.geom1) if b2 in obj else (c.geom1, c.geom2)
+        body = int(model.geom_bodyid[other])
+        if body not in hand and int(model.body_weldid[body]) != 0:
+            raise SceneError(
+                f"contact {name_of(model, _OBJ.mjOBJ_GEOM, other)!r}",
+                f"the object touches body {name_of(model, _OBJ.mjOBJ_BODY, body)!r}, which is neither the hand "
+                "nor fixed to the world: include it in hand=",
+            )
+        if int(c.dim) not in CONDIM_MODELS:
+            raise SceneError(f"contact {i}", f"condim {int(c.dim)} is not 1, 3, 4 or 6")
+        pair = f"{name_of(model, _OBJ.mjOBJ_GEOM, other)}/{name_of(model, _OBJ.mjOBJ_GEOM, mine)}"
+        seen[pair] = seen.get(pair, 0) + 1
+        name = pair if seen[pair] == 1 else f"{pair}#{seen[pair]}"
+        out.append(Touch(i, name, body, 1.0 if b2 in obj else -1.0, CONDIM_MODELS[int(c.dim)]))
+    if not out and not allow_none:
+        raise SceneError("object", "touches nothing in this state (step the simulation until it is grasped)")
+    return out
+
+
+def _frames(data: mujoco.MjData, contacts: list[Touch]) -> tuple[Array, Array, Array]:
+    """Positions (k, 3) [m], inward normals (k, 3) and MuJoCo's frames (k, 3, 3) turned to match."""
+    pos = np.array([data.contact[t.index].pos for t in contacts]).reshape(-1, 3)
+    frames = np.array([t.sign * data.contact[t.index].frame.reshape(3, 3) for t in contacts]).reshape(-1, 3, 3)
+    return pos, frames[:, 0, :].copy(), frames
+
+
+def hand_jacobian(
+    model: mujoco.MjModel, data: mujoco.MjData, contacts: list[Touch], joints: list[HandJoint], normals: Array
+) -> Array:
+    """``J`` (l × q): ``mj_jac`` at each contact point on the touching body, over the hand's joints,
+    reduced to the components of the contact's block (a base contact has zero rows)."""
+    dofs = [j.dof for j in joints]
+    rows = []
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    for t, n in zip(contacts, normals, strict=True):
+        mujoco.mj_jac(model, data, jacp, jacr, data.contact[t.index].pos, t.body)
+        lin, ang = jacp[:, dofs], jacr[:, dofs]
+        rows.append(
+            {"frictionless": [n @ lin], "hard_finger": [lin], "soft_finger": [lin, n @ ang], "complete": [lin, ang]}[
+                t.model
+            ]
+        )
+    return np.vstack([np.atleast_2d(r) for block in rows for r in block]).reshape(-1, len(joints))
+
+
+def normal_stiffness(model: mujoco.MjModel, data: mujoco.MjData, contact: Touch) -> float:
+    """The contact's normal stiffness at this state [N/m], from its constraint's impedance.
+
+    At rest MuJoCo's normal force is ``f = −k_p imp r / R`` (``r`` the penetration beyond the
+    margin, ``imp`` the impedance and ``R = (1 − imp)/imp · A_ii`` the regulariser), both
+    depending on ``r``; its derivative is the stiffness: ``(k_p/R)(imp + r imp' (2 − imp)/(1 − imp))``.
+    """
+    row = int(data.contact[contact.index].efc_address)
+    k, _, imp, dimp = (float(v) for v in data.efc_KBIP[row])
+    r = float(data.efc_pos[row] - data.efc_margin[row])
+    stiffness = k / float(data.efc_R[row]) * (imp + r * dimp * (2.0 - imp) / (1.0 - imp))
+    if not stiffness > 0.0:
+        raise SceneError(f"contact {contact.name!r}", "has no normal stiffness in this state (not penetrating)")
+    return stiffness
+
+
+def contact_forces(model: mujoco.MjModel, data: mujoco.MjData, contacts: list[Touch]) -> Array:
+    """``t`` (l) of the state: ``mj_contactForce`` per contact, on the object, in the spec's components."""
+    out: list[float] = []
+    f = np.zeros(6)
+    for t, frame in zip(contacts, _frames(data, contacts)[2], strict=True):
+        mujoco.mj_contactForce(model, data, t.index, f)
+        force = frame.T @ f[:3]  # frame is already turned to the object's side
+        if t.model == "frictionless":
+            out.append(float(f[0]))
+        elif t.model == "hard_finger":
+            out += force.tolist()
+        elif t.model == "soft_finger":
+            out += [*force.tolist(), float(f[3])]  # the torsion turns with the frame: on the object about n
+        else:
+            out += [*force.tolist(), *(frame.T @ f[3:6]).tolist()]
+    return np.array(out)
+
+
+def object_load(model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], root: int) -> Array:
+    """The object's weight plus its bodies' ``xfrc_applied``, about its centre of mass (6) [N, N·m]."""
+    com = data.subtree_com[root]
+    w = np.zeros(6)
+    w[:3] = model.body_subtreemass[root] * model.opt.gravity
+    for b in obj:
+        f, m = data.xfrc_applied[b, :3], data.xfrc_applied[b, 3:]
+        w[:3] += f
+        w[3:] += m + np.cross(data.xipos[b] - com, f)
+    return w
+
+
+def grasp_matrix(positions: Array, normals: Array, models: list[str], reference: Array) -> Array:
+    codes = np.array([MODEL_CODE[m] for m in models], dtype=np.intc)
+    return kernel.grasp_matrix(positions, reference, kernel.wrench_map(codes, normals))
+
+
+def _contact_entry(model: mujoco.MjModel, data: mujoco.MjData, t: Touch, position: Array, normal: Array) -> dict:
+    c = data.contact[t.index]
+    entry: dict[str, Any] = {"name": t.name, "position": position.tolist(), "normal": normal.tolist(), "model": t.model}
+    if t.model != "frictionless":
+        if not np.isclose(c.friction[0], c.friction[1]):
+            raise SceneError(f"contact {t.name!r}", "anisotropic friction: the spec's cones are isotropic")
+        entry["friction"] = float(c.friction[0])
+    if t.model == "soft_finger":
+        entry["torsional_friction"] = float(c.friction[2])
+    normal_c = 1.0 / normal_stiffness(model, data, t)
+    tangential = TANGENTIAL_RATIO * normal_c
+    compliance: dict[str, float] = {"normal": normal_c, "tangential": tangential}
+    if t.model == "soft_finger":
+        compliance["torsional"] = tangential / float(c.friction[2]) ** 2
+    elif t.model == "complete":
+        compliance["angular"] = tangential / max(float(c.friction[2]), 1e-3) ** 2
+    entry["compliance"] = compliance
+    return entry
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """What the bridge reads of a scene for one object: its bodies, the hand's, joints and contacts."""
+
+    root: int  # the object's body
+    bodies: frozenset[int]  # the object's subtree
+    hand: frozenset[int]
+    joints: tuple[HandJoint, ...]
+    contacts: tuple[Touch, ...]
+
+
+def read(model: mujoco.MjModel, data: mujoco.MjData, object: str, hand: str | None = None) -> Grasp:  # noqa: A002
+    """The grasp of ``object`` in ``data``'s state (see :func:`spec_from_mujoco`)."""
+    root = body_id(model, object, "object")
+    obj = subtree(model, root)
+    hand_bodies = subtree(model, body_id(model, hand, "hand")) if hand else set(range(1, model.nbody)) - obj
+    if hand_bodies & obj:
+        raise SceneError("hand", "the hand's subtree contains the object")
+    if model.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
+        raise SceneError("option.cone", 'the bridge reads elliptic cones (cone="elliptic"); pyramidal: not yet')
+    joints = hand_joints(model, hand_bodies)
+    contacts = touches(model, data, obj, hand_bodies)
+    return Grasp(root, frozenset(obj), frozenset(hand_bodies), tuple(joints), tuple(contacts))
+
+
+def spec_from_mujoco(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    object: str,  # noqa: A002 - the issue's and MuJoCo users' word
+    hand: str | None = None,
+    load: Any = None,
+    **fields: Any,
+) -> GraspSpec:
+    """The grasp of ``data``'s state as a spec (matrix form, the joints' stiffness given).
+
+    Parameters
+    ----------
+    object : the grasped body; its subtree is the object.
+    hand : the hand's root body; None = every body outside the object's subtree that moves.
+        Contacts with bodies fixed to the world (a table, a palm welded to it) are base contacts.
+    load : an extra load on the object, as the spec takes it (dict or 6-vector, about its centre
+        of mass) [N, N·m], added to its weight and ``xfrc_applied``.
+    fields : any other spec fields (``limits``, ``objective``, ``name``, …). ``limits`` are merged
+        with the servos' torque bounds the bridge reads (``forcerange`` times ``gear``).
+
+    Call ``mujoco.mj_forward`` (or step) first: the contacts and their forces are the state's.
+    """
+    grasp = read(model, data, object, hand)
+    contacts, joints = list(grasp.contacts), list(grasp.joints)
+    positions, normals, _ = _frames(data, contacts)
+    reference = data.subtree_com[grasp.root].copy()
+    spec = {
+        "name": f"mujoco-{object}",
+        "description": f"MuJoCo state of body {object!r} at t = {data.time:.4g} s (graspopt.mujoco)",
+        "reference_point": reference.tolist(),
+        "contacts": [
+            _contact_entry(model, data, t, p, n) for t, p, n in zip(contacts, positions, normals, strict=True)
+        ],
+        "matrices": {
+            "G": grasp_matrix(positions, normals, [t.model for t in contacts], reference).tolist(),
+            "J": hand_jacobian(model, data, contacts, joints, normals).tolist(),
+            "joint_names": [j.name for j in joints],
+            "joint_types": ["prismatic" if j.prismatic else "revolute" for j in joints],
+            "joint_stiffness": [j.stiffness for j in joints],
+        },
+        "load": (object_load(model, data, set(grasp.bodies), grasp.root) + load_vector(load)).tolist(),
+        "current_forces": contact_forces(model, data, contacts).tolist(),
+    }
+    torques = {j.name: j.torque_bound for j in joints if j.torque_bound is not None}
+    limits = {"joint_torque": torques} if torques else {}
+    return parse_spec({**spec, **fields, "limits": {**limits, **fields.get("limits", {})}})
+
+
+def load_vector(load: Any) -> Array:
+    """An extra load in either of the spec's shapes, as the 6-vector [N, N·m]."""
+    if load is None:
+        return np.zeros(6)
+    try:
+        given = Load.model_validate(load_shape(load))
+    except PydanticCustomError as exc:
+        raise SpecError([("load", exc.message())]) from None
+    except ValidationError as exc:
+        raise SpecError([(f"load.{f}" if f != "spec" else "load", m) for f, m in spec_errors(exc)]) from None
+    return np.array([*given.force, *given.moment])

@@ -1,0 +1,260 @@
+"""The MuJoCo bridge against MuJoCo itself: its J against finite differences of MuJoCo's
+kinematics, its G against the wrench map of the contacts' positions, its normal stiffness against a
+push in the simulation, and graspopt's answers against what the shipped scenes then do in physics
+(docs/mujoco.md)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+from graspopt.mujoco import SCENES, check, initial_state, settle, spec_from_mujoco
+from graspopt.mujoco.bridge import read
+from graspopt.solver import SpecError, grasp_matrices, solve
+from graspopt.solver.model.errors import SceneError
+
+SIZE = {"frictionless": 1, "hard_finger": 3, "soft_finger": 4, "complete": 6}
+
+
+@pytest.fixture(scope="module", params=sorted(SCENES))
+def scene(request):
+    """A shipped scene settled from its grasp keyframe: (name, model, data)."""
+    model, data = initial_state(f"graspopt:{request.param}")
+    settle(model, data, "box")
+    return request.param, model, data
+
+
+def _material_point(model, data, body: int, point: np.ndarray, qpos: np.ndarray):
+    """Where the point fixed in ``body`` at the state is, and the body's orientation, at ``qpos``."""
+    local = data.xmat[body].reshape(3, 3).T @ (point - data.xpos[body])
+    probe = mujoco.MjData(model)
+    probe.qpos[:] = qpos
+    mujoco.mj_kinematics(model, probe)
+    return probe.xpos[body] + probe.xmat[body].reshape(3, 3) @ local, probe.xmat[body].reshape(3, 3).copy()
+
+
+def test_J_is_the_finite_difference_of_mujocos_kinematics_at_the_contact_points(scene):
+    _, model, data = scene
+    spec = spec_from_mujoco(model, data, "box")
+    grasp = read(model, data, "box")
+    J = np.asarray(spec.matrices.J)
+    h, start = 1e-6, 0
+    for touch, contact in zip(grasp.contacts, spec.contacts, strict=True):
+        point, n = data.contact[touch.index].pos.copy(), np.asarray(contact.normal)
+        block = np.zeros((SIZE[contact.model], len(grasp.joints)))
+        for k, joint in enumerate(grasp.joints):
+            plus, minus = data.qpos.copy(), data.qpos.copy()
+            plus[joint.qpos] += h
+            minus[joint.qpos] -= h
+            (p1, r1), (p0, r0) = (_material_point(model, data, touch.body, point, q) for q in (plus, minus))
+            turn = r1 @ r0.T  # the body's rotation over 2h, a small one: its axial vector
+            omega = 0.5 * np.array([turn[2, 1] - turn[1, 2], turn[0, 2] - turn[2, 0], turn[1, 0] - turn[0, 1]])
+            linear, angular = (p1 - p0) / (2 * h), omega / (2 * h)
+            block[:, k] = {"frictionless": [n @ linear], "hard_finger": linear,
+                           "soft_finger": [*linear, n @ angular], "complete": [*linear, *angular]}[contact.model]  # fmt: skip
+        got = J[start : start + len(block)]
+        np.testing.assert_allclose(got, block, rtol=0, atol=1e-6 * np.abs(block).max())
+        start += len(block)
+
+
+def test_G_is_the_wrench_map_of_the_contacts_positions(scene):
+    _, model, data = scene
+    spec = spec_from_mujoco(model, data, "box")
+    p = np.asarray(spec.reference_point)
+    np.testing.assert_allclose(p, data.subtree_com[model.body("box").id])
+    columns = []
+    for c in spec.contacts:
+        arm, n = np.asarray(c.position) - p, np.asarray(c.normal)
+        for e in np.eye(3):  # a force along e at the contact: (e, arm × e)
+            columns.append([*e, *np.cross(arm, e)])
+        if c.model == "soft_finger":
+            columns.append([0, 0, 0, *n])
+    np.testing.assert_allclose(np.asarray(spec.matrices.G), np.array(columns).T, atol=1e-15)
+
+
+def test_normal_stiffness_is_what_a_push_in_the_simulation_measures(scene):
+    """Push the settled object by ~1e-5 m toward the -x jaw or fingers (a small force on it, settled
+    again): each contact's normal force changes by its stiffness times its penetration's change."""
+    _, model, data = scene
+    spec = spec_from_mujoco(model, data, "box")
+    grasp = read(model, data, "box")
+    pushed = mujoco.MjData(model)
+    mujoco.mj_copyData(pushed, model, data)
+    pushed.xfrc_applied[grasp.root, 0] = -0.1
+    settle(pushed.model if hasattr(pushed, "model") else model, pushed, "box", shortest=1.0)
+    after = {t.name: t for t in read(model, pushed, "box").contacts}
+    force = np.zeros(6)
+    for touch, contact in zip(grasp.contacts, spec.contacts, strict=True):
+        mujoco.mj_contactForce(model, data, touch.index, force)
+        f0, d0 = force[0], data.contact[touch.index].dist
+        moved = after[touch.name].index
+        mujoco.mj_contactForce(model, pushed, moved, force)
+        f1, d1 = force[0], pushed.contact[moved].dist
+        assert abs(d1 - d0) > 2e-6  # the push moved this contact
+        measured = -(f1 - f0) / (d1 - d0)
+        assert measured == pytest.approx(1.0 / contact.compliance.normal, rel=0.05)
+
+
+def test_the_current_forces_balance_the_load_as_measured(scene):
+    """The forces mj_contactForce gives, turned into the spec's frame, balance the object's weight."""
+    _, model, data = scene
+    spec = spec_from_mujoco(model, data, "box")
+    G, w = np.asarray(spec.matrices.G), spec.wrench()
+    assert w[2] == pytest.approx(-0.1 * 9.81)
+    np.testing.assert_allclose(G @ np.asarray(spec.current_forces), -w, atol=2e-3)
+
+
+#: Extra loads on the object, each side of where its grasp stops holding [N, N·m].
+LOADS = {
+    "three-finger-box": [{"force": [0, 0, -1.0]}, {"force": [0.3, 0, 0]}, {"force": [0, 0, -1.8]},
+                         {"force": [0, 0, -2.5]}, {"force": [0, 0, -3.0]}, {"moment": [0, 0, 0.02]}],
+    "parallel-jaw-soft": [{"force": [1.0, 0, 0]}, {"force": [0, 0, -5.0]}, {"moment": [0.02, 0, 0]},
+                          {"force": [0, 0, -8.0]}, {"moment": [0.06, 0, 0]}],
+}  # fmt: skip
+#: Headroom below the servos' force range (a servo at its limit is no longer a spring).
+LIMITS = {"three-finger-box": {"joint_torque": 0.25}, "parallel-jaw-soft": {"joint_torque": 5.0}}
+
+
+@pytest.fixture(scope="module")
+def trials(scene):
+    name, model, data = scene
+    out = []
+    for load in LOADS[name]:
+        spec = spec_from_mujoco(model, data, "box", load=load, limits=LIMITS[name])
+        result = solve(spec)
+        out.append((load, spec, result, check(model, data, result, "box", load=load)))
+    return out
+
+
+def test_the_verdict_is_the_simulations_clear_of_the_boundary(trials):
+    verdicts = set()
+    for load, _, result, sim in trials:
+        largest = max(c["normal_force"] for c in result["contacts"])
+        if abs(result["margin"]) > 0.05 * largest:
+            assert result["holds"] == sim["held"], (load, result["margin"], sim["max_slip"])
+            verdicts.add(sim["held"])
+    assert verdicts == {True, False}  # both sides of the boundary were tried
+
+
+def test_held_grasps_have_the_predicted_forces(trials):
+    for load, _, result, sim in trials:
+        if result["holds"] and sim["held"]:
+            assert sim["force_error_relative"] < 0.06, load
+
+
+def test_the_measured_forces_balance_the_load_in_the_specs_frame(trials):
+    """After the check, the forces the simulation measures, read into the spec's components (the
+    soft fingers' torsion too), balance the load: the bridge's frames and signs are MuJoCo's. G is
+    the start's, so the moment's balance is held to what the object's motion moved the arms by
+    (a torsion of the wrong sign would leave 0.02 N·m on the jaw's twisting load)."""
+    for load, spec, _, sim in trials:
+        if sim["held"]:
+            measured = np.array([x for c in sim["contacts"] for x in c["t_measured"]])
+            residual = np.asarray(spec.matrices.G) @ measured + spec.wrench()
+            moved = np.asarray(sim["object_displacement"]["measured"])
+            arms = np.linalg.norm(moved[:3]) + 0.05 * np.linalg.norm(moved[3:])  # the box's half-diagonal
+            forces = sum(np.linalg.norm(c["t_measured"][:3]) for c in sim["contacts"])
+            assert np.abs(residual[:3]).max() < 2e-3, (load, residual)
+            assert np.abs(residual[3:]).max() < 2e-4 + forces * arms, (load, residual)
+
+
+def test_the_object_moves_as_predicted(trials):
+    """The object's whole displacement against the measured one, translation and rotation apart,
+    within 20 % of the motions the model adds up (its load part and its set-points' part: a total
+    where the two cancel is not a scale), wherever either moves the object beyond the noise of a
+    simulation whose friction is rigid (1 µm, 0.1 mrad)."""
+    compared = 0
+    for load, _, result, sim in trials:
+        if not (result["holds"] and sim["held"]):
+            continue
+        measured, predicted = (
+            np.asarray(sim["object_displacement"]["measured"]),
+            np.asarray(result["object_displacement"]),
+        )
+        parts = [np.asarray(p) for p in result["object_displacement_parts"].values()]
+        for part, noise in ((slice(0, 3), 1e-6), (slice(3, 6), 1e-4)):
+            if max(np.linalg.norm(measured[part]), np.linalg.norm(predicted[part])) > noise:
+                scale = sum(np.linalg.norm(p[part]) for p in parts)
+                assert np.linalg.norm(predicted[part] - measured[part]) < 0.2 * scale, (load, measured, predicted)
+                compared += 1
+    assert compared >= 1
+
+
+def test_a_scene_without_noslip_is_warned_about_creep():
+    model, data = initial_state("graspopt:three-finger-box")
+    settle(model, data, "box")
+    model.opt.noslip_iterations = 0
+    result = solve(spec_from_mujoco(model, data, "box", limits=LIMITS["three-finger-box"]))
+    sim = check(model, data, result, "box")
+    assert "noslip_iterations is 0" in sim["warnings"][0]
+
+
+def test_what_the_bridge_cannot_read_is_refused_by_name():
+    model, data = initial_state("graspopt:three-finger-box")
+    settle(model, data, "box")
+    with pytest.raises(SceneError, match=r"object: no body 'bo' in the scene; bodies: box, f1_base"):
+        spec_from_mujoco(model, data, "bo")
+    with pytest.raises(SpecError, match=r"load: .*6 numbers"):
+        spec_from_mujoco(model, data, "box", load=[1, 2])
+    ball = mujoco.MjModel.from_xml_string(
+        '<mujoco><option cone="elliptic"/><worldbody><body name="box"><freejoint/><geom size=".1"/></body>'
+        '<body name="arm"><joint name="shoulder" type="ball"/><geom size=".1" pos=".3 0 0"/></body>'
+        "</worldbody></mujoco>"
+    )
+    with pytest.raises(SceneError, match=r"joint 'shoulder': a ball joint: the bridge takes hinge and slide"):
+        spec_from_mujoco(ball, mujoco.MjData(ball), "box")
+    unservoed = mujoco.MjModel.from_xml_string(
+        '<mujoco><option cone="elliptic"/><worldbody><body name="box"><freejoint/><geom size=".1"/></body>'
+        '<body name="arm"><joint name="elbow"/><geom size=".1" pos=".3 0 0"/></body></worldbody></mujoco>'
+    )
+    with pytest.raises(SceneError, match=r"joint 'elbow': has no position servo"):
+        spec_from_mujoco(unservoed, mujoco.MjData(unservoed), "box")
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "graspopt.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_the_cli_reads_solves_and_checks_a_shipped_scene():
+    done = _cli("mujoco", "graspopt:parallel-jaw-soft", "--load", '{"force": [1, 0, 0]}', "--check",
+                "--spec", json.dumps({"limits": LIMITS["parallel-jaw-soft"]}))  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout)
+    assert out["holds"] and out["simulation"]["held"]
+    assert out["scene"]["object"] == "box" and [c["name"] for c in out["contacts"]] == ["left_pad/box", "right_pad/box"]
+    table = _cli("mujoco", "graspopt:three-finger-box", "--check", "--format", "table")
+    assert table.returncode == 0 and "simulation: held" in table.stdout, table.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["graspopt:nope"], "graspopt: error: scene: no shipped scene 'nope'; shipped: three-finger-box"),
+        (["graspopt:three-finger-box", "--object", "cup"], "graspopt: error: object: no body 'cup'"),
+        (["graspopt:three-finger-box", "--load", "{"], "graspopt: error: --load"),
+        (["graspopt:three-finger-box", "--spec", "[1]"], "graspopt: error: --spec: give a JSON object"),
+        (["missing.xml", "--object", "box"], "graspopt: error: scene: no file 'missing.xml'"),
+        (["graspopt:three-finger-box", "--settle", "-1"], "graspopt: error: --settle: must be ≥ 0 seconds"),
+    ],
+)
+def test_the_cli_refuses_bad_input_in_one_line(args, message):
+    done = _cli("mujoco", *args)
+    assert done.returncode == 2 and done.stderr.startswith(message) and len(done.stderr.splitlines()) == 1, done.stderr
+
+
+def test_the_cli_names_where_an_mjcf_is_wrong(tmp_path):
+    (tmp_path / "bad.xml").write_text('<mujoco><worldbody><geom size="a"/></worldbody></mujoco>')
+    done = _cli("mujoco", str(tmp_path / "bad.xml"), "--object", "box")
+    message = "graspopt: error: scene: bad.xml: XML Error: bad format in attribute 'size'; Element 'geom', line 1"
+    assert done.returncode == 2 and done.stderr.startswith(message) and len(done.stderr.splitlines()) == 1, done.stderr
+
+
+def test_the_matrices_of_the_spec_are_graspopts(scene):
+    """The bridge's spec goes through graspopt's own parsing: K from the split compliances."""
+    _, model, data = scene
+    m = grasp_matrices(spec_from_mujoco(model, data, "box"))
+    assert np.all(np.linalg.eigvalsh(m.K) > 0)
