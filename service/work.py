@@ -79,17 +79,17 @@ def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -
         return error_reply(*http_status(exc))
 
 
-def solve(data: Any, bases: bool = False) -> Reply:
-    return _guarded(lambda: solver.solve(_spec(data), bases=bases))
+def solve(data: Any, bases: bool = False, frame: str = "world") -> Reply:
+    return _guarded(lambda: solver.solve(_spec(data), bases=bases, frame=frame))
 
 
 def analyse(data: Any) -> Reply:
     return _guarded(lambda: solver.analyse(_spec(data)))
 
 
-def _entry(data: Any, bases: bool) -> dict[str, Any]:
+def _entry(data: Any, bases: bool, frame: str) -> dict[str, Any]:
     try:
-        return solver.solve(_spec(data), bases=bases)
+        return solver.solve(_spec(data), bases=bases, frame=frame)
     except (GraspoptError, ValidationError) as exc:
         return entry_error(exc)
 
@@ -118,7 +118,12 @@ def results_reply(content: bytes, max_bytes: int | None) -> Reply:
 
 
 def batch(
-    data: Any, bases: bool, max_batch: int, max_bytes: int | None = None, part: tuple[int, int] | None = None
+    data: Any,
+    bases: bool,
+    max_batch: int,
+    max_bytes: int | None = None,
+    part: tuple[int, int] | None = None,
+    frame: str = "world",
 ) -> Reply:
     """Each spec on its own: a bad one gets its error entry and spoils nothing else (``part``: a share)."""
     if not isinstance(data, dict) or set(data) != {"specs"} or not isinstance(data["specs"], list):
@@ -126,7 +131,7 @@ def batch(
     specs = data["specs"]
     if len(specs) > max_batch:
         return error_reply(413, [("specs", f"at most {max_batch} specs, got {len(specs)}")])
-    return _results([_entry(s, bases) for s in share(specs, part)], part, max_bytes)
+    return _results([_entry(s, bases, frame) for s in share(specs, part)], part, max_bytes)
 
 
 def _evaluation(data: Any, keys: set[str], what: str) -> tuple[dict[str, Any], Any, bool]:

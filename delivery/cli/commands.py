@@ -73,7 +73,7 @@ def cmd_solve(args: argparse.Namespace) -> str:
     from .tables import solve_table
 
     spec = read_spec(args.spec)
-    r = solve(spec, subspace=args.subspace, bases=args.bases)
+    r = solve(spec, subspace=args.subspace, bases=args.bases, frame=args.frame)
     return solve_table(spec, r) if args.format == "table" else _dump(r)
 
 
@@ -281,7 +281,7 @@ def cmd_mujoco(args: argparse.Namespace) -> str:
     spec = spec_from_mujoco(model, data, body, hand=args.hand, load=load, **fields)
     if args.spec_only:
         return _dump(spec.model_dump(mode="json", exclude_none=True))
-    result = solve(spec)
+    result = solve(spec, frame=args.frame)
     result["scene"] = {"file": args.scene, "object": body, "settled_s": settled, "time_s": float(data.time)}
     if args.check:
         result["simulation"] = check(model, data, result, body, hand=args.hand, load=load)

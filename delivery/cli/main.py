@@ -56,6 +56,10 @@ def _parser() -> argparse.ArgumentParser:
         "internal: every internal force free, what an analysis ignoring the hand's defectivity promises",
     )
     sp.add_argument("--bases", action="store_true", help="include analysis.E and analysis.P (l × e, l × p)")
+    sp.add_argument(
+        "--frame", choices=["world", "contact"], default="world",
+        help="contact: each contact also gives its force and moment along its normal and tangents (contact_frame)",
+    )  # fmt: skip
 
     sp = add("evaluate", commands.cmd_evaluate, "grasp quality: load capacity per direction, and the minimum friction")
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin (its load is the base load)")
@@ -126,6 +130,7 @@ def _parser() -> argparse.ArgumentParser:
         "--spec", default=None, metavar="JSON", help='spec fields to set, e.g. {"objective": {"kind": "min_change"}}'
     )
     sp.add_argument("--check", action="store_true", help="run the answer in the simulation: the simulation block")
+    sp.add_argument("--frame", choices=["world", "contact"], default="world", help="as graspopt solve's")
     sp.add_argument("--spec-only", action="store_true", help="print the spec read from the scene instead of solving it")
     sp.add_argument("--format", choices=["json", "table"], default="json")
 

@@ -22,6 +22,11 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 }
 
 BASES = Query(False, description="Include analysis.E and analysis.P in each result (they grow as l²).")
+FRAME = Query(
+    "world",
+    description="world (default), or contact: each contact also gives its force and moment in its own frame, "
+    "normal and two tangents (contacts[].contact_frame).",
+)
 
 
 def request_body(*models: type[BaseModel]) -> dict[str, Any]:

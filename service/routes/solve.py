@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import APIRouter, Request, Response
 from graspopt.solver.model.result import Analysis, SolveResult
@@ -11,7 +11,7 @@ from pydantic import BaseModel, Field
 
 from .. import work
 from ..compute import compute_of
-from .shared import BASES, BatchError, posted
+from .shared import BASES, FRAME, BatchError, posted
 
 router = APIRouter(prefix="/v1", tags=["grasp"])
 
@@ -31,15 +31,15 @@ async def analyse(request: Request) -> Response:
 
 
 @posted(router, "/solve", SolveResult, "solve", GraspSpec)
-async def solve(request: Request, bases: bool = BASES) -> Response:
+async def solve(request: Request, bases: bool = BASES, frame: Literal["world", "contact"] = FRAME) -> Response:
     """The best contact forces the joints can reach, the joint displacements that produce them."""
-    return await compute_of(request).reply(request, work.solve, inline=True, bases=bases)
+    return await compute_of(request).reply(request, work.solve, inline=True, bases=bases, frame=frame)
 
 
 @posted(router, "/solve/batch", BatchResponse, "solve_batch", BatchRequest)
-async def solve_batch(request: Request, bases: bool = BASES) -> Response:
+async def solve_batch(request: Request, bases: bool = BASES, frame: Literal["world", "contact"] = FRAME) -> Response:
     """Solve several specs; a bad one gets its error entry and spoils nothing else."""
     s = compute_of(request).settings
     return await compute_of(request).reply_batch(
-        request, work.batch, bases=bases, max_batch=s.max_batch, max_bytes=s.max_response_bytes
+        request, work.batch, bases=bases, frame=frame, max_batch=s.max_batch, max_bytes=s.max_response_bytes
     )

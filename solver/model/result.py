@@ -62,6 +62,14 @@ class Parts(_Model):
     preload: Vector = Field(description="P s0: held from the current forces [N, N·m].")
 
 
+class ContactFrame(_Model):
+    """A contact's force and moment along its normal and two tangents (docs/results.md)."""
+
+    axes: list[Vector] = Field(description="(n, o1, o2): the normal into the object and the tangents, world frame.")
+    force: Vector = Field(description="(f_n, f_o1, f_o2) [N].")
+    moment: Vector = Field(description="(m_n, m_o1, m_o2) [N·m].")
+
+
 class ContactResult(_Model):
     """One contact's share of t and its friction margin."""
 
@@ -73,6 +81,9 @@ class ContactResult(_Model):
     normal_moment: float = Field(description="m_n = m · n [N·m].")
     margin: float | None = Field(
         description="Friction margin [N] (docs/results.md, margins); null for complete contacts."
+    )
+    contact_frame: ContactFrame | None = Field(
+        None, description="With frame=contact: the force and moment in the contact's own frame."
     )
 
 

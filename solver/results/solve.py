@@ -18,6 +18,7 @@ from ..optimisation.backends import Solution, backend
 from ..optimisation.diagnosis import diagnose, equilibrium_entry
 from ..optimisation.problem import build_problem, load_displacement_of, parameters_of
 from .compiled import CompiledGrasp, compiled_of
+from .frames import add_contact_frames, check_frame
 from .messages import check_the_spec, message, outside_linear_model
 
 #: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
@@ -81,7 +82,7 @@ def _with_fiber(
     return (rows.settled(y, t0, y0, u_w) if feasible else y), np.concatenate([y0, np.zeros(r)])
 
 
-def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None) -> dict[str, Any]:
+def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None, frame: str) -> dict[str, Any]:
     d, subspace = compiled.decomposition, compiled.subspace
     if call is None:
         w, forces, spec_at = spec.wrench(), spec.current_forces, lambda: spec
@@ -104,6 +105,8 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
             c["margin"] = None
         margin, weakest = None, []
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
+    if frame == "contact":
+        add_contact_frames(contacts, d.matrices.normals, d.matrices.tangents, d.matrices.length_scale)
     dq, du = r.joint_displacement, r.object_displacement
     valid = compiled.validity.report(r.largest)
     said = message(status, holds, margin, weakest, report)
@@ -145,7 +148,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
 
 
 def solve(
-    spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active", bases: bool = False
+    spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active", bases: bool = False, frame: str = "world"
 ) -> dict[str, Any]:
     """Optimise the contact forces of a grasp over its active internal forces.
 
@@ -160,6 +163,9 @@ def solve(
     bases
         Include ``analysis.E`` and ``analysis.P`` (l × e and l × p: they grow as
         l², and most callers need the forces, not the bases); null otherwise.
+    frame
+        ``"world"`` (default) or ``"contact"``: each contact also carries its force and
+        moment in its own frame, normal and two tangents (``contact_frame``).
 
     Returns
     -------
@@ -175,21 +181,22 @@ def solve(
     start = time.perf_counter()
     if subspace not in ("active", "internal"):
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
+    check_frame(frame)
     s, known = incremental.parse(spec, resolved)
     try:
         compiled = compiled_of(s, subspace, known)
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
-    return solve_compiled(s, compiled, bases, start)
+    return solve_compiled(s, compiled, bases, start, frame=frame)
 
 
 def solve_compiled(
-    spec: GraspSpec, compiled: CompiledGrasp, bases: bool, start: float, call: Call | None = None
+    spec: GraspSpec, compiled: CompiledGrasp, bases: bool, start: float, call: Call | None = None, frame: str = "world"
 ) -> dict[str, Any]:
     """:func:`solve` on a validated spec whose compiled grasp is at hand (``start``: its clock [s];
     ``call``: this solve's load and forces, when not the spec's)."""
     try:
-        result = _result(spec, compiled, bases, call)
+        result = _result(spec, compiled, bases, call, frame)
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     result["solver"]["total_time_s"] = time.perf_counter() - start
