@@ -77,7 +77,7 @@ def _bad_spec() -> str:
         (
             ("example", "paper-9.9"),
             None,
-            "graspopt: error: unknown example 'paper-9.9'; known: allegro-fingertip, allegro-power, bad-normal, paper-4.1, paper-4.1-capped, paper-4.1-preloaded, paper-4.1-small-motion, paper-4.2, paper-4.3, paper-4.4, paper-4.4-small-motion, parallel-jaw, parallel-jaw-flipped",
+            "graspopt: error: unknown example 'paper-9.9'; known: allegro-fingertip, allegro-power, bad-normal, mujoco-parallel-jaw-soft, mujoco-three-finger-box, paper-4.1, paper-4.1-capped, paper-4.1-preloaded, paper-4.1-small-motion, paper-4.2, paper-4.3, paper-4.4, paper-4.4-small-motion, parallel-jaw, parallel-jaw-flipped",
         ),
     ],
 )

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -16,7 +17,9 @@ from graspopt.mujoco import SCENES, check, initial_state, settle, spec_from_mujo
 from graspopt.mujoco.bridge import read
 from graspopt.solver import SpecError, grasp_matrices, solve
 from graspopt.solver.model.errors import SceneError
+from graspopt.solver.model.examples import example
 
+ROOT = Path(__file__).resolve().parent.parent
 SIZE = {"frictionless": 1, "hard_finger": 3, "soft_finger": 4, "complete": 6}
 
 
@@ -251,6 +254,32 @@ def test_the_cli_names_where_an_mjcf_is_wrong(tmp_path):
     done = _cli("mujoco", str(tmp_path / "bad.xml"), "--object", "box")
     message = "graspopt: error: scene: bad.xml: XML Error: bad format in attribute 'size'; Element 'geom', line 1"
     assert done.returncode == 2 and done.stderr.startswith(message) and len(done.stderr.splitlines()) == 1, done.stderr
+
+
+def test_the_shipped_examples_are_what_the_scenes_give_now(scene):
+    """solver/data/mujoco-*.json (the viewer's links to the scenes) are the settled scenes read
+    today: examples/make_mujoco_specs.py writes them again when a scene or the bridge changes."""
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        from make_mujoco_specs import example_of
+    finally:
+        sys.path.pop(0)
+    name = scene[0]
+    shipped, now = example(f"mujoco-{name}"), example_of(name)
+    assert shipped.keys() == now.keys()
+    np.testing.assert_allclose(np.asarray(shipped["matrices"]["J"]), np.asarray(now["matrices"]["J"]), atol=1e-12)
+    assert json.dumps(shipped, sort_keys=True) == json.dumps(now, sort_keys=True) or _close(shipped, now)
+
+
+def _close(a, b) -> bool:
+    """Equal structure, numbers to 1e-9 relative (a scene settles to the machine's last bits)."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float | int) and not isinstance(a, bool):
+        return abs(a - b) <= 1e-9 * max(1.0, abs(a))
+    return a == b
 
 
 def test_the_matrices_of_the_spec_are_graspopts(scene):

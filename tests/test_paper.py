@@ -57,6 +57,8 @@ def test_examples_are_all_listed_and_valid():
         "allegro-fingertip",
         "allegro-power",
         "bad-normal",
+        "mujoco-parallel-jaw-soft",
+        "mujoco-three-finger-box",
         "paper-4.1",
         "paper-4.1-capped",
         "paper-4.1-preloaded",

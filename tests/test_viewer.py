@@ -144,6 +144,21 @@ def test_a_urdf_hand_is_drawn_link_to_link(page, server):
     assert page.outside == [] and page.errors == []
 
 
+def test_a_mujoco_scenes_grasp_is_drawn_contact_by_contact(page, server, tmp_path):
+    """The matrix form the MuJoCo bridge writes has contact positions and no joint positions: the
+    viewer draws the contacts and their cones, no limbs, and the joints' Δq in the table."""
+    page.goto(f"{server}/viewer?example=mujoco-three-finger-box")
+    _ready(page)
+    traces = page.evaluate(
+        "() => Object.fromEntries(document.getElementById('view3d').data.map(t => [t.name, t.x.length]))"
+    )
+    assert traces["contacts"] == 3 and "limbs" not in traces and "friction cones" in traces
+    assert page.inner_text("#verdict") == "optimal, holds"
+    assert page.locator("#joints tbody tr").count() == 9
+    page.screenshot(path=str(tmp_path / "viewer.png"))
+    assert page.outside == [] and page.errors == []
+
+
 @pytest.mark.parametrize("path", ["/docs", "/redoc"])
 def test_the_offline_docs_work_under_the_security_policy(page, server, path, tmp_path):
     answer = page.goto(f"{server}{path}")

@@ -22,7 +22,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .scene import scene_of
+from .scene import drawable, scene_of
 
 MODEL_COLOURS = {
     "frictionless": "0.45",
@@ -137,8 +137,7 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
     preload split of each force.
     """
     spec = parse_spec(spec_in)
-    if spec.matrices is not None:
-        raise SpecError([("matrices", "a picture needs the geometry or URDF form (contact positions)")])
+    drawable(spec)
     r = result or solve(spec)
     m = decomposition_of(spec).matrices
     sc = scene_of(spec)

@@ -52,10 +52,23 @@ def _urdf(spec: GraspSpec) -> tuple[list[DrawnJoint], list[tuple[Array, Array]]]
     return joints, limbs
 
 
+def drawable(spec: GraspSpec) -> None:
+    """Refuse a spec with nothing to draw: the matrix form without its contacts' positions."""
+    if spec.matrices is not None and any(c.position is None for c in spec.contacts):
+        raise SpecError(
+            [("matrices", "a picture of the matrix form needs every contact's position (the joints are not drawn)")]
+        )
+
+
 def scene_of(spec: GraspSpec) -> DrawnScene:
-    """The scene of a validated spec in the geometry or URDF form (the matrix form has none)."""
+    """The scene of a validated spec: contacts, joints and limbs in the geometry and URDF forms, the
+    contacts alone in the matrix form (which has no joint positions; :func:`drawable` first)."""
+    drawable(spec)
     positions = np.array([c.position for c in spec.contacts], dtype=float).reshape(-1, 3)
-    joints, limbs = _urdf(spec) if spec.robot is not None else _geometry(spec)
+    joints: list[DrawnJoint] = []
+    limbs: list[tuple[Array, Array]] = []
+    if spec.matrices is None:
+        joints, limbs = _urdf(spec) if spec.robot is not None else _geometry(spec)
     points = np.vstack(
         [positions, np.asarray(spec.reference_point, dtype=float)[None]] + [j.origin[None] for j in joints]
     )
@@ -66,8 +79,6 @@ def scene_of(spec: GraspSpec) -> DrawnScene:
 
 def scene_json(spec: GraspSpec) -> dict[str, Any]:
     """The scene as JSON (docs/pictures.md, the viewer): contacts with unit normals, joints, limbs [m]."""
-    if spec.matrices is not None:
-        raise SpecError([("matrices", "a scene needs the geometry or URDF form (contact positions)")])
     sc = scene_of(spec)
     normals = [c.normal for c in spec.contacts]  # unit, in the base frame (validation normalised them)
     contacts = [
