@@ -131,3 +131,43 @@ def test_threads_sharing_a_handle_get_each_their_own_answer():
         together = list(pool.map(lambda w: handle.solve(load=w), loads * 8))
     for k, r in enumerate(together):
         _same(r, alone[k % len(loads)])
+
+
+def _arrays_are(got, want: dict) -> None:
+    """``solve_arrays``' answer is ``solve``'s t, Δq, margin, status and holds, exactly (the same
+    compiled solver, the same read-out)."""
+    assert isinstance(got.t, np.ndarray) and got.t.tolist() == want["t"]
+    if want["joint_displacement"] is None:
+        assert got.joint_displacement is None
+    else:
+        assert isinstance(got.joint_displacement, np.ndarray)
+        assert got.joint_displacement.tolist() == want["joint_displacement"]
+    assert (got.margin, got.status, got.holds) == (want["margin"], want["status"], want["holds"])
+
+
+@settings(max_examples=60)
+@given(solve_specs(), st.lists(st.floats(-20, 20), min_size=6, max_size=6), st.booleans())
+def test_solve_arrays_is_solves_answer_without_the_dicts(spec, wrench, with_forces):
+    current = np.linspace(-3, 3, solver.parse_spec(spec).l).tolist() if with_forces else None
+    handle, twin = solver.compile(spec), solver.compile(spec)  # each its own set-up solver
+    _arrays_are(handle.solve_arrays(np.array(wrench), current), twin.solve(load=wrench, current_forces=current))
+    _arrays_are(handle.solve_arrays(wrench, current), twin.solve(load=wrench, current_forces=current))
+
+
+def test_solve_arrays_checks_its_arguments_and_serves_threads():
+    from concurrent.futures import ThreadPoolExecutor
+
+    handle = solver.compile(example("paper-4.4"))
+    with pytest.raises(SpecError, match="load: give six finite numbers"):
+        handle.solve_arrays([0, 0, float("nan"), 0, 0, 0])
+    with pytest.raises(SpecError, match=r"current_forces: give 12 finite numbers"):
+        handle.solve_arrays([0, 0, -1, 0, 0, 0], [1.0] * 3)
+    loads = [[0.3 * np.sin(k), 0.2 * np.cos(k), -9.81 - 0.1 * k, 0, 0, 0.01 * k] for k in range(24)]
+    alone = [handle.solve_arrays(w) for w in loads]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(handle.solve_arrays, loads * 8))
+    for k, r in enumerate(together):
+        want = alone[k % len(loads)]
+        scale = 1.0 + float(np.abs(want.t).max())
+        np.testing.assert_allclose(r.t, want.t, atol=1e-6 * scale)  # a thread may set up its own solver
+        assert r.status == want.status

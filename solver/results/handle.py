@@ -21,7 +21,7 @@ from ..kinematics.resolve import parse_spec
 from ..model.errors import SpecError
 from ..model.spec import GraspSpec, Load
 from .compiled import CompiledGrasp, build
-from .solve import Call, solve_compiled
+from .solve import Arrays, Call, solve_arrays_compiled, solve_compiled
 
 
 def _numbers(given: Any, count: int, field: str, what: str) -> list[float]:
@@ -59,14 +59,25 @@ class CompiledHandle:
         start = time.perf_counter()
         if load is None and current_forces is None:
             return solve_compiled(self.spec, self.compiled, self.bases, start)
+        w, forces = self._call(load, current_forces)
+        # the fast path needs only w and the forces; a spec with them is made only for a problem stated
+        # afresh (another backend, the infeasibility diagnosis): a copy per call would cost a control loop
+        return solve_compiled(self.spec, self.compiled, self.bases, start, Call(w, forces, self._with(w, forces)))
+
+    def solve_arrays(self, load: Any = None, current_forces: Sequence[float] | None = None) -> Arrays:
+        """:meth:`solve`'s ``t``, ``Δq``, margin, status and holds as arrays and scalars, for a
+        control loop that wants the numbers and not the result's dicts (:class:`Arrays`)."""
+        w, forces = self._call(load, current_forces)
+        return solve_arrays_compiled(self.spec, self.compiled, Call(w, forces, self._with(w, forces)))
+
+    def _call(self, load: Any, current_forces: Sequence[float] | None) -> tuple[np.ndarray, list[float] | None]:
+        """This call's load and current forces, checked (defaults: the spec's)."""
         w = self.spec.wrench() if load is None else _wrench(load)
         forces = self.spec.current_forces
         if current_forces is not None:
             l = self.spec.l
             forces = _numbers(current_forces, l, "current_forces", f"give {l} finite numbers (l, in the order of t)")
-        # the fast path needs only w and the forces; a spec with them is made only for a problem stated
-        # afresh (another backend, the infeasibility diagnosis): a copy per call would cost a control loop
-        return solve_compiled(self.spec, self.compiled, self.bases, start, Call(w, forces, self._with(w, forces)))
+        return w, forces
 
     def _with(self, w: np.ndarray, forces: list[float] | None) -> Callable[[], GraspSpec]:
         def spec() -> GraspSpec:

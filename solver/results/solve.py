@@ -147,6 +147,39 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     }
 
 
+class Arrays(NamedTuple):
+    """A control loop's answer (``CompiledHandle.solve_arrays``): arrays and scalars, no dicts.
+
+    ``t`` (l) [N, N·m] and ``joint_displacement`` (q) [rad or m] as in the result (``Δq`` None
+    without one: the internal subspace); ``margin`` the grasp's [N] (None: no contact has one, or
+    the load is unbalanced); ``status`` and ``holds`` as the result's."""
+
+    t: Array
+    joint_displacement: Array | None
+    margin: float | None
+    status: str
+    holds: bool
+
+
+def solve_arrays_compiled(spec: GraspSpec, compiled: CompiledGrasp, call: Call) -> Arrays:
+    """What :func:`_result` gives of ``t``, ``Δq``, the margin and the status, with none of the
+    rest: no contact entries' dicts, no validity report, no message."""
+    d, subspace = compiled.decomposition, compiled.subspace
+    t0, y0 = parameters_of(d, subspace, call.wrench, call.forces)
+    u_w = load_displacement_of(d, subspace, call.wrench, call.forces)
+    sol, y, report = _optimise(call.spec, spec.solver, compiled, t0, y0, u_w)
+    y, y0_read = _with_fiber(compiled, y, y0, t0, u_w, feasible=sol.status == "optimal" and not report)
+    status, margin = sol.status, None
+    r = compiled.readout.read(y, y0_read, t0, call.wrench, u_w)
+    if any(d.unbalanced_load(call.wrench).tolist()):  # numpy's any() on 6 numbers costs more
+        status = "unbalanced"
+    else:
+        margin = r.margin
+    holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
+    dq = None if r.joint_displacement is None else np.array(r.joint_displacement)
+    return Arrays(np.array(r.t), dq, margin, status, holds)
+
+
 def solve(
     spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active", bases: bool = False, frame: str = "world"
 ) -> dict[str, Any]:

@@ -139,6 +139,7 @@ class Decomposition:
     def p(self) -> int:
         return self.P.shape[1]
 
+    @functools.cached_property
     def _wrench_scale(self) -> Array:
         L = self.matrices.length_scale
         return np.array([1.0, 1.0, 1.0, L, L, L])
@@ -151,7 +152,7 @@ class Decomposition:
         """Component of the load ``w`` outside R(G) [N, N·m] (zero when it balances)."""
         if self.rank_G == 6:  # the contacts resist every wrench: nothing to project
             return np.zeros(6)
-        sw = self._wrench_scale()
+        sw = self._wrench_scale
         ws = w / sw
         res = ws - self.range_G @ (self.range_G.T @ ws)
         if float(res @ res) <= self.tolerance**2 * max(float(ws @ ws), 1e-300):
