@@ -5,6 +5,7 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
 ``fast``      ``solver.solve(spec)`` re-solving the same geometry with a new load
               each call (decomposition, program and Clarabel set-up reused);
 ``handle``    ``solver.compile(spec).solve(load=…)``: the compiled handle of a control loop;
+``arrays``    ``solver.compile(spec).solve_arrays(load)``: the same, arrays and no dicts;
 ``bare``      Clarabel alone, its set-up solver updated with the new ``q`` and ``b`` (made
               beforehand) and solved: the floor of ``fast`` and ``handle``;
 ``cold``      the same with every cache cleared: the first solve of a new geometry;
@@ -52,7 +53,7 @@ PAPER = ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
 #: the fiber too).
 BOUNDED = ["paper-4.4-small-motion", "allegro-fingertip"]
 SIZES = [3, 8, 16, 32, 64]
-METHODS = ["fast", "handle", "bare", "cold", "bare_cold", "cvxpy", "baseline", "osqp", "highs"]
+METHODS = ["fast", "handle", "arrays", "bare", "cold", "bare_cold", "cvxpy", "baseline", "osqp", "highs"]
 
 
 def _cold(spec: dict[str, Any]) -> dict[str, Any]:
@@ -121,6 +122,7 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
     runs: dict[str, Callable[[int], Any]] = {
         "fast": lambda k: solve(specs[k % 16]),
         "handle": lambda k: handle.solve(load=loads[k % 16]),
+        "arrays": lambda k: handle.solve_arrays(loads[k % 16]),
         "bare": bare,
         "cold": lambda k: _cold(specs[k % 16]),
         "bare_cold": bare_cold,
@@ -173,11 +175,12 @@ def table(rows: list[dict[str, Any]]) -> str:
     out.append("total/cl: solve()'s own total time over Clarabel's solve time; agree: fast == baseline optimum")
     out.append("")
     out.append("against Clarabel alone on the same program (the floor):")
-    out.append(f"{'case':<{c}} {'fast/bare':>10} {'handle/bare':>12} {'cold/bare_cold':>15} {'handle rate':>12}")
+    ratios = ("fast/bare", 10), ("handle/bare", 12), ("arrays/bare", 12), ("cold/bare_cold", 15), ("handle rate", 12)
+    out.append(f"{'case':<{c}} " + " ".join(f"{name:>{width}}" for name, width in ratios))
     for r in rows:
         out.append(
-            f"{r['case']:<{c}} {r['fast'] / r['bare']:9.1f}x {r['handle'] / r['bare']:11.1f}x"
-            f" {r['cold'] / r['bare_cold']:14.1f}x {1e-3 / r['handle']:9.1f} kHz"
+            f"{r['case']:<{c}} {r['fast'] / r['bare']:9.2f}x {r['handle'] / r['bare']:11.2f}x"
+            f" {r['arrays'] / r['bare']:11.2f}x {r['cold'] / r['bare_cold']:14.1f}x {1e-3 / r['handle']:9.1f} kHz"
         )
     return "\n".join(out)
 
