@@ -34,6 +34,7 @@ _HOMES = {
     "SolverNotFound": ".model.errors",
     "SpecError": ".model.errors",
     "example": ".model.examples",
+    "export": ".embedded.export",
     "example_names": ".model.examples",
     "GraspSpec": ".model.spec",
     "parse_spec": ".kinematics.resolve",

@@ -58,7 +58,7 @@ def test_the_wheel_adds_one_top_level_name_and_ships_its_data(tmp_path):
 
 
 #: What the numerics must not bring: the service's, the pictures' and the cluster's dependencies.
-DELIVERY_ONLY = {"fastapi", "starlette", "uvicorn", "pebble", "plotly", "matplotlib", "ray", "mujoco"}
+DELIVERY_ONLY = {"fastapi", "starlette", "uvicorn", "pebble", "plotly", "matplotlib", "ray", "mujoco", "qocogen"}
 
 
 def _requirement_closure(names: list[str]) -> set[str]:

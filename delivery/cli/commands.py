@@ -288,6 +288,30 @@ def cmd_mujoco(args: argparse.Namespace) -> str:
     return mujoco_table(spec, result) if args.format == "table" else _dump(result)
 
 
+def cmd_export(args: argparse.Namespace) -> str:
+    _extra("qocogen", "export", "graspopt export")
+    from graspopt.solver.embedded.export import check, compile_bench, export
+
+    spec = read_spec(args.spec)
+    exported = export(spec, args.output, args.name)
+    out: dict[str, Any] = {
+        "directory": str(exported.directory),
+        "name": exported.name,
+        "files": sorted(str(p.relative_to(exported.directory)) for p in exported.directory.rglob("*") if p.is_file()),
+    }
+    if args.check:
+        out["check"] = check(spec, exported)
+        bench = compile_bench(exported)
+        import subprocess
+
+        out["bench"] = json.loads(subprocess.run([str(bench)], capture_output=True, text=True, check=True).stdout)
+        if not out["check"]["agree"]:
+            print(_dump(out))
+            why = out["check"]["failures"] or out["check"]["missed"] or out["check"]["largest_relative_error"]
+            raise CliError(f"--check: the export does not agree with solve(): {why}")
+    return _dump(out)
+
+
 def cmd_serve(args: argparse.Namespace) -> str:
     _extra("uvicorn", "service", "graspopt serve")
     from graspopt.service.main import run

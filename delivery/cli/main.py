@@ -134,6 +134,15 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--spec-only", action="store_true", help="print the spec read from the scene instead of solving it")
     sp.add_argument("--format", choices=["json", "table"], default="json")
 
+    sp = add("export", commands.cmd_export, "write a grasp's force program as a C library for real-time controllers")
+    sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
+    sp.add_argument("-o", "--output", required=True, metavar="DIR", help="the folder to write (created)")
+    sp.add_argument("--name", default="grasp", help="the C API's prefix: NAME_solve, NAME.h (default grasp)")
+    sp.add_argument(
+        "--check", action="store_true",
+        help="build it with the system's C compiler and compare it with solve() on loads around the spec's",
+    )  # fmt: skip
+
     sp = add("example", commands.cmd_example, "print a shipped example spec (no name: list them)", computes=False)
     sp.add_argument("name", nargs="?")
 
