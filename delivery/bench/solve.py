@@ -15,7 +15,9 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
               reference formulation rebuilt per call);
 ``baseline``  the straightforward alternative: decompose, then write the same
               program in cvxpy and solve it, per call;
-``osqp``, ``highs``  the linearised (8-facet pyramid) program through qpsolvers.
+``osqp``, ``highs``  the linearised (8-facet pyramid) program through qpsolvers;
+``export``    ``graspopt export``'s C library, timed in C by its bench (median of 10,000 calls
+              on loads around the spec's; not interleaved: another process), where it exports.
 
 Reported: medians, each method's ratio to ``fast``, Clarabel's own solve time,
 and whether ``fast`` and ``baseline`` agree. The methods are timed in turn, in
@@ -144,7 +146,28 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
         for k, r in zip(range(1, 4), fast, strict=False)
     ]
     row["agree"] = all(same)
+    row["export"] = _exported(spec)
     return row
+
+
+def _exported(spec: dict[str, Any]) -> float | None:
+    """The exported C library's median solve [s], timed by its own bench; None where the grasp
+    does not export or the export extra or a C compiler is missing."""
+    import json
+    import subprocess
+    import tempfile
+
+    from graspopt.solver.model.errors import GraspoptError
+
+    try:
+        from graspopt.solver.embedded.export import compile_bench, export
+
+        with tempfile.TemporaryDirectory() as folder:
+            exe = compile_bench(export(spec, folder, "bench"))
+            done = subprocess.run([str(exe)], capture_output=True, text=True, check=True, timeout=600)
+            return float(json.loads(done.stdout)["median_s"])
+    except (GraspoptError, subprocess.CalledProcessError, OSError):
+        return None
 
 
 def run(sizes: list[int] = SIZES, out_dir: Path | None = None, budget: float = 2.0) -> list[dict[str, Any]]:
@@ -175,12 +198,14 @@ def table(rows: list[dict[str, Any]]) -> str:
     out.append("total/cl: solve()'s own total time over Clarabel's solve time; agree: fast == baseline optimum")
     out.append("")
     out.append("against Clarabel alone on the same program (the floor):")
-    ratios = ("fast/bare", 10), ("handle/bare", 12), ("arrays/bare", 12), ("cold/bare_cold", 15), ("handle rate", 12)
-    out.append(f"{'case':<{c}} " + " ".join(f"{name:>{width}}" for name, width in ratios))
+    ratios = ("fast/bare", 10), ("handle/bare", 12), ("arrays/bare", 12), ("export/bare", 12), ("cold/bare_cold", 15)
+    out.append(f"{'case':<{c}} " + " ".join(f"{name:>{width}}" for name, width in ratios) + f" {'handle rate':>12}")
     for r in rows:
+        export = "-" if r.get("export") is None else f"{r['export'] / r['bare']:.2f}x"
         out.append(
             f"{r['case']:<{c}} {r['fast'] / r['bare']:9.2f}x {r['handle'] / r['bare']:11.2f}x"
-            f" {r['arrays'] / r['bare']:11.2f}x {r['cold'] / r['bare_cold']:14.1f}x {1e-3 / r['handle']:9.1f} kHz"
+            f" {r['arrays'] / r['bare']:11.2f}x {export:>12} {r['cold'] / r['bare_cold']:14.1f}x"
+            f" {1e-3 / r['handle']:9.1f} kHz"
         )
     return "\n".join(out)
 
