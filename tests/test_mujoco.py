@@ -80,15 +80,16 @@ def test_G_is_the_wrench_map_of_the_contacts_positions(scene):
 
 
 def test_normal_stiffness_is_what_a_push_in_the_simulation_measures(scene):
-    """Push the settled object by ~1e-5 m toward the -x jaw or fingers (a small force on it, settled
-    again): each contact's normal force changes by its stiffness times its penetration's change."""
+    """Push the settled object toward -x (0.1 N, settled again): each contact's penetration changes by
+    6-8 µm (the box itself moves 50-130 µm on the servos), and its normal force by its stiffness
+    times that change."""
     _, model, data = scene
     spec = spec_from_mujoco(model, data, "box")
     grasp = read(model, data, "box")
     pushed = mujoco.MjData(model)
     mujoco.mj_copyData(pushed, model, data)
     pushed.xfrc_applied[grasp.root, 0] = -0.1
-    settle(pushed.model if hasattr(pushed, "model") else model, pushed, "box", shortest=1.0)
+    settle(model, pushed, "box", shortest=1.0)
     after = {t.name: t for t in read(model, pushed, "box").contacts}
     force = np.zeros(6)
     for touch, contact in zip(grasp.contacts, spec.contacts, strict=True):
