@@ -9,6 +9,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..kernels.records import Reading
 from ..kinematics.resolve import resolved
 from ..linalg import Array
 from ..model import incremental
@@ -82,15 +83,26 @@ def _with_fiber(
     return (rows.settled(y, t0, y0, u_w) if feasible else y), np.concatenate([y0, np.zeros(r)])
 
 
-def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None, frame: str) -> dict[str, Any]:
-    d, subspace = compiled.decomposition, compiled.subspace
-    if call is None:
-        w, forces, spec_at = spec.wrench(), spec.current_forces, lambda: spec
-    else:
-        w, forces, spec_at = call.wrench, call.forces, call.spec
-    t0, y0 = parameters_of(d, subspace, w, forces)
-    u_w = load_displacement_of(d, subspace, w, forces)
-    sol, y, report = _optimise(spec_at, spec.solver, compiled, t0, y0, u_w)
+class _Answer(NamedTuple):
+    """One solve before it is written out: the backend's solution, the limits that block, the
+    read-out, the status, the load's unbalanced part (a list of 6, zeros when it balances), and
+    the solution ``y`` (the fiber's ``z`` after it) with the current state's ``y0``."""
+
+    sol: Solution
+    report: list[dict[str, Any]]
+    reading: Reading
+    status: str
+    off: list[float]
+    y: Array
+    y0: Array
+
+
+def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call) -> _Answer:
+    """Optimise and read the solution off: the part :func:`_result` and :func:`solve_arrays_compiled` share."""
+    d, subspace, w = compiled.decomposition, compiled.subspace, call.wrench
+    t0, y0 = parameters_of(d, subspace, w, call.forces)
+    u_w = load_displacement_of(d, subspace, w, call.forces)
+    sol, y, report = _optimise(call.spec, spec.solver, compiled, t0, y0, u_w)
     y, y0_read = _with_fiber(compiled, y, y0, t0, u_w, feasible=sol.status == "optimal" and not report)
     unbalanced = d.unbalanced_load(w)
     off = unbalanced.tolist()  # any() on the list: numpy's any() on 6 numbers costs more than the list
@@ -98,7 +110,14 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     if any(off):  # reported, not projected away: no contact force can hold it
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
-    r = compiled.readout.read(y, y0_read, t0, w, u_w)
+    return _Answer(sol, report, compiled.readout.read(y, y0_read, t0, w, u_w), status, off, y, y0)
+
+
+def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None, frame: str) -> dict[str, Any]:
+    d = compiled.decomposition
+    sol, report, r, status, off, y, y0 = _answer(
+        spec, compiled, call or Call(spec.wrench(), spec.current_forces, lambda: spec)
+    )
     contacts, margin, weakest = r.contacts, r.margin, r.weakest
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
@@ -164,17 +183,9 @@ class Arrays(NamedTuple):
 def solve_arrays_compiled(spec: GraspSpec, compiled: CompiledGrasp, call: Call) -> Arrays:
     """What :func:`_result` gives of ``t``, ``Δq``, the margin and the status, with none of the
     rest: no contact entries' dicts, no validity report, no message."""
-    d, subspace = compiled.decomposition, compiled.subspace
-    t0, y0 = parameters_of(d, subspace, call.wrench, call.forces)
-    u_w = load_displacement_of(d, subspace, call.wrench, call.forces)
-    sol, y, report = _optimise(call.spec, spec.solver, compiled, t0, y0, u_w)
-    y, y0_read = _with_fiber(compiled, y, y0, t0, u_w, feasible=sol.status == "optimal" and not report)
-    status, margin = sol.status, None
-    r = compiled.readout.read(y, y0_read, t0, call.wrench, u_w)
-    if any(d.unbalanced_load(call.wrench).tolist()):  # numpy's any() on 6 numbers costs more
-        status = "unbalanced"
-    else:
-        margin = r.margin
+    answer = _answer(spec, compiled, call)
+    r, status = answer.reading, answer.status
+    margin = None if status == "unbalanced" else r.margin
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
     dq = None if r.joint_displacement is None else np.array(r.joint_displacement)
     return Arrays(np.array(r.t), dq, margin, status, holds)
