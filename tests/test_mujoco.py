@@ -266,10 +266,7 @@ def test_the_shipped_examples_are_what_the_scenes_give_now(scene):
     finally:
         sys.path.pop(0)
     name = scene[0]
-    shipped, now = example(f"mujoco-{name}"), example_of(name)
-    assert shipped.keys() == now.keys()
-    np.testing.assert_allclose(np.asarray(shipped["matrices"]["J"]), np.asarray(now["matrices"]["J"]), atol=1e-12)
-    assert json.dumps(shipped, sort_keys=True) == json.dumps(now, sort_keys=True) or _close(shipped, now)
+    assert _close(example(f"mujoco-{name}"), example_of(name))
 
 
 def _close(a, b) -> bool:

@@ -38,8 +38,7 @@ def header(maps: ExportMaps, name: str, spec_name: str) -> str:
     l, q = maps.T_w.shape[0], maps.D_y.shape[0]
     contacts = []
     start = 0
-    for cname, code in zip(maps.contact_names, maps.codes, strict=True):
-        model = next(m for m, info in CONTACT_MODELS.items() if info.code == code)
+    for cname, model in zip(maps.contact_names, maps.models, strict=True):
         size = CONTACT_MODELS[model].size
         parts = {1: "f_n", 3: "fx fy fz", 4: "fx fy fz m_n", 6: "fx fy fz mx my mz"}[size]
         contacts.append(f" *   t[{start}..{start + size - 1}]  {cname} ({model}): {parts}")
@@ -103,11 +102,9 @@ def source(maps: ExportMaps, name: str) -> str:
     m, n = maps.G.shape
     l, e = maps.E.shape
     q = maps.D_y.shape[0]
-    k = len(maps.codes)
-    sizes = [CONTACT_MODELS[next(mm for mm, i in CONTACT_MODELS.items() if i.code == c)].size for c in maps.codes]
-    bonded = [
-        int(CONTACT_MODELS[next(mm for mm, i in CONTACT_MODELS.items() if i.code == c)].bonded) for c in maps.codes
-    ]
+    k = len(maps.models)
+    sizes = [CONTACT_MODELS[model].size for model in maps.models]
+    bonded = [int(CONTACT_MODELS[model].bonded) for model in maps.models]
     moves_c = bool(np.any(maps.C_w) or np.any(maps.C_t))
     arrays = "\n".join(
         [

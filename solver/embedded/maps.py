@@ -20,7 +20,7 @@ import numpy as np
 
 from ..linalg import Array
 from ..model.errors import SpecError
-from ..model.spec import CONTACT_MODELS, MODEL_CODE, GraspSpec
+from ..model.spec import CONTACT_MODELS, GraspSpec
 from ..results.compiled import CompiledGrasp, build
 
 
@@ -47,7 +47,7 @@ class ExportMaps:
     E: Array  # (l, e)
     D_y: Array  # (q, e)
     D_t: Array  # (q, l)
-    codes: tuple[int, ...]  # per contact, its model's code (solver/model/spec.py CONTACT_MODELS)
+    models: tuple[str, ...]  # per contact, its model (solver/model/spec.py CONTACT_MODELS)
     normals: Array  # (k, 3)
     friction: Array  # (k,) μ (0: none)
     torsion: Array  # (k,) μ/γ [1/m] (0: none)
@@ -129,7 +129,7 @@ def export_maps(spec: GraspSpec) -> ExportMaps:
         E=d.E,
         D_y=D,
         D_t=-D @ Y_E,
-        codes=tuple(MODEL_CODE[c.model] for c in contacts),
+        models=tuple(c.model for c in contacts),
         normals=np.asarray(m.normals, dtype=float),
         friction=np.asarray(m.friction, dtype=float),
         torsion=np.asarray(m.torsion, dtype=float),
@@ -147,8 +147,7 @@ def margins(maps: ExportMaps, t: Array) -> list[float | None]:
     computes it: ``μ f_n − ‖(f_t, (μ/γ) m_n)‖``, ``f_n`` for a frictionless contact, None bonded."""
     out: list[float | None] = []
     start = 0
-    for code, n, mu, g in zip(maps.codes, maps.normals, maps.friction, maps.torsion, strict=True):
-        model = next(name for name, info in CONTACT_MODELS.items() if info.code == code)
+    for model, n, mu, g in zip(maps.models, maps.normals, maps.friction, maps.torsion, strict=True):
         size = CONTACT_MODELS[model].size
         block = t[start : start + size]
         start += size
