@@ -23,6 +23,7 @@ from importlib import resources
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..linalg import Array
 from ..model.errors import URDFError
@@ -108,7 +109,7 @@ class Kinematics:
 
     model: Any
     joint_names: tuple[str, ...]  # actuated, in model order
-    columns: Array  # their velocity indices
+    columns: NDArray[np.intp]  # their velocity indices
     q: Array
     prismatic: Array  # (n_actuated,) bool
     position: Array
@@ -196,7 +197,7 @@ def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
         if missing:
             raise URDFError("robot.joint_stiffness", f"no stiffness for {', '.join(missing)}")
     ordered = tuple(n for n in movable if n in set(actuated))
-    columns = np.array([model.joints[model.getJointId(n)].idx_v for n in ordered], dtype=int)
+    columns = np.array([model.joints[model.getJointId(n)].idx_v for n in ordered], dtype=np.intp)
     if robot.base_link is not None:
         fid = link_frame(model, robot.base_link, "robot.base_link")
         if model.frames[fid].parentJoint != 0:

@@ -283,7 +283,7 @@ class ParametricProgram:
         q, offset = prog.q, prog.offset
         if self._moves_objective:  # a linear objective (max_margin) has no θ terms
             q = q + self.P_t @ theta
-            offset = offset + 0.5 * theta @ self.P_tt @ theta + self.q_t @ theta
+            offset = offset + float(0.5 * theta @ self.P_tt @ theta + self.q_t @ theta)
         return q, prog.b - self.A_t @ theta, float(offset)
 
     @functools.cached_property

@@ -101,8 +101,9 @@ class Decomposition:
             return self
         w2 = np.asarray(weights, dtype=float) ** 2
         R = np.linalg.cholesky(self.fiber.T @ (w2[:, None] * self.fiber)).T  # N^T W² N = R^T R
-        fiber = np.linalg.solve(R.T, self.fiber.T).T  # N R^{-1}
-        to_fiber = np.linalg.solve(R.T, self.fiber_to_object.T).T
+        # float64 stated: the stubs type a solve's result as any float
+        fiber = np.asarray(np.linalg.solve(R.T, self.fiber.T).T, dtype=np.float64)  # N R^{-1}
+        to_fiber = np.asarray(np.linalg.solve(R.T, self.fiber_to_object.T).T, dtype=np.float64)
         along = fiber.T @ (w2[:, None] * self.active_to_joints)
         return dataclasses.replace(
             self,
