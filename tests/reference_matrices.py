@@ -1,5 +1,5 @@
-"""``G``, ``J`` and ``K`` in numpy, as graspopt computed them before its compiled kernel
-(solver/kernels/matrices.pyx): the oracle the kernel is tested against, step for step.
+"""``G``, ``J`` and ``K`` in numpy, from their definitions (solver/kinematics/matrices.py): the
+oracle the compiled kernel (solver/kernels/matrices.pyx) is tested against, step for step.
 """
 
 from __future__ import annotations

@@ -323,8 +323,8 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
     J^T t, and displacements() (each with the round-off rule of its docstring)."""
     from graspopt.solver.optimisation.problem import load_displacement_of, parameters_of
     from graspopt.solver.results.compiled import build
-    from graspopt.solver.results.margins import contact_forces
-    from graspopt.solver.results.readout import displacements
+
+    from tests.reference_readout import contact_forces, displacements
 
     s = parse_spec(spec)
     c = build(s, subspace)
@@ -358,6 +358,14 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
     assert np.allclose(margins, ref.margin, rtol=1e-12, atol=2 * eps * scale, equal_nan=True)
     assert np.array_equal(np.isnan(margins), m.bonded)
     assert np.allclose(r.torques, m.J.T @ t, atol=2 * eps * m.torque_gain.max(initial=0.0) + 1e-12)
+    # the reader's own table of t and its Δq alone are the solve's, number for number (the one path
+    # of design's preload table and evaluate's Δq); the table's cut is t's own, at most the solve's
+    alone = c.readout.reader.contacts(t)
+    for got, want in zip(alone, r.contacts, strict=True):
+        assert got["force"] == want["force"] and got["moment"] == want["moment"]
+        for key in ("normal_force", "tangential_force", "normal_moment", "margin"):
+            assert got[key] == want[key] or abs(got[key] - want[key]) <= eps * max(1.0, m.length_scale), key
+    assert c.readout.reader.joint_displacement(y, y0) == r.joint_displacement
     if subspace == "active":
         # the read-out forms M y − M y0, displacements() M (y − y0): equal within the rule's own cut
         dq, du = displacements(d, y, y0)

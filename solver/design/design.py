@@ -23,8 +23,8 @@ from ..model.spec import GraspSpec, Load, Objective
 from ..model.words import listed, unbalanced
 from ..optimisation.diagnosis import diagnose
 from ..optimisation.problem import build_problem, current_coordinates
-from ..results.compiled import compiled_of
-from ..results.margins import ROUND_OFF, contact_forces, grasp_margin
+from ..results.compiled import CompiledGrasp, compiled_of
+from ..results.margins import ROUND_OFF, grasp_margin
 from ..results.solve import solve_compiled
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
@@ -43,13 +43,15 @@ def _options(objective: str, margin: float | None) -> float:
     return float(margin or 0.0)
 
 
-def _per_load(spec: GraspSpec, loads: Array, current: list[float]) -> list[dict[str, Any]]:
+def _per_load(spec: GraspSpec, loads: Array, current: list[float]) -> tuple[CompiledGrasp, list[dict[str, Any]]]:
     """Each load solved (max_margin) with the forces ``current`` held [N, N·m], on the compiled
-    grasp of the shared cache: what ``solve`` answers for that load and those forces."""
+    grasp of the shared cache: what ``solve`` answers for that load and those forces; and that
+    compiled grasp."""
     spec = spec.model_copy(update={"objective": Objective(kind="max_margin"), "current_forces": current})
     compiled = compiled_of(spec, "active")
     start = time.perf_counter()
-    return [solve_compiled(spec.model_copy(update={"load": _as_load(w)}), compiled, False, start) for w in loads]
+    loaded = [spec.model_copy(update={"load": _as_load(w)}) for w in loads]
+    return compiled, [solve_compiled(s, compiled, False, start) for s in loaded]
 
 
 def _load_entry(name: str, w: Array, r: dict[str, Any]) -> dict[str, Any]:
@@ -68,13 +70,11 @@ def _load_entry(name: str, w: Array, r: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _preload_contacts(spec: GraspSpec, d: Decomposition, forces: Array) -> list[dict[str, Any]]:
-    """Each contact's share of the preload ``P s``: normal and tangential force [N], normal moment [N·m]."""
-    c = contact_forces(d.matrices, forces)
-    rows = zip(
-        spec.contacts, c.normal_force.tolist(), c.tangential_force.tolist(), c.normal_moment.tolist(), strict=True
-    )
-    return [{"name": k.name, "normal_force": fn, "tangential_force": ft, "normal_moment": mn} for k, fn, ft, mn in rows]
+def _preload_contacts(compiled: CompiledGrasp, forces: Array) -> list[dict[str, Any]]:
+    """Each contact's share of the preload ``P s``: normal and tangential force [N], normal moment
+    [N·m], read as a result's contacts are."""
+    keys = ("name", "normal_force", "tangential_force", "normal_moment")
+    return [{key: c[key] for key in keys} for c in compiled.readout.reader.contacts(forces)]
 
 
 def _worst(results: list[dict[str, Any]], names: list[str]) -> tuple[float | None, list[str]]:
@@ -169,7 +169,7 @@ def _design(s: GraspSpec, d: Decomposition, W: Array, names: list[str], objectiv
     )
     # checked as a planner will use it: max_margin per load, the designed preload held
     held = (d.E @ y0 + forces).tolist()
-    designed = _per_load(s, W, held)
+    compiled, designed = _per_load(s, W, held)
     worst, hardest = _worst(designed, names)
     now = _current(program, s, d, W)
     value = s_min if objective == "max_margin" else worst
@@ -183,7 +183,7 @@ def _design(s: GraspSpec, d: Decomposition, W: Array, names: list[str], objectiv
             "s": s_star.tolist(),
             "forces": forces.tolist(),
             "current_forces": held,
-            "contacts": _preload_contacts(s, d, forces),
+            "contacts": _preload_contacts(compiled, forces),
         },
         "current_preload_worst_margin": now,
         "gain": _gain(worst, now),

@@ -148,44 +148,14 @@ cdef class Reader:
             cut = eps * self.part_units[i] + y_cut * self.y_gains[i] + u_cut * self.u_gains[i]
             if fabs(v[i]) <= cut:
                 v[i] = 0.0
-        # the second product on the clean t
-        for i in range(end + q):
-            acc = 0.0
-            for j in range(l):
-                acc += self.second[i, j] * v[j]
-            s[i] = acc
+        contacts = self._contacts(v, eps, s, margins)
         torques = [0.0 if fabs(s[end + j]) <= eps * self.torque_gains[j] else s[end + j] for j in range(q)]
-        contacts = []
-        cdef double fn, mn, tx, ty, tz, tm, ft2, ft, margin, moment_eps = eps * self.length_scale
         cdef double smallest = 0.0
-        cdef Py_ssize_t r, first_margin = -1
+        cdef Py_ssize_t first_margin = -1
         for i in range(k):
-            r = per * i
-            fn, mn = s[r + 6], s[r + 7]
-            tx, ty, tz, tm = s[r + 8], s[r + 9], s[r + 10], s[r + 11]
-            ft2 = tx * tx + ty * ty + tz * tz
-            ft = sqrt(ft2)
-            if self.bonded[i]:
-                reported = None
-            else:
-                margin = self.normal_gains[i] * fn - self.cone_gains[i] * sqrt(ft2 + tm * tm)
-                margin = 0.0 if fabs(margin) <= eps else margin
-                reported = margins[i] = margin
-                if first_margin < 0 or margin < smallest:
-                    smallest = margin
-                if first_margin < 0:
-                    first_margin = i
-            contacts.append(
-                {
-                    "name": self.names[i],
-                    "force": [s[r], s[r + 1], s[r + 2]],
-                    "moment": [s[r + 3], s[r + 4], s[r + 5]],
-                    "normal_force": 0.0 if fabs(fn) <= eps else fn,
-                    "tangential_force": 0.0 if ft <= eps else ft,
-                    "normal_moment": 0.0 if fabs(mn) <= moment_eps else mn,
-                    "margin": reported,
-                }
-            )
+            if not self.bonded[i] and (first_margin < 0 or margins[i] < smallest):
+                smallest = margins[i]
+                first_margin = i if first_margin < 0 else first_margin
         least, weakest = None, []
         if first_margin >= 0:  # every contact tied with the smallest, in input order
             least = smallest
@@ -212,6 +182,77 @@ cdef class Reader:
             dq, du, du_load, du_active, motion, contacts, torques, least, weakest,
             None if largest is None else Largest(*largest),
         )
+
+    def contacts(self, const double[::1] t):
+        """Each contact's entry (as in :meth:`read`) of the forces ``t`` (l) [N, N·m], with
+        round-off of ``t``'s own largest force set to 0: one contact table for every result."""
+        cdef Py_ssize_t l = self.l, k = self.k
+        if t.shape[0] != l:
+            raise ValueError("read-out: the forces' shape disagrees")
+        cdef double eps = self.round_off * largest_abs(&t[0] if l else NULL, l, &self.inverse_units[0] if l else NULL)
+        cdef double* work = <double*> PyMem_Malloc((12 * k + self.q + k + 1) * sizeof(double))
+        if work == NULL:
+            raise MemoryError()
+        try:
+            return self._contacts(&t[0] if l else NULL, eps, work, work + 12 * k + self.q)
+        finally:
+            PyMem_Free(work)
+
+    cdef list _contacts(self, const double* t, double eps, double* s, double* margins):
+        """The second product of the clean ``t`` into ``s`` (12 k + q), each contact's margin into
+        ``margins`` (k; not written for a bonded one) and their entries, round-off ``eps`` set to 0."""
+        cdef Py_ssize_t l = self.l, q = self.q, k = self.k, i, j, r, per = 12
+        cdef double acc, fn, mn, tx, ty, tz, tm, ft2, ft, margin, moment_eps = eps * self.length_scale
+        for i in range(per * k + q):
+            acc = 0.0
+            for j in range(l):
+                acc += self.second[i, j] * t[j]
+            s[i] = acc
+        contacts = []
+        for i in range(k):
+            r = per * i
+            fn, mn = s[r + 6], s[r + 7]
+            tx, ty, tz, tm = s[r + 8], s[r + 9], s[r + 10], s[r + 11]
+            ft2 = tx * tx + ty * ty + tz * tz
+            ft = sqrt(ft2)
+            if self.bonded[i]:
+                reported = None
+            else:
+                margin = self.normal_gains[i] * fn - self.cone_gains[i] * sqrt(ft2 + tm * tm)
+                margin = 0.0 if fabs(margin) <= eps else margin
+                reported = margins[i] = margin
+            contacts.append(
+                {
+                    "name": self.names[i],
+                    "force": [s[r], s[r + 1], s[r + 2]],
+                    "moment": [s[r + 3], s[r + 4], s[r + 5]],
+                    "normal_force": 0.0 if fabs(fn) <= eps else fn,
+                    "tangential_force": 0.0 if ft <= eps else ft,
+                    "normal_moment": 0.0 if fabs(mn) <= moment_eps else mn,
+                    "margin": reported,
+                }
+            )
+        return contacts
+
+    def joint_displacement(self, const double[::1] y, const double[::1] y0):
+        """``Δq`` of the change from ``y0`` to ``y`` (b each) [rad or m], as :meth:`read` reports it
+        (the same rows, the same round-off cut); None without moves."""
+        cdef Py_ssize_t b = self.b, q = self.q, l = self.l, i, j, at = 4 * self.l
+        if (y.shape[0], y0.shape[0]) != (b, b):
+            raise ValueError("read-out: the solution's shapes disagree")
+        if not self.moves:
+            return None
+        cdef double acc, cut = self.round_off * max(largest_abs(&y[0] if b else NULL, b, NULL),
+                                                    largest_abs(&y0[0] if b else NULL, b, NULL))
+        out = [0.0] * q
+        for i in range(q):
+            acc = 0.0
+            for j in range(b):
+                acc += self.first[at + i, j] * y[j]
+            for j in range(b):
+                acc += self.first[at + i, b + j] * y0[j]
+            out[i] = 0.0 if fabs(acc) <= cut * self.y_gains[at + i] else acc
+        return out
 
 
 def moves(const double[:, ::1] joints, const double[:, ::1] obj, double length_scale):

@@ -19,9 +19,8 @@ from ..model.errors import SolverError
 from ..model.spec import GraspSpec
 from ..model.words import listed, unbalanced
 from ..optimisation.problem import load_displacement_of, parameters
-from ..results.compiled import compiled_of
+from ..results.compiled import CompiledGrasp, compiled_of
 from ..results.margins import ROUND_OFF, grasp_margin
-from ..results.readout import displacements
 from ..results.solve import HOLD_TOLERANCE, solve_compiled
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
@@ -32,10 +31,10 @@ from .friction import TOLERANCE, min_friction
 SUBSPACES = ("active", "internal")
 
 
-def _base(spec: GraspSpec, subspace: str, margin: float) -> dict[str, Any]:
+def _base(spec: GraspSpec, compiled: CompiledGrasp, margin: float) -> dict[str, Any]:
     """Whether the base load is held (every margin ≥ m, every limit met), from the solve of it
     (an unbounded objective is a feasible one: held)."""
-    r = solve_compiled(spec, compiled_of(spec, subspace), False, time.perf_counter())
+    r = solve_compiled(spec, compiled, False, time.perf_counter())
     ok = r["status"] == "unbounded" or (
         r["status"] == "optimal" and (r["margin"] is None or r["margin"] >= margin - HOLD_TOLERANCE)
     )
@@ -43,11 +42,12 @@ def _base(spec: GraspSpec, subspace: str, margin: float) -> dict[str, Any]:
 
 
 def _found(
-    d: Decomposition, program: CapacityProgram, c: Capacity, base: tuple[Array, Array, Array],
-    direction: tuple[Array, Array], active: bool,
+    compiled: CompiledGrasp, program: CapacityProgram, c: Capacity, base: tuple[Array, Array, Array],
+    direction: tuple[Array, Array],
 ) -> dict[str, Any]:  # fmt: skip
     """A direction's entry from its solved capacity (the keys ``_entry`` leaves to fill): ``base``
-    the parameters ``(t0, y0, u0)`` of the base load, ``direction`` its ``(t_d, u_d)``."""
+    the parameters ``(t0, y0, u0)`` of the base load, ``direction`` its ``(t_d, u_d)``; ``Δq`` read
+    by the subspace's compiled grasp as a solve's is (None with every internal force free)."""
     (t0, y0, u0), (t_d, u_d) = base, direction
     if c.status == "unbounded":
         return {"unbounded": True, "limited_by": "nothing: the grasp holds any multiple of this direction"}
@@ -60,14 +60,15 @@ def _found(
     if capacity * float(np.abs(t_d).max()) <= ROUND_OFF * max(1.0, float(np.abs(t0).max(initial=0.0))):
         capacity = 0.0
     y = c.y
-    if active and program.fiber is not None:  # the least Δq at capacity: the forces fix y alone
+    if program.fiber is not None:  # the least Δq at capacity: the forces fix y alone
         y = program.fiber.settled(y, t0 + c.capacity * t_d, y0, u0 + c.capacity * u_d)
+    y0 = np.concatenate([y0, np.zeros(len(y) - len(y0))])  # the fiber's z start at 0
     return {
         "capacity": capacity,
         "limited_by": sentence(limits),
         "limit": limits[0] if limits else None,
         "limits": limits,
-        "joint_displacement": displacements(d, y, y0)[0].tolist() if active else None,
+        "joint_displacement": compiled.readout.reader.joint_displacement(y, y0),
     }
 
 
@@ -78,7 +79,8 @@ def _entry(name: str, row: Array) -> dict[str, Any]:
 
 def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, names: list[str]) -> dict[str, Any]:
     margin = spec.objective.margin or 0.0
-    base = _base(spec, subspace, margin)
+    compiled = compiled_of(spec, subspace)
+    base = _base(spec, compiled, margin)
     out: dict[str, Any] = {"base_load_held": base["held"], "base": base, "score": None, "weakest_direction": None,
                            "weakest_directions": []}  # fmt: skip
     found = [_entry(n, r) for r, n in zip(rows, names, strict=True)]
@@ -101,7 +103,7 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
             balanced.append(k)
     parts = [(d.load_part(rows[k]), load_displacement_of(d, subspace, rows[k], None)) for k in balanced]
     for k, part, c in zip(balanced, parts, solver.solve(t0, y0, u0, parts), strict=True):
-        found[k] |= _found(d, solver.program, c, (t0, y0, u0), part, subspace == "active")
+        found[k] |= _found(compiled, solver.program, c, (t0, y0, u0), part)
     # ties as for the weakest contact: within 1e-6 of the smallest, each is named in order
     out["score"], tied = grasp_margin([r["name"] for r in found], [r["capacity"] for r in found])
     out["weakest_direction"], out["weakest_directions"] = (tied[0] if tied else None), tied

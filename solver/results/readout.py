@@ -9,18 +9,21 @@ so a :class:`Readout` stacks their maps once per compiled grasp:
   preload parts, and the displacements (:func:`moving_rows`): the set-points' ``Δq``, the
   object's whole ``Δu`` from the reference state and its load part ``u`` and active part,
   and the joints' actual motion; round-off is then set to 0 in one pass: on the parts,
-  ``margins.ROUND_OFF`` of the largest force (as :func:`solver.results.margins.contact_forces`
-  does), on the displacements what round-off of ``y`` and ``u`` moves them (:func:`y_round_off`);
+  ``margins.ROUND_OFF`` of the largest force, on the displacements what round-off of ``y``
+  and ``u`` moves them (``ROUND_OFF`` of the largest of ``|y|``, ``|y0|``, ``|u|`` through
+  each row's gains);
 * the second product maps the clean ``t`` to, per contact, its wrench, normal
   force, normal moment and the vector ``(f_t, (μ/γ) m_n)`` whose norms give
-  ``‖f_t‖`` and the margin's cone term (:func:`solver.results.margins.scalars`),
-  then the joint torques ``J^T t``; from these, the smallest margin and its contact, and
-  the largest displacements the validity block reports.
+  ``‖f_t‖`` and the margin's cone term, then the joint torques ``J^T t``; from these, the
+  smallest margin and its contact, and the largest displacements the validity block reports.
 
 The maps are stacked, and the arithmetic of both products, the cuts and the writing of the
 result's lists and per-contact dicts run, in compiled calls (solver/kernels/readout.pyx): a
 control loop pays the second on every solve, and computed one quantity at a time in numpy the
-same numbers took about sixty calls.
+same numbers take about sixty calls. The reader is the one production path of these numbers:
+``Reader.contacts`` gives the contact table of any ``t`` (design's preload) and
+``Reader.joint_displacement`` the ``Δq`` of any change of ``y`` (evaluate's, at capacity);
+tests/reference_readout.py defines each quantity one by one, as the tests' oracle.
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ import numpy as np
 
 from ..kernels import readout as kernel
 from ..kernels.records import ReadGains, Reading
-from ..linalg import Array, largest
+from ..linalg import Array
 from ..subspaces.decomposition import Decomposition
 from .margins import ROUND_OFF, TIE_TOLERANCE
 
@@ -101,24 +104,7 @@ def moving_rows(d: Decomposition, basis: Array, fiber: int = 0) -> tuple[Array, 
     return np.ascontiguousarray(np.vstack(Y)), np.ascontiguousarray(np.vstack(U))
 
 
-def y_round_off(y_and_y0: Array) -> float:
-    """The solver's accuracy on ``y``: ``ROUND_OFF`` of the larger of ``|y|``, ``|y0|`` (given stacked)."""
-    return ROUND_OFF * largest(np.abs(y_and_y0))
-
-
 def moves_of(d: Decomposition, fiber: int = 0) -> tuple[Array, Array]:
     """``(M, g)``: ``(Δq, Δu) = M (y − y0)`` stacked, and its rows' gains (``displacement_map``);
     with ``fiber``, of ``(y, z)``: ``Δq = M_q (y − y0) + N z``, ``Δu = M_u (y − y0) + X z``."""
     return d.fiber_displacement_map if fiber else d.displacement_map
-
-
-def displacements(d: Decomposition, y: Array, y0: Array) -> tuple[Array, Array]:
-    """``(Δq, Δu)`` of an active change from ``y0`` to ``y`` [rad or m, (m, rad)], as a result reports
-    them: what round-off of ``y`` can move (:func:`y_round_off` through each row's gain) set to 0.
-    A ``y`` longer than ``y0`` ends in the fiber's coordinates ``z``."""
-    r = len(y) - len(y0)
-    moves, gain = moves_of(d, r)
-    y0 = np.concatenate([y0, np.zeros(r)]) if r else y0
-    dx = moves @ (y - y0)
-    dx = np.where(np.abs(dx) <= y_round_off(np.concatenate([y, y0])) * gain, 0.0, dx)
-    return dx[:-6], dx[-6:]
