@@ -13,6 +13,7 @@ import pytest
 from graspopt.solver import SpecError, grasp_matrices, parse_spec
 from graspopt.solver.kernels import matrices as kernel
 from graspopt.solver.kernels import readout as readout_kernel
+from graspopt.solver.kinematics.matrices import transmits
 from graspopt.solver.model.examples import example, example_names
 from hypothesis import given, settings
 
@@ -76,7 +77,7 @@ def test_the_displacement_map_is_its_numpy_formulation(spec):
 def test_a_normal_through_the_reference_point_has_an_exactly_zero_arm():
     """A contact at p: its moments cancel exactly, so no round-off arm can set the length scale."""
     n = np.array([[0.6, 0.8, 0.0]])
-    S = kernel.wrench_map(np.array([0], dtype=np.intc), n)
+    S = kernel.wrench_map(transmits(("frictionless",)), n)
     G = kernel.grasp_matrix(np.array([[0.3, 0.1, -0.2]]), np.array([0.3, 0.1, -0.2]), S)
     assert not G[3:].any()
 
@@ -84,12 +85,14 @@ def test_a_normal_through_the_reference_point_has_an_exactly_zero_arm():
 @pytest.mark.parametrize(
     "call",
     [
-        lambda: kernel.wrench_map(np.array([0, 1], dtype=np.intc), np.ones((1, 3))),
-        lambda: kernel.wrench_map(np.array([7], dtype=np.intc), np.ones((1, 3))),
+        lambda: kernel.wrench_map(transmits(("frictionless", "hard_finger")), np.ones((1, 3))),
+        lambda: kernel.wrench_map(
+            transmits(("hard_finger",))._replace(moments=np.array([2], dtype=np.intc)), np.ones((1, 3))
+        ),
         lambda: kernel.compliance(np.ones(3), np.ones((3, 2)), np.ones(1)),
         lambda: kernel.inverse_spd(np.ones((2, 3))),
         lambda: readout_kernel.moves(np.ones((2, 3)), np.ones((6, 2)), 1.0),
-        lambda: kernel.hand_jacobian(np.array([0], dtype=np.intc), np.ones((1, 3)), np.ones((2, 6, 1))),
+        lambda: kernel.hand_jacobian(transmits(("frictionless",)), np.ones((1, 3)), np.ones((2, 6, 1))),
     ],
 )
 def test_shapes_that_disagree_are_refused_not_read_past(call):
@@ -195,14 +198,27 @@ def test_the_processes_graspopt_runs_hold_blas_to_one_thread(start):
     assert threads and set(threads) == {1}, threads
 
 
-def test_the_kernels_know_the_contact_models_as_the_spec_writes_them():
-    """The spec's table is the one the package reads; the kernels' own codes and sizes match it."""
-    from graspopt.solver.kernels import matrices, parametric
+def test_the_kernels_are_given_the_table_of_the_contact_models():
+    """What the kernels are told of each model is read off the spec's table: its block's forces and
+    moments, and its flags (the kernels know no model by name or number)."""
     from graspopt.solver.model.spec import CONTACT_MODELS
 
-    assert parametric.MODEL_CODES == {name: m.code for name, m in CONTACT_MODELS.items()}
-    by_code = sorted(CONTACT_MODELS.values(), key=lambda m: m.code)
-    assert matrices.BLOCK_SIZES == tuple(m.size for m in by_code)
+    names = tuple(CONTACT_MODELS)
+    told = transmits(names)
+    for i, name in enumerate(names):
+        info = CONTACT_MODELS[name]
+        assert told.forces[i] + told.moments[i] == info.size
+        assert told.moments[i] == sum(info.moments) and not any(info.moments[: told.forces[i]])
+        assert (bool(told.friction[i]), bool(told.torsion[i]), bool(told.bonded[i])) == (
+            info.friction,
+            info.torsion,
+            info.bonded,
+        ), name
+    normals = np.tile([0.0, 0.0, 1.0], (len(names), 1))
+    assert kernel.wrench_map(told, normals).shape == (6 * len(names), sum(i.size for i in CONTACT_MODELS.values()))
+    with pytest.raises(ValueError, match="contact 0 transmits 2 forces"):
+        bad = told._replace(forces=np.array([2, 3, 3, 3], dtype=np.intc))
+        kernel.wrench_map(bad, normals)
 
 
 def test_the_tie_rule_is_the_kernels_for_contacts_loads_and_directions():

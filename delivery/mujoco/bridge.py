@@ -15,10 +15,11 @@ from typing import Any
 import mujoco
 import numpy as np
 from graspopt.solver.kernels import matrices as kernel
+from graspopt.solver.kinematics.matrices import transmits
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SceneError, SpecError
-from graspopt.solver.model.spec import MODEL_CODE, GraspSpec, Load, load_shape, spec_errors
+from graspopt.solver.model.spec import GraspSpec, Load, load_shape, spec_errors
 from pydantic import ValidationError
 from pydantic_core import PydanticCustomError
 
@@ -242,8 +243,7 @@ def object_load(model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], root:
 
 
 def grasp_matrix(positions: Array, normals: Array, models: list[str], reference: Array) -> Array:
-    codes = np.array([MODEL_CODE[m] for m in models], dtype=np.intc)
-    return kernel.grasp_matrix(positions, reference, kernel.wrench_map(codes, normals))
+    return kernel.grasp_matrix(positions, reference, kernel.wrench_map(transmits(tuple(models)), normals))
 
 
 def _contact_entry(model: mujoco.MjModel, data: mujoco.MjData, t: Touch, position: Array, normal: Array) -> dict:

@@ -13,18 +13,23 @@ import numpy as np
 from libc.math cimport fabs, sqrt
 from scipy.linalg.cython_lapack cimport dlauu2, dpotf2, dtrti2
 
-#: Components of ``t`` per contact model, by code: frictionless, hard finger, soft finger, complete
-#: (CONTACT_MODELS in solver/model/spec.py; tests/test_kernels.py holds them to it).
-cdef int BLOCK[4]
-BLOCK[:] = [1, 3, 4, 6]
-BLOCK_SIZES = tuple(BLOCK)
-
-
 cdef int same(Py_ssize_t got, Py_ssize_t wanted, str what) except -1:
     """The arrays' shapes agree (the loops read without bounds checks)."""
     if got != wanted:
         raise ValueError(f"{what}: {got}, expected {wanted}")
     return 0
+
+
+cdef Py_ssize_t components(const int[::1] forces, const int[::1] moments, Py_ssize_t k) except -1:
+    """``l``: the components of ``t`` of ``k`` contacts transmitting ``forces`` and ``moments``
+    (records.Transmits: 1 or 3 forces, 0, 1 or 3 moments each)."""
+    cdef Py_ssize_t i, l = 0
+    same(forces.shape[0], k, "forces"), same(moments.shape[0], k, "moments")
+    for i in range(k):
+        if forces[i] not in (1, 3) or moments[i] not in (0, 1, 3):
+            raise ValueError(f"contact {i} transmits {forces[i]} forces and {moments[i]} moments")
+        l += forces[i] + moments[i]
+    return l
 
 
 cdef inline void cross(const double* a, const double* b, double* out) noexcept:
@@ -33,30 +38,24 @@ cdef inline void cross(const double* a, const double* b, double* out) noexcept:
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-def wrench_map(const int[::1] models, const double[:, ::1] normals):
-    """(6k, l): the block-diagonal ``S_i``, each contact's world ``(f, m)`` from its block of ``t``."""
-    cdef Py_ssize_t k = models.shape[0], i, j, l = 0, at = 0
-    same(normals.shape[0], k, "normals"), same(normals.shape[1], 3, "normals' columns")
-    for i in range(k):
-        if not 0 <= models[i] < 4:
-            raise ValueError(f"model code {models[i]}")
-        l += BLOCK[models[i]]
-    out = np.zeros((6 * k, l))
+def wrench_map(transmits, const double[:, ::1] normals):
+    """(6k, l): the block-diagonal ``S_i``, each contact's world ``(f, m)`` from its block of ``t``
+    (``transmits``: a records.Transmits; one force or moment is the one along the normal)."""
+    cdef const int[::1] forces = transmits.forces, moments = transmits.moments
+    cdef Py_ssize_t k = normals.shape[0], i, j, a, at = 0
+    same(normals.shape[1], 3, "normals' columns")
+    out = np.zeros((6 * k, components(forces, moments, k)))
     cdef double[:, ::1] s = out
     for i in range(k):
-        if models[i] == 0:  # frictionless: the normal force
-            for j in range(3):
-                s[6 * i + j, at] = normals[i, j]
-        elif models[i] == 3:  # complete: every component
-            for j in range(6):
-                s[6 * i + j, at + j] = 1.0
-        else:  # hard finger: the force; soft finger: and the moment about the normal
-            for j in range(3):
-                s[6 * i + j, at + j] = 1.0
-            if models[i] == 2:
+        for a in range(2):  # the force's rows, then the moment's
+            if (forces[i] if a == 0 else moments[i]) == 1:
                 for j in range(3):
-                    s[6 * i + 3 + j, at + 3] = normals[i, j]
-        at += BLOCK[models[i]]
+                    s[6 * i + 3 * a + j, at] = normals[i, j]
+                at += 1
+            elif (forces[i] if a == 0 else moments[i]) == 3:
+                for j in range(3):
+                    s[6 * i + 3 * a + j, at + j] = 1.0
+                at += 3
     return out
 
 
@@ -116,31 +115,26 @@ def link_point_jacobians(
     return out
 
 
-def hand_jacobian(const int[::1] models, const double[:, ::1] normals, const double[:, :, ::1] d):
+def hand_jacobian(transmits, const double[:, ::1] normals, const double[:, :, ::1] d):
     """``J`` (l×q) from the link points' displacements ``d`` (k, 6, q): ``J_i = S_i^T D_i``, the rows
-    a contact model transmits."""
-    cdef Py_ssize_t k = models.shape[0], q = d.shape[2], i, j, r, l = 0, at = 0
-    same(normals.shape[0], k, "normals"), same(normals.shape[1], 3, "normals' columns")
+    a contact transmits (``transmits``: a records.Transmits)."""
+    cdef const int[::1] forces = transmits.forces, moments = transmits.moments
+    cdef Py_ssize_t k = normals.shape[0], q = d.shape[2], i, j, r, a, n, at = 0
+    same(normals.shape[1], 3, "normals' columns")
     same(d.shape[0], k, "displacements"), same(d.shape[1], 6, "displacements' rows")
-    for i in range(k):
-        if not 0 <= models[i] < 4:
-            raise ValueError(f"model code {models[i]}")
-        l += BLOCK[models[i]]
-    out = np.zeros((l, q))
+    out = np.zeros((components(forces, moments, k), q))
     cdef double[:, ::1] J = out
     for i in range(k):
-        for j in range(q):
-            if models[i] == 0:  # n · (linear displacement)
-                J[at, j] = normals[i, 0] * d[i, 0, j] + normals[i, 1] * d[i, 1, j] + normals[i, 2] * d[i, 2, j]
-                continue
-            for r in range(3):
-                J[at + r, j] = d[i, r, j]
-            if models[i] == 2:  # n · (angular displacement)
-                J[at + 3, j] = normals[i, 0] * d[i, 3, j] + normals[i, 1] * d[i, 4, j] + normals[i, 2] * d[i, 5, j]
-            elif models[i] == 3:
-                for r in range(3):
-                    J[at + 3 + r, j] = d[i, 3 + r, j]
-        at += BLOCK[models[i]]
+        for a in range(2):  # the linear displacement's rows, then the angular one's
+            n = forces[i] if a == 0 else moments[i]
+            for j in range(q):
+                if n == 1:  # n · (the displacement)
+                    J[at, j] = (normals[i, 0] * d[i, 3 * a, j] + normals[i, 1] * d[i, 3 * a + 1, j]
+                                + normals[i, 2] * d[i, 3 * a + 2, j])
+                elif n == 3:
+                    for r in range(3):
+                        J[at + r, j] = d[i, 3 * a + r, j]
+            at += n
     return out
 
 

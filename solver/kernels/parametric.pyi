@@ -1,8 +1,6 @@
 from ..linalg import Array
 from .records import ContactRows, Limits, Objective, ProgramRows
 
-MODEL_CODES: dict[str, int]
-
 def parametric(
     basis: Array,
     contacts: ContactRows,

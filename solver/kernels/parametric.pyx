@@ -26,15 +26,6 @@ cdef enum:  # objective codes (OBJECTIVE_CODE in solver/optimisation/assembly.py
     MIN_EFFORT = 3
     MIN_CHANGE = 4
 
-cdef enum:  # contact model codes (CONTACT_MODELS in solver/model/spec.py)
-    FRICTIONLESS = 0
-    HARD = 1
-    SOFT = 2
-    COMPLETE = 3
-
-#: The codes above by model name, for tests/test_kernels.py to hold to the spec's table.
-MODEL_CODES = {"frictionless": FRICTIONLESS, "hard_finger": HARD, "soft_finger": SOFT, "complete": COMPLETE}
-
 
 cdef class Rows:
     """The program's rows as they are written: ``A`` (rows, n), ``A_θ`` (rows, l + e + 6) over
@@ -87,15 +78,16 @@ cdef void pair(Rows rows, const double* y, const double* t, const double* y0, do
 
 cdef void contact_rows(
     const double[:, ::1] basis, const double[:, ::1] wrench_map, const double[:, :, ::1] tangents,
-    const double[:, ::1] normals, const int[::1] models, const int[::1] starts, const double[::1] torsion,
+    const double[:, ::1] normals, const int[::1] forces, const int[::1] starts, const double[::1] torsion,
     double[:, :, ::1] rt, double[:, :, ::1] ry,
 ) noexcept:
     """Each contact's rows ``(f·o1, f·o2, f·n, (μ/γ) m·n)`` over t (``rt``, (k, 4, l)) and over y
-    (``ry = rt · basis``, (k, 4, e)); a frictionless contact's normal force is its one row of t."""
+    (``ry = rt · basis``, (k, 4, e)); a contact that transmits the normal force alone has it as
+    its first row of t."""
     cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], k = normals.shape[0], i, a, c, j
     cdef double acc
     for i in range(k):
-        if models[i] == FRICTIONLESS:
+        if forces[i] == 1:
             rt[i, 2, starts[i]] = 1.0
             for c in range(e):
                 ry[i, 2, c] = basis[starts[i], c]
@@ -179,7 +171,10 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
     """
     cdef const double[:, ::1] wrench_map = contacts.wrench_map, normals = contacts.normals
     cdef const double[:, :, ::1] tangents = contacts.tangents
-    cdef const int[::1] models = contacts.models, starts = contacts.starts
+    transmits = contacts.transmits
+    cdef const int[::1] forces = transmits.forces, starts = contacts.starts
+    cdef const unsigned char[::1] frictional = transmits.friction, twisting = transmits.torsion
+    cdef const unsigned char[::1] bonded = transmits.bonded
     cdef const double[::1] friction = contacts.friction, torsion = contacts.torsion
     cdef int code = objective.code
     cdef double margin = objective.margin, f_min = limits.f_min, f_max = limits.f_max
@@ -187,12 +182,12 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
     translation_bound, rotation_bound = limits.translation, limits.rotation
     cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], k = normals.shape[0], q = J.shape[1], i, a
     if (wrench_map.shape[0], wrench_map.shape[1], tangents.shape[0], tangents.shape[1], tangents.shape[2],
-            normals.shape[1], models.shape[0], starts.shape[0], friction.shape[0], torsion.shape[0],
-            J.shape[0]) != (6 * k, l, k, 2, 3, 3, k, k, k, k, l):
+            normals.shape[1], forces.shape[0], starts.shape[0], friction.shape[0], torsion.shape[0],
+            J.shape[0], frictional.shape[0], twisting.shape[0], bonded.shape[0]) != (6 * k, l, k, 2, 3, 3, k, k, k, k, l, k, k, k):
         raise ValueError("program: shapes disagree")
     for i in range(k):
-        if not 0 <= starts[i] < l or not FRICTIONLESS <= models[i] <= COMPLETE:
-            raise ValueError("program: a contact's start or model")
+        if not 0 <= starts[i] < l:
+            raise ValueError("program: a contact's start")
     cdef const double[:, ::1] Mq
     cdef const double[:, ::1] Mu
     cdef bint active = moves is not None
@@ -219,18 +214,19 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
     ty_, tt_ = np.zeros((q, e)), np.zeros((q, l))
     cdef double[:, :, ::1] rt = rt_, ry = ry_
     cdef double[:, ::1] ty = ty_, tt = tt_
-    contact_rows(basis, wrench_map, tangents, normals, models, starts, torsion, rt, ry)
+    contact_rows(basis, wrench_map, tangents, normals, forces, starts, torsion, rt, ry)
     torque_map(J, basis, ty, tt)
 
     cdef bint maximise = False
     for i in range(k):
-        maximise = maximise or (code == MAX_MARGIN and models[i] != COMPLETE)
+        maximise = maximise or (code == MAX_MARGIN and not bonded[i])
     cdef Py_ssize_t n = e + 1 if maximise else e
     cdef bint bounded = isfinite(f_max)
     cdef Py_ssize_t count = 0  # the rows, counted to size the arrays, then written
     for i in range(k):
-        count += (0 if models[i] == COMPLETE else (1 if models[i] == FRICTIONLESS else (3 if models[i] == HARD else 4)))
-        count += (0 if models[i] == COMPLETE else 1) + (1 if bounded else 0)
+        # the margin's: none (bonded), f_n alone, or a cone (μ f_n − s, f·o1, f·o2 [, (μ/γ) m_n])
+        count += 0 if bonded[i] else (3 + twisting[i] if frictional[i] else 1)
+        count += (0 if bonded[i] else 1) + (1 if bounded else 0)
     for i in range(q):  # a bound's infinite sides (a joint left out of a keyed bound) have no row
         if has_tau:
             count += 2 * isfinite(tau[i])
@@ -242,26 +238,26 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
     A_, At_, b_ = np.zeros((count, n)), np.zeros((count, l + e + 6)), np.zeros(count)
     cdef Rows rows = Rows(A_, At_, b_, e)
 
-    # friction: margin_i ≥ s (maximised) or ≥ m; a frictionless contact's margin is f_n
+    # friction: margin_i ≥ s (maximised) or ≥ m; without friction a contact's margin is f_n
     cdef double s_const = 0.0 if maximise else margin, mu
     cdef Py_ssize_t j
     for i in range(k):
-        if models[i] == COMPLETE:
+        if bonded[i]:
             continue
-        mu = 1.0 if models[i] == FRICTIONLESS else friction[i]
+        mu = friction[i] if frictional[i] else 1.0
         put(rows, &ry[i, 2, 0], mu, &rt[i, 2, 0], mu, NULL, 0.0, -1.0 if maximise else 0.0, 0.0 - s_const)
-        if models[i] == FRICTIONLESS:
+        if not frictional[i]:
             rows.cone("nonneg", 1)
             continue
-        for a in range(3 if models[i] == SOFT else 2):  # (f·o1, f·o2 [, (μ/γ) m_n])
+        for a in range(2 + twisting[i]):  # (f·o1, f·o2 [, (μ/γ) m_n])
             j = a if a < 2 else 3
             put(rows, &ry[i, j, 0], 1.0, &rt[i, j, 0], 1.0, NULL, 0.0, 0.0, 0.0)
-        rows.cone("soc", 4 if models[i] == SOFT else 3)
+        rows.cone("soc", 3 + twisting[i])
 
     # f_n − f_min ≥ 0 (not on a bonded contact) and f_max − f_n ≥ 0, contact by contact
     cdef Py_ssize_t start = rows.r
     for i in range(k):
-        if models[i] != COMPLETE:
+        if not bonded[i]:
             put(rows, &ry[i, 2, 0], 1.0, &rt[i, 2, 0], 1.0, NULL, 0.0, 0.0, 0.0 - f_min)
         if bounded:
             put(rows, &ry[i, 2, 0], -1.0, &rt[i, 2, 0], -1.0, NULL, 0.0, 0.0, f_max)

@@ -14,13 +14,24 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]  # as solver/linalg.py's: the kernels import nothing of the package
 
 
+class Transmits(NamedTuple):
+    """Per contact (k,), what its model transmits, read off the one table of the models
+    (CONTACT_MODELS in solver/model/spec.py): the kernels know no model by name or number."""
+
+    forces: NDArray[np.intc]  # 1: the force along the normal; 3: the whole force
+    moments: NDArray[np.intc]  # 0: none; 1: the moment about the normal; 3: the whole moment
+    friction: NDArray[np.uint8]  # 1: μ bounds it, its margin is a friction cone's
+    torsion: NDArray[np.uint8]  # 1: its cone bounds the moment about the normal too (μ/γ)
+    bonded: NDArray[np.uint8]  # 1: no margin and no normal-force bound (it may pull)
+
+
 class ContactRows(NamedTuple):
     """What the friction and normal-force rows are written from, per contact."""
 
     wrench_map: Array  # (6k, l): each contact's wrench from t
     tangents: Array  # (k, 2, 3)
     normals: Array  # (k, 3)
-    models: NDArray[np.intc]  # (k,): the CONTACT_MODELS codes
+    transmits: Transmits
     starts: NDArray[np.intc]  # (k,): each contact's first row of t
     friction: Array  # (k,): μ, 0 where it bounds nothing
     torsion: Array  # (k,): μ/γ on a soft finger's normal moment, else 0 [1/m]

@@ -19,11 +19,11 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ..kernels import matrices as kernel
+from ..kernels.records import Transmits
 from ..linalg import Array, Mask
-from ..model.spec import BLOCK_SIZE, CONTACT_MODELS, MODEL_CODE, Contact, GraspSpec, Joint
+from ..model.spec import BLOCK_SIZE, CONTACT_MODELS, Contact, GraspSpec, Joint
 from .resolve import kinematics_of
 
 #: The kernel's code of each contact model.
@@ -144,8 +144,21 @@ class GraspMatrices:
         return np.abs(self.J.T) @ self.unit_scale
 
 
-def _codes(contacts: list[Contact]) -> NDArray[np.intc]:
-    return np.array([MODEL_CODE[c.model] for c in contacts], dtype=np.intc)
+@functools.lru_cache(maxsize=256)  # a grasp's models recur from geometry to geometry
+def transmits(models: tuple[str, ...]) -> Transmits:
+    """What each contact of these models transmits, from the table of the models, as the kernels
+    take it (read-only arrays)."""
+    infos = [CONTACT_MODELS[m] for m in models]
+    told = Transmits(
+        np.array([i.moments.count(False) for i in infos], dtype=np.intc),
+        np.array([i.moments.count(True) for i in infos], dtype=np.intc),
+        np.array([i.friction for i in infos], dtype=np.uint8),
+        np.array([i.torsion for i in infos], dtype=np.uint8),
+        np.array([i.bonded for i in infos], dtype=np.uint8),
+    )
+    for a in told:
+        a.flags.writeable = False
+    return told
 
 
 def _blocks(contacts: list[Contact]) -> tuple[slice, ...]:
@@ -186,9 +199,10 @@ def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, A
     kin = kinematics_of(spec)
     positions = np.array([c.position for c in spec.contacts], dtype=float)
     G = kernel.grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
-    codes, normals = _codes(spec.contacts), np.array([c.normal for c in spec.contacts], dtype=float)
-    d = np.array(urdf.link_point_jacobians(spec, kin)).reshape(len(codes), 6, len(kin.columns))
-    J = kernel.hand_jacobian(codes, normals, d)
+    models = transmits(tuple(c.model for c in spec.contacts))
+    normals = np.array([c.normal for c in spec.contacts], dtype=float)
+    d = np.array(urdf.link_point_jacobians(spec, kin)).reshape(len(spec.contacts), 6, len(kin.columns))
+    J = kernel.hand_jacobian(models, normals, d)
     if spec.robot.joint_stiffness is None:
         return (G, J, *_stiffness(spec, J, np.zeros(0)))
     servo = 1.0 / urdf.joint_stiffness(spec.robot, kin.joint_names)
@@ -208,8 +222,8 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     """Build (or take) ``G``, ``J``, ``K`` for a validated spec."""
     contacts = spec.contacts
     normals = np.array([c.normal for c in contacts], dtype=float).reshape(-1, 3)
-    codes = _codes(contacts)
-    selections = kernel.wrench_map(codes, normals)
+    models = transmits(tuple(c.model for c in contacts))
+    selections = kernel.wrench_map(models, normals)
     is_moment = _moment_mask(contacts)
     if spec.robot is not None:
         G, J, K, compliance, servo = _robot_matrices(spec, selections)
@@ -224,7 +238,7 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
     else:
         positions = np.array([c.position for c in contacts], dtype=float).reshape(-1, 3)
         G = kernel.grasp_matrix(positions, np.asarray(spec.reference_point, dtype=float), selections)
-        J = kernel.hand_jacobian(codes, normals, link_point_jacobians(contacts, spec.joints, positions))
+        J = kernel.hand_jacobian(models, normals, link_point_jacobians(contacts, spec.joints, positions))
         # with no stiffness matrix every joint has a stiffness: the spec check requires it
         given = [] if spec.stiffness_matrix is not None else [1.0 / float(j.stiffness or 0.0) for j in spec.joints]
         K, compliance, servo = _stiffness(spec, J, np.array(given))

@@ -52,14 +52,14 @@ ContactModel = Literal["frictionless", "hard_finger", "soft_finger", "complete"]
 class ContactModelInfo:
     """What a contact model transmits (docs/method.md, conventions), written once for the package.
 
-    ``code``: the number the compiled kernels know it by (solver/kernels, whose enums a test holds
-    to these); ``moments``: per component of its block of ``t``, whether it is a moment (so the
-    block's size is its length); ``friction``: μ bounds it (hard and soft fingers);
+    ``moments``: per component of its block of ``t``, whether it is a moment (so the block's size
+    is its length; one force or one moment is the one along the normal, the compiled kernels are
+    given these as counts: solver/kernels/records.py ``Transmits``); ``friction``: μ bounds it
+    (hard and soft fingers);
     ``torsion``: a moment about the normal, bounded by μ/γ (soft finger); ``bonded``: no friction
     limit and no margin, it may pull (complete).
     """
 
-    code: int
     moments: tuple[bool, ...]
     friction: bool = False
     torsion: bool = False
@@ -71,16 +71,14 @@ class ContactModelInfo:
 
 
 CONTACT_MODELS: dict[str, ContactModelInfo] = {
-    "frictionless": ContactModelInfo(0, (False,)),
-    "hard_finger": ContactModelInfo(1, (False,) * 3, friction=True),
-    "soft_finger": ContactModelInfo(2, (False,) * 3 + (True,), friction=True, torsion=True),
-    "complete": ContactModelInfo(3, (False,) * 3 + (True,) * 3, bonded=True),
+    "frictionless": ContactModelInfo((False,)),
+    "hard_finger": ContactModelInfo((False,) * 3, friction=True),
+    "soft_finger": ContactModelInfo((False,) * 3 + (True,), friction=True, torsion=True),
+    "complete": ContactModelInfo((False,) * 3 + (True,) * 3, bonded=True),
 }
 
 #: Size of a contact's block of ``t``, by model.
 BLOCK_SIZE: dict[str, int] = {name: m.size for name, m in CONTACT_MODELS.items()}
-#: The kernels' code of each model.
-MODEL_CODE: dict[str, int] = {name: m.code for name, m in CONTACT_MODELS.items()}
 
 #: The backends a spec's ``solver`` may name (each is a module of solver/optimisation/backends,
 #: whose registry a test holds to this list; whether one is installed is checked when it is used).

@@ -13,7 +13,8 @@ import numpy as np
 
 from ..kernels import parametric as kernel
 from ..kernels.records import ContactRows, Limits, Objective
-from ..model.spec import MODEL_CODE, GraspSpec
+from ..kinematics.matrices import transmits
+from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition
 from .problem import bounds_of, build_problem, position_bounds, subspace_basis, torsion_gains
 from .program import ConeProgram, ParametricProgram, parametric_program
@@ -35,7 +36,7 @@ def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -
         np.ascontiguousarray(m.wrench_map),
         np.ascontiguousarray(m.tangents),
         np.ascontiguousarray(m.normals),
-        np.array([MODEL_CODE[c.model] for c in contacts], dtype=np.intc),
+        transmits(m.models),
         np.array([b.start for b in m.blocks], dtype=np.intc),
         np.array([c.friction or 0.0 for c in contacts]),
         torsion_gains(spec),
