@@ -136,9 +136,10 @@ class CapacitySolver:
             A = Csc(data, self._indices, self._indptr, (len(b), n))
             return Csc.zeros(n, n), self._q, A, b, self._cones
 
-        if self._solver is None:
+        if self._solver is None:  # then updated all the same: a set-up solver's first solve differs
+            # from its updated ones in the last bits, and an answer must not depend on the cache
             self._solver = clarabel.DefaultSolver(*problem(), settings(True))
-        elif first:
+        if first:
             self._solver.update(A=data, b=b)
         else:
             self._solver.update(A=data)

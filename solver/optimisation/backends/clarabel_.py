@@ -8,6 +8,7 @@ parametric program and only updates ``q`` and ``b`` between calls.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -222,8 +223,9 @@ def solve(problem: GraspProblem) -> Solution:
 class PersistentSolver:
     """One set-up Clarabel solver for a :class:`ParametricProgram`, updated per call.
 
-    Thread-safe: a call that finds the solver busy sets up a fresh one instead
-    of waiting.
+    Every answer is an updated solver's: a set-up solver's first solve differs from its updated
+    ones in the last bits, and an answer must not depend on whether its grasp was cached. Thread-
+    safe: a call that finds the solver busy sets up a solver of its own, updated the same way.
     """
 
     def __init__(self, parametric: ParametricProgram):
@@ -241,16 +243,23 @@ class PersistentSolver:
     def solve(self, t0: Array, y0: Array, u_w: Array) -> Solution:
         q, b, offset = self.parametric.data(t0, y0, u_w)
         program = self.parametric.program  # its n_y and margin_index hold; q, b are per call
-        if len(q) == 0 or not self._lock.acquire(blocking=False):
+        if len(q) == 0:
             return self._read(solve_program(dataclasses.replace(program, q=q, b=b, offset=offset)))
+        if not self._lock.acquire(blocking=False):
+            return self._read(_solution(program, _updated(None, program, q, b)[1], offset))
         try:
-            if self._solver is None:
-                self._solver = clarabel.DefaultSolver(
-                    *clarabel_data(dataclasses.replace(program, q=q, b=b)), settings(True)
-                )
-            else:
-                self._solver.update(q=q, b=b)
-            sol = answered(self._solver.solve(), lambda: clarabel_data(dataclasses.replace(program, q=q, b=b)))
+            self._solver, sol = _updated(self._solver, program, q, b)
             return self._read(_solution(program, sol, offset))
         finally:
             self._lock.release()
+
+
+def _updated(
+    solver: clarabel.DefaultSolver | None, program: ConeProgram, q: Array, b: Array
+) -> tuple[clarabel.DefaultSolver, Any]:
+    """``solver`` (set up now when None) updated with ``q`` and ``b`` and solved (see :func:`answered`)."""
+    data = functools.partial(clarabel_data, dataclasses.replace(program, q=q, b=b))
+    if solver is None:
+        solver = clarabel.DefaultSolver(*data(), settings(True))
+    solver.update(q=q, b=b)
+    return solver, answered(solver.solve(), data)
