@@ -20,11 +20,15 @@ from graspopt.plots.grasp import FORMATS, plot_grasp
 from graspopt.plots.scene import scene_json
 from graspopt.service.statuses import entry_error, error_body, http_status
 from graspopt.solver.design import design_preload
+from graspopt.solver.kinematics.resolve import resolved
+from graspopt.solver.model import incremental
 from graspopt.solver.model.errors import GraspoptError, SpecError
+from graspopt.solver.model.incremental import Known
 from graspopt.solver.model.jsontext import strict_json
 from graspopt.solver.model.spec import GraspSpec
 from graspopt.solver.quality import evaluate
 from graspopt.solver.quality.directions import directions_of
+from graspopt.solver.results.solve import solve_parsed
 from pydantic import ValidationError
 
 
@@ -56,18 +60,28 @@ def is_small(data: Any, max_contacts: int) -> bool:
 max_components = 1024
 
 
+def _body_spec(data: Any) -> GraspSpec:
+    """A request body validated as one (no context): ``robot.urdf`` may not name server files."""
+    return GraspSpec.model_validate(data)
+
+
 def _spec(data: Any, computed: bool = True) -> GraspSpec:
     """The validated spec of a request body; one to be computed (not only drawn) is refused with
     413 past ``max_components``, before any work: it could not be answered within the budget."""
-    # validated as a request body (no context): robot.urdf may not name server files
-    spec = GraspSpec.model_validate(data)
+    return _parsed(data, computed)[0]
+
+
+def _parsed(data: Any, computed: bool = True) -> tuple[GraspSpec, Known | None]:
+    """:func:`_spec` and its remembered validation: a geometry posted again (a new load, new
+    forces) validates only its per-call fields, as ``solver.solve`` of a dict does."""
+    spec, known = incremental.parse(data, resolved, _body_spec)
     if computed and spec.l > max_components:
         said = (
             f"{spec.l} force components (contacts' sizes: 1 frictionless, 3 hard, 4 soft, 6 complete), over the "
             f"{max_components} this service computes (GRASPOPT_MAX_COMPONENTS)"
         )
         raise SpecError([("contacts", said)], oversized=True)
-    return spec
+    return spec, known
 
 
 def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -> Reply:
@@ -80,7 +94,7 @@ def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -
 
 
 def solve(data: Any, bases: bool = False, frame: str = "world") -> Reply:
-    return _guarded(lambda: solver.solve(_spec(data), bases=bases, frame=frame))
+    return _guarded(lambda: solve_parsed(*_parsed(data), bases=bases, frame=frame))
 
 
 def analyse(data: Any) -> Reply:
@@ -89,7 +103,7 @@ def analyse(data: Any) -> Reply:
 
 def _entry(data: Any, bases: bool, frame: str) -> dict[str, Any]:
     try:
-        return solver.solve(_spec(data), bases=bases, frame=frame)
+        return solve_parsed(*_parsed(data), bases=bases, frame=frame)
     except (GraspoptError, ValidationError) as exc:
         return entry_error(exc)
 

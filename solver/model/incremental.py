@@ -65,10 +65,14 @@ class Known:
 
 
 def parse(
-    data: GraspSpec | dict[str, Any] | str | bytes, prepare: Callable[[GraspSpec], GraspSpec]
+    data: GraspSpec | dict[str, Any] | str | bytes,
+    prepare: Callable[[GraspSpec], GraspSpec],
+    validate: Callable[[Any], GraspSpec] = validate_spec,
 ) -> tuple[GraspSpec, Known | None]:
-    """:func:`~graspopt.solver.model.spec.validate_spec` then ``prepare`` (the caller's next step:
-    reading a URDF form's robot), remembering dict specs by their static part, prepared.
+    """``validate`` (:func:`~graspopt.solver.model.spec.validate_spec`: as a local caller) then
+    ``prepare`` (the caller's next step: reading a URDF form's robot), remembering dict specs by
+    their static part, prepared. Each ``validate`` remembers its own: a service validates request
+    bodies, which may not name files, with another.
 
     Returns the spec and its :class:`Known` entry (None when not remembered).
 
@@ -80,7 +84,7 @@ def parse(
     """
 
     def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
-        return prepare(validate_spec(data))
+        return prepare(validate(data))
 
     if not isinstance(data, dict):
         return parse_spec(data), None
@@ -91,14 +95,15 @@ def parse(
         return parse_spec(data), None
     if len(blob) > MAX_BYTES:
         return parse_spec(data), None
-    key = hashlib.blake2b(b"spec\0" + blob, digest_size=32).hexdigest()  # the cache's fixed key size
+    tag = f"spec\0{validate.__module__}.{validate.__qualname__}\0".encode()
+    key = hashlib.blake2b(tag + blob, digest_size=32).hexdigest()  # the cache's fixed key size
     fresh: list[GraspSpec] = []
 
-    def validate() -> Known | None:
+    def remember() -> Known | None:
         fresh.append(parse_spec(data))  # raises for a bad spec: nothing is stored
         return Known(fresh[0], BYTES_PER_PICKLED * len(blob), fresh[0].l) if _static(fresh[0]) else None
 
-    known = cache.shared.get(key, validate, lambda k: NOT_KEPT_BYTES if k is None else k.size)
+    known = cache.shared.get(key, remember, lambda k: NOT_KEPT_BYTES if k is None else k.size)
     if fresh:  # validated just now, per-call fields included
         return fresh[0], known
     if known is None:  # a URDF file's spec: validated afresh each time

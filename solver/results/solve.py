@@ -223,10 +223,25 @@ def solve(
         The backend is missing, or failed for reasons not of the grasp.
     """
     start = time.perf_counter()
+    s, known = incremental.parse(spec, resolved)
+    return solve_parsed(s, known, subspace, bases, frame, start)
+
+
+def solve_parsed(
+    s: GraspSpec,
+    known: incremental.Known | None,
+    subspace: str = "active",
+    bases: bool = False,
+    frame: str = "world",
+    start: float | None = None,
+) -> dict[str, Any]:
+    """:func:`solve` of a spec validated by :func:`graspopt.solver.model.incremental.parse` (``known``:
+    its remembered validation, None when it has none), for callers that validate their own way (the
+    service's request bodies); ``start``: the clock the result's time counts from [s]."""
+    start = time.perf_counter() if start is None else start
     if subspace not in ("active", "internal"):
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     check_frame(frame)
-    s, known = incremental.parse(spec, resolved)
     try:
         compiled = compiled_of(s, subspace, known)
     except np.linalg.LinAlgError as exc:
