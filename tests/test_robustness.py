@@ -369,3 +369,23 @@ def test_sigterm_answers_what_was_received_then_exits():
     assert answers == [200]
     # uvicorn shuts down gracefully, then re-raises the signal so the exit status tells it
     assert proc.wait(timeout=15) in (0, -15)
+
+
+@pytest.mark.parametrize("kind", ["list", "dict", "mixed"])
+def test_nesting_is_refused_past_the_limit_exactly(kind):
+    """A scalar counts one level below its container: 32 levels pass, 33 are refused, whether the
+    deep branch is a list, an object, or hidden beside scalars and shallow branches."""
+    from graspopt.solver.model.errors import SpecError
+    from graspopt.solver.model.jsontext import MAX_DEPTH, strict_json
+
+    def nested(levels: int) -> str:  # `levels` containers around a scalar: depth levels + 1
+        if kind == "list":
+            return "[" * levels + "1" + "]" * levels
+        if kind == "dict":
+            return '{"a":' * levels + "1" + "}" * levels
+        return "[1, 2, {}, " * levels + "[]" + "]" * levels  # the deepest: an empty list, a level itself
+
+    ok = MAX_DEPTH - 1
+    strict_json(nested(ok))
+    with pytest.raises(SpecError, match=f"nested more than {MAX_DEPTH} levels deep"):
+        strict_json(nested(ok + 1))

@@ -33,18 +33,18 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def _depth(value: Any) -> int:
-    """Nesting depth, iteratively (a hostile body must not recurse us)."""
-    deepest, stack = 0, [(value, 1)]
-    while stack:
-        v, d = stack.pop()
-        deepest = max(deepest, d)
-        if d > MAX_DEPTH:
-            break
-        if isinstance(v, dict):
-            stack += [(x, d + 1) for x in v.values()]
-        elif isinstance(v, list):
-            stack += [(x, d + 1) for x in v]
+    """Nesting depth, level by level without recursion (a hostile body must not recurse us); a
+    scalar counts one level, as its container's child."""
+    deepest, level = 1, [value] if type(value) in _CONTAINERS else []
+    while level and deepest <= MAX_DEPTH:
+        children = [x for v in level for x in (v.values() if type(v) is dict else v)]
+        if children:
+            deepest += 1
+        level = [x for x in children if type(x) in _CONTAINERS]  # orjson's: exactly dict or list
     return deepest
+
+
+_CONTAINERS = frozenset((dict, list))
 
 
 class _Constant:
