@@ -130,20 +130,22 @@ class BodyLimit:
             if name == b"content-length" and value.isdigit() and int(value) > self.limit:
                 return await _send_error(send, 413, f"larger than {self.limit} bytes")
         chunks, size = [], 0
-        deadline = asyncio.get_running_loop().time() + self.timeout
-        while True:
-            try:
-                message = await asyncio.wait_for(receive(), max(0.0, deadline - asyncio.get_running_loop().time()))
-            except TimeoutError:
-                return await _send_error(send, 408, f"not received within {self.timeout:g} s")
-            if message["type"] != "http.request":
-                break
-            chunks.append(message.get("body", b""))
-            size += len(chunks[-1])
-            if size > self.limit:
-                return await _send_error(send, 413, f"larger than {self.limit} bytes")
-            if not message.get("more_body", False):
-                break
+        try:  # one deadline for the whole body (a timer, not a task per message as wait_for makes)
+            async with asyncio.timeout(self.timeout):
+                while True:
+                    message = await receive()
+                    if message["type"] != "http.request":
+                        break
+                    chunks.append(message.get("body", b""))
+                    size += len(chunks[-1])
+                    if size > self.limit:
+                        break
+                    if not message.get("more_body", False):
+                        break
+        except TimeoutError:
+            return await _send_error(send, 408, f"not received within {self.timeout:g} s")
+        if size > self.limit:
+            return await _send_error(send, 413, f"larger than {self.limit} bytes")
         body, replayed = b"".join(chunks), False
 
         async def replay() -> Message:
