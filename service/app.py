@@ -11,6 +11,7 @@ from typing import Any
 
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
+from fastapi.responses import JSONResponse, Response
 from fastapi_offline import FastAPIOffline
 from graspopt.solver import cache
 from graspopt.solver.kernels import hold_blas_to_one_thread
@@ -83,6 +84,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def healthz() -> dict[str, str]:
         """Liveness: the process answers."""
         return {"status": "ok", "version": VERSION}
+
+    @app.get("/readyz", operation_id="readyz", tags=["ops"], responses={503: {"description": "Still starting."}})
+    async def readyz() -> Response:
+        """Readiness: the worker processes have started, so that a request that needs one is not
+        queued behind their start-up (a second or two, on CPU the small solves then share). 503
+        until then: a load balancer sends traffic once this answers 200."""
+        ready = workers.ready
+        body = {"status": "ready" if ready else "starting", "version": VERSION}
+        return JSONResponse(body, status_code=200 if ready else 503)
 
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
     app.add_middleware(JsonBodies)  # before the body is read: a form's body is not worth reading

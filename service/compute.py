@@ -72,6 +72,7 @@ class Compute:
         self._pool: ProcessPool | None = None
         self._lock = threading.Lock()
         self.in_flight = 0  # cost units admitted and not yet answered (event-loop thread only)
+        self._warming: list[Any] = []  # the start-up tasks of the worker processes
 
     @property
     def pool(self) -> ProcessPool:
@@ -89,8 +90,15 @@ class Compute:
 
     def warm(self) -> None:
         """Start the workers now (their first import takes a second or two), not on the first request."""
-        for _ in range(self.settings.compute_processes):
+        self._warming = [
             self.pool.schedule(work.from_body, args=(work.analyse, b"{}"))
+            for _ in range(self.settings.compute_processes)
+        ]
+
+    @property
+    def ready(self) -> bool:
+        """Whether the worker processes have started (each answered its start-up task)."""
+        return all(task.done() for task in self._warming)
 
     def close(self) -> None:
         with self._lock:

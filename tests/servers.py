@@ -18,7 +18,8 @@ def free_port() -> int:
 
 
 def start(**settings: str) -> tuple[subprocess.Popen, str]:
-    """A server with ``GRASPOPT_<NAME>`` settings (access log off); returns it and its URL once it answers."""
+    """A server with ``GRASPOPT_<NAME>`` settings (access log off); returns it and its URL once it
+    is ready (/readyz: its worker processes started, as a load balancer would wait for)."""
     port = free_port()
     env = os.environ | {"GRASPOPT_ACCESS_LOG": "false"} | {f"GRASPOPT_{k.upper()}": v for k, v in settings.items()}
     proc = subprocess.Popen(
@@ -31,7 +32,7 @@ def start(**settings: str) -> tuple[subprocess.Popen, str]:
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         try:
-            if httpx.get(f"{url}/healthz", timeout=1).status_code == 200:
+            if httpx.get(f"{url}/readyz", timeout=1).status_code == 200:
                 return proc, url
         except httpx.HTTPError:
             time.sleep(0.1)

@@ -417,3 +417,33 @@ def test_evaluate_and_design_take_a_bare_spec_as_solve_does(client):
     assert r.status_code == 422 and r.json()["errors"][0]["field"] == "loads"
     r = client.post("/v1/design", params={"loads": "[[0, 0"}, json=spec)
     assert r.status_code == 422 and r.json()["errors"][0]["field"] == "loads"
+
+
+# --- readiness ------------------------------------------------
+
+
+def test_readyz_answers_503_until_the_workers_have_started():
+    """Readiness follows the worker processes' start-up tasks (a real pool): not ready just after
+    they are scheduled, ready once each has answered."""
+    import time
+
+    from graspopt.service import compute
+
+    c = compute.create(Settings(compute_processes=2))
+    try:
+        assert c.ready  # nothing scheduled: nothing to wait for
+        c.warm()
+        assert not c.ready  # a spawned worker imports for a second or more
+        deadline = time.monotonic() + 120
+        while not c.ready and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert c.ready
+    finally:
+        c.close()
+    with TestClient(create_app(Settings(compute_processes=1))) as tc:
+        first = tc.get("/readyz")
+        assert first.status_code in (200, 503) and first.json()["status"] in ("ready", "starting")
+        deadline = time.monotonic() + 120
+        while tc.get("/readyz").status_code != 200 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert tc.get("/readyz").json() == {"status": "ready", "version": tc.get("/healthz").json()["version"]}
