@@ -13,6 +13,7 @@ from pathlib import Path
 import httpx
 import numpy as np
 import pytest
+from fastapi import APIRouter, Request, Response
 from fastapi.testclient import TestClient
 from graspopt import solver
 from graspopt.service.app import app, create_app
@@ -419,7 +420,7 @@ def test_evaluate_and_design_take_a_bare_spec_as_solve_does(client):
     assert r.status_code == 422 and r.json()["errors"][0]["field"] == "loads"
 
 
-# --- readiness ------------------------------------------------
+# --- readiness and the quick routes ------------------------------------------------
 
 
 def test_readyz_answers_503_until_the_workers_have_started():
@@ -447,3 +448,54 @@ def test_readyz_answers_503_until_the_workers_have_started():
         while tc.get("/readyz").status_code != 200 and time.monotonic() < deadline:
             time.sleep(0.1)
         assert tc.get("/readyz").json() == {"status": "ready", "version": tc.get("/healthz").json()["version"]}
+
+
+def _untimed(body: dict) -> dict:
+    return {k: _untimed(v) if isinstance(v, dict) else v for k, v in body.items() if not k.endswith("time_s")}
+
+
+@pytest.mark.parametrize(
+    "path, spelt",
+    [
+        ("/v1/solve", "?bases=false&frame=world"),
+        ("/v1/solve/batch", "?bases=false"),
+        ("/v1/evaluate", "?directions=axes"),
+    ],
+)
+def test_a_request_without_a_query_is_answered_as_with_the_defaults_spelt_out(client, path, spelt):
+    """The quick routes call the endpoint with the query's defaults when there is no query: the
+    answer is the one FastAPI's own handler gives with the defaults given explicitly."""
+    spec = example("paper-4.4")
+    body = {"specs": [spec, {"contacts": 3}]} if path.endswith("batch") else spec
+    quick, full = client.post(path, json=body), client.post(path + spelt, json=body)
+    assert quick.status_code == full.status_code == 200
+    assert quick.headers["content-type"] == full.headers["content-type"]
+    if path.endswith("batch"):
+        assert [_untimed(r) for r in quick.json()["results"]] == [_untimed(r) for r in full.json()["results"]]
+    else:
+        assert _untimed(quick.json()) == _untimed(full.json())
+
+
+def test_a_bad_query_is_still_refused_by_fastapi(client):
+    r = client.post("/v1/solve?frame=sideways", json=example("paper-4.4"))
+    assert r.status_code == 422
+    assert any("frame" in e["field"] for e in r.json()["errors"]), r.json()
+
+
+def test_only_endpoints_that_answer_a_response_take_the_quick_path():
+    from graspopt.service.routes import solve
+    from graspopt.service.routes.shared import api_router
+
+    assert solve.router.routes[1].get_route_handler().__name__ == "quick"
+    r: APIRouter = api_router()
+
+    @r.post("/dict")
+    async def gives_a_dict(request: Request) -> dict:
+        return {}
+
+    @r.post("/response")
+    async def gives_a_response(request: Request, flag: bool = False) -> Response:
+        return Response(b"{}")
+
+    handlers = {route.path: route.get_route_handler().__name__ for route in r.routes}
+    assert handlers["/response"] == "quick" and handlers["/dict"] != "quick"

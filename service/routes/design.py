@@ -4,15 +4,15 @@ from __future__ import annotations
 
 from typing import Literal
 
-from fastapi import APIRouter, Query, Request, Response
+from fastapi import Query, Request, Response
 from graspopt.solver.design.models import DesignRequest, DesignResult
 from graspopt.solver.model.spec import GraspSpec
 
 from .. import work
 from ..compute import compute_of
-from .shared import BARE, posted
+from .shared import BARE, api_router, posted
 
-router = APIRouter(prefix="/v1", tags=["grasp"])
+router = api_router(prefix="/v1", tags=["grasp"])
 
 
 @posted(router, "/design", DesignResult, "design", DesignRequest, GraspSpec)

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Query, Request, Response
+from fastapi import Query, Request, Response
 from graspopt.solver.model.spec import GraspSpec
 from graspopt.solver.quality.models import EvaluateBatchRequest, EvaluateRequest, EvaluateResult
 from pydantic import BaseModel, Field
 
 from .. import work
 from ..compute import compute_of
-from .shared import BARE, BatchError, posted
+from .shared import BARE, BatchError, api_router, posted
 
-router = APIRouter(prefix="/v1", tags=["grasp"])
+router = api_router(prefix="/v1", tags=["grasp"])
 
 
 class EvaluateBatchResponse(BaseModel):

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 from typing import Literal
 
-from fastapi import APIRouter, Query, Request, Response
+from fastapi import Query, Request, Response
 from graspopt.solver.model.result import Scene
 from graspopt.solver.model.spec import GraspSpec
 
 from .. import work
 from ..compute import compute_of
-from .shared import ERRORS, posted, request_body
+from .shared import ERRORS, api_router, posted, request_body
 
-router = APIRouter(prefix="/v1", tags=["grasp"])
+router = api_router(prefix="/v1", tags=["grasp"])
 
 
 @posted(router, "/scene", Scene, "scene", GraspSpec)

@@ -3,11 +3,14 @@ and the entries of a batch's answer."""
 
 from __future__ import annotations
 
+import typing
 from collections.abc import Callable
 from typing import Any
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Request
+from fastapi.routing import APIRoute
 from pydantic import BaseModel, Field
+from starlette.responses import Response
 
 from ..errors import ErrorBody
 
@@ -59,3 +62,40 @@ def posted(
         responses=ERRORS,
         openapi_extra=request_body(*bodies),
     )
+
+
+class QuickRoute(APIRoute):
+    """A route whose requests without a query string call the endpoint with its query parameters'
+    defaults, skipping FastAPI's solving of them (a third of its own cost per request on
+    /v1/solve: the bench, benchmarks/load_test.py). With a query string, or on a route that
+    has more than a request and query parameters with defaults, FastAPI's handler runs as
+    always, so validation, its errors and the OpenAPI document are FastAPI's.
+
+    Only an endpoint annotated to return a ``Response`` is called directly (FastAPI would
+    serialise anything else); the endpoints here read their bodies themselves and return one."""
+
+    def get_route_handler(self) -> Callable[[Request], Any]:
+        handler = super().get_route_handler()
+        d = self.dependant
+        others = d.path_params or d.header_params or d.cookie_params or d.body_params or d.dependencies
+        try:
+            answers = typing.get_type_hints(self.endpoint).get("return")
+        except NameError:  # an annotation it cannot resolve: not one it can vouch for
+            answers = None
+        if (others or d.request_param_name is None or any(p.field_info.is_required() for p in d.query_params)
+                or not (isinstance(answers, type) and issubclass(answers, Response))):  # fmt: skip
+            return handler
+        defaults = {p.name: p.field_info.default for p in d.query_params}
+        endpoint, name = self.endpoint, d.request_param_name
+
+        async def quick(request: Request) -> Response:
+            if request.scope.get("query_string"):
+                return await handler(request)  # type: ignore[no-any-return]
+            return await endpoint(**{name: request}, **defaults)  # type: ignore[no-any-return]
+
+        return quick
+
+
+def api_router(**options: Any) -> APIRouter:
+    """The API's routers: ``APIRouter(**options)`` whose routes are :class:`QuickRoute`."""
+    return APIRouter(route_class=QuickRoute, **options)

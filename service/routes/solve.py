@@ -4,16 +4,16 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from fastapi import APIRouter, Request, Response
+from fastapi import Request, Response
 from graspopt.solver.model.result import Analysis, SolveResult
 from graspopt.solver.model.spec import GraspSpec
 from pydantic import BaseModel, Field
 
 from .. import work
 from ..compute import compute_of
-from .shared import BASES, FRAME, BatchError, posted
+from .shared import BASES, FRAME, BatchError, api_router, posted
 
-router = APIRouter(prefix="/v1", tags=["grasp"])
+router = api_router(prefix="/v1", tags=["grasp"])
 
 
 class BatchRequest(BaseModel):
