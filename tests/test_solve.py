@@ -533,3 +533,25 @@ def test_a_program_without_an_interior_is_answered():
     assert r["margin"] == pytest.approx(0.0, abs=1e-7)
     cross = solver.solve(case | {"solver": "highs"}, subspace="internal")
     assert cross["status"] == "optimal" and cross["margin"] == pytest.approx(r["margin"], abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    "case", ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4", "paper-4.1-preloaded", 3, 5, 8, 13]
+)
+def test_the_benchmarks_straightforward_pipeline_finds_the_same_margin(case):
+    """The bench's ``pipeline`` (G, J, K, the SVD decomposition and the program, written from the
+    definitions with none of graspopt) is an independent formulation: its margin is solve's."""
+    from graspopt.bench import pipeline
+    from graspopt.bench.grasps import random_grasp
+
+    spec = example(case) if isinstance(case, str) else random_grasp(case, seed=case)
+    assert pipeline.covered(spec)
+    want = solver.solve(spec)["objective"]["value"]
+    assert pipeline.margin(spec) == pytest.approx(want, rel=1e-6, abs=1e-6)
+
+
+def test_the_benchmarks_pipeline_states_only_what_it_covers():
+    from graspopt.bench import pipeline
+
+    for name in ("allegro-power", "paper-4.4-small-motion", "mujoco-three-finger-box"):
+        assert not pipeline.covered(example(name)) and pipeline.margin(example(name)) is None, name

@@ -11,6 +11,9 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
 ``cold``      the same with every cache cleared: the first solve of a new geometry;
 ``bare_cold`` Clarabel alone, set up from the matrices in its own form (made beforehand) and
               solved: the floor of ``cold``;
+``pipeline``  the straightforward numpy/scipy pipeline of a new geometry, from the definitions
+              (:mod:`.pipeline`: G, J, K, the SVD decomposition, the same program, Clarabel
+              set-up and solve), where it states the spec's program: what ``cold`` replaces;
 ``cvxpy``     ``solver.solve`` with ``solver: cvxpy`` (decomposition reused, the
               reference formulation rebuilt per call);
 ``baseline``  the straightforward alternative: decompose, then write the same
@@ -20,7 +23,7 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
               on loads around the spec's; not interleaved: another process), where it exports.
 
 Reported: medians, each method's ratio to ``fast``, Clarabel's own solve time,
-and whether ``fast`` and ``baseline`` agree. The methods are timed in turn, in
+and whether ``fast`` agrees with ``baseline`` and with ``pipeline``. The methods are timed in turn, in
 blocks, round after round (see :func:`graspopt.bench.timing.interleaved`), so that the machine's
 noise falls on all of them alike: absolute times on shared machines are noisy;
 the ratios are the result.
@@ -46,6 +49,7 @@ from graspopt.solver.results.handle import compile as compile_grasp
 from graspopt.solver.results.solve import solve
 from graspopt.solver.subspaces.decomposition import decompose
 
+from . import pipeline
 from .grasps import random_grasp
 from .timing import clear_caches, interleaved, write_csv
 
@@ -55,7 +59,7 @@ PAPER = ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
 #: the fiber too).
 BOUNDED = ["paper-4.4-small-motion", "allegro-fingertip"]
 SIZES = [3, 8, 16, 32, 64]
-METHODS = ["fast", "handle", "arrays", "bare", "cold", "bare_cold", "cvxpy", "baseline", "osqp", "highs"]
+METHODS = ["fast", "handle", "arrays", "bare", "cold", "bare_cold", "pipeline", "cvxpy", "baseline", "osqp", "highs"]
 
 
 def _cold(spec: dict[str, Any]) -> dict[str, Any]:
@@ -128,12 +132,15 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
         "bare": bare,
         "cold": lambda k: _cold(specs[k % 16]),
         "bare_cold": bare_cold,
+        "pipeline": lambda k: pipeline.margin(specs[k % 16]),
         "cvxpy": lambda k: solve(by["cvxpy"][k % 16]),
         "baseline": lambda k: _baseline(specs[k % 16]),
         "osqp": lambda k: solve(by["osqp"][k % 16]),
         "highs": lambda k: solve(by["highs"][k % 16]),
     }
-    row: dict[str, Any] = {"case": name, "contacts": len(spec["contacts"])}
+    if not pipeline.covered(spec):
+        del runs["pipeline"]
+    row: dict[str, Any] = {"case": name, "contacts": len(spec["contacts"]), "pipeline": None}
     for method, times in interleaved(runs, budget, max_rounds).items():
         row[method] = statistics.median(times)
     fast = [solve(_with_load(spec, k)) for k in range(1, 21)]
@@ -146,8 +153,18 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
         for k, r in zip(range(1, 4), fast, strict=False)
     ]
     row["agree"] = all(same)
+    row["pipeline_agree"] = _pipeline_agrees(spec, fast[:3]) if "pipeline" in runs else None
     row["export"] = _exported(spec)
     return row
+
+
+def _pipeline_agrees(spec: dict[str, Any], fast: list[dict[str, Any]]) -> bool:
+    """The pipeline's margin equals fast's on the loads 1, 2, 3 (to 1e-4 of it, and of 1 N)."""
+    margins = [pipeline.margin(_with_load(spec, k)) for k in range(1, len(fast) + 1)]
+    return all(
+        m is not None and abs(r["objective"]["value"] - m) <= 1e-4 * (1 + abs(m))
+        for m, r in zip(margins, fast, strict=True)
+    )
 
 
 def _exported(spec: dict[str, Any]) -> float | None:
@@ -188,26 +205,34 @@ def table(rows: list[dict[str, Any]]) -> str:
     head += f" {'clarabel':>9} {'total/cl':>8} {'agree':>5}"
     out = [head, "-" * len(head)]
     for r in rows:
-        cells = [f"{r[m] * 1e6:7.0f} ({r[m] / r['fast']:4.1f}x)" for m in METHODS]
+        cells = ["-" if r[m] is None else f"{r[m] * 1e6:7.0f} ({r[m] / r['fast']:4.1f}x)" for m in METHODS]
         out.append(
             f"{r['case']:<{c}} {r['contacts']:>3} {r['e']:>3} "
             + " ".join(f"{c:>14}" for c in cells)
-            + f" {r['clarabel_solve'] * 1e6:9.0f} {r['fast_total'] / r['clarabel_solve']:8.1f} {str(r['agree']):>5}"
+            + f" {r['clarabel_solve'] * 1e6:9.0f} {r['fast_total'] / r['clarabel_solve']:8.1f} {_agree(r):>5}"
         )
     out.append("times: median µs per solve (ratio to fast); clarabel: Clarabel's own solve time, µs;")
-    out.append("total/cl: solve()'s own total time over Clarabel's solve time; agree: fast == baseline optimum")
+    out.append("total/cl: solve()'s own total time over Clarabel's solve time; agree: fast == baseline optimum,")
+    out.append("and == pipeline's where it runs ('-': not stated by the pipeline)")
     out.append("")
     out.append("against Clarabel alone on the same program (the floor):")
-    ratios = ("fast/bare", 10), ("handle/bare", 12), ("arrays/bare", 12), ("export/bare", 12), ("cold/bare_cold", 15)
+    ratios = (("fast/bare", 10), ("handle/bare", 12), ("arrays/bare", 12), ("export/bare", 12),
+              ("cold/bare_cold", 15), ("cold/pipeline", 14))  # fmt: skip
     out.append(f"{'case':<{c}} " + " ".join(f"{name:>{width}}" for name, width in ratios) + f" {'handle rate':>12}")
     for r in rows:
         export = "-" if r.get("export") is None else f"{r['export'] / r['bare']:.2f}x"
+        cold = "-" if r.get("pipeline") is None else f"{r['cold'] / r['pipeline']:.2f}x"
         out.append(
             f"{r['case']:<{c}} {r['fast'] / r['bare']:9.2f}x {r['handle'] / r['bare']:11.2f}x"
-            f" {r['arrays'] / r['bare']:11.2f}x {export:>12} {r['cold'] / r['bare_cold']:14.1f}x"
+            f" {r['arrays'] / r['bare']:11.2f}x {export:>12} {r['cold'] / r['bare_cold']:14.1f}x {cold:>14}"
             f" {1e-3 / r['handle']:9.1f} kHz"
         )
     return "\n".join(out)
+
+
+def _agree(r: dict[str, Any]) -> str:
+    """``agree``: True when fast meets baseline and, where it ran, the pipeline."""
+    return str(r["agree"] and r.get("pipeline_agree") is not False)
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> bool:
@@ -224,7 +249,8 @@ def plot(rows: list[dict[str, Any]], path: Path) -> bool:
     ax = fig.add_subplot()
     n = [r["contacts"] for r in rnd]
     for m in METHODS:
-        ax.loglog(n, [r[m] * 1e3 for r in rnd], marker="o", label=m)
+        if all(r[m] is not None for r in rnd):
+            ax.loglog(n, [r[m] * 1e3 for r in rnd], marker="o", label=m)
     ax.loglog(n, [r["clarabel_solve"] * 1e3 for r in rnd], "k--", label="Clarabel's solve")
     ax.set_xticks(n, [str(int(k)) for k in n])  # the sizes measured, as plain numbers
     ax.xaxis.set_minor_formatter(NullFormatter())
