@@ -186,4 +186,5 @@ def _solve(spec: dict[str, Any], S: list[Array], models: list[str], J: Array, E:
     solver = clarabel.DefaultSolver(sparse.csc_matrix((e + 1, e + 1)), q, A, np.concatenate(c_all),
                                     [clarabel.NonnegativeConeT(len(nonneg)), *cones], settings)  # fmt: skip
     found = solver.solve()
-    return float(found.x[e]) if str(found.status) == "Solved" else None
+    # AlmostSolved: within reduced tolerances (seen on random-64), what a user would take too
+    return float(found.x[e]) if str(found.status) in ("Solved", "AlmostSolved") else None
