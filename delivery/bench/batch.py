@@ -21,6 +21,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from graspopt import batch
 from graspopt.solver import cache
@@ -28,11 +29,16 @@ from graspopt.solver import cache
 from .grasps import random_grasp
 
 
-def _strip(line: str) -> tuple[str, float]:
-    """What must agree between runs: the status and the margin (to the solver's accuracy, 1e-6 N: a run
-    that finds a geometry in its cache updates a set-up solver instead of setting one up)."""
-    out = json.loads(line)
-    return out.get("status", "error"), round(out.get("margin") or 0.0, 6)
+def _strip(line: str) -> Any:
+    """What must agree between runs: the whole line but its timings (every answer is an updated
+    solver's, so a run that finds a geometry cached answers it to the bit as a cold one)."""
+
+    def untimed(x: Any) -> Any:
+        if isinstance(x, dict):
+            return {k: untimed(v) for k, v in x.items() if not k.endswith("time_s")}
+        return [untimed(v) for v in x] if isinstance(x, list) else x
+
+    return untimed(json.loads(line))
 
 
 #: Lines written before the steady clock starts (see the module docstring).
@@ -71,7 +77,7 @@ def run(lines: int = 1000, contacts: int = 8, ray: bool = False) -> dict[str, Ra
         source = Path(tmp) / "in.jsonl"
         source.write_text("".join(json.dumps(random_grasp(contacts, seed=k)) + "\n" for k in range(lines)))
         found: dict[str, list[Rate]] = {r: [] for r in runs}
-        outputs: dict[str, list[tuple[str, float]]] = {}
+        outputs: dict[str, list[Any]] = {}
         for name in runs * 2:
             out = Path(tmp) / f"out-{name}.jsonl"
             found[name].append(_timed(source, out, name, lines))

@@ -20,7 +20,8 @@ For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
               program in cvxpy and solve it, per call;
 ``osqp``, ``highs``  the linearised (8-facet pyramid) program through qpsolvers;
 ``export``    ``graspopt export``'s C library, timed in C by its bench (median of 10,000 calls
-              on loads around the spec's; not interleaved: another process), where it exports.
+              on loads around the spec's; not interleaved: another process), where it exports
+              (up to ``EXPORT_MAX_CONTACTS`` contacts: beyond, the generated C takes long to compile).
 
 Reported: medians, each method's ratio to ``fast``, Clarabel's own solve time,
 and whether ``fast`` agrees with ``baseline`` and with ``pipeline``. The methods are timed in turn, in
@@ -167,9 +168,18 @@ def _pipeline_agrees(spec: dict[str, Any], fast: list[dict[str, Any]]) -> bool:
     )
 
 
+#: Contacts of the largest grasp the export column builds: QOCOGEN unrolls the program's LDL
+#: factorisation into straight-line C, and random-32's (4 MB of ldl.c) kept gcc -O3 busy for over
+#: ten minutes and 2 GB; random-16's compiles in seconds.
+EXPORT_MAX_CONTACTS = 16
+
+
 def _exported(spec: dict[str, Any]) -> float | None:
     """The exported C library's median solve [s], timed by its own bench; None where the grasp
-    does not export or the export extra or a C compiler is missing."""
+    does not export, is larger than ``EXPORT_MAX_CONTACTS``, or the export extra or a C compiler
+    is missing."""
+    if len(spec["contacts"]) > EXPORT_MAX_CONTACTS:
+        return None
     import json
     import subprocess
     import tempfile
@@ -238,6 +248,7 @@ def _agree(r: dict[str, Any]) -> str:
 def plot(rows: list[dict[str, Any]], path: Path) -> bool:
     """Time against the number of contacts, one line per method (False without matplotlib)."""
     try:
+        import matplotlib
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
         from matplotlib.ticker import NullFormatter
@@ -248,9 +259,11 @@ def plot(rows: list[dict[str, Any]], path: Path) -> bool:
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     n = [r["contacts"] for r in rnd]
-    for m in METHODS:
+    tab20 = matplotlib.colormaps["tab20"]  # a colour apiece: the default cycle has ten
+    colours = [tab20(k / 20) for k in (*range(0, 20, 2), *range(1, 20, 2))]
+    for m, colour in zip(METHODS, colours, strict=False):
         if all(r[m] is not None for r in rnd):
-            ax.loglog(n, [r[m] * 1e3 for r in rnd], marker="o", label=m)
+            ax.loglog(n, [r[m] * 1e3 for r in rnd], marker="o", label=m, color=colour)
     ax.loglog(n, [r["clarabel_solve"] * 1e3 for r in rnd], "k--", label="Clarabel's solve")
     ax.set_xticks(n, [str(int(k)) for k in n])  # the sizes measured, as plain numbers
     ax.xaxis.set_minor_formatter(NullFormatter())
