@@ -497,5 +497,9 @@ def test_only_endpoints_that_answer_a_response_take_the_quick_path():
     async def gives_a_response(request: Request, flag: bool = False) -> Response:
         return Response(b"{}")
 
+    @r.post("/plain")
+    def plain(request: Request) -> Response:
+        return Response(b"{}")
+
     handlers = {route.path: route.get_route_handler().__name__ for route in r.routes}
-    assert handlers["/response"] == "quick" and handlers["/dict"] != "quick"
+    assert handlers["/response"] == "quick" and handlers["/dict"] != "quick" and handlers["/plain"] != "quick"

@@ -3,6 +3,7 @@ and the entries of a batch's answer."""
 
 from __future__ import annotations
 
+import inspect
 import typing
 from collections.abc import Callable
 from typing import Any
@@ -71,8 +72,9 @@ class QuickRoute(APIRoute):
     has more than a request and query parameters with defaults, FastAPI's handler runs as
     always, so validation, its errors and the OpenAPI document are FastAPI's.
 
-    Only an endpoint annotated to return a ``Response`` is called directly (FastAPI would
-    serialise anything else); the endpoints here read their bodies themselves and return one."""
+    Only an ``async`` endpoint annotated to return a ``Response`` is called directly (FastAPI
+    would run a plain function in its thread pool and serialise anything else); the endpoints
+    here read their bodies themselves and return one."""
 
     def get_route_handler(self) -> Callable[[Request], Any]:
         handler = super().get_route_handler()
@@ -83,7 +85,8 @@ class QuickRoute(APIRoute):
         except NameError:  # an annotation it cannot resolve: not one it can vouch for
             answers = None
         if (others or d.request_param_name is None or any(p.field_info.is_required() for p in d.query_params)
-                or not (isinstance(answers, type) and issubclass(answers, Response))):  # fmt: skip
+                or not (isinstance(answers, type) and issubclass(answers, Response))
+                or not inspect.iscoroutinefunction(self.endpoint)):  # fmt: skip
             return handler
         defaults = {p.name: p.field_info.default for p in d.query_params}
         endpoint, name = self.endpoint, d.request_param_name
