@@ -136,9 +136,15 @@ class CapacitySolver:
             A = Csc(data, self._indices, self._indptr, (len(b), n))
             return Csc.zeros(n, n), self._q, A, b, self._cones
 
-        if self._solver is None:  # then updated all the same: a set-up solver's first solve differs
-            # from its updated ones in the last bits, and an answer must not depend on the cache
-            self._solver = clarabel.DefaultSolver(*problem(), settings(True))
+        if self._solver is None:
+            # set up on one fixed λ column (λ ≥ 0 alone), then updated like every later call: the
+            # solver keeps the scaling of the data it was set up with, and a set-up solver's first
+            # solve differs from its updated ones, so an answer must not depend on which direction
+            # (of which earlier evaluation) came first
+            fixed = np.concatenate([self._head, np.zeros(len(direction)), [-1.0]])
+            A = Csc(fixed, self._indices, self._indptr, (len(b), n))
+            self._solver = clarabel.DefaultSolver(Csc.zeros(n, n), self._q, A, b, self._cones, settings(True))
+            first = True
         if first:
             self._solver.update(A=data, b=b)
         else:
