@@ -32,12 +32,13 @@ def covered(spec: dict[str, Any]) -> bool:
     """Whether the pipeline states this spec's program (see the module docstring)."""
     limits = spec.get("limits") or {}
     objective = (spec.get("objective") or {}).get("kind", "max_margin")
-    uncovered = ("joint_displacement", "object_displacement", "joint_positions")
+    uncovered = ("joint_displacement", "object_displacement")
     return (
         "joints" in spec
         and objective == "max_margin"
         and (spec.get("friction_model") or {}).get("kind", "cone") == "cone"
         and not any(limits.get(k) is not None for k in uncovered)
+        and not isinstance(limits.get("joint_torque"), dict)  # bounds keyed by joint name
         and all("linear" in (c.get("compliance") or {}) for c in spec["contacts"])
     )
 
