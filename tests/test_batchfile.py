@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import itertools
 import json
+import multiprocessing
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -131,6 +133,32 @@ def test_two_workers_write_what_one_writes(tmp_path):
     assert graspopt("batch", str(source), "-o", str(one)).returncode == 0
     assert graspopt("batch", str(source), "-o", str(two), "--workers", "2").returncode == 0
     assert [_untimed(x) for x in one.read_text().splitlines()] == [_untimed(x) for x in two.read_text().splitlines()]
+
+
+def test_workers_fork_from_a_clean_server_while_another_thread_runs():
+    """A fork copies no other thread, so a lock one holds would stay held in the child: with a thread
+    running, the workers come from the forkserver, and answer what the caller's own process does."""
+    items = [(n, json.dumps(s)) for n, s in enumerate(GOOD, 1)]
+    alone = [_untimed(x) for x in local.results(iter(items), workers=1)]
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        workers = local.pool(2)
+        assert workers._ctx.get_start_method() == "forkserver"  # type: ignore[attr-defined]
+        workers.terminate()
+        assert [_untimed(x) for x in local.results(iter(items), workers=2)] == alone
+    finally:
+        stop.set()
+        other.join()
+
+
+def test_a_started_pool_ends_when_closed_before_its_first_line():
+    results = local.results(iter([(1, json.dumps(GOOD[0]))]), workers=2)
+    children = multiprocessing.active_children()
+    assert len(children) >= 2
+    results.close()  # type: ignore[attr-defined]
+    assert not any(c.is_alive() for c in children)
 
 
 def test_an_interrupted_run_resumes_without_redoing_or_losing_a_line(tmp_path):

@@ -6,7 +6,7 @@
   (``n`` counts from 1; ``status_code`` is what the service would answer).
 * Memory stays flat however long the file: lines are read as they are needed
   and at most ``window`` of them are in flight (a semaphore holds the reader).
-* Worker processes (``multiprocessing``, forkserver) solve in parallel; results are
+* Worker processes (``multiprocessing``: forked, :func:`graspopt.batch.local.pool`) solve in parallel; results are
   written in input order as soon as they are in, one whole line per write.
 * ``--resume`` counts the complete lines already in OUT (a cut-off last line is
   dropped), skips as many input lines and appends the rest, so an interrupted

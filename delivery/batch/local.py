@@ -6,7 +6,8 @@ import functools
 import multiprocessing
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
+from multiprocessing.pool import Pool
 
 from graspopt.solver.kernels import hold_blas_to_one_thread
 
@@ -22,10 +23,48 @@ def _quiet_worker() -> None:
     hold_blas_to_one_thread()  # workers share the cores: BLAS threads would only contend
 
 
+def pool(workers: int) -> Pool:
+    """``workers`` processes that have the solver imported.
+
+    In a process of one thread they are forked from it: they start in milliseconds, sharing the
+    imports it has made. With other threads running a fork could copy a lock one of them holds, so
+    they fork from a forkserver instead, a clean process that imports the solver once (a second
+    import, on start-up's clock).
+    """
+    if threading.active_count() == 1:
+        return multiprocessing.get_context("fork").Pool(workers, initializer=_quiet_worker)
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload([lines.__name__])
+    return context.Pool(workers, initializer=_quiet_worker)
+
+
 def results(items: Iterator[tuple[int, str]], workers: int, task: Task = SOLVE) -> Iterator[str]:
+    """Each item's result line, in order. The workers start now, before the caller starts a thread
+    of its own (a progress bar's), so that they can fork from it (:func:`pool`)."""
     if workers <= 1:
-        yield from (solve_line(item, task) for item in items)
-        return
+        return (solve_line(item, task) for item in items)
+    return _Started(pool(workers), items, workers, task)
+
+
+class _Started(Iterator[str]):
+    """The lines of a pool that has started: closing it ends the pool even before the first line."""
+
+    def __init__(self, workers_pool: Pool, items: Iterator[tuple[int, str]], workers: int, task: Task):
+        self._pool = workers_pool
+        self._lines = _in_order(workers_pool, items, workers, task)
+
+    def __next__(self) -> str:
+        return next(self._lines)
+
+    def close(self) -> None:
+        self._lines.close()
+        self._pool.terminate()
+        self._pool.join()
+
+
+def _in_order(
+    workers_pool: Pool, items: Iterator[tuple[int, str]], workers: int, task: Task
+) -> Generator[str, None, None]:
     window = threading.BoundedSemaphore(WINDOW_PER_WORKER * workers)
     stopping = threading.Event()
 
@@ -38,17 +77,12 @@ def results(items: Iterator[tuple[int, str]], workers: int, task: Task = SOLVE) 
                     return
             yield item
 
-    # forkserver: workers fork from a clean server that has imported the solver once (fast to start,
-    # and safe: the server has none of this process's threads); the imports are done before it forks
-    context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload([lines.__name__])
-    pool = context.Pool(workers, initializer=_quiet_worker)
     try:
-        for line in pool.imap(functools.partial(solve_line, task=task), bounded(), chunksize=CHUNK):
+        for line in workers_pool.imap(functools.partial(solve_line, task=task), bounded(), chunksize=CHUNK):
             window.release()
             yield line
-        pool.close()
+        workers_pool.close()
     finally:
         stopping.set()
-        pool.terminate()
-        pool.join()
+        workers_pool.terminate()
+        workers_pool.join()

@@ -74,10 +74,21 @@ def run(
 
         lines = ray_tasks.results(items, workers, address, task)
     else:
-        lines = local.results(items, workers, task)
+        lines = local.results(items, workers, task)  # its workers start now, before the bar's thread
+    try:
+        bar = _progress(source, skipped, sys.stderr.isatty() if progress is None else progress)
+        return _write(lines, out, "a" if resume else "w", bar, skipped, on_line)
+    finally:
+        close = getattr(lines, "close", None)
+        if close is not None:
+            close()
+
+
+def _write(
+    lines: Iterator[str], out: Path, mode: str, bar: Any, skipped: int, on_line: Callable[[int], None] | None
+) -> Outcome:
     written = 0
-    bar = _progress(source, skipped, sys.stderr.isatty() if progress is None else progress)
-    with out.open("a" if resume else "w", encoding="utf-8") as sink:
+    with out.open(mode, encoding="utf-8") as sink:
         try:
             for line in lines:
                 sink.write(line + "\n")  # one whole line per write: an interruption leaves whole lines
