@@ -150,8 +150,9 @@ def test_the_readout_kernel_refuses_shapes_that_disagree():
     six = np.ones(6)
     for y, y0, t0, w, u in [(none, one, one, six, six), (one, one, np.ones(2), six, six), (one, one, one, one, six),
                             (one, one, one, six, one)]:  # fmt: skip
-        with pytest.raises(ValueError, match="solution's shapes"):
-            reader.read(y, y0, t0, w, u)
+        for read in (reader.read, reader.read_arrays):
+            with pytest.raises(ValueError, match="solution's shapes"):
+                read(y, y0, t0, w, u)
 
 
 def test_a_library_caller_keeps_its_blas_threads():

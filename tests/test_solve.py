@@ -366,6 +366,10 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
         for key in ("normal_force", "tangential_force", "normal_moment", "margin"):
             assert got[key] == want[key] or abs(got[key] - want[key]) <= eps * max(1.0, m.length_scale), key
     assert c.readout.reader.joint_displacement(y, y0) == r.joint_displacement
+    # a control loop's read-out is the same numbers, bit for bit
+    t_, dq_, margin_ = c.readout.read_arrays(y, y0, t0, w, u)
+    assert t_.tolist() == r.t and margin_ == r.margin
+    assert (None if dq_ is None else dq_.tolist()) == r.joint_displacement
     if subspace == "active":
         # the read-out forms M y − M y0, displacements() M (y − y0): equal within the rule's own cut
         dq, du = displacements(d, y, y0)

@@ -118,12 +118,14 @@ cdef class Reader:
         finally:
             PyMem_Free(work)
 
-    cdef object _read(
+    cdef double _first(
         self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
-        const double[::1] u, double* z, double* v, double* s, double* margins,
+        const double[::1] u, double* z, double* v,
     ):
-        cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k, i, j
-        cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1], per = 12, end = per * k
+        """The first product of ``z = (y, y0, t0, w, u)`` into ``v`` with round-off set to 0; its
+        forces' round-off ``eps`` [N] returned (the second product's cut)."""
+        cdef Py_ssize_t l = self.l, b = self.b, i, j
+        cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1]
         for j in range(b):
             z[j], z[b + j] = y[j], y0[j]
         for j in range(l):
@@ -148,14 +150,18 @@ cdef class Reader:
             cut = eps * self.part_units[i] + y_cut * self.y_gains[i] + u_cut * self.u_gains[i]
             if fabs(v[i]) <= cut:
                 v[i] = 0.0
+        return eps
+
+    cdef object _read(
+        self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
+        const double[::1] u, double* z, double* v, double* s, double* margins,
+    ):
+        cdef Py_ssize_t l = self.l, q = self.q, k = self.k, i, j, end = 12 * k
+        cdef double eps = self._first(y, y0, t0, w, u, z, v), cut
         contacts = self._contacts(v, eps, s, margins)
         torques = [0.0 if fabs(s[end + j]) <= eps * self.torque_gains[j] else s[end + j] for j in range(q)]
         cdef double smallest = 0.0
-        cdef Py_ssize_t first_margin = -1
-        for i in range(k):
-            if not self.bonded[i] and (first_margin < 0 or margins[i] < smallest):
-                smallest = margins[i]
-                first_margin = i if first_margin < 0 else first_margin
+        cdef Py_ssize_t first_margin = self._smallest(margins, &smallest)
         least, weakest = None, []
         if first_margin >= 0:  # every contact tied with the smallest, in input order
             least = smallest
@@ -183,6 +189,49 @@ cdef class Reader:
             None if largest is None else Largest(*largest),
         )
 
+    cdef Py_ssize_t _smallest(self, const double* margins, double* smallest) noexcept:
+        """The first contact that has a margin (-1: none), and the smallest margin into ``smallest``."""
+        cdef Py_ssize_t i, first_margin = -1
+        for i in range(self.k):
+            if not self.bonded[i] and (first_margin < 0 or margins[i] < smallest[0]):
+                smallest[0] = margins[i]
+                first_margin = i if first_margin < 0 else first_margin
+        return first_margin
+
+    def read_arrays(
+        self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
+        const double[::1] u,
+    ):
+        """``(t, Δq, margin)`` of :meth:`read`, the same numbers, as two arrays (``Δq`` None without
+        moves) and a float (None: no contact has a margin), with no entry, list or dict written:
+        a control loop's read-out. Re-entrant."""
+        cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k, i
+        cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1]
+        if (y.shape[0], y0.shape[0], t0.shape[0], w.shape[0], u.shape[0]) != (b, b, l, 6, 6):
+            raise ValueError("read-out: the solution's shapes disagree")
+        cdef double* work = <double*> PyMem_Malloc((cols + rows + 12 * k + q + k) * sizeof(double))
+        if work == NULL:
+            raise MemoryError()
+        cdef double* v = work + cols
+        cdef double* margins = work + cols + rows + 12 * k + q
+        cdef double eps, smallest = 0.0
+        cdef double[::1] into
+        try:
+            eps = self._first(y, y0, t0, w, u, work, v)
+            self._margins(v, eps, work + cols + rows, margins)
+            t, dq = np.empty(l), None
+            into = t
+            for i in range(l):
+                into[i] = v[i]
+            if self.moves:
+                dq = np.empty(q)
+                into = dq
+                for i in range(q):
+                    into[i] = v[4 * l + i]
+            return t, dq, smallest if self._smallest(margins, &smallest) >= 0 else None
+        finally:
+            PyMem_Free(work)
+
     def contacts(self, const double[::1] t):
         """Each contact's entry (as in :meth:`read`) of the forces ``t`` (l) [N, N·m], with
         round-off of ``t``'s own largest force set to 0: one contact table for every result."""
@@ -198,29 +247,37 @@ cdef class Reader:
         finally:
             PyMem_Free(work)
 
-    cdef list _contacts(self, const double* t, double eps, double* s, double* margins):
-        """The second product of the clean ``t`` into ``s`` (12 k + q), each contact's margin into
-        ``margins`` (k; not written for a bonded one) and their entries, round-off ``eps`` set to 0."""
+    cdef void _margins(self, const double* t, double eps, double* s, double* margins) noexcept:
+        """The second product of the clean ``t`` into ``s`` (12 k + q) and each contact's margin into
+        ``margins`` (k; not written for a bonded one), round-off ``eps`` set to 0."""
         cdef Py_ssize_t l = self.l, q = self.q, k = self.k, i, j, r, per = 12
-        cdef double acc, fn, mn, tx, ty, tz, tm, ft2, ft, margin, moment_eps = eps * self.length_scale
+        cdef double acc, fn, tx, ty, tz, tm, margin
         for i in range(per * k + q):
             acc = 0.0
             for j in range(l):
                 acc += self.second[i, j] * t[j]
             s[i] = acc
+        for i in range(k):
+            if self.bonded[i]:
+                continue
+            r = per * i
+            fn = s[r + 6]
+            tx, ty, tz, tm = s[r + 8], s[r + 9], s[r + 10], s[r + 11]
+            margin = self.normal_gains[i] * fn - self.cone_gains[i] * sqrt(tx * tx + ty * ty + tz * tz + tm * tm)
+            margins[i] = 0.0 if fabs(margin) <= eps else margin
+
+    cdef list _contacts(self, const double* t, double eps, double* s, double* margins):
+        """The second product of the clean ``t`` into ``s`` (12 k + q), each contact's margin into
+        ``margins`` (k; not written for a bonded one) and their entries, round-off ``eps`` set to 0."""
+        cdef Py_ssize_t k = self.k, i, r, per = 12
+        cdef double fn, mn, ft, moment_eps = eps * self.length_scale
+        self._margins(t, eps, s, margins)
         contacts = []
         for i in range(k):
             r = per * i
             fn, mn = s[r + 6], s[r + 7]
-            tx, ty, tz, tm = s[r + 8], s[r + 9], s[r + 10], s[r + 11]
-            ft2 = tx * tx + ty * ty + tz * tz
-            ft = sqrt(ft2)
-            if self.bonded[i]:
-                reported = None
-            else:
-                margin = self.normal_gains[i] * fn - self.cone_gains[i] * sqrt(ft2 + tm * tm)
-                margin = 0.0 if fabs(margin) <= eps else margin
-                reported = margins[i] = margin
+            ft = sqrt(s[r + 8] * s[r + 8] + s[r + 9] * s[r + 9] + s[r + 10] * s[r + 10])
+            reported = None if self.bonded[i] else margins[i]
             contacts.append(
                 {
                     "name": self.names[i],

@@ -28,6 +28,8 @@ def _numbers(given: Any, count: int, field: str, what: str) -> list[float]:
     """``given`` as ``count`` floats, each finite and within ±1e9 (the spec's bound), or a
     :class:`SpecError` on ``field`` that says ``what`` to give."""
     try:  # a string is iterable too, and "123456" is no six numbers
+        if isinstance(given, np.ndarray):  # its tolist() is Python floats: float() is then a no-op
+            given = given.tolist() if given.ndim == 1 else []
         values = [] if isinstance(given, str | bytes) else [float(x) for x in given]
     except (TypeError, ValueError):
         values = []

@@ -52,6 +52,13 @@ class Readout:
         object displacement with the set-points held is ``u`` (``Decomposition.load_displacement``)."""
         return self.reader.read(y, y0, t0, w, u)
 
+    def read_arrays(
+        self, y: Array, y0: Array, t0: Array, w: Array, u: Array
+    ) -> tuple[Array, Array | None, float | None]:
+        """:meth:`read`'s ``t`` (l), ``Δq`` (q; None without moves) and margin (None: no contact has
+        one), the same numbers, with none of the result's lists and dicts (a control loop's)."""
+        return self.reader.read_arrays(y, y0, t0, w, u)
+
 
 def readout(d: Decomposition, basis: Array, active: bool, names: list[str], fiber: int = 0) -> Readout:
     """The read-out of a solve over ``basis`` (``E``, or ``A`` for every internal force);

@@ -9,7 +9,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..kernels.records import Reading
 from ..kinematics.resolve import resolved
 from ..linalg import Array
 from ..model import incremental
@@ -90,15 +89,16 @@ class _Answer(NamedTuple):
 
     sol: Solution
     report: list[dict[str, Any]]
-    reading: Reading
+    reading: Any  # a Reading, or read_arrays' (t, Δq, margin)
     status: str
     off: list[float]
     y: Array
     y0: Array
 
 
-def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call) -> _Answer:
-    """Optimise and read the solution off: the part :func:`_result` and :func:`solve_arrays_compiled` share."""
+def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call, arrays: bool = False) -> _Answer:
+    """Optimise and read the solution off: the part :func:`_result` and :func:`solve_arrays_compiled`
+    share (``arrays``: read as ``Readout.read_arrays``, the same numbers without the result's dicts)."""
     d, subspace, w = compiled.decomposition, compiled.subspace, call.wrench
     t0, y0 = parameters_of(d, subspace, w, call.forces)
     u_w = load_displacement_of(d, subspace, w, call.forces)
@@ -110,7 +110,8 @@ def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call) -> _Answer:
     if any(off):  # reported, not projected away: no contact force can hold it
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
-    return _Answer(sol, report, compiled.readout.read(y, y0_read, t0, w, u_w), status, off, y, y0)
+    read = compiled.readout.read_arrays if arrays else compiled.readout.read
+    return _Answer(sol, report, read(y, y0_read, t0, w, u_w), status, off, y, y0)
 
 
 def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None, frame: str) -> dict[str, Any]:
@@ -183,12 +184,12 @@ class Arrays(NamedTuple):
 def solve_arrays_compiled(spec: GraspSpec, compiled: CompiledGrasp, call: Call) -> Arrays:
     """What :func:`_result` gives of ``t``, ``Δq``, the margin and the status, with none of the
     rest: no contact entries' dicts, no validity report, no message."""
-    answer = _answer(spec, compiled, call)
-    r, status = answer.reading, answer.status
-    margin = None if status == "unbalanced" else r.margin
+    answer = _answer(spec, compiled, call, arrays=True)
+    (t, dq, margin), status = answer.reading, answer.status
+    if status == "unbalanced":
+        margin = None
     holds = status == "optimal" and (margin is None or margin >= -HOLD_TOLERANCE)
-    dq = None if r.joint_displacement is None else np.array(r.joint_displacement)
-    return Arrays(np.array(r.t), dq, margin, status, holds)
+    return Arrays(t, dq, margin, status, holds)
 
 
 def solve(

@@ -8,7 +8,6 @@ parametric program and only updates ``q`` and ``b`` between calls.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -197,7 +196,7 @@ def _solution(program: ConeProgram, sol: object | None, offset: float) -> Soluti
         status = "optimal" if ok else "infeasible"
         return Solution(status, np.zeros(0) if ok else None, offset if ok else None, 0, 0.0, "clarabel", "no variables")
     raw = str(sol.status).split(".")[-1]  # type: ignore[attr-defined]
-    status = status_of(sol)
+    status = STATUS.get(raw, "solver_error")  # status_of(sol), its name made once
     y = value = None
     if status == "optimal":
         x = np.asarray(sol.x)  # type: ignore[attr-defined]
@@ -258,7 +257,10 @@ def _updated(
     solver: clarabel.DefaultSolver | None, program: ConeProgram, q: Array, b: Array
 ) -> tuple[clarabel.DefaultSolver, Any]:
     """``solver`` (set up now when None) updated with ``q`` and ``b`` and solved (see :func:`answered`)."""
-    data = functools.partial(clarabel_data, dataclasses.replace(program, q=q, b=b))
+
+    def data() -> Data:  # the program in Clarabel's form, made only when needed: a copy per call costs
+        return clarabel_data(dataclasses.replace(program, q=q, b=b))
+
     if solver is None:
         solver = clarabel.DefaultSolver(*data(), settings(True))
     solver.update(q=q, b=b)
