@@ -77,21 +77,39 @@ def test_the_c_library_of_every_exportable_example_agrees(name, tmp_path):
     assert report["static_bytes"] > 0
 
 
+def _checked(spec: dict, folder: Path) -> dict | None:
+    s = parse_spec(spec)
+    try:
+        exported = export(s, folder, "grasp")
+    except SpecError:
+        return None
+    return check(s, exported, cases=10)
+
+
 @settings(
     max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
 )
 @given(solve_specs())
 def test_the_c_library_never_answers_wrong_on_random_grasps(tmp_path, spec):
     """Random grasps of every contact model, under normal-force, torque and displacement limits:
-    every answer the library gives is solve()'s (it may find none at an edge of the feasible set,
-    where QOCO stops and Clarabel's retries still converge: docs/export.md)."""
-    s = parse_spec(spec)
-    try:
-        exported = export(s, tmp_path / "x", "grasp")
-    except SpecError:
-        return
-    report = check(s, exported, cases=10)
-    assert report["safe"], report
+    every answer the library gives is solve()'s (a run may yet find one where it finds none:
+    docs/export.md, the check)."""
+    report = _checked(spec, tmp_path / "x")
+    assert report is None or report["safe"], report
+
+
+@settings(
+    max_examples=8,
+    derandomize=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(solve_specs())
+def test_the_c_library_agrees_on_a_fixed_set_of_random_grasps(tmp_path, spec):
+    """The same eight random grasps every run: the library answers every load solve() answers
+    (docs/export.md, the check)."""
+    report = _checked(spec, tmp_path / "x")
+    assert report is None or report["agree"], report
 
 
 def test_a_load_no_grasp_can_hold_gives_the_infeasible_status(tmp_path):
