@@ -153,7 +153,7 @@ def source(maps: ExportMaps, name: str) -> str:
 #define RANK_TOLERANCE {maps.tolerance!r}
 /* the solver's tolerances, tightest first: a program that stops short of one (a load near the
    edge, an optimum inside every limit) is solved again at the next; the last is QOCO's default */
-static const double TOLERANCES[] = {{1e-11, 1e-8, 1e-7}};
+static const double TOLERANCES[] = {{1e-10, 1e-8, 1e-7}};
 #define ATTEMPTS ((int)(sizeof(TOLERANCES) / sizeof(TOLERANCES[0])))
 #define INACCURATE_RESIDUAL 1e-6
 #define NONNEG {maps.nonneg}
@@ -254,6 +254,9 @@ int {name}_solve(const double load[6], const double *current_forces, {name}_resu
   }}
   if (!loaded) {{
     set_default_settings(&work);
+    /* no iterative refinement: a second product and pair of triangular solves per step that the
+       check's agreement does not need (export --check) */
+    work.settings.iter_ref_iters = 0;
     load_data(&work);
     loaded = 1;
   }}
