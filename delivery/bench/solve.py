@@ -1,6 +1,6 @@
 """The solve benchmark: the fast path against the straightforward alternative, side by side.
 
-For the paper's examples and random grasps of 3 to 64 contacts, time in one run:
+For the paper's examples, the Allegro power grasp and random grasps of 3 to 64 contacts, time in one run:
 
 ``fast``      ``solver.solve(spec)`` re-solving the same geometry with a new load
               each call (decomposition, program and Clarabel set-up reused);
@@ -59,6 +59,8 @@ PAPER = ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4"]
 #: fingertip grasp within its URDF limits, whose 16 joints are redundant (the program moves along
 #: the fiber too).
 BOUNDED = ["paper-4.4-small-motion", "allegro-fingertip"]
+#: A hand's whole-limb grasp: ten contacts on inner links, fingertips and the palm (the export's goal).
+HANDS = ["allegro-power"]
 SIZES = [3, 8, 16, 32, 64]
 METHODS = ["fast", "handle", "arrays", "bare", "cold", "bare_cold", "pipeline", "cvxpy", "baseline", "osqp", "highs"]
 
@@ -199,7 +201,9 @@ def _exported(spec: dict[str, Any]) -> float | None:
 
 def run(sizes: list[int] = SIZES, out_dir: Path | None = None, budget: float = 2.0) -> list[dict[str, Any]]:
     """Run the benchmark; write CSV (and a plot, when matplotlib is there) to ``out_dir``."""
-    cases = [(n, example(n)) for n in PAPER + BOUNDED] + [(f"random-{n}", random_grasp(n, seed=n)) for n in sizes]
+    cases = [(n, example(n)) for n in PAPER + BOUNDED + HANDS] + [
+        (f"random-{n}", random_grasp(n, seed=n)) for n in sizes
+    ]
     rows = [bench_case(name, spec, budget) for name, spec in cases]
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
