@@ -106,17 +106,26 @@ cdef class Reader:
         None without moves).
 
         Re-entrant: its work space is the call's own (threads share a compiled grasp)."""
-        cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k
-        cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1]
-        if (y.shape[0], y0.shape[0], t0.shape[0], w.shape[0], u.shape[0]) != (b, b, l, 6, 6):
-            raise ValueError("read-out: the solution's shapes disagree")
-        cdef double* work = <double*> PyMem_Malloc((cols + rows + 12 * k + q + k) * sizeof(double))
-        if work == NULL:
-            raise MemoryError()
+        cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1], k = self.k, q = self.q
+        cdef double* work = self._work(y, y0, t0, w, u)
         try:
             return self._read(y, y0, t0, w, u, work, work + cols, work + cols + rows, work + cols + rows + 12 * k + q)
         finally:
             PyMem_Free(work)
+
+    cdef double* _work(
+        self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
+        const double[::1] u,
+    ) except NULL:
+        """A read's work space (z, v, the second product, the margins), the solution's shapes checked
+        first: the loops read without bounds checks. The caller frees it."""
+        cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k
+        if (y.shape[0], y0.shape[0], t0.shape[0], w.shape[0], u.shape[0]) != (b, b, l, 6, 6):
+            raise ValueError("read-out: the solution's shapes disagree")
+        cdef double* work = <double*> PyMem_Malloc((self.first.shape[1] + self.first.shape[0] + 12 * k + q + k) * sizeof(double))
+        if work == NULL:
+            raise MemoryError()
+        return work
 
     cdef double _first(
         self, const double[::1] y, const double[::1] y0, const double[::1] t0, const double[::1] w,
@@ -205,13 +214,9 @@ cdef class Reader:
         """``(t, Δq, margin)`` of :meth:`read`, the same numbers, as two arrays (``Δq`` None without
         moves) and a float (None: no contact has a margin), with no entry, list or dict written:
         a control loop's read-out. Re-entrant."""
-        cdef Py_ssize_t l = self.l, q = self.q, b = self.b, k = self.k, i
+        cdef Py_ssize_t l = self.l, q = self.q, k = self.k, i
         cdef Py_ssize_t rows = self.first.shape[0], cols = self.first.shape[1]
-        if (y.shape[0], y0.shape[0], t0.shape[0], w.shape[0], u.shape[0]) != (b, b, l, 6, 6):
-            raise ValueError("read-out: the solution's shapes disagree")
-        cdef double* work = <double*> PyMem_Malloc((cols + rows + 12 * k + q + k) * sizeof(double))
-        if work == NULL:
-            raise MemoryError()
+        cdef double* work = self._work(y, y0, t0, w, u)
         cdef double* v = work + cols
         cdef double* margins = work + cols + rows + 12 * k + q
         cdef double eps, smallest = 0.0
