@@ -19,9 +19,11 @@ For the paper's examples, the Allegro power grasp and random grasps of 3 to 64 c
 ``baseline``  the straightforward alternative: decompose, then write the same
               program in cvxpy and solve it, per call;
 ``osqp``, ``highs``  the linearised (8-facet pyramid) program through qpsolvers;
-``export``    ``graspopt export``'s C library, timed in C by its bench (median of 10,000 calls
-              on loads around the spec's; not interleaved: another process), where it exports
-              (up to ``EXPORT_MAX_CONTACTS`` contacts: beyond, the generated C takes long to compile).
+``export``    ``graspopt export``'s C library, timed in C by its bench (the median of five turns of
+              2,000 calls on loads around the spec's), where it exports (up to
+              ``EXPORT_MAX_CONTACTS`` contacts: beyond, the generated C takes long to compile);
+              another process, so not in the interleaved rounds: each turn is followed by 200 of
+              ``bare``'s calls, and ``export/bare`` is over those (``bare_export``).
 
 Reported: medians, each method's ratio to ``fast``, Clarabel's own solve time,
 and whether ``fast`` agrees with ``baseline`` and with ``pipeline``. The methods are timed in turn, in
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import statistics
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -157,7 +160,7 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
     ]
     row["agree"] = all(same)
     row["pipeline_agree"] = _pipeline_agrees(spec, fast[:3]) if "pipeline" in runs else None
-    row["export"] = _exported(spec)
+    row["export"], row["bare_export"] = _exported(spec, bare)
     return row
 
 
@@ -176,12 +179,18 @@ def _pipeline_agrees(spec: dict[str, Any], fast: list[dict[str, Any]]) -> bool:
 EXPORT_MAX_CONTACTS = 16
 
 
-def _exported(spec: dict[str, Any]) -> float | None:
-    """The exported C library's median solve [s], timed by its own bench; None where the grasp
-    does not export, is larger than ``EXPORT_MAX_CONTACTS``, or the export extra or a C compiler
-    is missing."""
+#: Turns of the export's C bench and Clarabel's bare solve, one after the other: the C bench is
+#: another process, so it cannot join the interleaved rounds; turns put both on the machine alike.
+EXPORT_TURNS = 5
+
+
+def _exported(spec: dict[str, Any], bare: Callable[[int], Any]) -> tuple[float | None, float | None]:
+    """``(export, bare)``: the exported C library's median solve [s], timed by its own bench, and
+    Clarabel's bare update + solve, timed in turns with it; ``(None, None)`` where the grasp does
+    not export, is larger than ``EXPORT_MAX_CONTACTS``, or the export extra or a C compiler is
+    missing."""
     if len(spec["contacts"]) > EXPORT_MAX_CONTACTS:
-        return None
+        return None, None
     import json
     import subprocess
     import tempfile
@@ -193,10 +202,24 @@ def _exported(spec: dict[str, Any]) -> float | None:
 
         with tempfile.TemporaryDirectory() as folder:
             exe = compile_bench(export(spec, folder, "bench"))
-            done = subprocess.run([str(exe)], capture_output=True, text=True, check=True, timeout=600)
-            return float(json.loads(done.stdout)["median_s"])
+            exported, floor = [], []
+            for turn in range(EXPORT_TURNS):
+                done = subprocess.run([str(exe), "2000"], capture_output=True, text=True, check=True, timeout=600)
+                exported.append(float(json.loads(done.stdout)["median_s"]))
+                floor.append(statistics.median(_timed(bare, 1000 * turn, 200)))
+            return statistics.median(exported), statistics.median(floor)
     except (GraspoptError, subprocess.CalledProcessError, OSError):
-        return None
+        return None, None
+
+
+def _timed(fn: Callable[[int], Any], start: int, calls: int) -> list[float]:
+    """Each of ``calls`` calls' time [s], the k-th load from ``start`` on."""
+    times = []
+    for k in range(start, start + calls):
+        t = time.perf_counter()
+        fn(k)
+        times.append(time.perf_counter() - t)
+    return times
 
 
 def run(sizes: list[int] = SIZES, out_dir: Path | None = None, budget: float = 2.0) -> list[dict[str, Any]]:
@@ -234,7 +257,7 @@ def table(rows: list[dict[str, Any]]) -> str:
               ("cold/bare_cold", 15), ("cold/pipeline", 14))  # fmt: skip
     out.append(f"{'case':<{c}} " + " ".join(f"{name:>{width}}" for name, width in ratios) + f" {'handle rate':>12}")
     for r in rows:
-        export = "-" if r.get("export") is None else f"{r['export'] / r['bare']:.2f}x"
+        export = "-" if r.get("export") is None else f"{r['export'] / r['bare_export']:.2f}x"
         cold = "-" if r.get("pipeline") is None else f"{r['cold'] / r['pipeline']:.2f}x"
         out.append(
             f"{r['case']:<{c}} {r['fast'] / r['bare']:9.2f}x {r['handle'] / r['bare']:11.2f}x"
