@@ -244,11 +244,17 @@ def _load(w: Array) -> Any:
     return Load(force=tuple(w[:3].tolist()), moment=tuple(w[3:].tolist()))  # type: ignore[arg-type]
 
 
+#: The check's reference settings, tried in turn until one solves: Clarabel at 1e-13, and where
+#: that stops at "almost solved" (paper-4.4 under min_change with a margin, whose equilibrated
+#: program it cannot close that far), at 1e-11 without equilibration.
+TIGHT = ({"tol": 1e-13, "equilibrate_enable": True}, {"tol": 1e-11, "equilibrate_enable": False})
+
+
 def clarabel_answer(maps: ExportMaps, w: Array, forces: Any, tight: bool = True) -> tuple[str, Array, Array]:
     """``(status, t, Δq)`` of the exported program for ``(w, forces)`` solved by Clarabel: to 1e-13
-    (``tight``), the check's reference where the optimum is unique (``solve()`` stops at Clarabel's
-    default 1e-8 of the objective, which on a ``min_change`` from measured forces is 2e-5 of the
-    forces: docs/export.md); with its defaults, what ``solve()`` would give."""
+    (``tight``; :data:`TIGHT`), the check's reference where the optimum is unique (``solve()`` stops
+    at Clarabel's default 1e-8 of the objective, which on a ``min_change`` from measured forces is
+    2e-5 of the forces: docs/export.md); with its defaults, what ``solve()`` would give."""
     import clarabel
 
     tc = np.zeros(maps.T_t.shape[1]) if forces is None else np.asarray(forces, dtype=float)
@@ -259,11 +265,16 @@ def clarabel_answer(maps: ExportMaps, w: Array, forces: Any, tight: bool = True)
     cones = ([clarabel.NonnegativeConeT(maps.nonneg)] if maps.nonneg else []) + [
         clarabel.SecondOrderConeT(k) for k in maps.socs
     ]
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    if tight:
-        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-13
-        settings.max_iter = 400
-    sol = clarabel.DefaultSolver(P, c, sparse.csc_matrix(maps.G), h, cones, settings).solve()
+    for attempt in TIGHT if tight else ({},):
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        if attempt:
+            settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = attempt["tol"]
+            settings.equilibrate_enable = attempt["equilibrate_enable"]
+            settings.max_iter = 400
+        sol = clarabel.DefaultSolver(P, c, sparse.csc_matrix(maps.G), h, cones, settings).solve()
+        status = str(sol.status).split(".")[-1]
+        if status == "Solved":
+            break
     y = maps.Y @ np.asarray(sol.x)
-    return str(sol.status).split(".")[-1], maps.T_w @ w + maps.T_t @ tc + maps.E @ y, maps.D_y @ y + maps.D_t @ tc
+    return status, maps.T_w @ w + maps.T_t @ tc + maps.E @ y, maps.D_y @ y + maps.D_t @ tc
