@@ -258,7 +258,7 @@ def _updated(
 ) -> tuple[clarabel.DefaultSolver, Any]:
     """``solver`` (set up now when None) updated with ``q`` and ``b`` and solved (see :func:`answered`)."""
 
-    def data() -> Data:  # the program in Clarabel's form, made only when needed: a copy per call costs
+    def data() -> Data:  # the program in Clarabel's form, made only for a set-up or a retry, not per call
         return clarabel_data(dataclasses.replace(program, q=q, b=b))
 
     if solver is None:
