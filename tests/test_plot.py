@@ -136,10 +136,16 @@ def test_cli_plot_writes_png_svg_and_the_benchmark_figure(tmp_path):
             "clarabel_solve": 5e-5 * n,
             "fast_total": 1e-4 * n,
             "agree": True,
+            "pipeline": None if n == 8 else 2e-3,  # a column a method left empty, as bench's rows have them
+            "pipeline_agree": None if n == 8 else True,
+            "export": 3e-5 * n,
         }
         for n in (3, 8)
     ]
     bench.write_csv(rows, csv)
+    from graspopt.bench.timing import read_csv
+
+    assert read_csv(csv) == rows  # numbers, booleans and empty cells back as they were written
     r = run("plot", "--bench", str(csv), "-o", str(tmp_path / "bench.png"))
     assert r.returncode == 0, r.stderr
     assert png_size((tmp_path / "bench.png").read_bytes())[0] > 600

@@ -82,7 +82,8 @@ def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
 
 
 def read_csv(path: Path) -> list[dict[str, Any]]:
-    """Rows written by :func:`write_csv`, numbers as numbers.
+    """Rows written by :func:`write_csv`, numbers as numbers, ``True``/``False`` as booleans and an
+    empty cell (a method that did not run: None) as None.
 
     Raises
     ------
@@ -94,8 +95,8 @@ def read_csv(path: Path) -> list[dict[str, Any]]:
             rows = list(csv.DictReader(f))
         for r in rows:
             for k, v in r.items():
-                if k not in ("case", "agree"):
-                    r[k] = float(v)
+                if k != "case":
+                    r[k] = _cell(v)
     except OSError as exc:
         raise BenchFileError(f"{path}: {exc.strerror or exc} (run graspopt bench first)") from None
     except (ValueError, TypeError, csv.Error) as exc:
@@ -103,3 +104,9 @@ def read_csv(path: Path) -> list[dict[str, Any]]:
     if not rows:
         raise BenchFileError(f"{path}: no rows (run graspopt bench first)")
     return rows
+
+
+def _cell(text: str) -> float | bool | None:
+    """One cell of :func:`write_csv`'s: csv writes None as an empty cell and a bool by its name."""
+    named = {"": None, "True": True, "False": False}
+    return named[text] if text in named else float(text)
