@@ -154,9 +154,10 @@ def test_workers_fork_from_a_clean_server_while_another_thread_runs():
 
 
 def test_a_started_pool_ends_when_closed_before_its_first_line():
+    before = set(multiprocessing.active_children())
     results = local.results(iter([(1, json.dumps(GOOD[0]))]), workers=2)
-    children = multiprocessing.active_children()
-    assert len(children) >= 2
+    children = set(multiprocessing.active_children()) - before  # this pool's, not another test's
+    assert len(children) == 2
     results.close()  # type: ignore[attr-defined]
     assert not any(c.is_alive() for c in children)
 
