@@ -182,10 +182,22 @@ def complete_contacts(n: int, seed: int = 1) -> dict[str, Any]:
     return spec
 
 
-def test_a_worker_inside_a_long_native_call_and_a_queued_request_answer_within_the_budget(watched):
-    """170 complete contacts (1020 components, within the limit) take ~4 s in one LAPACK-bound kernel,
-    whose worker cannot run its SIGTERM handler: it is killed at the 2 s budget. A second request,
-    sent while the first holds the only worker, counts its wait: it too is answered by its budget."""
+@pytest.fixture
+def one_second() -> Iterator[Watch]:
+    """A service of one compute process and a 1 s budget: the largest spec within the limits runs
+    for 2.2 s in one kernel here, close to the module's 2 s budget on a fast machine."""
+    proc, url = servers.start(compute_processes="1", compute_budget_s="1")
+    yield Watch(url, proc)
+    proc.terminate()
+    proc.communicate(timeout=30)
+
+
+def test_a_worker_inside_a_long_native_call_and_a_queued_request_answer_within_the_budget(one_second):
+    """170 complete contacts (1020 components, within the limit) take 2.2 s in one LAPACK-bound
+    kernel, whose worker cannot run its SIGTERM handler: it is killed at the 1 s budget. A second
+    request, sent while the first holds the only worker, counts its wait: it too is answered by its
+    budget."""
+    watched = one_second
     stuck = json.dumps(complete_contacts(170)).encode()
     answers: dict[str, tuple[float, httpx.Response]] = {}
 
@@ -204,8 +216,8 @@ def test_a_worker_inside_a_long_native_call_and_a_queued_request_answer_within_t
     for t in threads:
         t.join()
     for name, (took, r) in answers.items():
-        assert r.status_code == 503 and "budget of 2 s" in r.json()["message"], (name, r.text[:200])
-        assert took < 2.0 + DEADLINE_MARGIN_S, f"{name}: answered after {took:.2f} s"
+        assert r.status_code == 503 and "budget of 1 s" in r.json()["message"], (name, r.text[:200])
+        assert took < 1.0 + DEADLINE_MARGIN_S, f"{name}: answered after {took:.2f} s"
     _settled(watched)  # the killed worker was replaced
 
 
