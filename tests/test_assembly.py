@@ -1,6 +1,7 @@
 """The compiled assembly of the parametric program (solver/optimisation/assembly.py) against its
 definition, ``parametric_program(build_problem(…, parametric=True))``: the same rows in the same
-order, the same cones and objective, on random grasps under every kind of limit and objective."""
+order with the same labels, the same cones and objective, and the same fiber columns and
+least-motion rows, on random grasps under every kind of limit and objective."""
 
 from __future__ import annotations
 
@@ -9,26 +10,27 @@ import pytest
 from graspopt.solver import decompose, grasp_matrices, parse_spec
 from graspopt.solver.model.errors import GraspoptError
 from graspopt.solver.model.examples import example, example_names
-from graspopt.solver.optimisation.assembly import parametric_of
-from graspopt.solver.optimisation.problem import build_problem
+from graspopt.solver.optimisation.assembly import fiber_rows_of, parametric_of
+from graspopt.solver.optimisation.least_motion import fiber_rows
+from graspopt.solver.optimisation.problem import build_problem, fiber_width
 from graspopt.solver.optimisation.program import ParametricProgram, parametric_program
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.strategies import solve_specs
+from tests.strategies import redundant_specs, solve_specs
 
 
 def _definition(spec, d, subspace: str) -> ParametricProgram:
-    """Over y alone, as the kernel writes it (the compiled grasp states the fiber's z by the
-    definition itself where a displacement is bounded and joints are redundant)."""
-    return parametric_program(build_problem(spec, d, subspace, parametric=True, fiber=False))
+    """Over y, and the fiber's z where a displacement is bounded and joints are redundant."""
+    return parametric_program(build_problem(spec, d, subspace, parametric=True))
 
 
 def _same(got: ParametricProgram, want: ParametricProgram) -> None:
-    """Equal programs: shapes, cones and indices exactly; entries to round-off of their scale
-    (the kernel sums its products in its own order)."""
+    """Equal programs: shapes, cones, labels and indices exactly; entries to round-off of their
+    scale (the kernel sums its products in its own order)."""
     g, w = got.program, want.program
     assert (g.cones, g.n_y, g.margin_index, g.offset) == (w.cones, w.n_y, w.margin_index, w.offset)
+    assert g.row_labels == w.row_labels
     assert (g.P is None) == (w.P is None)
     pairs = [("A", g.A, w.A), ("b", g.b, w.b), ("q", g.q, w.q), ("A_t", got.A_t, want.A_t)]
     pairs += [("P_t", got.P_t, want.P_t), ("q_t", got.q_t, want.q_t), ("P_tt", got.P_tt, want.P_tt)]
@@ -67,7 +69,7 @@ def limited_specs(draw: st.DrawFn) -> dict:
 def test_the_kernel_writes_the_program_the_definition_states(spec, subspace):
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
-    _same(parametric_of(s, d, subspace), _definition(s, d, subspace))
+    _check(s, d, subspace)
 
 
 def _examples() -> list[str]:
@@ -81,13 +83,51 @@ def _examples() -> list[str]:
     return out
 
 
+def _check(s, d, subspace: str) -> None:
+    """The program, and where it moves along the fiber, the least-motion QP's rows too."""
+    got = parametric_of(s, d, subspace)
+    _same(got, _definition(s, d, subspace))
+    r = fiber_width(s, d, subspace)
+    if r:
+        rows, want = fiber_rows_of(got, r), fiber_rows(build_problem(s, d, subspace, parametric=True), r)
+        assert rows.free == want.free
+        for a, b in ((rows.F_x, want.F_x), (rows.F_z, want.F_z), (rows.h, want.h)):
+            assert a.shape == b.shape
+            assert np.allclose(a, b, rtol=0.0, atol=1e-12 * (1.0 + np.abs(b).max(initial=0.0)))
+
+
+@st.composite
+def redundant_limited_specs(draw: st.DrawFn) -> dict:
+    """A wrist that carries the object (r ≥ 1) under displacement bounds: the fiber's columns."""
+    spec = draw(redundant_specs())
+    limits = spec["limits"]
+    if draw(st.booleans()):
+        limits["joint_displacement"] = draw(st.sampled_from([0.02, {"w0": 0.01}]))
+    if draw(st.booleans()) or "joint_displacement" not in limits:
+        limits["object_displacement"] = {
+            "translation": draw(st.sampled_from([None, 0.002])),
+            "rotation": draw(st.sampled_from([None, 0.05])),
+        }
+    if draw(st.booleans()):
+        limits["joint_torque"] = 3.0
+    return spec
+
+
+@settings(max_examples=60, deadline=None)
+@given(redundant_limited_specs())
+def test_the_fibers_columns_are_the_definitions(spec):
+    s = parse_spec(spec)
+    d = decompose(grasp_matrices(s), s.rank_tolerance)
+    _check(s, d, "active")
+
+
 @pytest.mark.parametrize("name", _examples())
 @pytest.mark.parametrize("subspace", ["active", "internal"])
 def test_every_shipped_example_gets_the_definitions_program(name, subspace):
     """Among them the URDF hands, whose position limits are enforced (a box of its own)."""
     s = parse_spec(example(name))
     d = decompose(grasp_matrices(s), s.rank_tolerance)
-    _same(parametric_of(s, d, subspace), _definition(s, d, subspace))
+    _check(s, d, subspace)
 
 
 def test_the_pyramids_are_the_definitions_own():

@@ -8,9 +8,9 @@ coordinates ``y_k`` per load::
     max_margin   max s_min   s.t.  margin_i(t_k) ≥ s_min ∀ i, k,  limits hold ∀ k
     min_preload  min Σ_i f_n,i(P s)  s.t.  margin_i(t_k) ≥ m ∀ i, k,  limits hold ∀ k
 
-with ``p + K e (+ 1)`` variables. Each load's rows are the solve's own program
-(:func:`solver.optimisation.program.cone_program` of the problem stated with ``θ = (t0, y0)``
-as columns) at ``t0 = −G_K^+ w_k + P s``: the columns of ``t0`` times ``P`` become
+with ``p + K e (+ 1)`` variables. Each load's rows are the solve's own parametric program
+(:func:`solver.optimisation.assembly.parametric_of`, over ``θ = (t0, y0, u_w)``) at
+``t0 = −G_K^+ w_k + P s``: the columns of ``t0`` times ``P`` become
 the preload's, the same for every load; ``y_k`` has a block of its own. The
 matrix is assembled sparse, so a long list of loads costs memory in proportion.
 """
@@ -26,9 +26,9 @@ from scipy import sparse
 
 from ..linalg import Array
 from ..model.spec import GraspSpec
+from ..optimisation.assembly import parametric_of
 from ..optimisation.backends.clarabel_ import CONES, answered, settings, status_of
 from ..optimisation.problem import GraspProblem, build_problem, current_coordinates, load_displacement_of
-from ..optimisation.program import cone_program
 from ..subspaces.decomposition import Decomposition
 
 OBJECTIVES = ("max_margin", "min_preload")
@@ -70,20 +70,21 @@ def design_program(
     problem = dataclasses.replace(problem, kind=kind, margin=0.0 if objective == "max_margin" else margin)
     if kind == "max_margin" and not problem.maximises_margin:  # no contact has a margin: limits only
         problem = dataclasses.replace(problem, kind="min_change")
-    full = cone_program(problem)
-    e, l, K, w = problem.e, len(problem.t0), len(loads), problem.width
-    A = full.A
-    A_y, A_t, A_y0, A_u = problem.column_blocks(A)
+    full = parametric_of(spec, d, "active", (kind, problem.margin))
+    prog = full.program
+    e, l, K = prog.n_y, len(problem.t0), len(loads)
+    A_y = prog.A[:, :e]
+    A_t, A_y0, A_u = full.A_t[:, :l], full.A_t[:, l : l + d.e], full.A_t[:, l + d.e :]  # θ = (t0, y0, u_w)
     y0, _ = current_coordinates(spec, d)
     # each load's constant rows, at its load part, the current y0 and its object displacement
     moved = [load_displacement_of(d, "active", wk, spec.current_forces) for wk in loads]
     b = np.concatenate(
-        [full.b - A_t @ d.load_part(wk) - A_y0 @ y0 - A_u @ u for wk, u in zip(loads, moved, strict=True)]
+        [prog.b - A_t @ d.load_part(wk) - A_y0 @ y0 - A_u @ u for wk, u in zip(loads, moved, strict=True)]
     )
     column_blocks = [sparse.kron(np.ones((K, 1)), sparse.csc_matrix(A_t @ d.P)), sparse.kron(sparse.eye(K), A_y)]
-    has_margin = full.margin_index is not None
+    has_margin = prog.margin_index is not None
     if has_margin:
-        column_blocks.append(sparse.kron(np.ones((K, 1)), sparse.csc_matrix(A[:, w : w + 1])))
+        column_blocks.append(sparse.kron(np.ones((K, 1)), sparse.csc_matrix(prog.A[:, e : e + 1])))
     n = d.p + K * e + (1 if has_margin else 0)
     q = np.zeros(n)
     if has_margin:
@@ -92,7 +93,7 @@ def design_program(
         # Σ_i f_n,i of the preload: each contact's normal force as a function of t0, through P
         q[: d.p] = sum((c.normal.a[e : e + l] for c in problem.contacts), np.zeros(l)) @ d.P
     return DesignProgram(
-        q, sparse.hstack(column_blocks, format="csc"), b, full.cones * K, d.p, e, K, has_margin, problem
+        q, sparse.hstack(column_blocks, format="csc"), b, prog.cones * K, d.p, e, K, has_margin, problem
     )
 
 

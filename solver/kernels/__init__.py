@@ -7,13 +7,14 @@ back; the Python modules around it say what it computes and hold the results:
 
 * ``matrices``: G, J, K and the tangents (solver/kinematics/matrices.py);
 * ``decomposition``: E, P and the maps between them (solver/subspaces/decomposition.py);
-* ``parametric``: the parametric cone program with exact cones (solver/optimisation/assembly.py),
-  which a new geometry pays once;
+* ``parametric``: the parametric cone program with exact cones, each row labelled with its limit
+  (solver/optimisation/assembly.py), which a new geometry pays once;
 * ``readout``: the read-out's maps, and every number of a result from its solution
   (solver/results/readout.py), which a control loop pays on every solve.
 
 tests/ keeps the numpy formulation of the first two and checks that each kernel agrees with
-it to round-off on random grasps; the program's is the package's own Python assembly.
+it to round-off on random grasps; the program's is its statement in solver/optimisation/problem.py
+and program.py.
 
 BLAS threads. OpenBLAS wakes its thread pool even at a grasp's size, and on a busy machine the
 threads only contend: a new grasp's decomposition slows down, and two batch workers ran at half

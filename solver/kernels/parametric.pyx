@@ -3,11 +3,11 @@
 
 solver/optimisation/problem.py states the problem and solver/optimisation/program.py assembles
 it (``build_problem(…, parametric=True)``, then ``parametric_program``): their docstrings say
-what each row means. This kernel writes the same rows, in the same order, with the same cones,
-straight from the grasp's matrices: in Python most of a new geometry's cost for the two was
-numpy's per-call overhead on rows of a dozen numbers (the bench times it). The Python pair stays the definition
-(tests/test_assembly.py checks this kernel against it) and serves everything else: the
-pyramids, the other backends, the infeasibility diagnosis.
+what each row means. This kernel writes the same rows, in the same order, with the same cones
+and each row's label (the limit it states, as ``ConeProgram.row_labels``), straight from the
+grasp's matrices: in Python a new geometry's program is some four hundred numpy calls on rows of
+a dozen numbers. Every exact-cone parametric program is this kernel's
+(solver/optimisation/assembly.py); tests/test_assembly.py holds it to the statement.
 
 Variables ``x = (y, [s])``, parameters ``θ = (t0, y0, u_w)``; a constraint ``a·(x, θ) + c ∈ K`` is
 stored as Clarabel's ``b − A x ∈ K``: ``A = −a_x``, ``A_θ = −a_θ`` and ``b0 = c``.
@@ -27,18 +27,34 @@ cdef enum:  # objective codes (OBJECTIVE_CODE in solver/optimisation/assembly.py
     MIN_CHANGE = 4
 
 
+cdef enum:  # what a row limits: the index into ROW_KINDS (solver/kernels/records.py)
+    MARGIN = 0
+    NORMAL_FORCE_MIN = 1
+    NORMAL_FORCE_MAX = 2
+    BOXES = 3  # then, per box in the order written (torque, displacement, position, translation,
+    # rotation), its upper side's, then its lower side's
+
+
 cdef class Rows:
     """The program's rows as they are written: ``A`` (rows, n), ``A_θ`` (rows, l + e + 6) over
-    ``θ = (t0, y0, u_w)``, ``b0``, and the cones, consecutive nonnegative blocks merged (as
-    ``program._Rows`` does)."""
+    ``θ = (t0, y0, u_w)``, ``b0``, each row's label ``(kind, contact or box, row)``, and the
+    cones, consecutive nonnegative blocks merged (as ``program._Rows`` does)."""
 
     cdef double[:, ::1] A, At
     cdef double[::1] b
+    cdef int[:, ::1] L
     cdef Py_ssize_t r, e, l
     cdef list cones
 
-    def __init__(self, double[:, ::1] A, double[:, ::1] At, double[::1] b, Py_ssize_t e):
-        self.A, self.At, self.b, self.r, self.e, self.l, self.cones = A, At, b, 0, e, At.shape[1] - e - 6, []
+    def __init__(self, double[:, ::1] A, double[:, ::1] At, double[::1] b, int[:, ::1] L, Py_ssize_t e):
+        self.A, self.At, self.b, self.L = A, At, b, L
+        self.r, self.e, self.l, self.cones = 0, e, At.shape[1] - e - 6, []
+
+    cdef void label(self, Py_ssize_t first, int kind, Py_ssize_t index, Py_ssize_t row) noexcept:
+        """Label the rows written since ``first``."""
+        cdef Py_ssize_t i
+        for i in range(first, self.r):
+            self.L[i, 0], self.L[i, 1], self.L[i, 2] = kind, <int> index, <int> row
 
     cdef void cone(self, str kind, Py_ssize_t size):
         cdef Py_ssize_t last = len(self.cones) - 1
@@ -67,13 +83,21 @@ cdef void put(
     rows.r = r + 1
 
 
-cdef void pair(Rows rows, const double* y, const double* t, const double* y0, double upper, double lower) noexcept:
-    """A box's row ``lower ≤ f ≤ upper`` for ``f = (y, t, −y0)`` (NULL: zeros), as the two rows
-    ``upper − f ≥ 0`` and ``f − lower ≥ 0`` (an infinite side dropped, as ``program._limits`` does)."""
+cdef void pair(
+    Rows rows, const double* y, const double* t, const double* y0, double upper, double lower, int box,
+    Py_ssize_t index, Py_ssize_t j,
+) noexcept:
+    """Row ``j`` of box ``index``, ``lower ≤ f ≤ upper`` for ``f = (y, t, −y0)`` (NULL: zeros), as
+    the two rows ``upper − f ≥ 0`` and ``f − lower ≥ 0`` (an infinite side dropped, as
+    ``program._limits`` does), labelled with the ``box``-th box kind's sides."""
+    cdef Py_ssize_t first = rows.r
     if isfinite(upper):
         put(rows, y, -1.0, t, -1.0, y0, 1.0, 0.0, upper)
+        rows.label(first, BOXES + 2 * box, index, j)
+    first = rows.r
     if isfinite(lower):
         put(rows, y, 1.0, t, 1.0, y0, -1.0, 0.0, 0.0 - lower)
+        rows.label(first, BOXES + 2 * box + 1, index, j)
 
 
 cdef void contact_rows(
@@ -235,59 +259,70 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
         if has_pos:
             count += isfinite(upper[i]) + isfinite(lower[i])
     count += (6 if isfinite(tb) else 0) + (6 if isfinite(rb) else 0)
-    A_, At_, b_ = np.zeros((count, n)), np.zeros((count, l + e + 6)), np.zeros(count)
-    cdef Rows rows = Rows(A_, At_, b_, e)
+    A_, At_, b_, L_ = np.zeros((count, n)), np.zeros((count, l + e + 6)), np.zeros(count), np.zeros((count, 3), np.intc)
+    cdef Rows rows = Rows(A_, At_, b_, L_, e)
 
     # friction: margin_i ≥ s (maximised) or ≥ m; without friction a contact's margin is f_n
     cdef double s_const = 0.0 if maximise else margin, mu
-    cdef Py_ssize_t j
+    cdef Py_ssize_t j, first
     for i in range(k):
         if bonded[i]:
             continue
+        first = rows.r
         mu = friction[i] if frictional[i] else 1.0
         put(rows, &ry[i, 2, 0], mu, &rt[i, 2, 0], mu, NULL, 0.0, -1.0 if maximise else 0.0, 0.0 - s_const)
         if not frictional[i]:
             rows.cone("nonneg", 1)
+            rows.label(first, MARGIN, i, 0)
             continue
         for a in range(2 + twisting[i]):  # (f·o1, f·o2 [, (μ/γ) m_n])
             j = a if a < 2 else 3
             put(rows, &ry[i, j, 0], 1.0, &rt[i, j, 0], 1.0, NULL, 0.0, 0.0, 0.0)
         rows.cone("soc", 3 + twisting[i])
+        rows.label(first, MARGIN, i, 0)
 
     # f_n − f_min ≥ 0 (not on a bonded contact) and f_max − f_n ≥ 0, contact by contact
     cdef Py_ssize_t start = rows.r
     for i in range(k):
         if not bonded[i]:
             put(rows, &ry[i, 2, 0], 1.0, &rt[i, 2, 0], 1.0, NULL, 0.0, 0.0, 0.0 - f_min)
+            rows.label(rows.r - 1, NORMAL_FORCE_MIN, i, 0)
         if bounded:
             put(rows, &ry[i, 2, 0], -1.0, &rt[i, 2, 0], -1.0, NULL, 0.0, 0.0, f_max)
+            rows.label(rows.r - 1, NORMAL_FORCE_MAX, i, 0)
     rows.cone("nonneg", rows.r - start)
 
-    # the boxes, in problem._boxes's order: τ = (τ_y, τ_t); Δq = M_q (y − y0); Δu = M_u (y − y0)
+    # the boxes, in problem._boxes's order (each present one counted in ``box``, as the problem
+    # lists them): τ = (τ_y, τ_t); Δq = M_q (y − y0); Δu = M_u (y − y0)
+    cdef Py_ssize_t box = 0
     if has_tau:
         start = rows.r
         for i in range(q):
-            pair(rows, &ty[i, 0], &tt[i, 0], NULL, tau[i], -tau[i])
+            pair(rows, &ty[i, 0], &tt[i, 0], NULL, tau[i], -tau[i], 0, box, i)
         rows.cone("nonneg", rows.r - start)
+        box += 1
     if has_dq:
         start = rows.r
         for i in range(q):
-            pair(rows, &Mq[i, 0], NULL, &Mq[i, 0], dq[i], -dq[i])
+            pair(rows, &Mq[i, 0], NULL, &Mq[i, 0], dq[i], -dq[i], 1, box, i)
         rows.cone("nonneg", rows.r - start)
+        box += 1
     if has_pos:
         start = rows.r
         for i in range(q):
-            pair(rows, &Mq[i, 0], NULL, &Mq[i, 0], upper[i], lower[i])
+            pair(rows, &Mq[i, 0], NULL, &Mq[i, 0], upper[i], lower[i], 2, box, i)
         rows.cone("nonneg", rows.r - start)
+        box += 1
     cdef double bound
     for a in range(2):  # the object's translation (Δr: rows 0–2 of Δu), then its rotation (Δφ)
         bound = tb if a == 0 else rb
         if isfinite(bound):
             start = rows.r
             for i in range(3 * a, 3 * a + 3):  # Δu_i = u_w,i + M_u (y − y0): u_w enters as t0 does
-                pair(rows, &Mu[i, 0], NULL, &Mu[i, 0], bound, -bound)
+                pair(rows, &Mu[i, 0], NULL, &Mu[i, 0], bound, -bound, 3 + a, box, i - 3 * a)
                 rows.At[rows.r - 2, l + e + i], rows.At[rows.r - 1, l + e + i] = 1.0, -1.0
             rows.cone("nonneg", rows.r - start)
+            box += 1
     if rows.r != count:
         raise AssertionError("program: rows counted and written disagree")
 
@@ -297,13 +332,13 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
     cdef Py_ssize_t c
     if maximise:
         q0[e] = -1.0
-        return ProgramRows(None, q0_, A_, b_, rows.cones, e, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
+        return ProgramRows(None, q0_, A_, b_, rows.cones, L_, e, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
     if code == NORMAL_SUM:
         for i in range(k):
             for c in range(e):
                 q0[c] = q0[c] + ry[i, 2, c]
             for c in range(l):
                 qt[c] = qt[c] + rt[i, 2, c]
-        return ProgramRows(None, q0_, A_, b_, rows.cones, None, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
+        return ProgramRows(None, q0_, A_, b_, rows.cones, L_, None, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
     P, P_t, P_tt = quadratic(code, basis, ty, tt)
-    return ProgramRows(P, q0_, A_, b_, rows.cones, None, At_, P_t, qt_, P_tt)
+    return ProgramRows(P, q0_, A_, b_, rows.cones, L_, None, At_, P_t, qt_, P_tt)

@@ -54,6 +54,26 @@ class Limits(NamedTuple):
     rotation: float  # the object's, [rad], NaN: none
 
 
+#: What a program's row limits, as solver/kernels/parametric.pyx codes it: a contact's margin and
+#: normal force, then each box kind's upper and lower sides, in the order the problem lists the
+#: boxes (solver/optimisation/problem.py ``Box.kind``).
+ROW_KINDS = (
+    "margin",
+    "normal_force_min",
+    "normal_force_max",
+    "joint_torque_max",
+    "joint_torque_min",
+    "joint_displacement_max",
+    "joint_displacement_min",
+    "joint_position_max",
+    "joint_position_min",
+    "object_translation_max",
+    "object_translation_min",
+    "object_rotation_max",
+    "object_rotation_min",
+)
+
+
 class ProgramRows(NamedTuple):
     """The program ``(P, q0, A, b0, cones)`` at θ = 0 and its parameter columns (see
     solver/optimisation/program.py, ParametricProgram)."""
@@ -63,6 +83,7 @@ class ProgramRows(NamedTuple):
     A: Array
     b0: Array
     cones: list[tuple[str, int]]
+    labels: NDArray[np.intc]  # (rows, 3): what each row limits, (ROW_KINDS index, contact or box, row)
     margin_index: int | None  # the variable s of a maximised margin
     A_theta: Array
     P_theta: Array

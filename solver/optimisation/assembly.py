@@ -1,47 +1,107 @@
-"""The parametric program of a compiled grasp, assembled in one compiled call when it can be.
+"""The parametric program of a grasp with exact cones, assembled in one compiled call.
 
-:func:`solver.optimisation.program.parametric_program` of :func:`build_problem` (``parametric=True``)
-is the definition: readable, row by row, and what every other backend, the diagnosis and the
-pyramids use. A new geometry solved with exact cones (the default) pays it once, in numpy calls
-on rows of a dozen numbers; solver/kernels/parametric.pyx writes the same rows in the same order
-from the grasp's matrices in one compiled call (tests/test_assembly.py holds the two equal).
+solver/kernels/parametric.pyx writes the rows straight from the grasp's matrices, each labelled
+with the limit it states; this module gives it the spec's limits and objective, and adds the
+fiber's columns where a displacement is bounded. Every exact-cone parametric program (the compiled
+grasp's, the capacity's, the preload design's) is this one. What the rows mean is stated in
+:mod:`.problem` (the problem over ``y``) and :mod:`.program` (its cone form); the same rows written
+from that statement, term by term, are the test oracle (tests/test_assembly.py).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..kernels import parametric as kernel
-from ..kernels.records import ContactRows, Limits, Objective
+from ..kernels.records import ROW_KINDS, ContactRows, Limits, Objective
 from ..kinematics.matrices import transmits
 from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition
-from .problem import bounds_of, build_problem, position_bounds, subspace_basis, torsion_gains
+from .least_motion import FiberRows
+from .problem import bounds_of, build_problem, fiber_width, position_bounds, subspace_basis, torsion_gains
 from .program import ConeProgram, ParametricProgram, parametric_program
 
 #: The kernel's code of each objective (``min_force`` by its norm).
 OBJECTIVE_CODE = {"max_margin": 0, "normal_sum": 1, "squared": 2, "min_effort": 3, "min_change": 4}
 
+#: The labels of the rows that bound a displacement, which the fiber's ``z`` moves: each with the
+#: rows of ``(N; X)`` (the fiber's joint motions, then the object's) it takes, and its side's sign.
+_ALONG = {
+    kind: (rows, 1.0 if kind.endswith("_max") else -1.0)
+    for kind, rows in (
+        ("joint_displacement_max", 0),
+        ("joint_displacement_min", 0),
+        ("joint_position_max", 0),
+        ("joint_position_min", 0),
+        ("object_translation_max", 1),
+        ("object_translation_min", 1),
+        ("object_rotation_max", 2),
+        ("object_rotation_min", 2),
+    )
+}
 
-def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -> ParametricProgram:
-    """The parametric program of a validated spec over ``subspace`` (see the module docstring)."""
-    if spec.friction_model.kind != "cone":  # the pyramids: the definition itself
-        return parametric_program(build_problem(spec, d, subspace, parametric=True))
-    m, lim, obj = d.matrices, spec.limits, spec.objective
-    active = subspace == "active"
-    contacts = spec.contacts
-    f_max = lim.normal_force[1]
-    moved = lim.object_displacement
-    contact_rows = ContactRows(
+
+def parametric_of(
+    spec: GraspSpec,
+    d: Decomposition,
+    subspace: str = "active",
+    objective: tuple[str, float] | None = None,
+) -> ParametricProgram:
+    """The parametric program of a validated spec over ``subspace`` (``"active"`` or
+    ``"internal"``), its variables ``(y, z)`` where a displacement is bounded
+    (:func:`.problem.fiber_width`). ``objective``: ``(kind, margin [N])`` instead of the spec's,
+    ``kind`` ``max_margin`` or ``min_change`` (which states the margins ``≥ margin`` and the limits
+    alone). Its program's ``row_labels`` name each row's limit."""
+    if spec.friction_model.kind != "cone":  # the pyramids: from the statement
+        problem = build_problem(spec, d, subspace, parametric=True)
+        if objective is not None:  # max_margin or min_change
+            problem = replace(problem, kind=objective[0], margin=objective[1])
+        return parametric_program(problem)
+    rows = kernel.parametric(
+        np.ascontiguousarray(subspace_basis(d, subspace)),
+        _contacts(spec, d),
+        np.ascontiguousarray(d.matrices.J),
+        (np.ascontiguousarray(d.active_to_joints), np.ascontiguousarray(d.active_to_object))
+        if subspace == "active"
+        else None,
+        _objective(spec) if objective is None else Objective(OBJECTIVE_CODE[objective[0]], objective[1]),
+        _limits(spec),
+    )
+    e = rows.q0.shape[0] - (1 if rows.margin_index is not None else 0)
+    kinds, index, row = rows.labels.T.tolist()
+    labels = tuple(zip([ROW_KINDS[k] for k in kinds], index, row, strict=True))
+    program = ConeProgram(
+        rows.P, rows.q0, rows.A, rows.b0, tuple(rows.cones), e, 0.0, rows.margin_index, row_labels=labels
+    )
+    out = ParametricProgram(program, rows.A_theta, rows.P_theta, rows.q_theta, rows.P_theta_theta)
+    r = fiber_width(spec, d, subspace)
+    return along_fiber(out, d, r) if r else out
+
+
+def _contacts(spec: GraspSpec, d: Decomposition) -> ContactRows:
+    m = d.matrices
+    return ContactRows(
         np.ascontiguousarray(m.wrench_map),
         np.ascontiguousarray(m.tangents),
         np.ascontiguousarray(m.normals),
         transmits(m.models),
         np.array([b.start for b in m.blocks], dtype=np.intc),
-        np.array([c.friction or 0.0 for c in contacts]),
+        np.array([c.friction or 0.0 for c in spec.contacts]),
         torsion_gains(spec),
     )
-    limits = Limits(
+
+
+def _objective(spec: GraspSpec) -> Objective:
+    obj = spec.objective
+    return Objective(OBJECTIVE_CODE[obj.norm if obj.kind == "min_force" else obj.kind], obj.margin or 0.0)
+
+
+def _limits(spec: GraspSpec) -> Limits:
+    lim = spec.limits
+    f_max, moved = lim.normal_force[1], lim.object_displacement
+    return Limits(
         lim.normal_force[0],
         np.nan if f_max is None else f_max,
         bounds_of(lim.joint_torque, spec.joint_names),
@@ -50,16 +110,40 @@ def parametric_of(spec: GraspSpec, d: Decomposition, subspace: str = "active") -
         np.nan if moved is None or moved.translation is None else moved.translation,
         np.nan if moved is None or moved.rotation is None else moved.rotation,
     )
-    moves = (np.ascontiguousarray(d.active_to_joints), np.ascontiguousarray(d.active_to_object)) if active else None
-    objective = Objective(OBJECTIVE_CODE[obj.norm if obj.kind == "min_force" else obj.kind], obj.margin or 0.0)
-    rows = kernel.parametric(
-        np.ascontiguousarray(subspace_basis(d, subspace)),
-        contact_rows,
-        np.ascontiguousarray(m.J),
-        moves,
-        objective,
-        limits,
-    )
-    e = rows.q0.shape[0] - (1 if rows.margin_index is not None else 0)
-    program = ConeProgram(rows.P, rows.q0, rows.A, rows.b0, tuple(rows.cones), e, 0.0, rows.margin_index)
-    return ParametricProgram(program, rows.A_theta, rows.P_theta, rows.q_theta, rows.P_theta_theta)
+
+
+def along_fiber(p: ParametricProgram, d: Decomposition, r: int) -> ParametricProgram:
+    """``p`` over ``(y, z, [s])``: the fiber's ``r`` coordinates ``z`` move the joints by ``N z``
+    and the object by ``X z`` (docs/method.md, the joint displacements), so they enter the
+    displacement boxes' rows alone, and no objective."""
+    prog = p.program
+    e, n = prog.n_y, len(prog.q)
+    maps = (d.fiber, d.fiber_to_object[:3], d.fiber_to_object[3:])
+    A_z = np.zeros((prog.A.shape[0], r))
+    for i, (kind, _, j) in enumerate(prog.row_labels):
+        along = _ALONG.get(kind)
+        if along is not None:  # the row of upper − f ≥ 0 is stored as +f, f − lower ≥ 0 as −f
+            A_z[i] = along[1] * maps[along[0]][j]
+    keep = np.r_[0:e, e + r : n + r]  # the new program's columns that are p's, in order
+    q, P_t = np.zeros(n + r), np.zeros((n + r, p.P_t.shape[1]))
+    q[keep], P_t[keep] = prog.q, p.P_t
+    P = None
+    if prog.P is not None:
+        P = np.zeros((n + r, n + r))
+        P[np.ix_(keep, keep)] = prog.P
+    A = np.hstack([prog.A[:, :e], A_z, prog.A[:, e:]])
+    margin = None if prog.margin_index is None else prog.margin_index + r
+    program = ConeProgram(P, q, A, prog.b, prog.cones, e + r, prog.offset, margin, row_labels=prog.row_labels)
+    return ParametricProgram(program, p.A_t, P_t, p.q_t, p.P_tt)
+
+
+def fiber_rows_of(p: ParametricProgram, r: int) -> FiberRows:
+    """The displacement boxes of ``p`` (over ``(y, z, …)``, before any change of coordinates) as
+    the least-motion QP takes them (:class:`.least_motion.FiberRows`): ``g − F_z z ≥ 0`` with
+    ``g = b − (A_y, A_θ)·(y, θ)``."""
+    prog = p.program
+    free = prog.n_y - r
+    moves = [i for i, (kind, _, _) in enumerate(prog.row_labels) if kind in _ALONG]
+    A = prog.A[moves]
+    F_x = np.hstack([A[:, :free], p.A_t[moves]])
+    return FiberRows(np.ascontiguousarray(F_x), np.ascontiguousarray(A[:, free : free + r]), prog.b[moves], free)

@@ -333,7 +333,7 @@ def build_problem(
         ``y0 = 0``) for :func:`solver.optimisation.program.parametric_program`.
     fiber
         Move along the fiber where a displacement is bounded (:func:`fiber_width`); False: over
-        ``y`` alone, as the compiled assembly writes it (which serves only where ``r`` is 0).
+        ``y`` alone.
     """
     m = d.matrices
     # the variables: the coordinates of the basis (y, and the preload's for "designable"), then

@@ -322,5 +322,6 @@ def parametric_program(p: GraspProblem) -> ParametricProgram:
         n_y=e,
         offset=full.offset,
         margin_index=e if full.margin_index is not None else None,
+        row_labels=full.row_labels,
     )
     return ParametricProgram(program, full.A[:, e:w], P[keep, e:w], full.q[e:w], P[e:w, e:w])

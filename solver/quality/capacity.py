@@ -8,8 +8,8 @@ preload held::
                    t0 = −G_K^+ w0 + P s0,   t_d = −G_K^+ d
 
 ``t`` is affine in ``(y, λ)``, so this is one SOCP. The program is the solve's
-parametric program (:func:`solver.optimisation.program.parametric_program`'s source, with
-``θ = (t0, y0, u_w)`` as columns) at ``θ = θ0 + λ θ_d``, ``θ_d = (t_d, 0, (G K G^T)^+ d)``: its
+parametric program (:func:`solver.optimisation.assembly.parametric_of`, over
+``θ = (t0, y0, u_w)``) at ``θ = θ0 + λ θ_d``, ``θ_d = (t_d, 0, (G K G^T)^+ d)``: its
 matrix is fixed but for the column of ``λ``, which is ``A_t t_d + A_u u_d``. One Clarabel solver is set up for a
 grasp and only that column's values change between directions.
 
@@ -34,11 +34,11 @@ from ..linalg import Array
 from ..model.incremental import PER_CALL_FIELDS
 from ..model.spec import GraspSpec
 from ..model.words import listed
+from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import CONES, Csc, Data, answered, csc, settings, status_of
 from ..optimisation.diagnosis import reached
-from ..optimisation.least_motion import FiberRows, fiber_rows
+from ..optimisation.least_motion import FiberRows
 from ..optimisation.problem import GraspProblem, build_problem, fiber_width
-from ..optimisation.program import cone_program
 from ..subspaces.decomposition import Decomposition
 
 #: Shares of the dual sum within this of the largest (relative) are a tie, and each such limit is
@@ -88,10 +88,12 @@ def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> Capaci
     """The capacity program of a validated spec (its load and current forces are data)."""
     # min_change with the required margin: margins ≥ m, no margin variable (its objective is dropped)
     p = dataclasses.replace(build_problem(spec, d, subspace, parametric=True), kind="min_change")
-    full = cone_program(p)
+    full = parametric_of(spec, d, subspace, ("min_change", p.margin))
+    prog, l, e = full.program, len(p.t0), full.P_t.shape[1] - len(p.t0) - 6
+    A_t, A_y0, A_u = full.A_t[:, :l], full.A_t[:, l : l + e], full.A_t[:, l + e :]
     r = fiber_width(spec, d, subspace)
-    rows = fiber_rows(p, r) if r else None
-    return CapacityProgram(p, *p.column_blocks(full.A), full.b, full.cones, full.row_labels, rows)
+    rows = fiber_rows_of(full, r) if r else None
+    return CapacityProgram(p, prog.A, A_t, A_y0, A_u, prog.b, prog.cones, prog.row_labels, rows)
 
 
 class CapacitySolver:

@@ -16,11 +16,11 @@ import numpy as np
 from .. import cache
 from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.spec import GraspSpec
-from ..optimisation.assembly import parametric_of
+from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import PersistentSolver
-from ..optimisation.least_motion import FiberRows, fiber_rows
-from ..optimisation.problem import build_problem, fiber_width, subspace_basis
-from ..optimisation.program import in_coordinates, parametric_program
+from ..optimisation.least_motion import FiberRows
+from ..optimisation.problem import fiber_width, subspace_basis
+from ..optimisation.program import in_coordinates
 from ..subspaces.analysis import NOT_GEOMETRY, AnalysisBlock, analysis, decomposition_of, geometry_of
 from ..subspaces.decomposition import Decomposition
 from .checks import checks
@@ -69,14 +69,11 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
     decomposition; ``geometry``: :func:`geometry_of` the spec, when at hand)."""
     d = decomposition_of(spec, geometry)
     r = fiber_width(spec, d, subspace)
-    rows = None
-    if r:  # the program also moves along the fiber: stated by its definition, with the z-QP's rows,
-        # and solved over x' = M_q y + N z = Δq + M_q y0, whose displacement boxes are unit rows
-        problem = build_problem(spec, d, subspace, parametric=True)
-        T = np.hstack([d.active_to_joints, d.fiber])
-        parametric, rows = in_coordinates(parametric_program(problem), T), fiber_rows(problem, r)
-    else:
-        parametric = parametric_of(spec, d, subspace)
+    parametric, rows = parametric_of(spec, d, subspace), None
+    if r:  # the program also moves along the fiber: with the z-QP's rows, and solved over
+        # x' = M_q y + N z = Δq + M_q y0, whose displacement boxes are unit rows
+        rows = fiber_rows_of(parametric, r)
+        parametric = in_coordinates(parametric, np.hstack([d.active_to_joints, d.fiber]))
     basis = subspace_basis(d, subspace)
     m = d.matrices
     return CompiledGrasp(
