@@ -1,51 +1,88 @@
-"""The compiled assembly of the parametric program (solver/optimisation/assembly.py) against its
-definition, ``parametric_program(build_problem(…, parametric=True))``: the same rows in the same
-order with the same labels, the same cones and objective, and the same fiber columns and
-least-motion rows, on random grasps under every kind of limit and objective."""
+"""Every program graspopt solves, written by the kernel (solver/optimisation/assembly.py) and
+made from its labelled rows (solver/optimisation/program.py), against the same programs written
+from their statement term by term (tests/reference_program.py): the same rows in the same order
+with the same labels, the same cones and objective, on random grasps under every kind of limit,
+objective and friction model. The parametric program, with the fiber's columns and the
+least-motion rows; the program at the spec's load, over every subspace; its widened form; the
+violation program; and the program at a scaled friction."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
 from graspopt.solver import decompose, grasp_matrices, parse_spec
 from graspopt.solver.model.errors import GraspoptError
 from graspopt.solver.model.examples import example, example_names
-from graspopt.solver.optimisation.assembly import fiber_rows_of, parametric_of
-from graspopt.solver.optimisation.least_motion import fiber_rows
-from graspopt.solver.optimisation.problem import build_problem, fiber_width
-from graspopt.solver.optimisation.program import ParametricProgram, parametric_program
+from graspopt.solver.optimisation.assembly import fiber_rows_of, parametric_of, stated
+from graspopt.solver.optimisation.cone import ConeProgram, ParametricProgram
+from graspopt.solver.optimisation.problem import GraspProblem, Slack, build_problem, fiber_width
+from graspopt.solver.optimisation.program import relaxed, violation_program
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests import reference_program as reference
 from tests.strategies import redundant_specs, solve_specs
 
 
 def _definition(spec, d, subspace: str) -> ParametricProgram:
     """Over y, and the fiber's z where a displacement is bounded and joints are redundant."""
-    return parametric_program(build_problem(spec, d, subspace, parametric=True))
+    return reference.parametric_program(build_problem(spec, d, subspace, parametric=True))
+
+
+def _close(name: str, a: np.ndarray, b: np.ndarray) -> None:
+    """Entries to round-off of their scale (the kernel sums its products in its own order)."""
+    assert a.shape == b.shape, (name, a.shape, b.shape)
+    scale = 1.0 + np.abs(b).max(initial=0.0)
+    assert np.allclose(a, b, rtol=0.0, atol=1e-12 * scale), (name, np.abs(a - b).max(initial=0.0))
+
+
+def _same_program(g: ConeProgram, w: ConeProgram) -> None:
+    """Equal programs: shapes, cones (but for empty orthants, where a block has no rows), labels
+    and indices exactly; entries and the objective's constant to round-off."""
+    cones = [tuple(c for c in p.cones if c[1]) for p in (g, w)]
+    assert (cones[0], g.n_y, g.margin_index) == (cones[1], w.n_y, w.margin_index)
+    assert (g.row_labels, g.slack_labels) == (w.row_labels, w.slack_labels)
+    assert (g.P is None) == (w.P is None)
+    assert g.offset == pytest.approx(w.offset, rel=1e-12, abs=1e-12)
+    for name, a, b in [("A", g.A, w.A), ("b", g.b, w.b), ("q", g.q, w.q)] + (
+        [("P", g.P, w.P)] if g.P is not None else []
+    ):
+        _close(name, a, b)
 
 
 def _same(got: ParametricProgram, want: ParametricProgram) -> None:
-    """Equal programs: shapes, cones, labels and indices exactly; entries to round-off of their
-    scale (the kernel sums its products in its own order)."""
-    g, w = got.program, want.program
-    assert (g.cones, g.n_y, g.margin_index, g.offset) == (w.cones, w.n_y, w.margin_index, w.offset)
-    assert g.row_labels == w.row_labels
-    assert (g.P is None) == (w.P is None)
-    pairs = [("A", g.A, w.A), ("b", g.b, w.b), ("q", g.q, w.q), ("A_t", got.A_t, want.A_t)]
-    pairs += [("P_t", got.P_t, want.P_t), ("q_t", got.q_t, want.q_t), ("P_tt", got.P_tt, want.P_tt)]
-    pairs += [("P", g.P, w.P)] if g.P is not None else []
-    for name, a, b in pairs:
-        assert a.shape == b.shape, (name, a.shape, b.shape)
-        scale = 1.0 + np.abs(b).max(initial=0.0)
-        assert np.allclose(a, b, rtol=0.0, atol=1e-12 * scale), (name, np.abs(a - b).max(initial=0.0))
+    _same_program(got.program, want.program)
+    for name, a, b in [("A_t", got.A_t, want.A_t), ("P_t", got.P_t, want.P_t), ("q_t", got.q_t, want.q_t)]:
+        _close(name, a, b)
+    _close("P_tt", got.P_tt, want.P_tt)
+
+
+def _slack(p: GraspProblem, seed: int) -> Slack:
+    """A widening of every limit (and of the required margin) by random amounts."""
+    rng = np.random.default_rng(seed)
+    k = len(p.contacts)
+    boxes = tuple((rng.uniform(0, 1, len(b.lower)), rng.uniform(0, 1, len(b.lower))) for b in p.boxes)
+    return Slack(rng.uniform(0, 1, k), rng.uniform(0, 1, k), boxes, float(rng.uniform(0, 1)))
+
+
+def _at_the_load(s, d, subspace: str) -> None:
+    """The program at the spec's load, widened, and its violation program."""
+    got, problem = stated(s, d, subspace), build_problem(s, d, subspace)
+    assert got.program is not None
+    _same_program(got.program, reference.cone_program(problem))
+    _same_program(violation_program(got), reference.violation_program(problem))
+    slack = _slack(problem, len(problem.t0))
+    wider = relaxed(got, slack)
+    assert wider.program is not None
+    _same_program(wider.program, reference.cone_program(dataclasses.replace(problem, slack=slack)))
 
 
 @st.composite
 def limited_specs(draw: st.DrawFn) -> dict:
     """A random grasp with exact cones under a random mix of every limit the program has."""
-    spec = draw(solve_specs())
-    spec.pop("friction_model", None)
+    spec = draw(solve_specs())  # exact cones or pyramids
     q = len(spec["joints"])
     limits = spec["limits"]
     limits["normal_force"] = [draw(st.sampled_from([0.0, 0.5])), draw(st.sampled_from([None, 20.0]))]
@@ -84,12 +121,14 @@ def _examples() -> list[str]:
 
 
 def _check(s, d, subspace: str) -> None:
-    """The program, and where it moves along the fiber, the least-motion QP's rows too."""
+    """The parametric program, and where it moves along the fiber, the least-motion QP's rows
+    too; the programs at the spec's load."""
     got = parametric_of(s, d, subspace)
     _same(got, _definition(s, d, subspace))
+    _at_the_load(s, d, subspace)
     r = fiber_width(s, d, subspace)
     if r:
-        rows, want = fiber_rows_of(got, r), fiber_rows(build_problem(s, d, subspace, parametric=True), r)
+        rows, want = fiber_rows_of(got, r), reference.fiber_rows(build_problem(s, d, subspace, parametric=True), r)
         assert rows.free == want.free
         for a, b in ((rows.F_x, want.F_x), (rows.F_z, want.F_z), (rows.h, want.h)):
             assert a.shape == b.shape
@@ -130,7 +169,38 @@ def test_every_shipped_example_gets_the_definitions_program(name, subspace):
     _check(s, d, subspace)
 
 
-def test_the_pyramids_are_the_definitions_own():
-    s = parse_spec(example("paper-4.4") | {"friction_model": {"kind": "pyramid", "facets": 8}})
+@pytest.mark.parametrize("facets", [4, 8])
+@pytest.mark.parametrize("name", ["paper-4.4", "mujoco-parallel-jaw-soft", "allegro-power"])
+def test_the_pyramids_are_the_definitions(name, facets):
+    """Hard and soft fingers (a soft finger's polytope bounds its torsion both ways)."""
+    s = parse_spec(example(name) | {"friction_model": {"kind": "pyramid", "facets": facets}})
     d = decompose(grasp_matrices(s), s.rank_tolerance)
-    _same(parametric_of(s, d), _definition(s, d, "active"))
+    _check(s, d, "active")
+
+
+@settings(max_examples=60, deadline=None)
+@given(limited_specs())
+def test_one_load_of_a_preload_design_is_the_definitions(spec):
+    """The designable subspace (E and P both chosen, Δq from E's part), as the design's diagnosis
+    states one load, under each of its objectives."""
+    s = parse_spec(spec)
+    d = decompose(grasp_matrices(s), s.rank_tolerance)
+    for objective in [("max_margin", 0.0), ("min_change", 0.3)]:
+        got = stated(s, d, "designable", objective)
+        problem = dataclasses.replace(build_problem(s, d, "designable"), kind=objective[0], margin=objective[1])
+        assert got.program is not None
+        _same_program(got.program, reference.cone_program(problem))
+        _same_program(violation_program(got), reference.violation_program(problem))
+
+
+@settings(max_examples=60, deadline=None)
+@given(limited_specs(), st.sampled_from([0.0, 0.3, 2.0]))
+def test_a_scaled_friction_is_the_definitions(spec, kappa):
+    """The minimum friction's programs: every μ scaled, a soft finger's μ/γ kept."""
+    s = parse_spec(spec)
+    d = decompose(grasp_matrices(s), s.rank_tolerance)
+    required = ("min_change", s.objective.margin or 0.0)
+    problem = build_problem(s, d, parametric=True)
+    scaled = tuple(dataclasses.replace(c, friction=kappa * c.friction) for c in problem.contacts)
+    want = dataclasses.replace(problem, contacts=scaled, kind="min_change", margin=required[1])
+    _same(parametric_of(s, d, "active", required, kappa), reference.parametric_program(want))

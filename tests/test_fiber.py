@@ -237,8 +237,9 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     definition's optimum (the max-margin optimum need not be unique: its value is compared)."""
     from graspopt.solver.optimisation.backends import clarabel_
     from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters
-    from graspopt.solver.optimisation.program import cone_program
     from graspopt.solver.results.compiled import build
+
+    from tests.reference_program import cone_program
 
     spec = example(name)
     if name == "paper-4.3":
@@ -249,10 +250,9 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     d = c.decomposition
     t0, y0 = parameters(s, d, "active")
     fast = c.clarabel.solve(t0, y0, load_displacement_of(d, "active", s.wrench(), s.current_forces))
-    problem = build_problem(s, d, "active")
-    plain = clarabel_.solve(problem)
+    program = cone_program(build_problem(s, d, "active"))
+    plain = clarabel_.solve_program(program)
     assert fast.status == plain.status == "optimal"
     assert fast.value == pytest.approx(plain.value, rel=1e-6)
-    program = cone_program(problem)
     slack = program.b - program.A @ np.append(fast.y, fast.value)  # x = (y, z, s)
     assert clarabel_._in_cones(slack, program.cones, tol=1e-6 * max(1.0, float(np.abs(program.b).max())))

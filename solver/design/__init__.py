@@ -2,7 +2,7 @@
 loads it must carry.
 
 :mod:`.loads` reads the loads (wrenches, or the object's weight in several orientations),
-:mod:`.program` assembles the one cone program over the preload and every load's active
+:mod:`.preload_program` assembles the one cone program over the preload and every load's active
 coordinates, and :mod:`.design` solves it and checks the answer load by load.
 """
 

@@ -1,6 +1,6 @@
 """``design_preload``: the preload to close a grasp with, for every load it must hold (docs/design.md).
 
-The design program (:mod:`.program`) chooses the preload ``s`` and every load's
+The design program (:mod:`.preload_program`) chooses the preload ``s`` and every load's
 ``y_k`` at once. The answer is then checked the way a planner will use it:
 with the designed preload held (``current_forces``), each load is solved by the
 compiled grasp, exactly as ``solve`` would. That gives each load's margin,
@@ -10,7 +10,6 @@ with the current preload give the margins the design gains over.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from typing import Any
 
@@ -21,8 +20,9 @@ from ..linalg import Array, chop
 from ..model.errors import SolverError, SpecError
 from ..model.spec import GraspSpec, Load, Objective
 from ..model.words import listed, unbalanced
+from ..optimisation.assembly import stated
 from ..optimisation.diagnosis import diagnose
-from ..optimisation.problem import build_problem, current_coordinates
+from ..optimisation.problem import current_coordinates
 from ..results.compiled import CompiledGrasp, compiled_of
 from ..results.margins import ROUND_OFF, grasp_margin
 from ..results.solve import solve_compiled
@@ -91,8 +91,7 @@ def _blocking(spec: GraspSpec, d: Decomposition, loads: Array, names: list[str],
     kind, margin = ("max_margin", 0.0) if objective == "max_margin" else ("min_change", m)
     said = []
     for w, name in zip(loads, names, strict=True):
-        alone = build_problem(spec.model_copy(update={"load": _as_load(w)}), d, "designable")
-        _, report = diagnose(dataclasses.replace(alone, kind=kind, margin=margin))
+        _, report = diagnose(stated(spec.model_copy(update={"load": _as_load(w)}), d, "designable", (kind, margin)))
         if report:
             said.append(f"{name}: " + "; ".join(r["message"] for r in report))
     if said:

@@ -13,8 +13,8 @@ back; the Python modules around it say what it computes and hold the results:
   (solver/results/readout.py), which a control loop pays on every solve.
 
 tests/ keeps the numpy formulation of the first two and checks that each kernel agrees with
-it to round-off on random grasps; the program's is its statement in solver/optimisation/problem.py
-and program.py.
+it to round-off on random grasps; the program's is written from its statement
+(tests/reference_program.py).
 
 BLAS threads. OpenBLAS wakes its thread pool even at a grasp's size, and on a busy machine the
 threads only contend: a new grasp's decomposition slows down, and two batch workers ran at half

@@ -1,13 +1,13 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
 """The parametric cone program of a grasp with exact friction cones, assembled in one call.
 
-solver/optimisation/problem.py states the problem and solver/optimisation/program.py assembles
-it (``build_problem(…, parametric=True)``, then ``parametric_program``): their docstrings say
-what each row means. This kernel writes the same rows, in the same order, with the same cones
-and each row's label (the limit it states, as ``ConeProgram.row_labels``), straight from the
-grasp's matrices: in Python a new geometry's program is some four hundred numpy calls on rows of
-a dozen numbers. Every exact-cone parametric program is this kernel's
-(solver/optimisation/assembly.py); tests/test_assembly.py holds it to the statement.
+solver/optimisation/problem.py states the problem (``build_problem(…, parametric=True)``): its
+docstrings say what each row means. This kernel writes its rows, with the cones and each row's
+label (the limit it states, as ``ConeProgram.row_labels``), straight from the grasp's matrices:
+written from the statement in Python, a new geometry's program is some four hundred numpy calls
+on rows of a dozen numbers. Every program graspopt solves is made from these rows
+(solver/optimisation/assembly.py); tests/test_assembly.py holds them to the same rows written
+from the statement (tests/reference_program.py).
 
 Variables ``x = (y, [s])``, parameters ``θ = (t0, y0, u_w)``; a constraint ``a·(x, θ) + c ∈ K`` is
 stored as Clarabel's ``b − A x ∈ K``: ``A = −a_x``, ``A_θ = −a_θ`` and ``b0 = c``.
@@ -154,11 +154,14 @@ cdef void torque_map(const double[:, ::1] J, const double[:, ::1] basis, double[
             tt[i, c] = 0.0 if -cut <= J[c, i] <= cut else J[c, i]
 
 
-cdef tuple quadratic(int objective, const double[:, ::1] basis, double[:, ::1] ty, double[:, ::1] tt):
+cdef tuple quadratic(
+    int objective, Py_ssize_t moving, const double[:, ::1] basis, double[:, ::1] ty, double[:, ::1] tt
+):
     """``(P, P_θ, P_θθ)`` of ``‖M (y, t0, y0, u_w)‖²``, ``P_full = 2 MᵀM``: M is t = (basis, I, 0, 0)
-    (``min_force``, squared), τ = (τ_y, τ_t, 0, 0) (``min_effort``) or y − y0 = (I, 0, −I, 0)."""
+    (``min_force``, squared), τ = (τ_y, τ_t, 0, 0) (``min_effort``) or the first ``moving`` rows of
+    y − y0 = (I, 0, −I, 0)."""
     cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], q = ty.shape[0], w = e + l + e + 6, i, a, c
-    cdef Py_ssize_t m_rows = l if objective == SQUARED else (q if objective == MIN_EFFORT else e)
+    cdef Py_ssize_t m_rows = l if objective == SQUARED else (q if objective == MIN_EFFORT else moving)
     M_ = np.zeros((m_rows, w))
     full_ = np.zeros((w, w))
     cdef double[:, ::1] M = M_, full = full_
@@ -201,6 +204,7 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
     cdef const unsigned char[::1] bonded = transmits.bonded
     cdef const double[::1] friction = contacts.friction, torsion = contacts.torsion
     cdef int code = objective.code
+    cdef Py_ssize_t moving = objective.moving
     cdef double margin = objective.margin, f_min = limits.f_min, f_max = limits.f_max
     torque_bound, displacement_bound, position_bounds = limits.torque, limits.displacement, limits.positions
     translation_bound, rotation_bound = limits.translation, limits.rotation
@@ -209,6 +213,8 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
             normals.shape[1], forces.shape[0], starts.shape[0], friction.shape[0], torsion.shape[0],
             J.shape[0], frictional.shape[0], twisting.shape[0], bonded.shape[0]) != (6 * k, l, k, 2, 3, 3, k, k, k, k, l, k, k, k):
         raise ValueError("program: shapes disagree")
+    if not 0 <= moving <= e:
+        raise ValueError("program: the moving coordinates")
     for i in range(k):
         if not 0 <= starts[i] < l:
             raise ValueError("program: a contact's start")
@@ -340,5 +346,5 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
             for c in range(l):
                 qt[c] = qt[c] + rt[i, 2, c]
         return ProgramRows(None, q0_, A_, b_, rows.cones, L_, None, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
-    P, P_t, P_tt = quadratic(code, basis, ty, tt)
+    P, P_t, P_tt = quadratic(code, moving, basis, ty, tt)
     return ProgramRows(P, q0_, A_, b_, rows.cones, L_, None, At_, P_t, qt_, P_tt)

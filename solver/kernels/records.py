@@ -40,6 +40,7 @@ class ContactRows(NamedTuple):
 class Objective(NamedTuple):
     code: int  # OBJECTIVE_CODE in solver/optimisation/assembly.py
     margin: float  # the margin every contact keeps, where the objective has one [N]
+    moving: int  # min_change: how many of the basis's first coordinates y − y0 counts
 
 
 class Limits(NamedTuple):
@@ -76,7 +77,7 @@ ROW_KINDS = (
 
 class ProgramRows(NamedTuple):
     """The program ``(P, q0, A, b0, cones)`` at θ = 0 and its parameter columns (see
-    solver/optimisation/program.py, ParametricProgram)."""
+    solver/optimisation/cone.py, ParametricProgram)."""
 
     P: Array | None
     q0: Array

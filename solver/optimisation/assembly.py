@@ -1,11 +1,13 @@
-"""The parametric program of a grasp with exact cones, assembled in one compiled call.
+"""A grasp's cone program, its rows written in one compiled call.
 
 solver/kernels/parametric.pyx writes the rows straight from the grasp's matrices, each labelled
-with the limit it states; this module gives it the spec's limits and objective, and adds the
-fiber's columns where a displacement is bounded. Every exact-cone parametric program (the compiled
-grasp's, the capacity's, the preload design's) is this one. What the rows mean is stated in
-:mod:`.problem` (the problem over ``y``) and :mod:`.program` (its cone form); the same rows written
-from that statement, term by term, are the test oracle (tests/test_assembly.py).
+with the limit it states; this module gives it the spec's limits and objective, adds the fiber's
+columns where a displacement is bounded, and turns the cones into pyramids where the spec asks.
+Every program graspopt solves is these rows: the compiled grasp's, the capacity's and the
+preload design's (parametric), a one-off solve's, the diagnosis's and the minimum friction's
+(:func:`stated`, at the spec's load), and those :mod:`.program` makes from them. What the rows
+mean is stated in :mod:`.problem`; the same rows written from that statement, term by term, are
+the test oracle (tests/reference_program.py, tests/test_assembly.py).
 """
 
 from __future__ import annotations
@@ -17,11 +19,22 @@ import numpy as np
 from ..kernels import parametric as kernel
 from ..kernels.records import ROW_KINDS, ContactRows, Limits, Objective
 from ..kinematics.matrices import transmits
+from ..linalg import Array
 from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition
+from .cone import ConeProgram, ParametricProgram
 from .least_motion import FiberRows
-from .problem import bounds_of, build_problem, fiber_width, position_bounds, subspace_basis, torsion_gains
-from .program import ConeProgram, ParametricProgram, parametric_program
+from .problem import (
+    GraspProblem,
+    bounds_of,
+    build_problem,
+    fiber_width,
+    load_displacement_of,
+    position_bounds,
+    subspace_basis,
+    torsion_gains,
+)
+from .program import pyramids
 
 #: The kernel's code of each objective (``min_force`` by its norm).
 OBJECTIVE_CODE = {"max_margin": 0, "normal_sum": 1, "squared": 2, "min_effort": 3, "min_change": 4}
@@ -48,25 +61,25 @@ def parametric_of(
     d: Decomposition,
     subspace: str = "active",
     objective: tuple[str, float] | None = None,
+    friction: float = 1.0,
 ) -> ParametricProgram:
-    """The parametric program of a validated spec over ``subspace`` (``"active"`` or
-    ``"internal"``), its variables ``(y, z)`` where a displacement is bounded
-    (:func:`.problem.fiber_width`). ``objective``: ``(kind, margin [N])`` instead of the spec's,
-    ``kind`` ``max_margin`` or ``min_change`` (which states the margins ``≥ margin`` and the limits
-    alone). Its program's ``row_labels`` name each row's limit."""
-    if spec.friction_model.kind != "cone":  # the pyramids: from the statement
-        problem = build_problem(spec, d, subspace, parametric=True)
-        if objective is not None:  # max_margin or min_change
-            problem = replace(problem, kind=objective[0], margin=objective[1])
-        return parametric_program(problem)
+    """The parametric program of a validated spec over ``subspace`` (see :func:`.problem.build_problem`),
+    its variables ``(y, z)`` where a displacement is bounded (:func:`.problem.fiber_width`).
+    ``objective``: ``(kind, margin [N])`` instead of the spec's, ``kind`` ``max_margin`` or
+    ``min_change`` (which states the margins ``≥ margin`` and the limits alone); ``friction``: a
+    scale ``κ`` of every μ (the soft fingers' μ/γ kept: docs/quality.md, minimum friction). Its
+    program's ``row_labels`` name each row's limit."""
+    basis = subspace_basis(d, subspace)
+    moves = None  # Δq and Δu per basis coordinate; a designable basis's preload moves nothing
+    if subspace != "internal":
+        moves = (_padded(d.active_to_joints, basis), _padded(d.active_to_object, basis))
+    kind, margin = objective if objective is not None else _objective(spec)
     rows = kernel.parametric(
-        np.ascontiguousarray(subspace_basis(d, subspace)),
-        _contacts(spec, d),
+        np.ascontiguousarray(basis),
+        _contacts(spec, d, friction),
         np.ascontiguousarray(d.matrices.J),
-        (np.ascontiguousarray(d.active_to_joints), np.ascontiguousarray(d.active_to_object))
-        if subspace == "active"
-        else None,
-        _objective(spec) if objective is None else Objective(OBJECTIVE_CODE[objective[0]], objective[1]),
+        moves,
+        Objective(OBJECTIVE_CODE[kind], margin, d.e if subspace == "designable" else basis.shape[1]),
         _limits(spec),
     )
     e = rows.q0.shape[0] - (1 if rows.margin_index is not None else 0)
@@ -77,10 +90,29 @@ def parametric_of(
     )
     out = ParametricProgram(program, rows.A_theta, rows.P_theta, rows.q_theta, rows.P_theta_theta)
     r = fiber_width(spec, d, subspace)
-    return along_fiber(out, d, r) if r else out
+    out = along_fiber(out, d, r) if r else out
+    return out if spec.friction_model.kind == "cone" else pyramids(out, spec.friction_model.facets)
 
 
-def _contacts(spec: GraspSpec, d: Decomposition) -> ContactRows:
+def stated(
+    spec: GraspSpec, d: Decomposition, subspace: str = "active", objective: tuple[str, float] | None = None
+) -> GraspProblem:
+    """The problem of a validated spec at its load and current forces (:func:`.problem.build_problem`,
+    ``objective`` as in :func:`parametric_of`), with its program: these rows at its ``θ``."""
+    problem = build_problem(spec, d, subspace)
+    if objective is not None:
+        problem = replace(problem, kind=objective[0], margin=objective[1])
+    u_w = load_displacement_of(d, subspace, spec.wrench(), spec.current_forces)
+    return replace(problem, program=parametric_of(spec, d, subspace, objective).at(problem.t0, problem.y0, u_w))
+
+
+def _padded(m: Array, basis: Array) -> Array:
+    """``m`` (k, e) with a zero column for each coordinate of ``basis`` beyond the first e."""
+    extra = basis.shape[1] - m.shape[1]
+    return np.ascontiguousarray(np.hstack([m, np.zeros((len(m), extra))]) if extra else m)
+
+
+def _contacts(spec: GraspSpec, d: Decomposition, friction: float = 1.0) -> ContactRows:
     m = d.matrices
     return ContactRows(
         np.ascontiguousarray(m.wrench_map),
@@ -88,14 +120,15 @@ def _contacts(spec: GraspSpec, d: Decomposition) -> ContactRows:
         np.ascontiguousarray(m.normals),
         transmits(m.models),
         np.array([b.start for b in m.blocks], dtype=np.intc),
-        np.array([c.friction or 0.0 for c in spec.contacts]),
+        np.array([friction * (c.friction or 0.0) for c in spec.contacts]),
         torsion_gains(spec),
     )
 
 
-def _objective(spec: GraspSpec) -> Objective:
+def _objective(spec: GraspSpec) -> tuple[str, float]:
+    """The spec's objective as the kernel codes it (``min_force`` by its norm) and its margin [N]."""
     obj = spec.objective
-    return Objective(OBJECTIVE_CODE[obj.norm if obj.kind == "min_force" else obj.kind], obj.margin or 0.0)
+    return obj.norm if obj.kind == "min_force" else obj.kind, obj.margin or 0.0
 
 
 def _limits(spec: GraspSpec) -> Limits:

@@ -1,6 +1,7 @@
 """Why a grasp is infeasible: which hard limit blocks, and by how much.
 
-The violation program (:func:`solver.optimisation.program.violation_program`) finds the
+The violation program (:func:`solver.optimisation.program.violation_program`, made from a
+stated problem's rows) finds the
 least total widening of the limits that admits a solution; each limit that
 must widen is reported with its amount, and the widened problem is then
 solved with the caller's objective to give the best reachable grasp.

@@ -21,10 +21,6 @@ import daqp
 import numpy as np
 
 from ..linalg import Array
-from .problem import GraspProblem
-
-#: Boxes that bound a displacement (and so involve z); torques do not depend on z.
-MOVES = ("joint_displacement", "joint_position", "object_translation", "object_rotation")
 
 
 @dataclass(frozen=True)
@@ -58,26 +54,3 @@ class FiberRows:
         # min ½‖z‖² s.t. F_z z ≤ g (no lower side); exit flag 1: optimal
         z, _, exitflag, _ = daqp.solve(np.eye(r), np.zeros(r), self.F_z, g, np.full(len(g), -1e30), primal_tol=1e-10)
         return np.asarray(z) if exitflag == 1 else found
-
-
-def fiber_rows(problem: GraspProblem, r: int) -> FiberRows:
-    """The displacement boxes of a problem whose variables end in the fiber's ``r`` coordinates
-    (before any parameter columns)."""
-    e, width = problem.e, problem.width
-    free = e - r
-    rows, h = [], []
-    for box in problem.boxes:
-        if box.kind not in MOVES:
-            continue
-        for j in range(len(box.lower)):
-            a, c = box.f.a[j], box.f.c[j]
-            if np.isfinite(box.upper[j]):  # upper − f ≥ 0
-                rows.append(-a)
-                h.append(box.upper[j] - c)
-            if np.isfinite(box.lower[j]):  # f − lower ≥ 0
-                rows.append(a)
-                h.append(c - box.lower[j])
-    A = np.array(rows).reshape(len(rows), width)
-    # g − F z ≥ 0 with g = h + A_x x and F = −A_z
-    others = np.r_[0:free, e:width]
-    return FiberRows(np.ascontiguousarray(-A[:, others]), np.ascontiguousarray(-A[:, free:e]), np.array(h), free)

@@ -3,9 +3,10 @@
     t(y) = t0 + E y,   t0 = −G_K^+ w + P s0
 
 Every quantity a constraint or objective needs is an affine function of ``y``,
-kept here as ``(a, c)`` with value ``a @ y + c``. This module is pure numpy:
-it states the problem once; :mod:`solver.optimisation.program` assembles it for Clarabel
-and qpsolvers, :mod:`solver.optimisation.backends.cvxpy_` writes it readably in cvxpy.
+kept here as ``(a, c)`` with value ``a @ y + c``. This module is pure numpy: it states the
+problem, which :mod:`solver.optimisation.backends.cvxpy_` writes readably in cvxpy and the
+diagnosis reports in words; its cone program's rows, which Clarabel and qpsolvers solve, are
+written from the grasp's matrices by :mod:`solver.optimisation.assembly`.
 
 Objectives (``kind``)
 ---------------------
@@ -39,6 +40,7 @@ from ..kinematics.resolve import kinematics_of
 from ..linalg import Array, Mask, chop
 from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition
+from .cone import ConeProgram
 
 
 @dataclass(frozen=True)
@@ -120,6 +122,9 @@ class GraspProblem:
     length_scale: float
     slack: Slack | None = field(default=None)
     n_param: int = 0  # parametric form: the affine maps have n_param more columns, for (t0, y0, u_w)
+    # its rows (assembly.stated; program.relaxed widens both): a problem changed otherwise keeps
+    # the rows it was stated with, so state it again
+    program: ConeProgram | None = field(default=None, repr=False)
 
     @property
     def width(self) -> int:
@@ -140,9 +145,6 @@ class GraspProblem:
     def maximises_margin(self) -> bool:
         """``max_margin`` with at least one contact that has a margin."""
         return self.kind == "max_margin" and bool(self.margin_contacts)
-
-    def relaxed(self, slack: Slack) -> GraspProblem:
-        return replace(self, slack=slack)
 
     def t(self, y: Array) -> Array:
         return self.t0 + self.E[:, : self.e] @ y
@@ -330,7 +332,7 @@ def build_problem(
         active subspace kept, ``Δq`` from ``E``'s part: one load of a preload design).
     parametric
         State it with ``(t0, y0, u_w)`` as ``l + e + 6`` extra columns (and ``t0 = 0``,
-        ``y0 = 0``) for :func:`solver.optimisation.program.parametric_program`.
+        ``y0 = 0``), as the parametric program's rows are (:func:`solver.optimisation.assembly.parametric_of`).
     fiber
         Move along the fiber where a displacement is bounded (:func:`fiber_width`); False: over
         ``y`` alone.

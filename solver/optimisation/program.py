@@ -1,95 +1,52 @@
-"""Assemble a :class:`GraspProblem` as a conic program in Clarabel's standard form.
+"""The programs made from a grasp's labelled cone program, by its rows' labels.
 
-    minimise ½ xᵀ P x + qᵀ x   subject to   b − A x ∈ K
+solver/optimisation/assembly.py writes a grasp's rows once, each labelled with the limit it
+states (:attr:`.cone.ConeProgram.row_labels`). The other programs are those rows, changed:
 
-with ``K`` a product of nonnegative orthants and second-order cones (each
-friction cone is one ``SOC(1 + k)``). Variables ``x = (y, s)`` where ``s`` is the
-worst margin when it is maximised; the limits-violation program of the
-infeasibility diagnosis has ``x = (y, v)`` with one slack ``v ≥ 0`` per limit.
+``pyramids``           each friction cone replaced by its inscribed polytope
+                       (``friction_model: pyramid``, for the linear backends);
+``relaxed``            the limits (and a required margin) widened by a :class:`.problem.Slack`:
+                       the best reachable grasp once the diagnosis has found how far;
+``violation_program``  the least total widening of the limits that admits a solution.
 
-Building is separate from solving (pure numpy): any backend that takes this
-form can solve it, and tests can inspect it.
+A contact's margin rows are its cone (``μ f_n − s``, then its cone terms), its polytope's
+facets (each ``cos(π/m) (μ f_n − s) − …``) or, frictionless, ``f_n − s``: ``s`` enters each row
+with the weight :func:`margin_weights` gives.
 """
 
 from __future__ import annotations
 
-import functools
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
-from ..linalg import Array, Mask
-from .problem import Affine, GraspProblem
+from ..linalg import Array
+from .cone import ConeProgram, ParametricProgram
+from .problem import GraspProblem, Slack
 
 
-@dataclass(frozen=True)
-class ConeProgram:
-    """``min ½ xᵀPx + qᵀx  s.t.  b − A x ∈ K``; ``cones`` lists ``("nonneg"|"soc", dim)``.
-
-    ``P`` is dense symmetric (or None for a linear objective); ``offset`` is the
-    objective's constant, so that ``objective = ½ xᵀPx + qᵀx + offset``; a
-    solution reports its first ``n_y`` variables (``y``; all, for the violation
-    program); ``margin_index`` is the variable ``s`` when the margin is maximised.
-    """
-
-    P: Array | None
-    q: Array
-    A: Array
-    b: Array
-    cones: tuple[tuple[str, int], ...]
-    n_y: int
-    offset: float = 0.0
-    margin_index: int | None = None
-    slack_labels: tuple[tuple[str, int, int], ...] = field(default=())
-    row_labels: tuple[tuple[str, int, int], ...] = field(default=())  # per row of A: what it limits
-
-    @property
-    def is_linear(self) -> bool:
-        """True when every cone is a nonnegative orthant (an LP or QP)."""
-        return all(kind == "nonneg" for kind, _ in self.cones)
+def merged(cones: list[tuple[str, int]]) -> tuple[tuple[str, int], ...]:
+    """The cones with consecutive nonnegative orthants merged into one (as Clarabel takes them)."""
+    out: list[tuple[str, int]] = []
+    for kind, size in cones:
+        if kind == "nonneg" and out and out[-1][0] == "nonneg":
+            out[-1] = ("nonneg", out[-1][1] + size)
+        elif size:
+            out.append((kind, size))
+    return tuple(out)
 
 
-class _Rows:
-    """Collects constraint rows ``b − A x`` by cone, over ``n`` variables."""
-
-    def __init__(self, n: int):
-        self.n = n
-        self.A: list[Array] = []
-        self.b: list[Array] = []
-        self.cones: list[tuple[str, int]] = []
-        self.labels: list[tuple[str, int, int]] = []
-
-    def add(self, kind: str, a: Array, c: Array, label: tuple[str, int, int] = ("", -1, 0)) -> None:
-        """Require ``a @ x + c ∈ cone`` (``a`` (k, n), ``c`` (k,)); ``label`` names the limit,
-        ``(kind, contact or box index, row)`` as in :attr:`ConeProgram.slack_labels`."""
-        c = np.atleast_1d(c)
-        self.block(np.atleast_2d(a), c, [(kind, len(c))], [label] * len(c))
-
-    def block(self, a: Array, c: Array, cones: list[tuple[str, int]], labels: list[tuple[str, int, int]]) -> None:
-        """Rows already stacked: ``a`` (k, n) and ``c`` (k,) in ``cones`` (in order), one label a row."""
-        self.A.append(-a)
-        self.b.append(c)
-        self.labels.extend(labels)
-        for kind, k in cones:
-            if kind == "nonneg" and self.cones and self.cones[-1][0] == "nonneg":
-                self.cones[-1] = ("nonneg", self.cones[-1][1] + k)
-            else:
-                self.cones.append((kind, k))
-
-    def arrays(self) -> tuple[Array, Array, tuple[tuple[str, int], ...]]:
-        if not self.A:
-            return np.zeros((0, self.n)), np.zeros(0), ()
-        return np.vstack(self.A), np.concatenate(self.b), tuple(self.cones)
-
-
-def _lift(f: Affine, n: int, extra: dict[int, float] | None = None) -> tuple[Array, Array]:
-    """An affine function of ``y`` as one over ``x`` (``extra``: coefficients on other variables)."""
-    a = f.a if f.a.ndim == 2 else f.a[None, :]
-    out = np.zeros((a.shape[0], n))
-    out[:, : a.shape[1]] = a
-    for j, v in (extra or {}).items():
-        out[:, j] = v
-    return out, np.atleast_1d(np.asarray(f.c, dtype=float))
+def _first(cones: tuple[tuple[str, int], ...], rows: int) -> list[tuple[str, int]]:
+    """The cones of the first ``rows`` rows (a cut falls within an orthant)."""
+    out: list[tuple[str, int]] = []
+    at = 0
+    for kind, size in cones:
+        if at >= rows:
+            break
+        assert kind == "nonneg" or at + size <= rows, "a cut through a second-order cone"
+        out.append((kind, min(size, rows - at)))
+        at += size
+    return out
 
 
 def _facet_directions(m: int) -> Array:
@@ -98,230 +55,102 @@ def _facet_directions(m: int) -> Array:
     return np.stack([np.cos(th), np.sin(th)], axis=1)
 
 
-def _friction(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
-    """``margin_i ≥ s`` per contact, with ``s = s_const + Σ_j s_var[j] x_j``."""
-    if p.pyramid_facets is not None:
-        _pyramids(rows, p, n, s_const, s_var)
-        return
-    # every contact's rows written into one block: its cone is (μ f_n − s, cone terms) ∈ SOC,
-    # or f_n − s ≥ 0 for a frictionless contact
-    terms = [(i, c) for i, c in enumerate(p.contacts) if c.has_margin]
-    sizes = [1 if c.model == "frictionless" else 1 + len(c.cone.c) for _, c in terms]
-    a, k = np.zeros((sum(sizes), n)), np.zeros(sum(sizes))
-    cones, labels, r, w = [], [], 0, p.width
-    for (i, c), size in zip(terms, sizes, strict=True):
-        mu = 1.0 if c.model == "frictionless" else c.friction
-        a[r, :w], k[r] = mu * c.normal.a, mu * c.normal.c - s_const
-        for j, v in s_var.items():
-            a[r, j] = -v
-        if size > 1:
-            a[r + 1 : r + size, :w], k[r + 1 : r + size] = c.cone.a, c.cone.c
-        cones.append(("nonneg" if c.model == "frictionless" else "soc", size))
-        labels += [("margin", i, 0)] * size
-        r += size
-    rows.block(a, k, cones, labels)
+def pyramids(p: ParametricProgram, facets: int) -> ParametricProgram:
+    """``p`` with each friction cone ``‖(f·o1, f·o2 [, (μ/γ) m_n])‖ ≤ μ f_n − s`` replaced by the
+    ``m = facets`` rows ``cos(π/m) (μ f_n − s) − d_k·(f·o1, f·o2) [∓ cos(π/m) (μ/γ) m_n] ≥ 0``
+    (the gauge of the inscribed m-gon, plus ``|(μ/γ) m_n|`` for a soft finger), in its place."""
+    prog = p.program
+    cos, d = np.cos(np.pi / facets), _facet_directions(facets)
+    blocks: list[Array] = []  # the new program's rows as combinations of p's rows
+    labels: list[tuple[str, int, int]] = []
+    rows, start = len(prog.b), 0
+    for kind, size in prog.cones:
+        if kind == "nonneg":
+            T = np.eye(size, rows, start)
+            labels += prog.row_labels[start : start + size]
+        else:  # (μ f_n − s, f·o1, f·o2 [, (μ/γ) m_n]): the facets, then a soft finger's again
+            signs = (0.0,) if size == 3 else (1.0, -1.0)
+            T = np.zeros((facets * len(signs), rows))
+            for k, sign in enumerate(signs):
+                F = T[k * facets : (k + 1) * facets]
+                F[:, start], F[:, start + 1 : start + 3] = cos, -d
+                if sign:
+                    F[:, start + 3] = -sign * cos
+            labels += [prog.row_labels[start]] * len(T)
+        blocks.append(T)
+        start += size
+    T = np.vstack(blocks) if blocks else np.zeros((0, rows))
+    program = replace(prog, A=T @ prog.A, b=T @ prog.b, cones=merged([("nonneg", len(T))]), row_labels=tuple(labels))
+    return replace(p, program=program, A_t=T @ p.A_t)
 
 
-def _pyramids(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
-    """:func:`_friction` with each cone's inscribed polytope: the gauge of the m-gon on
-    ``(f·o1, f·o2)``, plus ``|(μ/γ) m_n|`` for a soft finger."""
-    assert p.pyramid_facets is not None
-    s_coef = {j: -v for j, v in s_var.items()}
-    m = p.pyramid_facets
-    cos = np.cos(np.pi / m)
-    d = _facet_directions(m)
-    for i, c in enumerate(p.contacts):
-        if not c.has_margin:
+def margin_weights(problem: GraspProblem) -> Array:
+    """Per row of ``problem.program``, the weight with which the margin ``s`` enters it: 1 on a
+    cone's first row and on a frictionless contact's, ``cos(π/m)`` on a polytope's facets, 0
+    elsewhere."""
+    prog = problem.program
+    assert prog is not None
+    weights = np.zeros(len(prog.b))
+    cos = None if problem.pyramid_facets is None else np.cos(np.pi / problem.pyramid_facets)
+    seen: set[int] = set()
+    for r, (kind, i, _) in enumerate(prog.row_labels):
+        if kind != "margin":
             continue
-        label = ("margin", i, 0)
-        if c.model == "frictionless":
-            a, k = _lift(Affine(c.normal.a, c.normal.c - s_const), n, s_coef)
-            rows.add("nonneg", a, k, label)
-            continue
-        ra, rc = _lift(Affine(c.friction * c.normal.a, c.friction * c.normal.c - s_const), n, s_coef)
-        ua, uc = _lift(c.cone, n)
-        tan_a, tan_c = d @ ua[:2], d @ uc[:2]
-        signs = [0.0] if c.model == "hard_finger" else [1.0, -1.0]
-        for sg in signs:
-            tw_a = sg * cos * ua[2] if sg else 0.0
-            tw_c = sg * cos * uc[2] if sg else 0.0
-            rows.add("nonneg", cos * ra - tan_a - tw_a, cos * rc - tan_c - tw_c, label)
+        if problem.contacts[i].model == "frictionless" or cos is None:
+            weights[r] = 0.0 if i in seen else 1.0
+        else:
+            weights[r] = cos
+        seen.add(i)
+    return weights
 
 
-def _pairs(a: Array, c_first: Array, c_second: Array, first: Mask, second: Mask) -> tuple[Array, Array, Mask]:
-    """Rows ``−a_j x + c_first_j ≥ 0`` then ``a_j x + c_second_j ≥ 0`` for each j, interleaved in
-    the order the limits are listed, and which of them to keep."""
-    rows = np.stack([-a, a], axis=1).reshape(2 * len(a), a.shape[1])
-    return rows, np.stack([c_first, c_second], axis=1).ravel(), np.stack([first, second], axis=1).ravel()
+def relaxed(problem: GraspProblem, slack: Slack) -> GraspProblem:
+    """``problem`` with its limits widened by ``slack``, its rows' constants and its statement's
+    (which the cvxpy backend reads) alike."""
+    prog = problem.program
+    assert prog is not None and problem.slack is None
+    widen = np.zeros(len(prog.b))
+    for r, (kind, i, j) in enumerate(prog.row_labels):
+        if kind == "normal_force_min":
+            widen[r] = slack.lower[i]
+        elif kind == "normal_force_max":
+            widen[r] = slack.upper[i]
+        elif kind != "margin":
+            widen[r] = slack.boxes[i][int(kind.endswith("_max"))][j]
+    if not problem.maximises_margin:  # the required margin m − slack.margin
+        widen += slack.margin * margin_weights(problem)
+    return replace(problem, slack=slack, program=replace(prog, b=prog.b + widen))
 
 
-def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, int, int]] | None) -> None:
-    """Normal-force and box limits, widened by ``p.slack``; with ``slack_vars``, each
-    limit row gets its own fresh slack variable (the violation program), labelled
-    ``(kind, contact or box index, row)``."""
-    sl = p.slack
-
-    def add(a: Array, c: Array, keep: Mask, labels: list[tuple[str, int, int]]) -> None:
-        a, c = a[keep], c[keep]
-        labels = [label for label, k in zip(labels, keep.tolist(), strict=True) if k]
-        if slack_vars is not None:
-            a[np.arange(len(c)), p.width + len(slack_vars) + np.arange(len(c))] = 1.0
-            slack_vars.extend(labels)
-        rows.block(a, c, [("nonneg", len(c))], labels)
-
-    if p.contacts:  # f_max − f_n ≥ 0 and f_n − f_min ≥ 0, contact by contact (min listed first)
-        a, k = _lift(Affine(np.array([c.normal.a for c in p.contacts]), np.array([c.normal.c for c in p.contacts])), n)
-        count = len(p.contacts)
-        lower, upper = (sl.lower, sl.upper) if sl else (np.zeros(count), np.zeros(count))
-        f_max = p.f_max if p.f_max is not None else 0.0
-        bonded = np.array([c.model == "complete" for c in p.contacts])
-        a2, c2, keep = _pairs(-a, k - p.f_min + lower, f_max - k + upper, ~bonded, np.full(count, p.f_max is not None))
-        labels = [(kind, i, 0) for i in range(count) for kind in ("normal_force_min", "normal_force_max")]
-        add(a2, c2, keep, labels)
-    for b, box in enumerate(p.boxes):
-        a, k = _lift(box.f, n)
-        lower = box.lower - (sl.boxes[b][0] if sl else 0.0)
-        upper = box.upper + (sl.boxes[b][1] if sl else 0.0)
-        a2, c2, keep = _pairs(a, upper - k, k - lower, np.isfinite(upper), np.isfinite(lower))
-        labels = [(f"{box.kind}_{side}", b, j) for j in range(len(k)) for side in ("max", "min")]
-        add(a2, c2, keep, labels)
-
-
-def _objective(p: GraspProblem, n: int) -> tuple[Array | None, Array, float]:
-    """``(P, q, offset)`` of the objective over ``x = (y, …)``."""
-    q = np.zeros(n)
-    w = p.width
-    if p.maximises_margin:
-        q[w] = -1.0
-        return None, q, 0.0
-    if p.kind == "min_force" and p.norm == "normal_sum":
-        q[:w] = sum((c.normal.a for c in p.contacts), np.zeros(w))
-        return None, q, float(sum(c.normal.c for c in p.contacts))
-    if p.kind == "min_force":
-        M, r = p.E, p.t0
-    elif p.kind == "min_effort":
-        M, r = p.torque.a, p.torque.c
-    else:  # min_change, and max_margin with no contact that has a margin
-        M, r = p.change.a, p.change.c
-    P = np.zeros((n, n))
-    P[:w, :w] = 2.0 * M.T @ M
-    q[:w] = 2.0 * M.T @ r
-    return P, q, float(r @ r)
-
-
-def cone_program(p: GraspProblem) -> ConeProgram:
-    """The optimisation program of ``p`` (its objective, margins and limits)."""
-    w = p.width
-    n = w + (1 if p.maximises_margin else 0)
-    rows = _Rows(n)
-    if p.maximises_margin:
-        _friction(rows, p, n, 0.0, {w: 1.0})
-    else:
-        _friction(rows, p, n, p.margin - (p.slack.margin if p.slack else 0.0), {})
-    _limits(rows, p, n, None)
-    A, b, cones = rows.arrays()
-    P, q, offset = _objective(p, n)
-    return ConeProgram(P, q, A, b, cones, w, offset, w if p.maximises_margin else None, row_labels=tuple(rows.labels))
-
-
-def violation_program(p: GraspProblem) -> ConeProgram:
-    """Least total widening of the limits (and of a required margin) that makes ``p`` feasible.
+def violation_program(problem: GraspProblem) -> ConeProgram:
+    """Least total widening of the limits (and of a required margin) that makes ``problem`` feasible.
 
     Each limit row ``g(y) ≥ 0`` becomes ``g(y) + v ≥ 0, v ≥ 0``; minimise ``Σ v``
     ([N] for forces, [N·m] or [N] for torques). When the objective is not
-    ``max_margin`` the required margin gets a slack too (the last variable).
+    ``max_margin`` the required margin gets a slack too (the last variable), and the margins'
+    rows are kept with it: ``margin_i ≥ m − v_m``.
     """
-    n_limits = _count_limits(p)
-    margin_slack = not p.maximises_margin and bool(p.margin_contacts)
-    n = p.width + n_limits + (1 if margin_slack else 0)
-    rows = _Rows(n)
-    labels: list[tuple[str, int, int]] = []
-    _limits(rows, p, n, labels)
-    if margin_slack:
-        _friction(rows, p, n, p.margin, {n - 1: -1.0})  # margin_i ≥ m − v_m
+    prog = problem.program
+    assert prog is not None and problem.slack is None
+    w = problem.width
+    is_margin = np.array([kind == "margin" for kind, _, _ in prog.row_labels], dtype=bool)
+    margins = np.flatnonzero(is_margin) if not problem.maximises_margin and problem.margin_contacts else None
+    limits = np.flatnonzero(~is_margin)
+    k, km = len(limits), 0 if margins is None else len(margins)
+    n = w + k + (0 if margins is None else 1)
+    A = np.zeros((k + km + n - w, n))
+    A[:k, :w], A[:k, w : w + k] = prog.A[limits, :w], -np.eye(k)
+    b = np.zeros(len(A))
+    b[:k] = prog.b[limits]
+    cones = [("nonneg", k)]
+    labels = [prog.row_labels[r] for r in limits]
+    if margins is not None:
+        A[k : k + km, :w], b[k : k + km] = prog.A[margins, :w], prog.b[margins]
+        A[k : k + km, n - 1] = -margin_weights(problem)[margins]
+        cones += _first(prog.cones, km)  # the margins' rows come first
         labels.append(("margin", -1, 0))
-    for j in range(p.width, n):
-        unit = np.zeros((1, n))
-        unit[0, j] = 1.0
-        rows.add("nonneg", unit, np.zeros(1))
-    A, b, cones = rows.arrays()
+    A[k + km :, w:] = -np.eye(n - w)
+    cones.append(("nonneg", n - w))
     q = np.zeros(n)
-    q[p.width :] = 1.0
-    return ConeProgram(None, q, A, b, cones, n, slack_labels=tuple(labels))
-
-
-def _count_limits(p: GraspProblem) -> int:
-    n = sum(1 for c in p.contacts if c.model != "complete")
-    n += len(p.contacts) if p.f_max is not None else 0
-    return n + sum(int(np.isfinite(b.lower).sum() + np.isfinite(b.upper).sum()) for b in p.boxes)
-
-
-@dataclass(frozen=True)
-class ParametricProgram:
-    """A cone program over ``x = (y, s)`` whose data are affine in the parameters
-    ``θ = (t0, y0, u_w)``: the load/preload part ``t0`` (l,), the current active
-    coordinates ``y0`` (e,) and the object's displacement under the load change ``u_w`` (6,)::
-
-        b = b0 − A_θ θ,   q = q0 + P_θ θ,   offset = offset0 + ½ θᵀ P_θθ θ + q_θ θ
-
-    Built once per geometry, limits and objective, from the problem stated with
-    ``θ`` as extra columns (``GraspProblem.n_param``); only ``b`` and ``q`` change
-    between calls, which is what a persistent solver can update.
-    """
-
-    program: ConeProgram  # at θ = 0
-    A_t: Array
-    P_t: Array
-    q_t: Array
-    P_tt: Array
-    coordinates: Array | None = None  # stated over x' = T x: the first variables are T^{-1} x' (see in_coordinates)
-
-    def data(self, t0: Array, y0: Array, u_w: Array) -> tuple[Array, Array, float]:
-        """``(q, b, offset)`` for given ``t0``, ``y0`` and ``u_w``."""
-        prog = self.program
-        theta = np.concatenate([t0, y0, u_w])
-        q, offset = prog.q, prog.offset
-        if self._moves_objective:  # a linear objective (max_margin) has no θ terms
-            q = q + self.P_t @ theta
-            offset = offset + float(0.5 * theta @ self.P_tt @ theta + self.q_t @ theta)
-        return q, prog.b - self.A_t @ theta, float(offset)
-
-    @functools.cached_property
-    def _moves_objective(self) -> bool:
-        """Whether θ enters the objective (``q`` or its constant)."""
-        return bool(self.P_t.any() or self.P_tt.any() or self.q_t.any())
-
-
-def in_coordinates(p: ParametricProgram, T: Array) -> ParametricProgram:
-    """The same program over ``x' = T x`` for its first ``k`` variables (``T`` (k, k) invertible;
-    the rest, the margin, as they are), with ``T^{-1}`` kept to read ``x`` back. Entries of the
-    new matrix within 1e-15 of their row's largest are round-off of exact zeros (a row that is
-    ``T``'s own becomes a unit row) and are dropped, so that its sparsity is the new form's."""
-    k, prog = T.shape[0], p.program
-    back = np.eye(len(prog.q))
-    back[:k, :k] = np.linalg.inv(T)
-    A = prog.A @ back
-    A[np.abs(A) <= 1e-15 * np.abs(A).max(axis=1, initial=0.0)[:, None]] = 0.0
-    P = None if prog.P is None else back.T @ prog.P @ back
-    program = replace(prog, A=A, q=back.T @ prog.q, P=None if P is None else 0.5 * (P + P.T))
-    return ParametricProgram(program, p.A_t, back.T @ p.P_t, p.q_t, p.P_tt, back[:k, :k])
-
-
-def parametric_program(p: GraspProblem) -> ParametricProgram:
-    """Split the program of a problem stated with ``n_param`` parameter columns."""
-    full = cone_program(p)
-    e, w = p.e, p.width
-    keep = np.r_[0:e, w : len(full.q)]
-    P = full.P if full.P is not None else np.zeros((len(full.q), len(full.q)))
-    program = ConeProgram(
-        P=None if full.P is None else P[np.ix_(keep, keep)],
-        q=full.q[keep],
-        A=full.A[:, keep],
-        b=full.b,
-        cones=full.cones,
-        n_y=e,
-        offset=full.offset,
-        margin_index=e if full.margin_index is not None else None,
-        row_labels=full.row_labels,
-    )
-    return ParametricProgram(program, full.A[:, e:w], P[keep, e:w], full.q[e:w], P[e:w, e:w])
+    q[w:] = 1.0
+    return ConeProgram(None, q, A, b, merged(cones), n, slack_labels=tuple(labels))

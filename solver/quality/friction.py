@@ -24,10 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..linalg import Array
 from ..model.spec import GraspSpec
+from ..optimisation.assembly import parametric_of
 from ..optimisation.backends.clarabel_ import solve_program
-from ..optimisation.problem import GraspProblem, build_problem
-from ..optimisation.program import cone_program
+from ..optimisation.cone import ParametricProgram
+from ..optimisation.problem import load_displacement_of, parameters
 from ..subspaces.decomposition import Decomposition
 
 #: Relative tolerance of κ* by default [-].
@@ -48,32 +50,26 @@ class MinFriction:
     reason: str | None = None  # why there is no κ*, or why it is only bounded (below MIN_SCALE)
 
 
-def scaled(problem: GraspProblem, kappa: float) -> GraspProblem:
-    """The problem with every contact's friction scaled by ``kappa ≥ 0`` (μ and γ alike: the
-    cone's terms, ``(f_t, (μ/γ) m_n)``, are kept and only ``μ f_n`` scales)."""
-    return dataclasses.replace(
-        problem, contacts=tuple(dataclasses.replace(c, friction=kappa * c.friction) for c in problem.contacts)
-    )
-
-
-def held(problem: GraspProblem) -> bool:
-    """Whether some ``y`` meets every margin ``≥ m`` and every limit of ``problem``."""
-    program = cone_program(dataclasses.replace(problem, kind="min_change"))
-    feasibility = dataclasses.replace(program, P=None, q=np.zeros_like(program.q), offset=0.0)
-    return solve_program(feasibility).status == "optimal"
+def held(program: ParametricProgram, theta: tuple[Array, Array, Array]) -> bool:
+    """Whether some ``y`` meets every margin ``≥ m`` and every limit of ``program`` (the spec's
+    ``min_change`` program at one friction scale) at ``θ = (t0, y0, u_w)``."""
+    at = program.at(*theta)
+    return solve_program(dataclasses.replace(at, P=None, q=np.zeros_like(at.q), offset=0.0)).status == "optimal"
 
 
 def min_friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: float = TOLERANCE) -> MinFriction:
     """``κ*`` by bisection: 0 if the load is held without friction, None if not by ``MAX_SCALE``."""
     if d.unbalanced_load(spec.wrench()).any():  # the programs project it away: say so instead
         return MinFriction(None, 0, "the load has a component no contact can balance, whatever the friction")
-    problem = build_problem(spec, d, subspace)
+    t0, y0 = parameters(spec, d, subspace)
+    theta = (t0, y0, load_displacement_of(d, subspace, spec.wrench(), spec.current_forces))
+    required = ("min_change", spec.objective.margin or 0.0)  # μ and γ scale alike: μ/γ is kept
     steps = 0
 
     def ok(kappa: float) -> bool:
         nonlocal steps
         steps += 1
-        return held(scaled(problem, kappa))
+        return held(parametric_of(spec, d, subspace, required, kappa), theta)
 
     if ok(0.0):
         return MinFriction(0.0, steps)

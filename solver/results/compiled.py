@@ -18,9 +18,9 @@ from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.spec import GraspSpec
 from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import PersistentSolver
+from ..optimisation.cone import in_coordinates
 from ..optimisation.least_motion import FiberRows
 from ..optimisation.problem import fiber_width, subspace_basis
-from ..optimisation.program import in_coordinates
 from ..subspaces.analysis import NOT_GEOMETRY, AnalysisBlock, analysis, decomposition_of, geometry_of
 from ..subspaces.decomposition import Decomposition
 from .checks import checks

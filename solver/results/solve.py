@@ -14,9 +14,11 @@ from ..linalg import Array
 from ..model import incremental
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec
+from ..optimisation.assembly import stated
 from ..optimisation.backends import Solution, backend
 from ..optimisation.diagnosis import diagnose, equilibrium_entry
-from ..optimisation.problem import build_problem, load_displacement_of, parameters_of
+from ..optimisation.problem import load_displacement_of, parameters_of
+from ..optimisation.program import relaxed
 from .compiled import CompiledGrasp, compiled_of
 from .frames import add_contact_frames, check_frame
 from .messages import check_the_spec, message, outside_linear_model
@@ -44,7 +46,7 @@ def _optimise(
     ``spec_at()`` (the spec with this call's load and forces).
     """
     d, subspace = compiled.decomposition, compiled.subspace
-    problem = None if solver == "clarabel" else build_problem(spec_at(), d, subspace)
+    problem = None if solver == "clarabel" else stated(spec_at(), d, subspace)
     sol = compiled.clarabel.solve(t0, y0, u_w) if problem is None else backend(solver)(problem)
     if sol.status == "optimal" and sol.y is not None:
         return sol, sol.y, []
@@ -52,15 +54,15 @@ def _optimise(
         return sol, y0, []
     # infeasible, or a numerical failure that may be an uncertified infeasibility:
     # the violation program (a well-posed LP) tells which limits block
-    problem = problem or build_problem(spec_at(), d, subspace)
+    problem = problem or stated(spec_at(), d, subspace)
     slack, report = diagnose(problem)
     # the objective and solver fields then describe the widened problem's solve
-    best = backend(solver)(problem.relaxed(slack))
+    best = backend(solver)(relaxed(problem, slack))
     if best.status == "solver_error" and solver == "clarabel":
         # a feasible program Clarabel stalls on, with every retry (backends/clarabel_.py answered):
         # seen on min_effort over every internal force of bonded contacts, whose optimal set is a
         # whole subspace; cvxpy states the same problem in its own form, which it solves
-        best = backend("cvxpy")(problem.relaxed(slack))
+        best = backend("cvxpy")(relaxed(problem, slack))
     if not report:  # every widening is round-off: the grasp sits on its limits, and that is allowed
         return (best, best.y, []) if best.status == "optimal" and best.y is not None else (sol, y0, [])
     if best.y is None:

@@ -2,9 +2,9 @@
 
     solve(problem: GraspProblem) -> Solution
 
-``clarabel`` (default, the fast path: the cone program assembled as arrays),
-``cvxpy`` (the readable reference formulation), and qpsolvers' linear solvers
-for the pyramid model (``osqp``, ``highs``, ``scs``, ``qpsolvers-clarabel``).
+``clarabel`` (default, the fast path: the problem's cone program, ``problem.program``),
+``cvxpy`` (the readable reference formulation, from the problem's terms), and qpsolvers'
+linear solvers for the pyramid model (``osqp``, ``highs``, ``scs``, ``qpsolvers-clarabel``).
 A backend that is not installed is a clear :class:`SolverNotFound`.
 """
 

@@ -19,8 +19,8 @@ import numpy as np
 from scipy import sparse
 
 from ...linalg import Array
+from ..cone import ConeProgram, ParametricProgram
 from ..problem import GraspProblem
-from ..program import ConeProgram, ParametricProgram, cone_program
 from . import Solution
 
 STATUS = {
@@ -216,7 +216,9 @@ def solve_program(program: ConeProgram) -> Solution:
 
 
 def solve(problem: GraspProblem) -> Solution:
-    return solve_program(cone_program(problem))
+    """Solve a stated problem's program (:func:`..assembly.stated`)."""
+    assert problem.program is not None, "a problem stated without its rows"
+    return solve_program(problem.program)
 
 
 class PersistentSolver:

@@ -1,8 +1,8 @@
 """The reference formulation, written the way the mathematics reads, in cvxpy.
 
 It states docs/method.md, the optimisation from the :class:`GraspProblem` directly (``t = t0 + E y``,
-one cone per contact), independently of the array assembly in
-:mod:`solver.optimisation.program`: tests hold the fast path against it, and it is the
+one cone per contact), independently of the rows the kernel writes
+(:mod:`solver.optimisation.assembly`): tests hold the fast path against it, and it is the
 place to try an objective before it is assembled by hand. Rebuilt per call.
 """
 

@@ -22,8 +22,8 @@ import qpsolvers
 from scipy import sparse
 
 from ...model.errors import SolverError, SolverNotFound
+from ..cone import ConeProgram
 from ..problem import GraspProblem
-from ..program import ConeProgram, cone_program
 from . import Solution
 from .clarabel_ import solve_program
 
@@ -82,7 +82,8 @@ def solve(problem: GraspProblem, solver: str) -> Solution:
     """Solve with qpsolvers' ``solver``; needs every constraint linear (``friction_model: pyramid``)."""
     if solver not in qpsolvers.available_solvers:
         raise SolverNotFound(f"qpsolvers has no {solver!r} here; available: {', '.join(qpsolvers.available_solvers)}")
-    program = cone_program(problem)
+    program = problem.program
+    assert program is not None, "a problem stated without its rows"
     if not program.is_linear:
         raise SolverError(
             f"solver {solver!r} takes linear constraints only: "
