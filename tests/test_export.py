@@ -123,6 +123,20 @@ def test_a_load_no_grasp_can_hold_gives_the_infeasible_status(tmp_path):
     assert got["t"] == [0.0] * len(got["t"])  # zeroed, never the solver's last iterate
 
 
+def test_a_far_load_whose_iterate_diverges_is_infeasible(tmp_path):
+    """A hypothesis case (tests/cases/export-diverging.json: a random grasp of four contacts, its
+    forces measured, under a far load its normal-force and torque limits cannot meet, by 79 N): QOCO, which has no
+    certificate of infeasibility, called it solved at 1e-10 with a primal residual of 103 N, its
+    iterate grown to an objective of 3e12. An answer is kept only where the limits hold."""
+    case = json.loads((Path(__file__).parent / "cases" / "export-diverging.json").read_text())
+    exported = export(case, tmp_path, "far")
+    lib = Library(compile_library(exported), exported)
+    assert solver.solve(case)["status"] == "infeasible"
+    got = lib.solve(parse_spec(case).wrench(), case["current_forces"])
+    assert got["status"] == "infeasible" and got["margin"] is None
+    assert got["t"] == [0.0] * len(got["t"])
+
+
 def test_the_c_runs_clean_under_the_sanitizers(tmp_path):
     spec = solver.example("mujoco-parallel-jaw-soft")
     exported = export(spec, tmp_path, "jaw")

@@ -155,7 +155,7 @@ def source(maps: ExportMaps, name: str) -> str:
    edge, an optimum inside every limit) is solved again at the next; the last is QOCO's default */
 static const double TOLERANCES[] = {{1e-10, 1e-8, 1e-7}};
 #define ATTEMPTS ((int)(sizeof(TOLERANCES) / sizeof(TOLERANCES[0])))
-#define INACCURATE_RESIDUAL 1e-6
+#define RESIDUAL 1e-6
 #define NONNEG {maps.nonneg}
 #define N_SOCS {len(maps.socs)}
 
@@ -213,6 +213,16 @@ static int within_cones(void) {{
   return 1;
 }}
 
+/* whether QOCO's answer meets the limits to RESIDUAL of the data. QOCO has no certificate of
+   infeasibility and judges its accuracy against its iterate's own size: on a program with no
+   solution the iterate can grow until a point far from feasible passes, "solved" at 1e-10 with a
+   primal residual of 103 N and an objective of 3e12 on a random grasp under a far load */
+static int feasible(void) {{
+  double largest = 0.0;
+  for (int i = 0; i < M_ROWS; ++i) largest = fabs(h[i]) > largest ? fabs(h[i]) : largest;
+  return work.sol.pres <= RESIDUAL * (1.0 + largest);
+}}
+
 /* the program's status at this call's h and c; QOCO's solution in work.sol where it has one */
 static int solved(void) {{
   if (N_VARS == 0) return within_cones() ? {up}_OPTIMAL : {up}_INFEASIBLE; /* nothing to choose */
@@ -221,15 +231,9 @@ static int solved(void) {{
   for (int attempt = 0; attempt < ATTEMPTS; ++attempt) {{
     work.settings.abstol = work.settings.reltol = TOLERANCES[attempt];
     qoco_custom_solve(&work);
-    if (work.sol.status == QOCO_CUSTOM_SOLVED) return {up}_OPTIMAL;
+    if (work.sol.status == QOCO_CUSTOM_SOLVED) return feasible() ? {up}_OPTIMAL : {up}_INFEASIBLE;
   }}
-  /* QOCO's reduced accuracy is relative to its iterate's own size: a stalled run on a program
-     with no solution can pass it far from feasible, so its answer is kept only where the limits
-     hold to INACCURATE_RESIDUAL of the data */
-  double largest = 0.0;
-  for (int i = 0; i < M_ROWS; ++i) largest = fabs(h[i]) > largest ? fabs(h[i]) : largest;
-  if (work.sol.status == QOCO_CUSTOM_SOLVED_INACCURATE && work.sol.pres <= INACCURATE_RESIDUAL * (1.0 + largest))
-    return {up}_INACCURATE;
+  if (work.sol.status == QOCO_CUSTOM_SOLVED_INACCURATE && feasible()) return {up}_INACCURATE;
   return {up}_INFEASIBLE;
 }}
 
