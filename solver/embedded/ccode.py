@@ -17,6 +17,13 @@ NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,40}$")
 #: QOCOGEN's own sources, in the folder it writes (``qoco/``).
 QOCO_SOURCES = ("qoco_custom.c", "cone.c", "utils.c", "ldl.c", "kkt.c")
 
+#: QOCO's tolerances (absolute and relative), tightest first: a program that stops short of one
+#: is solved again at the next, the last QOCO's default. A quadratic objective's optimum is unique
+#: and its forces are compared with the exact optimum's, whose distance from an answer goes as the
+#: square root of its gap: 1e-10 first. A linear objective's (max_margin, Σ f_n) value is off by
+#: the gap itself: 1e-8 first, Clarabel's default, which solve() uses.
+TOLERANCES = {"quadratic": (1e-10, 1e-8, 1e-7), "linear": (1e-8, 1e-7)}
+
 
 def _array(name: str, values: Array, kind: str = "double") -> str:
     flat = np.asarray(values, dtype=float).ravel()
@@ -153,7 +160,7 @@ def source(maps: ExportMaps, name: str) -> str:
 #define RANK_TOLERANCE {maps.tolerance!r}
 /* the solver's tolerances, tightest first: a program that stops short of one (a load near the
    edge, an optimum inside every limit) is solved again at the next; the last is QOCO's default */
-static const double TOLERANCES[] = {{1e-10, 1e-8, 1e-7}};
+static const double TOLERANCES[] = {{{", ".join(map(repr, TOLERANCES["linear" if maps.P is None else "quadratic"]))}}};
 #define ATTEMPTS ((int)(sizeof(TOLERANCES) / sizeof(TOLERANCES[0])))
 #define RESIDUAL 1e-6
 #define NONNEG {maps.nonneg}
