@@ -249,7 +249,7 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     assert c.fiber is not None and c.clarabel.parametric.coordinates is not None
     d = c.decomposition
     t0, y0 = parameters(s, d, "active")
-    fast = c.clarabel.solve(t0, y0, load_displacement_of(d, "active", s.wrench(), s.current_forces))
+    fast = c.clarabel.solve(np.concatenate([t0, y0, load_displacement_of(d, "active", s.wrench(), s.current_forces)]))
     program = cone_program(build_problem(s, d, "active"))
     plain = clarabel_.solve_program(program)
     assert fast.status == plain.status == "optimal"

@@ -73,8 +73,11 @@ class ParametricProgram:
 
     def data(self, t0: Array, y0: Array, u_w: Array) -> tuple[Array, Array, float]:
         """``(q, b, offset)`` for given ``t0``, ``y0`` and ``u_w``."""
+        return self.data_at(np.concatenate([t0, y0, u_w]))
+
+    def data_at(self, theta: Array) -> tuple[Array, Array, float]:
+        """``(q, b, offset)`` at ``θ = (t0, y0, u_w)`` given as one vector."""
         prog = self.program
-        theta = np.concatenate([t0, y0, u_w])
         q, offset = prog.q, prog.offset
         if self._moves_objective:  # a linear objective (max_margin) has no θ terms
             q = q + self.P_t @ theta

@@ -14,13 +14,14 @@ from typing import Any
 import numpy as np
 
 from .. import cache
+from ..linalg import Array
 from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.spec import GraspSpec
 from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import PersistentSolver
 from ..optimisation.cone import in_coordinates
 from ..optimisation.least_motion import FiberRows
-from ..optimisation.problem import fiber_width, subspace_basis
+from ..optimisation.problem import fiber_width, load_displacement_of, parameters_of, subspace_basis
 from ..subspaces.analysis import NOT_GEOMETRY, AnalysisBlock, analysis, decomposition_of, geometry_of
 from ..subspaces.decomposition import Decomposition
 from .checks import checks
@@ -43,12 +44,24 @@ class CompiledGrasp:
     validity: ValidityThresholds
     analysis: AnalysisBlock
     checks: tuple[dict[str, Any], ...]  # the spec's physical sanity (solver/results/checks.py)
+    load_map: Array  # (l + e + 6, 6): θ of a load without current forces (see theta)
     fiber: FiberRows | None = None  # where a displacement is bounded: the program's z, r of them
 
     @property
     def fiber_width(self) -> int:
         """``r``: the fiber's coordinates among the program's variables (0: none)."""
         return 0 if self.fiber is None else self.fiber.F_z.shape[1]
+
+    def theta(self, w: Array, forces: list[float] | None) -> Array:
+        """The program's parameters ``θ = (t0, y0, u_w)`` [N, N·m; -; m, rad] for the load ``w``
+        [N, N·m] and current forces (None: none): :func:`.problem.parameters_of` and
+        :func:`.problem.load_displacement_of`. Without forces they are linear in ``w``, and one
+        product with their map gives the same numbers (row for row the same sums)."""
+        return self.load_map @ w if forces is None else _theta(self.decomposition, self.subspace, w, forces)
+
+
+def _theta(d: Decomposition, subspace: str, w: Array, forces: list[float] | None) -> Array:
+    return np.concatenate([*parameters_of(d, subspace, w, forces), load_displacement_of(d, subspace, w, forces)])
 
 
 def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None = None) -> CompiledGrasp:
@@ -76,6 +89,8 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
         parametric = in_coordinates(parametric, np.hstack([d.active_to_joints, d.fiber]))
     basis = subspace_basis(d, subspace)
     m = d.matrices
+    # θ's map over the load, read off the definitions at the six unit loads (linear without forces)
+    load_map = np.column_stack([_theta(d, subspace, unit, None) for unit in np.eye(6)])
     return CompiledGrasp(
         d,
         subspace,
@@ -84,6 +99,7 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
         validity(spec, m.length_scale, m.servo_compliance is not None),
         analysis(d, spec),
         tuple(checks(spec, m)),
+        np.ascontiguousarray(load_map),
         rows,
     )
 
@@ -95,6 +111,7 @@ def _size(c: CompiledGrasp) -> int:
     return (
         cache.shallow(c.decomposition, c.decomposition.matrices)
         + c.readout.nbytes
+        + c.load_map.nbytes
         + 2 * cache.shallow(p, p.program)
         + fiber
     )

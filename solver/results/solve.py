@@ -17,7 +17,6 @@ from ..model.spec import GraspSpec
 from ..optimisation.assembly import stated
 from ..optimisation.backends import Solution, backend
 from ..optimisation.diagnosis import diagnose, equilibrium_entry
-from ..optimisation.problem import load_displacement_of, parameters_of
 from ..optimisation.program import relaxed
 from .compiled import CompiledGrasp, compiled_of
 from .frames import add_contact_frames, check_frame
@@ -37,7 +36,7 @@ class Call(NamedTuple):
 
 
 def _optimise(
-    spec_at: Callable[[], GraspSpec], solver: str, compiled: CompiledGrasp, t0: Array, y0: Array, u_w: Array
+    spec_at: Callable[[], GraspSpec], solver: str, compiled: CompiledGrasp, theta: Array, y0: Array
 ) -> tuple[Solution, Array, list[dict[str, Any]]]:
     """Run the backend; when the limits cannot hold, diagnose and solve the widened problem.
 
@@ -47,7 +46,7 @@ def _optimise(
     """
     d, subspace = compiled.decomposition, compiled.subspace
     problem = None if solver == "clarabel" else stated(spec_at(), d, subspace)
-    sol = compiled.clarabel.solve(t0, y0, u_w) if problem is None else backend(solver)(problem)
+    sol = compiled.clarabel.solve(theta) if problem is None else backend(solver)(problem)
     if sol.status == "optimal" and sol.y is not None:
         return sol, sol.y, []
     if sol.status == "unbounded":
@@ -101,10 +100,11 @@ class _Answer(NamedTuple):
 def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call, arrays: bool = False) -> _Answer:
     """Optimise and read the solution off: the part :func:`_result` and :func:`solve_arrays_compiled`
     share (``arrays``: read as ``Readout.read_arrays``, the same numbers without the result's dicts)."""
-    d, subspace, w = compiled.decomposition, compiled.subspace, call.wrench
-    t0, y0 = parameters_of(d, subspace, w, call.forces)
-    u_w = load_displacement_of(d, subspace, w, call.forces)
-    sol, y, report = _optimise(call.spec, spec.solver, compiled, t0, y0, u_w)
+    d, w = compiled.decomposition, call.wrench
+    theta = compiled.theta(w, call.forces)
+    l, e = len(d.E), len(theta) - len(d.E) - 6  # θ = (t0, y0, u_w), read as views
+    t0, y0, u_w = theta[:l], theta[l : l + e], theta[l + e :]
+    sol, y, report = _optimise(call.spec, spec.solver, compiled, theta, y0)
     y, y0_read = _with_fiber(compiled, y, y0, t0, u_w, feasible=sol.status == "optimal" and not report)
     unbalanced = d.unbalanced_load(w)
     off = unbalanced.tolist()  # any() on the list: numpy's any() on 6 numbers costs more than the list

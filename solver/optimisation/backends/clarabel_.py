@@ -241,8 +241,9 @@ class PersistentSolver:
             return sol
         return dataclasses.replace(sol, y=back @ sol.y)
 
-    def solve(self, t0: Array, y0: Array, u_w: Array) -> Solution:
-        q, b, offset = self.parametric.data(t0, y0, u_w)
+    def solve(self, theta: Array) -> Solution:
+        """The program at ``θ = (t0, y0, u_w)`` (:meth:`.ParametricProgram.data_at`)."""
+        q, b, offset = self.parametric.data_at(theta)
         program = self.parametric.program  # its n_y and margin_index hold; q, b are per call
         if len(q) == 0:
             return self._read(solve_program(dataclasses.replace(program, q=q, b=b, offset=offset)))
