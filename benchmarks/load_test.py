@@ -117,15 +117,17 @@ def with_wrk(url: str, body: str, connections: int, duration: int) -> dict[str, 
             text=True,
             timeout=duration + 30,
         ).stdout
-    if "Requests/sec" not in out or not re.search(r"50%\s+[\d.]+(us|ms|s|m)\b", out):
+    # the percentiles' own lines: "75.99%" can stand in the stdev column of the lines above them
+    p50, p99 = (re.search(rf"^\s*{p}%\s+(\S+)", out, re.MULTILINE) for p in (50, 99))
+    if "Requests/sec" not in out or p50 is None or p99 is None:
         raise RuntimeError(f"wrk said:\n{out}")
     non2xx = re.search(r"Non-2xx or 3xx responses: (\d+)", out)
     sock = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), timeout (\d+)", out)
     errors = (int(non2xx.group(1)) if non2xx else 0) + (sum(map(int, sock.groups())) if sock else 0)
     return {
         "requests_per_s": float(re.search(r"Requests/sec:\s+([\d.]+)", out).group(1)),  # type: ignore[union-attr]
-        "p50_ms": _ms(re.search(r"50%\s+(\S+)", out).group(1)),  # type: ignore[union-attr]
-        "p99_ms": _ms(re.search(r"99%\s+(\S+)", out).group(1)),  # type: ignore[union-attr]
+        "p50_ms": _ms(p50.group(1)),
+        "p99_ms": _ms(p99.group(1)),
         "requests": float(re.search(r"(\d+) requests in", out).group(1)),  # type: ignore[union-attr]
         "errors": float(errors),
     }
