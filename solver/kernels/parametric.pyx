@@ -189,11 +189,13 @@ cdef tuple quadratic(
 
 
 def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, moves, objective, limits):
-    """The :class:`~.records.ProgramRows` of the program over ``basis`` (l, e) as
-    ``parametric_program(build_problem(…, parametric=True))`` makes it (offsets are 0).
+    """The :class:`~.records.ProgramRows` of the program over ``basis`` (l, e) that
+    ``build_problem(…, parametric=True)`` states (tests/reference_program.py writes the same rows
+    from it; offsets are 0), each row labelled.
 
     ``contacts``: a :class:`~.records.ContactRows`; ``J`` (l, q); ``moves``: ``(Δq map (q, e),
-    Δu map (6, e))`` in the active subspace, else None (no displacement boxes); ``objective``: an
+    Δu map (6, e))`` of the basis's coordinates (zero columns for a designable basis's preload),
+    None in the internal subspace (no displacement boxes); ``objective``: an
     :class:`~.records.Objective`; ``limits``: the :class:`~.records.Limits` (solver/kernels/records.py).
     """
     cdef const double[:, ::1] wrench_map = contacts.wrench_map, normals = contacts.normals
