@@ -204,3 +204,15 @@ def test_a_scaled_friction_is_the_definitions(spec, kappa):
     scaled = tuple(dataclasses.replace(c, friction=kappa * c.friction) for c in problem.contacts)
     want = dataclasses.replace(problem, contacts=scaled, kind="min_change", margin=required[1])
     _same(parametric_of(s, d, "active", required, kappa), reference.parametric_program(want))
+
+
+def test_the_row_kinds_are_the_ones_a_result_can_name():
+    """The kernel's labels (ROW_KINDS) and the result's infeasibility kinds (model/result.py, in
+    the OpenAPI document's order) are one list: a limit added to one must be added to the other."""
+    from typing import get_args
+
+    from graspopt.solver.kernels.records import ROW_KINDS
+    from graspopt.solver.model.result import InfeasibilityEntry
+
+    named = get_args(InfeasibilityEntry.model_fields["kind"].annotation)
+    assert sorted(ROW_KINDS) == sorted(k for k in named if k != "equilibrium")
