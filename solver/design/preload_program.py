@@ -74,7 +74,7 @@ def design_program(
     prog = full.program
     e, l, K = prog.n_y, len(problem.t0), len(loads)
     A_y = prog.A[:, :e]
-    A_t, A_y0, A_u = full.A_t[:, :l], full.A_t[:, l : l + d.e], full.A_t[:, l + d.e :]  # θ = (t0, y0, u_w)
+    A_t, A_y0, A_u = full.theta_blocks(l)
     y0, _ = current_coordinates(spec, d)
     # each load's constant rows, at its load part, the current y0 and its object displacement
     moved = [load_displacement_of(d, "active", wk, spec.current_forces) for wk in loads]

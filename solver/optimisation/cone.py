@@ -84,6 +84,10 @@ class ParametricProgram:
             offset = offset + float(0.5 * theta @ self.P_tt @ theta + self.q_t @ theta)
         return q, prog.b - self.A_t @ theta, float(offset)
 
+    def theta_blocks(self, l: int) -> tuple[Array, Array, Array]:
+        """``A_θ`` split as the columns of ``t0`` (its first ``l``), ``y0`` and ``u_w`` (the last 6)."""
+        return self.A_t[:, :l], self.A_t[:, l:-6], self.A_t[:, -6:]
+
     def at(self, t0: Array, y0: Array, u_w: Array) -> ConeProgram:
         """The program at ``θ = (t0, y0, u_w)`` (over the stated coordinates)."""
         q, b, offset = self.data(t0, y0, u_w)

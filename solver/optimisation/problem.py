@@ -131,12 +131,6 @@ class GraspProblem:
         """Columns of every affine map: ``e``, plus ``l + e + 6`` in the parametric form."""
         return self.e + self.n_param
 
-    def column_blocks(self, A: Array) -> tuple[Array, Array, Array, Array]:
-        """A parametric program's matrix (its variables' columns first) split as the columns of
-        ``(y, t0, y0, u_w)``: the variables, then each parameter's."""
-        e, l, w = self.e, len(self.t0), self.width
-        return A[:, :e], A[:, e : e + l], A[:, e + l : w - 6], A[:, w - 6 : w]
-
     @property
     def margin_contacts(self) -> tuple[ContactTerms, ...]:
         return tuple(c for c in self.contacts if c.has_margin)
@@ -145,9 +139,6 @@ class GraspProblem:
     def maximises_margin(self) -> bool:
         """``max_margin`` with at least one contact that has a margin."""
         return self.kind == "max_margin" and bool(self.margin_contacts)
-
-    def t(self, y: Array) -> Array:
-        return self.t0 + self.E[:, : self.e] @ y
 
 
 def torsion_gains(spec: GraspSpec) -> Array:

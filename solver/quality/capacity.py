@@ -89,11 +89,9 @@ def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> Capaci
     # min_change with the required margin: margins ≥ m, no margin variable (its objective is dropped)
     p = dataclasses.replace(build_problem(spec, d, subspace, parametric=True), kind="min_change")
     full = parametric_of(spec, d, subspace, ("min_change", p.margin))
-    prog, l, e = full.program, len(p.t0), full.P_t.shape[1] - len(p.t0) - 6
-    A_t, A_y0, A_u = full.A_t[:, :l], full.A_t[:, l : l + e], full.A_t[:, l + e :]
-    r = fiber_width(spec, d, subspace)
+    prog, r = full.program, fiber_width(spec, d, subspace)
     rows = fiber_rows_of(full, r) if r else None
-    return CapacityProgram(p, prog.A, A_t, A_y0, A_u, prog.b, prog.cones, prog.row_labels, rows)
+    return CapacityProgram(p, prog.A, *full.theta_blocks(len(p.t0)), prog.b, prog.cones, prog.row_labels, rows)
 
 
 class CapacitySolver:
