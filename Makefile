@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TYPECHECK := $(VENV)/typecheck/graspopt
 
-.PHONY: venv test lint typecheck serve bench openapi clean FORCE
+.PHONY: venv test fuzz lint typecheck serve bench openapi clean FORCE
 
 SOURCES := delivery solver service
 # the package's files, listed: a file added or removed reinstalls (see the strict install below)
@@ -47,6 +47,12 @@ typecheck: venv
 
 test: lint typecheck
 	$(BIN)/python -m pytest
+
+# new random cases for the property tests, pass after pass, for FUZZ_MINUTES (make test's are fixed);
+# a find is written to tests/cases/found/, to pin as an @example
+FUZZ_MINUTES ?= 10
+fuzz: venv
+	$(BIN)/python tests/fuzz.py --minutes $(FUZZ_MINUTES)
 
 # Exactly what the Dockerfile runs; host, port and workers come from GRASPOPT_* (default 127.0.0.1:8000).
 serve: venv

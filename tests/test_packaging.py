@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -191,3 +192,15 @@ def test_no_module_of_the_package_imports_itself_back():
             if back:
                 cycles.append(" -> ".join([module, *back]))
     assert cycles == []
+
+
+def test_the_suite_draws_the_same_cases_on_every_run():
+    """make test's verdict is the same on every run and machine: its hypothesis profile is
+    derandomized (each test's cases from a hash of its source), and no test draws afresh."""
+    from hypothesis import settings
+
+    assert settings.default.derandomize is True and settings.default.database is None
+    drawing_afresh = [
+        p.name for p in (ROOT / "tests").glob("test_*.py") if re.search(r"derandomize\s*=\s*False", p.read_text())
+    ]
+    assert drawing_afresh == []
