@@ -12,6 +12,7 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from fastapi.responses import JSONResponse, Response
+from fastapi.routing import APIRoute
 from fastapi_offline import FastAPIOffline
 from graspopt.solver import cache
 from graspopt.solver.kernels import hold_blas_to_one_thread
@@ -95,7 +96,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return JSONResponse(body, status_code=200 if ready else 503)
 
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
-    app.add_middleware(JsonBodies)  # before the body is read: a form's body is not worth reading
+    posts = frozenset(
+        r.path for router in ROUTERS for r in router.routes if isinstance(r, APIRoute) and "POST" in (r.methods or ())
+    )
+    app.add_middleware(JsonBodies, paths=posts)  # before the body is read: a form's body is not worth reading
     app.add_middleware(SecurityHeaders)  # on every answer, the 4xx of the two above included
     app.add_middleware(AccessLog)  # outermost: logs the 413s and 415s too
     return app

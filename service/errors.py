@@ -66,7 +66,13 @@ def install(app: FastAPI) -> None:
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
         if exc.status_code == 400:  # FastAPI could not read the body at all (not UTF-8, …)
             return error_response(422, [("body", "not valid JSON: the body could not be read as text")])
-        return error_response(exc.status_code, [("", str(exc.detail))])
+        headers = dict(exc.headers or {})  # a 405's Allow (RFC 9110), a 401's WWW-Authenticate, …
+        if exc.status_code == 405 and "Allow" in headers:
+            said = f"{request.method} is not allowed on {request.url.path}; allowed: {headers['Allow']}"
+            errors = [("method", said)]
+        else:
+            errors = [("", str(exc.detail))]
+        return JSONResponse(status_code=exc.status_code, content=error_body(errors), headers=headers)
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:

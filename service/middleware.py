@@ -96,14 +96,15 @@ class SecurityHeaders:
 
 
 class JsonBodies:
-    """Answer 415 to a POST under ``/v1/`` whose body is not declared ``application/json``: a
-    cross-site HTML form (text/plain, urlencoded, multipart) must not start computations."""
+    """Answer 415 to a POST to one of ``paths`` (the routes that take a POST) whose body is not
+    declared ``application/json``: a cross-site HTML form (text/plain, urlencoded, multipart) must
+    not start computations. A POST elsewhere goes on to the router's 404 or 405."""
 
-    def __init__(self, app: ASGIApp):
-        self.app = app
+    def __init__(self, app: ASGIApp, paths: frozenset[str]):
+        self.app, self.paths = app, paths
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http" and scope.get("method") == "POST" and scope.get("path", "").startswith("/v1/"):
+        if scope["type"] == "http" and scope.get("method") == "POST" and scope.get("path") in self.paths:
             kind = next((v for k, v in scope.get("headers", []) if k == b"content-type"), b"")
             if kind.split(b";")[0].strip().lower() != b"application/json":
                 said = kind.decode("latin-1") or "none"

@@ -503,3 +503,15 @@ def test_only_endpoints_that_answer_a_response_take_the_quick_path():
 
     handlers = {route.path: route.get_route_handler().__name__ for route in r.routes}
     assert handlers["/response"] == "quick" and handlers["/dict"] != "quick" and handlers["/plain"] != "quick"
+
+
+def test_a_method_a_path_does_not_take_is_405_with_allow(server):
+    """RFC 9110: a 405 names the methods the resource takes; a POST to a GET resource is a 405 too,
+    not the JSON-body guard's 415 (that guards the routes that take a body)."""
+    for method, path, allowed in (("TRACE", "/v1/solve", "POST"), ("POST", "/v1/examples", "GET"),
+                                  ("DELETE", "/healthz", "GET"), ("POST", "/v1/examples/paper-4.1", "GET")):  # fmt: skip
+        r = httpx.request(method, f"{server}{path}")
+        assert r.status_code == 405 and r.headers["allow"] == allowed, (method, path, r.status_code)
+        assert r.json()["errors"] == [
+            {"field": "method", "message": f"{method} is not allowed on {path}; allowed: {allowed}"}
+        ]
