@@ -105,7 +105,12 @@ def _nonpd() -> dict:
     ("spec", "status", "field", "message"),
     [
         (_bad("contacts.0.normal", [0, 0, 0]), 422, "contacts[0].normal", "must be a non-zero vector"),
-        (_bad("contacts.1.link", "thumb"), 422, "contacts[1].link", "unknown joint 'thumb'"),
+        (
+            _bad("contacts.1.link", "thumb"),
+            422,
+            "contacts[1].link",
+            "no link 'thumb': a link is named by the joint that moves it (joints: j1, j2, j3), or null for the base",
+        ),
         (_cycle(), 422, "joints[0].parent", "joint tree has a cycle through 'j1'"),
         (_nonpd(), 422, "stiffness_matrix", "must be positive definite"),
         (_bad("current_forces", [0.0] * 5), 422, "current_forces", "expected 12 components (l), got 5"),

@@ -35,8 +35,12 @@ def edit(path: str, value) -> dict:
         ("contacts.1.normal", [0, 0, 0], r"contacts\[1\]\.normal: must be a non-zero vector"),
         ("contacts.1.normal", [0, 1], r"contacts\[1\]\.normal: must have 3 numbers"),
         ("joints.0.axis", [0, 0, 0], r"joints\[0\]\.axis: must be a non-zero vector"),
-        ("contacts.0.link", "j9", r"contacts\[0\]\.link: unknown joint 'j9'"),
-        ("joints.1.parent", "nope", r"joints\[1\]\.parent: unknown joint 'nope'"),
+        (
+            "contacts.0.link",
+            "j9",
+            r"contacts\[0\]\.link: no link 'j9': a link is named by the joint that moves it \(joints: ",
+        ),
+        ("joints.1.parent", "nope", r"joints\[1\]\.parent: no joint 'nope' \(joints: j1, j2\), or null for the base"),
         ("joints.0.parent", "j2", r"joints\[0\]\.parent: joint tree has a cycle"),
         ("joints.0.parent", "j1", r"joints\[0\]\.parent: joint tree has a cycle"),
         ("joints.1.name", "j1", r"joints\[1\]\.name: duplicate name 'j1'"),
@@ -67,7 +71,19 @@ def edit(path: str, value) -> dict:
         ("objective", {"kind": "fastest"}, r"objective.kind: Input should be 'max_margin'"),
         ("friction_model", {"kind": "pyramid", "facets": 2}, r"friction_model.facets: .*greater than or equal to 3"),
         ("solver", "gurobi", r"solver: unknown solver 'gurobi'"),
-        ("contacts.0.normals", [0, 1, 0], r"contacts\[0\]\.normals: Extra inputs are not permitted"),
+        ("contacts.0.normals", [0, 1, 0], r"contacts\[0\]\.normals: unknown field, did you mean normal\?"),
+        ("contacts.0.frction", 0.5, r"contacts\[0\]\.frction: unknown field, did you mean friction\?"),
+        ("limits.bogus", 1, r"limits\.bogus: unknown field \(the fields here: normal_force, joint_torque, "),
+        (
+            "load",
+            {"force": [0, 0, -9.81, 0, 0, 0]},
+            r"load\.force: must have 3 numbers, got 6 \(a 6-vector is the load itself: \"load\": \[fx, fy, fz, mx, my, mz\]",
+        ),
+        (
+            "joints",
+            [],
+            r"contacts\[0\]\.link: no link 'j1': a link is named by the joint that moves it \(this spec has no joints\), or null for the base",
+        ),
         ("contacts", [], r"contacts: List should have at least 1 item"),
         ("rank_tolerance", 0.5, r"rank_tolerance: Input should be less than 0.01"),
     ],
@@ -110,7 +126,7 @@ def test_several_errors_are_all_reported():
     spec = edit("contacts.0.link", "x")
     spec["contacts"][1]["friction"] = None
     msg = refused(spec)
-    assert "contacts[0].link: unknown joint 'x'" in msg
+    assert "contacts[0].link: no link 'x'" in msg
     assert "contacts[1].friction: required" in msg
 
 

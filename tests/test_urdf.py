@@ -141,6 +141,16 @@ def _edit(name: str, path: str, value) -> dict:
     [
         (_edit("allegro-power", "contacts.0.link", "link_99.0"), "contacts[0].link", "no link 'link_99.0' in the URDF"),
         (
+            _edit("allegro-power", "contacts.1.link", "index_tip"),
+            "contacts[1].link",
+            "no link 'index_tip' in the URDF; `graspopt links URDF` lists them",
+        ),
+        (
+            _edit("allegro-power", "contacts.1.link", "link_3.0_tp"),
+            "contacts[1].link",
+            "no link 'link_3.0_tp' in the URDF; did you mean 'link_3.0_tip' or ",
+        ),
+        (
             _edit("allegro-power", "robot.configuration", {"joint_77.0": 0.1}),
             "robot.configuration.joint_77.0",
             "no joint 'joint_77.0' in the URDF",
@@ -304,8 +314,9 @@ def test_a_thumb_left_at_zero_below_its_lower_limit_is_refused_naming_it_and_its
     with pytest.raises(solver.SpecError) as info:
         solver.parse_spec(spec)
     assert str(info.value) == (
-        "robot.configuration.joint_12.0: 0 rad (left out of robot.configuration, so 0) is outside its URDF "
-        "limits [0.263, 1.396] rad (or set robot.joint_limits to ignore)"
+        "robot.configuration.joint_12.0: outside the URDF's joint limits: joint_12.0 0 rad (left out of "
+        "robot.configuration, so 0) is outside [0.263, 1.396] rad. Give values within them in robot.configuration "
+        '(e.g. {"joint_12.0": 0.263}), or set robot.joint_limits to ignore'
     )
     spec["robot"]["joint_limits"] = "ignore"
     assert solver.parse_spec(spec).robot.configuration.get("joint_12.0") is None
@@ -363,4 +374,22 @@ def test_graspopt_links_matches_pinocchios_placements():
     # a joint left at 0 below its limit is refused, naming it, as in a spec
     r = subprocess.run([sys.executable, "-m", "graspopt.cli", "links", "graspopt:allegro_right_hand"],
                        capture_output=True, text=True)  # fmt: skip
-    assert r.returncode == 2 and "--configuration.joint_12.0: 0 rad" in r.stderr
+    assert r.returncode == 2
+    # the fix in the command's own words: its option, not a spec field, and values that work
+    assert r.stderr.strip().endswith(
+        "joint_12.0 0 rad (left out of --configuration, so 0) is outside [0.263, 1.396] rad. Give values within "
+        'them in --configuration (e.g. {"joint_12.0": 0.263}), or pass --joint-limits ignore'
+    )
+    fixed = subprocess.run([sys.executable, "-m", "graspopt.cli", "links", "graspopt:allegro_right_hand",
+                            "--configuration", '{"joint_12.0": 0.263}'], capture_output=True, text=True)  # fmt: skip
+    assert fixed.returncode == 0, fixed.stderr
+
+
+def test_a_shipped_robots_name_given_as_a_path_says_how_to_name_it(tmp_path):
+    spec = _edit("allegro-power", "robot.urdf", "allegro_right_hand")
+    with pytest.raises(SpecError) as info:
+        solver.parse_spec(json.dumps(spec))  # a local caller: robot.urdf may be a path
+    ((field, said),) = info.value.errors
+    assert field == "robot.urdf"
+    assert said == "allegro_right_hand: No such file or directory; the shipped robot is graspopt:allegro_right_hand"
+

@@ -250,7 +250,8 @@ def cmd_links(args: argparse.Namespace) -> str:
     try:
         given = {"urdf": args.urdf, "configuration": configuration, "base_link": args.base_link}
         robot = Robot.model_validate(given | {"joint_limits": args.joint_limits})
-        frames = urdf.link_frames(robot, allow_paths=True)
+        said = urdf.Options(configuration="--configuration", ignore_limits="pass --joint-limits ignore")
+        frames = urdf.link_frames(robot, allow_paths=True, said=said)
     except ValidationError as exc:
         raise SpecError(spec_errors(exc)) from None
     except urdf.URDFError as exc:

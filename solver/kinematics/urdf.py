@@ -16,6 +16,7 @@ decomposition and optimiser as the geometry form.
 
 from __future__ import annotations
 
+import difflib
 import functools
 import re
 from dataclasses import dataclass
@@ -64,7 +65,13 @@ def urdf_text(urdf: str, allow_paths: bool = False) -> str:
     try:
         return open(urdf, encoding="utf-8").read()
     except OSError as exc:
-        raise URDFError("robot.urdf", f"{urdf}: {exc.strerror or exc}") from None
+        shipped = shipped_robots()
+        hint = (
+            f"; the shipped robot is {SHIPPED}{urdf}"
+            if urdf in shipped
+            else f" (a shipped robot is {SHIPPED}NAME, shipped: {', '.join(shipped)})"
+        )
+        raise URDFError("robot.urdf", f"{urdf}: {exc.strerror or exc}{hint}") from None
 
 
 def shipped_robots() -> list[str]:
@@ -143,34 +150,56 @@ def _joint_limits(model: Any, q: Array, names: tuple[str, ...]) -> tuple[Array, 
 LIMIT_SLACK = 1e-9
 
 
-def _within_limits(model: Any, q: Array, movable: list[str], given: dict[str, float]) -> None:
-    """Refuse a configuration outside a joint's URDF limits, naming the joint and its range: a
-    joint left out is at 0, which can lie outside (the Allegro thumb's lower limit is 0.263 rad)."""
+@dataclass(frozen=True)
+class Options:
+    """Where the caller sets what a message names: a spec's fields, or a command's options."""
+
+    configuration: str = "robot.configuration"
+    ignore_limits: str = "set robot.joint_limits to ignore"
+
+
+SPEC_FIELDS = Options()
+
+
+def _within_limits(model: Any, q: Array, movable: list[str], given: dict[str, float], said: Options) -> None:
+    """Refuse a configuration outside a joint's URDF limits, naming each such joint, its range and
+    the fix: a joint left out is at 0, which can lie outside (the Allegro thumb's lower limit is
+    0.263 rad)."""
+    outside = []
     for name in movable:
         j = model.joints[model.getJointId(name)]
         if j.nq != 1:  # continuous: no limits
             continue
         lo, hi, value = model.lowerPositionLimit[j.idx_q], model.upperPositionLimit[j.idx_q], q[j.idx_q]
-        if lo - LIMIT_SLACK <= value <= hi + LIMIT_SLACK:
-            continue
-        unit = "m" if j.shortname().startswith("JointModelP") else "rad"
-        left_out = "" if name in given else " (left out of robot.configuration, so 0)"
+        if not lo - LIMIT_SLACK <= value <= hi + LIMIT_SLACK:
+            unit = "m" if j.shortname().startswith("JointModelP") else "rad"
+            left_out = "" if name in given else f" (left out of {said.configuration}, so 0)"
+            nearest = float(min(max(value, lo), hi))
+            outside.append((name, f"{value:.6g} {unit}{left_out} is outside [{lo:.6g}, {hi:.6g}] {unit}", nearest))
+    if outside:
+        first = outside[0][0]
+        within = ", ".join(f'"{n}": {v:.6g}' for n, _, v in outside)
         raise URDFError(
-            f"robot.configuration.{name}",
-            f"{value:.6g} {unit}{left_out} is outside its URDF limits [{lo:.6g}, {hi:.6g}] {unit} "
-            "(or set robot.joint_limits to ignore)",
+            f"robot.configuration.{first}",
+            "outside the URDF's joint limits: "
+            + "; ".join(f"{n} {m}" for n, m, _ in outside)
+            + f". Give values within them in {said.configuration} (e.g. {{{within}}}), or {said.ignore_limits}",
         )
 
 
 def link_frame(model: Any, link: str, field: str) -> int:
     pin = _pinocchio()
     if not model.existFrame(link, pin.FrameType.BODY):
-        raise URDFError(field, f"no link {link!r} in the URDF")
+        links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
+        close = difflib.get_close_matches(link, links, n=3)
+        maybe = f"did you mean {' or '.join(map(repr, close))}? " if close else ""
+        raise URDFError(field, f"no link {link!r} in the URDF; {maybe}`graspopt links URDF` lists them")
     return model.getFrameId(link, pin.FrameType.BODY)
 
 
-def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
-    """Check the robot part of a spec against its URDF and set the configuration."""
+def kinematics(robot: Robot, allow_paths: bool = False, said: Options = SPEC_FIELDS) -> Kinematics:
+    """Check the robot part of a spec against its URDF and set the configuration (``said``: how
+    messages name the fields, a spec's or a command's)."""
     pin = _pinocchio()
     model = model_of(urdf_text(robot.urdf, allow_paths))
     movable = [model.names[i] for i in range(1, model.njoints)]
@@ -184,7 +213,7 @@ def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
         else:
             q[j.idx_q] = value
     if robot.joint_limits == "enforce":
-        _within_limits(model, q, movable, robot.configuration)
+        _within_limits(model, q, movable, robot.configuration, said)
     actuated = robot.actuated if robot.actuated is not None else movable
     for i, name in enumerate(actuated):
         if name not in movable:
@@ -207,13 +236,13 @@ def kinematics(robot: Robot, allow_paths: bool = False) -> Kinematics:
     return Kinematics(model, ordered, columns, q, *_joint_limits(model, q, ordered))
 
 
-def link_frames(robot: Robot, allow_paths: bool = False) -> list[dict[str, Any]]:
+def link_frames(robot: Robot, allow_paths: bool = False, said: Options = SPEC_FIELDS) -> list[dict[str, Any]]:
     """Every link's frame at ``robot.configuration``, in the frame of a spec's positions (``robot.base_link``,
     or the root), in the URDF's order: ``link``, ``position`` [m] and ``rotation`` (3 × 3 rows: the
     link's x, y, z axes are its columns), ``quaternion`` ``[w, x, y, z]``. Contacts placed at a
     link's frame or along its axes need no forward kinematics of the user's own."""
     pin = _pinocchio()
-    kin = kinematics(robot, allow_paths)
+    kin = kinematics(robot, allow_paths, said)
     model, data = kin.model, kin.model.createData()
     pin.framesForwardKinematics(model, data, kin.q)
     base = _base_placement(robot, model, data)

@@ -11,11 +11,12 @@ Everything is checked here, at the boundary. Per-field rules (finite numbers,
 unit vectors, positive coefficients, sizes) are pydantic constraints;
 cross-field rules (names, references, shapes, positive-definiteness) are in
 :func:`_cross_errors`, whose errors carry the exact field path so that a
-message reads ``contacts[2].link: unknown joint 'j9'``.
+message reads ``contacts[2].link: no link 'j9': …``.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
@@ -493,7 +494,8 @@ def _joint_tree_errors(joints: list[Joint]) -> list[tuple[str, str]]:
     index = {j.name: i for i, j in enumerate(joints)}
     for i, j in enumerate(joints):
         if j.parent is not None and j.parent not in index:
-            return [(f"joints[{i}].parent", f"unknown joint {j.parent!r}")]
+            known = ", ".join(index)
+            return [(f"joints[{i}].parent", f"no joint {j.parent!r} (joints: {known}), or null for the base")]
     for i, j in enumerate(joints):
         seen, k = {i}, j
         while k.parent is not None:
@@ -545,7 +547,9 @@ def _contact_errors(spec: GraspSpec) -> list[tuple[str, str]]:
         if "link" not in c.model_fields_set:  # a forgotten link would silently put the contact on the palm
             out.append((f"{at}.link", "required in the geometry and URDF forms (null = the base or palm)"))
         if spec.robot is None and c.link is not None and c.link not in joints:
-            out.append((f"{at}.link", f"unknown joint {c.link!r}"))
+            known = f"joints: {', '.join(j.name for j in spec.joints)}" if joints else "this spec has no joints"
+            said = f"no link {c.link!r}: a link is named by the joint that moves it ({known}), or null for the base"
+            out.append((f"{at}.link", said))
         if spec.stiffness_matrix is None and c.compliance is None:
             out.append((f"{at}.compliance", "required unless stiffness_matrix is given"))
     return out
@@ -681,11 +685,57 @@ def field_path(loc: tuple[Any, ...]) -> str:
     return out
 
 
+def _fields_at(loc: tuple[Any, ...]) -> list[str]:
+    """The field names of the spec model at ``loc`` (a location inside a spec), or none."""
+    model: Any = GraspSpec
+    for part in loc:
+        if isinstance(part, int) or part in (PER_JOINT, BY_NAME):
+            continue
+        field = model.model_fields.get(part) if isinstance(model, type) and issubclass(model, BaseModel) else None
+        if field is None:
+            return []
+        model = next((t for t in _types_in(field.annotation) if issubclass(t, BaseModel)), None)
+    return list(model.model_fields) if isinstance(model, type) and issubclass(model, BaseModel) else []
+
+
+def _types_in(annotation: Any) -> list[type]:
+    """The classes an annotation names, through unions, lists and Annotated."""
+    if isinstance(annotation, type):
+        return [annotation]
+    return [t for arg in getattr(annotation, "__args__", ()) for t in _types_in(arg)]
+
+
+def _unknown_field(loc: tuple[Any, ...]) -> str:
+    """What to say of a field the model does not have: the nearest it has, or all of them."""
+    given, known = str(loc[-1]), _fields_at(loc[:-1])
+    close = difflib.get_close_matches(given, known, n=2, cutoff=0.6)
+    if close:
+        return f"unknown field, did you mean {' or '.join(close)}?"
+    return f"unknown field (the fields here: {', '.join(known)})" if known else "unknown field"
+
+
+def _wrong_length(err: Any) -> str:
+    """A fixed-length vector (force, position, …) of the wrong length, in the spec's words."""
+    ctx, loc = err["ctx"], err["loc"]
+    said = f"must have {ctx['max_length']} numbers, got {ctx['actual_length']}"
+    if loc[:1] == ("load",) and ctx["actual_length"] == 6:
+        said += ' (a 6-vector is the load itself: "load": [fx, fy, fz, mx, my, mz] [N, N·m])'
+    return said
+
+
+def _is_wrong_length(err: Any) -> bool:
+    return err["type"] in ("too_long", "too_short") and err.get("ctx", {}).get("field_type") == "Tuple"
+
+
 def spec_errors(exc: ValidationError) -> list[tuple[str, str]]:
     """``(field, message)`` pairs of a validation error, cross-field ones unpacked."""
     out: list[tuple[str, str]] = []
     for err in exc.errors(include_url=False):
-        if err["type"] == "invalid_spec":
+        if err["type"] == "extra_forbidden":
+            out.append((field_path(err["loc"]), _unknown_field(err["loc"])))
+        elif _is_wrong_length(err):
+            out.append((field_path(err["loc"]), _wrong_length(err)))
+        elif err["type"] == "invalid_spec":
             out += [(f, m) for f, m in err["ctx"]["errors"]]
         elif err["type"] == "string_pattern_mismatch" and err["ctx"].get("pattern") == PRINTABLE:
             out.append((field_path(err["loc"]), "must not contain control characters"))
@@ -721,5 +771,5 @@ def validate_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
 
 def spec_error(exc: ValidationError) -> SpecError:
     """Our error for pydantic's, marking size-limit violations as oversized."""
-    oversized = any(e["type"] == "too_long" for e in exc.errors(include_url=False))
+    oversized = any(e["type"] == "too_long" and not _is_wrong_length(e) for e in exc.errors(include_url=False))
     return SpecError(spec_errors(exc), oversized=oversized)
