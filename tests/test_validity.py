@@ -426,3 +426,29 @@ def test_joint_bounds_keyed_by_name_are_the_list_with_the_others_unbounded():
     assert abs(moved["joint_1.0"]) <= 0.01 * (1 + 1e-6) and abs(moved["joint_12.0"]) <= 0.02 * (1 + 1e-6)
     with pytest.raises(solver.SpecError, match=r"^limits.joint_torque.thumb: no joint 'thumb'; joints: joint_0.0, "):
         solver.parse_spec(_limited(spec, joint_torque={"thumb": 1.0}))
+
+
+def _soft_joints(name: str, bound: float | None) -> dict:
+    spec = example(name)
+    for j in spec["joints"]:
+        j["stiffness"] *= 0.05
+    if bound is not None:
+        spec["limits"]["joint_displacement"] = bound
+    return spec
+
+
+def test_the_linear_model_hint_says_what_moves_beyond_a_bound_that_is_met():
+    """With limits.joint_displacement set and met, "bound it" is no fix: the joint's motion goes
+    beyond the threshold because its servo gives under the torques, and the message says so."""
+    r = solver.solve(_soft_joints("paper-4.4", 0.1))
+    assert max(abs(v) for v in r["joint_displacement"]) <= 0.1 + 1e-9  # the set-points meet the bound
+    assert max(abs(v) for v in r["joint_motion"]) > 0.1  # the joints' motion does not
+    assert r["message"].startswith(
+        "outside the linear model: joint j1 moves 0.108 rad (small: ≤ 0.1 rad) (the set-points meet "
+        "limits.joint_displacement, but the joints move further as their servos give under the torques J^T Δt: "
+        "lower it, or bound limits.joint_torque or limits.normal_force). Within the model: "
+    )
+    unbounded = solver.solve(_soft_joints("paper-4.4", None))["message"]
+    assert "(bound limits.joint_displacement; or bound limits.object_displacement)" in unbounded
+    above = solver.solve(_soft_joints("paper-4.4", 0.5))["message"]
+    assert "(lower limits.joint_displacement to the threshold; or bound limits.object_displacement)" in above

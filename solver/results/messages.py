@@ -32,13 +32,31 @@ def message(status: str, holds: bool, margin: float | None, weakest: list[str], 
     return f"the grasp slips: {listed(weakest)} {verb} first (margin {margin:.4g} N)"
 
 
-def outside_linear_model(warnings: list[str]) -> str:
-    """The prefix of a message whose answer leaves the small-displacement model."""
-    return (
-        "outside the linear model: "
-        + "; ".join(warnings)
-        + " (bound limits.joint_displacement or limits.object_displacement to stay inside it). Within the model: "
-    )
+def _beyond(validity: dict[str, Any], rotation: str, translation: str) -> bool:
+    th = validity["thresholds"]
+    return (validity[rotation] or 0.0) > th["rotation"] or (validity[translation] or 0.0) > th["translation"]
+
+
+def outside_linear_model(
+    validity: dict[str, Any], joints_bounded: bool, set_points_small: bool, object_bounded: bool
+) -> str:
+    """The prefix of a message whose answer leaves the small-displacement model, with the fix that
+    applies: a bound to set, or, where it is set and met, what moves beyond it (``set_points_small``:
+    every set-point change is within its threshold)."""
+    fixes = []
+    if _beyond(validity, "max_joint_displacement", "max_prismatic_displacement"):
+        if not joints_bounded:
+            fixes.append("bound limits.joint_displacement")
+        elif set_points_small and validity["joints_judged"] == "motion":
+            fixes.append(
+                "the set-points meet limits.joint_displacement, but the joints move further as their servos "
+                "give under the torques J^T Δt: lower it, or bound limits.joint_torque or limits.normal_force"
+            )
+        else:
+            fixes.append("lower limits.joint_displacement to the threshold")
+    if _beyond(validity, "max_object_rotation", "max_object_translation"):
+        fixes.append("lower limits.object_displacement" if object_bounded else "bound limits.object_displacement")
+    return f"outside the linear model: {'; '.join(validity['warnings'])} ({'; or '.join(fixes)}). Within the model: "
 
 
 def check_the_spec(checks: tuple[dict[str, Any], ...]) -> str:

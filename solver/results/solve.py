@@ -133,7 +133,10 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     valid = compiled.validity.report(r.largest)
     said = message(status, holds, margin, weakest, report)
     if valid["linear_model_ok"] is False:
-        said = outside_linear_model(valid["warnings"]) + said
+        lim = spec.limits
+        small = dq is not None and compiled.validity.set_points_small(dq, d.matrices.prismatic)
+        bounded = lim.joint_displacement is not None, lim.object_displacement is not None
+        said = outside_linear_model(valid, bounded[0], small, bounded[1]) + said
     if compiled.checks:
         said = check_the_spec(compiled.checks) + said
     return {

@@ -74,6 +74,12 @@ class ValidityThresholds:
             warnings.append(f"the object moves {to:.3g} m along {_XYZ[to_axis]} {self._small[1]}")
         return self._block(rj, pj, ro, to, not warnings, warnings)
 
+    def set_points_small(self, dq: list[float], prismatic: Any) -> bool:
+        """Whether every set-point change ``Δq`` [rad or m] is within its threshold (``prismatic``:
+        per joint); then a joint that moves beyond it does so by its servo's give."""
+        cuts = [(self.translation if p else self.rotation) * (1.0 + SLACK) for p in prismatic]
+        return all(abs(v) <= c for v, c in zip(dq, cuts, strict=True))
+
     @functools.cached_property
     def _small(self) -> tuple[str, str]:
         """What the warnings say is small, written once: ``(rotations, translations)``."""
