@@ -207,12 +207,16 @@ def test_an_unbalanced_load_is_reported_not_projected_away():
     )
 
 
-def test_unbounded_margin_is_a_status_with_advice():
+def test_an_unbounded_margin_is_a_grasp_that_holds_with_advice():
     spec = example("paper-4.4") | {"limits": {"normal_force": [0.0, None]}}
     r = solver.solve(spec)
-    assert r["status"] == "unbounded"
-    assert r["message"] == "the objective is unbounded: bound limits.normal_force from above, or the joint torques"
-    assert not r["holds"]
+    assert r["status"] == "unbounded" and r["holds"]
+    assert r["validity"]["linear_model_ok"]  # the least squeeze moves the joints little
+    assert r["message"] == (
+        "the grasp holds: its margin grows without bound as the hand squeezes harder (nothing caps the normal "
+        "forces). Shown: the least squeeze that holds it, Σ f_n = 13.58 N with every margin ≥ 0 N; bound "
+        "limits.normal_force from above for the largest margin within a cap"
+    )
 
 
 # --- objectives ---------------------------------------------------------------
@@ -559,3 +563,48 @@ def test_the_benchmarks_pipeline_states_only_what_it_covers():
 
     for name in ("allegro-power", "paper-4.4-small-motion", "mujoco-three-finger-box"):
         assert not pipeline.covered(example(name)) and pipeline.margin(example(name)) is None, name
+
+
+def uncapped_pinch(weight: float = 2.9, mu: float = 0.5) -> dict:
+    """Two prismatic jaws squeezing a cylinder along x, its weight along −z, nothing capping the forces."""
+    jaw = {"type": "prismatic", "stiffness": 1000.0}
+    return {
+        "name": "pinch",
+        "joints": [jaw | {"name": "L", "axis": [1, 0, 0]}, jaw | {"name": "R", "axis": [-1, 0, 0]}],
+        "contacts": [
+            {
+                "name": "L",
+                "link": "L",
+                "position": [-0.02, 0, 0],
+                "normal": [1, 0, 0],
+                "friction": mu,
+                "compliance": {"linear": 1e-4},
+            },
+            {
+                "name": "R",
+                "link": "R",
+                "position": [0.02, 0, 0],
+                "normal": [-1, 0, 0],
+                "friction": mu,
+                "compliance": {"linear": 1e-4},
+            },
+        ],  # fmt: skip
+        "load": {"force": [0, 0, -weight]},
+        "objective": {"kind": "max_margin"},
+    }
+
+
+def test_an_uncapped_pinch_holds_and_shows_its_least_squeeze():
+    """max_margin with no force cap: squeezing harder always adds margin, so the margin is
+    unbounded and the grasp holds; the forces shown are the least squeeze, W/(2μ) a jaw."""
+    r = solver.solve(uncapped_pinch(2.9, 0.5))
+    assert r["status"] == "unbounded" and r["holds"] is True
+    assert [c["normal_force"] for c in r["contacts"]] == pytest.approx([2.9, 2.9], rel=1e-6)
+    assert r["margin"] == pytest.approx(0.0, abs=1e-6)
+    assert r["objective"] == {"kind": "max_margin", "value": None}
+    assert r["message"].startswith("the grasp holds: its margin grows without bound as the hand squeezes harder")
+    assert "Σ f_n = 5.8 N with every margin ≥ 0 N" in r["message"]
+    # a required margin is kept by the forces shown: μ f_n − |f_t| ≥ 1 N a jaw
+    r = solver.solve(uncapped_pinch(2.9, 0.5) | {"objective": {"kind": "max_margin", "margin": 1.0}})
+    assert r["holds"] and r["margin"] == pytest.approx(1.0, abs=1e-6)
+    assert [c["normal_force"] for c in r["contacts"]] == pytest.approx([2.9 + 2.0, 2.9 + 2.0], rel=1e-6)

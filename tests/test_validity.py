@@ -265,7 +265,7 @@ def test_each_status_has_its_own_sentence():
     assert slips == "the grasp slips: c2 slips first (margin -3.964 N)"
     assert bonded == "no contact has a friction limit (all are complete contacts)"
     assert capped.startswith("the hard limits cannot all hold: contact c2 would have to pull with")
-    assert unbounded.startswith("the objective is unbounded: bound limits.normal_force from above")
+    assert unbounded.startswith("the grasp holds: its margin grows without bound as the hand squeezes harder")
     assert unbalanced.startswith("the load cannot be balanced:")
     assert failed == "the solver failed; the forces shown are the current ones"
     assert len({holds, slips, bonded, capped, unbounded, unbalanced, failed}) == 7

@@ -32,6 +32,15 @@ def message(status: str, holds: bool, margin: float | None, weakest: list[str], 
     return f"the grasp slips: {listed(weakest)} {verb} first (margin {margin:.4g} N)"
 
 
+def unbounded_margin(squeeze: float, required: float) -> str:
+    """The sentence of a max_margin whose margin grows without bound, shown by its least squeeze."""
+    return (
+        "the grasp holds: its margin grows without bound as the hand squeezes harder (nothing caps the normal "
+        f"forces). Shown: the least squeeze that holds it, Σ f_n = {squeeze:.4g} N with every margin ≥ "
+        f"{required:.4g} N; bound limits.normal_force from above for the largest margin within a cap"
+    )
+
+
 def _beyond(validity: dict[str, Any], rotation: str, translation: str) -> bool:
     th = validity["thresholds"]
     return (validity[rotation] or 0.0) > th["rotation"] or (validity[translation] or 0.0) > th["translation"]

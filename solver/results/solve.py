@@ -13,14 +13,14 @@ from ..kinematics.resolve import resolved
 from ..linalg import Array
 from ..model import incremental
 from ..model.errors import SolverError
-from ..model.spec import GraspSpec
+from ..model.spec import GraspSpec, Objective
 from ..optimisation.assembly import stated
 from ..optimisation.backends import Solution, backend
 from ..optimisation.diagnosis import diagnose, equilibrium_entry
 from ..optimisation.program import relaxed
 from .compiled import CompiledGrasp, compiled_of
 from .frames import add_contact_frames, check_frame
-from .messages import check_the_spec, message, outside_linear_model
+from .messages import check_the_spec, message, outside_linear_model, unbounded_margin
 
 #: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
 HOLD_TOLERANCE = 1e-7
@@ -116,7 +116,16 @@ def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call, arrays: bool =
     return _Answer(sol, report, read(y, y0_read, t0, w, u_w), status, off, y, y0)
 
 
-def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | None, frame: str) -> dict[str, Any]:
+def _result(
+    spec: GraspSpec,
+    compiled: CompiledGrasp,
+    bases: bool,
+    call: Call | None,
+    frame: str,
+    unbounded: Objective | None = None,
+) -> dict[str, Any]:
+    """The result of one solve (``unbounded``: the objective whose margin grows without bound, of
+    which this solve, the least squeeze, is the representative answer)."""
     d = compiled.decomposition
     sol, report, r, status, off, y, y0 = _answer(
         spec, compiled, call or Call(spec.wrench(), spec.current_forces, lambda: spec)
@@ -132,6 +141,11 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
     dq, du = r.joint_displacement, r.object_displacement
     valid = compiled.validity.report(r.largest)
     said = message(status, holds, margin, weakest, report)
+    objective = {"kind": spec.objective.kind, "value": None if status == "unbalanced" else sol.value}
+    if unbounded is not None and status == "optimal":
+        squeeze = sum(c["normal_force"] for c in contacts)
+        said = unbounded_margin(squeeze, spec.objective.margin or 0.0)
+        status, objective = "unbounded", {"kind": unbounded.kind, "value": None}
     if valid["linear_model_ok"] is False:
         lim = spec.limits
         small = dq is not None and compiled.validity.set_points_small(dq, d.matrices.prismatic)
@@ -162,7 +176,7 @@ def _result(spec: GraspSpec, compiled: CompiledGrasp, bases: bool, call: Call | 
         "object_displacement": du,
         "object_displacement_parts": None if du is None else {"load": r.object_load, "active": r.object_active},
         "joint_torques": r.torques,
-        "objective": {"kind": spec.objective.kind, "value": None if status == "unbalanced" else sol.value},
+        "objective": objective,
         "solver": {
             "backend": sol.backend,
             "status": sol.raw_status,
@@ -262,7 +276,19 @@ def solve_compiled(
     ``call``: this solve's load and forces, when not the spec's)."""
     try:
         result = _result(spec, compiled, bases, call, frame)
+        if result["status"] == "unbounded" and spec.objective.kind == "max_margin":
+            result = _least_squeeze(spec, compiled.subspace, bases, call, frame)
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     result["solver"]["total_time_s"] = time.perf_counter() - start
     return result
+
+
+def _least_squeeze(spec: GraspSpec, subspace: str, bases: bool, call: Call | None, frame: str) -> dict[str, Any]:
+    """The answer to a max_margin whose margin grows without bound (squeezing harder always adds
+    margin, nothing caps the forces): the grasp holds, and the forces shown are a stated
+    representative, the least squeeze Σ f_n that keeps every margin ≥ the required one."""
+    required = spec.objective.margin or 0.0
+    least = spec.model_copy(update={"objective": Objective(kind="min_force", margin=required, norm="normal_sum")})
+    at = call and call._replace(spec=lambda: least)
+    return _result(least, compiled_of(least, subspace), bases, at, frame, unbounded=spec.objective)
