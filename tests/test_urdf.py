@@ -393,3 +393,18 @@ def test_a_shipped_robots_name_given_as_a_path_says_how_to_name_it(tmp_path):
     assert field == "robot.urdf"
     assert said == "allegro_right_hand: No such file or directory; the shipped robot is graspopt:allegro_right_hand"
 
+
+def test_a_contact_on_the_wrong_link_is_named_with_the_link_it_is_on():
+    """The index contact typed on the ring fingertip: far from that link's collision geometry, and
+    on the index's own: a check, which names the link it is on. The shipped grasps raise none."""
+    for name in ("allegro-power", "allegro-fingertip"):
+        assert solver.solve(example(name))["checks"] == [], name
+    spec = example("allegro-fingertip")
+    assert spec["contacts"][0]["link"] == "link_3.0_tip" and spec["contacts"][2]["link"] == "link_11.0_tip"
+    spec["contacts"][0]["link"] = "link_11.0_tip"
+    r = solver.solve(spec)
+    (check,) = r["checks"]
+    assert check["field"] == "contacts[0].link"
+    assert check["message"].startswith("contact l3.0_tip is 8.69 cm from link link_11.0_tip's collision geometry;")
+    assert check["message"].endswith("from link_3.0's: is it on link_3.0?")
+    assert r["message"].startswith("check the spec (contacts[0].link; see checks)")

@@ -122,6 +122,7 @@ class Kinematics:
     position: Array
     lower: Array
     upper: Array
+    text: str  # the URDF it was read from
 
 
 #: pinocchio's stand-in for "no limit" is the largest double; anything this large is none.
@@ -201,7 +202,8 @@ def kinematics(robot: Robot, allow_paths: bool = False, said: Options = SPEC_FIE
     """Check the robot part of a spec against its URDF and set the configuration (``said``: how
     messages name the fields, a spec's or a command's)."""
     pin = _pinocchio()
-    model = model_of(urdf_text(robot.urdf, allow_paths))
+    text = urdf_text(robot.urdf, allow_paths)
+    model = model_of(text)
     movable = [model.names[i] for i in range(1, model.njoints)]
     q = pin.neutral(model)
     for name, value in robot.configuration.items():
@@ -233,7 +235,7 @@ def kinematics(robot: Robot, allow_paths: bool = False, said: Options = SPEC_FIE
             raise URDFError(
                 "robot.base_link", f"{robot.base_link!r} moves with the joints: give a link fixed to the root"
             )
-    return Kinematics(model, ordered, columns, q, *_joint_limits(model, q, ordered))
+    return Kinematics(model, ordered, columns, q, *_joint_limits(model, q, ordered), text)
 
 
 def link_frames(robot: Robot, allow_paths: bool = False, said: Options = SPEC_FIELDS) -> list[dict[str, Any]]:

@@ -13,11 +13,18 @@ from typing import Any
 
 import numpy as np
 
+from ..kinematics.link_geometry import placements
 from ..kinematics.matrices import GraspMatrices
 from ..model.spec import GraspSpec
 
 #: A length scale beyond this [m] is no hand's or robot's: the positions are likely in mm.
 MAX_LENGTH_SCALE = 5.0
+
+#: A URDF-form contact this far [m] from its link's collision geometry is likely on another link
+#: (a contact on a pad lies within millimetres of it).
+OFF_GEOMETRY = 0.01
+#: ... and this far from its link's frame, where the link has no primitive geometry to judge by.
+OFF_FRAME = 0.1
 
 #: A normal whose cosine with the direction to the object's inside is below this, seen from both
 #: estimates of that inside, points away from the object (a little past perpendicular: a palm
@@ -29,6 +36,8 @@ def checks(spec: GraspSpec, m: GraspMatrices) -> list[dict[str, Any]]:
     """The checks of a validated spec and its matrices, in field order: the contacts' normals
     (where positions are given), then the units."""
     out = _normals(spec) if all(c.position is not None for c in spec.contacts) else []
+    if spec.robot is not None:
+        out += _links(spec)
     L = m.length_scale
     if L > MAX_LENGTH_SCALE:
         field = "matrices.G" if spec.matrices is not None else "contacts[].position"
@@ -66,4 +75,23 @@ def _normals(spec: GraspSpec) -> list[dict[str, Any]]:
                     "point and the contacts' centroid): normals point into the object; is its sign flipped?",
                 }
             )
+    return out
+
+
+def _links(spec: GraspSpec) -> list[dict[str, Any]]:
+    """A URDF-form contact far from the link it names, with the link it is nearest."""
+    on = [(i, c) for i, c in enumerate(spec.contacts) if c.link is not None and c.position is not None]
+    kin = spec._kinematics
+    found = placements(kin, spec.robot, kin.text, [(c.link, np.asarray(c.position)) for _, c in on])  # type: ignore[arg-type, misc]
+    out = []
+    for (i, c), p in zip(on, found, strict=True):
+        if p.distance <= (OFF_GEOMETRY if p.to == "geometry" else OFF_FRAME):
+            continue
+        what = "collision geometry" if p.to == "geometry" else "frame (it has no primitive collision geometry)"
+        said = f"contact {c.name} is {100 * p.distance:.3g} cm from link {c.link}'s {what}"
+        if p.nearest is not None and p.nearest_distance is not None and p.nearest_distance < p.distance:
+            said += f"; it is {1000 * p.nearest_distance:.3g} mm from {p.nearest}'s: is it on {p.nearest}?"
+        else:
+            said += ": is its position or its link mistyped?"
+        out.append({"field": f"contacts[{i}].link", "message": said})
     return out
