@@ -384,3 +384,30 @@ def test_a_capacity_program_that_fails_scaled_is_tried_again_unscaled():
     case = json.loads((Path(__file__).parent / "cases" / "capacity-unbounded.json").read_text())
     found = evaluate(case["spec"], directions=case["directions"])["internal"]["directions"]
     assert [d["unbounded"] for d in found] == [True, True], [d["limited_by"] for d in found]
+
+
+def test_a_hard_pinch_is_ranked_over_the_directions_it_resists():
+    """Two hard fingers cannot resist spin about the pinch axis: the score is 0 for every such
+    candidate, so each is also scored over the directions it resists, the others named."""
+    from tests.test_solve import uncapped_pinch
+
+    capped = uncapped_pinch(2.9, 0.5) | {"limits": {"normal_force": [0, 20]}}
+    r = evaluate(capped)
+    assert r["score"] == 0.0 and r["unresisted_directions"] == ["+mx", "-mx"]
+    # along ±fz the jaws carry 2 μ f_max − W on top of the weight: 2·0.5·20 − 2.9 = 17.1 N
+    assert r["resisted_score"] == pytest.approx(17.1, rel=1e-6)
+    assert "over the directions it resists (no contact resists +mx and -mx): 17.1" in r["message"]
+    stronger = evaluate(uncapped_pinch(2.9, 0.8) | {"limits": {"normal_force": [0, 20]}})
+    assert stronger["score"] == 0.0 and stronger["resisted_score"] > r["resisted_score"]
+    every = evaluate(example("paper-4.4"))
+    assert every["unresisted_directions"] == [] and every["resisted_score"] == every["score"]
+
+
+def test_evaluate_says_when_its_base_answer_leaves_the_linear_model():
+    r = evaluate(example("paper-4.4"))
+    assert r["base"]["validity"]["linear_model_ok"] is False
+    assert r["message"].startswith("the base answer is outside the linear model (joint j1 moves 0.877 rad")
+    assert "and the capacities are measured from it: capacity score" in r["message"]
+    small = evaluate(example("paper-4.4-small-motion"))
+    assert small["base"]["validity"]["linear_model_ok"] is True
+    assert small["message"].startswith("capacity score")

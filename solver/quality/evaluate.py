@@ -38,7 +38,13 @@ def _base(spec: GraspSpec, compiled: CompiledGrasp, margin: float) -> dict[str, 
     ok = r["status"] == "unbounded" or (
         r["status"] == "optimal" and (r["margin"] is None or r["margin"] >= margin - HOLD_TOLERANCE)
     )
-    return {"held": ok, "status": r["status"], "margin": r["margin"], "message": r["message"]}
+    return {
+        "held": ok,
+        "status": r["status"],
+        "margin": r["margin"],
+        "message": r["message"],
+        "validity": r["validity"],
+    }
 
 
 def _found(
@@ -82,7 +88,7 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
     compiled = compiled_of(spec, subspace)
     base = _base(spec, compiled, margin)
     out: dict[str, Any] = {"base_load_held": base["held"], "base": base, "score": None, "weakest_direction": None,
-                           "weakest_directions": []}  # fmt: skip
+                           "weakest_directions": [], "resisted_score": None, "unresisted_directions": []}  # fmt: skip
     found = [_entry(n, r) for r, n in zip(rows, names, strict=True)]
     out["directions"] = found
     if not base["held"]:
@@ -107,6 +113,11 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
     # ties as for the weakest contact: within 1e-6 of the smallest, each is named in order
     out["score"], tied = grasp_margin([r["name"] for r in found], [r["capacity"] for r in found])
     out["weakest_direction"], out["weakest_directions"] = (tied[0] if tied else None), tied
+    # a pinch that cannot resist spin about its axis scores 0 whatever its fingers do: ranked by the rest
+    unresisted = [k for k, r in enumerate(found) if r["limit"] is not None and r["limit"]["kind"] == "equilibrium"]
+    out["unresisted_directions"] = [found[k]["name"] for k in unresisted]
+    resisted = [r for k, r in enumerate(found) if k not in unresisted]
+    out["resisted_score"] = grasp_margin([r["name"] for r in resisted], [r["capacity"] for r in resisted])[0]
     return out
 
 
@@ -127,6 +138,15 @@ def _friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: float
 def _message(active: dict[str, Any], internal: dict[str, Any]) -> str:
     if not active["base_load_held"]:
         return "the base load is not held, so there is no capacity: " + active["base"]["message"]
+    valid = active["base"]["validity"]
+    outside = ""
+    if valid["linear_model_ok"] is False:
+        warned = "; ".join(valid["warnings"])
+        outside = f"the base answer is outside the linear model ({warned}), and the capacities are measured from it: "
+    return outside + _capacity_sentence(active, internal)
+
+
+def _capacity_sentence(active: dict[str, Any], internal: dict[str, Any]) -> str:
     if active["score"] is None:
         said = "the grasp holds any multiple of every direction given (nothing bounds it)"
     else:
@@ -137,6 +157,11 @@ def _message(active: dict[str, Any], internal: dict[str, Any]) -> str:
         else:
             along = listed([f"{r['name']} ({r['limited_by']})" for r in tied])
         said = f"capacity score {active['score']:.4g}, along {along}"
+        if active["unresisted_directions"] and active["resisted_score"] is not None:
+            said += (
+                f"; over the directions it resists (no contact resists {listed(active['unresisted_directions'])}): "
+                f"{active['resisted_score']:.4g}"
+            )
     if internal["score"] is not None:
         said += f"; with every internal force free: {internal['score']:.4g}"
     return said

@@ -7,6 +7,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from ..model.result import Validity
+
 Vector = list[float]
 
 
@@ -89,6 +91,10 @@ class BaseLoad(_Model):
     status: str = Field(description="The solve's status.")
     margin: float | None = Field(description="The solve's worst margin [N].")
     message: str = Field(description="The solve's sentence.")
+    validity: Validity = Field(
+        description="Whether the base answer is inside the linear model, as a solve's: capacities are measured "
+        "from it, so where it is outside, they are too."
+    )
 
 
 class Capacities(_Model):
@@ -105,6 +111,14 @@ class Capacities(_Model):
         description="Every direction with the score (within 1e-6 relative, and absolute), in order."
     )
     directions: list[DirectionCapacity] = Field(description="Per direction, in the order given.")
+    resisted_score: float | None = Field(
+        description="min λ* over the bounded directions the grasp resists [units of each direction] (those no "
+        "contact resists left out: unresisted_directions), to rank grasps whose score is 0 by such a direction (a "
+        "hard-finger pinch about its axis); null as score is."
+    )
+    unresisted_directions: list[str] = Field(
+        description="The directions no contact resists (capacity 0, limited by equilibrium), in order."
+    )
 
 
 class MinFrictionScale(_Model):
@@ -140,6 +154,10 @@ class EvaluateResult(_Model):
     weakest_direction: str | None = Field(description="Name of the direction with the active score (first of a tie).")
     weakest_directions: list[str] = Field(description="Every direction with the active score, in order.")
     directions: list[DirectionCapacity] = Field(description="Active capacity per direction.")
+    resisted_score: float | None = Field(
+        description="The active score over the directions the grasp resists [units of its direction]."
+    )
+    unresisted_directions: list[str] = Field(description="The directions no contact resists, in order.")
     internal: Capacities = Field(description="The same with every internal force free.")
     min_friction: MinFriction | None = Field(description="The minimum friction, when asked for; else null.")
     time_s: float = Field(description="Wall time of the evaluation [s].")
