@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from graspopt import solver
 from graspopt.solver import parse_spec
+from graspopt.solver.model.examples import example
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -124,3 +125,16 @@ def test_the_displacements_are_the_linear_models_own(spec, with_current, seed):
     motion = np.array(r["joint_motion"])
     gain = np.abs(dq).max() + np.abs(wound).max()
     np.testing.assert_allclose(motion, dq - wound, rtol=0, atol=1e-6 * gain + 1e-9 * scale * servo.max())
+
+
+@pytest.mark.parametrize("name", ["parallel-jaw", "parallel-jaw-flipped", "paper-4.1-preloaded"])
+def test_an_object_that_cannot_move_is_reported_still_not_moved_by_round_off(name):
+    """Squeezing a symmetric jaw, or a preload, moves no object: its displacement parts are 0,
+    not 1e-18 (docs/results.md, round-off), whatever the objective."""
+    for kind in ("max_margin", "min_change"):
+        spec = example(name) | {"objective": {"kind": kind}}
+        r = solver.solve(spec)
+        parts = r["object_displacement_parts"]
+        scale = max(abs(v) for v in [*r["object_displacement"], *parts["load"], *parts["active"]]) or 1.0
+        for part in ("load", "active"):
+            assert all(v == 0.0 or abs(v) > 1e-9 * scale for v in parts[part]), (kind, part, parts[part])

@@ -82,7 +82,9 @@ class Decomposition:
         an error in ``y`` can move each component (for round-off bounds). Entries that are
         round-off of the maps' own scale (1e-12; rotations through L) are zeroed. Compiled
         (solver/kernels/readout.pyx ``moves``): a new geometry pays it for its read-out."""
-        return readout_kernel.moves(self.active_to_joints, self.active_to_object, self.matrices.length_scale)
+        return readout_kernel.moves(
+            self.active_to_joints, self._still(self.active_to_object), self.matrices.length_scale
+        )
 
     @functools.cached_property
     def fiber_displacement_map(self) -> tuple[Array, Array]:
@@ -90,7 +92,19 @@ class Decomposition:
         (q + 6, e + r), for programs that also move along the fiber."""
         joints = np.hstack([self.active_to_joints, self.fiber])
         obj = np.hstack([self.active_to_object, self.fiber_to_object])
-        return readout_kernel.moves(joints, obj, self.matrices.length_scale)
+        return readout_kernel.moves(joints, self._still(obj, joints), self.matrices.length_scale)
+
+    def _still(self, obj: Array, joints: Array | None = None) -> Array:
+        """An object-motion map (6, ·) with the entries that are round-off of the joints' map
+        ``joints`` (default: ``active_to_joints``) set to 0, both in metres per unit (rotations
+        through L): where the joints move and the object cannot, it is reported still, not moved
+        by 1e-18 (the object map's own scale, which the kernel cuts by, is then round-off)."""
+        joints = self.active_to_joints if joints is None else joints
+        L = self.matrices.length_scale
+        by_joint = np.where(self.matrices.prismatic, 1.0, L)[:, None]
+        by_axis = self._wrench_scale[:, None]
+        top = max(float(np.abs(joints * by_joint).max(initial=0.0)), float(np.abs(obj * by_axis).max(initial=0.0)))
+        return chop(obj, 1e-12 * top / by_axis)
 
     def weighted(self, weights: Array) -> Decomposition:
         """The decomposition whose ``Δq`` maps give the least ``‖W Δq‖`` (``W = diag(weights)``,
@@ -120,13 +134,20 @@ class Decomposition:
         ``K G^T X = G_K^+`` (unique when G has rank 6; else the least-norm one, no motion along
         the twists no contact resists)."""
         KGt = self.matrices.K @ self.matrices.G.T
-        return np.asarray(np.linalg.lstsq(KGt, self.GK_pinv, rcond=None)[0])
+        X = np.asarray(np.linalg.lstsq(KGt, self.GK_pinv, rcond=None)[0])
+        # entries that are round-off of the map's own scale (1e-12 of it, in metres per newton:
+        # rotations and moments through L) are 0: an object that cannot move so is reported still
+        s = self._wrench_scale
+        return chop(X, 1e-12 * float(np.abs(s[:, None] * X * s).max(initial=0.0)) / (s[:, None] * s))
 
     def load_displacement(self, w: Array, reference: Array | None) -> Array:
         """``Δu`` of the load ``w`` [N, N·m] from the reference state: the current forces
-        ``reference`` (l,) [N, N·m], which balance ``−G t_c``, or the unloaded state (None)."""
-        change = w if reference is None else w + self.matrices.G @ reference
-        return self.load_to_object @ change
+        ``reference`` (l,) [N, N·m], which balance ``−G t_c``, or the unloaded state (None).
+        Components within what round-off of the sum (1e-12 of its terms) can make are 0."""
+        G, X = self.matrices.G, self.load_to_object
+        change = w if reference is None else w + G @ reference
+        size = np.abs(w) if reference is None else np.abs(w) + np.abs(G) @ np.abs(reference)
+        return chop(X @ change, 1e-12 * (np.abs(X) @ size))
 
     @property
     def h(self) -> int:
