@@ -71,12 +71,12 @@ def test_arrows_are_to_one_scale_from_the_grasps_size_and_labels_stand_apart(nam
     spec = solver.parse_spec(example(name))
     g = draw(spec)
     extent = scene_of(spec).extent
-    assert max(g.total_arrows.values()) == pytest.approx(0.3 * extent)
+    assert max(*g.total_arrows.values(), g.load_arrow) == pytest.approx(0.3 * extent)  # the load's included
     r = solver.solve(spec)
     for c in r["contacts"]:  # every arrow is its force at the one stated scale
         if c["name"] in g.total_arrows:
             assert g.total_arrows[c["name"]] * g.newtons_per_metre == pytest.approx(np.linalg.norm(c["force"]))
-    biggest = max(np.linalg.norm(c["force"]) for c in r["contacts"])
+    biggest = max(*(np.linalg.norm(c["force"]) for c in r["contacts"]), np.linalg.norm(spec.load.force))
     assert 0.2 * biggest <= g.scale_bar <= 0.5 * biggest  # a round force of the size of the arrows
     names = list(g.labels.values())
     closest = min(np.linalg.norm(a - b) for i, a in enumerate(names) for b in names[i + 1 :])
@@ -96,12 +96,30 @@ def test_a_two_jaw_squeeze_is_drawn_as_two_arrows_that_do_not_cross():
     g = draw(spec)
     assert g.flagged == [] and "holds" in g.caption
     assert g.total_arrows["left"] + g.total_arrows["right"] < 0.06  # each stops short of the middle
-    assert g.legend == ["contact force on the object", "friction cones", "hard_finger"]
+    assert g.legend == [
+        "object (hull of the contacts)",
+        "load on the object (force)",
+        "contact force on the object",
+        "friction cones",
+        "hard_finger",
+    ]
+    # the object between the jaws, the load at the reference point to the forces' scale
+    assert g.object_faces == 1 and g.load_arrow == pytest.approx(9.81 / g.newtons_per_metre)
+    # the two jaws tie for the worst margin: the caption names both
+    assert "(left and right)" in g.caption
 
 
 def test_the_urdf_hand_is_drawn_link_to_link():
     g = draw(example("allegro-power"))
-    assert g.limbs >= 16 and "limbs" in g.legend and "joints" in g.legend
+    assert g.limbs >= 16 and "limbs" in g.legend and "revolute joints" in g.legend
+    assert "prismatic joints" not in g.legend and g.object_faces > 4  # a solid: the hull's triangles
+
+
+def test_the_legend_marks_each_kind_of_joint_as_it_is_drawn():
+    g = draw(example("parallel-jaw"))  # two prismatic jaws: diamonds, and a legend diamond
+    assert "prismatic joints" in g.legend and "revolute joints" not in g.legend
+    (entry,) = [h for h in g.figure.legends[0].legend_handles if h.get_label() == "prismatic joints"]
+    assert entry.get_marker() == "D"
 
 
 def test_planar_grasps_are_seen_face_on():

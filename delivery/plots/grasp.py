@@ -16,13 +16,18 @@ from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SpecError
 from graspopt.solver.model.spec import GraspSpec
+from graspopt.solver.model.words import listed
 from graspopt.solver.results.solve import solve
 from graspopt.solver.subspaces.analysis import decomposition_of
+from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from scipy.spatial import ConvexHull
 
-from .scene import drawable, scene_of
+from .scene import DrawnJoint, drawable, scene_of
 
 MODEL_COLOURS = {
     "frictionless": "0.45",
@@ -31,6 +36,8 @@ MODEL_COLOURS = {
     "complete": "tab:purple",
 }
 PART_COLOURS = {"load": "tab:orange", "active": "tab:red", "preload": "tab:cyan"}
+LOAD_COLOUR = "darkgreen"
+OBJECT_COLOUR = "0.8"
 FORMATS = {"png": "image/png", "svg": "image/svg+xml"}
 
 
@@ -49,6 +56,8 @@ class GraspFigure:
     newtons_per_metre: float = 0.0  # the arrows' scale [N/m]
     legend: list[str] = field(default_factory=list)
     caption: str = ""
+    load_arrow: float = 0.0  # the load force's arrow length [m] (0: none drawn)
+    object_faces: int = 0  # faces of the object's outline drawn
 
 
 def view_direction(points: Array) -> Array:
@@ -106,7 +115,8 @@ def _caption(r: dict[str, Any]) -> str:
     a = r["analysis"]
     margin = "-" if r["margin"] is None else f"{r['margin']:.3g} N"
     verdict = "holds" if r["holds"] else ("infeasible" if r["status"] == "infeasible" else "SLIPS")
-    said = f"e = {a['e']}, p = {a['p']}; worst margin {margin} ({r['weakest_contact']}); {verdict}"
+    at = listed(r["weakest_contacts"]) if r["weakest_contacts"] else "-"
+    said = f"e = {a['e']}, p = {a['p']}; worst margin {margin} ({at}); {verdict}"
     if r["validity"]["linear_model_ok"] is False:
         said += "; outside the linear model: " + "; ".join(r["validity"]["warnings"])
     return said
@@ -144,7 +154,7 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
     size, positions = sc.extent, sc.positions
     forces = np.array([c["force"] for c in r["contacts"]], dtype=float).reshape(-1, 3)
     wrench = {k: (m.wrench_map @ np.asarray(v)).reshape(-1, 6)[:, :3] for k, v in r["parts"].items()} if parts else {}
-    biggest = max([float(np.linalg.norm(forces, axis=1).max(initial=0.0))] + [
+    biggest = max([float(np.linalg.norm(forces, axis=1).max(initial=0.0)), float(np.linalg.norm(spec.load.force))] + [
         float(np.linalg.norm(w, axis=1).max(initial=0.0)) for w in wrench.values()])  # fmt: skip
     metres_per_newton = 0.3 * size / biggest if biggest > 0 else 0.0
     threshold = 1e-6 * max(biggest, 1e-12)
@@ -160,18 +170,22 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
     ax.view_init(
         elev=float(np.degrees(np.arcsin(np.clip(view[2], -1, 1)))), azim=float(np.degrees(np.arctan2(view[1], view[0])))
     )
-    legend: list[Line2D] = []
+    legend: list[Artist] = []
 
     for a, b in sc.limbs:
         ax.plot(*np.stack([a, b]).T, color="0.55", lw=3.0, alpha=0.7, solid_capstyle="round")
     out.limbs = len(sc.limbs)
     if sc.limbs:
         legend.append(Line2D([], [], color="0.55", lw=3, label="limbs"))
-    for j in sc.joints:
-        ax.scatter(*j.origin, color="k", marker="D" if j.prismatic else "o", s=16, depthshade=False)
-    if sc.joints:
-        legend.append(Line2D([], [], color="k", marker="o", lw=0, label="joints"))
+    legend += _joints(ax, sc.joints)
+    out.object_faces = _object(ax, positions)
+    if out.object_faces:
+        legend.append(Patch(facecolor=OBJECT_COLOUR, alpha=0.5, label="object (hull of the contacts)"))
     ax.scatter(*ref, color="k", marker="*", s=70)
+    load = _load(ax, spec, ref, metres_per_newton, threshold)
+    if load:
+        out.load_arrow, label = load
+        legend.append(Line2D([], [], color=LOAD_COLOUR, lw=2.2, label=label))
     models = []
     for i, c in enumerate(spec.contacts):
         pos, n, colour = positions[i], m.normals[i], MODEL_COLOURS[c.model]
@@ -231,6 +245,53 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
             axis.set_label_text("")
     ax.tick_params(labelsize=6)
     return out
+
+
+def _joints(ax: Any, joints: tuple[DrawnJoint, ...]) -> list[Line2D]:
+    """The joints, revolute as dots and prismatic as diamonds, and their legend entries."""
+    for j in joints:
+        ax.scatter(*j.origin, color="k", marker="D" if j.prismatic else "o", s=16, depthshade=False)
+    kinds = [("o", "revolute joints", False), ("D", "prismatic joints", True)]
+    return [
+        Line2D([], [], color="k", marker=mark, lw=0, label=label)
+        for mark, label, prismatic in kinds
+        if any(j.prismatic == prismatic for j in joints)
+    ]
+
+
+def _object(ax: Any, positions: Array) -> int:
+    """The object as the spec knows it: the convex hull of its contacts (a polygon where they lie
+    in a plane, a bar between two), translucent; the faces drawn."""
+    centred = positions - positions.mean(axis=0)
+    _, s, vt = np.linalg.svd(centred) if len(positions) > 1 else (None, np.zeros(1), np.eye(3))
+    rank = int(np.count_nonzero(s > 1e-6 * max(float(s[0]), 1e-300)))
+    if rank >= 3:
+        hull = ConvexHull(positions)
+        faces = [positions[f] for f in hull.simplices]
+    elif rank == 2:
+        flat = centred @ vt[:2].T
+        faces = [positions[ConvexHull(flat).vertices]]
+    else:
+        if len(positions) > 1:
+            ends = positions[[int(np.argmin(centred @ vt[0])), int(np.argmax(centred @ vt[0]))]]
+            ax.plot(*ends.T, color=OBJECT_COLOUR, lw=8, alpha=0.5, solid_capstyle="round")
+            return 1
+        return 0
+    ax.add_collection3d(Poly3DCollection(faces, facecolor=OBJECT_COLOUR, edgecolor="0.6", lw=0.3, alpha=0.25))
+    return len(faces)
+
+
+def _load(ax: Any, spec: GraspSpec, ref: Array, metres_per_newton: float, threshold: float) -> tuple[float, str] | None:
+    """The load's force at the reference point, to the forces' scale: its arrow's length [m] and
+    its legend label (which gives the moment, not drawn), or None when the load has no force."""
+    force, moment = np.asarray(spec.load.force), np.asarray(spec.load.moment)
+    if float(np.linalg.norm(force)) <= threshold:
+        return None
+    _arrow(ax, ref, metres_per_newton * force, LOAD_COLOUR, lw=2.2)
+    label = "load on the object (force)"
+    if np.any(moment):
+        label = f"load on the object (force; moment {np.linalg.norm(moment):.3g} N·m not drawn)"
+    return float(metres_per_newton * np.linalg.norm(force)), label
 
 
 def _equal_axes(ax: Any, points: Array, positions: Array, arrows: list[Array], zoom: float) -> tuple[Array, Array]:
