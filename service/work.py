@@ -156,6 +156,8 @@ def _evaluation(data: Any, keys: set[str], what: str) -> tuple[dict[str, Any], A
     min_friction = data.get("min_friction", False)
     if not isinstance(min_friction, bool):
         raise SpecError([("min_friction", "give true or false")])
+    if "directions" in data and data["directions"] is None:  # leave it out for the axes
+        raise SpecError([("directions", 'give "axes", {"sample": n, "seed": s} or a list of 6-vectors [N, N·m]')])
     return data, data.get("directions", "axes"), min_friction
 
 

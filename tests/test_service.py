@@ -1,9 +1,8 @@
-"""The REST service: TestClient for the contract, a real uvicorn for HTTP, schemathesis for the rest."""
+"""The REST service: TestClient for the contract, a real uvicorn for HTTP (schemathesis: test_contract.py)."""
 
 from __future__ import annotations
 
 import json
-import os
 import re
 import subprocess
 import sys
@@ -61,11 +60,12 @@ def test_analyse_and_examples(client):
     assert r.status_code == 200
     a = Analysis.model_validate(r.json())
     assert (a.e, a.p) == (2, 4)
-    assert client.get("/v1/examples").json() == example_names()
+    assert client.get("/v1/examples").json() == [n for n in example_names() if n != "bad-normal"]
     assert client.get("/v1/examples/paper-4.1").json() == example("paper-4.1")
-    r = client.get("/v1/examples/paper-9")
-    assert r.status_code == 404
-    assert r.json()["errors"][0]["field"] == "name"
+    for name in ("paper-9", "bad-normal"):  # the malformed one is the CLI's: an answer here is a spec
+        r = client.get(f"/v1/examples/{name}")
+        assert r.status_code == 404
+        assert r.json()["errors"][0]["field"] == "name"
 
 
 def test_a_larger_grasp_goes_through_the_thread_pool_and_answers(client):
@@ -323,33 +323,6 @@ def test_real_server_batch_and_errors(server):
     r = httpx.post(f"{server}/v1/solve", content=b"\x00\x01", headers={"content-type": "application/json"})
     assert r.status_code == 422
     assert httpx.get(f"{server}/healthz").status_code == 200
-
-
-# --- fuzzing against the committed document -------------------------------------------
-
-schemathesis = pytest.importorskip("schemathesis")
-from hypothesis import HealthCheck, settings  # noqa: E402
-from schemathesis.checks import not_a_server_error  # noqa: E402
-from schemathesis.specs.openapi.checks import (  # noqa: E402
-    content_type_conformance,
-    response_schema_conformance,
-    status_code_conformance,
-)
-
-schema = schemathesis.openapi.from_path(ROOT / "openapi" / "openapi.json")
-
-
-@schema.parametrize()
-@settings(
-    max_examples=int(os.environ.get("GRASPOPT_FUZZ_EXAMPLES", "25")),
-    deadline=None,
-    suppress_health_check=list(HealthCheck),
-)
-def test_fuzz_no_5xx_and_responses_match_the_schema(case, server):
-    case.call_and_validate(
-        base_url=server,
-        checks=[not_a_server_error, status_code_conformance, content_type_conformance, response_schema_conformance],
-    )
 
 
 def test_the_documentation_pages_work_offline(client):

@@ -15,8 +15,8 @@ router = APIRouter(prefix="/v1", tags=["grasp"])
 
 @router.get("/examples", response_model=list[str], operation_id="list_examples")
 def list_examples() -> list[str]:
-    """Names of the shipped example specs (the paper's §4, the Allegro hand)."""
-    return example_names()
+    """Names of the shipped example specs (the paper's §4, the Allegro hand, MuJoCo scenes)."""
+    return example_names(well_formed=True)
 
 
 @router.get(
@@ -27,4 +27,4 @@ def list_examples() -> list[str]:
 )
 def get_example(name: str) -> JSONResponse:
     """One shipped example spec."""
-    return JSONResponse(example(name))
+    return JSONResponse(example(name, well_formed=True))

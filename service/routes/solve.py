@@ -7,7 +7,8 @@ from typing import Any, Literal
 from fastapi import Request, Response
 from graspopt.solver.model.result import Analysis, SolveResult
 from graspopt.solver.model.spec import GraspSpec
-from pydantic import BaseModel, Field
+from graspopt.solver.quality.models import BATCH_SPECS
+from pydantic import BaseModel, ConfigDict, Field
 
 from .. import work
 from ..compute import compute_of
@@ -17,7 +18,11 @@ router = api_router(prefix="/v1", tags=["grasp"])
 
 
 class BatchRequest(BaseModel):
-    specs: list[dict[str, Any]] = Field(description="Grasp specs, each validated on its own (a list).")
+    """Several specs, each solved on its own."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    specs: list[Any] = Field(description=BATCH_SPECS)
 
 
 class BatchResponse(BaseModel):

@@ -23,9 +23,12 @@ from scipy.spatial.transform import Rotation
 
 from ..linalg import Array
 from ..model.errors import SpecError
+from ..model.jsontext import whole
 
 #: More loads than this in one design are refused (each adds e variables and a copy of the constraints).
 MAX_LOADS = 256
+#: Largest seed of a sampled draw (scipy's random rotations take 32 bits).
+MAX_SEED = 2**32 - 1
 
 
 def _bad(field: str, message: str) -> SpecError:
@@ -88,11 +91,11 @@ def _weight(given: dict[str, Any]) -> tuple[Array, list[str]]:
     else:
         if not set(given) <= {"weight", "sample", "seed"} or "sample" not in given:
             raise _bad("loads", 'give {"weight": W, "orientations": [...]} or {"weight": W, "sample": n, "seed": s}')
-        n, seed = given["sample"], given.get("seed", 0)
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_LOADS:
+        n, seed = whole(given["sample"]), whole(given.get("seed", 0))
+        if n is None or not 1 <= n <= MAX_LOADS:
             raise _bad("loads.sample", f"give a whole number from 1 to {MAX_LOADS}")
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise _bad("loads.seed", "give a whole number ≥ 0")
+        if seed is None or not 0 <= seed <= MAX_SEED:  # scipy's draw takes 32 bits
+            raise _bad("loads.seed", f"give a whole number from 0 to {MAX_SEED}")
         rotations = Rotation.random(n, random_state=seed)
         names = [f"sample {k}" for k in range(n)]
     forces = np.atleast_2d(rotations.inv().apply([0.0, 0.0, -float(W)]))  # the world's −z, in the grasp frame

@@ -106,3 +106,15 @@ def strict_json(body: bytes | str, field: str = "body") -> Any:
                 [(field, f"duplicate key {dup.args[0]!r}: each key may appear once in an object")]
             ) from None
     return data
+
+
+def whole(value: Any) -> int | None:
+    """``value`` as an int where it is a whole number (JSON Schema's integer: 3 and 3.0 alike, a
+    JSON text does not tell them apart by meaning); else None (booleans included)."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    return None

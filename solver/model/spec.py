@@ -38,6 +38,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from . import schema_rules as rules
 from .errors import SpecError
 
 MAX_CONTACTS = 256
@@ -89,9 +90,15 @@ SHIPPED_ROBOT = "graspopt:"
 
 
 def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    # any non-zero vector is a direction (the schema says not [0, 0, 0]); a tiny one, whose norm
+    # would lose digits (or be 0), is divided by its largest entry first
     n = math.hypot(*v)  # not numpy: this runs per vector of every spec
-    if not n > 1e-12:
-        raise PydanticCustomError("zero_vector", "must be a non-zero vector")
+    if not n > 1e-150:
+        top = max(abs(v[0]), abs(v[1]), abs(v[2]))
+        if not top > 0.0:
+            raise PydanticCustomError("zero_vector", "must be a non-zero vector")
+        v = (v[0] / top, v[1] / top, v[2] / top)
+        n = math.hypot(*v)
     return (v[0] / n, v[1] / n, v[2] / n)
 
 
@@ -142,6 +149,8 @@ class _Model(BaseModel):
 class Compliance(_Model):
     """Structural compliance of a contact (virtual springs): the same in every direction, or split
     along the normal (a simulator's contact, a pad that is stiffer in shear than in pressure)."""
+
+    model_config = ConfigDict(json_schema_extra=rules.compliance_rules)
 
     linear: Compliance_ | None = Field(
         None, description="Translational compliance, the same in every direction [m/N]; or give normal and tangential."
@@ -205,7 +214,10 @@ class Joint(_Model):
     type: Literal["revolute", "prismatic"] = Field(
         "revolute", description="revolute (about axis, Δq in rad) or prismatic (along axis, Δq in m)."
     )
-    axis: UnitVec3 = Field(description="Joint axis in the base frame (normalised).")
+    axis: UnitVec3 = Field(
+        description="Joint axis in the base frame (any non-zero vector; normalised).",
+        json_schema_extra=rules.nonzero_vector,
+    )
     origin: Vec3 = Field((0.0, 0.0, 0.0), description="A point on the axis [m].")
     parent: Name | None = Field(None, description="Parent joint; null = the base.")
     stiffness: Stiffness | None = Field(None, description="Servo stiffness [N·m/rad] (revolute) or [N/m] (prismatic).")
@@ -214,22 +226,34 @@ class Joint(_Model):
 class Contact(_Model):
     """One contact between a limb (or the base) and the object."""
 
+    model_config = ConfigDict(json_schema_extra=rules.contact_rules)
+
     name: Name = Field(description="Name of the contact, unique in the spec (results and messages use it).")
     link: Name | None = Field(
         None,
-        description="Geometry form: the joint whose child link touches; URDF form: the URDF link. "
-        "null = the base (palm, chest, ground). Required (null included) in both forms.",
+        description="Geometry form: the joint whose child link touches (one of joints[].name); URDF form: the "
+        "URDF link. null = the base (palm, chest, ground). Required (null included) in both forms; not used "
+        "in the matrix form.",
+        json_schema_extra=rules.required_by_form,
     )
-    position: Vec3 | None = Field(None, description="Contact point [m] (geometry form).")
-    normal: UnitVec3 = Field(description="Unit normal into the object (normalised).")
+    position: Vec3 | None = Field(
+        None,
+        description="Contact point [m]: required in the geometry and URDF forms; not used in the matrix form.",
+        json_schema_extra=rules.required_by_form,
+    )
+    normal: UnitVec3 = Field(
+        description="Normal into the object (any non-zero vector; normalised).", json_schema_extra=rules.nonzero_vector
+    )
     model: ContactModel = Field(
         "hard_finger",
         description="Contact model, one of: frictionless (normal force only, 1 component of t), hard_finger "
         "(point contact with friction, 3), soft_finger (also a moment about the normal, 4), complete (bonded, 6).",
     )
-    friction: Coefficient | None = Field(None, description="Coulomb coefficient μ [-].")
+    friction: Coefficient | None = Field(
+        None, description="Coulomb coefficient μ [-]: required for hard_finger (the default model) and soft_finger."
+    )
     torsional_friction: Coefficient | None = Field(
-        None, description="Soft finger γ [m]: |m_n| ≤ γ f_n with no tangential force."
+        None, description="Soft finger γ [m]: |m_n| ≤ γ f_n with no tangential force (required for soft_finger)."
     )
     compliance: Compliance | None = Field(
         None, description="Structural compliance of the contact (geometry and URDF forms, unless stiffness_matrix)."
@@ -275,7 +299,12 @@ def _either_load_shape(schema: dict[str, Any]) -> None:
     """The load's schema says both shapes it takes (the 6-vector is made the dict before validation)."""
     ref = schema.pop("$ref", None)
     shapes = schema.pop("allOf", None) or ([{"$ref": ref}] if ref else [])
-    vector = {"type": "array", "items": {"type": "number"}, "minItems": 6, "maxItems": 6}
+    vector = {
+        "type": "array",
+        "items": {"type": "number", "minimum": -1e9, "maximum": 1e9},
+        "minItems": 6,
+        "maxItems": 6,
+    }
     schema["anyOf"] = [*shapes, vector]
 
 
@@ -294,17 +323,20 @@ class Limits(_Model):
     """Hard limits of the optimisation."""
 
     normal_force: tuple[Number, Number | None] = Field(
-        (0.0, None), description="[f_min, f_max] on every normal force [N]; null = no upper bound."
+        (0.0, None), description="[f_min, f_max] on every normal force [N], f_max ≥ f_min; null = no upper bound."
     )
     joint_torque: Annotated[JointBounds | None, BeforeValidator(_scalar_to_list)] = Field(
         None,
         description="|τ_j| bound [N·m or N]: one number for all joints, one per joint (in the order of "
-        "analysis.joint_names: the URDF's for a robot), or by joint name (joints left out are unbounded).",
+        "analysis.joint_names: the URDF's for a robot; a list has 1 or q entries), or by joint name (names of "
+        "the spec's joints; joints left out are unbounded).",
+        json_schema_extra=rules.one_number_or,
     )
     joint_displacement: Annotated[JointBounds | None, BeforeValidator(_scalar_to_list)] = Field(
         None,
         description="|Δq_j| bound on the set-points [rad for revolute, m for prismatic joints]: one number for all "
-        "joints, one per joint, or by joint name (joints left out are unbounded).",
+        "joints, one per joint (1 or q entries), or by joint name (joints left out are unbounded).",
+        json_schema_extra=rules.one_number_or,
     )
     object_displacement: ObjectDisplacement | None = Field(
         None, description="Bounds on the object's displacement Δu; null = none."
@@ -324,6 +356,8 @@ class LinearModel(_Model):
 
 class Objective(_Model):
     """What the optimiser minimises (docs/method.md, the optimisation)."""
+
+    model_config = ConfigDict(json_schema_extra=rules.objective_rules)
 
     kind: Literal["max_margin", "min_force", "min_effort", "min_change"] = Field(
         "max_margin",
@@ -354,6 +388,8 @@ class FrictionModel(_Model):
 
 class Matrices(_Model):
     """Matrix form: ``G`` (6×l), ``J`` (l×q), ``K`` (l×l, symmetric positive definite)."""
+
+    model_config = ConfigDict(json_schema_extra=rules.matrices_rules)
 
     G: Matrix = Field(description="Grasp matrix, 6 × l, list of rows [1 on forces; m on moments from forces].")
     J: Matrix = Field(description="Hand Jacobian, l × q, list of rows [m/rad or 1, rad/rad].")
@@ -402,7 +438,14 @@ class Robot(_Model):
 
 
 class GraspSpec(_Model):
-    """A grasp to analyse or optimise (docs/spec.md)."""
+    """A grasp to analyse or optimise (docs/spec.md).
+
+    Beyond what the schema states: names are unique (contacts, joints), each name refers to one
+    that exists (a contact's link, a joint's parent, bounds by joint name), the joints form a tree,
+    and every size follows the contacts and joints (docs/spec.md, rules); the server's refusal
+    names the field."""
+
+    model_config = ConfigDict(json_schema_extra=rules.spec_rules)
 
     name: Annotated[str, StringConstraints(max_length=128)] = Field("grasp", description="Name of the grasp (echoed).")
     description: Annotated[str, StringConstraints(max_length=2000)] | None = Field(
@@ -427,7 +470,11 @@ class GraspSpec(_Model):
     limits: Limits = Field(default_factory=Limits, description="Hard limits: forces, torques, displacements.")
     objective: Objective = Field(default_factory=Objective, description="What the optimiser minimises or maximises.")
     friction_model: FrictionModel = Field(default_factory=FrictionModel, description="Exact cones or pyramids.")
-    solver: str = Field("clarabel", description=f"Backend: one of {', '.join(KNOWN_SOLVERS)}.")
+    solver: str = Field(
+        "clarabel",
+        description=f"Backend: one of {', '.join(KNOWN_SOLVERS)}.",
+        json_schema_extra=rules.known(*KNOWN_SOLVERS),
+    )
     stiffness_matrix: Matrix | None = Field(None, description="K (l×l) instead of compliances.")
     matrices: Matrices | None = Field(None, description="Matrix form: G, J and K given directly.")
     robot: Robot | None = Field(None, description="URDF form: the robot's URDF and configuration.")

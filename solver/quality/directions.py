@@ -15,6 +15,7 @@ import numpy as np
 
 from ..linalg import Array
 from ..model.errors import SpecError
+from ..model.jsontext import whole
 
 #: More directions than this in one evaluation are refused (each is one solve).
 MAX_DIRECTIONS = 1024
@@ -44,9 +45,10 @@ def _bad(message: str) -> SpecError:
 
 
 def _count(n: Any, what: str) -> int:
-    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_DIRECTIONS:
+    k = whole(n)
+    if k is None or not 1 <= k <= MAX_DIRECTIONS:
         raise _bad(f"{what} must be a whole number from 1 to {MAX_DIRECTIONS}, got {n!r}")
-    return n
+    return k
 
 
 def directions_of(given: Any, length_scale: float) -> tuple[Array, list[str]]:
@@ -60,9 +62,9 @@ def directions_of(given: Any, length_scale: float) -> tuple[Array, list[str]]:
         if not set(given) <= {"sample", "seed"} or "sample" not in given:
             raise _bad('give "axes", {"sample": n, "seed": s} or a list of 6-vectors [N, N·m]')
         n = _count(given["sample"], "sample")
-        seed = given.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise _bad(f"seed must be a whole number ≥ 0, got {seed!r}")
+        seed = whole(given.get("seed", 0))
+        if seed is None or seed < 0:
+            raise _bad(f"seed must be a whole number ≥ 0, got {given.get('seed')!r}")
         return sample(n, seed, length_scale), [f"sample {k}" for k in range(n)]
     if not isinstance(given, list) or not given:
         raise _bad('give "axes", {"sample": n, "seed": s} or a non-empty list of 6-vectors [N, N·m]')

@@ -3,13 +3,29 @@ and for validation: ``evaluate`` returns a plain dict, and tests hold it to thes
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, SkipValidation
 
 from ..model.result import Validity
+from ..model.schema_rules import NOT_ZERO
+from ..model.spec import GraspSpec
 
 Vector = list[float]
+#: A direction: six numbers, not all zero (force [N], moment [N·m]).
+Direction = Annotated[
+    list[Annotated[float, Field(ge=-1e9, le=1e9)]], Field(min_length=6, max_length=6, json_schema_extra=NOT_ZERO)
+]
+#: A spec inside a request body: validated on its own, so that its errors are named from the body
+#: (``spec.contacts[0].normal``); documented as the spec it is.
+Spec = SkipValidation[GraspSpec]
+#: A batch's entries: anything, each validated on its own (a bad one gets its error entry, and
+#: the batch answers 200); a GraspSpec is what solves.
+BATCH_SPECS = (
+    "Grasp specs (a list of GraspSpec; more than the service's GRASPOPT_MAX_BATCH, 256 by default, get 413), each "
+    "validated on its own: an entry that is not a valid spec gets its error entry in the results, and the batch "
+    "is answered all the same."
+)
 
 
 class _Model(BaseModel):
@@ -23,13 +39,14 @@ class SampledDirections(_Model):
     seed: int = Field(0, ge=0, description="Seed of the draw: the same seed, the same directions (a number).")
 
 
-Directions = Literal["axes"] | SampledDirections | list[Vector]
+Directions = Literal["axes"] | SampledDirections | Annotated[list[Direction], Field(min_length=1, max_length=1024)]
 
 
 class EvaluateRequest(_Model):
-    """A grasp to evaluate, and what to ask of it."""
+    """A grasp to evaluate, and what to ask of it. With this body the query gives no options (the
+    query's options go with a bare spec as the body): a rule across the query and the body."""
 
-    spec: dict[str, Any] = Field(description="The grasp spec (GraspSpec); its load is the base load.")
+    spec: Spec = Field(description="The grasp spec (GraspSpec); its load is the base load.")
     directions: Directions = Field(
         "axes",
         description='"axes" (the 12 ± axis wrenches, moments scaled by the length scale L), '
@@ -41,7 +58,7 @@ class EvaluateRequest(_Model):
 class EvaluateBatchRequest(_Model):
     """Candidate grasps, each evaluated on its own with the same directions."""
 
-    specs: list[dict[str, Any]] = Field(description="Grasp specs (a list), each validated on its own.")
+    specs: list[Any] = Field(description=BATCH_SPECS)
     directions: Directions = Field("axes", description="As in EvaluateRequest, for every spec.")
     min_friction: bool = Field(False, description="As in EvaluateRequest, for every spec.")
 
