@@ -285,3 +285,18 @@ def test_the_matrices_of_the_spec_are_graspopts(scene):
     _, model, data = scene
     m = grasp_matrices(spec_from_mujoco(model, data, "box"))
     assert np.all(np.linalg.eigvalsh(m.K) > 0)
+
+
+@pytest.mark.parametrize("bound", [10.0, 0.0954])
+def test_a_bounded_soft_jaw_is_solved_not_called_unbounded(bound):
+    """The soft jaw under torque and displacement bounds: the compiled program, stated where the
+    bounds are boxes, was declared unbounded by Clarabel's equilibrated solve after one iteration.
+    Its optimum is the one-off and cvxpy's (margin 2.7095 N, both jaws at their torque bounds)."""
+    model, data = initial_state("graspopt:parallel-jaw-soft")
+    settle(model, data, "box")
+    limits = {"joint_torque": 5.0, "joint_displacement": bound}
+    spec = spec_from_mujoco(model, data, "box", load={"force": [1, 0, 0]}, limits=limits)
+    compiled, oracle = solve(spec), solve(spec.model_copy(update={"solver": "cvxpy"}))
+    assert compiled["status"] == oracle["status"] == "optimal"
+    assert compiled["margin"] == pytest.approx(oracle["margin"], rel=1e-6)
+    assert compiled["joint_torques"] == pytest.approx([4.0, 5.0], rel=1e-6)

@@ -94,10 +94,23 @@ class Csc:
 Data = tuple[Csc | sparse.csc_matrix, Array, Csc | sparse.csc_matrix, Array, list[Any]]
 
 
+def _confirmed_unbounded(sol: Any, data: Data) -> Any:
+    """An unbounded verdict solved again without equilibration: an optimum found then is kept,
+    since its dual point bounds the objective and so refutes the verdict.
+
+    Seen: a max_margin over (y, z) in the coordinates that make the displacement bounds boxes
+    (a soft parallel jaw, torque and displacement bounded: entries of 266 beside ones of 1), where
+    Clarabel with equilibration declared DualInfeasible after one iteration, and without it
+    solved in 7 to the optimum the original coordinates and cvxpy give (margin 2.7095 N)."""
+    again = clarabel.DefaultSolver(*data, settings(False, equilibrate=False)).solve()
+    return again if status_of(again) == "optimal" else sol
+
+
 def answered(sol: Any, data: Callable[[], Data]) -> Any:
     """Clarabel's ``sol``; when it ended without an answer (out of iterations, numerical trouble),
     the same problem (``data()``, built only then) solved again with each of :data:`RETRIES` in
-    turn, the first answer kept. Every Clarabel solve of the package goes through here.
+    turn, the first answer kept; an unbounded verdict confirmed (:func:`_confirmed_unbounded`).
+    Every Clarabel solve of the package goes through here.
 
     Seen: ``min ‖y‖²`` under bounds that ``y = 0`` meets strictly (every contact bonded, no load)
     ran out of iterations with equilibration and solved in 7 without; a capacity direction the
@@ -111,7 +124,10 @@ def answered(sol: Any, data: Callable[[], Data]) -> Any:
     meets only by luck of its settings: a program of nonnegative cones alone (a QP) that every
     retry leaves unanswered goes to an active-set method, :func:`active_set`, which needs none.
     """
-    if status_of(sol) != "solver_error":
+    status = status_of(sol)
+    if status == "unbounded":
+        return _confirmed_unbounded(sol, data())
+    if status != "solver_error":
         return sol
     P, q, A, b, cones = data()
     for retry in RETRIES:
