@@ -287,6 +287,71 @@ def test_the_matrices_of_the_spec_are_graspopts(scene):
     assert np.all(np.linalg.eigvalsh(m.K) > 0)
 
 
+#: A finger whose servo closes on its set-point through heavy damping, beside a box resting on
+#: nothing that moves: after a second the finger still turns, at 2.6e-5 rad/s (damping 2e4) or
+#: 0.024 rad/s (damping 20).
+_SLOW_FINGER = """<mujoco>
+  <worldbody>
+    <body name="box" pos="0.2 0 0.1"><geom type="box" size="0.02 0.02 0.02"/></body>
+    <body name="finger" pos="0 0 0.1">
+      <joint name="index_flex" type="hinge" axis="0 1 0" damping="{damping}"/>
+      <geom type="capsule" fromto="0 0 0 0.05 0 0" size="0.01" mass="0.05"/>
+    </body>
+  </worldbody>
+  <actuator><position name="servo" joint="index_flex" kp="1"/></actuator>
+  <keyframe><key name="grasp" qpos="0" ctrl="0.5"/></keyframe>
+</mujoco>"""
+
+
+def test_a_creeping_scene_is_read_with_a_warning_naming_its_fastest_joint(tmp_path):
+    import warnings
+
+    from graspopt.mujoco import CreepWarning
+
+    creeping = tmp_path / "creep.xml"
+    creeping.write_text(_SLOW_FINGER.format(damping=20000))
+    model, data = initial_state(str(creeping))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert settle(model, data, "box", longest=1.0) == pytest.approx(1.0)
+    (w,) = [w for w in caught if issubclass(w.category, CreepWarning)]
+    assert str(w.message) == (
+        "the scene still creeps: after 1 s of settling the fastest is joint index_flex, at 2.6e-05 rad/s "
+        "(below 0.0001); read as it is"
+    )
+    moving = tmp_path / "moving.xml"
+    moving.write_text(_SLOW_FINGER.format(damping=20))
+    model, data = initial_state(str(moving))
+    with pytest.raises(SceneError) as info:  # the finger moves, not the box: the message says so
+        settle(model, data, "box", longest=1.0)
+    assert str(info.value) == (
+        "scene: the scene still moves: after 1 s of settling the fastest is joint index_flex, at 0.024 rad/s: "
+        "do the servos hold it?"
+    )
+    done = _cli("mujoco", str(creeping), "--object", "box", "--settle", "1", "--spec-only")
+    assert "graspopt: warning: the scene still creeps: after 1 s of settling the fastest is joint index_flex" in (
+        done.stderr
+    )
+
+
+def test_the_bridges_default_answer_stays_inside_the_linear_model():
+    """Without the servos' torque bounds (a user's 1000 N·m) and a 200 N force cap, the answer to
+    the box turns a finger 0.39 rad and the box 0.42 rad: outside the model. The CLI bounds the
+    displacements by the model's thresholds unless the user bounds them, and says so."""
+    loose = {"limits": {"joint_torque": 1000, "normal_force": [0, 200]}}
+    model, data = initial_state("graspopt:three-finger-box")
+    free = solve(spec_from_mujoco(model, data, "box", **loose))
+    assert free["validity"]["linear_model_ok"] is False
+    done = _cli("mujoco", "graspopt:three-finger-box", "--settle", "0", "--spec", json.dumps(loose))
+    out = json.loads(done.stdout)
+    assert out["validity"]["linear_model_ok"] is True and out["holds"]
+    assert set(out["scene"]["bounds"]["joint_displacement"].values()) == {0.1}
+    assert out["scene"]["bounds"]["object_displacement"]["rotation"] == 0.1
+    own = loose | {"limits": loose["limits"] | {"joint_displacement": 0.5}}
+    done = _cli("mujoco", "graspopt:three-finger-box", "--settle", "0", "--spec", json.dumps(own))
+    assert json.loads(done.stdout)["scene"]["bounds"] is None  # the user's own bounds are kept
+
+
 @pytest.mark.parametrize("bound", [10.0, 0.0954])
 def test_a_bounded_soft_jaw_is_solved_not_called_unbounded(bound):
     """The soft jaw under torque and displacement bounds: the compiled program, stated where the

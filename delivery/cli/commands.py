@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from importlib.util import find_spec
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -261,7 +262,15 @@ def cmd_links(args: argparse.Namespace) -> str:
 
 def cmd_mujoco(args: argparse.Namespace) -> str:
     _extra("mujoco", "mujoco", "graspopt mujoco")
-    from graspopt.mujoco import SCENES, check, initial_state, settle, spec_from_mujoco
+    from graspopt.mujoco import (
+        SCENES,
+        CreepWarning,
+        check,
+        initial_state,
+        settle,
+        spec_from_mujoco,
+        within_linear_model,
+    )
     from graspopt.solver.model.spec import SHIPPED_ROBOT
     from graspopt.solver.results.solve import solve
 
@@ -278,12 +287,19 @@ def cmd_mujoco(args: argparse.Namespace) -> str:
     body = args.object or (shipped[1] if shipped else None)
     if body is None:
         raise CliError("--object: required: the body the scene grasps")
-    settled = settle(model, data, body, longest=args.settle) if args.settle > 0 else 0.0
-    spec = spec_from_mujoco(model, data, body, hand=args.hand, load=load, **fields)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", CreepWarning)
+        settled = settle(model, data, body, longest=args.settle) if args.settle > 0 else 0.0
+    said = [str(w.message) for w in caught if issubclass(w.category, CreepWarning)]
+    for line in said:
+        print(f"graspopt: warning: {line}", file=sys.stderr)
+    # an answer to apply stays inside the linear model, unless the user bounds the displacements
+    spec, bounds = within_linear_model(spec_from_mujoco(model, data, body, hand=args.hand, load=load, **fields))
     if args.spec_only:
         return _dump(spec.model_dump(mode="json", exclude_none=True))
     result = solve(spec, frame=args.frame)
-    result["scene"] = {"file": args.scene, "object": body, "settled_s": settled, "time_s": float(data.time)}
+    result["scene"] = {"file": args.scene, "object": body, "settled_s": settled, "time_s": float(data.time),
+                       "warnings": said, "bounds": bounds}  # fmt: skip
     if args.check:
         result["simulation"] = check(model, data, result, body, hand=args.hand, load=load)
     return mujoco_table(spec, result) if args.format == "table" else _dump(result)

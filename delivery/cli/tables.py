@@ -204,10 +204,18 @@ def _measured(x: float, floor: float, fmt: str = ".3g") -> str:
 def mujoco_table(spec: GraspSpec, r: dict[str, Any]) -> str:
     """A MuJoCo scene's solve result as text, with the simulation's measurement beside it."""
     scene = r["scene"]
-    out = [
-        f"scene {scene['file']}: object {scene['object']}, settled for {scene['settled_s']:.3g} s",
-        solve_table(spec, r),
-    ]
+    out = [f"scene {scene['file']}: object {scene['object']}, settled for {scene['settled_s']:.3g} s"]
+    out += [f"  ! {w}" for w in scene.get("warnings", [])]
+    bounds = scene.get("bounds")
+    if bounds is not None:
+        joints = sorted(set(bounds["joint_displacement"].values()))
+        moved = bounds["object_displacement"]
+        out.append(
+            f"  bounds applied (the linear model's thresholds; --spec limits to set your own): each joint's Δq "
+            f"within {' or '.join(f'{b:.3g}' for b in joints)} (rad or m), the object within "
+            f"{moved['translation']:.3g} m and {moved['rotation']:.3g} rad"
+        )
+    out.append(solve_table(spec, r))
     sim = r.get("simulation")
     if sim is None:
         return "\n".join(out)

@@ -11,8 +11,19 @@ Modules: :mod:`.bridge` (a state as a spec), :mod:`.simulation` (an answer run i
 :mod:`.scenes` (the shipped scenes and the settling step).
 """
 
-from .bridge import spec_from_mujoco
-from .scenes import SCENES, initial_state, load, settle
+from .bridge import linear_model_bounds, spec_from_mujoco, within_linear_model
+from .scenes import SCENES, CreepWarning, initial_state, load, settle
 from .simulation import Settings, check
 
-__all__ = ["SCENES", "Settings", "check", "initial_state", "load", "settle", "spec_from_mujoco"]
+__all__ = [
+    "SCENES",
+    "CreepWarning",
+    "Settings",
+    "check",
+    "initial_state",
+    "linear_model_bounds",
+    "load",
+    "settle",
+    "spec_from_mujoco",
+    "within_linear_model",
+]

@@ -15,11 +15,12 @@ from typing import Any
 import mujoco
 import numpy as np
 from graspopt.solver.kernels import matrices as kernel
-from graspopt.solver.kinematics.matrices import transmits
+from graspopt.solver.kinematics.matrices import grasp_matrices, transmits
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SceneError, SpecError
 from graspopt.solver.model.spec import GraspSpec, Load, load_shape, spec_errors
+from graspopt.solver.results.validity import thresholds
 from pydantic import ValidationError
 from pydantic_core import PydanticCustomError
 
@@ -337,6 +338,29 @@ def spec_from_mujoco(
     torques = {j.name: j.torque_bound for j in joints if j.torque_bound is not None}
     limits = {"joint_torque": torques} if torques else {}
     return parse_spec({**spec, **fields, "limits": {**limits, **fields.get("limits", {})}})
+
+
+def linear_model_bounds(spec: GraspSpec) -> dict[str, Any]:
+    """The small-displacement model's thresholds (docs/results.md, validity) as the displacement
+    limits of ``spec``: each joint's set-point within its rotation (revolute) or translation
+    (prismatic) threshold, the object's displacement within both; so that an answer to apply
+    stays where the model describes the hand."""
+    rotation, translation = thresholds(spec, grasp_matrices(spec).length_scale)
+    names = spec.joint_names
+    kinds = spec.matrices.joint_types if spec.matrices is not None and spec.matrices.joint_types else None
+    per_joint = {n: translation if kinds and kinds[i] == "prismatic" else rotation for i, n in enumerate(names)}
+    return {"joint_displacement": per_joint, "object_displacement": {"translation": translation, "rotation": rotation}}
+
+
+def within_linear_model(spec: GraspSpec) -> tuple[GraspSpec, dict[str, Any] | None]:
+    """``spec`` with :func:`linear_model_bounds` where it bounds neither the joints' nor the object's
+    displacement, and the bounds applied (None: the spec's own were kept)."""
+    given = spec.limits
+    if given.joint_displacement is not None or given.object_displacement is not None:
+        return spec, None
+    bounds = linear_model_bounds(spec)
+    data = spec.model_dump(mode="json", exclude_none=True)
+    return parse_spec(data | {"limits": data.get("limits", {}) | bounds}), bounds
 
 
 def load_vector(load: Any) -> Array:

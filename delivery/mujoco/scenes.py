@@ -5,6 +5,7 @@ A scene names its grasp's keyframe ``grasp``: the servos' set-points that squeez
 
 from __future__ import annotations
 
+import warnings
 from importlib import resources
 from pathlib import Path
 
@@ -45,6 +46,31 @@ def load(scene: str) -> mujoco.MjModel:
         raise SceneError("scene", f"{path.name}: " + "; ".join(lines)) from None
 
 
+#: After the longest settling, a scene whose every joint is slower than this [m/s or rad/s] creeps:
+#: contacts at their friction limit let a real grasp slide this slowly for tens of seconds (an
+#: Allegro power grasp of a ball, 2-4e-5 m/s after 20 s). It is read as it is, with a warning.
+CREEP = 1e-4
+
+
+class CreepWarning(UserWarning):
+    """A scene read while it still creeps (slower than :data:`CREEP`): its forces change slowly."""
+
+
+def fastest(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[str, float, str]:
+    """The fastest degree of freedom: what it belongs to (``joint NAME``, or ``body NAME`` for an
+    unnamed joint, a free body's), its speed and the speed's unit (m/s or rad/s)."""
+    if not model.nv:
+        return "nothing", 0.0, "m/s"
+    dof = int(np.argmax(np.abs(data.qvel)))  # the first of a tie, in MuJoCo's order
+    joint = int(model.dof_jntid[dof])
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
+    body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.jnt_bodyid[joint]))
+    kind = model.jnt_type[joint]  # a slide's dof and a free joint's first three are translations
+    free = mujoco.mjtJoint.mjJNT_FREE
+    linear = kind == mujoco.mjtJoint.mjJNT_SLIDE or (kind == free and dof - model.jnt_dofadr[joint] < 3)
+    return (f"joint {name}" if name else f"body {body}"), float(abs(data.qvel[dof])), "m/s" if linear else "rad/s"
+
+
 def settle(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -52,10 +78,13 @@ def settle(
     shortest: float = 0.5,
     longest: float = 5.0,
     still: float = 1e-5,
+    creep: float = CREEP,
 ) -> float:
     """Step until the scene is still: after at least ``shortest``, every joint slower than ``still``
     [m/s, rad/s] (the grasp's forces have stopped changing), at most ``longest`` simulated seconds;
-    the time it took [s]. Refuses a grasp that does not come to rest (``body`` still moving)."""
+    the time it took [s]. A scene still slower than ``creep`` then is read as it is, with a
+    :class:`CreepWarning` naming its fastest joint or body; one that moves faster is refused,
+    naming it (the object when it is the object's)."""
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body) < 0:
         raise SceneError("object", f"no body {body!r} in the scene")
     start = data.time
@@ -64,7 +93,21 @@ def settle(
         if data.time - start >= shortest and float(np.abs(data.qvel).max(initial=0.0)) < still:
             mujoco.mj_forward(model, data)
             return float(data.time - start)
-    raise SceneError("object", f"{body!r} still moves after {longest:g} s of settling: is it grasped?")
+    mujoco.mj_forward(model, data)
+    name, speed, unit = fastest(model, data)
+    after = f"after {longest:g} s of settling the fastest is {name}, at {speed:.2g} {unit}"
+    if speed < creep:
+        warnings.warn(CreepWarning(f"the scene still creeps: {after} (below {creep:g}); read as it is"), stacklevel=2)
+        return float(data.time - start)
+    if name == f"body {body}" or (name.startswith("joint ") and _moves(model, name, body)):
+        raise SceneError("object", f"{body!r} still moves: {after}: is it grasped?")
+    raise SceneError("scene", f"the scene still moves: {after}: do the servos hold it?")
+
+
+def _moves(model: mujoco.MjModel, joint: str, body: str) -> bool:
+    """Whether the joint named ``joint NAME`` moves ``body`` itself (its own joint)."""
+    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint.removeprefix("joint "))
+    return index >= 0 and mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.jnt_bodyid[index])) == body
 
 
 def initial_state(scene: str, key: str | None = GRASP_KEY) -> tuple[mujoco.MjModel, mujoco.MjData]:
