@@ -153,6 +153,11 @@ def _without(spec: dict[str, Any], path: str) -> dict[str, Any]:
         ),
         ("an unknown solver", edited(example("paper-4.4"), "solver", "gurobi"), "solver"),
         ("a link with no joints", edited(example("paper-4.2"), "joints", []), "contacts[0].link"),
+        (
+            "a configuration key that is no name",
+            edited(example("allegro-power"), "robot.configuration", {"joint_12.0": 0.3, "bad\x01": 0.1}),
+            "robot.configuration.bad\x01.[key]",
+        ),
     ],
     ids=lambda v: v if isinstance(v, str) else "",
 )
@@ -171,7 +176,8 @@ def test_what_the_server_answers_malformed_is_not_a_spec_answer(server):
         assert schema_errors(httpx.get(f"{server}/v1/examples/{name}").json(), SPEC) == [], name
 
 
-# --- schemathesis, every check, a fixed seed ---------------------------------------------------
+# --- schemathesis, every check, a fixed seed and no example database or cache (the cases are the
+# same on every run: a database in .schemathesis/ would replay one machine's finds first) -------
 
 #: Refusals of schema-valid requests that JSON Schema cannot state, each said by the description
 #: of the field it names (a size that follows the contacts or joints, a name that refers to another,
@@ -199,10 +205,10 @@ def _refusals(output: str) -> list[str]:
 def test_schemathesis_with_every_check_against_the_live_service(server, tmp_path):
     report = tmp_path / "st.json"
     run = subprocess.run(
-        [str(Path(sys.executable).parent / "st"), "run", f"{server}/openapi.json", "--checks", "all",
-         "-n", "15", "--seed", "1", "--max-response-time", "10", "--report", "json",
-         "--report-json-path", str(report), "--no-color"],
-        cwd=ROOT, capture_output=True, text=True, timeout=600,
+        [str(Path(sys.executable).parent / "st"), "--config-file", str(ROOT / "schemathesis.toml"), "--no-color",
+         "run", f"{server}/openapi.json", "--checks", "all", "-n", "15", "--seed", "1", "--generation-database",
+         "none", "--max-response-time", "10", "--report", "json", "--report-json-path", str(report)],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600,  # its caches, .schemathesis/, go there
     )  # fmt: skip
     result = json.loads(report.read_text())
     assert result["errors"] == [], run.stdout[-3000:]

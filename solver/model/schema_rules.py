@@ -43,10 +43,30 @@ def required_by_form(schema: Schema) -> None:
     schema.pop("default", None)
 
 
+def closed_keys(schema: Schema) -> None:
+    """A map keyed by names: a key that is not a name (a control character in it) is refused, as
+    the server refuses it (pydantic states the key's pattern as ``patternProperties``, which leaves
+    other keys free)."""
+    for node in _nodes(schema):
+        if "patternProperties" in node:
+            node["additionalProperties"] = False
+
+
+def _nodes(schema: Any) -> list[Schema]:
+    """``schema`` and every schema nested in it."""
+    if isinstance(schema, dict):
+        return [schema, *(n for v in schema.values() for n in _nodes(v))]
+    if isinstance(schema, list):
+        return [n for v in schema for n in _nodes(v)]
+    return []
+
+
 def one_number_or(schema: Schema) -> None:
-    """Joint bounds also take one number, for every joint (made a list of one before validation)."""
+    """Joint bounds also take one number, for every joint (made a list of one before validation);
+    by name, the keys are names."""
     number = {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1e9}
     schema["anyOf"] = [number, *schema["anyOf"]]
+    closed_keys(schema)
 
 
 def compliance_rules(schema: Schema) -> None:

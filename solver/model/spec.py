@@ -420,13 +420,17 @@ class Robot(_Model):
         description="The URDF text, a shipped robot as graspopt:NAME, or (CLI and Python only) a file path."
     )
     configuration: dict[Name, Number] = Field(
-        default_factory=dict, description="Joint values [rad or m]; joints left out are at 0."
+        default_factory=dict,
+        description="Joint values [rad or m]; joints left out are at 0.",
+        json_schema_extra=rules.closed_keys,
     )
     base_link: Name | None = Field(
         None, description="Frame of positions and normals (a link fixed to the root); null = the root."
     )
     joint_stiffness: Stiffness | dict[Name, Stiffness] | None = Field(
-        None, description="Servo stiffness [N·m/rad or N/m]: one for all actuated joints, or one per joint."
+        None,
+        description="Servo stiffness [N·m/rad or N/m]: one for all actuated joints, or one per joint.",
+        json_schema_extra=rules.closed_keys,
     )
     actuated: list[Name] | None = Field(
         None, max_length=MAX_JOINTS, description="Joints the servos drive (the rest held rigid); null = all."
