@@ -365,3 +365,74 @@ def test_a_bounded_soft_jaw_is_solved_not_called_unbounded(bound):
     assert compiled["status"] == oracle["status"] == "optimal"
     assert compiled["margin"] == pytest.approx(oracle["margin"], rel=1e-6)
     assert compiled["joint_torques"] == pytest.approx([4.0, 5.0], rel=1e-6)
+
+
+def _run(ctl, model, data, seconds: float) -> None:
+    for _ in range(round(seconds / model.opt.timestep)):
+        ctl(model, data)
+        mujoco.mj_step(model, data)
+
+
+def test_the_gentle_controller_keeps_its_margin_and_records_each_step(scene):
+    """Closed loop on the box: each control step reads the measured forces, solves the least squeeze
+    with a 0.5 N margin, and moves the set-points within the trust region; the box stays put."""
+    from graspopt.mujoco.control import GraspController
+
+    name, model, start = scene
+    if name != "three-finger-box":
+        pytest.skip("the three fingers' box")
+    data = mujoco.MjData(model)
+    mujoco.mj_copyData(data, model, start)
+    ctl = GraspController(model, data, "box", rate=100)
+    _run(ctl, model, data, 1.0)
+    steps = round(1.0 / model.opt.timestep)
+    assert len(ctl.step_times) == steps and len(ctl.record) == steps // round(0.01 / model.opt.timestep)  # 100 Hz
+    last = ctl.record[-1]
+    assert {s.status for s in ctl.record} == {"optimal"}
+    assert last.margin == pytest.approx(0.5, abs=1e-6)  # the least squeeze keeps exactly its margin
+    assert last.contacts == ("f1_tip/box", "f2_tip/box", "f3_tip/box")
+    assert max(abs(v) for v in last.displacement[:3]) < 1e-3 and max(abs(v) for v in last.displacement[3:]) < 0.01
+    assert all(max(map(abs, s.command)) <= 0.01 + 1e-12 for s in ctl.record)  # the trust region, rad
+    firm = GraspController(model, mujoco.MjData(model), "box", objective="firm")
+    assert firm._objective == {"kind": "max_margin"}
+
+
+def test_an_infeasible_step_still_moves_the_hand(scene):
+    """Limits no grasp meets (every normal force at most 0.1 N): each step is infeasible, and the
+    hand moves toward the widened problem's best answer instead of freezing."""
+    from graspopt.mujoco.control import GraspController
+
+    name, model, start = scene
+    if name != "three-finger-box":
+        pytest.skip("the three fingers' box")
+    data = mujoco.MjData(model)
+    mujoco.mj_copyData(data, model, start)
+    before = data.ctrl.copy()
+    ctl = GraspController(model, data, "box", limits={"normal_force": [0, 0.1]}, rate=100)
+    _run(ctl, model, data, 0.1)
+    # the widened answer opens the hand until the box falls out of it: then there is no contact
+    statuses = [s.status for s in ctl.record]
+    assert statuses[0] == "infeasible" and set(statuses) <= {"infeasible", "no_contact"}, statuses
+    assert all(max(map(abs, s.command)) > 0 for s in ctl.record if s.status == "infeasible")
+    assert not np.allclose(data.ctrl, before)
+
+
+def test_a_lost_contact_is_a_step_like_any_other(scene):
+    """A finger opened away from the box mid-run: the next steps read the two contacts left and go
+    on; with no contact at all the hand holds still and the step says so."""
+    from graspopt.mujoco.control import GraspController
+
+    name, model, start = scene
+    if name != "three-finger-box":
+        pytest.skip("the three fingers' box")
+    data = mujoco.MjData(model)
+    mujoco.mj_copyData(data, model, start)
+    ctl = GraspController(model, data, "box", objective="firm", rate=100)
+    _run(ctl, model, data, 0.1)
+    opened = [j for j in ctl._joints if j.name == "f1_pitch1"][0]
+    for a, gear in zip(opened.actuators, opened.gears, strict=True):
+        data.ctrl[a] -= gear * 1.0  # open the first finger by a radian
+    _run(ctl, model, data, 0.5)
+    counts = [len(s.contacts) for s in ctl.record]
+    assert counts[0] == 3 and min(counts) < 3, counts
+    assert all(s.status in ("optimal", "infeasible", "unbalanced", "no_contact") for s in ctl.record)

@@ -8,16 +8,20 @@ docs/mujoco.md).
     simulation = check(model, data, result, object="box")
 
 Modules: :mod:`.bridge` (a state as a spec), :mod:`.simulation` (an answer run in the simulation: check),
-:mod:`.scenes` (the shipped scenes and the settling step).
+:mod:`.scenes` (the shipped scenes and the settling step), :mod:`.control` (the closed loop: GraspController).
 """
 
 from .bridge import linear_model_bounds, spec_from_mujoco, within_linear_model
+from .control import OBJECTIVES, ControlStep, GraspController
 from .scenes import SCENES, CreepWarning, initial_state, load, settle
 from .simulation import Settings, check
 
 __all__ = [
+    "OBJECTIVES",
     "SCENES",
+    "ControlStep",
     "CreepWarning",
+    "GraspController",
     "Settings",
     "check",
     "initial_state",

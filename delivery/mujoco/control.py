@@ -1,0 +1,181 @@
+"""A grasp held by feedback: re-solve from the measured contact forces, a trust region per step.
+
+An open-loop answer cannot predict a many-contact grasp's tangential forces (MuJoCo's friction,
+like a robot's pads, has no tangential spring), so it mispredicts which contacts slide. The
+controller closes the loop the method allows: at its rate it reads the grasp as it is now (the
+contacts, ``G``, ``J``, ``K`` and the measured forces as ``current_forces``), estimates the load
+from what it measures, solves, and moves the position servos' set-points by the answer's ``Δq``,
+within a trust region so that no single step leaves the linear model (docs/mujoco.md, the loop).
+
+    ctl = GraspController(model, data, "ball")            # gentle: least squeeze, 0.5 N margin
+    for _ in range(steps):
+        ctl(model, data)                                   # before each mj_step
+        mujoco.mj_step(model, data)
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+from graspopt.solver.linalg import Array
+from graspopt.solver.model.errors import GraspoptError
+from graspopt.solver.model.spec import BLOCK_SIZE
+from graspopt.solver.results.solve import solve
+
+from .bridge import body_id, hand_joints, spec_from_mujoco, subtree
+
+#: The control objectives by name: gentle (the least squeeze that keeps a margin), hold (the least
+#: change that keeps one), firm (the largest margin). The margin is in N.
+OBJECTIVES: dict[str, dict[str, Any]] = {
+    "gentle": {"kind": "min_force", "margin": 0.5},
+    "hold": {"kind": "min_change", "margin": 0.5},
+    "firm": {"kind": "max_margin"},
+}
+
+#: The trust region: the largest set-point change of one control step [rad, m].
+TRUST = (0.01, 0.001)
+
+
+@dataclass(frozen=True)
+class ControlStep:
+    """What one control step read, decided and did.
+
+    ``time`` [s]; ``status`` the solve's (``no_contact`` when the object touches nothing);
+    ``margin`` its worst margin [N]; ``squeeze`` Σ f_n of the measured forces [N]; ``displacement``
+    the object's from the controller's start, (Δr [m], Δφ [rad]); ``contacts`` their names;
+    ``command`` the set-point change applied (q) [rad or m]; ``seconds`` read + solve + command [s].
+    """
+
+    time: float
+    status: str
+    margin: float | None
+    squeeze: float
+    displacement: tuple[float, ...]
+    contacts: tuple[str, ...]
+    command: tuple[float, ...]
+    seconds: float
+
+
+@dataclass
+class GraspController:
+    """Closed-loop grasp force control of ``object`` by the hand's position servos (a callable: call
+    it once per simulation step, before ``mj_step``).
+
+    Parameters
+    ----------
+    model, data : the scene, at the state the controller starts from.
+    object : the grasped body (its subtree is the object); ``hand`` the hand's root body, as
+        :func:`~graspopt.mujoco.spec_from_mujoco` takes them.
+    objective : ``"gentle"`` (default), ``"hold"``, ``"firm"``, or the spec's objective form,
+        e.g. ``{"kind": "min_force", "margin": 0.5}`` (margin [N]).
+    limits : spec limits (the servos' torque bounds are read from the scene); the trust region
+        bounds ``limits.joint_displacement``, and a tighter bound of the user's is kept.
+    rate : control steps per simulated second; None: every simulation step.
+    trust : the largest set-point change of one control step, (revolute [rad], prismatic [m]).
+    load : ``"measured"`` (default: the load the measured forces balance, ``−G t``, so a push is
+        felt, not known), ``"model"`` (the object's weight and ``xfrc_applied``), or a load as the
+        spec takes it, added to the weight.
+    """
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    object: str
+    hand: str | None = None
+    objective: str | dict[str, Any] = "gentle"
+    limits: dict[str, Any] = field(default_factory=dict)
+    rate: float | None = None
+    trust: tuple[float, float] = TRUST
+    load: Any = "measured"
+    step_times: list[float] = field(default_factory=list, init=False)
+    record: list[ControlStep] = field(default_factory=list, init=False)
+
+    def __post_init__(self) -> None:
+        self._objective = OBJECTIVES[self.objective] if isinstance(self.objective, str) else self.objective
+        self._root = body_id(self.model, self.object, "object")
+        obj = subtree(self.model, self._root)
+        hand = subtree(self.model, body_id(self.model, self.hand, "hand")) if self.hand else None
+        self._joints = tuple(
+            hand_joints(self.model, hand if hand is not None else set(range(1, self.model.nbody)) - obj)
+        )
+        period = self.model.opt.timestep if self.rate is None else 1.0 / self.rate
+        self._every = max(1, round(period / self.model.opt.timestep))
+        self._steps = 0
+        self._start = (self.data.subtree_com[self._root].copy(), self.data.xquat[self._root].copy())
+        bound = self._trust_bounds()
+        given = self.limits.get("joint_displacement")
+        self._limits = {**self.limits, "joint_displacement": bound if given is None else given}
+
+    def _trust_bounds(self) -> dict[str, float]:
+        return {j.name: self.trust[1] if j.prismatic else self.trust[0] for j in self._joints}
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        start = time.perf_counter()
+        if self._steps % self._every == 0:
+            self.record.append(self._control(model, data, start))
+        self._steps += 1
+        self.step_times.append(time.perf_counter() - start)
+
+    def _control(self, model: mujoco.MjModel, data: mujoco.MjData, start: float) -> ControlStep:
+        """One control step: read, solve, command (see the class)."""
+        mujoco.mj_forward(model, data)  # the contacts and forces of this state
+        try:
+            spec = self._spec(model, data)
+        except GraspoptError:  # no contact left, or none the method can read: the hand holds still
+            return self._step(data, "no_contact", None, 0.0, (), np.zeros(len(self._joints)), start)
+        result = solve(spec)
+        # an infeasible step moves toward the widened problem's best answer: never a frozen hand
+        dq = np.asarray(result["joint_displacement"] or np.zeros(len(self._joints)), dtype=float)
+        command = np.clip(dq, -self._trust_vector(), self._trust_vector())
+        for joint, change in zip(self._joints, command, strict=True):
+            for a, gear in zip(joint.actuators, joint.gears, strict=True):
+                data.ctrl[a] += gear * change
+        names = tuple(c.name for c in spec.contacts)
+        return self._step(data, result["status"], result["margin"], _measured_squeeze(spec), names, command, start)
+
+    def _spec(self, model: mujoco.MjModel, data: mujoco.MjData) -> Any:
+        fields = {"objective": self._objective, "limits": self._limits}
+        if self.load == "model":
+            return spec_from_mujoco(model, data, self.object, self.hand, **fields)
+        if self.load != "measured":
+            return spec_from_mujoco(model, data, self.object, self.hand, load=self.load, **fields)
+        read_now = spec_from_mujoco(model, data, self.object, self.hand, **fields)
+        assert read_now.matrices is not None and read_now.current_forces is not None
+        felt = -(np.asarray(read_now.matrices.G) @ np.asarray(read_now.current_forces))
+        return read_now.model_copy(update={"load": read_now.load.model_validate(_load(felt))})
+
+    def _trust_vector(self) -> Array:
+        return np.array([self.trust[1] if j.prismatic else self.trust[0] for j in self._joints])
+
+    def _step(
+        self, data: mujoco.MjData, status: str, margin: float | None, squeeze: float, names: tuple[str, ...],
+        command: Array, start: float,
+    ) -> ControlStep:  # fmt: skip
+        com, quat = data.subtree_com[self._root].copy(), data.xquat[self._root].copy()
+        turned = np.zeros(3)
+        mujoco.mju_subQuat(turned, quat, self._start[1])
+        frame = np.zeros(9)
+        mujoco.mju_quat2Mat(frame, self._start[1])
+        moved = (*(com - self._start[0]).tolist(), *(frame.reshape(3, 3) @ turned).tolist())
+        return ControlStep(
+            float(data.time), status, margin, float(squeeze), tuple(moved), names,
+            tuple(command.tolist()), time.perf_counter() - start,
+        )  # fmt: skip
+
+
+def _load(w: Array) -> dict[str, list[float]]:
+    return {"force": w[:3].tolist(), "moment": w[3:].tolist()}
+
+
+def _measured_squeeze(spec: Any) -> float:
+    """Σ f_n of the spec's measured forces [N]: each contact's block's component along its normal."""
+    t = np.asarray(spec.current_forces, dtype=float)
+    out, at = 0.0, 0
+    for c in spec.contacts:
+        size = BLOCK_SIZE[c.model]
+        out += float(t[at]) if size == 1 else float(np.dot(t[at : at + 3], c.normal))
+        at += size
+    return out
