@@ -153,6 +153,8 @@ def _without(spec: dict[str, Any], path: str) -> dict[str, Any]:
         ),
         ("an unknown solver", edited(example("paper-4.4"), "solver", "gurobi"), "solver"),
         ("a link with no joints", edited(example("paper-4.2"), "joints", []), "contacts[0].link"),
+        ("a URDF file path", edited(example("allegro-power"), "robot.urdf", "hand.urdf"), "robot.urdf"),
+        ("an unshipped robot", edited(example("allegro-power"), "robot.urdf", "graspopt:shadow"), "robot.urdf"),
         (
             "a configuration key that is no name",
             edited(example("allegro-power"), "robot.configuration", {"joint_12.0": 0.3, "bad\x01": 0.1}),

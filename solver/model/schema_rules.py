@@ -11,6 +11,8 @@ the server's refusal names the field.
 
 from __future__ import annotations
 
+import re
+from importlib import resources
 from typing import Any
 
 Schema = dict[str, Any]
@@ -179,3 +181,11 @@ def known(*names: str) -> Any:
         schema["enum"] = list(names)
 
     return add
+
+
+def urdf_rule(schema: Schema) -> None:
+    """A request's robot.urdf: the URDF text, or a shipped robot by name (a file path is a local
+    caller's, which the service refuses: a request may not name the server's files)."""
+    files = resources.files("graspopt.solver.data").joinpath("robots").iterdir()
+    names = sorted(f.name[: -len(".urdf")] for f in files if f.name.endswith(".urdf"))
+    schema["pattern"] = "<robot|^graspopt:(" + "|".join(re.escape(n) for n in names) + ")$"

@@ -417,7 +417,8 @@ class Robot(_Model):
     """URDF form: the hand as planners hold it (kinematics by pinocchio, ``graspopt[urdf]``)."""
 
     urdf: Annotated[str, StringConstraints(min_length=1, max_length=4_000_000)] = Field(
-        description="The URDF text, a shipped robot as graspopt:NAME, or (CLI and Python only) a file path."
+        description="The URDF text, a shipped robot as graspopt:NAME, or (CLI and Python only) a file path.",
+        json_schema_extra=rules.urdf_rule,
     )
     configuration: dict[Name, Number] = Field(
         default_factory=dict,
