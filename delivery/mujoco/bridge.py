@@ -278,8 +278,15 @@ class Grasp:
     contacts: tuple[Touch, ...]
 
 
-def read(model: mujoco.MjModel, data: mujoco.MjData, object: str, hand: str | None = None) -> Grasp:  # noqa: A002
-    """The grasp of ``object`` in ``data``'s state (see :func:`spec_from_mujoco`)."""
+def read(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    object: str,  # noqa: A002
+    hand: str | None = None,
+    known_joints: tuple[HandJoint, ...] | None = None,
+) -> Grasp:
+    """The grasp of ``object`` in ``data``'s state (see :func:`spec_from_mujoco`; ``known_joints``:
+    the hand's, read before: they depend on the model alone, and a control loop reads them once)."""
     root = body_id(model, object, "object")
     obj = subtree(model, root)
     hand_bodies = subtree(model, body_id(model, hand, "hand")) if hand else set(range(1, model.nbody)) - obj
@@ -287,7 +294,7 @@ def read(model: mujoco.MjModel, data: mujoco.MjData, object: str, hand: str | No
         raise SceneError("hand", "the hand's subtree contains the object")
     if model.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
         raise SceneError("option.cone", 'the bridge reads elliptic cones (cone="elliptic"); pyramidal: not yet')
-    joints = hand_joints(model, hand_bodies)
+    joints = list(known_joints) if known_joints is not None else hand_joints(model, hand_bodies)
     contacts = touches(model, data, obj, hand_bodies)
     return Grasp(root, frozenset(obj), frozenset(hand_bodies), tuple(joints), tuple(contacts))
 
@@ -298,6 +305,7 @@ def spec_from_mujoco(
     object: str,  # noqa: A002 - the issue's and MuJoCo users' word
     hand: str | None = None,
     load: Any = None,
+    known_joints: tuple[HandJoint, ...] | None = None,
     **fields: Any,
 ) -> GraspSpec:
     """The grasp of ``data``'s state as a spec (matrix form, the joints' stiffness given).
@@ -309,12 +317,13 @@ def spec_from_mujoco(
         Contacts with bodies fixed to the world (a table, a palm welded to it) are base contacts.
     load : an extra load on the object, as the spec takes it (dict or 6-vector, about its centre
         of mass) [N, N·m], added to its weight and ``xfrc_applied``.
+    known_joints : the hand's joints as :func:`hand_joints` reads them, when read before (a loop's).
     fields : any other spec fields (``limits``, ``objective``, ``name``, …). ``limits`` are merged
         with the servos' torque bounds the bridge reads (``forcerange`` times ``gear``).
 
     Call ``mujoco.mj_forward`` (or step) first: the contacts and their forces are the state's.
     """
-    grasp = read(model, data, object, hand)
+    grasp = read(model, data, object, hand, known_joints)
     contacts, joints = list(grasp.contacts), list(grasp.joints)
     positions, normals, _ = _frames(data, contacts)
     reference = data.subtree_com[grasp.root].copy()

@@ -137,12 +137,11 @@ class GraspController:
         return self._step(data, result["status"], result["margin"], _measured_squeeze(spec), names, command, start)
 
     def _spec(self, model: mujoco.MjModel, data: mujoco.MjData) -> Any:
-        fields = {"objective": self._objective, "limits": self._limits}
-        if self.load == "model":
-            return spec_from_mujoco(model, data, self.object, self.hand, **fields)
+        fields: dict[str, Any] = {"objective": self._objective, "limits": self._limits}
+        given = None if self.load in ("model", "measured") else self.load
+        read_now = spec_from_mujoco(model, data, self.object, self.hand, given, self._joints, **fields)
         if self.load != "measured":
-            return spec_from_mujoco(model, data, self.object, self.hand, load=self.load, **fields)
-        read_now = spec_from_mujoco(model, data, self.object, self.hand, **fields)
+            return read_now
         assert read_now.matrices is not None and read_now.current_forces is not None
         felt = -(np.asarray(read_now.matrices.G) @ np.asarray(read_now.current_forces))
         return read_now.model_copy(update={"load": read_now.load.model_validate(_load(felt))})
