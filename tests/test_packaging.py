@@ -153,7 +153,8 @@ def test_a_missing_kernel_says_what_to_do(tmp_path):
 
 
 def test_every_error_graspopt_raises_on_purpose_is_in_the_one_tree():
-    """Every public exception class of the package is a GraspoptError defined in model/errors."""
+    """Every public exception class of the package is a GraspoptError defined in model/errors (a
+    warning, a GraspoptWarning there)."""
     import importlib
     import inspect
     import pkgutil
@@ -170,9 +171,8 @@ def test_every_error_graspopt_raises_on_purpose_is_in_the_one_tree():
             if inspect.isclass(obj) and issubclass(obj, Exception) and obj.__module__.startswith("graspopt"):
                 if not name.startswith("_"):
                     found[f"{obj.__module__}.{obj.__qualname__}"] = obj
-    outside = sorted(
-        k for k, v in found.items() if v.__module__ != errors.__name__ or not issubclass(v, errors.GraspoptError)
-    )
+    kind = {k: errors.GraspoptWarning if issubclass(v, Warning) else errors.GraspoptError for k, v in found.items()}
+    outside = sorted(k for k, v in found.items() if v.__module__ != errors.__name__ or not issubclass(v, kind[k]))
     assert outside == []
     assert len(found) >= 9  # the walk saw the tree
 

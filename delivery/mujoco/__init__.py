@@ -11,9 +11,11 @@ Modules: :mod:`.bridge` (a state as a spec), :mod:`.simulation` (an answer run i
 :mod:`.scenes` (the shipped scenes and the settling step), :mod:`.control` (the closed loop: GraspController).
 """
 
+from graspopt.solver.model.errors import CreepWarning
+
 from .bridge import linear_model_bounds, spec_from_mujoco, within_linear_model
 from .control import OBJECTIVES, ControlStep, GraspController
-from .scenes import SCENES, CreepWarning, initial_state, load, settle
+from .scenes import SCENES, initial_state, load, settle
 from .simulation import Settings, check
 
 __all__ = [

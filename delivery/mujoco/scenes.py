@@ -11,7 +11,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from graspopt.solver.model.errors import SceneError
+from graspopt.solver.model.errors import CreepWarning, SceneError
 from graspopt.solver.model.spec import SHIPPED_ROBOT
 
 #: The shipped scenes: name → (file, the grasped body).
@@ -50,10 +50,6 @@ def load(scene: str) -> mujoco.MjModel:
 #: contacts at their friction limit let a real grasp slide this slowly for tens of seconds (an
 #: Allegro power grasp of a ball, 2-4e-5 m/s after 20 s). It is read as it is, with a warning.
 CREEP = 1e-4
-
-
-class CreepWarning(UserWarning):
-    """A scene read while it still creeps (slower than :data:`CREEP`): its forces change slowly."""
 
 
 def fastest(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[str, float, str]:

@@ -93,3 +93,12 @@ class RayNotAvailable(GraspoptError):
 
 class BenchFileError(GraspoptError):
     """A benchmark CSV that cannot be read."""
+
+
+class GraspoptWarning(UserWarning):
+    """What graspopt warns of: an input it takes that deserves a look (``warnings.warn``)."""
+
+
+class CreepWarning(GraspoptWarning):
+    """A MuJoCo scene read while it still creeps (slower than graspopt.mujoco's CREEP): its
+    forces change slowly (graspopt.mujoco.settle)."""
