@@ -608,3 +608,17 @@ def test_an_uncapped_pinch_holds_and_shows_its_least_squeeze():
     r = solver.solve(uncapped_pinch(2.9, 0.5) | {"objective": {"kind": "max_margin", "margin": 1.0}})
     assert r["holds"] and r["margin"] == pytest.approx(1.0, abs=1e-6)
     assert [c["normal_force"] for c in r["contacts"]] == pytest.approx([2.9 + 2.0, 2.9 + 2.0], rel=1e-6)
+
+
+def test_the_compiled_handle_answers_an_uncapped_pinch_as_solve_does():
+    """The handle's solve and solve_arrays, at another load, give the least squeeze of that load."""
+    handle = solver.compile(uncapped_pinch(2.9, 0.5))
+    heavier = [0, 0, -4.0, 0, 0, 0]
+    r, a = handle.solve(load=heavier), handle.solve_arrays(load=heavier)
+    assert r["status"] == a.status == "unbounded" and r["holds"] and a.holds
+    assert [c["normal_force"] for c in r["contacts"]] == pytest.approx([4.0, 4.0], rel=1e-6)  # W/(2μ)
+    assert a.t == pytest.approx(np.asarray(r["t"]), abs=1e-9)
+    assert a.margin == pytest.approx(r["margin"], abs=1e-9)
+    # a backend that states the problem afresh states it at this call's load too
+    other = solver.compile(uncapped_pinch(2.9, 0.5) | {"solver": "cvxpy"}).solve(load=heavier)
+    assert [c["normal_force"] for c in other["contacts"]] == pytest.approx([4.0, 4.0], rel=1e-5)

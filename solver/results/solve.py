@@ -204,6 +204,12 @@ def solve_arrays_compiled(spec: GraspSpec, compiled: CompiledGrasp, call: Call) 
     """What :func:`_result` gives of ``t``, ``Δq``, the margin and the status, with none of the
     rest: no contact entries' dicts, no validity report, no message."""
     answer = _answer(spec, compiled, call, arrays=True)
+    if answer.status == "unbounded" and spec.objective.kind == "max_margin":  # as solve(): the least squeeze
+        least = _least_squeeze_of(spec)
+        answer = _answer(least, compiled_of(least, compiled.subspace), _restated(call, least), arrays=True)
+        if answer.status == "optimal":
+            t, dq, margin = answer.reading
+            return Arrays(t, dq, margin, "unbounded", True)
     (t, dq, margin), status = answer.reading, answer.status
     if status == "unbalanced":
         margin = None
@@ -288,7 +294,18 @@ def _least_squeeze(spec: GraspSpec, subspace: str, bases: bool, call: Call | Non
     """The answer to a max_margin whose margin grows without bound (squeezing harder always adds
     margin, nothing caps the forces): the grasp holds, and the forces shown are a stated
     representative, the least squeeze Σ f_n that keeps every margin ≥ the required one."""
-    required = spec.objective.margin or 0.0
-    least = spec.model_copy(update={"objective": Objective(kind="min_force", margin=required, norm="normal_sum")})
-    at = call and call._replace(spec=lambda: least)
+    least = _least_squeeze_of(spec)
+    at = None if call is None else _restated(call, least)
     return _result(least, compiled_of(least, subspace), bases, at, frame, unbounded=spec.objective)
+
+
+def _least_squeeze_of(spec: GraspSpec) -> GraspSpec:
+    """The spec of the least squeeze Σ f_n that keeps the required margin."""
+    objective = Objective(kind="min_force", margin=spec.objective.margin or 0.0, norm="normal_sum")
+    return spec.model_copy(update={"objective": objective})
+
+
+def _restated(call: Call, spec: GraspSpec) -> Call:
+    """A handle's call under ``spec``'s objective: it keeps its own load and forces, and the spec it
+    states afresh is its own with that objective."""
+    return call._replace(spec=lambda: call.spec().model_copy(update={"objective": spec.objective}))
