@@ -436,3 +436,25 @@ def test_a_lost_contact_is_a_step_like_any_other(scene):
     counts = [len(s.contacts) for s in ctl.record]
     assert counts[0] == 3 and min(counts) < 3, counts
     assert all(s.status in ("optimal", "infeasible", "unbalanced", "no_contact") for s in ctl.record)
+
+
+def test_a_step_whose_program_fails_holds_the_hand_still(scene, monkeypatch):
+    """A numerical failure is not something a test scene makes on purpose: the solve is made to
+    fail (the one stand-in of these tests), and the loop goes on with the hand held still."""
+    from graspopt.mujoco import control
+    from graspopt.solver.model.errors import SolverError
+
+    name, model, start = scene
+    if name != "three-finger-box":
+        pytest.skip("the three fingers' box")
+    data = mujoco.MjData(model)
+    mujoco.mj_copyData(data, model, start)
+    before = data.ctrl.copy()
+
+    def failing(spec):
+        raise SolverError("numerical failure", field="spec")
+
+    monkeypatch.setattr(control, "solve", failing)
+    ctl = control.GraspController(model, data, "box", rate=100)
+    _run(ctl, model, data, 0.05)
+    assert {s.status for s in ctl.record} == {"solver_error"} and np.array_equal(data.ctrl, before)

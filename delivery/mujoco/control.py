@@ -44,7 +44,8 @@ TRUST = (0.01, 0.001)
 class ControlStep:
     """What one control step read, decided and did.
 
-    ``time`` [s]; ``status`` the solve's (``no_contact`` when the object touches nothing);
+    ``time`` [s]; ``status`` the solve's (``no_contact`` when the object touches nothing,
+    ``solver_error`` when the step's program failed: the hand then holds still);
     ``margin`` its worst margin [N]; ``squeeze`` Σ f_n of the measured forces [N]; ``displacement``
     the object's from the controller's start, (Δr [m], Δφ [rad]); ``contacts`` their names;
     ``command`` the set-point change applied (q) [rad or m]; ``seconds`` read + solve + command [s].
@@ -72,8 +73,9 @@ class GraspController:
         :func:`~graspopt.mujoco.spec_from_mujoco` takes them.
     objective : ``"gentle"`` (default), ``"hold"``, ``"firm"``, or the spec's objective form,
         e.g. ``{"kind": "min_force", "margin": 0.5}`` (margin [N]).
-    limits : spec limits (the servos' torque bounds are read from the scene); the trust region
-        bounds ``limits.joint_displacement``, and a tighter bound of the user's is kept.
+    limits : spec limits (the servos' torque bounds are read from the scene). The trust region is
+        the program's ``limits.joint_displacement`` unless you give one; the command is clipped to
+        it either way.
     rate : control steps per simulated second; None: every simulation step.
     trust : the largest set-point change of one control step, (revolute [rad], prismatic [m]).
     load : ``"measured"`` (default: the load the measured forces balance, ``−G t``, so a push is
@@ -122,11 +124,16 @@ class GraspController:
     def _control(self, model: mujoco.MjModel, data: mujoco.MjData, start: float) -> ControlStep:
         """One control step: read, solve, command (see the class)."""
         mujoco.mj_forward(model, data)  # the contacts and forces of this state
+        still = np.zeros(len(self._joints))
         try:
             spec = self._spec(model, data)
         except GraspoptError:  # no contact left, or none the method can read: the hand holds still
-            return self._step(data, "no_contact", None, 0.0, (), np.zeros(len(self._joints)), start)
-        result = solve(spec)
+            return self._step(data, "no_contact", None, 0.0, (), still, start)
+        try:
+            result = solve(spec)
+        except GraspoptError:  # a numerical failure of this state's program: hold still, try the next
+            names = tuple(c.name for c in spec.contacts)
+            return self._step(data, "solver_error", None, _measured_squeeze(spec), names, still, start)
         # an infeasible step moves toward the widened problem's best answer: never a frozen hand
         dq = np.asarray(result["joint_displacement"] or np.zeros(len(self._joints)), dtype=float)
         command = np.clip(dq, -self._trust_vector(), self._trust_vector())
