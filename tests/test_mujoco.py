@@ -367,22 +367,34 @@ def test_a_bounded_soft_jaw_is_solved_not_called_unbounded(bound):
     assert compiled["joint_torques"] == pytest.approx([4.0, 5.0], rel=1e-6)
 
 
+@pytest.fixture(scope="module")
+def settled_box() -> tuple[mujoco.MjModel, mujoco.MjData]:
+    model, data = initial_state("graspopt:three-finger-box")
+    settle(model, data, "box")
+    return model, data
+
+
+@pytest.fixture
+def box(settled_box) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The settled three-finger box, a state of the test's own to control."""
+    model, start = settled_box
+    data = mujoco.MjData(model)
+    mujoco.mj_copyData(data, model, start)
+    return model, data
+
+
 def _run(ctl, model, data, seconds: float) -> None:
     for _ in range(round(seconds / model.opt.timestep)):
         ctl(model, data)
         mujoco.mj_step(model, data)
 
 
-def test_the_gentle_controller_keeps_its_margin_and_records_each_step(scene):
+def test_the_gentle_controller_keeps_its_margin_and_records_each_step(box):
     """Closed loop on the box: each control step reads the measured forces, solves the least squeeze
     with a 0.5 N margin, and moves the set-points within the trust region; the box stays put."""
     from graspopt.mujoco.control import GraspController
 
-    name, model, start = scene
-    if name != "three-finger-box":
-        pytest.skip("the three fingers' box")
-    data = mujoco.MjData(model)
-    mujoco.mj_copyData(data, model, start)
+    model, data = box
     ctl = GraspController(model, data, "box", rate=100)
     _run(ctl, model, data, 1.0)
     steps = round(1.0 / model.opt.timestep)
@@ -397,16 +409,12 @@ def test_the_gentle_controller_keeps_its_margin_and_records_each_step(scene):
     assert firm._objective == {"kind": "max_margin"}
 
 
-def test_an_infeasible_step_still_moves_the_hand(scene):
+def test_an_infeasible_step_still_moves_the_hand(box):
     """Limits no grasp meets (every normal force at most 0.1 N): each step is infeasible, and the
     hand moves toward the widened problem's best answer instead of freezing."""
     from graspopt.mujoco.control import GraspController
 
-    name, model, start = scene
-    if name != "three-finger-box":
-        pytest.skip("the three fingers' box")
-    data = mujoco.MjData(model)
-    mujoco.mj_copyData(data, model, start)
+    model, data = box
     before = data.ctrl.copy()
     ctl = GraspController(model, data, "box", limits={"normal_force": [0, 0.1]}, rate=100)
     _run(ctl, model, data, 0.1)
@@ -417,16 +425,12 @@ def test_an_infeasible_step_still_moves_the_hand(scene):
     assert not np.allclose(data.ctrl, before)
 
 
-def test_a_lost_contact_is_a_step_like_any_other(scene):
+def test_a_lost_contact_is_a_step_like_any_other(box):
     """A finger opened away from the box mid-run: the next steps read the two contacts left and go
     on; with no contact at all the hand holds still and the step says so."""
     from graspopt.mujoco.control import GraspController
 
-    name, model, start = scene
-    if name != "three-finger-box":
-        pytest.skip("the three fingers' box")
-    data = mujoco.MjData(model)
-    mujoco.mj_copyData(data, model, start)
+    model, data = box
     ctl = GraspController(model, data, "box", objective="firm", rate=100)
     _run(ctl, model, data, 0.1)
     opened = [j for j in ctl._joints if j.name == "f1_pitch1"][0]
@@ -438,17 +442,13 @@ def test_a_lost_contact_is_a_step_like_any_other(scene):
     assert all(s.status in ("optimal", "infeasible", "unbalanced", "no_contact") for s in ctl.record)
 
 
-def test_a_step_whose_program_fails_holds_the_hand_still(scene, monkeypatch):
+def test_a_step_whose_program_fails_holds_the_hand_still(box, monkeypatch):
     """A numerical failure is not something a test scene makes on purpose: the solve is made to
     fail (the one stand-in of these tests), and the loop goes on with the hand held still."""
     from graspopt.mujoco import control
     from graspopt.solver.model.errors import SolverError
 
-    name, model, start = scene
-    if name != "three-finger-box":
-        pytest.skip("the three fingers' box")
-    data = mujoco.MjData(model)
-    mujoco.mj_copyData(data, model, start)
+    model, data = box
     before = data.ctrl.copy()
 
     def failing(spec):
