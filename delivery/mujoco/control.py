@@ -23,10 +23,11 @@ import mujoco
 import numpy as np
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import GraspoptError
-from graspopt.solver.model.spec import BLOCK_SIZE
+from graspopt.solver.model.spec import BLOCK_SIZE, Load, load_shape
 from graspopt.solver.results.solve import solve
 
 from .bridge import body_id, hand_joints, spec_from_mujoco, subtree
+from .simulation import displacement, pose
 
 #: The control objectives by name: gentle (the least squeeze that keeps a margin), hold (the least
 #: change that keeps one), firm (the largest margin). The margin is in N.
@@ -106,13 +107,11 @@ class GraspController:
         period = self.model.opt.timestep if self.rate is None else 1.0 / self.rate
         self._every = max(1, round(period / self.model.opt.timestep))
         self._steps = 0
-        self._start = (self.data.subtree_com[self._root].copy(), self.data.xquat[self._root].copy())
-        bound = self._trust_bounds()
+        self._start = pose(self.data, self._root)
+        bound = {j.name: self.trust[1] if j.prismatic else self.trust[0] for j in self._joints}
+        self._trust = np.array(list(bound.values()))  # per joint, in their order [rad or m]
         given = self.limits.get("joint_displacement")
         self._limits = {**self.limits, "joint_displacement": bound if given is None else given}
-
-    def _trust_bounds(self) -> dict[str, float]:
-        return {j.name: self.trust[1] if j.prismatic else self.trust[0] for j in self._joints}
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         start = time.perf_counter()
@@ -136,7 +135,7 @@ class GraspController:
             return self._step(data, "solver_error", None, _measured_squeeze(spec), names, still, start)
         # an infeasible step moves toward the widened problem's best answer: never a frozen hand
         dq = np.asarray(result["joint_displacement"] or np.zeros(len(self._joints)), dtype=float)
-        command = np.clip(dq, -self._trust_vector(), self._trust_vector())
+        command = np.clip(dq, -self._trust, self._trust)
         for joint, change in zip(self._joints, command, strict=True):
             for a, gear in zip(joint.actuators, joint.gears, strict=True):
                 data.ctrl[a] += gear * change
@@ -151,29 +150,17 @@ class GraspController:
             return read_now
         assert read_now.matrices is not None and read_now.current_forces is not None
         felt = -(np.asarray(read_now.matrices.G) @ np.asarray(read_now.current_forces))
-        return read_now.model_copy(update={"load": read_now.load.model_validate(_load(felt))})
-
-    def _trust_vector(self) -> Array:
-        return np.array([self.trust[1] if j.prismatic else self.trust[0] for j in self._joints])
+        return read_now.model_copy(update={"load": Load.model_validate(load_shape(felt.tolist()))})
 
     def _step(
         self, data: mujoco.MjData, status: str, margin: float | None, squeeze: float, names: tuple[str, ...],
         command: Array, start: float,
     ) -> ControlStep:  # fmt: skip
-        com, quat = data.subtree_com[self._root].copy(), data.xquat[self._root].copy()
-        turned = np.zeros(3)
-        mujoco.mju_subQuat(turned, quat, self._start[1])
-        frame = np.zeros(9)
-        mujoco.mju_quat2Mat(frame, self._start[1])
-        moved = (*(com - self._start[0]).tolist(), *(frame.reshape(3, 3) @ turned).tolist())
+        moved = tuple(displacement(data, self._root, self._start).tolist())
         return ControlStep(
-            float(data.time), status, margin, float(squeeze), tuple(moved), names,
+            float(data.time), status, margin, float(squeeze), moved, names,
             tuple(command.tolist()), time.perf_counter() - start,
         )  # fmt: skip
-
-
-def _load(w: Array) -> dict[str, list[float]]:
-    return {"force": w[:3].tolist(), "moment": w[3:].tolist()}
 
 
 def _measured_squeeze(spec: Any) -> float:

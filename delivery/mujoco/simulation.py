@@ -66,13 +66,12 @@ def check(
     mujoco.mj_copyData(sim, model, data)
     mujoco.mj_forward(model, sim)
     points = [_material_points(sim, t, grasp.root) for t in grasp.contacts]
-    start = _pose(sim, grasp.root)
+    start = pose(sim, grasp.root)
     dq = result.get("joint_displacement") or [0.0] * len(grasp.joints)
     extra = load_vector(load)
     elapsed = _run(model, sim, grasp, np.asarray(dq, dtype=float), extra, settings)
     mujoco.mj_forward(model, sim)
-    end = _pose(sim, grasp.root)
-    moved = np.concatenate([end[0] - start[0], _rotation(end[1], start[1])])
+    moved = displacement(sim, grasp.root, start)
     contacts, new = _contacts(model, sim, grasp, points, result)
     speed = _speed(model, sim, grasp.root, settings)
     predicted = np.asarray(result["t"] or [], dtype=float)
@@ -115,9 +114,16 @@ def _options(model: mujoco.MjModel) -> dict[str, Any]:
     }
 
 
-def _pose(data: mujoco.MjData, root: int) -> tuple[Array, Array]:
+def pose(data: mujoco.MjData, root: int) -> tuple[Array, Array]:
     """The object's centre of mass [m] and orientation (a quaternion)."""
     return data.subtree_com[root].copy(), data.xquat[root].copy()
+
+
+def displacement(data: mujoco.MjData, root: int, start: tuple[Array, Array]) -> Array:
+    """The object's displacement since its :func:`pose` ``start``: (Δr of its centre of mass [m],
+    the world-frame rotation vector Δφ [rad])."""
+    com, quat = pose(data, root)
+    return np.concatenate([com - start[0], _rotation(quat, start[1])])
 
 
 def _rotation(q1: Array, q0: Array) -> Array:
