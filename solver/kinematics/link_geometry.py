@@ -57,12 +57,12 @@ def _distance(shape: Any, p: Array) -> float | None:
     return None
 
 
-def placements(kin: Kinematics, robot: Robot, text: str, contacts: list[tuple[str, Array]]) -> list[Placement]:
+def placements(kin: Kinematics, robot: Robot, contacts: list[tuple[str, Array]]) -> list[Placement]:
     """For each ``(link, position)`` (position in the frame of the spec's positions [m]), how far it
     is from its link's body: the geometry of every link that moves with it (a fingertip link fixed
-    to the distal phalanx is the same body), with ``text`` the robot's URDF."""
+    to the distal phalanx is the same body)."""
     pin = _pinocchio()
-    model, geom = kin.model, _collision(kin.model, text)
+    model, geom = kin.model, _collision(kin.model, kin.text)
     data = model.createData()
     pin.framesForwardKinematics(model, data, kin.q)
     base = _base_placement(robot, model, data)

@@ -114,9 +114,9 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
     out["score"], tied = grasp_margin([r["name"] for r in found], [r["capacity"] for r in found])
     out["weakest_direction"], out["weakest_directions"] = (tied[0] if tied else None), tied
     # a pinch that cannot resist spin about its axis scores 0 whatever its fingers do: ranked by the rest
-    unresisted = [k for k, r in enumerate(found) if r["limit"] is not None and r["limit"]["kind"] == "equilibrium"]
-    out["unresisted_directions"] = [found[k]["name"] for k in unresisted]
-    resisted = [r for k, r in enumerate(found) if k not in unresisted]
+    unresisted = [r["limit"] is not None and r["limit"]["kind"] == "equilibrium" for r in found]
+    out["unresisted_directions"] = [r["name"] for r, no in zip(found, unresisted, strict=True) if no]
+    resisted = [r for r, no in zip(found, unresisted, strict=True) if not no]
     out["resisted_score"] = grasp_margin([r["name"] for r in resisted], [r["capacity"] for r in resisted])[0]
     return out
 

@@ -82,7 +82,7 @@ def _links(spec: GraspSpec) -> list[dict[str, Any]]:
     """A URDF-form contact far from the link it names, with the link it is nearest."""
     on = [(i, c) for i, c in enumerate(spec.contacts) if c.link is not None and c.position is not None]
     kin = spec._kinematics
-    found = placements(kin, spec.robot, kin.text, [(c.link, np.asarray(c.position)) for _, c in on])  # type: ignore[arg-type, misc]
+    found = placements(kin, spec.robot, [(c.link, np.asarray(c.position)) for _, c in on])  # type: ignore[arg-type, misc]
     out = []
     for (i, c), p in zip(on, found, strict=True):
         if p.distance <= (OFF_GEOMETRY if p.to == "geometry" else OFF_FRAME):
