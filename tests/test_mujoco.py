@@ -316,8 +316,8 @@ def test_a_creeping_scene_is_read_with_a_warning_naming_its_fastest_joint(tmp_pa
         assert settle(model, data, "box", longest=1.0) == pytest.approx(1.0)
     (w,) = [w for w in caught if issubclass(w.category, CreepWarning)]
     assert str(w.message) == (
-        "the scene still creeps: after 1 s of settling the fastest is joint index_flex, at 2.6e-05 rad/s "
-        "(below 0.0001); read as it is"
+        "the scene still creeps: after 1 s of settling the fastest is joint index_flex, moving a point at "
+        "1.5e-06 m/s (below 0.0001 m/s); read as it is"
     )
     moving = tmp_path / "moving.xml"
     moving.write_text(_SLOW_FINGER.format(damping=20))
@@ -325,8 +325,8 @@ def test_a_creeping_scene_is_read_with_a_warning_naming_its_fastest_joint(tmp_pa
     with pytest.raises(SceneError) as info:  # the finger moves, not the box: the message says so
         settle(model, data, "box", longest=1.0)
     assert str(info.value) == (
-        "scene: the scene still moves: after 1 s of settling the fastest is joint index_flex, at 0.024 rad/s: "
-        "do the servos hold it?"
+        "scene: the scene still moves: after 1 s of settling the fastest is joint index_flex, moving a point at "
+        "0.0015 m/s: do the servos hold it?"
     )
     done = _cli("mujoco", str(creeping), "--object", "box", "--settle", "1", "--spec-only")
     assert "graspopt: warning: the scene still creeps: after 1 s of settling the fastest is joint index_flex" in (

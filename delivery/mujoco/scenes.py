@@ -11,8 +11,11 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import CreepWarning, SceneError
 from graspopt.solver.model.spec import SHIPPED_ROBOT
+
+from .bridge import subtree
 
 #: The shipped scenes: name → (file, the grasped body).
 SCENES = {
@@ -46,25 +49,43 @@ def load(scene: str) -> mujoco.MjModel:
         raise SceneError("scene", f"{path.name}: " + "; ".join(lines)) from None
 
 
-#: After the longest settling, a scene whose every joint is slower than this [m/s or rad/s] creeps:
+#: After the longest settling, a scene whose every point moves slower than this [m/s] creeps:
 #: contacts at their friction limit let a real grasp slide this slowly for tens of seconds (an
 #: Allegro power grasp of a ball, 2-4e-5 m/s after 20 s). It is read as it is, with a warning.
 CREEP = 1e-4
 
 
-def fastest(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[str, float, str]:
-    """The fastest degree of freedom: what it belongs to (``joint NAME``, or ``body NAME`` for an
-    unnamed joint, a free body's), its speed and the speed's unit (m/s or rad/s)."""
+def fastest(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[str, float]:
+    """The degree of freedom that moves a point fastest: what it belongs to (``joint NAME``, or
+    ``body NAME`` for an unnamed joint, a free body's) and that point's speed [m/s]. A rotation's
+    point is the farthest of the geoms it turns from its axis, so that a slow turn of a long
+    finger and a fast one of a small ball compare as what a contact feels."""
     if not model.nv:
-        return "nothing", 0.0, "m/s"
-    dof = int(np.argmax(np.abs(data.qvel)))  # the first of a tie, in MuJoCo's order
+        return "nothing", 0.0
+    speeds = np.abs(data.qvel) * _reach(model, data)
+    dof = int(np.argmax(speeds))  # the first of a tie, in MuJoCo's order
     joint = int(model.dof_jntid[dof])
     name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
     body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.jnt_bodyid[joint]))
-    kind = model.jnt_type[joint]  # a slide's dof and a free joint's first three are translations
-    free = mujoco.mjtJoint.mjJNT_FREE
-    linear = kind == mujoco.mjtJoint.mjJNT_SLIDE or (kind == free and dof - model.jnt_dofadr[joint] < 3)
-    return (f"joint {name}" if name else f"body {body}"), float(abs(data.qvel[dof])), "m/s" if linear else "rad/s"
+    return (f"joint {name}" if name else f"body {body}"), float(speeds[dof])
+
+
+def _reach(model: mujoco.MjModel, data: mujoco.MjData) -> Array:
+    """Per degree of freedom, the speed of its fastest point per unit of its speed: 1 for a
+    translation, for a rotation the farthest geom surface from its joint's anchor [m]."""
+    out = np.ones(model.nv)
+    for dof in range(model.nv):
+        joint = int(model.dof_jntid[dof])
+        kind = model.jnt_type[joint]
+        if kind == mujoco.mjtJoint.mjJNT_SLIDE or (
+            kind == mujoco.mjtJoint.mjJNT_FREE and dof - model.jnt_dofadr[joint] < 3
+        ):
+            continue
+        bodies = subtree(model, int(model.jnt_bodyid[joint]))
+        geoms = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in bodies]
+        far = [np.linalg.norm(data.geom_xpos[g] - data.xanchor[joint]) + model.geom_rbound[g] for g in geoms]
+        out[dof] = max(far, default=0.0)
+    return out
 
 
 def settle(
@@ -78,9 +99,9 @@ def settle(
 ) -> float:
     """Step until the scene is still: after at least ``shortest``, every joint slower than ``still``
     [m/s, rad/s] (the grasp's forces have stopped changing), at most ``longest`` simulated seconds;
-    the time it took [s]. A scene still slower than ``creep`` then is read as it is, with a
-    :class:`CreepWarning` naming its fastest joint or body; one that moves faster is refused,
-    naming it (the object when it is the object's)."""
+    the time it took [s]. A scene whose points then all move slower than ``creep`` [m/s] is read as
+    it is, with a :class:`CreepWarning` naming its fastest joint or body; one that moves faster is
+    refused, naming it (the object when it is the object's)."""
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body) < 0:
         raise SceneError("object", f"no body {body!r} in the scene")
     start = data.time
@@ -90,10 +111,11 @@ def settle(
             mujoco.mj_forward(model, data)
             return float(data.time - start)
     mujoco.mj_forward(model, data)
-    name, speed, unit = fastest(model, data)
-    after = f"after {longest:g} s of settling the fastest is {name}, at {speed:.2g} {unit}"
+    name, speed = fastest(model, data)
+    after = f"after {longest:g} s of settling the fastest is {name}, moving a point at {speed:.2g} m/s"
     if speed < creep:
-        warnings.warn(CreepWarning(f"the scene still creeps: {after} (below {creep:g}); read as it is"), stacklevel=2)
+        said = f"the scene still creeps: {after} (below {creep:g} m/s); read as it is"
+        warnings.warn(CreepWarning(said), stacklevel=2)
         return float(data.time - start)
     if name == f"body {body}" or (name.startswith("joint ") and _moves(model, name, body)):
         raise SceneError("object", f"{body!r} still moves: {after}: is it grasped?")
