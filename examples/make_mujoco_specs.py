@@ -29,7 +29,7 @@ DESCRIPTIONS = {
 def example_of(scene: str) -> dict[str, Any]:
     """The spec of a shipped scene's settled grasp, as the example file holds it."""
     model, data = initial_state(f"graspopt:{scene}")
-    body = SCENES[scene][1]
+    body = SCENES[scene]
     settle(model, data, body)
     spec = spec_from_mujoco(
         model,

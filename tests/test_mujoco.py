@@ -23,9 +23,9 @@ ROOT = Path(__file__).resolve().parent.parent
 SIZE = {"frictionless": 1, "hard_finger": 3, "soft_finger": 4, "complete": 6}
 
 
-@pytest.fixture(scope="module", params=sorted(SCENES))
+@pytest.fixture(scope="module", params=sorted(name for name, body in SCENES.items() if body == "box"))
 def scene(request):
-    """A shipped scene settled from its grasp keyframe: (name, model, data)."""
+    """A shipped box scene settled from its grasp keyframe: (name, model, data)."""
     model, data = initial_state(f"graspopt:{request.param}")
     settle(model, data, "box")
     return request.param, model, data

@@ -284,7 +284,7 @@ def cmd_mujoco(args: argparse.Namespace) -> str:
         raise CliError("--spec: give a JSON object of spec fields")
     model, data = initial_state(args.scene, args.key)
     shipped = SCENES.get(args.scene.removeprefix(SHIPPED_ROBOT)) if args.scene.startswith(SHIPPED_ROBOT) else None
-    body = args.object or (shipped[1] if shipped else None)
+    body = args.object or shipped
     if body is None:
         raise CliError("--object: required: the body the scene grasps")
     with warnings.catch_warnings(record=True) as caught:

@@ -114,9 +114,11 @@ def _parser() -> argparse.ArgumentParser:
         "read a grasp from a MuJoCo scene, solve it, and with --check run the answer in the scene's physics",
     )
     sp.add_argument(
-        "scene", help="an MJCF file, or a shipped scene: graspopt:three-finger-box, graspopt:parallel-jaw-soft"
+        "scene",
+        help="an MJCF file, or a shipped scene: graspopt:three-finger-box, graspopt:parallel-jaw-soft, "
+        "graspopt:allegro-power, graspopt:allegro-fingertip",
     )
-    sp.add_argument("--object", default=None, help="the grasped body (default for a shipped scene: its box)")
+    sp.add_argument("--object", default=None, help="the grasped body (default for a shipped scene: its box or ball)")
     sp.add_argument("--hand", default=None, help="the hand's root body (default: every moving body but the object)")
     sp.add_argument("--key", default="grasp", help="the keyframe to start from, if the scene has it (default: grasp)")
     sp.add_argument(

@@ -15,13 +15,15 @@ from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import CreepWarning, SceneError
 from graspopt.solver.model.spec import SHIPPED_ROBOT
 
+from . import allegro
 from .bridge import subtree
 
-#: The shipped scenes: name → (file, the grasped body).
-SCENES = {
-    "three-finger-box": ("three-finger-box.xml", "box"),
-    "parallel-jaw-soft": ("parallel-jaw-soft.xml", "box"),
-}
+#: The shipped scenes: name → the grasped body.
+SCENES = {"three-finger-box": "box", "parallel-jaw-soft": "box", "allegro-power": "ball", "allegro-fingertip": "ball"}
+#: The scenes shipped as MJCF files: name → file.
+FILES = {"three-finger-box": "three-finger-box.xml", "parallel-jaw-soft": "parallel-jaw-soft.xml"}
+#: The scenes built from the shipped Allegro URDF: name → its grasp in :data:`.allegro.GRASPS`.
+BUILT = {"allegro-power": "power", "allegro-fingertip": "fingertip"}
 #: The keyframe a scene's grasp starts from.
 GRASP_KEY = "grasp"
 
@@ -30,9 +32,9 @@ def scene_path(scene: str) -> Path:
     """A scene file: a shipped scene as ``graspopt:NAME``, else a path."""
     if scene.startswith(SHIPPED_ROBOT):
         name = scene.removeprefix(SHIPPED_ROBOT)
-        if name not in SCENES:
+        if name not in FILES:
             raise SceneError("scene", f"no shipped scene {name!r}; shipped: {', '.join(SCENES)}")
-        return Path(str(resources.files(__package__) / "scenes" / SCENES[name][0]))
+        return Path(str(resources.files(__package__) / "scenes" / FILES[name]))
     path = Path(scene)
     if not path.is_file():
         raise SceneError("scene", f"no file {scene!r}")
@@ -41,6 +43,9 @@ def scene_path(scene: str) -> Path:
 
 def load(scene: str) -> mujoco.MjModel:
     """The model of a scene file or shipped scene."""
+    built = BUILT.get(scene.removeprefix(SHIPPED_ROBOT)) if scene.startswith(SHIPPED_ROBOT) else None
+    if built:
+        return allegro.scene(built)
     path = scene_path(scene)
     try:
         return mujoco.MjModel.from_xml_path(str(path))
