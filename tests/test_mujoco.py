@@ -289,7 +289,7 @@ def test_the_matrices_of_the_spec_are_graspopts(scene):
 
 #: A finger whose servo closes on its set-point through heavy damping, beside a box resting on
 #: nothing that moves: after a second the finger still turns, at 2.6e-5 rad/s (damping 2e4) or
-#: 0.024 rad/s (damping 20).
+#: 0.024 rad/s (damping 20); its tip, 0.06 m from the hinge, at 1.5e-6 or 1.5e-3 m/s.
 _SLOW_FINGER = """<mujoco>
   <worldbody>
     <body name="box" pos="0.2 0 0.1"><geom type="box" size="0.02 0.02 0.02"/></body>
@@ -391,7 +391,8 @@ def _run(ctl, model, data, seconds: float) -> None:
 
 def test_the_gentle_controller_keeps_its_margin_and_records_each_step(box):
     """Closed loop on the box: each control step reads the measured forces, solves the least squeeze
-    with a 0.5 N margin, and moves the set-points within the trust region; the box stays put."""
+    with a 0.5 N margin (then, at the start's least squeeze, the least change), and moves the
+    set-points within the trust region; the box stays put."""
     from graspopt.mujoco.control import GraspController
 
     model, data = box
@@ -401,7 +402,9 @@ def test_the_gentle_controller_keeps_its_margin_and_records_each_step(box):
     assert len(ctl.step_times) == steps and len(ctl.record) == steps // round(0.01 / model.opt.timestep)  # 100 Hz
     last = ctl.record[-1]
     assert {s.status for s in ctl.record} == {"optimal"}
-    assert last.margin == pytest.approx(0.5, abs=1e-6)  # the least squeeze keeps exactly its margin
+    assert all(s.margin >= 0.5 - 1e-6 for s in ctl.record)  # min_force, then min_change: the margin kept
+    # down to the least squeeze of the start's grasp, then held there (measured, not predicted)
+    assert ctl._floor is not None and 0.85 * ctl._floor <= last.squeeze <= 1.15 * ctl._floor, (ctl._floor, last)
     assert last.contacts == ("f1_tip/box", "f2_tip/box", "f3_tip/box")
     assert max(abs(v) for v in last.displacement[:3]) < 1e-3 and max(abs(v) for v in last.displacement[3:]) < 0.01
     assert all(max(map(abs, s.command)) <= 0.01 + 1e-12 for s in ctl.record)  # the trust region, rad

@@ -93,6 +93,7 @@ class GraspController:
     rate: float | None = None
     trust: tuple[float, float] = TRUST
     load: Any = "measured"
+    gain: float | None = None
     step_times: list[float] = field(default_factory=list, init=False)
     record: list[ControlStep] = field(default_factory=list, init=False)
 
@@ -106,7 +107,10 @@ class GraspController:
         )
         period = self.model.opt.timestep if self.rate is None else 1.0 / self.rate
         self._every = max(1, round(period / self.model.opt.timestep))
+        response = max(float(self.model.dof_damping[j.dof]) / j.stiffness for j in self._joints)
+        self._gain = self.gain if self.gain is not None else min(1.0, self._every * self.model.opt.timestep / response)
         self._steps = 0
+        self._floor: float | None = None  # the least squeeze of the start's grasp [N] (see _descended)
         self._start = pose(self.data, self._root)
         bound = {j.name: self.trust[1] if j.prismatic else self.trust[0] for j in self._joints}
         self._trust = np.array(list(bound.values()))  # per joint, in their order [rad or m]
@@ -128,6 +132,9 @@ class GraspController:
             spec = self._spec(model, data)
         except GraspoptError:  # no contact left, or none the method can read: the hand holds still
             return self._step(data, "no_contact", None, 0.0, (), still, start)
+        if self._floor is None and spec.objective.kind == "min_force":
+            self._floor = _least_squeeze(spec, self.limits)
+        spec = self._descended(spec)
         try:
             result = solve(spec)
         except GraspoptError:  # a numerical failure of this state's program: hold still, try the next
@@ -135,12 +142,22 @@ class GraspController:
             return self._step(data, "solver_error", None, _measured_squeeze(spec), names, still, start)
         # an infeasible step moves toward the widened problem's best answer: never a frozen hand
         dq = np.asarray(result["joint_displacement"] or np.zeros(len(self._joints)), dtype=float)
-        command = np.clip(dq, -self._trust, self._trust)
+        command = np.clip(self._gain * dq, -self._trust, self._trust)
         for joint, change in zip(self._joints, command, strict=True):
             for a, gear in zip(joint.actuators, joint.gears, strict=True):
                 data.ctrl[a] += gear * change
         names = tuple(c.name for c in spec.contacts)
         return self._step(data, result["status"], result["margin"], _measured_squeeze(spec), names, command, start)
+
+    def _descended(self, spec: Any) -> Any:
+        """The least squeeze is the grasp's the hand has at the start (its ``min_force`` answer,
+        preload included): re-solved from the forces measured later, ``min_force`` would go on
+        draining the preload that slipping contacts release, down to a lost grasp. Once the
+        measured squeeze is at that floor, the step holds (``min_change``, the same margin)."""
+        if self._floor is None or spec.objective.kind != "min_force" or _measured_squeeze(spec) > self._floor:
+            return spec
+        hold = {"kind": "min_change", "margin": spec.objective.margin}
+        return spec.model_copy(update={"objective": type(spec.objective).model_validate(hold)})
 
     def _spec(self, model: mujoco.MjModel, data: mujoco.MjData) -> Any:
         fields: dict[str, Any] = {"objective": self._objective, "limits": self._limits}
@@ -161,6 +178,17 @@ class GraspController:
             float(data.time), status, margin, float(squeeze), moved, names,
             tuple(command.tolist()), time.perf_counter() - start,
         )  # fmt: skip
+
+
+def _least_squeeze(spec: Any, limits: dict[str, Any]) -> float | None:
+    """Σ f_n [N] of the ``min_force`` answer over the spec's contacts, preload held, under the user's
+    ``limits`` (not the trust region: the floor is what the joints can reach, in any number of
+    steps); None when there is none."""
+    try:
+        result = solve(spec.model_copy(update={"limits": type(spec.limits).model_validate(limits)}))
+    except GraspoptError:
+        return None
+    return sum(c["normal_force"] for c in result["contacts"]) if result["status"] == "optimal" else None
 
 
 def _measured_squeeze(spec: Any) -> float:
