@@ -1,12 +1,18 @@
-"""The Allegro-class scenes in MuJoCo: they grasp as they are named (docs/mujoco.md)."""
+"""The closed loop on the Allegro-class scenes, in MuJoCo: the scenes grasp as they are named, and
+the push protocol's verdicts with and without the controller (docs/mujoco.md, pushes)."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 import warnings
 
 import mujoco
+import numpy as np
 import pytest
 from graspopt.mujoco import initial_state, settle, spec_from_mujoco
+from graspopt.mujoco.push import DIRECTIONS, push_all
 from graspopt.solver import solve
 
 
@@ -45,3 +51,56 @@ def test_the_fingertip_grasp_is_the_four_tips_every_internal_force_active(finger
     spec = spec_from_mujoco(model, data, "ball")
     assert [c.name for c in spec.contacts] == TIPS
     assert solve(spec)["analysis"]["p"] == 0
+
+
+def test_without_the_controller_the_fingertip_grasp_holds_every_push(fingertip):
+    """The scene's fixed squeeze (about 30 N on a 0.12 kg ball) holds 2 N pushes every way."""
+    model, data = fingertip
+    pushes = push_all(model, data, "ball", force=2.0, control=None)
+    assert [p.direction for p in pushes] == list(DIRECTIONS)
+    assert all(p.held for p in pushes), [(p.direction, p.moved, p.turned, p.speed) for p in pushes]
+    assert all(np.all(np.isnan(p.margin)) for p in pushes)  # no controller, no margin
+
+
+def test_the_gentle_controller_holds_the_fingertip_pushes_with_a_fraction_of_the_squeeze(fingertip):
+    """p = 0: the joints reach every internal force, so the least squeeze is a small part of the
+    fixed one. Measured: 6 of 6 held at 20-31 % of the fixed squeeze (25 % on average)."""
+    model, data = fingertip
+    fixed = sum(p.mean_squeeze for p in push_all(model, data, "ball", control=None)) / len(DIRECTIONS)
+    pushes = push_all(model, data, "ball", force=2.0, control="gentle", rate=100)
+    assert all(p.held for p in pushes), [(p.direction, p.moved, p.turned, p.speed) for p in pushes]
+    ratios = [p.mean_squeeze / fixed for p in pushes]
+    assert np.mean(ratios) <= 0.30 and max(ratios) <= 0.35, ratios
+    assert all(p.contacts == 4 for p in pushes)
+    assert all(np.nanmin(p.margin) >= 0.5 - 1e-6 for p in pushes)  # the required margin, every step
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "graspopt.cli", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_the_cli_runs_the_push_protocol_and_plots_it(tmp_path):
+    picture = tmp_path / "pushes.png"
+    done = _cli("mujoco", "graspopt:allegro-fingertip", "--control", "--objective", "none", "--plot", str(picture))
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout)
+    assert [p["direction"] for p in out["pushes"]] == list(DIRECTIONS) and out["objective"] is None
+    assert all(p["held"] for p in out["pushes"]) and all(m is None for m in out["pushes"][0]["margin"])
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = _cli("mujoco", "graspopt:allegro-fingertip", "--control", "--objective", "none", "--format", "table")
+    assert table.stdout.rstrip().endswith("held 6 of 6 pushes"), table.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["--objective", "fast"],
+            "graspopt: error: --objective: gentle, hold, firm, none or a JSON objective, got 'fast'",
+        ),
+        (["--push", "0"], "graspopt: error: --push, --duration and --rate: must be > 0"),
+    ],
+)
+def test_the_push_protocol_refuses_bad_options_in_one_line(args, message):
+    done = _cli("mujoco", "graspopt:allegro-fingertip", "--control", "--settle", "0", *args)
+    assert done.returncode == 2 and done.stderr.strip() == message, done.stderr

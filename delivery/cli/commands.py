@@ -293,6 +293,8 @@ def cmd_mujoco(args: argparse.Namespace) -> str:
     said = [str(w.message) for w in caught if issubclass(w.category, CreepWarning)]
     for line in said:
         print(f"graspopt: warning: {line}", file=sys.stderr)
+    if args.control:
+        return _pushes(args, model, data, body, said)
     # an answer to apply stays inside the linear model, unless the user bounds the displacements
     spec, bounds = within_linear_model(spec_from_mujoco(model, data, body, hand=args.hand, load=load, **fields))
     if args.spec_only:
@@ -303,6 +305,29 @@ def cmd_mujoco(args: argparse.Namespace) -> str:
     if args.check:
         result["simulation"] = check(model, data, result, body, hand=args.hand, load=load)
     return mujoco_table(spec, result) if args.format == "table" else _dump(result)
+
+
+def _pushes(args: argparse.Namespace, model: Any, data: Any, body: str, said: list[str]) -> str:
+    """``graspopt mujoco --control``: the push protocol, with the controller unless ``--objective none``."""
+    from graspopt.mujoco.push import plot, push_all
+
+    from .tables import pushes_table
+
+    if args.push <= 0 or args.duration <= 0 or args.rate <= 0:
+        raise CliError("--push, --duration and --rate: must be > 0")
+    objective: Any = args.objective
+    if objective.lstrip().startswith("{"):
+        objective = json_arg(objective, "--objective")
+    elif objective not in ("gentle", "hold", "firm", "none"):
+        raise CliError(f"--objective: gentle, hold, firm, none or a JSON objective, got {objective!r}")
+    control = None if objective == "none" else objective
+    pushes = push_all(model, data, body, args.push, args.duration, control, rate=args.rate)
+    if args.plot:
+        _extra("matplotlib", "plots", "graspopt mujoco --plot")
+        plot(pushes, args.plot, f"{args.scene}: {args.push:g} N pushes, controller {args.objective}")
+    out = {"scene": {"file": args.scene, "object": body, "warnings": said}, "objective": control,
+           "pushes": [p.as_json() for p in pushes]}  # fmt: skip
+    return pushes_table(out) if args.format == "table" else _dump(out)
 
 
 def cmd_export(args: argparse.Namespace) -> str:

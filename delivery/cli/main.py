@@ -132,6 +132,22 @@ def _parser() -> argparse.ArgumentParser:
         "--spec", default=None, metavar="JSON", help='spec fields to set, e.g. {"objective": {"kind": "min_change"}}'
     )
     sp.add_argument("--check", action="store_true", help="run the answer in the simulation: the simulation block")
+    sp.add_argument(
+        "--control", action="store_true",
+        help="run the push protocol: the object pushed along ±x, ±y, ±z, with the closed-loop controller (and "
+        "without it: --objective none)",
+    )  # fmt: skip
+    sp.add_argument(
+        "--objective", default="gentle", metavar="NAME|JSON",
+        help='with --control: gentle (default), hold, firm, none (no controller), or an objective, '
+        'e.g. {"kind": "min_force", "margin": 1}',
+    )  # fmt: skip
+    sp.add_argument("--push", type=float, default=2.0, metavar="N", help="with --control: the push [N] (default 2)")
+    sp.add_argument(
+        "--duration", type=float, default=2.0, metavar="SECONDS", help="with --control: each push's run (default 2)"
+    )
+    sp.add_argument("--rate", type=float, default=100.0, metavar="HZ", help="with --control: control steps a second")
+    sp.add_argument("--plot", default=None, metavar="PNG", help="with --control: margin, squeeze and displacement")
     sp.add_argument("--frame", choices=["world", "contact"], default="world", help="as graspopt solve's")
     sp.add_argument("--spec-only", action="store_true", help="print the spec read from the scene instead of solving it")
     sp.add_argument("--format", choices=["json", "table"], default="json")

@@ -243,3 +243,22 @@ def mujoco_table(spec: GraspSpec, r: dict[str, Any]) -> str:
     if sim["object_displacement"]["predicted"] is not None:
         out.append(f"                                   model      {_vec(sim['object_displacement']['predicted'])}")
     return "\n".join(out)
+
+
+def pushes_table(out: dict[str, Any]) -> str:
+    """The push protocol's verdicts as text, one line per push."""
+    scene = out["scene"]
+    control = out["objective"] if out["objective"] is not None else "none (the set-points stay)"
+    lines = [f"scene {scene['file']}: object {scene['object']}, controller {control}"]
+    lines += [f"  ! {w}" for w in scene["warnings"]]
+    lines.append(f"  {'push':<6} {'held':<5} {'moved [mm]':>10} {'turned [°]':>10} {'speed [mm/s]':>12} "
+                 f"{'mean Σf_n [N]':>13} {'contacts':>8}")  # fmt: skip
+    for p in out["pushes"]:
+        lines.append(
+            f"  {p['direction'] + ' ' + format(p['force'], 'g'):<6} {'yes' if p['held'] else 'NO':<5} "
+            f"{1e3 * p['moved']:>10.2f} {np.degrees(p['turned']):>10.2f} {1e3 * p['speed']:>12.3f} "
+            f"{p['mean_squeeze']:>13.1f} {p['contacts']:>8}"
+        )
+    held = sum(p["held"] for p in out["pushes"])
+    lines.append(f"held {held} of {len(out['pushes'])} pushes")
+    return "\n".join(lines)
