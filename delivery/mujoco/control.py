@@ -37,6 +37,17 @@ OBJECTIVES: dict[str, dict[str, Any]] = {
     "firm": {"kind": "max_margin"},
 }
 
+#: The set-points approach each answer with this part of the servos' time constant as theirs. A
+#: set-point change moves a finger blocked by its contact little, so the force follows faster than
+#: the free servo would; on the Allegro power grasp at 100 Hz the servos' own (a tenth of an answer
+#: per step) still descended when the pushes came, the whole answer (all of it each step) lost
+#: contacts, and a third (0.3 a step) held every push.
+FOLLOW = 1 / 3
+
+#: Held at the least squeeze, a gentle controller descends again only once the squeeze is this
+#: fraction above it.
+BAND = 0.1
+
 #: The trust region: the largest set-point change of one control step [rad, m].
 TRUST = (0.01, 0.001)
 
@@ -82,6 +93,8 @@ class GraspController:
     load : ``"measured"`` (default: the load the measured forces balance, ``−G t``, so a push is
         felt, not known), ``"model"`` (the object's weight and ``xfrc_applied``), or a load as the
         spec takes it, added to the weight.
+    gain : the part of each step's answer applied; None: the control period over :data:`FOLLOW`
+        of the servos' time constant, at most 1.
     """
 
     model: mujoco.MjModel
@@ -107,15 +120,21 @@ class GraspController:
         )
         period = self.model.opt.timestep if self.rate is None else 1.0 / self.rate
         self._every = max(1, round(period / self.model.opt.timestep))
-        response = max(float(self.model.dof_damping[j.dof]) / j.stiffness for j in self._joints)
-        self._gain = self.gain if self.gain is not None else min(1.0, self._every * self.model.opt.timestep / response)
+        self._gain = self.gain if self.gain is not None else self._followed()
         self._steps = 0
         self._floor: float | None = None  # the least squeeze of the start's grasp [N] (see _descended)
+        self._holding = False
         self._start = pose(self.data, self._root)
         bound = {j.name: self.trust[1] if j.prismatic else self.trust[0] for j in self._joints}
         self._trust = np.array(list(bound.values()))  # per joint, in their order [rad or m]
         given = self.limits.get("joint_displacement")
         self._limits = {**self.limits, "joint_displacement": bound if given is None else given}
+
+    def _followed(self) -> float:
+        """The part of an answer one step applies: the control period over :data:`FOLLOW` of the
+        servos' time constant (damping over stiffness, the slowest joint's), at most 1."""
+        servos = max(float(self.model.dof_damping[j.dof]) / j.stiffness for j in self._joints)
+        return min(1.0, self._every * self.model.opt.timestep / (FOLLOW * servos))
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         start = time.perf_counter()
@@ -153,8 +172,14 @@ class GraspController:
         """The least squeeze is the grasp's the hand has at the start (its ``min_force`` answer,
         preload included): re-solved from the forces measured later, ``min_force`` would go on
         draining the preload that slipping contacts release, down to a lost grasp. Once the
-        measured squeeze is at that floor, the step holds (``min_change``, the same margin)."""
-        if self._floor is None or spec.objective.kind != "min_force" or _measured_squeeze(spec) > self._floor:
+        measured squeeze is at that floor, the steps hold (``min_change``, the same margin) until
+        it is :data:`BAND` above it: without the band, the two objectives take turns step by step
+        and the squeeze chatters."""
+        if self._floor is None or spec.objective.kind != "min_force":
+            return spec
+        squeeze = _measured_squeeze(spec)
+        self._holding = squeeze <= self._floor * (1.0 + BAND if self._holding else 1.0)
+        if not self._holding:
             return spec
         hold = {"kind": "min_change", "margin": spec.objective.margin}
         return spec.model_copy(update={"objective": type(spec.objective).model_validate(hold)})
