@@ -12,7 +12,8 @@ import mujoco
 import numpy as np
 import pytest
 from graspopt.mujoco import initial_state, settle, spec_from_mujoco
-from graspopt.mujoco.push import DIRECTIONS, push_all
+from graspopt.mujoco.allegro import FLEXION
+from graspopt.mujoco.push import DIRECTIONS, opened, push_all
 from graspopt.solver import solve
 
 
@@ -32,6 +33,13 @@ def fingertip() -> tuple[mujoco.MjModel, mujoco.MjData]:
 @pytest.fixture(scope="module")
 def power() -> tuple[mujoco.MjModel, mujoco.MjData]:
     return _settled("allegro-power")
+
+
+@pytest.fixture(scope="module")
+def gentle(fingertip) -> list:
+    """The six pushes of the fingertip grasp under the gentle controller, at 100 Hz."""
+    model, data = fingertip
+    return push_all(model, data, "ball", force=2.0, control="gentle", rate=100)
 
 
 TIPS = ["link_3.0_tip/ball", "link_7.0_tip/ball", "link_11.0_tip/ball", "link_15.0_tip/ball"]
@@ -62,17 +70,44 @@ def test_without_the_controller_the_fingertip_grasp_holds_every_push(fingertip):
     assert all(np.all(np.isnan(p.margin)) for p in pushes)  # no controller, no margin
 
 
-def test_the_gentle_controller_holds_the_fingertip_pushes_with_a_fraction_of_the_squeeze(fingertip):
+def test_the_gentle_controller_holds_the_fingertip_pushes_with_a_fraction_of_the_squeeze(fingertip, gentle):
     """p = 0: the joints reach every internal force, so the least squeeze is a small part of the
     fixed one. Measured: 6 of 6 held at 20-31 % of the fixed squeeze (25 % on average)."""
     model, data = fingertip
     fixed = sum(p.mean_squeeze for p in push_all(model, data, "ball", control=None)) / len(DIRECTIONS)
-    pushes = push_all(model, data, "ball", force=2.0, control="gentle", rate=100)
+    pushes = gentle
     assert all(p.held for p in pushes), [(p.direction, p.moved, p.turned, p.speed) for p in pushes]
     ratios = [p.mean_squeeze / fixed for p in pushes]
     assert np.mean(ratios) <= 0.30 and max(ratios) <= 0.35, ratios
     assert all(p.contacts == 4 for p in pushes)
     assert all(np.nanmin(p.margin) >= 0.5 - 1e-6 for p in pushes)  # the required margin, every step
+
+
+def test_the_gentle_controller_holds_the_power_pushes_near_the_least_squeeze(power):
+    """p = 8: two thirds of the squeeze stay, preload the joints cannot change while every contact
+    stays and what the margins need. The least squeeze the joints reach (graspopt's own min_force answer at the start,
+    preload held) is the controller's floor. Measured: 93.3 N of the fixed 137.7 N; 6 of 6 held at
+    a mean of 98-99 N."""
+    model, data = power
+    least = solve(spec_from_mujoco(model, data, "ball", objective={"kind": "min_force", "margin": 0.5}))
+    floor = sum(c["normal_force"] for c in least["contacts"])
+    pushes = push_all(model, data, "ball", force=2.0, control="gentle", rate=100)
+    assert all(p.held for p in pushes), [(p.direction, p.moved, p.turned, p.speed) for p in pushes]
+    assert all(abs(p.mean_squeeze - floor) <= 0.15 * floor for p in pushes), (floor, [p.mean_squeeze for p in pushes])
+
+
+def test_the_hand_opened_to_the_controllers_squeeze_holds_fewer_pushes(fingertip, gentle):
+    """The open-loop alternative: the flexion set-points opened together by one angle until the
+    grasp squeezes what the gentle controller did on average. Measured: 0.045 rad, one tip lost,
+    2 of 6 pushes held (the controller: 6 of 6): the controller puts the force where the push needs
+    it."""
+    model, data = fingertip
+    controlled = gentle
+    target = float(np.mean([p.mean_squeeze for p in controlled]))
+    angle, state = opened(model, data, "ball", target, FLEXION)
+    assert 0 < angle < 0.5
+    held = sum(p.held for p in push_all(model, state, "ball", control=None))
+    assert sum(p.held for p in controlled) == 6 and held < 6, held
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

@@ -59,6 +59,8 @@ GRASPS = {
     "power": Grasp(0.04, (PALM_FACE + 0.0405, 0.0, -0.01), (1.2, 1.3, 1.0), (1.3, 0.8, 0.9, 0.9)),
     "fingertip": Grasp(0.035, (0.095, 0.005, 0.03), (0.6, 0.7, 0.6), (1.3, 0.5, 0.8, 0.8), 0.3, FINGERS_UP),
 }
+#: The flexion joints: each finger's three and the thumb's last two (their servos share the names).
+FLEXION = tuple(f"joint_{i}.0" for i in (1, 2, 3, 5, 6, 7, 9, 10, 11, 14, 15))
 #: Seconds of the closing ramp, of weightless holding after it, and of settling with gravity.
 RAMP, HOLD, SETTLE = 2.0, 1.0, 2.0
 

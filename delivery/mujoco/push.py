@@ -125,6 +125,32 @@ def push_all(
     return [push(model, data, object, d, force, duration, maker, lead=lead if maker else 0.0) for d in DIRECTIONS]
 
 
+def opened(
+    model: mujoco.MjModel, data: mujoco.MjData, object: str, target: float, joints: tuple[str, ...],
+    widest: float = 0.5, settling: float = 1.0,
+) -> tuple[float, mujoco.MjData]:  # fmt: skip
+    """The open-loop alternative to a controller: the servos of ``joints`` (their actuators of the
+    same names) opened together by one common angle [rad] until the settled grasp squeezes
+    ``target`` [N], found by bisection in [0, ``widest``]; the angle and the state, settled for
+    ``settling`` [s]."""
+    root = body_id(model, object, "object")
+    servos = [model.actuator(name).id for name in joints]
+
+    def at(angle: float) -> mujoco.MjData:
+        sim = mujoco.MjData(model)
+        mujoco.mj_copyData(sim, model, data)
+        sim.ctrl[servos] -= angle
+        for _ in range(round(settling / model.opt.timestep)):
+            mujoco.mj_step(model, sim)
+        return sim
+
+    closed, wide = 0.0, widest
+    for _ in range(14):  # to widest / 2^14: 3e-5 rad of 0.5
+        middle = 0.5 * (closed + wide)
+        closed, wide = (middle, wide) if squeeze(model, at(middle), root) > target else (closed, middle)
+    return closed, at(closed)
+
+
 def squeeze(model: mujoco.MjModel, data: mujoco.MjData, root: int) -> float:
     """Σ f_n of the contacts on the object ``root``'s subtree [N]."""
     obj, out, f = subtree(model, root), 0.0, np.zeros(6)
