@@ -139,3 +139,12 @@ def test_the_cli_runs_the_push_protocol_and_plots_it(tmp_path):
 def test_the_push_protocol_refuses_bad_options_in_one_line(args, message):
     done = _cli("mujoco", "graspopt:allegro-fingertip", "--control", "--settle", "0", *args)
     assert done.returncode == 2 and done.stderr.strip() == message, done.stderr
+
+
+def test_the_control_bench_times_the_step_beside_bare_clarabel():
+    from graspopt.bench import control
+
+    row = control.run(seconds=0.1)
+    assert row["case"] == "allegro-power" and row["joints"] == 16 and row["contacts"] >= 8
+    assert 0 < row["bare"] < row["solve"] and 0 < row["read"] < row["step"]
+    assert control.table(row).startswith(f"allegro-power ({row['contacts']} contacts, 16 joints), median ms: step ")

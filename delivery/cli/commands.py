@@ -182,6 +182,14 @@ def cmd_bench(args: argparse.Namespace) -> str:
     write_csv(quality, out / "quality.csv")
     design = design_bench.run(budget=args.budget)
     write_csv(design, out / "design.csv")
+    control = ""
+    if find_spec("mujoco") is not None:  # the mujoco extra: the closed loop's step
+        from graspopt.bench import control as control_bench
+
+        row = control_bench.run()
+        write_csv([row], out / "control.csv")
+        control = "\n\nclosed-loop control step (GraspController, gentle, 100 Hz) against bare Clarabel:\n"
+        control += control_bench.table(row)
     batch = ""
     if args.batch_lines > 0:
         rates = batch_bench.run(lines=args.batch_lines)
@@ -193,8 +201,9 @@ def cmd_bench(args: argparse.Namespace) -> str:
         + quality_bench.table(quality)
         + "\n\npreload design (graspopt design) against one solve of the same grasp:\n"
         + design_bench.table(design)
+        + control
         + batch
-        + f"\nwrote {out}/solve.csv, quality.csv, design.csv and solve.png"
+        + f"\nwrote {out}/solve.csv, quality.csv, design.csv{', control.csv' if control else ''} and solve.png"
     )
 
 

@@ -148,7 +148,7 @@ class GraspController:
         mujoco.mj_forward(model, data)  # the contacts and forces of this state
         still = np.zeros(len(self._joints))
         try:
-            spec = self._spec(model, data)
+            spec = self.spec_now(model, data)
         except GraspoptError:  # no contact left, or none the method can read: the hand holds still
             return self._step(data, "no_contact", None, 0.0, (), still, start)
         if self._floor is None and spec.objective.kind == "min_force":
@@ -184,7 +184,10 @@ class GraspController:
         hold = {"kind": "min_change", "margin": spec.objective.margin}
         return spec.model_copy(update={"objective": type(spec.objective).model_validate(hold)})
 
-    def _spec(self, model: mujoco.MjModel, data: mujoco.MjData) -> Any:
+    def spec_now(self, model: mujoco.MjModel, data: mujoco.MjData) -> Any:
+        """The spec a control step reads in this state (after ``mj_forward``): the contacts, the
+        measured forces, the load, the objective and the trust region's bounds, before the step
+        chooses to hold at its floor."""
         fields: dict[str, Any] = {"objective": self._objective, "limits": self._limits}
         given = None if self.load in ("model", "measured") else self.load
         read_now = spec_from_mujoco(model, data, self.object, self.hand, given, self._joints, **fields)

@@ -1,0 +1,96 @@
+"""The control step benchmark: GraspController on the Allegro power grasp, beside bare Clarabel.
+
+A gentle controller runs on ``graspopt:allegro-power`` (10 contacts, 16 joints) at 100 Hz. Timed:
+``step``, the controller's own control steps as it records them (read + solve + command); then,
+on the states those steps saw, ``read`` (the bridge's :meth:`~GraspController.spec_now`),
+``solve`` (``solver.solve`` of that spec, every cache cleared: each step is a new geometry) and
+``bare`` (Clarabel alone, set up from each step's program in its own form, made beforehand, and
+solved: the floor of the solve, with none of graspopt's Python).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import statistics
+import time
+import warnings
+from typing import Any
+
+import clarabel
+import mujoco
+from graspopt.mujoco import GraspController, initial_state, settle
+from graspopt.solver.kinematics.resolve import parse_spec
+from graspopt.solver.optimisation.backends import clarabel_
+from graspopt.solver.optimisation.problem import load_displacement_of, parameters
+from graspopt.solver.results.compiled import build
+from graspopt.solver.results.solve import solve
+
+from .timing import clear_caches
+
+SCENE, OBJECT, RATE = "graspopt:allegro-power", "ball", 100.0
+
+
+def run(seconds: float = 1.0) -> dict[str, Any]:
+    """Medians [s] of the four timings over ``seconds`` of control, and the grasp's size."""
+    model, data = initial_state(SCENE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the grasp creeps; the bridge's tests hold the warning
+        settle(model, data, OBJECT)
+    ctl = GraspController(model, data, OBJECT, rate=RATE)
+    states: list[mujoco.MjData] = []
+    every = round(1.0 / (RATE * model.opt.timestep))  # simulation steps per control step
+    for step in range(round(seconds / model.opt.timestep)):
+        if step % every == 0:
+            states.append(_copy(model, data))
+        ctl(model, data)
+        mujoco.mj_step(model, data)
+    specs, read = _timed_each(lambda d: ctl.spec_now(model, d), states)
+    _, solved = _timed_each(_cold_solve, specs)
+    programs = [_program(s) for s in specs]
+    cold = clarabel_.settings(False)
+    _, bare = _timed_each(lambda p: clarabel.DefaultSolver(*p, cold).solve(), programs)
+    spec = specs[-1]
+    return {
+        "case": "allegro-power", "contacts": len(spec.contacts), "joints": len(spec.matrices.J[0]),
+        "step": statistics.median(s.seconds for s in ctl.record), "read": read, "solve": solved, "bare": bare,
+    }  # fmt: skip
+
+
+def table(row: dict[str, Any]) -> str:
+    """The timings in ms, each with its ratio to bare Clarabel's."""
+    head = f"{row['case']} ({row['contacts']} contacts, {row['joints']} joints), median ms:"
+    cells = [f"{m} {row[m] * 1e3:.2f} ({row[m] / row['bare']:.1f}x)" for m in ("step", "read", "solve", "bare")]
+    return head + " " + ", ".join(cells)
+
+
+def _copy(model: mujoco.MjModel, data: mujoco.MjData) -> mujoco.MjData:
+    out = mujoco.MjData(model)
+    mujoco.mj_copyData(out, model, data)
+    mujoco.mj_forward(model, out)
+    return out
+
+
+def _program(spec: Any) -> tuple[Any, ...]:
+    """The step's program in Clarabel's form, its data at the step's parameters (as the solve
+    states it)."""
+    s = parse_spec(spec)
+    c = build(s)
+    d, parametric = c.decomposition, c.clarabel.parametric
+    theta = (*parameters(s, d, "active"), load_displacement_of(d, "active", s.wrench(), s.current_forces))
+    q, b, _ = parametric.data(*theta)
+    return clarabel_.clarabel_data(dataclasses.replace(parametric.program, q=q, b=b))
+
+
+def _cold_solve(spec: Any) -> Any:
+    clear_caches()
+    return solve(spec)
+
+
+def _timed_each(fn: Any, items: list[Any]) -> tuple[list[Any], float]:
+    """``fn`` of each item, and the median time of one call [s]."""
+    out, times = [], []
+    for item in items:
+        t = time.perf_counter()
+        out.append(fn(item))
+        times.append(time.perf_counter() - t)
+    return out, statistics.median(times)
