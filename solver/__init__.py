@@ -20,9 +20,10 @@ if TYPE_CHECKING:  # the names __getattr__ loads, for type checkers
     from .model.errors import GraspoptError, SolverError, SolverNotFound, SpecError  # noqa: F401
     from .model.examples import example, example_names  # noqa: F401
     from .model.spec import GraspSpec  # noqa: F401
+    from .results.analyse import analyse  # noqa: F401
     from .results.handle import CompiledHandle, compile  # noqa: F401
     from .results.solve import solve  # noqa: F401
-    from .subspaces.analysis import analyse, analysis_of  # noqa: F401
+    from .subspaces.analysis import analysis_of  # noqa: F401
     from .subspaces.decomposition import Decomposition, decompose  # noqa: F401
 
 #: Each public name and the module that defines it.
@@ -41,7 +42,7 @@ _HOMES = {
     "CompiledHandle": ".results.handle",
     "compile": ".results.handle",
     "solve": ".results.solve",
-    "analyse": ".subspaces.analysis",
+    "analyse": ".results.analyse",
     "analysis_of": ".subspaces.analysis",
     "Decomposition": ".subspaces.decomposition",
     "decompose": ".subspaces.decomposition",

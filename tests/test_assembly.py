@@ -13,6 +13,7 @@ import dataclasses
 import numpy as np
 import pytest
 from graspopt.solver import decompose, grasp_matrices, parse_spec
+from graspopt.solver.kinematics.grasp import grasp_of
 from graspopt.solver.model.errors import GraspoptError
 from graspopt.solver.model.examples import example, example_names
 from graspopt.solver.optimisation.assembly import fiber_rows_of, parametric_of, stated
@@ -28,7 +29,7 @@ from tests.strategies import redundant_specs, solve_specs
 
 def _definition(spec, d, subspace: str) -> ParametricProgram:
     """Over y, and the fiber's z where a displacement is bounded and joints are redundant."""
-    return reference.parametric_program(build_problem(spec, d, subspace, parametric=True))
+    return reference.parametric_program(build_problem(grasp_of(spec), d, subspace, parametric=True))
 
 
 def _close(name: str, a: np.ndarray, b: np.ndarray) -> None:
@@ -69,7 +70,7 @@ def _slack(p: GraspProblem, seed: int) -> Slack:
 
 def _at_the_load(s, d, subspace: str) -> None:
     """The program at the spec's load, widened, and its violation program."""
-    got, problem = stated(s, d, subspace), build_problem(s, d, subspace)
+    got, problem = stated(grasp_of(s), d, subspace), build_problem(grasp_of(s), d, subspace)
     assert got.program is not None
     _same_program(got.program, reference.cone_program(problem))
     _same_program(violation_program(got), reference.violation_program(problem))
@@ -123,12 +124,15 @@ def _examples() -> list[str]:
 def _check(s, d, subspace: str) -> None:
     """The parametric program, and where it moves along the fiber, the least-motion QP's rows
     too; the programs at the spec's load."""
-    got = parametric_of(s, d, subspace)
+    got = parametric_of(grasp_of(s), d, subspace)
     _same(got, _definition(s, d, subspace))
     _at_the_load(s, d, subspace)
-    r = fiber_width(s, d, subspace)
+    r = fiber_width(grasp_of(s), d, subspace)
     if r:
-        rows, want = fiber_rows_of(got, r), reference.fiber_rows(build_problem(s, d, subspace, parametric=True), r)
+        rows, want = (
+            fiber_rows_of(got, r),
+            reference.fiber_rows(build_problem(grasp_of(s), d, subspace, parametric=True), r),
+        )
         assert rows.free == want.free
         for a, b in ((rows.F_x, want.F_x), (rows.F_z, want.F_z), (rows.h, want.h)):
             assert a.shape == b.shape
@@ -186,8 +190,10 @@ def test_one_load_of_a_preload_design_is_the_definitions(spec):
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
     for objective in [("max_margin", 0.0), ("min_change", 0.3)]:
-        got = stated(s, d, "designable", objective)
-        problem = dataclasses.replace(build_problem(s, d, "designable"), kind=objective[0], margin=objective[1])
+        got = stated(grasp_of(s), d, "designable", objective)
+        problem = dataclasses.replace(
+            build_problem(grasp_of(s), d, "designable"), kind=objective[0], margin=objective[1]
+        )
         assert got.program is not None
         _same_program(got.program, reference.cone_program(problem))
         _same_program(violation_program(got), reference.violation_program(problem))
@@ -200,10 +206,10 @@ def test_a_scaled_friction_is_the_definitions(spec, kappa):
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
     required = ("min_change", s.objective.margin or 0.0)
-    problem = build_problem(s, d, parametric=True)
+    problem = build_problem(grasp_of(s), d, parametric=True)
     scaled = tuple(dataclasses.replace(c, friction=kappa * c.friction) for c in problem.contacts)
     want = dataclasses.replace(problem, contacts=scaled, kind="min_change", margin=required[1])
-    _same(parametric_of(s, d, "active", required, kappa), reference.parametric_program(want))
+    _same(parametric_of(grasp_of(s), d, "active", required, kappa), reference.parametric_program(want))
 
 
 def test_the_row_kinds_are_the_ones_a_result_can_name():

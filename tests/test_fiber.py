@@ -235,8 +235,9 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     """Where the program moves along the fiber it is solved over x' = M_q y + N z (unit rows for
     the joint boxes); read back, its (y, z) is a solution of the definition's program with the
     definition's optimum (the max-margin optimum need not be unique: its value is compared)."""
+    from graspopt.solver.kinematics.grasp import grasp_of
     from graspopt.solver.optimisation.backends import clarabel_
-    from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters
+    from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters_of
     from graspopt.solver.results.compiled import build
 
     from tests.reference_program import cone_program
@@ -248,9 +249,10 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     c = build(s)
     assert c.fiber is not None and c.clarabel.parametric.coordinates is not None
     d = c.decomposition
-    t0, y0 = parameters(s, d, "active")
-    fast = c.clarabel.solve(np.concatenate([t0, y0, load_displacement_of(d, "active", s.wrench(), s.current_forces)]))
-    program = cone_program(build_problem(s, d, "active"))
+    g = grasp_of(s)
+    t0, y0 = parameters_of(d, "active", g.load, g.current_forces)
+    fast = c.clarabel.solve(np.concatenate([t0, y0, load_displacement_of(d, "active", g.load, g.current_forces)]))
+    program = cone_program(build_problem(g, d, "active"))
     plain = clarabel_.solve_program(program)
     assert fast.status == plain.status == "optimal"
     assert fast.value == pytest.approx(plain.value, rel=1e-6)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from graspopt import solver
 from graspopt.solver import SolverError, decompose, grasp_matrices, parse_spec
+from graspopt.solver.kinematics.grasp import grasp_of
 from graspopt.solver.model.examples import example
 from graspopt.solver.optimisation.assembly import stated
 from graspopt.solver.optimisation.diagnosis import diagnose
@@ -26,7 +27,7 @@ def _decomposition(spec: dict):
 def _at_the_boundary(spec: dict) -> bool:
     """True when the limits are feasible only by a hair (statuses may then differ)."""
     s = parse_spec(spec)
-    _, report = diagnose(stated(s, _decomposition(spec)))
+    _, report = diagnose(stated(grasp_of(s), _decomposition(spec)))
     return all(r["violation"] < 1e-4 for r in report)
 
 
@@ -290,7 +291,7 @@ def test_the_persistent_solver_matches_a_fresh_one_when_the_load_changes():
         spec["load"]["force"] = [1.0, 0.5, fz]
         r = solver.solve(spec)
         s = parse_spec(spec)
-        ref = fresh(stated(s, _decomposition(spec)))
+        ref = fresh(stated(grasp_of(s), _decomposition(spec)))
         assert r["objective"]["value"] == pytest.approx(ref.value, rel=1e-6, abs=1e-8)
         assert np.allclose(r["y"], ref.y, atol=1e-5)
 

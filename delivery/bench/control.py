@@ -19,9 +19,10 @@ from typing import Any
 import clarabel
 import mujoco
 from graspopt.mujoco import GraspController, initial_state, settle
+from graspopt.solver.kinematics.grasp import grasp_of
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.optimisation.backends import clarabel_
-from graspopt.solver.optimisation.problem import load_displacement_of, parameters
+from graspopt.solver.optimisation.problem import load_displacement_of, parameters_of
 from graspopt.solver.results.compiled import build
 from graspopt.solver.results.solve import solve
 
@@ -76,7 +77,11 @@ def _program(spec: Any) -> tuple[Any, ...]:
     s = parse_spec(spec)
     c = build(s)
     d, parametric = c.decomposition, c.clarabel.parametric
-    theta = (*parameters(s, d, "active"), load_displacement_of(d, "active", s.wrench(), s.current_forces))
+    g = grasp_of(s)
+    theta = (
+        *parameters_of(d, "active", g.load, g.current_forces),
+        load_displacement_of(d, "active", g.load, g.current_forces),
+    )
     q, b, _ = parametric.data(*theta)
     return clarabel_.clarabel_data(dataclasses.replace(parametric.program, q=q, b=b))
 

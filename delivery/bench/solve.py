@@ -43,11 +43,12 @@ from typing import Any
 
 import clarabel
 import numpy as np
+from graspopt.solver.kinematics.grasp import grasp_of
 from graspopt.solver.kinematics.matrices import grasp_matrices
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.model.examples import example
 from graspopt.solver.optimisation.backends import clarabel_, cvxpy_
-from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters
+from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters_of
 from graspopt.solver.results.compiled import build
 from graspopt.solver.results.handle import compile as compile_grasp
 from graspopt.solver.results.solve import solve
@@ -78,7 +79,7 @@ def _baseline(spec: dict[str, Any]) -> float | None:
     """Decompose afresh, then state and solve the program in cvxpy."""
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
-    return cvxpy_.solve(build_problem(s, d)).value
+    return cvxpy_.solve(build_problem(grasp_of(s), d)).value
 
 
 def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:
@@ -102,7 +103,11 @@ def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], A
     program = parametric.program
     per_load = []
     for sk in loaded:
-        theta = (*parameters(sk, d, "active"), load_displacement_of(d, "active", sk.wrench(), sk.current_forces))
+        g = grasp_of(sk)
+        theta = (
+            *parameters_of(d, "active", g.load, g.current_forces),
+            load_displacement_of(d, "active", g.load, g.current_forces),
+        )
         q, b, _ = parametric.data(*theta)
         per_load.append(clarabel_.clarabel_data(dataclasses.replace(program, q=q, b=b)))
     P, _, A, _, cones = per_load[0]

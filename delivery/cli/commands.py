@@ -59,7 +59,7 @@ def _dump(obj: Any) -> str:
 
 
 def cmd_analyse(args: argparse.Namespace) -> str:
-    from graspopt.solver.subspaces.analysis import analyse
+    from graspopt.solver.results.analyse import analyse
 
     from .tables import analysis_table
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from graspopt.solver.kinematics.grasp import grasp_of
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SpecError
@@ -149,7 +150,7 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
     spec = parse_spec(spec_in)
     drawable(spec)
     r = result or solve(spec)
-    m = decomposition_of(spec).matrices
+    m = decomposition_of(grasp_of(spec)).matrices
     sc = scene_of(spec)
     size, positions = sc.extent, sc.positions
     forces = np.array([c["force"] for c in r["contacts"]], dtype=float).reshape(-1, 3)

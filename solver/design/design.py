@@ -15,17 +15,18 @@ from typing import Any
 
 import numpy as np
 
+from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array, chop
 from ..model.errors import SolverError, SpecError
-from ..model.spec import GraspSpec, Load, Objective
+from ..model.spec import GraspSpec, Objective
 from ..model.words import listed, unbalanced
 from ..optimisation.assembly import stated
 from ..optimisation.diagnosis import diagnose
-from ..optimisation.problem import current_coordinates
+from ..optimisation.problem import coordinates_of
 from ..results.compiled import CompiledGrasp, compiled_of
 from ..results.margins import ROUND_OFF, grasp_margin
-from ..results.solve import solve_compiled
+from ..results.solve import Call, solve_compiled
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .loads import loads_of
@@ -49,9 +50,8 @@ def _per_load(spec: GraspSpec, loads: Array, current: list[float]) -> tuple[Comp
     compiled grasp."""
     spec = spec.model_copy(update={"objective": Objective(kind="max_margin"), "current_forces": current})
     compiled = compiled_of(spec, "active")
-    start = time.perf_counter()
-    loaded = [spec.model_copy(update={"load": _as_load(w)}) for w in loads]
-    return compiled, [solve_compiled(s, compiled, False, start) for s in loaded]
+    start, held = time.perf_counter(), np.asarray(current, dtype=float)
+    return compiled, [solve_compiled(spec, compiled, False, start, Call(w, held)) for w in loads]
 
 
 def _load_entry(name: str, w: Array, r: dict[str, Any]) -> dict[str, Any]:
@@ -89,18 +89,14 @@ def _blocking(spec: GraspSpec, d: Decomposition, loads: Array, names: list[str],
     """Why no preload works: the loads that no preload can hold alone under the design's own limits
     (and its required margin, for min_preload), each with what blocks it in ``solve``'s words."""
     kind, margin = ("max_margin", 0.0) if objective == "max_margin" else ("min_change", m)
-    said = []
+    said, g = [], grasp_of(spec)
     for w, name in zip(loads, names, strict=True):
-        _, report = diagnose(stated(spec.model_copy(update={"load": _as_load(w)}), d, "designable", (kind, margin)))
+        _, report = diagnose(stated(g.at(w, g.current_forces), d, "designable", (kind, margin)))
         if report:
             said.append(f"{name}: " + "; ".join(r["message"] for r in report))
     if said:
         return "no preload holds every load: " + "; ".join(said)
     return "each load alone can be held with some preload, but no one preload meets the limits for all of them"
-
-
-def _as_load(w: Array) -> Load:
-    return Load(force=tuple(w[:3].tolist()), moment=tuple(w[3:].tolist()))  # type: ignore[arg-type]
 
 
 def _unbalanced(d: Decomposition, loads: Array, names: list[str]) -> str | None:
@@ -139,7 +135,7 @@ def design_preload(
     m = _options(objective, margin)
     W, names = loads_of(loads)
     try:
-        d = decomposition_of(s)
+        d = decomposition_of(grasp_of(s))
         out = _design(s, d, W, names, objective, m)
     except np.linalg.LinAlgError as exc:
         raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
@@ -161,7 +157,7 @@ def _design(s: GraspSpec, d: Decomposition, W: Array, names: list[str], objectiv
         said = "the preload is unbounded" if sol.status == "unbounded" else "the design program did not solve"
         return {"status": sol.status, "message": f"{said} ({sol.raw_status})", **empty, "solver": solver}
     s_star, _, s_min = program.split(sol.x)
-    y0, _ = current_coordinates(s, d)
+    y0, _ = coordinates_of(d, grasp_of(s).current_forces)
     forces = d.P @ s_star
     forces = chop(
         forces, ROUND_OFF * float(np.abs(forces / d.matrices.unit_scale).max(initial=0.0)) * d.matrices.unit_scale
@@ -198,7 +194,7 @@ def _current(program: DesignProgram, spec: GraspSpec, d: Decomposition, loads: A
         program = design_program(spec, d, loads, "max_margin")
         if not program.has_margin:
             return None
-    _, s0 = current_coordinates(spec, d)
+    _, s0 = coordinates_of(d, grasp_of(spec).current_forces)
     fixed = program.held(s0)
     found = solve_design(fixed)
     return None if found.status != "optimal" or found.x is None else fixed.split(found.x)[2]

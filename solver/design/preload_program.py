@@ -24,11 +24,12 @@ import clarabel
 import numpy as np
 from scipy import sparse
 
+from ..kinematics.grasp import grasp_of
 from ..linalg import Array
 from ..model.spec import GraspSpec
 from ..optimisation.assembly import parametric_of
 from ..optimisation.backends.clarabel_ import CONES, answered, settings, status_of
-from ..optimisation.problem import GraspProblem, build_problem, current_coordinates, load_displacement_of
+from ..optimisation.problem import GraspProblem, build_problem, coordinates_of, load_displacement_of
 from ..subspaces.decomposition import Decomposition
 
 OBJECTIVES = ("max_margin", "min_preload")
@@ -66,18 +67,19 @@ def design_program(
 ) -> DesignProgram:
     """The design program of a validated spec for the loads (K, 6) [N, N·m]."""
     kind = "max_margin" if objective == "max_margin" else "min_change"
-    problem = build_problem(spec, d, "active", parametric=True)
+    g = grasp_of(spec)
+    problem = build_problem(g, d, "active", parametric=True)
     problem = dataclasses.replace(problem, kind=kind, margin=0.0 if objective == "max_margin" else margin)
     if kind == "max_margin" and not problem.maximises_margin:  # no contact has a margin: limits only
         problem = dataclasses.replace(problem, kind="min_change")
-    full = parametric_of(spec, d, "active", (kind, problem.margin))
+    full = parametric_of(g, d, "active", (kind, problem.margin))
     prog = full.program
     e, l, K = prog.n_y, len(problem.t0), len(loads)
     A_y = prog.A[:, :e]
     A_t, A_y0, A_u = full.theta_blocks(l)
-    y0, _ = current_coordinates(spec, d)
+    y0, _ = coordinates_of(d, g.current_forces)
     # each load's constant rows, at its load part, the current y0 and its object displacement
-    moved = [load_displacement_of(d, "active", wk, spec.current_forces) for wk in loads]
+    moved = [load_displacement_of(d, "active", wk, g.current_forces) for wk in loads]
     b = np.concatenate(
         [prog.b - A_t @ d.load_part(wk) - A_y0 @ y0 - A_u @ u for wk, u in zip(loads, moved, strict=True)]
     )

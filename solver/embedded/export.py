@@ -9,6 +9,7 @@ import io
 import itertools
 import shutil
 import subprocess
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -186,9 +187,11 @@ def check(spec: GraspSpec | dict[str, Any] | str, exported: Exported, cases: int
 
     ``agree``: every answer is solve()'s. ``safe``: every answer the library gives is solve()'s,
     but it may have found none (``missed``) where solve() has one, at an edge of the feasible set."""
-    from ..results.solve import solve
+    from ..results.compiled import compiled_of
+    from ..results.solve import Call, solve, solve_compiled
 
     s = parse_spec(spec)
+    compiled = compiled_of(s)
     lib = Library(compile_library(exported), exported)
     maps, rng = exported.maps, np.random.default_rng(seed)
     unique = _unique(maps, maps.E.shape[1])
@@ -203,7 +206,8 @@ def check(spec: GraspSpec | dict[str, Any] | str, exported: Exported, cases: int
         factor = 30.0 if k == cases - 1 else 0.3  # the last load far beyond the others
         w = s.wrench() + factor * rng.normal(size=6) * scale_w
         forces = measured if (k % 2 and measured is not None) else None
-        want = solve(s.model_copy(update={"load": _load(w), "current_forces": forces}))
+        call = Call(w, None if forces is None else np.asarray(forces, dtype=float))
+        want = solve_compiled(s, compiled, False, time.perf_counter(), call)
         got = lib.solve(w, forces)
         expected = want["status"] if want["status"] in ("optimal", "infeasible", "unbalanced") else "infeasible"
         if got["status"] != expected:
@@ -236,12 +240,6 @@ def check(spec: GraspSpec | dict[str, Any] | str, exported: Exported, cases: int
         "missed": missed,
         "static_bytes": lib.static_bytes,
     }
-
-
-def _load(w: Array) -> Any:
-    from ..model.spec import Load
-
-    return Load(force=tuple(w[:3].tolist()), moment=tuple(w[3:].tolist()))  # type: ignore[arg-type]
 
 
 #: The check's reference settings, tried in turn until one solves: Clarabel at 1e-13, and where

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
@@ -487,11 +488,19 @@ class GraspSpec(_Model):
     # and whether its robot.urdf may name a file (a local caller's spec, not a request body's).
     _kinematics: Any = PrivateAttr(None)
     _urdf_paths: bool = PrivateAttr(False)
+    # its numbers (solver/kinematics/grasp.py), made once; a copy makes its own
+    _grasp: Any = PrivateAttr(None)
     rank_tolerance: float = Field(1e-9, gt=0.0, lt=1e-2, strict=True, description="Rank decisions [-].")
     # None, not a default instance: pydantic deep-copies a model default on every validation
     linear_model: LinearModel | None = Field(
         None, description="Thresholds of the validity report; null = the defaults (0.1 rad, 0.1 × length scale)."
     )
+
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> GraspSpec:
+        """pydantic's copy, without the numbers made of the original (its fields may differ)."""
+        out = super().model_copy(update=update, deep=deep)
+        out._grasp = None
+        return out
 
     @property
     def l(self) -> int:  # noqa: E743 - the paper's name for the size of t

@@ -1,11 +1,11 @@
 """A grasp's cone program, its rows written in one compiled call.
 
 solver/kernels/parametric.pyx writes the rows straight from the grasp's matrices, each labelled
-with the limit it states; this module gives it the spec's limits and objective, adds the fiber's
-columns where a displacement is bounded, and turns the cones into pyramids where the spec asks.
+with the limit it states; this module gives it the numeric grasp's limits and objective, adds the
+fiber's columns where a displacement is bounded, and turns the cones into pyramids where asked.
 Every program graspopt solves is these rows: the compiled grasp's, the capacity's and the
 preload design's (parametric), a one-off solve's, the diagnosis's and the minimum friction's
-(:func:`stated`, at the spec's load), and those :mod:`.program` makes from them. What the rows
+(:func:`stated`, at the grasp's load), and those :mod:`.program` makes from them. What the rows
 mean is stated in :mod:`.problem`; the same rows written from that statement, term by term, are
 the test oracle (tests/reference_program.py, tests/test_assembly.py).
 """
@@ -18,22 +18,13 @@ import numpy as np
 
 from ..kernels import parametric as kernel
 from ..kernels.records import ROW_KINDS, ContactRows, Limits, Objective
+from ..kinematics.grasp import Grasp
 from ..kinematics.matrices import transmits
 from ..linalg import Array
-from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition
 from .cone import ConeProgram, ParametricProgram
 from .least_motion import FiberRows
-from .problem import (
-    GraspProblem,
-    bounds_of,
-    build_problem,
-    fiber_width,
-    load_displacement_of,
-    position_bounds,
-    subspace_basis,
-    torsion_gains,
-)
+from .problem import GraspProblem, build_problem, fiber_width, load_displacement_of, subspace_basis
 from .program import pyramids
 
 #: The kernel's code of each objective (``min_force`` by its norm).
@@ -57,15 +48,15 @@ _ALONG = {
 
 
 def parametric_of(
-    spec: GraspSpec,
+    g: Grasp,
     d: Decomposition,
     subspace: str = "active",
     objective: tuple[str, float] | None = None,
     friction: float = 1.0,
 ) -> ParametricProgram:
-    """The parametric program of a validated spec over ``subspace`` (see :func:`.problem.build_problem`),
+    """The parametric program of a grasp over ``subspace`` (see :func:`.problem.build_problem`),
     its variables ``(y, z)`` where a displacement is bounded (:func:`.problem.fiber_width`).
-    ``objective``: ``(kind, margin [N])`` instead of the spec's, ``kind`` ``max_margin`` or
+    ``objective``: ``(kind, margin [N])`` instead of the grasp's, ``kind`` ``max_margin`` or
     ``min_change`` (which states the margins ``≥ margin`` and the limits alone); ``friction``: a
     scale ``κ`` of every μ (the soft fingers' μ/γ kept: docs/quality.md, minimum friction). Its
     program's ``row_labels`` name each row's limit."""
@@ -73,14 +64,14 @@ def parametric_of(
     moves = None  # Δq and Δu per basis coordinate; a designable basis's preload moves nothing
     if subspace != "internal":
         moves = (_padded(d.active_to_joints, basis), _padded(d.active_to_object, basis))
-    kind, margin = objective if objective is not None else _objective(spec)
+    kind, margin = objective if objective is not None else (g.goal.code, g.goal.margin)
     rows = kernel.parametric(
         np.ascontiguousarray(basis),
-        _contacts(spec, d, friction),
+        _contacts(d, friction),
         np.ascontiguousarray(d.matrices.J),
         moves,
         Objective(OBJECTIVE_CODE[kind], margin, d.e if subspace == "designable" else basis.shape[1]),
-        _limits(spec),
+        _limits(g),
     )
     e = rows.q0.shape[0] - (1 if rows.margin_index is not None else 0)
     kinds, index, row = rows.labels.T.tolist()
@@ -89,21 +80,21 @@ def parametric_of(
         rows.P, rows.q0, rows.A, rows.b0, tuple(rows.cones), e, 0.0, rows.margin_index, row_labels=labels
     )
     out = ParametricProgram(program, rows.A_theta, rows.P_theta, rows.q_theta, rows.P_theta_theta)
-    r = fiber_width(spec, d, subspace)
+    r = fiber_width(g, d, subspace)
     out = along_fiber(out, d, r) if r else out
-    return out if spec.friction_model.kind == "cone" else pyramids(out, spec.friction_model.facets)
+    return out if g.facets is None else pyramids(out, g.facets)
 
 
 def stated(
-    spec: GraspSpec, d: Decomposition, subspace: str = "active", objective: tuple[str, float] | None = None
+    g: Grasp, d: Decomposition, subspace: str = "active", objective: tuple[str, float] | None = None
 ) -> GraspProblem:
-    """The problem of a validated spec at its load and current forces (:func:`.problem.build_problem`,
+    """The problem of a grasp at its load and current forces (:func:`.problem.build_problem`,
     ``objective`` as in :func:`parametric_of`), with its program: these rows at its ``θ``."""
-    problem = build_problem(spec, d, subspace)
+    problem = build_problem(g, d, subspace)
     if objective is not None:
         problem = replace(problem, kind=objective[0], margin=objective[1])
-    u_w = load_displacement_of(d, subspace, spec.wrench(), spec.current_forces)
-    return replace(problem, program=parametric_of(spec, d, subspace, objective).at(problem.t0, problem.y0, u_w))
+    u_w = load_displacement_of(d, subspace, g.load, g.current_forces)
+    return replace(problem, program=parametric_of(g, d, subspace, objective).at(problem.t0, problem.y0, u_w))
 
 
 def _padded(m: Array, basis: Array) -> Array:
@@ -112,7 +103,7 @@ def _padded(m: Array, basis: Array) -> Array:
     return np.ascontiguousarray(np.hstack([m, np.zeros((len(m), extra))]) if extra else m)
 
 
-def _contacts(spec: GraspSpec, d: Decomposition, friction: float = 1.0) -> ContactRows:
+def _contacts(d: Decomposition, friction: float = 1.0) -> ContactRows:
     m = d.matrices
     return ContactRows(
         np.ascontiguousarray(m.wrench_map),
@@ -120,28 +111,21 @@ def _contacts(spec: GraspSpec, d: Decomposition, friction: float = 1.0) -> Conta
         np.ascontiguousarray(m.normals),
         transmits(m.models),
         np.array([b.start for b in m.blocks], dtype=np.intc),
-        np.array([friction * (c.friction or 0.0) for c in spec.contacts]),
-        torsion_gains(spec),
+        friction * m.friction,
+        m.torsion,
     )
 
 
-def _objective(spec: GraspSpec) -> tuple[str, float]:
-    """The spec's objective as the kernel codes it (``min_force`` by its norm) and its margin [N]."""
-    obj = spec.objective
-    return obj.norm if obj.kind == "min_force" else obj.kind, obj.margin or 0.0
-
-
-def _limits(spec: GraspSpec) -> Limits:
-    lim = spec.limits
-    f_max, moved = lim.normal_force[1], lim.object_displacement
+def _limits(g: Grasp) -> Limits:
+    lim = g.bounds
     return Limits(
         lim.normal_force[0],
-        np.nan if f_max is None else f_max,
-        bounds_of(lim.joint_torque, spec.joint_names),
-        bounds_of(lim.joint_displacement, spec.joint_names),
-        position_bounds(spec),
-        np.nan if moved is None or moved.translation is None else moved.translation,
-        np.nan if moved is None or moved.rotation is None else moved.rotation,
+        np.nan if np.isinf(lim.normal_force[1]) else lim.normal_force[1],
+        lim.joint_torque,
+        lim.joint_displacement,
+        lim.joint_position,
+        np.nan if lim.translation is None else lim.translation,
+        np.nan if lim.rotation is None else lim.rotation,
     )
 
 

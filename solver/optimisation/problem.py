@@ -36,9 +36,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..kinematics.resolve import kinematics_of
+from ..kinematics.grasp import Grasp
 from ..linalg import Array, Mask, chop
-from ..model.spec import GraspSpec
 from ..subspaces.decomposition import Decomposition
 from .cone import ConeProgram
 
@@ -141,13 +140,7 @@ class GraspProblem:
         return self.kind == "max_margin" and bool(self.margin_contacts)
 
 
-def torsion_gains(spec: GraspSpec) -> Array:
-    """(k,): μ/γ [1/m] on a soft finger's normal moment, 0 on other contacts. From the spec, not
-    the matrices: the minimum-friction search scales μ on one decomposition."""
-    return np.array([c.torsion_gain for c in spec.contacts])
-
-
-def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -> tuple[ContactTerms, ...]:
+def _contact_terms(g: Grasp, d: Decomposition, basis: Array, t0: Array) -> tuple[ContactTerms, ...]:
     m = d.matrices
     k = len(m.models)
     # every contact's (f·o1, f·o2, f·n) and (μ/γ) m·n at once, for the columns of the basis and t0:
@@ -156,30 +149,25 @@ def _contact_terms(spec: GraspSpec, d: Decomposition, basis: Array, t0: Array) -
     w = (m.wrench_map @ cols).reshape(k, 6, cols.shape[1])
     frames = np.concatenate([m.tangents, m.normals[:, None, :]], axis=1)  # rows o1, o2, n
     local = frames @ w[:, :3]
-    torsion = torsion_gains(spec)[:, None] * (m.normals[:, None, :] @ w[:, 3:])[:, 0]
+    torsion = m.torsion[:, None] * (m.normals[:, None, :] @ w[:, 3:])[:, 0]
     out = []
-    for i, c in enumerate(spec.contacts):
-        if c.model == "frictionless":  # t's one component is the normal force itself
+    for i, (name, model) in enumerate(zip(g.contact_names, m.models, strict=True)):
+        if model == "frictionless":  # t's one component is the normal force itself
             row = m.blocks[i].start
             normal = Affine(basis[row], t0[row])
             cone = Affine(np.zeros((0, basis.shape[1])), np.zeros(0))
         else:
             normal = Affine(local[i, 2, :-1], local[i, 2, -1])
-            if c.model == "soft_finger":
+            if model == "soft_finger":
                 rows = np.vstack([local[i, :2], torsion[i]])
             else:  # a complete contact is bonded: no cone
-                rows = local[i, :2] if c.model == "hard_finger" else local[i, :0]
+                rows = local[i, :2] if model == "hard_finger" else local[i, :0]
             cone = Affine(rows[:, :-1], rows[:, -1])
-        out.append(ContactTerms(c.name, c.model, c.friction or 0.0, normal, cone))
+        out.append(ContactTerms(name, model, float(m.friction[i]), normal, cone))
     return tuple(out)
 
 
-def current_coordinates(spec: GraspSpec, d: Decomposition) -> tuple[Array, Array]:
-    """``(y0, s0)``: active and preload coordinates of ``current_forces`` (zeros if none)."""
-    return coordinates_of(d, spec.current_forces)
-
-
-def coordinates_of(d: Decomposition, forces: Sequence[float] | None) -> tuple[Array, Array]:
+def coordinates_of(d: Decomposition, forces: Array | Sequence[float] | None) -> tuple[Array, Array]:
     """``(y0, s0)`` of current forces ``t`` [N, N·m] (zeros for None)."""
     if forces is None:
         return np.zeros(d.e), np.zeros(d.p)
@@ -195,13 +183,11 @@ def subspace_basis(d: Decomposition, subspace: str) -> Array:
     return d.A if subspace == "internal" else d.E
 
 
-def parameters(spec: GraspSpec, d: Decomposition, subspace: str) -> tuple[Array, Array]:
-    """``(t0, y0)``: the fixed part ``−G_K^+ w + P s0`` [N, N·m] and the current ``y``."""
-    return parameters_of(d, subspace, spec.wrench(), spec.current_forces)
-
-
-def parameters_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[float] | None) -> tuple[Array, Array]:
-    """:func:`parameters` for a load ``w`` [N, N·m] and current forces (None: none)."""
+def parameters_of(
+    d: Decomposition, subspace: str, w: Array, forces: Array | Sequence[float] | None
+) -> tuple[Array, Array]:
+    """``(t0, y0)``: the fixed part ``−G_K^+ w + P s0`` [N, N·m] and the current ``y``, for a load
+    ``w`` [N, N·m] and current forces (None: none)."""
     if subspace == "internal":
         return d.load_part(w), np.zeros(d.h)
     if subspace == "designable":  # no preload held (it is chosen); Δq from the current y0
@@ -212,7 +198,7 @@ def parameters_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[fl
     return d.load_part(w) + d.P @ s0, y0
 
 
-def load_displacement_of(d: Decomposition, subspace: str, w: Array, forces: Sequence[float] | None) -> Array:
+def load_displacement_of(d: Decomposition, subspace: str, w: Array, forces: Array | Sequence[float] | None) -> Array:
     """``u_w`` (6,): the object's displacement (``Δr`` [m], ``Δφ`` [rad]) under the load ``w``
     [N, N·m] from the reference state (the current forces' when given, else the unloaded one),
     the joints' set-points held; zeros in the internal subspace (no displacements there)."""
@@ -221,21 +207,10 @@ def load_displacement_of(d: Decomposition, subspace: str, w: Array, forces: Sequ
     return d.load_displacement(w, None if forces is None else np.asarray(forces, dtype=float))
 
 
-def displacement_bounded(spec: GraspSpec) -> bool:
-    """Whether any limit bounds a displacement: ``limits.joint_displacement``, the URDF's position
-    limits (enforced, one finite) or ``limits.object_displacement``."""
-    moved = spec.limits.object_displacement
-    return (
-        spec.limits.joint_displacement is not None
-        or position_bounds(spec) is not None
-        or (moved is not None and (moved.translation is not None or moved.rotation is not None))
-    )
-
-
-def fiber_width(spec: GraspSpec, d: Decomposition, subspace: str) -> int:
+def fiber_width(g: Grasp, d: Decomposition, subspace: str) -> int:
     """``r``, the fiber's coordinates ``z`` the program optimises over, or 0: joint motions that move
     no force matter only where a displacement is bounded (docs/method.md, the joint displacements)."""
-    if subspace == "internal" or not displacement_bounded(spec):
+    if subspace == "internal" or not g.bounds.displacement_bounded:
         return 0
     return int(d.fiber.shape[1])
 
@@ -244,39 +219,17 @@ def _box(kind: str, f: Affine, lower: Array, upper: Array, labels: list[str], pr
     return Box(kind, f, lower, upper, tuple(labels), np.zeros(len(lower)), prismatic)
 
 
-def bounds_of(given: list[float] | dict[str, float] | None, names: Sequence[str]) -> Array | None:
-    """A bound given as one number, one per row or by name, as one per name (None: no bound; a name
-    left out of the keyed form: inf, no row)."""
-    if given is None:
-        return None
-    if isinstance(given, dict):
-        return np.array([given.get(n, np.inf) for n in names], dtype=float)
-    return np.resize(np.asarray(given, dtype=float), len(names))
-
-
-def position_bounds(spec: GraspSpec) -> tuple[Array, Array] | None:
-    """The URDF's position limits as bounds on ``Δq``, ``(q_min − q, q_max − q)`` [rad or m],
-    when the spec enforces them and one is finite; None otherwise."""
-    robot = spec.robot
-    if robot is None or robot.joint_limits != "enforce":
-        return None
-    kin = kinematics_of(spec)
-    if not (np.isfinite(kin.lower).any() or np.isfinite(kin.upper).any()):
-        return None
-    return kin.lower - kin.position, kin.upper - kin.position
-
-
 def _boxes(
-    spec: GraspSpec, d: Decomposition, torque: Affine, change: Affine | None, along: Affine | None, loaded: Affine
+    g: Grasp, d: Decomposition, torque: Affine, change: Affine | None, along: Affine | None, loaded: Affine
 ) -> tuple[Box, ...]:
-    """The box limits of a spec; displacement limits only where ``Δq`` exists (``along``: the fiber's
+    """The box limits of a grasp; displacement limits only where ``Δq`` exists (``along``: the fiber's
     coordinates ``z`` as a function of the variables, when the program moves along it; else None,
     and ``change`` None in the internal subspace; ``loaded``: ``u_w``, the object's displacement
     under the load change, as a function of the variables, (6, width) and (6,))."""
-    m, lim = d.matrices, spec.limits
-    names = spec.joint_names
+    m, lim = d.matrices, g.bounds
+    names = list(g.joint_names)
     out = []
-    tau = bounds_of(lim.joint_torque, names)
+    tau = lim.joint_torque
     if tau is not None:
         out.append(_box("joint_torque", torque, -tau, tau, names, m.prismatic))
     if change is None:
@@ -284,23 +237,23 @@ def _boxes(
     joints = Affine(d.active_to_joints @ change.a, d.active_to_joints @ change.c)  # Δq = M_q (y − y0) + N z
     if along is not None:
         joints = Affine(joints.a + d.fiber @ along.a, joints.c)
-    dq = bounds_of(lim.joint_displacement, names)
+    dq = lim.joint_displacement
     if dq is not None:
         out.append(_box("joint_displacement", joints, -dq, dq, names, m.prismatic))
-    position = position_bounds(spec)
+    position = lim.joint_position
     if position is not None:
         box = _box("joint_position", joints, position[0], position[1], names, m.prismatic)
-        out.append(replace(box, offset=kinematics_of(spec).position))
-    obj = lim.object_displacement
-    if obj is not None:
+        assert lim.configuration is not None  # set with the position bounds
+        out.append(replace(box, offset=lim.configuration))
+    if lim.translation is not None or lim.rotation is not None:
         # Δu = (Δr, Δφ) = u_w + M_u (y − y0) [+ X z]
         moves = Affine(d.active_to_object @ change.a + loaded.a, d.active_to_object @ change.c + loaded.c)
         if along is not None:
             moves = Affine(moves.a + d.fiber_to_object @ along.a, moves.c)
         xyz = ["x", "y", "z"]
         for kind, rows, bound in (
-            ("object_translation", slice(0, 3), obj.translation),
-            ("object_rotation", slice(3, 6), obj.rotation),
+            ("object_translation", slice(0, 3), lim.translation),
+            ("object_rotation", slice(3, 6), lim.rotation),
         ):
             if bound is not None:
                 b = np.full(3, bound)
@@ -309,9 +262,10 @@ def _boxes(
 
 
 def build_problem(
-    spec: GraspSpec, d: Decomposition, subspace: str = "active", parametric: bool = False, fiber: bool = True
+    g: Grasp, d: Decomposition, subspace: str = "active", parametric: bool = False, fiber: bool = True
 ) -> GraspProblem:
-    """State the optimisation of a validated spec over its active coordinates.
+    """State the optimisation of a grasp over its active coordinates, at its load and current
+    forces (``g.load``, ``g.current_forces``; another call's: :meth:`Grasp.at`).
 
     Parameters
     ----------
@@ -331,7 +285,7 @@ def build_problem(
     m = d.matrices
     # the variables: the coordinates of the basis (y, and the preload's for "designable"), then
     # the fiber's z where a displacement is bounded; z moves joints and the object, no force
-    r = fiber_width(spec, d, subspace) if fiber else 0
+    r = fiber_width(g, d, subspace) if fiber else 0
     basis = subspace_basis(d, subspace)
     l, free = basis.shape
     e = free + r
@@ -346,34 +300,34 @@ def build_problem(
         along = Affine(np.hstack([np.zeros((r, free)), np.eye(r), np.zeros((r, l + free + 6))]), np.zeros(r))
         loaded = Affine(np.hstack([np.zeros((6, e + l + free)), np.eye(6)]), np.zeros(6))
     else:
-        t0, y0 = parameters(spec, d, subspace)
+        w, forces = g.load, g.current_forces
+        t0, y0 = parameters_of(d, subspace, w, forces)
         # y − y0 of the basis's coordinates, but of a designable one only the first d.e (a chosen
         # preload moves no joint)
         moving = d.e if subspace == "designable" else free
         change = Affine(np.eye(moving, e), -y0[:moving])
         along = Affine(np.eye(e)[free:], np.zeros(r))
-        w, forces = spec.wrench(), spec.current_forces
         loaded = Affine(np.zeros((6, e)), load_displacement_of(d, subspace, w, forces))
     JT = m.J.T
     # entries that are round-off of the factors' size are zeroed (exact zeros keep torques exact)
     torque_map = chop(JT @ basis, 1e-13 * float(np.linalg.norm(JT) * np.linalg.norm(basis)))
     torque = Affine(torque_map, JT @ t0)
-    obj = spec.objective
+    goal, f_max = g.goal, g.bounds.normal_force[1]
     return GraspProblem(
         e=e,
         t0=t0,
         E=basis,
         y0=y0,
-        contacts=_contact_terms(spec, d, basis, t0),
-        f_min=spec.limits.normal_force[0],
-        f_max=spec.limits.normal_force[1],
+        contacts=_contact_terms(g, d, basis, t0),
+        f_min=g.bounds.normal_force[0],
+        f_max=None if np.isinf(f_max) else f_max,
         torque=torque,
         change=change,
-        boxes=_boxes(spec, d, torque, None if subspace == "internal" else change, along if r else None, loaded),
-        kind=obj.kind,
-        margin=obj.margin or 0.0,
-        norm=obj.norm,
-        pyramid_facets=spec.friction_model.facets if spec.friction_model.kind == "pyramid" else None,
+        boxes=_boxes(g, d, torque, None if subspace == "internal" else change, along if r else None, loaded),
+        kind=goal.kind,
+        margin=goal.margin,
+        norm=goal.norm,
+        pyramid_facets=g.facets,
         length_scale=m.length_scale,
         n_param=l + free + 6 if parametric else 0,
     )

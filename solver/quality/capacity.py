@@ -30,6 +30,7 @@ import clarabel
 import numpy as np
 
 from .. import cache
+from ..kinematics.grasp import grasp_of
 from ..linalg import Array
 from ..model.incremental import PER_CALL_FIELDS
 from ..model.spec import GraspSpec
@@ -87,9 +88,10 @@ class CapacityProgram:
 def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacityProgram:
     """The capacity program of a validated spec (its load and current forces are data)."""
     # min_change with the required margin: margins ≥ m, no margin variable (its objective is dropped)
-    p = dataclasses.replace(build_problem(spec, d, subspace, parametric=True), kind="min_change")
-    full = parametric_of(spec, d, subspace, ("min_change", p.margin))
-    prog, r = full.program, fiber_width(spec, d, subspace)
+    g = grasp_of(spec)
+    p = dataclasses.replace(build_problem(g, d, subspace, parametric=True), kind="min_change")
+    full = parametric_of(g, d, subspace, ("min_change", p.margin))
+    prog, r = full.program, fiber_width(g, d, subspace)
     rows = fiber_rows_of(full, r) if r else None
     return CapacityProgram(p, prog.A, *full.theta_blocks(len(p.t0)), prog.b, prog.cones, prog.row_labels, rows)
 

@@ -13,12 +13,13 @@ from typing import Any
 
 import numpy as np
 
+from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array
 from ..model.errors import SolverError
 from ..model.spec import GraspSpec
 from ..model.words import listed, unbalanced
-from ..optimisation.problem import load_displacement_of, parameters
+from ..optimisation.problem import load_displacement_of, parameters_of
 from ..results.compiled import CompiledGrasp, compiled_of
 from ..results.margins import ROUND_OFF, grasp_margin
 from ..results.solve import HOLD_TOLERANCE, solve_compiled
@@ -96,8 +97,9 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
             r["limited_by"] = "the base load is not held"
         return out
     solver = compiled_capacity(spec, d, subspace)
-    t0, y0 = parameters(spec, d, subspace)
-    u0 = load_displacement_of(d, subspace, spec.wrench(), spec.current_forces)
+    g = grasp_of(spec)
+    t0, y0 = parameters_of(d, subspace, g.load, g.current_forces)
+    u0 = load_displacement_of(d, subspace, g.load, g.current_forces)
     balanced = []
     for k, row in enumerate(rows):
         outside = d.unbalanced_load(row)
@@ -123,7 +125,7 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
 
 def capacities(spec: GraspSpec, subspace: str = "active", directions: Any = "axes") -> dict[str, Any]:
     """The capacity block of one subspace alone (:func:`evaluate` gives both): for sweeps and benchmarks."""
-    d = decomposition_of(spec)
+    d = decomposition_of(grasp_of(spec))
     rows, names = directions_of(directions, d.matrices.length_scale)
     return _capacities(spec, d, subspace, rows, names)
 
@@ -197,7 +199,7 @@ def evaluate(
     if not 1e-9 <= tolerance <= 0.1:
         raise ValueError(f"tolerance must be within [1e-9, 0.1], got {tolerance!r}")
     try:
-        d = decomposition_of(s)
+        d = decomposition_of(grasp_of(s))
         rows, names = directions_of(directions, d.matrices.length_scale)
         active, internal = (_capacities(s, d, sub, rows, names) for sub in SUBSPACES)
         friction = None

@@ -24,12 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kinematics.grasp import grasp_of
 from ..linalg import Array
 from ..model.spec import GraspSpec
 from ..optimisation.assembly import parametric_of
 from ..optimisation.backends.clarabel_ import solve_program
 from ..optimisation.cone import ParametricProgram
-from ..optimisation.problem import load_displacement_of, parameters
+from ..optimisation.problem import load_displacement_of, parameters_of
 from ..subspaces.decomposition import Decomposition
 
 #: Relative tolerance of κ* by default [-].
@@ -59,17 +60,18 @@ def held(program: ParametricProgram, theta: tuple[Array, Array, Array]) -> bool:
 
 def min_friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: float = TOLERANCE) -> MinFriction:
     """``κ*`` by bisection: 0 if the load is held without friction, None if not by ``MAX_SCALE``."""
-    if d.unbalanced_load(spec.wrench()).any():  # the programs project it away: say so instead
+    g = grasp_of(spec)
+    if d.unbalanced_load(g.load).any():  # the programs project it away: say so instead
         return MinFriction(None, 0, "the load has a component no contact can balance, whatever the friction")
-    t0, y0 = parameters(spec, d, subspace)
-    theta = (t0, y0, load_displacement_of(d, subspace, spec.wrench(), spec.current_forces))
-    required = ("min_change", spec.objective.margin or 0.0)  # μ and γ scale alike: μ/γ is kept
+    t0, y0 = parameters_of(d, subspace, g.load, g.current_forces)
+    theta = (t0, y0, load_displacement_of(d, subspace, g.load, g.current_forces))
+    required = ("min_change", g.goal.margin)  # μ and γ scale alike: μ/γ is kept
     steps = 0
 
     def ok(kappa: float) -> bool:
         nonlocal steps
         steps += 1
-        return held(parametric_of(spec, d, subspace, required, kappa), theta)
+        return held(parametric_of(g, d, subspace, required, kappa), theta)
 
     if ok(0.0):
         return MinFriction(0.0, steps)

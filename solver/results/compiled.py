@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from .. import cache
+from ..kinematics.grasp import NOT_GEOMETRY, grasp_of
 from ..linalg import Array
 from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.spec import GraspSpec
@@ -22,7 +23,7 @@ from ..optimisation.backends.clarabel_ import PersistentSolver
 from ..optimisation.cone import in_coordinates
 from ..optimisation.least_motion import FiberRows
 from ..optimisation.problem import fiber_width, load_displacement_of, parameters_of, subspace_basis
-from ..subspaces.analysis import NOT_GEOMETRY, AnalysisBlock, analysis, decomposition_of, geometry_of
+from ..subspaces.analysis import AnalysisBlock, analysis, decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .checks import checks
 from .readout import Readout, readout
@@ -52,7 +53,7 @@ class CompiledGrasp:
         """``r``: the fiber's coordinates among the program's variables (0: none)."""
         return 0 if self.fiber is None else self.fiber.F_z.shape[1]
 
-    def theta(self, w: Array, forces: list[float] | None) -> Array:
+    def theta(self, w: Array, forces: Array | list[float] | None) -> Array:
         """The program's parameters ``θ = (t0, y0, u_w)`` [N, N·m; -; m, rad] for the load ``w``
         [N, N·m] and current forces (None: none): :func:`.problem.parameters_of` and
         :func:`.problem.load_displacement_of`. Without forces they are linear in ``w``, and one
@@ -60,7 +61,7 @@ class CompiledGrasp:
         return self.load_map @ w if forces is None else _theta(self.decomposition, self.subspace, w, forces)
 
 
-def _theta(d: Decomposition, subspace: str, w: Array, forces: list[float] | None) -> Array:
+def _theta(d: Decomposition, subspace: str, w: Array, forces: Array | list[float] | None) -> Array:
     return np.concatenate([*parameters_of(d, subspace, w, forces), load_displacement_of(d, subspace, w, forces)])
 
 
@@ -68,21 +69,21 @@ def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None =
     """The compiled grasp of a validated spec, reused when only the load or the forces change
     (``known``: the spec's remembered validation, which keeps its key)."""
     key = known.keys.get(subspace) if known is not None else None
-    geometry = None
-    if key is None:  # the geometry's JSON, the larger part, is written once for both keys
-        geometry = geometry_of(spec)
+    if key is None:  # the geometry's JSON, the larger part, is the numeric grasp's, written once
+        geometry = grasp_of(spec).geometry
         key = cache.digest("compiled", subspace, geometry, spec.model_dump_json(include=PROGRAM_FIELDS))
         if known is not None:
             known.keys[subspace] = key
-    return cache.shared.get(key, lambda: build(spec, subspace, geometry), _size)
+    return cache.shared.get(key, lambda: build(spec, subspace), _size)
 
 
-def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None) -> CompiledGrasp:
+def build(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
     """Decompose a validated spec and set its fast-path solver up (uncached but for the
-    decomposition; ``geometry``: :func:`geometry_of` the spec, when at hand)."""
-    d = decomposition_of(spec, geometry)
-    r = fiber_width(spec, d, subspace)
-    parametric, rows = parametric_of(spec, d, subspace), None
+    decomposition)."""
+    g = grasp_of(spec)
+    d = decomposition_of(g)
+    r = fiber_width(g, d, subspace)
+    parametric, rows = parametric_of(g, d, subspace), None
     if r:  # the program also moves along the fiber: with the z-QP's rows, and solved over
         # x' = M_q y + N z = Δq + M_q y0, whose displacement boxes are unit rows
         rows = fiber_rows_of(parametric, r)
@@ -95,9 +96,9 @@ def build(spec: GraspSpec, subspace: str = "active", geometry: str | None = None
         d,
         subspace,
         PersistentSolver(parametric),
-        readout(d, basis, subspace == "active", [c.name for c in spec.contacts], r),
+        readout(d, basis, subspace == "active", list(g.contact_names), r),
         validity(spec, m.length_scale, m.servo_compliance is not None),
-        analysis(d, spec),
+        analysis(d, g.joint_names),
         tuple(checks(spec, m)),
         np.ascontiguousarray(load_map),
         rows,

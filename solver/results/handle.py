@@ -12,11 +12,12 @@ subject to the shared cache's evictions.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
 
+from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..model.errors import SpecError
 from ..model.spec import GraspSpec, Load
@@ -55,38 +56,31 @@ class CompiledHandle:
         self.subspace = subspace
         self.bases = bases
         self.compiled: CompiledGrasp = build(self.spec, subspace)
+        self._grasp = grasp_of(self.spec)
 
     def solve(self, load: Any = None, current_forces: Sequence[float] | None = None) -> dict[str, Any]:
         """The result for this load (default: the spec's) and current forces [N, N·m] (default: the spec's)."""
         start = time.perf_counter()
         if load is None and current_forces is None:
             return solve_compiled(self.spec, self.compiled, self.bases, start)
-        w, forces = self._call(load, current_forces)
-        # the fast path needs only w and the forces; a spec with them is made only for a problem stated
-        # afresh (another backend, the infeasibility diagnosis): a copy per call would cost a control loop
-        return solve_compiled(self.spec, self.compiled, self.bases, start, Call(w, forces, self._with(w, forces)))
+        # the call's data travel as arrays: a problem stated afresh (another backend, the
+        # infeasibility diagnosis) takes the numeric grasp at them, never a spec copy
+        return solve_compiled(self.spec, self.compiled, self.bases, start, self._call(load, current_forces))
 
     def solve_arrays(self, load: Any = None, current_forces: Sequence[float] | None = None) -> Arrays:
         """:meth:`solve`'s ``t``, ``Δq``, margin, status and holds as arrays and scalars, for a
         control loop that wants the numbers and not the result's dicts (:class:`Arrays`)."""
-        w, forces = self._call(load, current_forces)
-        return solve_arrays_compiled(self.spec, self.compiled, Call(w, forces, self._with(w, forces)))
+        return solve_arrays_compiled(self.spec, self.compiled, self._call(load, current_forces))
 
-    def _call(self, load: Any, current_forces: Sequence[float] | None) -> tuple[np.ndarray, list[float] | None]:
+    def _call(self, load: Any, current_forces: Sequence[float] | None) -> Call:
         """This call's load and current forces, checked (defaults: the spec's)."""
-        w = self.spec.wrench() if load is None else _wrench(load)
-        forces = self.spec.current_forces
+        w = self._grasp.load if load is None else _wrench(load)
+        forces = self._grasp.current_forces
         if current_forces is not None:
             l = self.spec.l
-            forces = _numbers(current_forces, l, "current_forces", f"give {l} finite numbers (l, in the order of t)")
-        return w, forces
-
-    def _with(self, w: np.ndarray, forces: list[float] | None) -> Callable[[], GraspSpec]:
-        def spec() -> GraspSpec:
-            load = Load(force=tuple(w[:3].tolist()), moment=tuple(w[3:].tolist()))  # type: ignore[arg-type]
-            return self.spec.model_copy(update={"load": load, "current_forces": forces})
-
-        return spec
+            given = _numbers(current_forces, l, "current_forces", f"give {l} finite numbers (l, in the order of t)")
+            forces = np.array(given)
+        return Call(w, forces)
 
     def solve_many(self, loads: Iterable[Any]) -> list[dict[str, Any]]:
         """One result per load, in order (a sweep: the same grasp under each wrench)."""

@@ -9,6 +9,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..kinematics.grasp import Grasp, grasp_of
 from ..kinematics.resolve import resolved
 from ..linalg import Array
 from ..model import incremental
@@ -31,21 +32,20 @@ class Call(NamedTuple):
     handle's; a named tuple: made on every call of a control loop, it costs a fifth of a dataclass)."""
 
     wrench: Array  # (6,) [N, N·m]
-    forces: list[float] | None  # the current t [N, N·m]; None: none
-    spec: Callable[[], GraspSpec]  # the spec with them: built only when a problem is stated afresh
+    forces: Array | None  # the current t [N, N·m]; None: none
 
 
 def _optimise(
-    spec_at: Callable[[], GraspSpec], solver: str, compiled: CompiledGrasp, theta: Array, y0: Array
+    at: Callable[[], Grasp], solver: str, compiled: CompiledGrasp, theta: Array, y0: Array
 ) -> tuple[Solution, Array, list[dict[str, Any]]]:
     """Run the backend; when the limits cannot hold, diagnose and solve the widened problem.
 
     Clarabel runs on the compiled program (only ``q`` and ``b`` change); the other
-    backends, the diagnosis and the widened problem state the problem afresh, from
-    ``spec_at()`` (the spec with this call's load and forces).
+    backends, the diagnosis and the widened problem state the problem afresh, from ``at()``
+    (the numeric grasp at this call's load and forces).
     """
     d, subspace = compiled.decomposition, compiled.subspace
-    problem = None if solver == "clarabel" else stated(spec_at(), d, subspace)
+    problem = None if solver == "clarabel" else stated(at(), d, subspace)
     sol = compiled.clarabel.solve(theta) if problem is None else backend(solver)(problem)
     if sol.status == "optimal" and sol.y is not None:
         return sol, sol.y, []
@@ -53,7 +53,7 @@ def _optimise(
         return sol, y0, []
     # infeasible, or a numerical failure that may be an uncertified infeasibility:
     # the violation program (a well-posed LP) tells which limits block
-    problem = problem or stated(spec_at(), d, subspace)
+    problem = problem or stated(at(), d, subspace)
     slack, report = diagnose(problem)
     # the objective and solver fields then describe the widened problem's solve
     best = backend(solver)(relaxed(problem, slack))
@@ -104,7 +104,7 @@ def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call, arrays: bool =
     theta = compiled.theta(w, call.forces)
     l, e = len(d.E), len(theta) - len(d.E) - 6  # θ = (t0, y0, u_w), read as views
     t0, y0, u_w = theta[:l], theta[l : l + e], theta[l + e :]
-    sol, y, report = _optimise(call.spec, spec.solver, compiled, theta, y0)
+    sol, y, report = _optimise(lambda: grasp_of(spec).at(w, call.forces), spec.solver, compiled, theta, y0)
     y, y0_read = _with_fiber(compiled, y, y0, t0, u_w, feasible=sol.status == "optimal" and not report)
     unbalanced = d.unbalanced_load(w)
     off = unbalanced.tolist()  # any() on the list: numpy's any() on 6 numbers costs more than the list
@@ -127,9 +127,8 @@ def _result(
     """The result of one solve (``unbounded``: the objective whose margin grows without bound, of
     which this solve, the least squeeze, is the representative answer)."""
     d = compiled.decomposition
-    sol, report, r, status, off, y, y0 = _answer(
-        spec, compiled, call or Call(spec.wrench(), spec.current_forces, lambda: spec)
-    )
+    g = grasp_of(spec)
+    sol, report, r, status, off, y, y0 = _answer(spec, compiled, call or Call(g.load, g.current_forces))
     contacts, margin, weakest = r.contacts, r.margin, r.weakest
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
@@ -206,7 +205,7 @@ def solve_arrays_compiled(spec: GraspSpec, compiled: CompiledGrasp, call: Call) 
     answer = _answer(spec, compiled, call, arrays=True)
     if answer.status == "unbounded" and spec.objective.kind == "max_margin":  # as solve(): the least squeeze
         least = _least_squeeze_of(spec)
-        answer = _answer(least, compiled_of(least, compiled.subspace), _restated(call, least), arrays=True)
+        answer = _answer(least, compiled_of(least, compiled.subspace), call, arrays=True)
         if answer.status == "optimal":
             t, dq, margin = answer.reading
             return Arrays(t, dq, margin, "unbounded", True)
@@ -295,17 +294,10 @@ def _least_squeeze(spec: GraspSpec, subspace: str, bases: bool, call: Call | Non
     margin, nothing caps the forces): the grasp holds, and the forces shown are a stated
     representative, the least squeeze Σ f_n that keeps every margin ≥ the required one."""
     least = _least_squeeze_of(spec)
-    at = None if call is None else _restated(call, least)
-    return _result(least, compiled_of(least, subspace), bases, at, frame, unbounded=spec.objective)
+    return _result(least, compiled_of(least, subspace), bases, call, frame, unbounded=spec.objective)
 
 
 def _least_squeeze_of(spec: GraspSpec) -> GraspSpec:
     """The spec of the least squeeze Σ f_n that keeps the required margin."""
     objective = Objective(kind="min_force", margin=spec.objective.margin or 0.0, norm="normal_sum")
     return spec.model_copy(update={"objective": objective})
-
-
-def _restated(call: Call, spec: GraspSpec) -> Call:
-    """A handle's call under ``spec``'s objective: it keeps its own load and forces, and the spec it
-    states afresh is its own with that objective."""
-    return call._replace(spec=lambda: call.spec().model_copy(update={"objective": spec.objective}))

@@ -1,4 +1,5 @@
-"""``analyse``: the subspaces of a grasp, cached by geometry (docs/results.md, ``analysis``)."""
+"""The subspaces of a grasp, cached by geometry, and the ``analysis`` block of its results
+(docs/results.md, ``analysis``)."""
 
 from __future__ import annotations
 
@@ -8,35 +9,21 @@ from typing import Any
 import numpy as np
 
 from .. import cache
-from ..kinematics.matrices import grasp_matrices
-from ..kinematics.resolve import parse_spec
+from ..kinematics.grasp import Grasp
 from ..linalg import chop
-from ..model.errors import SolverError
-from ..model.spec import GraspSpec
 from .decomposition import Decomposition, decompose
 
-#: Spec fields that do not change G, J, K (so not the decomposition). Listed by
-#: exclusion: a field added later counts as geometry until said otherwise.
-NOT_GEOMETRY = {"name", "description", "load", "current_forces", "limits", "objective", "friction_model", "solver"}
 
-
-def geometry_of(spec: GraspSpec) -> str:
-    """The spec's geometry as JSON text: what keys its decomposition."""
-    return spec.model_dump_json(exclude=NOT_GEOMETRY)
-
-
-def decomposition_of(spec: GraspSpec, geometry: str | None = None) -> Decomposition:
-    """The decomposition of a validated spec, reused when the geometry repeats (``geometry``:
-    :func:`geometry_of` the spec, when the caller has it already), its ``Δq`` maps in the metric of
-    ``objective.joint_weights`` when given."""
-    geometry = geometry_of(spec) if geometry is None else geometry
-    key = cache.digest("decomposition", geometry)
-    d = cache.shared.get(key, lambda: decompose(grasp_matrices(spec), spec.rank_tolerance), _size)
-    weights = spec.objective.joint_weights
+def decomposition_of(g: Grasp) -> Decomposition:
+    """The decomposition of a grasp, reused when the geometry repeats, its ``Δq`` maps in the
+    metric of the objective's joint weights when given."""
+    key = cache.digest("decomposition", g.geometry)
+    d = cache.shared.get(key, lambda: decompose(g.matrices, g.rank_tolerance), _size)
+    weights = g.goal.weights
     if weights is None:
         return d
-    weighted = cache.digest("weighted decomposition", geometry, repr(weights))
-    return cache.shared.get(weighted, lambda: d.weighted(np.asarray(weights)), _size)
+    weighted = cache.digest("weighted decomposition", g.geometry, repr(weights.tolist()))
+    return cache.shared.get(weighted, lambda: d.weighted(weights), _size)
 
 
 def _size(d: Decomposition) -> int:
@@ -71,7 +58,7 @@ class AnalysisBlock:
         return out
 
 
-def analysis(d: Decomposition, spec: GraspSpec) -> AnalysisBlock:
+def analysis(d: Decomposition, joint_names: tuple[str, ...]) -> AnalysisBlock:
     """The :class:`AnalysisBlock` of a decomposed grasp."""
     l, q = d.matrices.J.shape
     fixed = {
@@ -90,31 +77,14 @@ def analysis(d: Decomposition, spec: GraspSpec) -> AnalysisBlock:
         "unresisted_object_motions": rows(d.reported.unresisted.T),
         "load_balanced": None,
         "unbalanced_load": None,
-        "joint_names": spec.joint_names,
+        "joint_names": list(joint_names),
     }
     return AnalysisBlock(d, fixed)
 
 
-def analysis_of(
-    d: Decomposition, spec: GraspSpec, unbalanced: np.ndarray | None = None, bases: bool = True
-) -> dict[str, Any]:
-    """The ``analysis`` block of a result (``unbalanced``: the load's part outside R(G), if known;
-    ``bases``: include ``E`` and ``P``, which grow as l², else null)."""
+def analysis_of(d: Decomposition, g: Grasp, unbalanced: np.ndarray | None = None, bases: bool = True) -> dict[str, Any]:
+    """The ``analysis`` block of a result (``unbalanced``: the load's part outside R(G), if known,
+    else the grasp's load's; ``bases``: include ``E`` and ``P``, which grow as l², else null)."""
     if unbalanced is None:
-        unbalanced = d.unbalanced_load(spec.wrench())
-    return analysis(d, spec).block(unbalanced.tolist(), bases)
-
-
-def analyse(spec: GraspSpec | dict[str, Any] | str | bytes) -> dict[str, Any]:
-    """Analyse a grasp: ``l, q, rank_G, h, e, p, E, P`` and more (see docs/results.md).
-
-    Raises
-    ------
-    SpecError
-        When the spec is malformed, naming the field.
-    """
-    s = parse_spec(spec)
-    try:
-        return analysis_of(decomposition_of(s), s)
-    except np.linalg.LinAlgError as exc:
-        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
+        unbalanced = d.unbalanced_load(g.load)
+    return analysis(d, g.joint_names).block(unbalanced.tolist(), bases)
