@@ -18,7 +18,7 @@ import numpy as np
 from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array, chop
-from ..model.errors import SolverError, SpecError
+from ..model.errors import SpecError, numerical_failures
 from ..model.spec import GraspSpec, Objective
 from ..model.words import listed, unbalanced
 from ..optimisation.assembly import stated
@@ -134,11 +134,9 @@ def design_preload(
     s = parse_spec(spec)
     m = _options(objective, margin)
     W, names = loads_of(loads)
-    try:
+    with numerical_failures():
         d = decomposition_of(grasp_of(s))
         out = _design(s, d, W, names, objective, m)
-    except np.linalg.LinAlgError as exc:
-        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     return {"name": s.name, "objective": objective, "required_margin": m, **out, "time_s": time.perf_counter() - start}
 
 

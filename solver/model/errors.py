@@ -18,6 +18,9 @@ exit 2, the service to an HTTP status (graspopt.service.statuses).
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
 
 class GraspoptError(Exception):
     """Base of every error raised on purpose by graspopt."""
@@ -76,6 +79,18 @@ class SolverError(GraspoptError):
     def __init__(self, message: str, field: str = "solver"):
         super().__init__(message)
         self.field = field
+
+
+@contextlib.contextmanager
+def numerical_failures() -> Iterator[None]:
+    """A factorisation that fails on a grasp's numbers (numpy's ``LinAlgError``) as a
+    :class:`SolverError` on ``spec``: the grasp's scales, not the caller's code."""
+    import numpy as np  # here: the errors are imported by what must not load the numerics (the CLI's --version)
+
+    try:
+        yield
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
 
 
 class SceneError(GraspoptError, ValueError):

@@ -16,7 +16,7 @@ import numpy as np
 from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array
-from ..model.errors import SolverError
+from ..model.errors import numerical_failures
 from ..model.spec import GraspSpec
 from ..model.words import listed, unbalanced
 from ..optimisation.problem import load_displacement_of, parameters_of
@@ -198,15 +198,13 @@ def evaluate(
     s = parse_spec(spec)
     if not 1e-9 <= tolerance <= 0.1:
         raise ValueError(f"tolerance must be within [1e-9, 0.1], got {tolerance!r}")
-    try:
+    with numerical_failures():
         d = decomposition_of(grasp_of(s))
         rows, names = directions_of(directions, d.matrices.length_scale)
         active, internal = (_capacities(s, d, sub, rows, names) for sub in SUBSPACES)
         friction = None
         if min_friction:
             friction = _friction(s, d, "active", tolerance) | {"internal": _friction(s, d, "internal", tolerance)}
-    except np.linalg.LinAlgError as exc:
-        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     return {
         "name": s.name,
         "message": _message(active, internal),

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
-from ..model.errors import SolverError
+from ..model.errors import numerical_failures
 from ..model.spec import GraspSpec
 from ..subspaces.analysis import analysis_of, decomposition_of
 
@@ -22,7 +20,5 @@ def analyse(spec: GraspSpec | dict[str, Any] | str | bytes) -> dict[str, Any]:
         When the spec is malformed, naming the field.
     """
     g = grasp_of(parse_spec(spec))
-    try:
+    with numerical_failures():
         return analysis_of(decomposition_of(g), g)
-    except np.linalg.LinAlgError as exc:
-        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc

@@ -13,7 +13,7 @@ from ..kinematics.grasp import Grasp, grasp_of
 from ..kinematics.resolve import resolved
 from ..linalg import Array
 from ..model import incremental
-from ..model.errors import SolverError
+from ..model.errors import numerical_failures
 from ..model.spec import GraspSpec, Objective
 from ..optimisation.assembly import stated
 from ..optimisation.backends import Solution, backend
@@ -267,10 +267,8 @@ def solve_parsed(
     if subspace not in ("active", "internal"):
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     check_frame(frame)
-    try:
+    with numerical_failures():
         compiled = compiled_of(s, subspace, known)
-    except np.linalg.LinAlgError as exc:
-        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     return solve_compiled(s, compiled, bases, start, frame=frame)
 
 
@@ -279,12 +277,10 @@ def solve_compiled(
 ) -> dict[str, Any]:
     """:func:`solve` on a validated spec whose compiled grasp is at hand (``start``: its clock [s];
     ``call``: this solve's load and forces, when not the spec's)."""
-    try:
+    with numerical_failures():
         result = _result(spec, compiled, bases, call, frame)
         if result["status"] == "unbounded" and spec.objective.kind == "max_margin":
             result = _least_squeeze(spec, compiled.subspace, bases, call, frame)
-    except np.linalg.LinAlgError as exc:
-        raise SolverError(f"numerical failure: {exc}; check the spec's scales", field="spec") from exc
     result["solver"]["total_time_s"] = time.perf_counter() - start
     return result
 
