@@ -1,11 +1,11 @@
 from ..linalg import Array
-from .records import ContactRows, Limits, Objective, ProgramRows
+from .records import ContactRows, LimitRows, ObjectiveRows, ProgramRows
 
 def parametric(
     basis: Array,
     contacts: ContactRows,
     J: Array,
     moves: tuple[Array, Array] | None,
-    objective: Objective,
-    limits: Limits,
+    objective: ObjectiveRows,
+    limits: LimitRows,
 ) -> ProgramRows: ...

@@ -37,13 +37,15 @@ class ContactRows(NamedTuple):
     torsion: Array  # (k,): μ/γ on a soft finger's normal moment, else 0 [1/m]
 
 
-class Objective(NamedTuple):
+class ObjectiveRows(NamedTuple):
+    """The objective as the program's rows state it."""
+
     code: int  # OBJECTIVE_CODE in solver/optimisation/assembly.py
     margin: float  # the margin every contact keeps, where the objective has one [N]
     moving: int  # min_change: how many of the basis's first coordinates y − y0 counts
 
 
-class Limits(NamedTuple):
+class LimitRows(NamedTuple):
     """The boxes; a side that is NaN (or a bound that is None) has no row."""
 
     f_min: float  # [N]

@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..kernels import parametric as kernel
-from ..kernels.records import ROW_KINDS, ContactRows, Limits, Objective
+from ..kernels.records import ROW_KINDS, ContactRows, LimitRows, ObjectiveRows
 from ..kinematics.grasp import Grasp
 from ..kinematics.matrices import transmits
 from ..linalg import Array
@@ -70,7 +70,7 @@ def parametric_of(
         _contacts(d, friction),
         np.ascontiguousarray(d.matrices.J),
         moves,
-        Objective(OBJECTIVE_CODE[kind], margin, d.e if subspace == "designable" else basis.shape[1]),
+        ObjectiveRows(OBJECTIVE_CODE[kind], margin, d.e if subspace == "designable" else basis.shape[1]),
         _limits(g),
     )
     e = rows.q0.shape[0] - (1 if rows.margin_index is not None else 0)
@@ -116,9 +116,9 @@ def _contacts(d: Decomposition, friction: float = 1.0) -> ContactRows:
     )
 
 
-def _limits(g: Grasp) -> Limits:
+def _limits(g: Grasp) -> LimitRows:
     lim = g.bounds
-    return Limits(
+    return LimitRows(
         lim.normal_force[0],
         np.nan if np.isinf(lim.normal_force[1]) else lim.normal_force[1],
         lim.joint_torque,
