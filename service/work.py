@@ -93,8 +93,8 @@ def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -
         return error_reply(*http_status(exc))
 
 
-def solve(data: Any, bases: bool = False, frame: str = "world") -> Reply:
-    return _guarded(lambda: solve_parsed(*_parsed(data), bases=bases, frame=frame))
+def solve(data: Any, bases: bool = False, frame: str = "world", gradients: bool = False) -> Reply:
+    return _guarded(lambda: solve_parsed(*_parsed(data), bases=bases, frame=frame, gradients=gradients))
 
 
 def analyse(data: Any) -> Reply:

@@ -4,6 +4,7 @@ For the paper's examples, the Allegro power grasp and random grasps of 3 to 64 c
 
 ``fast``      ``solver.solve(spec)`` re-solving the same geometry with a new load
               each call (decomposition, program and Clarabel set-up reused);
+``gradients`` the same with ``gradients=True``: the objective's derivative added;
 ``handle``    ``solver.compile(spec).solve(load=…)``: the compiled handle of a control loop;
 ``arrays``    ``solver.compile(spec).solve_arrays(load)``: the same, arrays and no dicts;
 ``bare``      Clarabel alone, its set-up solver updated with the new ``q`` and ``b`` (made
@@ -66,7 +67,8 @@ BOUNDED = ["paper-4.4-small-motion", "allegro-fingertip"]
 #: A hand's whole-limb grasp: ten contacts on inner links, fingertips and the palm (the export's goal).
 HANDS = ["allegro-power"]
 SIZES = [3, 8, 16, 32, 64]
-METHODS = ["fast", "handle", "arrays", "bare", "cold", "bare_cold", "pipeline", "cvxpy", "baseline", "osqp", "highs"]
+METHODS = ["fast", "gradients", "handle", "arrays", "bare", "cold", "bare_cold", "pipeline", "cvxpy", "baseline"]
+METHODS += ["osqp", "highs"]
 
 
 def _cold(spec: dict[str, Any]) -> dict[str, Any]:
@@ -138,6 +140,7 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
     bare, bare_cold = _bare(spec)
     runs: dict[str, Callable[[int], Any]] = {
         "fast": lambda k: solve(specs[k % 16]),
+        "gradients": lambda k: solve(specs[k % 16], gradients=True),
         "handle": lambda k: handle.solve(load=loads[k % 16]),
         "arrays": lambda k: handle.solve_arrays(loads[k % 16]),
         "bare": bare,

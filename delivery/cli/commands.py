@@ -74,7 +74,7 @@ def cmd_solve(args: argparse.Namespace) -> str:
     from .tables import solve_table
 
     spec = read_spec(args.spec)
-    r = solve(spec, subspace=args.subspace, bases=args.bases, frame=args.frame)
+    r = solve(spec, subspace=args.subspace, bases=args.bases, frame=args.frame, gradients=args.gradients)
     return solve_table(spec, r) if args.format == "table" else _dump(r)
 
 

@@ -60,6 +60,10 @@ def _parser() -> argparse.ArgumentParser:
         "--frame", choices=["world", "contact"], default="world",
         help="contact: each contact also gives its force and moment along its normal and tangents (contact_frame)",
     )  # fmt: skip
+    sp.add_argument(
+        "--gradients", action="store_true",
+        help="add the gradients block: d objective.value / d load and / d current_forces",
+    )  # fmt: skip
 
     sp = add("evaluate", commands.cmd_evaluate, "grasp quality: load capacity per direction, and the minimum friction")
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin (its load is the base load)")

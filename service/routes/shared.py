@@ -26,6 +26,11 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 }
 
 BASES = Query(False, description="Include analysis.E and analysis.P in each result (they grow as l²).")
+GRADIENTS = Query(
+    False,
+    description="Add the gradients block: the derivative of objective.value with respect to the load and the "
+    "current forces (docs/results.md, gradients).",
+)
 FRAME = Query(
     "world",
     description="world (default), or contact: each contact also gives its force and moment in its own frame, "

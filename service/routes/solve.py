@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from .. import work
 from ..compute import compute_of
-from .shared import BASES, FRAME, BatchError, api_router, posted
+from .shared import BASES, FRAME, GRADIENTS, BatchError, api_router, posted
 
 router = api_router(prefix="/v1", tags=["grasp"])
 
@@ -36,9 +36,13 @@ async def analyse(request: Request) -> Response:
 
 
 @posted(router, "/solve", SolveResult, "solve", GraspSpec)
-async def solve(request: Request, bases: bool = BASES, frame: Literal["world", "contact"] = FRAME) -> Response:
+async def solve(
+    request: Request, bases: bool = BASES, frame: Literal["world", "contact"] = FRAME, gradients: bool = GRADIENTS
+) -> Response:
     """The best contact forces the joints can reach, the joint displacements that produce them."""
-    return await compute_of(request).reply(request, work.solve, inline=True, bases=bases, frame=frame)
+    return await compute_of(request).reply(
+        request, work.solve, inline=True, bases=bases, frame=frame, gradients=gradients
+    )
 
 
 @posted(router, "/solve/batch", BatchResponse, "solve_batch", BatchRequest)

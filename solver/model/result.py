@@ -178,6 +178,24 @@ class SolverInfo(_Model):
     total_time_s: float = Field(description="Wall time of the whole solve call [s].")
 
 
+class Gradients(_Model):
+    """The derivative of ``objective.value`` at the optimum (the envelope theorem on the program's
+    multipliers)."""
+
+    load: Vector | None = Field(
+        description="d value / d load, (force, moment): per N and per N·m; null where not differentiable."
+    )
+    current_forces: Vector | None = Field(
+        description="d value / d current_forces, in the order of t; null without current_forces or where not "
+        "differentiable."
+    )
+    differentiable: bool = Field(description="Whether the value has a derivative here.")
+    reason: str | None = Field(
+        description="Why not: no optimum, an unbalanced load, a limit met exactly with a zero multiplier, limits "
+        "that bind without independent gradients (the multipliers not unique), another backend; null when it has one."
+    )
+
+
 class SolveResult(_Model):
     """The best contact forces the joints can reach, and how to reach them."""
 
@@ -231,6 +249,9 @@ class SolveResult(_Model):
     joint_torques: Vector = Field(description="τ = J^T t [N·m or N].")
     objective: ObjectiveValue = Field(description="The objective and its value.")
     solver: SolverInfo = Field(description="The backend's report.")
+    gradients: Gradients | None = Field(
+        None, description="With gradients=true: the derivative of objective.value (docs/results.md, gradients)."
+    )
 
 
 class SceneContact(_Model):

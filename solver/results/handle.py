@@ -58,14 +58,18 @@ class CompiledHandle:
         self.compiled: CompiledGrasp = build(self.spec, subspace)
         self._grasp = grasp_of(self.spec)
 
-    def solve(self, load: Any = None, current_forces: Sequence[float] | None = None) -> dict[str, Any]:
-        """The result for this load (default: the spec's) and current forces [N, N·m] (default: the spec's)."""
+    def solve(
+        self, load: Any = None, current_forces: Sequence[float] | None = None, gradients: bool = False
+    ) -> dict[str, Any]:
+        """The result for this load (default: the spec's) and current forces [N, N·m] (default: the
+        spec's); ``gradients``: with the objective's derivative (:func:`~.solve.solve`'s)."""
         start = time.perf_counter()
         if load is None and current_forces is None:
-            return solve_compiled(self.spec, self.compiled, self.bases, start)
+            return solve_compiled(self.spec, self.compiled, self.bases, start, gradients=gradients)
         # the call's data travel as arrays: a problem stated afresh (another backend, the
         # infeasibility diagnosis) takes the numeric grasp at them, never a spec copy
-        return solve_compiled(self.spec, self.compiled, self.bases, start, self._call(load, current_forces))
+        call = self._call(load, current_forces)
+        return solve_compiled(self.spec, self.compiled, self.bases, start, call, gradients=gradients)
 
     def solve_arrays(self, load: Any = None, current_forces: Sequence[float] | None = None) -> Arrays:
         """:meth:`solve`'s ``t``, ``Δq``, margin, status and holds as arrays and scalars, for a

@@ -18,9 +18,11 @@ from ..model.spec import GraspSpec, Objective
 from ..optimisation.assembly import stated
 from ..optimisation.backends import Solution, backend
 from ..optimisation.diagnosis import diagnose, equilibrium_entry
+from ..optimisation.problem import GraspProblem
 from ..optimisation.program import relaxed
 from .compiled import CompiledGrasp, compiled_of
 from .frames import add_contact_frames, check_frame
+from .gradients import gradients
 from .messages import check_the_spec, message, outside_linear_model, unbounded_margin
 
 #: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
@@ -95,6 +97,7 @@ class _Answer(NamedTuple):
     off: list[float]
     y: Array
     y0: Array
+    theta: Array  # the program's parameters (t0, y0, u_w) at this call
 
 
 def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call, arrays: bool = False) -> _Answer:
@@ -113,7 +116,7 @@ def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call, arrays: bool =
         status = "unbalanced"
         report = [equilibrium_entry(unbalanced, d.unresisted)]
     read = compiled.readout.read_arrays if arrays else compiled.readout.read
-    return _Answer(sol, report, read(y, y0_read, t0, w, u_w), status, off, y, y0)
+    return _Answer(sol, report, read(y, y0_read, t0, w, u_w), status, off, y, y0, theta)
 
 
 def _result(
@@ -123,12 +126,14 @@ def _result(
     call: Call | None,
     frame: str,
     unbounded: Objective | None = None,
+    derivative: bool = False,
 ) -> dict[str, Any]:
     """The result of one solve (``unbounded``: the objective whose margin grows without bound, of
-    which this solve, the least squeeze, is the representative answer)."""
+    which this solve, the least squeeze, is the representative answer; ``derivative``: add the
+    ``gradients`` block)."""
     d = compiled.decomposition
-    g = grasp_of(spec)
-    sol, report, r, status, off, y, y0 = _answer(spec, compiled, call or Call(g.load, g.current_forces))
+    call = call or _own_call(spec)
+    sol, report, r, status, off, y, y0, theta = _answer(spec, compiled, call)
     contacts, margin, weakest = r.contacts, r.margin, r.weakest
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
@@ -152,7 +157,7 @@ def _result(
         said = outside_linear_model(valid, bounded[0], small, bounded[1]) + said
     if compiled.checks:
         said = check_the_spec(compiled.checks) + said
-    return {
+    out = {
         "name": spec.name,
         "status": status,
         "holds": holds,
@@ -183,6 +188,34 @@ def _result(
             "solve_time_s": sol.solve_time,
         },
     }
+    if derivative:
+        why_not = _not_differentiable(spec.solver, status, report, unbounded is not None)
+
+        def problem() -> GraspProblem:
+            return stated(grasp_of(spec).at(call.wrench, call.forces), d, compiled.subspace)
+
+        out["gradients"] = gradients(compiled, sol, theta, call.forces is not None, problem, why_not)
+    return out
+
+
+def _own_call(spec: GraspSpec) -> Call:
+    """The spec's own load and current forces as a call (read off the spec: a warm solve makes
+    no numeric grasp, its compiled one is cached)."""
+    forces = spec.current_forces
+    return Call(spec.wrench(), None if forces is None else np.asarray(forces, dtype=float))
+
+
+def _not_differentiable(solver: str, status: str, report: list[dict[str, Any]], unbounded: bool) -> str | None:
+    """Why a solve's value has no derivative before its multipliers are read (None: read them)."""
+    if solver != "clarabel":
+        return "gradients come from Clarabel's multipliers: solver clarabel"
+    if unbounded:
+        return "the margin grows without bound: there is no value to differentiate"
+    if status == "unbalanced":
+        return "the load is unbalanced: there is no margin to differentiate"
+    if status == "infeasible" or report:
+        return "there is no optimum: the limits cannot all hold (infeasible)"
+    return None if status == "optimal" else f"there is no optimum ({status})"
 
 
 class Arrays(NamedTuple):
@@ -217,7 +250,11 @@ def solve_arrays_compiled(spec: GraspSpec, compiled: CompiledGrasp, call: Call) 
 
 
 def solve(
-    spec: GraspSpec | dict[str, Any] | str | bytes, subspace: str = "active", bases: bool = False, frame: str = "world"
+    spec: GraspSpec | dict[str, Any] | str | bytes,
+    subspace: str = "active",
+    bases: bool = False,
+    frame: str = "world",
+    gradients: bool = False,
 ) -> dict[str, Any]:
     """Optimise the contact forces of a grasp over its active internal forces.
 
@@ -235,6 +272,9 @@ def solve(
     frame
         ``"world"`` (default) or ``"contact"``: each contact also carries its force and
         moment in its own frame, normal and two tangents (``contact_frame``).
+    gradients
+        Add the ``gradients`` block: the derivative of ``objective.value`` with respect to the
+        load and the current forces (docs/results.md, gradients).
 
     Returns
     -------
@@ -249,7 +289,7 @@ def solve(
     """
     start = time.perf_counter()
     s, known = incremental.parse(spec, resolved)
-    return solve_parsed(s, known, subspace, bases, frame, start)
+    return solve_parsed(s, known, subspace, bases, frame, start, gradients)
 
 
 def solve_parsed(
@@ -259,38 +299,48 @@ def solve_parsed(
     bases: bool = False,
     frame: str = "world",
     start: float | None = None,
+    gradients: bool = False,
 ) -> dict[str, Any]:
     """:func:`solve` of a spec validated by :func:`graspopt.solver.model.incremental.parse` (``known``:
     its remembered validation, None when it has none), for callers that validate their own way (the
-    service's request bodies); ``start``: the clock the result's time counts from [s]."""
+    service's request bodies); ``start``: the clock the result's time counts from [s]; ``gradients``
+    as :func:`solve`'s."""
     start = time.perf_counter() if start is None else start
     if subspace not in ("active", "internal"):
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     check_frame(frame)
     with numerical_failures():
         compiled = compiled_of(s, subspace, known)
-    return solve_compiled(s, compiled, bases, start, frame=frame)
+    return solve_compiled(s, compiled, bases, start, frame=frame, gradients=gradients)
 
 
 def solve_compiled(
-    spec: GraspSpec, compiled: CompiledGrasp, bases: bool, start: float, call: Call | None = None, frame: str = "world"
+    spec: GraspSpec,
+    compiled: CompiledGrasp,
+    bases: bool,
+    start: float,
+    call: Call | None = None,
+    frame: str = "world",
+    gradients: bool = False,
 ) -> dict[str, Any]:
     """:func:`solve` on a validated spec whose compiled grasp is at hand (``start``: its clock [s];
-    ``call``: this solve's load and forces, when not the spec's)."""
+    ``call``: this solve's load and forces, when not the spec's; ``gradients`` as :func:`solve`'s)."""
     with numerical_failures():
-        result = _result(spec, compiled, bases, call, frame)
+        result = _result(spec, compiled, bases, call, frame, derivative=gradients)
         if result["status"] == "unbounded" and spec.objective.kind == "max_margin":
-            result = _least_squeeze(spec, compiled.subspace, bases, call, frame)
+            result = _least_squeeze(spec, compiled.subspace, bases, call, frame, gradients)
     result["solver"]["total_time_s"] = time.perf_counter() - start
     return result
 
 
-def _least_squeeze(spec: GraspSpec, subspace: str, bases: bool, call: Call | None, frame: str) -> dict[str, Any]:
+def _least_squeeze(
+    spec: GraspSpec, subspace: str, bases: bool, call: Call | None, frame: str, derivative: bool
+) -> dict[str, Any]:
     """The answer to a max_margin whose margin grows without bound (squeezing harder always adds
     margin, nothing caps the forces): the grasp holds, and the forces shown are a stated
     representative, the least squeeze Σ f_n that keeps every margin ≥ the required one."""
     least = _least_squeeze_of(spec)
-    return _result(least, compiled_of(least, subspace), bases, call, frame, unbounded=spec.objective)
+    return _result(least, compiled_of(least, subspace), bases, call, frame, spec.objective, derivative)
 
 
 def _least_squeeze_of(spec: GraspSpec) -> GraspSpec:

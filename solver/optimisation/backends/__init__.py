@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from ...linalg import Array
 from ...model.errors import SolverNotFound
@@ -36,6 +36,8 @@ class Solution:
         ``max_margin`` (maximised), else the minimised value.
     iterations, solve_time : the solver's own count and time [s].
     raw_status : the solver's own word for how it ended.
+    raw : Clarabel's own solution (its ``x``, ``s`` and ``z``, in the solved program's
+        coordinates), read only for the objective's derivative; None from other backends.
     """
 
     status: str
@@ -45,6 +47,7 @@ class Solution:
     solve_time: float
     backend: str
     raw_status: str
+    raw: Any = field(default=None, repr=False, compare=False)
 
 
 Backend = Callable[["GraspProblem"], Solution]

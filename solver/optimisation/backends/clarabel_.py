@@ -219,7 +219,7 @@ def _solution(program: ConeProgram, sol: object | None, offset: float) -> Soluti
         y = x[: program.n_y]
         mi = program.margin_index
         value = float(x[mi]) if mi is not None else float(sol.obj_val) + offset  # type: ignore[attr-defined]
-    return Solution(status, y, value, sol.iterations, sol.solve_time, "clarabel", raw)  # type: ignore[attr-defined]
+    return Solution(status, y, value, sol.iterations, sol.solve_time, "clarabel", raw, sol)  # type: ignore[attr-defined]
 
 
 def solve_program(program: ConeProgram) -> Solution:
