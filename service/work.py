@@ -192,8 +192,8 @@ def _inner_spec(data: Any) -> GraspSpec:
         raise SpecError([(f"spec.{f}" if f else "spec", m) for f, m in errors], oversized=status == 413) from None
 
 
-def _evaluate_one(spec: Any, directions: Any, min_friction: bool) -> dict[str, Any]:
-    return evaluate(_inner_spec(spec), directions=directions, min_friction=min_friction)
+def _evaluate_one(spec: Any, directions: Any, min_friction: bool, robust: Any = None) -> dict[str, Any]:
+    return evaluate(_inner_spec(spec), directions=directions, min_friction=min_friction, robust=robust)
 
 
 def evaluate_one(data: Any, directions: str | None = None, min_friction: bool | None = None) -> Reply:
@@ -202,8 +202,8 @@ def evaluate_one(data: Any, directions: str | None = None, min_friction: bool | 
 
     def compute() -> dict[str, Any]:
         if _enveloped(data, {"directions": directions, "min_friction": min_friction}):
-            body, given, friction = _evaluation(data, {"spec", "directions", "min_friction"}, "spec")
-            return _evaluate_one(body["spec"], given, friction)
+            body, given, friction = _evaluation(data, {"spec", "directions", "min_friction", "robust"}, "spec")
+            return _evaluate_one(body["spec"], given, friction, body.get("robust"))
         given = "axes" if directions in (None, "axes") else _query_json(directions, "directions", "axes")
         return evaluate(_spec(data), directions=given, min_friction=bool(min_friction))
 

@@ -96,8 +96,22 @@ def cmd_evaluate(args: argparse.Namespace) -> str:
     from .tables import evaluate_table
 
     spec = read_spec(args.spec)
-    r = evaluate(spec, directions=directions_arg(args.directions), min_friction=args.min_friction)
+    robust = None if args.robust is None else _uncertainty(json_arg(args.robust, "--robust"))
+    r = evaluate(spec, directions=directions_arg(args.directions), min_friction=args.min_friction, robust=robust)
     return evaluate_table(spec, r) if args.format == "table" else _dump(r)
+
+
+def _uncertainty(given: Any) -> Any:
+    """``--robust``'s JSON, checked here so that its error names the option, not the spec."""
+    from graspopt.solver.model.errors import SpecError
+    from graspopt.solver.quality.robust import uncertainty
+
+    try:
+        uncertainty(given)
+    except SpecError as exc:
+        field, said = exc.errors[0]
+        raise CliError(f"--robust: {field.removeprefix('robust').lstrip('.') or 'value'}: {said}") from None
+    return given
 
 
 def json_arg(given: str, option: str) -> Any:

@@ -75,6 +75,11 @@ def _parser() -> argparse.ArgumentParser:
         "directions, or a JSON file with a list of 6-vectors (force [N], moment [N·m])",
     )
     sp.add_argument("--min-friction", action="store_true", help="also find the smallest friction scale that holds")
+    sp.add_argument(
+        "--robust", default=None, metavar="JSON",
+        help='also the margin and capacities that hold for μ down to (1 − δ) μ and normals within α: '
+        '{"friction": δ, "normal_angle": α [rad]}',
+    )  # fmt: skip
     sp.add_argument("--format", choices=["json", "table"], default="json")
 
     sp = add(

@@ -17,7 +17,7 @@ from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array
 from ..model.errors import numerical_failures
-from ..model.spec import GraspSpec
+from ..model.spec import CONTACT_MODELS, GraspSpec
 from ..model.words import listed, unbalanced
 from ..optimisation.problem import load_displacement_of, parameters_of
 from ..results.compiled import CompiledGrasp, compiled_of
@@ -28,6 +28,7 @@ from ..subspaces.decomposition import Decomposition
 from .capacity import Capacity, CapacityProgram, compiled_capacity, reports, sentence
 from .directions import directions_of
 from .friction import TOLERANCE, min_friction
+from .robust import tightened, uncertainty
 
 SUBSPACES = ("active", "internal")
 
@@ -130,6 +131,15 @@ def capacities(spec: GraspSpec, subspace: str = "active", directions: Any = "axe
     return _capacities(spec, d, subspace, rows, names)
 
 
+def _robust(spec: GraspSpec, given: Any, rows: Array, names: list[str]) -> dict[str, Any]:
+    """The active capacities of the grasp tightened to the cones every uncertainty allows."""
+    delta, alpha = uncertainty(given)
+    tight = tightened(spec, delta, alpha)
+    found = _capacities(tight, decomposition_of(grasp_of(tight)), "active", rows, names)
+    mu = [c.friction if CONTACT_MODELS[c.model].friction else None for c in tight.contacts]
+    return {"friction": delta, "normal_angle": alpha, "contact_friction": mu, **found}
+
+
 def _friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: float) -> dict[str, Any]:
     found = min_friction(spec, d, subspace, tolerance)
     k = found.scale
@@ -174,6 +184,7 @@ def evaluate(
     directions: Any = "axes",
     min_friction: bool = False,
     tolerance: float = TOLERANCE,
+    robust: Any = None,
 ) -> dict[str, Any]:
     """Load capacity per direction and, if asked, the minimum friction (docs/quality.md).
 
@@ -189,6 +200,10 @@ def evaluate(
         Also find the smallest friction scale ``κ*`` that holds the base load.
     tolerance
         Relative tolerance of ``κ*`` [-].
+    robust
+        ``{"friction": δ, "normal_angle": α [rad]}``: also the margin and the capacities that hold
+        for every friction coefficient down to ``(1 − δ) μ`` and every normal within ``α`` (the
+        ``robust`` block; docs/quality.md, robust).
 
     Returns
     -------
@@ -205,6 +220,7 @@ def evaluate(
         friction = None
         if min_friction:
             friction = _friction(s, d, "active", tolerance) | {"internal": _friction(s, d, "internal", tolerance)}
+        certain = None if robust is None else _robust(s, robust, rows, names)
     return {
         "name": s.name,
         "message": _message(active, internal),
@@ -213,5 +229,6 @@ def evaluate(
         **active,
         "internal": internal,
         "min_friction": friction,
+        **({} if certain is None else {"robust": certain}),
         "time_s": time.perf_counter() - start,
     }

@@ -42,6 +42,18 @@ class SampledDirections(_Model):
 Directions = Literal["axes"] | SampledDirections | Annotated[list[Direction], Field(min_length=1, max_length=1024)]
 
 
+class Uncertainty(_Model):
+    """What a robust margin holds for: every friction coefficient down to (1 − friction) μ, and
+    every normal within normal_angle of the given one."""
+
+    friction: float = Field(
+        0.0, ge=0.0, lt=1.0, description="δ [-]: the friction coefficients may be as low as (1 − δ) μ."
+    )
+    normal_angle: float = Field(
+        0.0, ge=0.0, lt=1.5707963267948966, description="α [rad]: each normal may be turned by up to α."
+    )
+
+
 class EvaluateRequest(_Model):
     """A grasp to evaluate, and what to ask of it. With this body the query gives no options (the
     query's options go with a bare spec as the body): a rule across the query and the body."""
@@ -53,6 +65,9 @@ class EvaluateRequest(_Model):
         '{"sample": n, "seed": s}, or a list of 6-vectors (force [N], moment [N·m]).',
     )
     min_friction: bool = Field(False, description="Also find the smallest friction scale that holds the load.")
+    robust: Uncertainty | None = Field(
+        None, description="Also the margin and capacities that hold under this uncertainty (docs/quality.md, robust)."
+    )
 
 
 class EvaluateBatchRequest(_Model):
@@ -158,6 +173,18 @@ class MinFriction(MinFrictionScale):
     internal: MinFrictionScale = Field(description="The same with every internal force free.")
 
 
+class Robust(Capacities):
+    """The active margin and capacities of the grasp whose cones are the intersections of all the
+    cones the uncertainty allows: they hold for every cone in it."""
+
+    friction: float = Field(description="δ, as asked [-].")
+    normal_angle: float = Field(description="α, as asked [rad].")
+    contact_friction: list[float | None] = Field(
+        description="Each contact's tightened μ′ [-] = tan(atan((1 − δ) μ) − α), 0 where α reaches atan((1 − δ) μ) "
+        "(as 1e-12: only a push along the normal is certain); null where the contact has no friction."
+    )
+
+
 class EvaluateResult(_Model):
     """Load capacity per direction, active and internal side by side; optionally the minimum friction."""
 
@@ -177,4 +204,5 @@ class EvaluateResult(_Model):
     unresisted_directions: list[str] = Field(description="The directions no contact resists, in order.")
     internal: Capacities = Field(description="The same with every internal force free.")
     min_friction: MinFriction | None = Field(description="The minimum friction, when asked for; else null.")
+    robust: Robust | None = Field(None, description="The robust margin and capacities, when asked for.")
     time_s: float = Field(description="Wall time of the evaluation [s].")
