@@ -94,9 +94,26 @@ class ParametricProgram:
         return replace(self.program, q=q, b=b, offset=offset)
 
     @functools.cached_property
+    def cone_row_spaces(self) -> tuple[Array, ...]:
+        """Per cone, an orthonormal basis of its rows of ``A`` (singular values above 1e-9 of the
+        largest): what binds when the cone's slack is at its vertex. Fixed per program, made once."""
+        out, start = [], 0
+        for _, dim in self.program.cones:
+            out.append(_row_space(self.program.A[start : start + dim]))
+            start += dim
+        return tuple(out)
+
+    @functools.cached_property
     def _moves_objective(self) -> bool:
         """Whether θ enters the objective (``q`` or its constant)."""
         return bool(self.P_t.any() or self.P_tt.any() or self.q_t.any())
+
+
+def _row_space(M: Array) -> Array:
+    if not np.abs(M).max(initial=0.0):
+        return np.zeros((0, M.shape[1]))
+    _, sv, Vt = np.linalg.svd(M, full_matrices=False)
+    return Vt[sv > 1e-9 * sv[0]]
 
 
 def in_coordinates(p: ParametricProgram, T: Array) -> ParametricProgram:

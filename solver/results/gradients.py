@@ -29,7 +29,7 @@ import numpy as np
 
 from ..linalg import Array
 from ..optimisation.backends import Solution
-from ..optimisation.cone import ConeProgram
+from ..optimisation.cone import ConeProgram, ParametricProgram
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem
 from .compiled import CompiledGrasp
@@ -61,7 +61,7 @@ def gradients(
         said = reached(problem(), p.program.row_labels[row])["message"]
         out["reason"] = f"{said} with a zero multiplier: the value has a different derivative on each side"
         return out
-    dependent = _dependent_rows(p.program, s)
+    dependent = _dependent_rows(p, s)
     if dependent:
         stated = problem()
         said = _listed([reached(stated, p.program.row_labels[r])["message"] for r in dependent])
@@ -113,20 +113,21 @@ def _weak_row(program: ConeProgram, s: list[float], z: list[float]) -> int | Non
     return None
 
 
-def _dependent_rows(program: ConeProgram, s: list[float]) -> list[int]:
+def _dependent_rows(p: ParametricProgram, s: list[float]) -> list[int]:
     """The rows of the limits that bind at the optimum, when their gradients in ``x`` are not
     independent (then the multipliers are not unique, and neither is the derivative); [] when
     they are. A nonnegative row binds where its slack is 0; a second-order cone where its slack is
     on the boundary (one gradient, the boundary's normal) or at its vertex (the span of its rows,
     as equalities). A row that does not move with ``x`` limits the parameters alone, and no ``x``."""
+    program = p.program
     A, flat, cone_rows, grads, start = program.A, [], [], [], 0
     tol = STRICT * max(1.0, *map(abs, s))
-    for kind, dim in program.cones:
+    for k, (kind, dim) in enumerate(program.cones):
         block = s[start : start + dim]
         if kind == "nonneg":
             flat += [start + i for i, v in enumerate(block) if v <= tol]
         elif math.hypot(*block) <= tol:  # the vertex: the span of the cone's rows binds, as equalities
-            span = _row_space(A[start : start + dim])
+            span = p.cone_row_spaces[k]
             cone_rows += [start] * len(span)
             grads += list(span)
         elif block[0] - math.hypot(*block[1:]) <= tol:  # on its boundary: the boundary's normal
@@ -144,11 +145,3 @@ def _dependent_rows(program: ConeProgram, s: list[float]) -> list[int]:
     if int((singular > 1e-9 * singular[0]).sum()) == len(G):
         return []
     return sorted({r for r, keep in zip(flat + cone_rows, moving, strict=True) if keep})  # in the program's order
-
-
-def _row_space(M: Array) -> Array:
-    """An orthonormal basis of ``M``'s rows (singular values above 1e-9 of the largest)."""
-    if not np.abs(M).max(initial=0.0):
-        return np.zeros((0, M.shape[1]))
-    _, sv, Vt = np.linalg.svd(M, full_matrices=False)
-    return Vt[sv > 1e-9 * sv[0]]
