@@ -138,6 +138,26 @@ def test_where_there_is_no_derivative_the_block_says_why(spec, reason):
     assert g == {"load": None, "current_forces": None, "differentiable": False, "reason": reason}
 
 
+def test_an_answer_not_of_the_compiled_program_is_not_differentiated():
+    """Limits met within round-off are answered by the widened problem (another program, perhaps
+    cvxpy's): its multipliers are not the compiled program's, so no derivative is read off them."""
+    from types import SimpleNamespace
+
+    from graspopt.solver.optimisation.backends import Solution
+    from graspopt.solver.results.compiled import build
+    from graspopt.solver.results.gradients import gradients
+
+    compiled = build(parse_spec(example("paper-4.4")))
+    n = len(compiled.clarabel.parametric.program.q)
+    widened = SimpleNamespace(x=[0.0] * (n + 2), s=[], z=[])
+    for sol in (
+        Solution("optimal", None, 1.0, 1, 0.0, "clarabel", "", widened),
+        Solution("optimal", None, 1.0, 1, 0.0, "cvxpy", ""),
+    ):
+        g = gradients(compiled, sol, np.zeros(1), False, lambda: None, None)  # type: ignore[arg-type]
+        assert not g["differentiable"] and g["reason"].startswith("the answer is the widened problem's"), g
+
+
 def test_without_gradients_the_result_has_no_block():
     assert "gradients" not in solver.solve(example("paper-4.4"))
 

@@ -50,12 +50,14 @@ def gradients(
     out: dict[str, Any] = {"load": None, "current_forces": None, "differentiable": False, "reason": why_not}
     if why_not is not None:
         return out
-    raw = sol.raw
-    if raw is None:  # a program with no variables: nothing to optimise, the value is its constant
+    raw, p = sol.raw, compiled.clarabel.parametric
+    if sol.backend == "clarabel" and raw is None:  # no variables: nothing is optimised, the value is a constant
         out["reason"] = "the program has no variables"
         return out
+    if raw is None or len(raw.x) != len(p.program.q):  # not the compiled program's answer: the widened one's
+        out["reason"] = "the answer is the widened problem's (limits met within round-off): no derivative of it"
+        return out
     s, z = list(raw.s), list(raw.z)
-    p = compiled.clarabel.parametric
     row = _weak_row(p.program, s, z)
     if row is not None:
         said = reached(problem(), p.program.row_labels[row])["message"]
