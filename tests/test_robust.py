@@ -91,6 +91,9 @@ def test_the_cli_and_the_service_give_the_robust_block(tmp_path):
     done = subprocess.run([*cli, "--robust", json.dumps(robust)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["robust"]["score"] == want["score"]
+    table = subprocess.run([*cli, "--robust", json.dumps(robust), "--format", "table"], capture_output=True, text=True)
+    assert table.returncode == 0, table.stderr
+    assert "  robust, μ down to (1 − 0.1) μ and normals within 0.05 rad: base load held (margin " in table.stdout
     bad = subprocess.run([*cli, "--robust", '{"friction": 2}'], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and bad.stderr.strip() == "graspopt: error: --robust: friction: give a number in [0, 1)"
     with TestClient(app) as client:

@@ -143,8 +143,25 @@ def evaluate_table(spec: GraspSpec, r: dict[str, Any]) -> str:
                 each = ", ".join(f"{c.name} {'-' if mu is None else format(mu, '.4g')}"
                                  for c, mu in zip(spec.contacts, g["friction"], strict=True))  # fmt: skip
                 out.append(f"    least μ per contact: {each}")
+    robust = r.get("robust")
+    if robust is not None:
+        out += _robust_lines(spec, robust)
     out.append(f"  total {r['time_s'] * 1e6:.0f} µs")
     return "\n".join(out)
+
+
+def _robust_lines(spec: GraspSpec, robust: dict[str, Any]) -> list[str]:
+    """The robust block: what holds for μ down to (1 − δ) μ and normals within α."""
+    score = "-" if robust["score"] is None else f"{robust['score']:.4g}"
+    margin = robust["base"]["margin"]
+    held = "held" if robust["base_load_held"] else "NOT held"
+    each = ", ".join(f"{c.name} {'-' if mu is None else format(mu, '.4g')}"
+                     for c, mu in zip(spec.contacts, robust["contact_friction"], strict=True))  # fmt: skip
+    return [
+        f"  robust, μ down to (1 − {robust['friction']:g}) μ and normals within {robust['normal_angle']:g} rad: "
+        f"base load {held} (margin {'-' if margin is None else format(margin, '.4g')} N), capacity score {score}",
+        f"    tightened μ per contact: {each}",
+    ]
 
 
 def design_table(spec: GraspSpec, r: dict[str, Any]) -> str:
