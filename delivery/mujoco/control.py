@@ -27,7 +27,7 @@ from graspopt.solver.model.spec import BLOCK_SIZE, Load, load_shape
 from graspopt.solver.results.solve import solve
 
 from .bridge import body_id, hand_joints, spec_from_mujoco, subtree
-from .simulation import displacement, pose
+from .simulation import displacement, normal_force, pose
 
 #: The control objectives by name: gentle (the least squeeze that keeps a margin), hold (the least
 #: change that keeps one), firm (the largest margin). The margin is in N.
@@ -123,6 +123,7 @@ class GraspController:
         self._gain = self.gain if self.gain is not None else self._followed()
         self._steps = 0
         self._floor: float | None = None  # the least squeeze of the start's grasp [N] (see _descended)
+        self._floor_tried = False  # the floor is solved for once, at the first step that reads a grasp
         self._holding = False
         self._start = pose(self.data, self._root)
         bound = {j.name: self.trust[1] if j.prismatic else self.trust[0] for j in self._joints}
@@ -151,33 +152,31 @@ class GraspController:
             spec = self.spec_now(model, data)
         except GraspoptError:  # no contact left, or none the method can read: the hand holds still
             return self._step(data, "no_contact", None, 0.0, (), still, start)
-        if self._floor is None and spec.objective.kind == "min_force":
-            self._floor = _least_squeeze(spec, self.limits)
-        spec = self._descended(spec)
+        if not self._floor_tried and spec.objective.kind == "min_force":
+            self._floor, self._floor_tried = _least_squeeze(spec, self.limits), True
+        squeeze, names = _measured_squeeze(spec), tuple(c.name for c in spec.contacts)
+        spec = self._descended(spec, squeeze)
         try:
             result = solve(spec)
         except GraspoptError:  # a numerical failure of this state's program: hold still, try the next
-            names = tuple(c.name for c in spec.contacts)
-            return self._step(data, "solver_error", None, _measured_squeeze(spec), names, still, start)
+            return self._step(data, "solver_error", None, squeeze, names, still, start)
         # an infeasible step moves toward the widened problem's best answer: never a frozen hand
         dq = np.asarray(result["joint_displacement"] or np.zeros(len(self._joints)), dtype=float)
         command = np.clip(self._gain * dq, -self._trust, self._trust)
         for joint, change in zip(self._joints, command, strict=True):
             for a, gear in zip(joint.actuators, joint.gears, strict=True):
                 data.ctrl[a] += gear * change
-        names = tuple(c.name for c in spec.contacts)
-        return self._step(data, result["status"], result["margin"], _measured_squeeze(spec), names, command, start)
+        return self._step(data, result["status"], result["margin"], squeeze, names, command, start)
 
-    def _descended(self, spec: Any) -> Any:
+    def _descended(self, spec: Any, squeeze: float) -> Any:
         """The least squeeze is the grasp's the hand has at the start (its ``min_force`` answer,
         preload included): re-solved from the forces measured later, ``min_force`` would go on
         draining the preload that slipping contacts release, down to a lost grasp. Once the
         measured squeeze is at that floor, the steps hold (``min_change``, the same margin) until
         it is :data:`BAND` above it: without the band, the two objectives take turns step by step
-        and the squeeze chatters."""
+        and the squeeze chatters. ``squeeze``: the measured one [N]."""
         if self._floor is None or spec.objective.kind != "min_force":
             return spec
-        squeeze = _measured_squeeze(spec)
         self._holding = squeeze <= self._floor * (1.0 + BAND if self._holding else 1.0)
         if not self._holding:
             return spec
@@ -225,6 +224,6 @@ def _measured_squeeze(spec: Any) -> float:
     out, at = 0.0, 0
     for c in spec.contacts:
         size = BLOCK_SIZE[c.model]
-        out += float(t[at]) if size == 1 else float(np.dot(t[at : at + 3], c.normal))
+        out += normal_force(t[at : at + size], np.asarray(c.normal))
         at += size
     return out

@@ -20,7 +20,7 @@ import numpy as np
 
 from .bridge import body_id, subtree
 from .control import GraspController
-from .simulation import displacement, pose
+from .simulation import displacement, end_speed, pose
 
 #: The six pushes, in the order they are run and reported.
 DIRECTIONS: dict[str, tuple[float, float, float]] = {
@@ -31,7 +31,7 @@ DIRECTIONS: dict[str, tuple[float, float, float]] = {
 HELD = (0.005, np.radians(5.0), 0.001)
 #: The ramp [s]; a push is ramped over it, then held to the end of its run.
 RAMP = 0.5
-#: The window over which the end speed is measured [s].
+#: The window over which the end speed is measured [s] (:func:`.simulation.end_speed`).
 WINDOW = 0.1
 
 
@@ -101,12 +101,12 @@ def push(
             moved = float(np.linalg.norm(displacement(sim, root, start)[:3]))
             trace.append((t, squeeze(model, sim, root), float(margin), moved))
     end = displacement(sim, root, start)
-    speed = _speed(model, sim, root)
+    speed = end_speed(model, sim, root, WINDOW)
     moved, turned = float(np.linalg.norm(end[:3])), float(np.linalg.norm(end[3:]))
     times, squeezes, margins, moves = (tuple(v) for v in zip(*trace, strict=True))
     return Push(
         direction, force, moved < HELD[0] and turned < HELD[1] and speed < HELD[2], moved, turned, speed,
-        float(np.mean(squeezes)), _count(model, sim, root), times, squeezes, margins, moves,
+        float(np.mean(squeezes)), len(_on_object(model, sim, root)), times, squeezes, margins, moves,
     )  # fmt: skip
 
 
@@ -153,30 +153,18 @@ def opened(
 
 def squeeze(model: mujoco.MjModel, data: mujoco.MjData, root: int) -> float:
     """Σ f_n of the contacts on the object ``root``'s subtree [N]."""
-    obj, out, f = subtree(model, root), 0.0, np.zeros(6)
-    for i in range(data.ncon):
-        c = data.contact[i]
-        if (int(model.geom_bodyid[c.geom1]) in obj) != (int(model.geom_bodyid[c.geom2]) in obj):
-            mujoco.mj_contactForce(model, data, i, f)
-            out += float(f[0])
+    out, f = 0.0, np.zeros(6)
+    for i in _on_object(model, data, root):
+        mujoco.mj_contactForce(model, data, i, f)
+        out += float(f[0])
     return out
 
 
-def _count(model: mujoco.MjModel, data: mujoco.MjData, root: int) -> int:
+def _on_object(model: mujoco.MjModel, data: mujoco.MjData, root: int) -> list[int]:
+    """The contacts between the object ``root``'s subtree and anything else, by index."""
     obj = subtree(model, root)
     pairs = ((int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])) for c in data.contact[: data.ncon])
-    return sum((a in obj) != (b in obj) for a, b in pairs)
-
-
-def _speed(model: mujoco.MjModel, sim: mujoco.MjData, root: int) -> float:
-    """The object's speed at the end [m/s]: over one more :data:`WINDOW`, simulated on a copy with
-    the push held and the set-points where they are."""
-    probe = mujoco.MjData(model)
-    mujoco.mj_copyData(probe, model, sim)
-    com = probe.subtree_com[root].copy()
-    for _ in range(round(WINDOW / model.opt.timestep)):
-        mujoco.mj_step(model, probe)
-    return float(np.linalg.norm(probe.subtree_com[root] - com) / WINDOW)
+    return [i for i, (a, b) in enumerate(pairs) if (a in obj) != (b in obj)]
 
 
 def plot(pushes: list[Push], path: str | Path, title: str = "") -> Path:

@@ -73,7 +73,7 @@ def check(
     mujoco.mj_forward(model, sim)
     moved = displacement(sim, grasp.root, start)
     contacts, new = _contacts(model, sim, grasp, points, result)
-    speed = _speed(model, sim, grasp.root, settings)
+    speed = end_speed(model, sim, grasp.root, settings.window)
     predicted = np.asarray(result["t"] or [], dtype=float)
     measured = np.array([x for c in contacts for x in c["t_measured"]])
     largest = float(np.abs(predicted).max(initial=0.0))
@@ -196,24 +196,25 @@ def _contacts(
                 "slip": float(np.linalg.norm(apart - (apart @ normal) * normal)),
                 "t_measured": got.tolist(),
                 "t_predicted": expected,
-                "normal_force_measured": _normal_force(got, normal),
-                "normal_force_predicted": None if expected is None else _normal_force(np.asarray(expected), normal),
+                "normal_force_measured": normal_force(got, normal),
+                "normal_force_predicted": None if expected is None else normal_force(np.asarray(expected), normal),
             }
         )
         start += size
     return out, sorted(set(now) - {t.name for t in grasp.contacts})
 
 
-def _normal_force(block: Array, normal: Array) -> float:
+def normal_force(block: Array, normal: Array) -> float:
     """A contact's normal force [N] from its block of ``t`` (a frictionless one's is the normal force)."""
     return float(block[0]) if block.size == 1 else float(block[:3] @ normal)
 
 
-def _speed(model: mujoco.MjModel, sim: mujoco.MjData, root: int, s: Settings) -> float:
-    """The object's speed at the end [m/s]: one more window simulated on a copy."""
+def end_speed(model: mujoco.MjModel, sim: mujoco.MjData, root: int, window: float) -> float:
+    """The object's speed at the end [m/s]: one more ``window`` [s] simulated on a copy, as it is
+    (its set-points and applied forces held)."""
     probe = mujoco.MjData(model)
     mujoco.mj_copyData(probe, model, sim)
     com = probe.subtree_com[root].copy()
-    for _ in range(max(1, round(s.window / model.opt.timestep))):
+    for _ in range(max(1, round(window / model.opt.timestep))):
         mujoco.mj_step(model, probe)
-    return float(np.linalg.norm(probe.subtree_com[root] - com) / s.window)
+    return float(np.linalg.norm(probe.subtree_com[root] - com) / window)
