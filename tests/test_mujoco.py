@@ -461,3 +461,22 @@ def test_a_step_whose_program_fails_holds_the_hand_still(box, monkeypatch):
     ctl = control.GraspController(model, data, "box", rate=100)
     _run(ctl, model, data, 0.05)
     assert {s.status for s in ctl.record} == {"solver_error"} and np.array_equal(data.ctrl, before)
+
+
+@pytest.mark.parametrize(
+    ("objective", "limits", "field"),
+    [
+        ({"kind": "fastest"}, {}, "objective.kind"),
+        ({"kind": "min_force"}, {}, "objective.margin"),
+        ({"kind": "min_force", "margin": 0.5}, {"normal_force": [1, 0, 2]}, "limits.normal_force"),
+    ],
+)
+def test_a_controller_refuses_an_objective_or_limits_no_step_could_use(box, objective, limits, field):
+    """At construction, naming the field: read at every step instead, they failed each step alike,
+    and the record said only that no step solved."""
+    from graspopt.mujoco.control import GraspController
+
+    model, data = box
+    with pytest.raises(SpecError) as info:
+        GraspController(model, data, "box", objective=objective, limits=limits)
+    assert info.value.errors[0][0] == field, info.value.errors

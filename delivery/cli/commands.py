@@ -332,21 +332,23 @@ def cmd_mujoco(args: argparse.Namespace) -> str:
 
 def _pushes(args: argparse.Namespace, model: Any, data: Any, body: str, said: list[str]) -> str:
     """``graspopt mujoco --control``: the push protocol, with the controller unless ``--objective none``."""
+    from graspopt.mujoco import OBJECTIVES
     from graspopt.mujoco.push import plot, push_all
 
     from .tables import pushes_table
 
     if args.push <= 0 or args.duration <= 0 or args.rate <= 0:
         raise CliError("--push, --duration and --rate: must be > 0")
+    if args.plot:  # before the runs, not after them
+        _extra("matplotlib", "plots", "graspopt mujoco --plot")
     objective: Any = args.objective
     if objective.lstrip().startswith("{"):
         objective = json_arg(objective, "--objective")
-    elif objective not in ("gentle", "hold", "firm", "none"):
-        raise CliError(f"--objective: gentle, hold, firm, none or a JSON objective, got {objective!r}")
+    elif objective not in (*OBJECTIVES, "none"):
+        raise CliError(f"--objective: {', '.join(OBJECTIVES)}, none or a JSON objective, got {objective!r}")
     control = None if objective == "none" else objective
     pushes = push_all(model, data, body, args.push, args.duration, control, rate=args.rate)
     if args.plot:
-        _extra("matplotlib", "plots", "graspopt mujoco --plot")
         plot(pushes, args.plot, f"{args.scene}: {args.push:g} N pushes, controller {args.objective}")
     out = {"scene": {"file": args.scene, "object": body, "warnings": said}, "objective": control,
            "pushes": [p.as_json() for p in pushes]}  # fmt: skip

@@ -22,9 +22,10 @@ from typing import Any
 import mujoco
 import numpy as np
 from graspopt.solver.linalg import Array
-from graspopt.solver.model.errors import GraspoptError
-from graspopt.solver.model.spec import BLOCK_SIZE, Load, load_shape
+from graspopt.solver.model.errors import GraspoptError, SceneError, SpecError
+from graspopt.solver.model.spec import BLOCK_SIZE, Limits, Load, Objective, load_shape, spec_errors
 from graspopt.solver.results.solve import solve
+from pydantic import ValidationError
 
 from .bridge import body_id, hand_joints, spec_from_mujoco, subtree
 from .simulation import displacement, normal_force, pose
@@ -112,6 +113,7 @@ class GraspController:
 
     def __post_init__(self) -> None:
         self._objective = OBJECTIVES[self.objective] if isinstance(self.objective, str) else self.objective
+        _check(self._objective, self.limits)
         self._root = body_id(self.model, self.object, "object")
         obj = subtree(self.model, self._root)
         hand = subtree(self.model, body_id(self.model, self.hand, "hand")) if self.hand else None
@@ -150,7 +152,7 @@ class GraspController:
         still = np.zeros(len(self._joints))
         try:
             spec = self.spec_now(model, data)
-        except GraspoptError:  # no contact left, or none the method can read: the hand holds still
+        except SceneError:  # no contact left, or none the method can read: the hand holds still
             return self._step(data, "no_contact", None, 0.0, (), still, start)
         if not self._floor_tried and spec.objective.kind == "min_force":
             self._floor, self._floor_tried = _least_squeeze(spec, self.limits), True
@@ -205,6 +207,18 @@ class GraspController:
             float(data.time), status, margin, float(squeeze), moved, names,
             tuple(command.tolist()), time.perf_counter() - start,
         )  # fmt: skip
+
+
+def _check(objective: dict[str, Any], limits: dict[str, Any]) -> None:
+    """Refuse, at construction and naming the field, an objective or limits no step could solve
+    with (else every step would fail on them alike)."""
+    for name, model, given in (("objective", Objective, objective), ("limits", Limits, limits)):
+        try:
+            model.model_validate(given)
+        except ValidationError as exc:
+            raise SpecError([(f"{name}.{f}" if f != "spec" else name, m) for f, m in spec_errors(exc)]) from None
+    if objective.get("kind") == "min_force" and objective.get("margin") is None:
+        raise SpecError([("objective.margin", "required for min_force")])
 
 
 def _least_squeeze(spec: Any, limits: dict[str, Any]) -> float | None:
