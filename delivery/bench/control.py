@@ -22,7 +22,6 @@ from graspopt.mujoco import GraspController, initial_state, settle
 from graspopt.solver.kinematics.grasp import grasp_of
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.optimisation.backends import clarabel_
-from graspopt.solver.optimisation.problem import load_displacement_of, parameters_of
 from graspopt.solver.results.compiled import build
 from graspopt.solver.results.solve import solve
 
@@ -75,14 +74,9 @@ def _program(spec: Any) -> tuple[Any, ...]:
     """The step's program in Clarabel's form, its data at the step's parameters (as the solve
     states it)."""
     s = parse_spec(spec)
-    c = build(s)
-    d, parametric = c.decomposition, c.clarabel.parametric
-    g = grasp_of(s)
-    theta = (
-        *parameters_of(d, "active", g.load, g.current_forces),
-        load_displacement_of(d, "active", g.load, g.current_forces),
-    )
-    q, b, _ = parametric.data(*theta)
+    c, g = build(s), grasp_of(s)
+    parametric = c.clarabel.parametric
+    q, b, _ = parametric.data_at(c.theta(g.load, g.current_forces))
     return clarabel_.clarabel_data(dataclasses.replace(parametric.program, q=q, b=b))
 
 

@@ -49,7 +49,7 @@ from graspopt.solver.kinematics.matrices import grasp_matrices
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.model.examples import example
 from graspopt.solver.optimisation.backends import clarabel_, cvxpy_
-from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters_of
+from graspopt.solver.optimisation.problem import build_problem
 from graspopt.solver.results.compiled import build
 from graspopt.solver.results.handle import compile as compile_grasp
 from graspopt.solver.results.solve import solve
@@ -99,18 +99,13 @@ def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], A
     """
     s = parse_spec(spec)
     c = build(s)
-    d = c.decomposition
     loaded = [parse_spec(_with_load(spec, k)) for k in range(16)]
     parametric = c.clarabel.parametric
     program = parametric.program
     per_load = []
     for sk in loaded:
         g = grasp_of(sk)
-        theta = (
-            *parameters_of(d, "active", g.load, g.current_forces),
-            load_displacement_of(d, "active", g.load, g.current_forces),
-        )
-        q, b, _ = parametric.data(*theta)
+        q, b, _ = parametric.data_at(c.theta(g.load, g.current_forces))
         per_load.append(clarabel_.clarabel_data(dataclasses.replace(program, q=q, b=b)))
     P, _, A, _, cones = per_load[0]
     persistent = clarabel.DefaultSolver(*per_load[0], clarabel_.settings(True))

@@ -1,12 +1,12 @@
 """The numeric grasp: a validated spec's numbers, made once, which the numerics below take.
 
 The spec is the user's words; the layers below the results (the subspaces, the optimisation)
-take these numbers instead: the geometry's key and its matrices (built when first asked, shared
-by every spec of the same geometry), the names, the objective, the limits as arrays in the
-joints' order, the friction model, and the spec's own load and current forces as arrays. A call
-with another load passes that load as an array; nothing below makes a spec again. Made by
-:func:`grasp_of` from a resolved spec and kept on it, as pinocchio keeps its Model apart from
-its Data.
+take these numbers instead: the geometry's key (which the decomposition's cache shares across
+specs of the same geometry) and its matrices (built when first asked), the names, the
+objective, the limits as arrays in the joints' order, the friction model, and the spec's own
+load and current forces as arrays. A call with another load passes that load as an array;
+nothing below makes a spec again. Made by :func:`grasp_of` from a resolved spec and kept on it,
+as pinocchio keeps its Model apart from its Data.
 """
 
 from __future__ import annotations
