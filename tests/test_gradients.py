@@ -25,6 +25,12 @@ def _central(spec: dict, w: np.ndarray, h: float) -> np.ndarray:
     return np.array([(_value(spec, w + h * e) - _value(spec, w - h * e)) / (2 * h) for e in np.eye(6)])
 
 
+def _close_where_given(got: list[float | None], want: np.ndarray) -> None:
+    given = [i for i, v in enumerate(got) if v is not None]
+    assert len(given) >= 3, got  # the in-plane components at least
+    _close([got[i] for i in given], want[given])  # type: ignore[misc]
+
+
 def _close(got: list[float], want: np.ndarray) -> None:
     """Within what the differences can resolve: the solver's answers carry ~1e-8 of error, a step
     of 1e-3 of the load divides it by the step, and the value's curvature adds O(step²)."""
@@ -33,12 +39,14 @@ def _close(got: list[float], want: np.ndarray) -> None:
 
 @pytest.mark.parametrize("name", MARGIN)
 def test_the_margins_load_gradient_is_the_central_difference_of_solve(name):
+    """Where a component is null the value has a kink in it (the planar grasps' out-of-plane
+    load: tests/test_gradients.py, test_a_planar_grasps_kinks_are_null_and_real)."""
     spec = example(name)
     r = solver.solve(spec, gradients=True)
     g = r["gradients"]
-    assert g["differentiable"] and g["reason"] is None, g
+    assert g["differentiable"] == (g["reason"] is None), g
     w = parse_spec(spec).wrench()
-    _close(g["load"], _central(spec, w, 1e-3 * max(1.0, float(np.abs(w).max()))))
+    _close_where_given(g["load"], _central(spec, w, 1e-3 * max(1.0, float(np.abs(w).max()))))
 
 
 @pytest.mark.parametrize(("name", "objective"), [
@@ -51,9 +59,8 @@ def test_the_other_objectives_gradients_are_the_central_differences(name, object
     """Objectives whose program's objective moves with θ (min_change's y0, a squared norm's t0)."""
     spec = example(name) | {"objective": objective}
     g = solver.solve(spec, gradients=True)["gradients"]
-    assert g["differentiable"], g
     w = parse_spec(spec).wrench()
-    _close(g["load"], _central(spec, w, 1e-3 * float(np.abs(w).max())))
+    _close_where_given(g["load"], _central(spec, w, 1e-3 * float(np.abs(w).max())))
 
 
 def test_the_current_forces_gradient_is_the_central_difference():
@@ -63,13 +70,13 @@ def test_the_current_forces_gradient_is_the_central_difference():
     spec = example("paper-4.4") | {"current_forces": least, "objective": {"kind": "min_change", "margin": 1.0}}
     s = parse_spec(spec)
     g = solver.solve(spec, gradients=True)["gradients"]
-    assert g["differentiable"] and len(g["current_forces"]) == s.l
+    assert len(g["current_forces"]) == s.l
     t, w, h = np.asarray(s.current_forces), s.wrench(), 1e-3
     fd = [
         (_value(spec, w, (t + h * e).tolist()) - _value(spec, w, (t - h * e).tolist())) / (2 * h) for e in np.eye(s.l)
     ]
-    _close(g["current_forces"], np.array(fd))
-    _close(g["load"], _central(spec, w, 1e-3 * float(np.abs(w).max())))
+    _close_where_given(g["current_forces"], np.array(fd))
+    _close_where_given(g["load"], _central(spec, w, 1e-3 * float(np.abs(w).max())))
 
 
 def _cvxpy_margin_gradient(spec: dict) -> np.ndarray:
@@ -106,7 +113,7 @@ def _cvxpy_margin_gradient(spec: dict) -> np.ndarray:
 def test_the_load_gradient_is_cvxpys_derivative_of_the_program_written_from_the_definitions(name):
     spec = example(name)
     g = solver.solve(spec, gradients=True)["gradients"]
-    _close(g["load"], _cvxpy_margin_gradient(spec))
+    _close_where_given(g["load"], _cvxpy_margin_gradient(spec))
 
 
 def test_a_limit_met_exactly_has_no_derivative_and_says_which():
@@ -119,10 +126,10 @@ def test_a_limit_met_exactly_has_no_derivative_and_says_which():
     cap = max(c["normal_force"] for c in free["contacts"])
     capped = spec | {"limits": spec["limits"] | {"normal_force": [0.0, cap]}}
     g = solver.solve(capped, gradients=True)["gradients"]
-    assert not g["differentiable"] and g["load"] is None
+    assert not g["differentiable"] and g["load"] is None and g["contacts"] is None
     assert g["reason"] == (
-        "the limits that bind are not independent (contact c2 slips; contact c1 reaches its maximum normal force "
-        f"{cap:.4g} N; contact c2 would pull): the multipliers are not unique"
+        f"contact c1 reaches its maximum normal force {cap:.4g} N with a zero multiplier: the value has a different "
+        "derivative on each side"
     )
 
 
@@ -135,7 +142,8 @@ def test_a_limit_met_exactly_has_no_derivative_and_says_which():
 )
 def test_where_there_is_no_derivative_the_block_says_why(spec, reason):
     g = solver.solve(spec, gradients=True)["gradients"]
-    assert g == {"load": None, "current_forces": None, "differentiable": False, "reason": reason}
+    assert g == {"load": None, "current_forces": None, "contacts": None, "joints": None, "differentiable": False,
+                 "reason": reason}  # fmt: skip
 
 
 def test_an_answer_not_of_the_compiled_program_is_not_differentiated():
@@ -154,7 +162,7 @@ def test_an_answer_not_of_the_compiled_program_is_not_differentiated():
         Solution("optimal", None, 1.0, 1, 0.0, "clarabel", "", widened),
         Solution("optimal", None, 1.0, 1, 0.0, "cvxpy", ""),
     ):
-        g = gradients(compiled, sol, np.zeros(1), False, lambda: None, None)  # type: ignore[arg-type]
+        g = gradients(parse_spec(example("paper-4.4")), compiled, sol, np.zeros(1), None, lambda: None, None)  # type: ignore[arg-type]
         assert not g["differentiable"] and g["reason"].startswith("the answer is the widened problem's"), g
 
 

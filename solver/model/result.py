@@ -178,21 +178,62 @@ class SolverInfo(_Model):
     total_time_s: float = Field(description="Wall time of the whole solve call [s].")
 
 
+#: Derivatives, one per number; null where the value has a kink in that number.
+Entries = list[float | None]
+
+
+class ContactGradient(_Model):
+    """d value / d one contact's numbers (per unit of the value: N for a margin or a force sum)."""
+
+    name: str = Field(description="The contact's name.")
+    position: Entries | None = Field(description="d / d position [per m]; null in the matrix form.")
+    normal: Entries | None = Field(
+        description="d / d normal: in the plane perpendicular to the unit normal, the derivative along each tangent "
+        "of a unit normal turned that way [per rad]."
+    )
+    friction: float | None = Field(description="d / d μ [per unit μ]; null where the model has no friction.")
+    torsional_friction: float | None = Field(description="d / d γ [per m]; null where the model has none.")
+    compliance: dict[str, float | None] | None = Field(
+        description="d / d each given compliance field [per m/N or per rad/(N·m)]; null where K is given whole."
+    )
+
+
+class JointGradient(_Model):
+    """d value / d one joint's numbers."""
+
+    name: str = Field(description="The joint's name.")
+    stiffness: float | None = Field(
+        description="d / d its servo stiffness [per N·m/rad or per N/m]; null where K is given whole."
+    )
+
+
 class Gradients(_Model):
     """The derivative of ``objective.value`` at the optimum (the envelope theorem on the program's
     multipliers)."""
 
-    load: Vector | None = Field(
-        description="d value / d load, (force, moment): per N and per N·m; null where not differentiable."
+    load: Entries | None = Field(
+        description="d value / d load, (force, moment): per N and per N·m; null where it has none."
     )
-    current_forces: Vector | None = Field(
-        description="d value / d current_forces, in the order of t; null without current_forces or where not "
-        "differentiable."
+    current_forces: Entries | None = Field(
+        description="d value / d current_forces, in the order of t [per N, per N·m]; null without current_forces "
+        "or where it has none."
     )
-    differentiable: bool = Field(description="Whether the value has a derivative here.")
+    contacts: list[ContactGradient] | None = Field(
+        description="Per contact, in input order, d value / d its position, normal, friction and compliance; null "
+        "where the value has no derivative in the geometry."
+    )
+    joints: list[JointGradient] | None = Field(
+        description="Per joint, d value / d its servo stiffness; null where the value has no derivative in the "
+        "geometry."
+    )
+    differentiable: bool = Field(
+        description="Whether the value has a derivative in every number above; where it has none in one, that "
+        "number is null (a kink: the value's derivative differs on each side) and reason says why."
+    )
     reason: str | None = Field(
         description="Why not: no optimum, an unbalanced load, a limit met exactly with a zero multiplier, limits "
-        "that bind without independent gradients (the multipliers not unique), another backend; null when it has one."
+        "that bind without independent gradients (the multipliers not unique), an optimum that is not unique (no "
+        "derivative in the geometry), another backend; null when it has one."
     )
 
 

@@ -8,7 +8,7 @@ the cone program's matrix and a set-up Clarabel solver are built once per
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -47,6 +47,8 @@ class CompiledGrasp:
     checks: tuple[dict[str, Any], ...]  # the spec's physical sanity (solver/results/checks.py)
     load_map: Array  # (l + e + 6, 6): θ of a load without current forces (see theta)
     fiber: FiberRows | None = None  # where a displacement is bounded: the program's z, r of them
+    # what some calls make once and keep (the gradients' linear map of the geometry), by name
+    memo: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def fiber_width(self) -> int:

@@ -1,5 +1,5 @@
-"""The derivative of a solve's objective value with respect to the load and the current forces
-(docs/results.md, gradients).
+"""The derivative of a solve's objective value with respect to the load, the current forces and
+the geometry (docs/results.md, gradients).
 
 The compiled program is affine in its parameters ``θ = (t0, y0, u_w)`` (:class:`ParametricProgram`)::
 
@@ -11,43 +11,58 @@ At an optimum with Clarabel's multipliers ``z`` (``P x + q + Aᵀz = 0``) the en
 order. ``θ`` is linear in the load ``w`` and in the current forces ``t_c``: ``∂θ/∂w`` is the
 compiled grasp's load map ``(−G_K^+, 0, X)``, and ``∂θ/∂t_c = (P Y_P, Y_E, X G)`` in the active
 subspace (the preload held, the current ``y`` and the reference state), 0 in the internal one.
-``max_margin``'s value is the margin, the program's ``−p``.
+``max_margin``'s value is the margin, the program's ``−p``. The geometry's derivatives are the
+same theorem on the physical program (solver/results/adjoints.py).
 
-The value is differentiable where the multipliers are unique: where the optimum is strictly
-complementary (every row's slack and multiplier sum to a point inside its cone: a limit met
-exactly with a zero multiplier has a derivative from each side, and none here) and the limits
-that bind have independent gradients (else many multipliers fit, and so do many derivatives).
+A derivative is read off where it does not depend on which multipliers or which optimum are
+taken (solver/optimisation/uniqueness.py): the optimum must be strictly complementary (a limit
+met exactly with a zero multiplier has a derivative from each side, and none here), and a number
+whose derivative moves along the family of multipliers that fit, or along the optimal face, has a
+kink there: it is left null, and the reason says why.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from ..kinematics.sensitivities import Sensitivity, flat, sensitivity_of, unflattened
 from ..linalg import Array
+from ..model.spec import GraspSpec
 from ..optimisation.backends import Solution
-from ..optimisation.cone import ConeProgram, ParametricProgram
+from ..optimisation.cone import ParametricProgram
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem
+from ..optimisation.uniqueness import optimal_face, polished
+from .adjoints import Point, adjoints, dual_response, optimum, primal_response
 from .compiled import CompiledGrasp
 
-#: A cone's slack plus multiplier within this of its boundary (relative to the larger of the
-#: two's size, and 1) is a limit met exactly with no multiplier: no derivative.
-STRICT = 1e-7
+#: A derivative that moves by more than this (relative to the largest number of the block and of
+#: its moves) along a family of multipliers or an optimal face has a kink there.
+KINK = 1e-7
+
+_FACE = (
+    "the optimum is not unique (the answer can move without changing the value, e.g. at a contact that does "
+    "not set it): the value has a kink in the numbers left null"
+)
 
 
 def gradients(
-    compiled: CompiledGrasp, sol: Solution, theta: Array, forces: bool, problem: Callable[[], GraspProblem],
-    why_not: str | None,
+    spec: GraspSpec, compiled: CompiledGrasp, sol: Solution, theta: Array, forces: Array | None,
+    problem: Callable[[], GraspProblem], why_not: str | None,
 ) -> dict[str, Any]:  # fmt: skip
     """The ``gradients`` block of a result: ``load`` (6,) [N/N, N/(N·m)], ``current_forces`` (l,)
-    [N/N, N/(N·m)] where the call has them, ``differentiable`` and, where it is not, ``reason``.
-    ``problem`` states the call's problem (to name a degenerate limit); ``why_not``: a reason found
-    before (no optimum, an unbalanced load, another backend)."""
-    out: dict[str, Any] = {"load": None, "current_forces": None, "differentiable": False, "reason": why_not}
+    [N/N, N/(N·m)] where the call has them, ``contacts`` and ``joints`` (the geometry's:
+    solver/kinematics/sensitivities.py), ``differentiable`` and, where it is not, ``reason``.
+    ``forces``: the call's current forces (None: none); ``problem`` states the call's problem (to
+    name a degenerate limit); ``why_not``: a reason found before (no optimum, an unbalanced load,
+    another backend)."""
+    out: dict[str, Any] = {
+        "load": None, "current_forces": None, "contacts": None, "joints": None, "differentiable": False,
+        "reason": why_not,
+    }  # fmt: skip
     if why_not is not None:
         return out
     raw, p = sol.raw, compiled.clarabel.parametric
@@ -57,28 +72,98 @@ def gradients(
     if raw is None or len(raw.x) != len(p.program.q):  # not the compiled program's answer: the widened one's
         out["reason"] = "the answer is the widened problem's (limits met within round-off): no derivative of it"
         return out
-    s, z = list(raw.s), list(raw.z)
-    row = _weak_row(p.program, s, z)
-    if row is not None:
-        said = reached(problem(), p.program.row_labels[row])["message"]
+    s, x = np.asarray(raw.s), np.asarray(raw.x)
+    polish = polished(p, theta, x, s)
+    if polish.weak is not None:
+        said = reached(problem(), p.program.row_labels[polish.weak])["message"]
         out["reason"] = f"{said} with a zero multiplier: the value has a different derivative on each side"
         return out
-    dependent = _dependent_rows(p, s)
-    if dependent:
-        stated = problem()
-        said = _listed([reached(stated, p.program.row_labels[r])["message"] for r in dependent])
-        out["reason"] = f"the limits that bind are not independent ({said}): the multipliers are not unique"
-        return out
-    d_theta = np.asarray(z) @ p.A_t  # the constraints' part, then the objective's where θ enters it
-    if p.P_t.any() or p.P_tt.any() or p.q_t.any():
-        d_theta = d_theta + np.asarray(raw.x) @ p.P_t + theta @ p.P_tt + p.q_t
-    if p.program.margin_index is not None:  # max_margin: the value is the margin, −p
-        d_theta = -d_theta
-    out["load"] = (d_theta @ compiled.load_map).tolist()
-    if forces:
-        out["current_forces"] = (d_theta @ forces_map(compiled)).tolist()
-    out["differentiable"], out["reason"] = True, None
+    z, family, face = polish.z, polish.family, optimal_face(p, s)
+    obj = spec.objective
+    kind = obj.norm if obj.kind == "min_force" else obj.kind
+    at: Point | None = optimum(compiled, sol, theta, forces, kind, z)
+    if at is not None and at.direct.kink is not None:  # no derivative in the geometry
+        out["reason"] = f"{at.direct.kink}: no derivative in the geometry"
+        at = None
+    d_theta = z @ p.A_t + x @ p.P_t + theta @ p.P_tt + p.q_t
+    main = _block(spec, compiled, forces, d_theta, at)
+    moves = [_block(spec, compiled, forces, zeta @ p.A_t, at and dual_response(compiled, at, zeta))
+             for zeta in family.T]  # fmt: skip
+    for step in face.T:
+        back = step if p.coordinates is None else np.concatenate([p.coordinates @ step[: len(p.coordinates)],
+                                                                  step[len(p.coordinates) :]])  # fmt: skip
+        moves.append(_block(spec, compiled, forces, step @ p.P_t, at and primal_response(compiled, at, back, kind)))
+    kinked = _kinked(main, moves)
+    out |= _unflattened(spec, compiled, main, kinked, forces is not None, at is not None)
+    if kinked.any():
+        by_multipliers = _kinked(main, moves[: family.shape[1]]).any()
+        out["reason"] = _dependent(p, family, s, problem) if by_multipliers else _FACE
+    rank = compiled.decomposition.rank_G
+    if rank < 6 and out["contacts"] is not None and spec.matrices is None:
+        for c in out["contacts"]:  # almost any move of a contact raises G's rank: a jump in what it resists
+            c["position"], c["normal"] = [None] * 3, [None] * 3
+        out["reason"] = (
+            f"G has rank {rank} < 6 (the contacts resist only some wrenches), and moving a contact raises it: no "
+            "derivative in the positions and normals"
+        )
+    out["differentiable"] = out["reason"] is None
     return out
+
+
+def _block(spec: GraspSpec, compiled: CompiledGrasp, forces: Array | None, d_theta: Array, at: Point | None) -> Array:
+    """Every number of the block, flat (the load's, the forces', then the geometry's where ``at``),
+    from ``d_theta`` (d p / d θ) and the adjoints at ``at``."""
+    if compiled.clarabel.parametric.program.margin_index is not None:  # max_margin: the value is −p
+        d_theta = -d_theta
+    parts = [d_theta @ compiled.load_map]
+    if forces is not None:
+        parts.append(d_theta @ forces_map(compiled))
+    if at is not None:
+        m = compiled.decomposition.matrices
+        parts.append(_sensitivity(spec, compiled).T @ flat(adjoints(compiled, at), m))
+    return np.concatenate(parts)
+
+
+def _sensitivity(spec: GraspSpec, compiled: CompiledGrasp) -> Sensitivity:
+    """The geometry's linear map, made once per compiled grasp (which is per geometry)."""
+    made = compiled.memo.get("sensitivity")
+    if made is None:
+        made = compiled.memo.setdefault("sensitivity", sensitivity_of(spec, compiled.decomposition.matrices))
+    return made
+
+
+def _kinked(main: Array, moves: list[Array]) -> Array:
+    """Where the block's numbers move along a family of multipliers or the optimal face (bool, flat)."""
+    if not moves:
+        return np.zeros(len(main), dtype=bool)
+    M = np.abs(np.vstack(moves))
+    scale = max(float(np.abs(main).max(initial=0.0)), float(M.max(initial=0.0)), 1e-300)
+    return M.max(axis=0) > KINK * scale
+
+
+def _unflattened(spec: GraspSpec, compiled: CompiledGrasp, flat_numbers: Array, kinked: Array, forces: bool,
+                 geometry: bool) -> dict[str, Any]:  # fmt: skip
+    """The block's fields from its flat numbers, None where kinked."""
+    values: list[float | None] = [None if k else float(v) for v, k in zip(flat_numbers, kinked, strict=True)]
+    out: dict[str, Any] = {"load": values[:6]}
+    at = 6
+    if forces:
+        l = len(compiled.decomposition.E)
+        out["current_forces"], at = values[at : at + l], at + l
+    if geometry:
+        out["contacts"], out["joints"] = unflattened(spec, _sensitivity(spec, compiled), values[at:])
+    return out
+
+
+def _dependent(p: ParametricProgram, family: Array, s: Array, problem: Callable[[], GraspProblem]) -> str:
+    """The reason of a derivative that moves with the multipliers: the limits in the family's support."""
+    rows = sorted({int(r) for r in np.flatnonzero(np.abs(family).max(axis=1) > 1e-9)})
+    stated = problem()
+    said = _listed([reached(stated, p.program.row_labels[r])["message"] for r in rows])
+    return (
+        f"the limits that bind are not independent ({said}): the multipliers are not unique, so the value has a "
+        "kink in the numbers left null"
+    )
 
 
 def _listed(messages: list[str]) -> str:
@@ -94,56 +179,3 @@ def forces_map(compiled: CompiledGrasp) -> Array:
         return np.zeros((compiled.load_map.shape[0], l))
     Y_E, Y_P = d.coordinate_maps
     return np.vstack([d.P @ Y_P, Y_E, d.load_to_object @ d.matrices.G])
-
-
-def _weak_row(program: ConeProgram, s: list[float], z: list[float]) -> int | None:
-    """The first row whose cone holds its slack plus multiplier on the boundary: a limit met
-    exactly with a zero multiplier (one-sided derivatives); None if there is none. On Python
-    floats: the cones are a few numbers each, where numpy's calls cost more than the sums."""
-    start = 0
-    for kind, dim in program.cones:
-        block_s, block_z = s[start : start + dim], z[start : start + dim]
-        u = [a + b for a, b in zip(block_s, block_z, strict=True)]
-        tol = STRICT * max(1.0, *map(abs, block_s), *map(abs, block_z))
-        if kind == "nonneg":
-            for i, v in enumerate(u):
-                if v <= tol:
-                    return start + i
-        elif u[0] - math.hypot(*u[1:]) <= tol:  # a second-order cone: u0 > |u1|
-            return start
-        start += dim
-    return None
-
-
-def _dependent_rows(p: ParametricProgram, s: list[float]) -> list[int]:
-    """The rows of the limits that bind at the optimum, when their gradients in ``x`` are not
-    independent (then the multipliers are not unique, and neither is the derivative); [] when
-    they are. A nonnegative row binds where its slack is 0; a second-order cone where its slack is
-    on the boundary (one gradient, the boundary's normal) or at its vertex (the span of its rows,
-    as equalities). A row that does not move with ``x`` limits the parameters alone, and no ``x``."""
-    program = p.program
-    A, flat, cone_rows, grads, start = program.A, [], [], [], 0
-    tol = STRICT * max(1.0, *map(abs, s))
-    for k, (kind, dim) in enumerate(program.cones):
-        block = s[start : start + dim]
-        if kind == "nonneg":
-            flat += [start + i for i, v in enumerate(block) if v <= tol]
-        elif math.hypot(*block) <= tol:  # the vertex: the span of the cone's rows binds, as equalities
-            span = p.cone_row_spaces[k]
-            cone_rows += [start] * len(span)
-            grads += list(span)
-        elif block[0] - math.hypot(*block[1:]) <= tol:  # on its boundary: the boundary's normal
-            tangential = np.asarray(block[1:]) / math.hypot(*block[1:])
-            cone_rows.append(start)
-            grads.append(A[start] - tangential @ A[start + 1 : start + dim])
-        start += dim
-    G = np.vstack([A[flat], *grads]) if grads else A[flat]
-    moving = np.abs(G).max(axis=1, initial=0.0) > 0.0
-    if int(moving.sum()) < 2:
-        return []
-    G = G[moving]
-    G = G / np.linalg.norm(G, axis=1, keepdims=True)
-    singular = np.linalg.svd(G, compute_uv=False)
-    if int((singular > 1e-9 * singular[0]).sum()) == len(G):
-        return []
-    return sorted({r for r, keep in zip(flat + cone_rows, moving, strict=True) if keep})  # in the program's order

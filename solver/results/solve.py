@@ -194,7 +194,7 @@ def _result(
         def problem() -> GraspProblem:
             return stated(grasp_of(spec).at(call.wrench, call.forces), d, compiled.subspace)
 
-        out["gradients"] = gradients(compiled, sol, theta, call.forces is not None, problem, why_not)
+        out["gradients"] = gradients(spec, compiled, sol, theta, call.forces, problem, why_not)
     return out
 
 

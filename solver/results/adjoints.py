@@ -1,0 +1,278 @@
+"""The value's adjoints at an optimum: its derivative with respect to ``G``, ``J``, the compliance,
+the servos' compliances and each contact's rows (docs/results.md, gradients).
+
+The program over ``y`` (``t = t0 + E y``) answers the same question as one over the physical
+quantities, which has no basis in it::
+
+    min f(t)   s.t.   t = t_c + K (J Δq − Gᵀ Δu),   G t + w = 0,   every limit on (t, Δq, Δu)
+
+(``t_c + R(KJ) + R(KGᵀ)`` balanced by ``w`` is ``t0 + R(E)`` with the preload held: docs/method.md).
+Its limits are the compiled program's rows, so Clarabel's multipliers ``z`` are theirs. Stationarity
+in ``t`` and ``Δu`` then gives the equalities' multipliers in closed form: ``λ`` (l) and ``ν`` (6),
+which is ``dV/dw``, the load gradient the parameters' envelope gives too. By the envelope theorem
+``dV = ∂L/∂(G, J, K, rows)`` with ``(t, Δq, Δu, z, λ, ν)`` held: each adjoint is a few outer
+products, and the decomposition, whose derivative would need the subspaces' own, never enters.
+This holds where the ranks (``h``, ``e``, ``p``, the fiber's) stay as they are.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..kinematics.sensitivities import Adjoints
+from ..linalg import Array
+from ..optimisation.backends import Solution
+from ..subspaces.decomposition import Decomposition
+from .compiled import CompiledGrasp
+
+#: Two candidates for the length scale within this (relative) of each other tie: a kink.
+TIE = 1e-9
+
+
+@dataclass(frozen=True)
+class _Direct:
+    """The objective's own dependence on the matrices (adjoints of ``G``, ``J``, ``K``, ``C``)."""
+
+    G: Array | float = 0.0
+    J: Array | float = 0.0
+    K: Array | float = 0.0
+    compliance: Array | float = 0.0
+    kink: str | None = None  # why the value has no derivative in the geometry, where it has none
+
+
+@dataclass(frozen=True)
+class Point:
+    """What the adjoints are assembled from: the primal ``(t, Δq, Δu)``, the rows' multipliers ``z``,
+    the equalities' ``λ`` and ``ν``, the objective's direct adjoints and the weight of ``Σ f_n``'s
+    rows (normal_sum's objective) in the Lagrangian."""
+
+    t: Array
+    dq: Array
+    du: Array
+    z: Array
+    lam: Array
+    nu: Array
+    direct: _Direct
+    normal_sum: float
+
+
+def optimum(compiled: CompiledGrasp, sol: Solution, theta: Array, forces: Array | None, kind: str, z: Array) -> Point:
+    """The point of a differentiable optimum ``sol`` of the compiled program at ``θ`` with its
+    multipliers ``z``, for the current ``forces`` (l,) [N, N·m] or None, of a ``kind`` of
+    objective. Its ``direct.kink`` says where the geometry has no derivative."""
+    d, p = compiled.decomposition, compiled.clarabel.parametric
+    l = len(d.E)
+    t, dq, du = _state(d, sol.y, theta, d.e, compiled.fiber_width)
+    f_t, direct = _objective(kind, d, t, np.zeros(l) if forces is None else forces, p.q_t[:l])
+    lam, nu = _equalities(compiled, f_t, z)
+    return Point(t, dq, du, z, lam, nu, direct, 1.0 if kind == "normal_sum" else 0.0)
+
+
+def dual_response(compiled: CompiledGrasp, at: Point, zeta: Array) -> Point:
+    """``at`` with its multipliers moved by ``ζ`` (rows) along the family that fits the same optimum:
+    the part of the adjoints that depends on which multipliers are taken (linear in ``ζ``)."""
+    lam, nu = _equalities(compiled, np.zeros(len(at.t)), zeta)
+    return replace(at, z=zeta, lam=lam, nu=nu, direct=_Direct(), normal_sum=0.0)
+
+
+def primal_response(compiled: CompiledGrasp, at: Point, step: Array, kind: str) -> Point:
+    """``at``'s adjoints' change as the primal moves by ``step`` = (y, z, …) along the optimal face
+    (the multipliers stay: on the face a quadratic objective's gradient does not move)."""
+    d = compiled.decomposition
+    e, r = d.e, compiled.fiber_width
+    dy, along = step[:e], step[e : e + r]
+    dt = d.E @ dy
+    dq = d.active_to_joints @ dy + d.fiber[:, :r] @ along
+    du = d.active_to_object @ dy + d.fiber_to_object[:, :r] @ along
+    direct = _Direct()
+    if kind == "min_effort":  # ‖Jᵀt‖²'s adjoint 2 t (Jᵀt)ᵀ, moved
+        J = d.matrices.J
+        direct = _Direct(J=2.0 * (np.outer(dt, J.T @ at.t) + np.outer(at.t, J.T @ dt)))
+    return replace(at, t=dt, dq=dq, du=du, direct=direct)
+
+
+def adjoints(compiled: CompiledGrasp, at: Point) -> Adjoints:
+    """The value's adjoints at ``at`` (see the module)."""
+    p = compiled.clarabel.parametric
+    m = compiled.decomposition.matrices
+    t, dq, du, z, lam = at.t, at.dq, at.du, at.z, at.lam
+    K_lam = m.K @ lam
+    gG = np.outer(at.nu, t) + np.outer(du, K_lam) + at.direct.G
+    gJ = -np.outer(K_lam, dq) + np.outer(t, _torque_weights(p.program.row_labels, z, m.J.shape[1])) + at.direct.J
+    gK = -np.outer(lam, m.J @ dq - m.G.T @ du) + at.direct.K
+    rows, friction, torsion = _contact_rows(compiled, z, t, at.normal_sum)
+    sign = -1.0 if p.program.margin_index is not None else 1.0  # max_margin: the value is −p
+    compliance = servo = None
+    if m.servo_compliance is not None:  # K = (C_s + J C_q Jᵀ)⁻¹: on to the compliances
+        gC = -m.K @ gK @ m.K + at.direct.compliance
+        gC = 0.5 * (gC + gC.T)
+        gJ = gJ + 2.0 * gC @ m.J * m.servo_compliance
+        compliance, servo = sign * gC, sign * np.einsum("ij,ik,kj->j", m.J, gC, m.J)
+    return Adjoints(sign * gG, sign * gJ, compliance, servo, sign * rows, sign * friction, sign * torsion, t)
+
+
+def _equalities(compiled: CompiledGrasp, f_t: Array, z: Array) -> tuple[Array, Array]:
+    """``(λ, ν)`` from stationarity: in ``t``, ``a + λ + Gᵀν = 0`` with ``a = ∇_t f − Σ z_r ∂g_r/∂t``
+    (``C_r = −A_θ``'s t-columns); in ``Δq`` and ``Δu``, ``JᵀKλ = −b_q`` and ``GKλ = b_u``, the joints'
+    and the object's limits' pull. ``ν`` follows from the last; ``Kλ`` is then moved the least onto
+    the other two, which pin all of it but its preload part: the multipliers' round-off in ``a``,
+    times a stiff ``K``, would otherwise be forces of their own."""
+    d, p = compiled.decomposition, compiled.clarabel.parametric
+    m, l = d.matrices, len(d.E)
+    a = f_t + p.A_t[:, :l].T @ z
+    b_u = -p.A_t[:, -6:].T @ z
+    KGt = m.K @ m.G.T
+    M, rhs = m.G @ KGt, -(b_u + KGt.T @ a)
+    nu = np.linalg.solve(M, rhs) if d.rank_G == 6 else np.linalg.lstsq(M, rhs, rcond=None)[0]
+    pull = m.K @ (-a - m.G.T @ nu)
+    H = np.vstack([m.J.T, m.G])
+    off = H @ pull - np.concatenate([-_joint_pull(p.program.row_labels, z, m.J.shape[1]), b_u])
+    pull = pull - np.linalg.lstsq(H, off, rcond=None)[0]
+    return np.asarray(m.compliance @ pull, dtype=float), np.asarray(nu, dtype=float)
+
+
+def _joint_pull(labels: tuple[tuple[str, int, int], ...], z: Array, q: int) -> Array:
+    """``b_q`` (q,): ``Σ z_r ∂g_r/∂Δq`` of the joint displacement and position rows."""
+    out = np.zeros(q)
+    for r, (kind, _, j) in enumerate(labels):
+        if kind in ("joint_displacement_max", "joint_position_max"):
+            out[j] -= z[r]
+        elif kind in ("joint_displacement_min", "joint_position_min"):
+            out[j] += z[r]
+    return out
+
+
+def _state(d: Decomposition, solution: Array | None, theta: Array, e: int, r: int) -> tuple[Array, Array, Array]:
+    """``(t, Δq, Δu)`` of the optimum ``solution`` = (y, z): the forces, the set-points' change and the
+    object's whole displacement from the reference state, with the fiber's ``z`` where the program
+    moves along it."""
+    l = len(d.E)
+    assert solution is not None
+    y, along = solution[:e], solution[e : e + r]
+    t0, y0, u_w = theta[:l], theta[l : l + e], theta[-6:]
+    dq = d.active_to_joints @ (y - y0) + d.fiber[:, :r] @ along
+    du = u_w + d.active_to_object @ (y - y0) + d.fiber_to_object[:, :r] @ along
+    return t0 + d.E @ y, dq, du
+
+
+def _objective(kind: str, d: Decomposition, t: Array, t_c: Array, normal_rows: Array) -> tuple[Array, _Direct]:
+    """``∇_t f`` of the physical objective and its direct adjoints. ``normal_rows``: Σ f_n's row
+    over ``t`` (the program's own)."""
+    m = d.matrices
+    if kind == "normal_sum":
+        return normal_rows, _Direct()
+    if kind == "squared":
+        return 2.0 * t, _Direct()
+    if kind == "min_effort":  # ‖Jᵀt‖²
+        tau = m.J.T @ t
+        return 2.0 * m.J @ tau, _Direct(J=2.0 * np.outer(t, tau))
+    if kind == "min_change":
+        return _change(d, t, t_c)
+    return np.zeros(len(t)), _Direct()  # max_margin: the objective is −s
+
+
+def _change(d: Decomposition, t: Array, t_c: Array) -> tuple[Array, _Direct]:
+    """``min_change``'s ``‖y − y0‖²`` as ``‖S⁻¹ Π (t − t_c)‖²``: ``E = S Ẽ`` with ``Ẽ`` orthonormal
+    and ``Π = I − G_K⁺ G`` the active part of a balanced change; ``S`` scales moments by the length
+    scale ``L`` (docs/method.md, the decomposition)."""
+    m = d.matrices
+    G, K, Gp = m.G, m.K, d.GK_pinv
+    Pi = np.eye(len(t)) - Gp @ G
+    u = t - t_c
+    scale = 1.0 / m.unit_scale
+    v = scale * (Pi @ u)
+    w = scale * v
+    Gamma = 2.0 * np.outer(w, u)  # ∂f/∂Π
+    Mi = np.linalg.inv(G @ K @ G.T)
+    Phi = Gamma @ G.T
+    g_M = Gp.T @ Phi @ Mi
+    gG = -(Mi @ Phi.T @ K) + g_M @ G @ K + g_M.T @ G @ K - Gp.T @ Gamma
+    gK = -(Phi @ Mi @ G) + G.T @ g_M @ G
+    gL = -2.0 * float(v[m.is_moment] @ v[m.is_moment]) / m.length_scale
+    gC, tie = np.zeros_like(K), None
+    if gL:
+        gG, gC, tie = _length_scale(m, gL, gG, gC)
+    return 2.0 * Pi.T @ w, _Direct(G=gG, K=gK, compliance=gC, kink=tie)
+
+
+def _length_scale(m, gL: float, gG: Array, gC: Array) -> tuple[Array, Array, str | None]:  # type: ignore[no-untyped-def]
+    """Add ``gL dL`` to the adjoints: ``L`` is the longest moment arm of a force column of ``G`` or
+    ``sqrt(mean c_linear / mean c_angular)`` (solver/kernels/matrices.pyx), whichever is larger;
+    where two tie, the reason there is no derivative."""
+    forces = ~m.is_moment
+    arms = np.linalg.norm(m.G[3:], axis=0) * forces
+    c = np.diag(m.compliance)
+    linear, angular = float(c[forces].mean()), float(c[m.is_moment].mean())
+    ratio = float(np.sqrt(linear / angular)) if forces.any() and angular > 0 else 0.0
+    candidates = np.append(arms, ratio)
+    top = int(np.argmax(candidates))
+    L = candidates[top]
+    gG, gC = gG.copy(), gC.copy()
+    if top < len(arms):
+        gG[3:, top] += gL * m.G[3:, top] / L
+    else:  # d ratio = ratio/2 (d mean_lin / mean_lin − d mean_ang / mean_ang)
+        idx = np.arange(len(c))
+        gC[idx[forces], idx[forces]] += gL * 0.5 * L / (linear * forces.sum())
+        gC[idx[m.is_moment], idx[m.is_moment]] -= gL * 0.5 * L / (angular * m.is_moment.sum())
+    tie = None
+    if int((candidates >= L * (1.0 - TIE)).sum()) > 1:
+        tie = "min_change's metric scales moments by the grasp's length scale, and two of its candidates tie"
+    return gG, gC, tie
+
+
+def _torque_weights(labels: tuple[tuple[str, int, int], ...], z: Array, q: int) -> Array:
+    """``ζ`` (q,): the torque rows' ``−Σ z_r g_r`` is ``ζ·(Jᵀ t)`` (``τ_max − τ_j ≥ 0``, ``τ_j + τ_max ≥ 0``)."""
+    out = np.zeros(q)
+    for r, (kind, _, j) in enumerate(labels):
+        if kind == "joint_torque_max":
+            out[j] += z[r]
+        elif kind == "joint_torque_min":
+            out[j] -= z[r]
+    return out
+
+
+def contact_rows(m, i: int) -> Array:  # type: ignore[no-untyped-def]
+    """Contact ``i``'s rows over its block of ``t`` (4, b): ``(f·n, f·o1, f·o2, m·n)``."""
+    b = m.blocks[i]
+    S = m.wrench_map[6 * i : 6 * i + 6, b]
+    n, (o1, o2) = m.normals[i], m.tangents[i]
+    return np.vstack([n @ S[:3], o1 @ S[:3], o2 @ S[:3], n @ S[3:]])
+
+
+def _contact_rows(compiled: CompiledGrasp, z: Array, t: Array, normal_sum: float) -> tuple[Array, Array, Array]:
+    """Per contact, the weights of ``dR·t_i`` (k, 4) and the partials in μ and in μ/γ (k,).
+
+    A contact's margin rows (the cone's, or a pyramid's facets) are combinations of its scalars
+    ``(μ f_n, f·o1, f·o2, (μ/γ) m_n)``: their multipliers' pull ``Σ z_r C_r`` on its forces is
+    ``Ωᵀ B`` with ``B`` those scalars' rows, which gives ``Ω`` (a cone: its multipliers)."""
+    p = compiled.clarabel.parametric
+    m = compiled.decomposition.matrices
+    k, l = len(m.models), len(t)
+    pull = np.zeros((k, l))  # Σ z_r C_r over each contact's margin rows; C_r = −A_θ's t-columns
+    normal = np.zeros(k)  # the normal force rows' weight on f_n
+    for r, (label, i, _) in enumerate(p.program.row_labels):
+        if label == "margin":
+            pull[i] -= z[r] * p.A_t[r, :l]
+        elif label == "normal_force_min":
+            normal[i] += z[r]
+        elif label == "normal_force_max":
+            normal[i] -= z[r]
+    rows, friction, torsion = np.zeros((k, 4)), np.zeros(k), np.zeros(k)
+    for i, model in enumerate(m.models):
+        R = contact_rows(m, i)
+        Rt = R @ t[m.blocks[i]]
+        rows[i, 0] = normal_sum - normal[i]
+        if m.bonded[i]:
+            continue
+        frictional = model != "frictionless"
+        scale = np.array([m.friction[i] if frictional else 1.0, 1.0, 1.0, m.torsion[i]])
+        used = [0, 1, 2, 3] if model == "soft_finger" else ([0, 1, 2] if frictional else [0])
+        B = scale[used, None] * R[used]
+        omega = np.zeros(4)
+        omega[used] = np.linalg.lstsq(B.T, pull[i, m.blocks[i]], rcond=None)[0]
+        rows[i] -= omega * scale
+        if frictional:
+            friction[i], torsion[i] = -omega[0] * Rt[0], -omega[3] * Rt[3]
+    return rows, friction, torsion

@@ -1,0 +1,239 @@
+"""The objective's derivative in the geometry (solve(spec, gradients=True)'s ``contacts`` and
+``joints``) against central differences of solve() on perturbed specs, on the paper's grasps, the
+simulator's, the URDF hand's and random ones; and the kinks, which are null and real.
+
+The differences resolve a derivative only as far as the answers they difference are exact, so
+the references here solve with Clarabel's tolerances at 1e-13 (the solver under test runs with
+the same settings: both sides see the same program) and take Richardson's combination of two
+steps, which cancels the step's square."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+import pytest
+from graspopt import solver
+from graspopt.solver import parse_spec
+from graspopt.solver.model.examples import example
+from graspopt.solver.optimisation.backends import clarabel_
+from hypothesis import Phase, given, settings
+
+from tests.strategies import fingertip_specs, solve_specs
+
+
+@pytest.fixture
+def tight(monkeypatch):
+    """Clarabel at 1e-13 (gap and feasibility), with the compiled grasps built afresh."""
+    plain = clarabel_.settings
+
+    def settings_(*args, **kwargs):
+        s = plain(*args, **kwargs)
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-13
+        s.tol_ktratio, s.max_iter = 1e-10, 400
+        return s
+
+    monkeypatch.setattr(clarabel_, "settings", settings_)
+    from graspopt.solver import cache
+
+    cache.shared.clear()
+    yield
+    cache.shared.clear()
+
+
+def _value(spec: dict[str, Any]) -> float:
+    return solver.solve(spec)["objective"]["value"]
+
+
+def _richardson(f, h: float) -> float:  # type: ignore[no-untyped-def]
+    """``f(h)`` a central difference with step ``h``: the combination without its ``h²`` term."""
+    return (4.0 * f(h / 2) - f(h)) / 3.0
+
+
+def _moved(spec: dict[str, Any], path: tuple[Any, ...], by: float) -> dict[str, Any]:
+    out = copy.deepcopy(spec)
+    at = out
+    for k in path[:-1]:
+        at = at[k]
+    at[path[-1]] = at[path[-1]] + by
+    return out
+
+
+def _along(spec: dict[str, Any], path: tuple[Any, ...], h: float) -> float:
+    return _richardson(lambda s: (_value(_moved(spec, path, s)) - _value(_moved(spec, path, -s))) / (2 * s), h)
+
+
+def _turned(spec: dict[str, Any], i: int, toward: np.ndarray, h: float) -> float:
+    """The central difference of the value as contact ``i``'s unit normal turns toward ``toward``."""
+    n = np.asarray(parse_spec(spec).contacts[i].normal)
+
+    def at(a: float) -> float:
+        out = copy.deepcopy(spec)
+        out["contacts"][i]["normal"] = (np.cos(a) * n + np.sin(a) * toward).tolist()
+        return _value(out)
+
+    return _richardson(lambda s: (at(s) - at(-s)) / (2 * s), h)
+
+
+def _pairs(spec: dict[str, Any], g: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """Every number of the geometry's block that is given, and its central difference."""
+    from graspopt.solver.results.compiled import compiled_of
+
+    m = compiled_of(parse_spec(spec)).decomposition.matrices
+    got, want = [], []
+    for i, c in enumerate(g["contacts"]):
+        given = spec["contacts"][i]
+        for a, v in enumerate(c["position"] or []):
+            if v is not None:
+                got.append(v)
+                want.append(_along(spec, ("contacts", i, "position", a), 1e-6))
+        for o in m.tangents[i]:
+            if all(v is not None or abs(x) < 1e-12 for v, x in zip(c["normal"], o, strict=True)):
+                got.append(sum((v or 0.0) * x for v, x in zip(c["normal"], o, strict=True)))
+                want.append(_turned(spec, i, o, 1e-6))
+        for key, h in (("friction", 1e-6), ("torsional_friction", 1e-3 * (given.get("torsional_friction") or 1))):
+            if c[key] is not None:
+                got.append(c[key])
+                want.append(_along(spec, ("contacts", i, key), h))
+        for key, v in (c["compliance"] or {}).items():
+            if v is not None:
+                got.append(v)
+                want.append(_along(spec, ("contacts", i, "compliance", key), 1e-2 * given["compliance"][key]))
+    for j, joint in enumerate(g["joints"]):
+        if joint["stiffness"] is not None and "joints" in spec:
+            got.append(joint["stiffness"])
+            want.append(_along(spec, ("joints", j, "stiffness"), 1e-3 * spec["joints"][j]["stiffness"]))
+    return np.array(got), np.array(want)
+
+
+def _agrees(spec: dict[str, Any]) -> dict[str, Any]:
+    """The block's geometry agrees with central differences to 1e-4 of the gradient's norm (of 1e-2
+    of the value where the gradient is smaller: the differences' own round-off, 1e-13 of the value
+    over steps of 1e-6, is then the larger)."""
+    r = solver.solve(spec, gradients=True)
+    g = r["gradients"]
+    assert g["contacts"] is not None, g["reason"]
+    got, want = _pairs(spec, g)
+    assert len(got)
+    floor = 1e-2 * max(1.0, abs(r["objective"]["value"]))
+    if r["analysis"]["rank_G"] < 6:  # coincident contacts (hypothesis's simplest fingers): no positions
+        assert all(c["normal"] == [None] * 3 for c in g["contacts"]) and "rank" in g["reason"]
+    err = float(np.abs(got - want).max()) / max(float(np.linalg.norm(want)), floor)
+    worst = int(np.argmax(np.abs(got - want)))
+    assert err <= 1e-4, (err, worst, got[worst], want[worst], len(got))
+    return g
+
+
+@pytest.mark.parametrize(
+    ("name", "objective"),
+    [
+        ("paper-4.1", None),
+        ("paper-4.2", None),
+        ("paper-4.3", None),
+        ("paper-4.4", None),
+        ("paper-4.4", {"kind": "min_force", "margin": 0.5}),
+        ("paper-4.4", {"kind": "min_effort", "margin": 0.2}),
+        ("paper-4.4", {"kind": "min_change", "margin": 1.0}),
+        ("paper-4.4-small-motion", None),
+        ("mujoco-three-finger-box", None),
+        ("allegro-fingertip", None),
+    ],
+)
+def test_the_geometrys_derivatives_are_the_central_differences_of_solve(tight, name, objective):
+    _agrees(example(name) | ({"objective": objective} if objective else {}))
+
+
+@settings(max_examples=8, phases=[Phase.explicit, Phase.generate])
+@given(fingertip_specs(fingers=3))
+def test_random_fingertip_grasps_derivatives_are_the_central_differences(spec):
+    with pytest.MonkeyPatch.context() as mp:
+        _tightened(mp)
+        r = solver.solve(spec)
+        if r["status"] == "optimal":
+            _agrees(spec)
+
+
+@settings(max_examples=8, phases=[Phase.explicit, Phase.generate])
+@given(solve_specs(max_contacts=4))
+def test_random_whole_limb_grasps_derivatives_are_the_central_differences(spec):
+    with pytest.MonkeyPatch.context() as mp:
+        _tightened(mp)
+        r = solver.solve(spec, gradients=True)
+        if r["status"] == "optimal" and r["gradients"]["contacts"] is not None:
+            _agrees(spec)
+
+
+def _tightened(mp: pytest.MonkeyPatch) -> None:
+    """The fixture's settings inside a hypothesis example (fixtures run once per test)."""
+    from graspopt.solver import cache
+
+    plain = clarabel_.settings
+
+    def settings_(*args, **kwargs):
+        s = plain(*args, **kwargs)
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-13
+        s.tol_ktratio, s.max_iter = 1e-10, 400
+        return s
+
+    mp.setattr(clarabel_, "settings", settings_)
+    cache.shared.clear()
+
+
+@settings(max_examples=40)
+@given(solve_specs(max_contacts=4))
+def test_at_most_a_quarter_of_random_optima_lack_a_derivative_and_those_say_why(spec):
+    g = solver.solve(spec, gradients=True)
+    _TALLY.append(g["status"] == "optimal" and not g["gradients"]["differentiable"])
+    if not g["gradients"]["differentiable"]:
+        assert g["gradients"]["reason"]
+
+
+_TALLY: list[bool] = []
+
+
+def test_the_tally_of_random_optima_without_a_derivative():
+    """Runs after the sampler above (pytest keeps a file's order)."""
+    assert _TALLY and sum(_TALLY) <= len(_TALLY) / 4, (sum(_TALLY), len(_TALLY))
+
+
+def test_a_planar_grasps_kinks_are_null_and_real(tight):
+    """Paper 4.4 is planar, and contact c2 sits at its cone's vertex (no tangential force): moving
+    anything out of the plane lowers the margin on both sides. Those numbers are null, the reason
+    says why, and the one-sided differences show the kink."""
+    spec = example("paper-4.4")
+    g = solver.solve(spec, gradients=True)["gradients"]
+    assert not g["differentiable"] and "not independent (contact c2 slips)" in g["reason"]
+    assert g["load"][0] is None and g["contacts"][1]["position"][0] is None
+    assert None not in g["contacts"][1]["position"][1:]
+    v, h = _value(spec), 1e-5
+    right = (_value(_moved(spec, ("contacts", 1, "position", 0), h)) - v) / h
+    left = (v - _value(_moved(spec, ("contacts", 1, "position", 0), -h))) / h
+    assert right < -100.0 < 100.0 < left  # a ridge: −790 on one side, +790 on the other
+
+
+def test_a_wrong_sign_breaks_the_agreement(tight, monkeypatch):
+    """The comparison can fail: the equalities' multiplier ν with its sign flipped."""
+    from graspopt.solver.results import adjoints
+
+    plain = adjoints._equalities
+
+    def flipped(*args):  # type: ignore[no-untyped-def]
+        lam, nu = plain(*args)
+        return lam, -nu
+
+    monkeypatch.setattr(adjoints, "_equalities", flipped)
+    with pytest.raises(AssertionError):
+        _agrees(example("paper-4.1"))
+
+
+def test_matrix_forms_have_no_positions_and_k_given_whole_no_compliances():
+    g = solver.solve(example("mujoco-three-finger-box"), gradients=True)["gradients"]
+    assert all(c["position"] is None for c in g["contacts"])
+    spec = example("paper-4.1")
+    s = parse_spec(spec)
+    from graspopt.solver import grasp_matrices
+
+    whole = spec | {"stiffness_matrix": grasp_matrices(s).K.tolist()}
+    g = solver.solve(whole, gradients=True)["gradients"]
+    assert all(c["compliance"] is None for c in g["contacts"]) and all(j["stiffness"] is None for j in g["joints"])
