@@ -100,7 +100,7 @@ def adjoints(compiled: CompiledGrasp, at: Point) -> Adjoints:
     t, dq, du, z, lam = at.t, at.dq, at.du, at.z, at.lam
     K_lam = m.K @ lam
     gG = np.outer(at.nu, t) + np.outer(du, K_lam) + at.direct.G
-    gJ = -np.outer(K_lam, dq) + np.outer(t, _torque_weights(p.program.row_labels, z, m.J.shape[1])) + at.direct.J
+    gJ = -np.outer(K_lam, dq) + np.outer(t, tables(compiled).torque @ z) + at.direct.J
     gK = -np.outer(lam, m.J @ dq - m.G.T @ du) + at.direct.K
     rows, friction, torsion = _contact_rows(compiled, z, t, at.normal_sum)
     sign = -1.0 if p.program.margin_index is not None else 1.0  # max_margin: the value is −p
@@ -119,29 +119,14 @@ def _equalities(compiled: CompiledGrasp, f_t: Array, z: Array) -> tuple[Array, A
     and the object's limits' pull. ``ν`` follows from the last; ``Kλ`` is then moved the least onto
     the other two, which pin all of it but its preload part: the multipliers' round-off in ``a``,
     times a stiff ``K``, would otherwise be forces of their own."""
-    d, p = compiled.decomposition, compiled.clarabel.parametric
-    m, l = d.matrices, len(d.E)
-    a = f_t + p.A_t[:, :l].T @ z
-    b_u = -p.A_t[:, -6:].T @ z
-    KGt = m.K @ m.G.T
-    M, rhs = m.G @ KGt, -(b_u + KGt.T @ a)
-    nu = np.linalg.solve(M, rhs) if d.rank_G == 6 else np.linalg.lstsq(M, rhs, rcond=None)[0]
+    m, tab = compiled.decomposition.matrices, tables(compiled)
+    a = f_t + tab.A_t.T @ z
+    b_u = -tab.A_u.T @ z
+    nu = -(tab.M_pinv @ (b_u + tab.KGt.T @ a))
     pull = m.K @ (-a - m.G.T @ nu)
-    H = np.vstack([m.J.T, m.G])
-    off = H @ pull - np.concatenate([-_joint_pull(p.program.row_labels, z, m.J.shape[1]), b_u])
-    pull = pull - np.linalg.lstsq(H, off, rcond=None)[0]
+    off = tab.H @ pull - np.concatenate([-(tab.joint @ z), b_u])
+    pull = pull - tab.H_pinv @ off
     return np.asarray(m.compliance @ pull, dtype=float), np.asarray(nu, dtype=float)
-
-
-def _joint_pull(labels: tuple[tuple[str, int, int], ...], z: Array, q: int) -> Array:
-    """``b_q`` (q,): ``Σ z_r ∂g_r/∂Δq`` of the joint displacement and position rows."""
-    out = np.zeros(q)
-    for r, (kind, _, j) in enumerate(labels):
-        if kind in ("joint_displacement_max", "joint_position_max"):
-            out[j] -= z[r]
-        elif kind in ("joint_displacement_min", "joint_position_min"):
-            out[j] += z[r]
-    return out
 
 
 def _state(d: Decomposition, solution: Array | None, theta: Array, e: int, r: int) -> tuple[Array, Array, Array]:
@@ -222,57 +207,94 @@ def _length_scale(m, gL: float, gG: Array, gC: Array) -> tuple[Array, Array, str
     return gG, gC, tie
 
 
-def _torque_weights(labels: tuple[tuple[str, int, int], ...], z: Array, q: int) -> Array:
-    """``ζ`` (q,): the torque rows' ``−Σ z_r g_r`` is ``ζ·(Jᵀ t)`` (``τ_max − τ_j ≥ 0``, ``τ_j + τ_max ≥ 0``)."""
-    out = np.zeros(q)
-    for r, (kind, _, j) in enumerate(labels):
-        if kind == "joint_torque_max":
-            out[j] += z[r]
-        elif kind == "joint_torque_min":
-            out[j] -= z[r]
-    return out
-
-
-def contact_rows(m, i: int) -> Array:  # type: ignore[no-untyped-def]
-    """Contact ``i``'s rows over its block of ``t`` (4, b): ``(f·n, f·o1, f·o2, m·n)``."""
-    b = m.blocks[i]
-    S = m.wrench_map[6 * i : 6 * i + 6, b]
-    n, (o1, o2) = m.normals[i], m.tangents[i]
-    return np.vstack([n @ S[:3], o1 @ S[:3], o2 @ S[:3], n @ S[3:]])
-
-
 def _contact_rows(compiled: CompiledGrasp, z: Array, t: Array, normal_sum: float) -> tuple[Array, Array, Array]:
     """Per contact, the weights of ``dR·t_i`` (k, 4) and the partials in μ and in μ/γ (k,).
 
     A contact's margin rows (the cone's, or a pyramid's facets) are combinations of its scalars
     ``(μ f_n, f·o1, f·o2, (μ/γ) m_n)``: their multipliers' pull ``Σ z_r C_r`` on its forces is
     ``Ωᵀ B`` with ``B`` those scalars' rows, which gives ``Ω`` (a cone: its multipliers)."""
-    p = compiled.clarabel.parametric
-    m = compiled.decomposition.matrices
-    k, l = len(m.models), len(t)
-    pull = np.zeros((k, l))  # Σ z_r C_r over each contact's margin rows; C_r = −A_θ's t-columns
-    normal = np.zeros(k)  # the normal force rows' weight on f_n
-    for r, (label, i, _) in enumerate(p.program.row_labels):
-        if label == "margin":
-            pull[i] -= z[r] * p.A_t[r, :l]
-        elif label == "normal_force_min":
-            normal[i] += z[r]
-        elif label == "normal_force_max":
-            normal[i] -= z[r]
-    rows, friction, torsion = np.zeros((k, 4)), np.zeros(k), np.zeros(k)
+    tab = tables(compiled)
+    omega = (tab.omega @ (-(tab.A_t.T @ (tab.is_margin * z)))).reshape(-1, 4)  # C_r = −A_θ's t-columns
+    rows = -omega * tab.scale
+    rows[:, 0] += normal_sum - tab.normal @ z
+    Rt = (tab.R * t) @ tab.blocks.T  # (4, k): each contact's scalars
+    return rows, -omega[:, 0] * Rt[0] * tab.frictional, -omega[:, 3] * Rt[3] * tab.frictional
+
+
+@dataclass(frozen=True)
+class Tables:
+    """What the adjoints read of a compiled grasp, made once: the program's ``A_θ`` columns of
+    ``t0`` and ``u_w``; per row which limit it is (``is_margin``; ``normal`` (k, rows) +1 on a
+    contact's f_min row, −1 on its f_max; ``torque`` and ``joint`` (q, rows) the signs with which
+    ``Jᵀt`` and ``Δq`` enter); the contacts' rows ``R`` (4, l), block indicator (k, l), each row's
+    scale ``(μ, 1, 1, μ/γ)`` (k, 4), whether it is frictional, and ``omega`` (4k, l) taking a pull
+    on ``t`` to each contact's ``Ω``; ``K Gᵀ``, ``(G K Gᵀ)⁺``, ``H = [Jᵀ; G]`` and ``H⁺``."""
+
+    A_t: Array
+    A_u: Array
+    is_margin: Array
+    normal: Array
+    torque: Array
+    joint: Array
+    R: Array
+    blocks: Array
+    scale: Array
+    frictional: Array
+    omega: Array
+    KGt: Array
+    M_pinv: Array
+    H: Array
+    H_pinv: Array
+
+
+def tables(compiled: CompiledGrasp) -> Tables:
+    """The compiled grasp's :class:`Tables`, made on first use."""
+    made = compiled.memo.get("adjoint tables")
+    if made is None:
+        made = compiled.memo.setdefault("adjoint tables", _tables(compiled))
+    return made
+
+
+def _pinv(M: Array) -> Array:
+    return np.asarray(np.linalg.pinv(M), dtype=float)
+
+
+def _tables(compiled: CompiledGrasp) -> Tables:
+    p, m = compiled.clarabel.parametric, compiled.decomposition.matrices
+    l, (k, q) = m.J.shape[0], (len(m.models), m.J.shape[1])
+    labels = p.program.row_labels
+    n = len(labels)
+    is_margin, normal, torque, joint = np.zeros(n), np.zeros((k, n)), np.zeros((q, n)), np.zeros((q, n))
+    signs = {"normal_force_min": 1.0, "normal_force_max": -1.0, "joint_torque_max": 1.0, "joint_torque_min": -1.0,
+             "joint_displacement_max": -1.0, "joint_position_max": -1.0, "joint_displacement_min": 1.0,
+             "joint_position_min": 1.0}  # fmt: skip
+    for r, (kind, i, j) in enumerate(labels):
+        if kind == "margin":
+            is_margin[r] = 1.0
+        elif kind.startswith("normal_force"):
+            normal[i, r] = signs[kind]
+        elif kind.startswith("joint_torque"):
+            torque[j, r] = signs[kind]
+        elif kind in signs:
+            joint[j, r] = signs[kind]
+    R, blocks, scale = np.zeros((4, l)), np.zeros((k, l)), np.zeros((k, 4))
+    omega, frictional = np.zeros((4 * k, l)), np.zeros(k)
     for i, model in enumerate(m.models):
-        R = contact_rows(m, i)
-        Rt = R @ t[m.blocks[i]]
-        rows[i, 0] = normal_sum - normal[i]
+        b = m.blocks[i]
+        S = m.wrench_map[6 * i : 6 * i + 6, b]
+        n_i, (o1, o2) = m.normals[i], m.tangents[i]
+        R[:, b] = np.vstack([n_i @ S[:3], o1 @ S[:3], o2 @ S[:3], n_i @ S[3:]])
+        blocks[i, b] = 1.0
+        frictional[i] = float(model in ("hard_finger", "soft_finger"))
+        scale[i] = [m.friction[i] if frictional[i] else 1.0, 1.0, 1.0, m.torsion[i]]
         if m.bonded[i]:
             continue
-        frictional = model != "frictionless"
-        scale = np.array([m.friction[i] if frictional else 1.0, 1.0, 1.0, m.torsion[i]])
-        used = [0, 1, 2, 3] if model == "soft_finger" else ([0, 1, 2] if frictional else [0])
-        B = scale[used, None] * R[used]
-        omega = np.zeros(4)
-        omega[used] = np.linalg.lstsq(B.T, pull[i, m.blocks[i]], rcond=None)[0]
-        rows[i] -= omega * scale
-        if frictional:
-            friction[i], torsion[i] = -omega[0] * Rt[0], -omega[3] * Rt[3]
-    return rows, friction, torsion
+        used = [0, 1, 2, 3] if model == "soft_finger" else ([0, 1, 2] if frictional[i] else [0])
+        B = scale[i, used, None] * R[used][:, b]
+        omega[4 * i + np.array(used), b] = np.linalg.pinv(B.T)
+    KGt = m.K @ m.G.T
+    H = np.vstack([m.J.T, m.G])
+    return Tables(
+        np.ascontiguousarray(p.A_t[:, :l]), np.ascontiguousarray(p.A_t[:, -6:]), is_margin, normal, torque, joint,
+        R, blocks, scale, frictional, omega, KGt, _pinv(m.G @ KGt), H, _pinv(H),
+    )  # fmt: skip

@@ -89,9 +89,7 @@ def gradients(
     main = _block(spec, compiled, forces, d_theta, at)
     moves = [_block(spec, compiled, forces, zeta @ p.A_t, at and dual_response(compiled, at, zeta))
              for zeta in family.T]  # fmt: skip
-    for step in face.T:
-        back = step if p.coordinates is None else np.concatenate([p.coordinates @ step[: len(p.coordinates)],
-                                                                  step[len(p.coordinates) :]])  # fmt: skip
+    for step, back in _moving(p, face):
         moves.append(_block(spec, compiled, forces, step @ p.P_t, at and primal_response(compiled, at, back, kind)))
     kinked = _kinked(main, moves)
     out |= _unflattened(spec, compiled, main, kinked, forces is not None, at is not None)
@@ -108,6 +106,14 @@ def gradients(
         )
     out["differentiable"] = out["reason"] is None
     return out
+
+
+def _moving(p: ParametricProgram, face: Array) -> list[tuple[Array, Array]]:
+    """The optimal face's directions, as stated and in ``(y, z, …)``. The fiber's ``z`` moving alone
+    counts: it moves no force, but the joints and the object, whose derivatives it can move."""
+    k = p.program.n_y
+    back = face if p.coordinates is None else np.vstack([p.coordinates @ face[:k], face[k:]])
+    return list(zip(face.T, back.T, strict=True))
 
 
 def _block(spec: GraspSpec, compiled: CompiledGrasp, forces: Array | None, d_theta: Array, at: Point | None) -> Array:
