@@ -237,3 +237,60 @@ def test_matrix_forms_have_no_positions_and_k_given_whole_no_compliances():
     whole = spec | {"stiffness_matrix": grasp_matrices(s).K.tolist()}
     g = solver.solve(whole, gradients=True)["gradients"]
     assert all(c["compliance"] is None for c in g["contacts"]) and all(j["stiffness"] is None for j in g["joints"])
+
+
+def _configured(spec: dict[str, Any], joint: str, by: float) -> dict[str, Any]:
+    """``spec`` with ``robot.configuration[joint]`` moved by ``by``, its contact points and normals
+    carried with their links (pinocchio's forward kinematics, the base frame the root's)."""
+    import pinocchio as pin
+    from graspopt.solver.kinematics.resolve import kinematics_of
+
+    before = parse_spec(spec)
+    moved = copy.deepcopy(spec)
+    moved["robot"]["configuration"][joint] = moved["robot"]["configuration"].get(joint, 0.0) + by
+    after = parse_spec(moved)
+    out = []
+    for s in (before, after):
+        kin = kinematics_of(s)
+        data = kin.model.createData()
+        pin.framesForwardKinematics(kin.model, data, kin.q)
+        out.append((kin.model, data))
+    for c in moved["contacts"]:
+        if c["link"] is None:
+            continue
+        fid = out[0][0].getFrameId(c["link"])
+        M0, M1 = out[0][1].oMf[fid], out[1][1].oMf[fid]
+        R = M1.rotation @ M0.rotation.T
+        c["position"] = (M1.translation + R @ (np.asarray(c["position"]) - M0.translation)).tolist()
+        c["normal"] = (R @ np.asarray(c["normal"])).tolist()
+    return moved
+
+
+@pytest.mark.parametrize("name", ["allegro-fingertip", "allegro-power"])
+def test_the_configurations_derivative_is_the_central_difference_with_the_points_on_their_links(tight, name):
+    """The Allegro fingertip grasp: each actuated joint turned, its fingers' contacts carried along.
+    The shipped fingertip spec has joints at their URDF limits, where the fiber (a fourth joint per
+    three-component tip) is free: those fingers' numbers are null. With the limits ignored, every
+    joint has its derivative. The power grasp holds a preload (p = 14), through which the joints'
+    own turn of the displacement columns enters."""
+    if name == "allegro-fingertip":
+        shipped = solver.solve(example(name), gradients=True)["gradients"]
+        assert "not unique" in shipped["reason"]
+        assert sum(j["configuration"] is not None for j in shipped["joints"]) == 4
+    spec = example(name)
+    if name == "allegro-fingertip":
+        spec["robot"]["joint_limits"] = "ignore"
+    g = solver.solve(spec, gradients=True)["gradients"]
+    assert g["differentiable"], g["reason"]
+    got, want = [], []
+    for joint in g["joints"]:
+        if joint["configuration"] is None:
+            continue
+        name = joint["name"]
+        got.append(joint["configuration"])
+        want.append(_richardson(lambda h, n=name: (_value(_configured(spec, n, h))
+                                                   - _value(_configured(spec, n, -h))) / (2 * h), 1e-5))  # fmt: skip
+    got_, want_ = np.array(got), np.array(want)
+    assert len(got_) == 16 and np.abs(want_).max() > 0.1  # the joints move the value
+    err = float(np.abs(got_ - want_).max()) / float(np.linalg.norm(want_))
+    assert err <= 1e-4, (err, got_, want_)

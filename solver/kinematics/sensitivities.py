@@ -39,7 +39,8 @@ class Adjoints:
     symmetric) and ``servo`` (q,), the total and the servos' compliances (None where ``K`` is
     given whole); per contact ``rows`` (k, 4), the weights of ``dR·t_i`` for its rows ``R`` over
     ``t``, ``(f·n, f·o1, f·o2, m·n)``; ``friction`` and ``torsion`` (k,), the partials in μ and
-    μ/γ where the rows hold them. ``t`` (l,) [N, N·m] is the optimum's, which ``dR`` acts on."""
+    μ/γ where the rows hold them. ``t`` (l,) [N, N·m] is the optimum's, which ``dR`` acts on.
+    ``bounds`` (q,) is d value / d q through the URDF position limits' rows alone."""
 
     G: Array
     J: Array
@@ -49,6 +50,7 @@ class Adjoints:
     friction: Array
     torsion: Array
     t: Array
+    bounds: Array  # (q,): the URDF position limits' pull, d value / d q through q_min − q and q_max − q
 
 
 @dataclass(frozen=True)
@@ -69,13 +71,13 @@ def flat(adj: Adjoints, m: GraspMatrices) -> Array:
         xi[:, b] = np.outer(adj.rows[i], adj.t[b])
     C = np.zeros((l, l)) if adj.compliance is None else adj.compliance
     servo = np.zeros(q) if adj.servo is None else adj.servo
-    parts = [adj.G.ravel(), adj.J.ravel(), C.ravel(), xi.ravel(), adj.friction, adj.torsion, servo]
+    parts = [adj.G.ravel(), adj.J.ravel(), C.ravel(), xi.ravel(), adj.friction, adj.torsion, servo, adj.bounds]
     assert sum(len(p) for p in parts) == _width(l, q, k)
     return np.concatenate(parts)
 
 
 def _width(l: int, q: int, k: int) -> int:
-    return 6 * l + l * q + l * l + 4 * l + 2 * k + q
+    return 6 * l + l * q + l * l + 4 * l + 2 * k + 2 * q
 
 
 class _Rows:
@@ -84,12 +86,23 @@ class _Rows:
     def __init__(self, m: GraspMatrices) -> None:
         self.l, self.q, self.k = m.J.shape[0], m.J.shape[1], len(m.models)
         l, q = self.l, self.q
-        ends = np.cumsum([6 * l, l * q, l * l, 4 * l, self.k, self.k, q])
-        self.starts = dict(zip(("G", "J", "C", "R", "mu", "tau", "servo"), np.r_[0, ends[:-1]], strict=True))
+        ends = np.cumsum([6 * l, l * q, l * l, 4 * l, self.k, self.k, q, q])
+        names = ("G", "J", "C", "R", "mu", "tau", "servo", "bounds")
+        self.starts = dict(zip(names, np.r_[0, ends[:-1]], strict=True))
         self.rows: list[Array] = []
         self.layout: list[tuple[int, str, str | None]] = []
 
     def add(self, where: tuple[int, str, str | None], **parts: Array | dict[int, float]) -> None:
+        self.append(where, self.row(**parts))
+
+    def append(self, where: tuple[int, str, str | None], row: Array) -> None:
+        self.rows.append(row)
+        self.layout.append(where)
+
+    def find(self, where: tuple[int, str, str | None]) -> Array:
+        return self.rows[self.layout.index(where)]
+
+    def row(self, **parts: Array | dict[int, float]) -> Array:
         row = np.zeros(_width(self.l, self.q, self.k))
         for name, value in parts.items():
             start = int(self.starts[name])
@@ -98,8 +111,7 @@ class _Rows:
                     row[start + index] += v
             else:
                 row[start : start + value.size] += value.ravel()
-        self.rows.append(row)
-        self.layout.append(where)
+        return row
 
 
 def sensitivity_of(spec: GraspSpec, m: GraspMatrices) -> Sensitivity:
@@ -112,8 +124,52 @@ def sensitivity_of(spec: GraspSpec, m: GraspMatrices) -> Sensitivity:
     for j, _ in enumerate(names):
         if k is not None and np.isfinite(k[j]):  # C_q = 1/k
             rows.add((j, "stiffness", None), servo={j: -1.0 / k[j] ** 2})
+    if spec.robot is not None and D is not None:
+        for j in range(m.J.shape[1]):
+            rows.append((j, "configuration", None), _configuration_row(rows, spec, m, D, j))
     T = np.vstack(rows.rows) if rows.rows else np.zeros((0, _width(rows.l, rows.q, rows.k)))
     return Sensitivity(sparse.csr_array(T), tuple(rows.layout))  # each row is one contact's or joint's
+
+
+def _configuration_row(rows: _Rows, spec: GraspSpec, m: GraspMatrices, D: Array, k: int) -> Array:
+    """Actuated joint ``k``'s row, the contact points fixed on their links: each point moves by
+    ``ċ = D[:3, k]`` and its normal by ``ω × n`` (``ω = D[3:, k]``), which the positions' and the
+    normals' rows state; the displacement columns of the joints beyond ``k`` turn with ``ω`` besides
+    (``dD_j = ω × D_j``, less the ``ω_j × ċ`` that the point's own move already counts); and the URDF
+    position limits move by ``−dq``."""
+    out = rows.row(bounds={k: 1.0})
+    beyond = _beyond(spec)
+    for i, c in enumerate(spec.contacts):
+        moved, w = D[i, :3, k], D[i, 3:, k]
+        if c.link is None or not (moved.any() or w.any()):
+            continue
+        turned = np.cross(w, m.normals[i])
+        for a in range(3):
+            out = out + moved[a] * rows.find((i, "position", str(a))) + turned[a] * rows.find((i, "normal", str(a)))
+        dD = np.zeros((6, m.J.shape[1]))
+        for j in np.flatnonzero(beyond[k]):
+            dD[:3, j] = np.cross(w, D[i, :3, j]) - np.cross(D[i, 3:, j], moved)
+            dD[3:, j] = np.cross(w, D[i, 3:, j])
+        dJ = np.zeros(m.J.shape)
+        b = m.blocks[i]
+        dJ[b] = m.wrench_map[6 * i : 6 * i + 6, b].T @ dD
+        out = out + rows.row(J=dJ)
+    return out
+
+
+def _beyond(spec: GraspSpec) -> Array:
+    """(q, q): True where actuated joint ``j`` is ``k`` or lies beyond it (``k`` on its chain)."""
+    kin = kinematics_of(spec)
+    model = kin.model
+    ids = [model.getJointId(n) for n in kin.joint_names]
+    out = np.zeros((len(ids), len(ids)), dtype=bool)
+    for j, joint in enumerate(ids):
+        chain, at = set(), joint
+        while at > 0:
+            chain.add(at)
+            at = model.parents[at]
+        out[:, j] = [k in chain for k in ids]
+    return out
 
 
 def _link_point_jacobians(spec: GraspSpec) -> Array | None:
@@ -231,10 +287,10 @@ def unflattened(
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """The block's ``contacts`` and ``joints`` from the numbers of ``T``'s rows (None: a kink)."""
     contacts: list[dict[str, Any]] = [{"name": c.name} | dict.fromkeys(FIELDS) for c in spec.contacts]
-    joints: list[dict[str, Any]] = [{"name": n, "stiffness": None} for n in spec.joint_names]
+    joints: list[dict[str, Any]] = [{"name": n, "stiffness": None, "configuration": None} for n in spec.joint_names]
     for (index, field, key), v in zip(s.layout, numbers, strict=True):
-        if field == "stiffness":
-            joints[index]["stiffness"] = v
+        if field in ("stiffness", "configuration"):
+            joints[index][field] = v
         elif field in ("position", "normal"):
             contacts[index][field] = (contacts[index][field] or []) + [v]
         elif field == "compliance":

@@ -205,6 +205,10 @@ class JointGradient(_Model):
     stiffness: float | None = Field(
         description="d / d its servo stiffness [per N·m/rad or per N/m]; null where K is given whole."
     )
+    configuration: float | None = Field(
+        description="URDF form: d / d its value in robot.configuration, the contact points fixed on their links "
+        "[per rad or per m]; null in the other forms."
+    )
 
 
 class Gradients(_Model):

@@ -110,7 +110,8 @@ def adjoints(compiled: CompiledGrasp, at: Point) -> Adjoints:
         gC = 0.5 * (gC + gC.T)
         gJ = gJ + 2.0 * gC @ m.J * m.servo_compliance
         compliance, servo = sign * gC, sign * np.einsum("ij,ik,kj->j", m.J, gC, m.J)
-    return Adjoints(sign * gG, sign * gJ, compliance, servo, sign * rows, sign * friction, sign * torsion, t)
+    bounds = sign * (tables(compiled).position @ z)
+    return Adjoints(sign * gG, sign * gJ, compliance, servo, sign * rows, sign * friction, sign * torsion, t, bounds)
 
 
 def _equalities(compiled: CompiledGrasp, f_t: Array, z: Array) -> tuple[Array, Array]:
@@ -226,9 +227,10 @@ class Tables:
     """What the adjoints read of a compiled grasp, made once: the program's ``A_θ`` columns of
     ``t0`` and ``u_w``; per row which limit it is (``is_margin``; ``normal`` (k, rows) +1 on a
     contact's f_min row, −1 on its f_max; ``torque`` and ``joint`` (q, rows) the signs with which
-    ``Jᵀt`` and ``Δq`` enter); the contacts' rows ``R`` (4, l), block indicator (k, l), each row's
-    scale ``(μ, 1, 1, μ/γ)`` (k, 4), whether it is frictional, and ``omega`` (4k, l) taking a pull
-    on ``t`` to each contact's ``Ω``; ``K Gᵀ``, ``(G K Gᵀ)⁺``, ``H = [Jᵀ; G]`` and ``H⁺``."""
+    ``Jᵀt`` and ``Δq`` enter; ``position`` (q, rows) ``−∂g/∂q`` of the URDF position limits'
+    rows); the contacts' rows ``R`` (4, l), block indicator (k, l), each row's scale
+    ``(μ, 1, 1, μ/γ)`` (k, 4), whether it is frictional, and ``omega`` (4k, l) taking a pull on
+    ``t`` to each contact's ``Ω``; ``K Gᵀ``, ``(G K Gᵀ)⁺``, ``H = [Jᵀ; G]`` and ``H⁺``."""
 
     A_t: Array
     A_u: Array
@@ -236,6 +238,7 @@ class Tables:
     normal: Array
     torque: Array
     joint: Array
+    position: Array
     R: Array
     blocks: Array
     scale: Array
@@ -265,6 +268,7 @@ def _tables(compiled: CompiledGrasp) -> Tables:
     labels = p.program.row_labels
     n = len(labels)
     is_margin, normal, torque, joint = np.zeros(n), np.zeros((k, n)), np.zeros((q, n)), np.zeros((q, n))
+    position = np.zeros((q, n))  # −∂g_r/∂q_j of the URDF position limits' rows: q_max − q − Δq, Δq − q_min + q
     signs = {"normal_force_min": 1.0, "normal_force_max": -1.0, "joint_torque_max": 1.0, "joint_torque_min": -1.0,
              "joint_displacement_max": -1.0, "joint_position_max": -1.0, "joint_displacement_min": 1.0,
              "joint_position_min": 1.0}  # fmt: skip
@@ -277,6 +281,8 @@ def _tables(compiled: CompiledGrasp) -> Tables:
             torque[j, r] = signs[kind]
         elif kind in signs:
             joint[j, r] = signs[kind]
+        if kind.startswith("joint_position"):
+            position[j, r] = -signs[kind]
     R, blocks, scale = np.zeros((4, l)), np.zeros((k, l)), np.zeros((k, 4))
     omega, frictional = np.zeros((4 * k, l)), np.zeros(k)
     for i, model in enumerate(m.models):
@@ -296,5 +302,5 @@ def _tables(compiled: CompiledGrasp) -> Tables:
     H = np.vstack([m.J.T, m.G])
     return Tables(
         np.ascontiguousarray(p.A_t[:, :l]), np.ascontiguousarray(p.A_t[:, -6:]), is_margin, normal, torque, joint,
-        R, blocks, scale, frictional, omega, KGt, _pinv(m.G @ KGt), H, _pinv(H),
+        position, R, blocks, scale, frictional, omega, KGt, _pinv(m.G @ KGt), H, _pinv(H),
     )  # fmt: skip
