@@ -42,8 +42,11 @@ def tight(monkeypatch):
     cache.shared.clear()
 
 
+_SUBSPACE = ["active"]  # the subspace the references solve over (a test may set it)
+
+
 def _value(spec: dict[str, Any]) -> float:
-    return solver.solve(spec)["objective"]["value"]
+    return solver.solve(spec, subspace=_SUBSPACE[0])["objective"]["value"]
 
 
 def _richardson(f, h: float) -> float:  # type: ignore[no-untyped-def]
@@ -80,7 +83,7 @@ def _pairs(spec: dict[str, Any], g: dict[str, Any]) -> tuple[np.ndarray, np.ndar
     """Every number of the geometry's block that is given, and its central difference."""
     from graspopt.solver.results.compiled import compiled_of
 
-    m = compiled_of(parse_spec(spec)).decomposition.matrices
+    m = compiled_of(parse_spec(spec), _SUBSPACE[0]).decomposition.matrices
     got, want = [], []
     for i, c in enumerate(g["contacts"]):
         given = spec["contacts"][i]
@@ -111,7 +114,7 @@ def _agrees(spec: dict[str, Any]) -> dict[str, Any]:
     """The block's geometry agrees with central differences to 1e-4 of the gradient's norm (of 1e-2
     of the value where the gradient is smaller: the differences' own round-off, 1e-13 of the value
     over steps of 1e-6, is then the larger)."""
-    r = solver.solve(spec, gradients=True)
+    r = solver.solve(spec, subspace=_SUBSPACE[0], gradients=True)
     g = r["gradients"]
     assert g["contacts"] is not None, g["reason"]
     got, want = _pairs(spec, g)
@@ -294,3 +297,17 @@ def test_the_configurations_derivative_is_the_central_difference_with_the_points
     assert len(got_) == 16 and np.abs(want_).max() > 0.1  # the joints move the value
     err = float(np.abs(got_ - want_).max()) / float(np.linalg.norm(want_))
     assert err <= 1e-4, (err, got_, want_)
+
+
+@pytest.fixture
+def internal():
+    """The references solve over every internal force."""
+    _SUBSPACE[0] = "internal"
+    yield
+    _SUBSPACE[0] = "active"
+
+
+@pytest.mark.parametrize("name", ["paper-4.1", "paper-4.3", "allegro-power"])
+def test_over_every_internal_force_the_derivatives_are_the_central_differences_too(tight, internal, name):
+    """What a synthesis that ignores the defectivity would climb: solve(…, subspace="internal")."""
+    _agrees(example(name))

@@ -64,7 +64,11 @@ def optimum(compiled: CompiledGrasp, sol: Solution, theta: Array, forces: Array 
     objective. Its ``direct.kink`` says where the geometry has no derivative."""
     d, p = compiled.decomposition, compiled.clarabel.parametric
     l = len(d.E)
-    t, dq, du = _state(d, sol.y, theta, d.e, compiled.fiber_width)
+    if compiled.subspace == "internal":  # every internal force moves, and no joint: t = t0 + A y
+        q = d.matrices.J.shape[1]
+        t, dq, du = theta[:l] + d.A @ np.asarray(sol.y)[: d.h], np.zeros(q), np.zeros(6)
+    else:
+        t, dq, du = _state(d, sol.y, theta, d.e, compiled.fiber_width)
     f_t, direct = _objective(kind, d, t, np.zeros(l) if forces is None else forces, p.q_t[:l])
     lam, nu = _equalities(compiled, f_t, z)
     return Point(t, dq, du, z, lam, nu, direct, 1.0 if kind == "normal_sum" else 0.0)
@@ -82,10 +86,13 @@ def primal_response(compiled: CompiledGrasp, at: Point, step: Array, kind: str) 
     (the multipliers stay: on the face a quadratic objective's gradient does not move)."""
     d = compiled.decomposition
     e, r = d.e, compiled.fiber_width
-    dy, along = step[:e], step[e : e + r]
-    dt = d.E @ dy
-    dq = d.active_to_joints @ dy + d.fiber[:, :r] @ along
-    du = d.active_to_object @ dy + d.fiber_to_object[:, :r] @ along
+    if compiled.subspace == "internal":  # over every internal force: no joint moves
+        dt, dq, du = d.A @ step[: d.h], np.zeros_like(at.dq), np.zeros(6)
+    else:
+        dy, along = step[:e], step[e : e + r]
+        dt = d.E @ dy
+        dq = d.active_to_joints @ dy + d.fiber[:, :r] @ along
+        du = d.active_to_object @ dy + d.fiber_to_object[:, :r] @ along
     direct = _Direct()
     if kind == "min_effort":  # ‖Jᵀt‖²'s adjoint 2 t (Jᵀt)ᵀ, moved
         J = d.matrices.J

@@ -81,7 +81,11 @@ def gradients(
     z, family, face = polish.z, polish.family, optimal_face(p, s)
     obj = spec.objective
     kind = obj.norm if obj.kind == "min_force" else obj.kind
-    at: Point | None = optimum(compiled, sol, theta, forces, kind, z)
+    at: Point | None = None
+    if compiled.subspace == "internal" and kind == "min_change":
+        out["reason"] = "min_change over every internal force: no derivative in the geometry yet"
+    else:
+        at = optimum(compiled, sol, theta, forces, kind, z)
     if at is not None and at.direct.kink is not None:  # no derivative in the geometry
         out["reason"] = f"{at.direct.kink}: no derivative in the geometry"
         at = None

@@ -274,7 +274,7 @@ def solve(
         moment in its own frame, normal and two tangents (``contact_frame``).
     gradients
         Add the ``gradients`` block: the derivative of ``objective.value`` with respect to the
-        load and the current forces (docs/results.md, gradients).
+        load, the current forces and the grasp's numbers (docs/results.md, gradients).
 
     Returns
     -------
