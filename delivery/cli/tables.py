@@ -100,6 +100,8 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
         parts = r["object_displacement_parts"]
         out.append(f"  object displacement Δu [m, rad]: {_vec(r['object_displacement'])}")
         out.append(f"    of which the load's {_vec(parts['load'])}, the joints' {_vec(parts['active'])}")
+    if "gradients" in r:
+        out += _gradients(r["gradients"])
     s = r["solver"]
     iters = "" if s["iterations"] is None else f", {s['iterations']} iterations"
     out.append(
@@ -107,6 +109,34 @@ def solve_table(spec: GraspSpec, r: dict[str, Any]) -> str:
         f" total {s['total_time_s'] * 1e6:.0f} µs"
     )
     return "\n".join(out)
+
+
+def _maybe(v: list[float | None] | None) -> str:
+    """A vector whose null entries (kinks) print as -."""
+    if v is None:
+        return "-"
+    return "(" + ", ".join("-" if x is None else f"{0.0 if abs(x) < 1e-12 else x:.4g}" for x in v) + ")"
+
+
+def _gradients(g: dict[str, Any]) -> list[str]:
+    """The ``gradients`` block: d objective.value / d each number; - where it has a kink."""
+    said = "differentiable" if g["differentiable"] else f"not everywhere differentiable: {g['reason']}"
+    out = [f"  d value / d …: {said}", f"  load [per N, per N·m]: {_maybe(g['load'])}"]
+    if g["current_forces"] is not None:
+        out.append(f"  current forces [per N, per N·m]: {_maybe(g['current_forces'])}")
+    if g["contacts"] is None:
+        return out
+    w = _name_width(c["name"] for c in g["contacts"])
+    out.append(f"  {'contact':<{w}} {'position [per m]':>28} {'normal [per rad]':>28} {'μ':>10} {'γ [per m]':>10}")
+    for c in g["contacts"]:
+        out.append(f"  {c['name']:<{w}} {_maybe(c['position']):>28} {_maybe(c['normal']):>28}"
+                   f" {_opt(c['friction'])} {_opt(c['torsional_friction'])}")  # fmt: skip
+    joints = [j for j in g["joints"] if j["stiffness"] is not None or j["configuration"] is not None]
+    if joints:
+        w = _name_width(j["name"] for j in joints)
+        out.append(f"  {'joint':<{w}} {'stiffness':>10} {'configuration':>14}")
+        out += [f"  {j['name']:<{w}} {_opt(j['stiffness'])} {_opt(j['configuration'], '14.4g')}" for j in joints]
+    return out
 
 
 def _capacity(r: dict[str, Any]) -> str:
