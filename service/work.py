@@ -192,20 +192,25 @@ def _inner_spec(data: Any) -> GraspSpec:
         raise SpecError([(f"spec.{f}" if f else "spec", m) for f, m in errors], oversized=status == 413) from None
 
 
-def _evaluate_one(spec: Any, directions: Any, min_friction: bool, robust: Any = None) -> dict[str, Any]:
-    return evaluate(_inner_spec(spec), directions=directions, min_friction=min_friction, robust=robust)
+def _evaluate_one(
+    spec: Any, directions: Any, min_friction: bool, robust: Any = None, gradients: bool = False
+) -> dict[str, Any]:
+    return evaluate(_inner_spec(spec), directions=directions, min_friction=min_friction, robust=robust,
+                    gradients=gradients)  # fmt: skip
 
 
-def evaluate_one(data: Any, directions: str | None = None, min_friction: bool | None = None) -> Reply:
+def evaluate_one(
+    data: Any, directions: str | None = None, min_friction: bool | None = None, gradients: bool = False
+) -> Reply:
     """An evaluate body ``{"spec": …, "directions": …, "min_friction": …}``, or the bare spec with
     its options in the query (``directions``: "axes" or JSON text)."""
 
     def compute() -> dict[str, Any]:
         if _enveloped(data, {"directions": directions, "min_friction": min_friction}):
             body, given, friction = _evaluation(data, {"spec", "directions", "min_friction", "robust"}, "spec")
-            return _evaluate_one(body["spec"], given, friction, body.get("robust"))
+            return _evaluate_one(body["spec"], given, friction, body.get("robust"), gradients)
         given = "axes" if directions in (None, "axes") else _query_json(directions, "directions", "axes")
-        return evaluate(_spec(data), directions=given, min_friction=bool(min_friction))
+        return evaluate(_spec(data), directions=given, min_friction=bool(min_friction), gradients=gradients)
 
     return _guarded(compute)
 

@@ -34,9 +34,11 @@ def tight(monkeypatch):
         s.tol_ktratio, s.max_iter = 1e-10, 400
         return s
 
-    monkeypatch.setattr(clarabel_, "settings", settings_)
     from graspopt.solver import cache
+    from graspopt.solver.quality import capacity
 
+    monkeypatch.setattr(clarabel_, "settings", settings_)
+    monkeypatch.setattr(capacity, "settings", settings_)  # imported by name there
     cache.shared.clear()
     yield
     cache.shared.clear()
@@ -311,3 +313,90 @@ def internal():
 def test_over_every_internal_force_the_derivatives_are_the_central_differences_too(tight, internal, name):
     """What a synthesis that ignores the defectivity would climb: solve(…, subspace="internal")."""
     _agrees(example(name))
+
+
+def _capacity(spec: dict[str, Any], k: int) -> float:
+    from graspopt.solver.quality.evaluate import evaluate
+
+    return evaluate(spec)["directions"][k]["capacity"]
+
+
+@pytest.mark.parametrize(("name", "direction"), [
+    ("paper-4.1-preloaded", "+fz"), ("paper-4.1-preloaded", "+my"), ("paper-4.4", "+fx"), ("paper-4.4", "-mx"),
+    ("allegro-power", "-fy"), ("allegro-power", "+mx"),
+])  # fmt: skip
+def test_a_capacitys_derivatives_are_the_central_differences_of_evaluate(tight, name, direction):
+    """evaluate(…, gradients=True): each direction's capacity, by the contacts' positions, μ and
+    the base load ``w0``; the axes' moments scale with the length scale, which moves with the
+    positions too. Steps of 1e-5: the capacity program answers to some 1e-6 even at 1e-13."""
+    from graspopt.solver.quality.evaluate import evaluate
+
+    spec = example(name)
+    r = evaluate(spec, gradients=True)
+    k = [d["name"] for d in r["directions"]].index(direction)
+    g = r["directions"][k]["gradients"]
+    assert g["contacts"] is not None, g["reason"]
+    s = parse_spec(spec)
+    got, want = [], []
+    for i, c in enumerate(g["contacts"]):
+        for a, v in enumerate(c["position"] or []):
+            if v is not None:
+                got.append(v)
+                path = ("contacts", i, "position", a)
+                want.append(_richardson(lambda h, p=path: (_capacity(_moved(spec, p, h), k)
+                                                           - _capacity(_moved(spec, p, -h), k)) / (2 * h), 1e-5))  # fmt: skip
+        if c["friction"] is not None:
+            got.append(c["friction"])
+            path = ("contacts", i, "friction")
+            want.append(_richardson(lambda h, p=path: (_capacity(_moved(spec, p, h), k)
+                                                       - _capacity(_moved(spec, p, -h), k)) / (2 * h), 1e-5))  # fmt: skip
+    w = s.wrench()
+    for a, v in enumerate(g["load"]):
+        if v is not None:
+            got.append(v)
+
+            def at(h, a=a):  # type: ignore[no-untyped-def]
+                moved = w.copy()
+                moved[a] += h
+                return _capacity(spec | {"load": moved.tolist()}, k)
+
+            want.append(_richardson(lambda h: (at(h) - at(-h)) / (2 * h), 1e-4))
+    got_, want_ = np.array(got), np.array(want)
+    err = float(np.abs(got_ - want_).max()) / max(
+        float(np.linalg.norm(want_)), 1e-2 * abs(r["directions"][k]["capacity"])
+    )
+    assert err <= 1e-4, (err, int(np.argmax(np.abs(got_ - want_))), got_, want_)
+
+
+def test_evaluate_gives_each_capacity_and_the_score_its_block_in_python_the_cli_and_the_service(tmp_path):
+    """The score's block is its weakest direction's, named; mirror axes tie (a kink), and say so."""
+    import json
+    import subprocess
+    import sys
+
+    from fastapi.testclient import TestClient
+    from graspopt.service.app import app
+    from graspopt.solver.quality.evaluate import evaluate
+    from graspopt.solver.quality.models import EvaluateResult
+
+    spec = example("allegro-power")
+    want = evaluate(spec, gradients=True)
+    weakest = want["weakest_direction"]
+    assert want["score_gradients"]["direction"] == weakest
+    entry = next(d for d in want["directions"] if d["name"] == weakest)
+    assert {k: v for k, v in want["score_gradients"].items() if k != "direction"} == entry["gradients"]
+    tie = evaluate(example("paper-4.4"), gradients=True)["score_gradients"]
+    assert tie["direction"] is None and tie["reason"] == "directions +mz, -mz tie for the smallest capacity: a kink"
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(spec))
+    done = subprocess.run([sys.executable, "-m", "graspopt.cli", "evaluate", str(path), "--gradients"],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    got = json.loads(done.stdout)
+    assert [d["gradients"] for d in got["directions"]] == [d["gradients"] for d in want["directions"]]
+    with TestClient(app) as client:
+        r = client.post("/v1/evaluate?gradients=true", json=spec)
+        assert r.status_code == 200, r.text
+        EvaluateResult.model_validate(r.json())
+        assert r.json()["score_gradients"] == want["score_gradients"]
+        assert "score_gradients" not in client.post("/v1/evaluate", json=spec).json()

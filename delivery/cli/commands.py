@@ -97,7 +97,8 @@ def cmd_evaluate(args: argparse.Namespace) -> str:
 
     spec = read_spec(args.spec)
     robust = None if args.robust is None else _uncertainty(json_arg(args.robust, "--robust"))
-    r = evaluate(spec, directions=directions_arg(args.directions), min_friction=args.min_friction, robust=robust)
+    r = evaluate(spec, directions=directions_arg(args.directions), min_friction=args.min_friction, robust=robust,
+                 gradients=args.gradients)  # fmt: skip
     return evaluate_table(spec, r) if args.format == "table" else _dump(r)
 
 

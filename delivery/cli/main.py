@@ -62,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     sp.add_argument(
         "--gradients", action="store_true",
-        help="add the gradients block: d objective.value / d load and / d current_forces",
+        help="add the gradients block: d objective.value / d load, current_forces, contacts, joints",
     )  # fmt: skip
 
     sp = add("evaluate", commands.cmd_evaluate, "grasp quality: load capacity per direction, and the minimum friction")
@@ -75,6 +75,10 @@ def _parser() -> argparse.ArgumentParser:
         "directions, or a JSON file with a list of 6-vectors (force [N], moment [N·m])",
     )
     sp.add_argument("--min-friction", action="store_true", help="also find the smallest friction scale that holds")
+    sp.add_argument(
+        "--gradients", action="store_true",
+        help="each capacity and the score with its gradients block: d capacity / d load, contacts, joints",
+    )  # fmt: skip
     sp.add_argument(
         "--robust", default=None, metavar="JSON",
         help='also the margin and capacities that hold for μ down to (1 − δ) μ and normals within α: '

@@ -9,7 +9,7 @@ from pydantic import BaseModel, Field
 
 from .. import work
 from ..compute import compute_of
-from .shared import BARE, BatchError, api_router, posted
+from .shared import BARE, GRADIENTS, BatchError, api_router, posted
 
 router = api_router(prefix="/v1", tags=["grasp"])
 
@@ -23,11 +23,14 @@ async def evaluate(
     request: Request,
     directions: str | None = Query(None, description=f'"axes" (default) or the directions as JSON text, {BARE}.'),
     min_friction: bool | None = Query(None, description=f"Also find the minimum friction, {BARE}."),
+    gradients: bool = GRADIENTS,
 ) -> Response:
     """Grasp quality: load capacity per direction (active and with every internal force free,
     side by side) and optionally the minimum friction (docs/quality.md). The body is
     ``{"spec": …, "directions": …, "min_friction": …}`` or the bare spec with the options in the query."""
-    return await compute_of(request).reply(request, work.evaluate_one, directions=directions, min_friction=min_friction)
+    return await compute_of(request).reply(
+        request, work.evaluate_one, directions=directions, min_friction=min_friction, gradients=gradients
+    )
 
 
 @posted(router, "/evaluate/batch", EvaluateBatchResponse, "evaluate_batch", EvaluateBatchRequest)

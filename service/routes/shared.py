@@ -28,8 +28,8 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 BASES = Query(False, description="Include analysis.E and analysis.P in each result (they grow as l²).")
 GRADIENTS = Query(
     False,
-    description="Add the gradients block: the derivative of objective.value with respect to the load and the "
-    "current forces (docs/results.md, gradients).",
+    description="Add the gradients block: the derivative of the value with respect to the load, the current "
+    "forces and the grasp's numbers (docs/results.md, gradients).",
 )
 FRAME = Query(
     "world",

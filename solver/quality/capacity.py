@@ -57,6 +57,9 @@ class Capacity:
     capacity: float | None  # λ* [units of the direction]
     y: Array | None  # active coordinates at capacity
     limits: tuple[tuple[str, int, int], ...]  # the row labels that stop λ (see ConeProgram.row_labels)
+    x: Array | None = None  # the solver's whole answer (y, z, λ), its slacks and its column of λ
+    s: Array | None = None
+    column: Array | None = None
 
 
 @dataclass(frozen=True)
@@ -159,7 +162,7 @@ class CapacitySolver:
         shares = np.bincount(self._group_of, weights=np.asarray(sol.z) * column, minlength=len(self._groups))
         tied = np.flatnonzero(shares >= shares.max() * (1.0 - SHARE_TIE)) if shares.max() > 0.0 else np.zeros(0, int)
         limits = tuple(self._groups[k] for k in tied.tolist() if self._groups[k][0] != "lambda")
-        return Capacity(status, max(float(x[-1]), 0.0), x[:-1], limits)
+        return Capacity(status, max(float(x[-1]), 0.0), x[:-1], limits, x, np.asarray(sol.s), column)
 
 
 def compiled_capacity(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacitySolver:

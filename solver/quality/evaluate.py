@@ -26,6 +26,7 @@ from ..results.solve import HOLD_TOLERANCE, solve_compiled
 from ..subspaces.analysis import decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .capacity import Capacity, CapacityProgram, compiled_capacity, reports, sentence
+from .capacity_gradients import capacity_gradients
 from .directions import directions_of
 from .friction import TOLERANCE, min_friction
 from .robust import tightened, uncertainty
@@ -85,7 +86,17 @@ def _entry(name: str, row: Array) -> dict[str, Any]:
             "limited_by": None, "limit": None, "limits": [], "joint_displacement": None}  # fmt: skip
 
 
-def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, names: list[str]) -> dict[str, Any]:
+def _capacities(
+    spec: GraspSpec,
+    d: Decomposition,
+    subspace: str,
+    rows: Array,
+    names: list[str],
+    gradients: bool = False,
+    scaled: bool = False,
+) -> dict[str, Any]:
+    """One subspace's capacities (``scaled``: the directions' moments are the length scale times a
+    unit, which the gradients differentiate too)."""
     margin = spec.objective.margin or 0.0
     compiled = compiled_of(spec, subspace)
     base = _base(spec, compiled, margin)
@@ -96,6 +107,10 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
     if not base["held"]:
         for r in found:
             r["limited_by"] = "the base load is not held"
+            if gradients:
+                r["gradients"] = _no_gradients("the base load is not held: there is no capacity")
+        if gradients:
+            out["score_gradients"] = {"direction": None} | _no_gradients("the base load is not held")
         return out
     solver = compiled_capacity(spec, d, subspace)
     g = grasp_of(spec)
@@ -113,15 +128,49 @@ def _capacities(spec: GraspSpec, d: Decomposition, subspace: str, rows: Array, n
     parts = [(d.load_part(rows[k]), load_displacement_of(d, subspace, rows[k], None)) for k in balanced]
     for k, part, c in zip(balanced, parts, solver.solve(t0, y0, u0, parts), strict=True):
         found[k] |= _found(compiled, solver.program, c, (t0, y0, u0), part)
+        if gradients:
+            found[k]["gradients"] = _capacity_block(spec, compiled, solver.program, c, (t0, y0, u0), part,
+                                                    rows[k] if scaled else None)  # fmt: skip
     # ties as for the weakest contact: within 1e-6 of the smallest, each is named in order
     out["score"], tied = grasp_margin([r["name"] for r in found], [r["capacity"] for r in found])
     out["weakest_direction"], out["weakest_directions"] = (tied[0] if tied else None), tied
+    if gradients:
+        out["score_gradients"] = _score_block(found, tied)
     # a pinch that cannot resist spin about its axis scores 0 whatever its fingers do: ranked by the rest
     unresisted = [r["limit"] is not None and r["limit"]["kind"] == "equilibrium" for r in found]
     out["unresisted_directions"] = [r["name"] for r, no in zip(found, unresisted, strict=True) if no]
     resisted = [r for r, no in zip(found, unresisted, strict=True) if not no]
     out["resisted_score"] = grasp_margin([r["name"] for r in resisted], [r["capacity"] for r in resisted])[0]
     return out
+
+
+def _capacity_block(
+    spec: GraspSpec, compiled: CompiledGrasp, program: CapacityProgram, c: Capacity, base: tuple[Array, Array, Array],
+    direction: tuple[Array, Array], scaled: Array | None,
+) -> dict[str, Any]:  # fmt: skip
+    """A direction's gradients block, or the reason it has none."""
+    if c.status != "optimal" or c.x is None:
+        return _no_gradients(f"there is no finite capacity to differentiate ({c.status})")
+    if spec.solver != "clarabel":
+        return _no_gradients("gradients come from Clarabel's multipliers: solver clarabel")
+    return capacity_gradients(spec, compiled, program, c, base, direction, scaled)
+
+
+def _no_gradients(reason: str) -> dict[str, Any]:
+    return {"load": None, "current_forces": None, "contacts": None, "joints": None, "differentiable": False,
+            "reason": reason}  # fmt: skip
+
+
+def _score_block(found: list[dict[str, Any]], tied: list[str]) -> dict[str, Any]:
+    """The score's gradients: its weakest direction's, named; a tie of directions is a kink."""
+    if not tied:
+        return {"direction": None} | _no_gradients("no direction has a capacity")
+    if len(tied) > 1:
+        said = ", ".join(tied)
+        return {"direction": None} | _no_gradients(f"directions {said} tie for the smallest capacity: a kink")
+    entry = next(r for r in found if r["name"] == tied[0])
+    block = entry.get("gradients") or _no_gradients(str(entry["limited_by"]))
+    return {"direction": tied[0]} | block
 
 
 def capacities(spec: GraspSpec, subspace: str = "active", directions: Any = "axes") -> dict[str, Any]:
@@ -185,6 +234,7 @@ def evaluate(
     min_friction: bool = False,
     tolerance: float = TOLERANCE,
     robust: Any = None,
+    gradients: bool = False,
 ) -> dict[str, Any]:
     """Load capacity per direction and, if asked, the minimum friction (docs/quality.md).
 
@@ -204,6 +254,10 @@ def evaluate(
         ``{"friction": δ, "normal_angle": α [rad]}``: also the margin and the capacities that hold
         for every friction coefficient down to ``(1 − δ) μ`` and every normal within ``α`` (the
         ``robust`` block; docs/quality.md, robust).
+    gradients
+        Each direction's capacity, and the score, with its ``gradients`` block: the derivative by
+        the load, the current forces and the grasp's numbers, as a solve's (docs/quality.md,
+        gradients).
 
     Returns
     -------
@@ -216,7 +270,8 @@ def evaluate(
     with numerical_failures():
         d = decomposition_of(grasp_of(s))
         rows, names = directions_of(directions, d.matrices.length_scale)
-        active, internal = (_capacities(s, d, sub, rows, names) for sub in SUBSPACES)
+        scaled = not isinstance(directions, list)  # the axes and the samples scale their moments by L
+        active, internal = (_capacities(s, d, sub, rows, names, gradients, scaled) for sub in SUBSPACES)
         friction = None
         if min_friction:
             friction = _friction(s, d, "active", tolerance) | {"internal": _friction(s, d, "internal", tolerance)}

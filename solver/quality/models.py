@@ -7,7 +7,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, SkipValidation
 
-from ..model.result import Validity
+from ..model.result import Gradients, Validity
 from ..model.schema_rules import NOT_ZERO
 from ..model.spec import GraspSpec
 
@@ -114,6 +114,15 @@ class DirectionCapacity(_Model):
     joint_displacement: Vector | None = Field(
         description="Δq at capacity from the current state [rad or m]; null for subspace internal."
     )
+    gradients: Gradients | None = Field(
+        None, description="With gradients=true: d capacity / d the load, the forces and the grasp's numbers."
+    )
+
+
+class ScoreGradients(Gradients):
+    """The score's derivative: its weakest direction's capacity's (a tie of directions is a kink)."""
+
+    direction: str | None = Field(description="The weakest direction whose derivative this is; null on a tie.")
 
 
 class BaseLoad(_Model):
@@ -150,6 +159,9 @@ class Capacities(_Model):
     )
     unresisted_directions: list[str] = Field(
         description="The directions no contact resists (capacity 0, limited by equilibrium), in order."
+    )
+    score_gradients: ScoreGradients | None = Field(
+        None, description="With gradients=true: d score / d the load, the forces and the grasp's numbers."
     )
 
 
@@ -202,6 +214,9 @@ class EvaluateResult(_Model):
         description="The active score over the directions the grasp resists [units of its direction]."
     )
     unresisted_directions: list[str] = Field(description="The directions no contact resists, in order.")
+    score_gradients: ScoreGradients | None = Field(
+        None, description="With gradients=true: d score / d the load, the forces and the grasp's numbers (active)."
+    )
     internal: Capacities = Field(description="The same with every internal force free.")
     min_friction: MinFriction | None = Field(description="The minimum friction, when asked for; else null.")
     robust: Robust | None = Field(None, description="The robust margin and capacities, when asked for.")

@@ -17,13 +17,15 @@ This holds where the ranks (``h``, ``e``, ``p``, the fiber's) stay as they are.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from ..kinematics.sensitivities import Adjoints
 from ..linalg import Array
-from ..optimisation.backends import Solution
+from ..optimisation.cone import ParametricProgram
 from ..subspaces.decomposition import Decomposition
 from .compiled import CompiledGrasp
 
@@ -58,35 +60,78 @@ class Point:
     normal_sum: float
 
 
-def optimum(compiled: CompiledGrasp, sol: Solution, theta: Array, forces: Array | None, kind: str, z: Array) -> Point:
-    """The point of a differentiable optimum ``sol`` of the compiled program at ``θ`` with its
+@dataclass(frozen=True)
+class Lifted:
+    """What the adjoints need of a program: the grasp's decomposition, the program's rows in their
+    parametric form (over ``θ = (t0, y0, u_w)``: ``A_θ``'s t0 and u_w columns are the rows over
+    ``t`` and ``Δu``), its subspace and fiber width, whether its value is ``−p`` (a maximum), and
+    a memo for what is made once."""
+
+    decomposition: Decomposition
+    rows: ParametricProgram
+    subspace: str
+    fiber_width: int
+    maximises: bool
+    memo: dict[str, Any]
+
+
+def lifted_of(compiled: CompiledGrasp) -> Lifted:
+    """A solve's compiled program, as the adjoints read it."""
+    p = compiled.clarabel.parametric
+    made = compiled.memo.get("lifted")
+    if made is None:
+        made = Lifted(compiled.decomposition, p, compiled.subspace, compiled.fiber_width,
+                      p.program.margin_index is not None, compiled.memo)  # fmt: skip
+        compiled.memo["lifted"] = made
+    return made
+
+
+def optimum(lifted: Lifted, solution: Array, theta: Array, forces: Array | None, kind: str, z: Array) -> Point:
+    """The point of a differentiable optimum ``solution`` = (y, z) of a program at ``θ`` with its
     multipliers ``z``, for the current ``forces`` (l,) [N, N·m] or None, of a ``kind`` of
     objective. Its ``direct.kink`` says where the geometry has no derivative."""
-    d, p = compiled.decomposition, compiled.clarabel.parametric
+    d, p = lifted.decomposition, lifted.rows
     l = len(d.E)
-    if compiled.subspace == "internal":  # every internal force moves, and no joint: t = t0 + A y
+    if lifted.subspace == "internal":  # every internal force moves, and no joint: t = t0 + A y
         q = d.matrices.J.shape[1]
-        t, dq, du = theta[:l] + d.A @ np.asarray(sol.y)[: d.h], np.zeros(q), np.zeros(6)
+        t, dq, du = theta[:l] + d.A @ solution[: d.h], np.zeros(q), np.zeros(6)
     else:
-        t, dq, du = _state(d, sol.y, theta, d.e, compiled.fiber_width)
+        t, dq, du = _state(d, solution, theta, d.e, lifted.fiber_width)
     f_t, direct = _objective(kind, d, t, np.zeros(l) if forces is None else forces, p.q_t[:l])
-    lam, nu = _equalities(compiled, f_t, z)
+    lam, nu = equalities(lifted, f_t, z)
     return Point(t, dq, du, z, lam, nu, direct, 1.0 if kind == "normal_sum" else 0.0)
 
 
-def dual_response(compiled: CompiledGrasp, at: Point, zeta: Array) -> Point:
+def with_length(lifted: Lifted, at: Point, pull: Callable[[Array], float] | None, z: Array) -> Point:
+    """``at`` with ``pull(z) dL`` added to its direct adjoints: the program's data scale with the
+    grasp's length scale ``L`` (moment axes of a capacity), which moves with ``G`` and the compliance."""
+    if pull is None:
+        return at
+    gL = pull(z)
+    if not gL:
+        return at
+    m, direct = lifted.decomposition.matrices, at.direct
+    zeros = np.zeros_like(m.G), np.zeros_like(m.K)
+    G = direct.G if isinstance(direct.G, np.ndarray) else zeros[0]
+    C = direct.compliance if isinstance(direct.compliance, np.ndarray) else zeros[1]
+    G, C, tie = _length_scale(m, gL, G, C)
+    kink = direct.kink or (None if tie is None else tie.replace("min_change's metric", "the direction"))
+    return replace(at, direct=replace(direct, G=G, compliance=C, kink=kink))
+
+
+def dual_response(lifted: Lifted, at: Point, zeta: Array) -> Point:
     """``at`` with its multipliers moved by ``ζ`` (rows) along the family that fits the same optimum:
     the part of the adjoints that depends on which multipliers are taken (linear in ``ζ``)."""
-    lam, nu = _equalities(compiled, np.zeros(len(at.t)), zeta)
+    lam, nu = equalities(lifted, np.zeros(len(at.t)), zeta)
     return replace(at, z=zeta, lam=lam, nu=nu, direct=_Direct(), normal_sum=0.0)
 
 
-def primal_response(compiled: CompiledGrasp, at: Point, step: Array, kind: str) -> Point:
+def primal_response(lifted: Lifted, at: Point, step: Array, kind: str) -> Point:
     """``at``'s adjoints' change as the primal moves by ``step`` = (y, z, …) along the optimal face
     (the multipliers stay: on the face a quadratic objective's gradient does not move)."""
-    d = compiled.decomposition
-    e, r = d.e, compiled.fiber_width
-    if compiled.subspace == "internal":  # over every internal force: no joint moves
+    d = lifted.decomposition
+    e, r = d.e, lifted.fiber_width
+    if lifted.subspace == "internal":  # over every internal force: no joint moves
         dt, dq, du = d.A @ step[: d.h], np.zeros_like(at.dq), np.zeros(6)
     else:
         dy, along = step[:e], step[e : e + r]
@@ -100,34 +145,33 @@ def primal_response(compiled: CompiledGrasp, at: Point, step: Array, kind: str) 
     return replace(at, t=dt, dq=dq, du=du, direct=direct)
 
 
-def adjoints(compiled: CompiledGrasp, at: Point) -> Adjoints:
+def adjoints(lifted: Lifted, at: Point) -> Adjoints:
     """The value's adjoints at ``at`` (see the module)."""
-    p = compiled.clarabel.parametric
-    m = compiled.decomposition.matrices
+    m = lifted.decomposition.matrices
     t, dq, du, z, lam = at.t, at.dq, at.du, at.z, at.lam
     K_lam = m.K @ lam
     gG = np.outer(at.nu, t) + np.outer(du, K_lam) + at.direct.G
-    gJ = -np.outer(K_lam, dq) + np.outer(t, tables(compiled).torque @ z) + at.direct.J
+    gJ = -np.outer(K_lam, dq) + np.outer(t, tables(lifted).torque @ z) + at.direct.J
     gK = -np.outer(lam, m.J @ dq - m.G.T @ du) + at.direct.K
-    rows, friction, torsion = _contact_rows(compiled, z, t, at.normal_sum)
-    sign = -1.0 if p.program.margin_index is not None else 1.0  # max_margin: the value is −p
+    rows, friction, torsion = _contact_rows(lifted, z, t, at.normal_sum)
+    sign = -1.0 if lifted.maximises else 1.0  # max_margin, a capacity: the value is −p
     compliance = servo = None
     if m.servo_compliance is not None:  # K = (C_s + J C_q Jᵀ)⁻¹: on to the compliances
         gC = -m.K @ gK @ m.K + at.direct.compliance
         gC = 0.5 * (gC + gC.T)
         gJ = gJ + 2.0 * gC @ m.J * m.servo_compliance
         compliance, servo = sign * gC, sign * np.einsum("ij,ik,kj->j", m.J, gC, m.J)
-    bounds = sign * (tables(compiled).position @ z)
+    bounds = sign * (tables(lifted).position @ z)
     return Adjoints(sign * gG, sign * gJ, compliance, servo, sign * rows, sign * friction, sign * torsion, t, bounds)
 
 
-def _equalities(compiled: CompiledGrasp, f_t: Array, z: Array) -> tuple[Array, Array]:
+def equalities(lifted: Lifted, f_t: Array, z: Array) -> tuple[Array, Array]:
     """``(λ, ν)`` from stationarity: in ``t``, ``a + λ + Gᵀν = 0`` with ``a = ∇_t f − Σ z_r ∂g_r/∂t``
     (``C_r = −A_θ``'s t-columns); in ``Δq`` and ``Δu``, ``JᵀKλ = −b_q`` and ``GKλ = b_u``, the joints'
     and the object's limits' pull. ``ν`` follows from the last; ``Kλ`` is then moved the least onto
     the other two, which pin all of it but its preload part: the multipliers' round-off in ``a``,
     times a stiff ``K``, would otherwise be forces of their own."""
-    m, tab = compiled.decomposition.matrices, tables(compiled)
+    m, tab = lifted.decomposition.matrices, tables(lifted)
     a = f_t + tab.A_t.T @ z
     b_u = -tab.A_u.T @ z
     nu = -(tab.M_pinv @ (b_u + tab.KGt.T @ a))
@@ -215,13 +259,13 @@ def _length_scale(m, gL: float, gG: Array, gC: Array) -> tuple[Array, Array, str
     return gG, gC, tie
 
 
-def _contact_rows(compiled: CompiledGrasp, z: Array, t: Array, normal_sum: float) -> tuple[Array, Array, Array]:
+def _contact_rows(lifted: Lifted, z: Array, t: Array, normal_sum: float) -> tuple[Array, Array, Array]:
     """Per contact, the weights of ``dR·t_i`` (k, 4) and the partials in μ and in μ/γ (k,).
 
     A contact's margin rows (the cone's, or a pyramid's facets) are combinations of its scalars
     ``(μ f_n, f·o1, f·o2, (μ/γ) m_n)``: their multipliers' pull ``Σ z_r C_r`` on its forces is
     ``Ωᵀ B`` with ``B`` those scalars' rows, which gives ``Ω`` (a cone: its multipliers)."""
-    tab = tables(compiled)
+    tab = tables(lifted)
     omega = (tab.omega @ (-(tab.A_t.T @ (tab.is_margin * z)))).reshape(-1, 4)  # C_r = −A_θ's t-columns
     rows = -omega * tab.scale
     rows[:, 0] += normal_sum - tab.normal @ z
@@ -257,11 +301,11 @@ class Tables:
     H_pinv: Array
 
 
-def tables(compiled: CompiledGrasp) -> Tables:
-    """The compiled grasp's :class:`Tables`, made on first use."""
-    made = compiled.memo.get("adjoint tables")
+def tables(lifted: Lifted) -> Tables:
+    """The program's :class:`Tables`, made on first use."""
+    made = lifted.memo.get("adjoint tables")
     if made is None:
-        made = compiled.memo.setdefault("adjoint tables", _tables(compiled))
+        made = lifted.memo.setdefault("adjoint tables", _tables(lifted))
     return made
 
 
@@ -269,8 +313,8 @@ def _pinv(M: Array) -> Array:
     return np.asarray(np.linalg.pinv(M), dtype=float)
 
 
-def _tables(compiled: CompiledGrasp) -> Tables:
-    p, m = compiled.clarabel.parametric, compiled.decomposition.matrices
+def _tables(lifted: Lifted) -> Tables:
+    p, m = lifted.rows, lifted.decomposition.matrices
     l, (k, q) = m.J.shape[0], (len(m.models), m.J.shape[1])
     labels = p.program.row_labels
     n = len(labels)

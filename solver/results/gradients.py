@@ -24,6 +24,7 @@ kink there: it is left null, and the reason says why.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -36,7 +37,7 @@ from ..optimisation.cone import ParametricProgram
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem
 from ..optimisation.uniqueness import optimal_face, polished
-from .adjoints import Point, adjoints, dual_response, optimum, primal_response
+from .adjoints import Lifted, Point, adjoints, dual_response, lifted_of, optimum, primal_response, with_length
 from .compiled import CompiledGrasp
 
 #: A derivative that moves by more than this (relative to the largest number of the block and of
@@ -72,35 +73,83 @@ def gradients(
     if raw is None or len(raw.x) != len(p.program.q):  # not the compiled program's answer: the widened one's
         out["reason"] = "the answer is the widened problem's (limits met within round-off): no derivative of it"
         return out
+    obj = spec.objective
+    kind = obj.norm if obj.kind == "min_force" else obj.kind
     s, x = np.asarray(raw.s), np.asarray(raw.x)
-    polish = polished(p, theta, x, s)
+
+    def loads(move: str, v: Array) -> Array:
+        """The load's and the forces' numbers by the parameters' envelope, of the optimum (``v`` its
+        multipliers), of a family's ``ζ`` (``ζᵀA_θ``) or of a move along the optimal face (``v`` the
+        step, whose part is its ``P_θ`` term)."""
+        if move == "optimum":
+            d_theta = v @ p.A_t + x @ p.P_t + theta @ p.P_tt + p.q_t
+        else:
+            d_theta = v @ p.A_t if move == "family" else v @ p.P_t
+        return _theta_numbers(compiled, d_theta, forces)
+
+    internal_change = compiled.subspace == "internal" and kind == "min_change"
+    why = "min_change over every internal force: no derivative in the geometry yet" if internal_change else None
+    solved = Solved(lifted_of(compiled), p, theta, x, s, np.asarray(sol.y), kind, forces, why)
+    return differentiated(spec, solved, loads, problem, _sensitivity(spec, compiled))
+
+
+@dataclass(frozen=True)
+class Solved:
+    """One optimum to differentiate: the program as the adjoints read it (``lifted``) and as it was
+    solved (``program``, in its stated coordinates), ``θ`` there, the solver's ``x`` and slacks,
+    the solution ``(y, z, …)`` in the program's own variables, the objective's code, the current
+    forces, and a reason the geometry has no derivative found before (or None)."""
+
+    lifted: Lifted
+    program: ParametricProgram
+    theta: Array
+    x: Array
+    s: Array
+    solution: Array
+    kind: str
+    forces: Array | None
+    why_not: str | None = None
+    # d p / d L of the program's own data, as a function of its multipliers (a capacity along an axis
+    # whose moments are scaled by the grasp's length scale L); None: the data do not scale with L
+    length_pull: Callable[[Array], float] | None = None
+
+
+def differentiated(
+    spec: GraspSpec, solved: Solved, loads: Callable[[str, Array], Array],
+    problem: Callable[[], GraspProblem], sensitivity: Sensitivity,
+) -> dict[str, Any]:  # fmt: skip
+    """The block of a differentiable optimum: ``loads(move, v)`` gives the load's (and the forces')
+    numbers of the ``"optimum"`` (``v`` its multipliers), of a ``"family"``'s ``ζ`` and of a
+    ``"face"`` move (``v`` the step, in the program's stated variables)."""
+    p, s, x, lifted = solved.program, solved.s, solved.x, solved.lifted
+    out: dict[str, Any] = {"load": None, "current_forces": None, "contacts": None, "joints": None,
+                           "differentiable": False, "reason": solved.why_not}  # fmt: skip
+    polish = polished(p, solved.theta, x, s)
     if polish.weak is not None:
         said = reached(problem(), p.program.row_labels[polish.weak])["message"]
         out["reason"] = f"{said} with a zero multiplier: the value has a different derivative on each side"
         return out
     z, family, face = polish.z, polish.family, optimal_face(p, s)
-    obj = spec.objective
-    kind = obj.norm if obj.kind == "min_force" else obj.kind
     at: Point | None = None
-    if compiled.subspace == "internal" and kind == "min_change":
-        out["reason"] = "min_change over every internal force: no derivative in the geometry yet"
-    else:
-        at = optimum(compiled, sol, theta, forces, kind, z)
-    if at is not None and at.direct.kink is not None:  # no derivative in the geometry
-        out["reason"] = f"{at.direct.kink}: no derivative in the geometry"
-        at = None
-    d_theta = z @ p.A_t + x @ p.P_t + theta @ p.P_tt + p.q_t
-    main = _block(spec, compiled, forces, d_theta, at)
-    moves = [_block(spec, compiled, forces, zeta @ p.A_t, at and dual_response(compiled, at, zeta))
+    if solved.why_not is None:
+        at = with_length(lifted, optimum(lifted, solved.solution, solved.theta, solved.forces, solved.kind, z),
+                         solved.length_pull, z)  # fmt: skip
+        if at.direct.kink is not None:  # no derivative in the geometry
+            out["reason"], at = f"{at.direct.kink}: no derivative in the geometry", None
+    geometry = at is not None
+    main = _block(lifted, sensitivity, loads("optimum", z), at, geometry)
+    moves = [_block(lifted, sensitivity, loads("family", zeta),
+                    at and with_length(lifted, dual_response(lifted, at, zeta), solved.length_pull, zeta), geometry)
              for zeta in family.T]  # fmt: skip
     for step, back in _moving(p, face):
-        moves.append(_block(spec, compiled, forces, step @ p.P_t, at and primal_response(compiled, at, back, kind)))
+        move = at and primal_response(lifted, at, back, solved.kind)
+        moves.append(_block(lifted, sensitivity, loads("face", step), move, geometry))
     kinked = _kinked(main, moves)
-    out |= _unflattened(spec, compiled, main, kinked, forces is not None, at is not None)
+    out |= _unflattened(spec, lifted, sensitivity, main, kinked, solved.forces is not None, geometry)
     if kinked.any():
         by_multipliers = _kinked(main, moves[: family.shape[1]]).any()
-        out["reason"] = _dependent(p, family, s, problem) if by_multipliers else _FACE
-    rank = compiled.decomposition.rank_G
+        out["reason"] = _dependent(p, family, problem) if by_multipliers else _FACE
+    rank = lifted.decomposition.rank_G
     if rank < 6 and out["contacts"] is not None and spec.matrices is None:
         for c in out["contacts"]:  # almost any move of a contact raises G's rank: a jump in what it resists
             c["position"], c["normal"] = [None] * 3, [None] * 3
@@ -120,25 +169,37 @@ def _moving(p: ParametricProgram, face: Array) -> list[tuple[Array, Array]]:
     return list(zip(face.T, back.T, strict=True))
 
 
-def _block(spec: GraspSpec, compiled: CompiledGrasp, forces: Array | None, d_theta: Array, at: Point | None) -> Array:
-    """Every number of the block, flat (the load's, the forces', then the geometry's where ``at``),
-    from ``d_theta`` (d p / d θ) and the adjoints at ``at``."""
+def _theta_numbers(compiled: CompiledGrasp, d_theta: Array, forces: Array | None) -> Array:
+    """The load's and the current forces' numbers from ``d p / d θ``."""
     if compiled.clarabel.parametric.program.margin_index is not None:  # max_margin: the value is −p
         d_theta = -d_theta
     parts = [d_theta @ compiled.load_map]
     if forces is not None:
         parts.append(d_theta @ forces_map(compiled))
-    if at is not None:
-        m = compiled.decomposition.matrices
-        parts.append(_sensitivity(spec, compiled).T @ flat(adjoints(compiled, at), m))
     return np.concatenate(parts)
+
+
+def _block(lifted: Lifted, sensitivity: Sensitivity, loads: Array, at: Point | None, geometry: bool) -> Array:
+    """Every number of the block, flat: ``loads``, then the geometry's (from the adjoints at ``at``;
+    zeros where ``at`` is None, a family's move that the geometry does not see)."""
+    if not geometry:
+        return loads
+    if at is None:
+        return np.concatenate([loads, np.zeros(sensitivity.T.shape[0])])
+    m = lifted.decomposition.matrices
+    return np.concatenate([loads, sensitivity.T @ flat(adjoints(lifted, at), m)])
 
 
 def _sensitivity(spec: GraspSpec, compiled: CompiledGrasp) -> Sensitivity:
     """The geometry's linear map, made once per compiled grasp (which is per geometry)."""
-    made = compiled.memo.get("sensitivity")
+    return sensitivity(spec, compiled.decomposition.matrices, compiled.memo)
+
+
+def sensitivity(spec: GraspSpec, m: Any, memo: dict[str, Any]) -> Sensitivity:
+    """The geometry's linear map of ``spec`` (matrices ``m``), made once and kept in ``memo``."""
+    made = memo.get("sensitivity")
     if made is None:
-        made = compiled.memo.setdefault("sensitivity", sensitivity_of(spec, compiled.decomposition.matrices))
+        made = memo.setdefault("sensitivity", sensitivity_of(spec, m))
     return made
 
 
@@ -151,23 +212,26 @@ def _kinked(main: Array, moves: list[Array]) -> Array:
     return M.max(axis=0) > KINK * scale
 
 
-def _unflattened(spec: GraspSpec, compiled: CompiledGrasp, flat_numbers: Array, kinked: Array, forces: bool,
-                 geometry: bool) -> dict[str, Any]:  # fmt: skip
+def _unflattened(
+    spec: GraspSpec, lifted: Lifted, sensitivity: Sensitivity, flat_numbers: Array, kinked: Array, forces: bool,
+    geometry: bool,
+) -> dict[str, Any]:  # fmt: skip
     """The block's fields from its flat numbers, None where kinked."""
     values: list[float | None] = [None if k else float(v) for v, k in zip(flat_numbers, kinked, strict=True)]
     out: dict[str, Any] = {"load": values[:6]}
     at = 6
     if forces:
-        l = len(compiled.decomposition.E)
+        l = len(lifted.decomposition.E)
         out["current_forces"], at = values[at : at + l], at + l
     if geometry:
-        out["contacts"], out["joints"] = unflattened(spec, _sensitivity(spec, compiled), values[at:])
+        out["contacts"], out["joints"] = unflattened(spec, sensitivity, values[at:])
     return out
 
 
-def _dependent(p: ParametricProgram, family: Array, s: Array, problem: Callable[[], GraspProblem]) -> str:
+def _dependent(p: ParametricProgram, family: Array, problem: Callable[[], GraspProblem]) -> str:
     """The reason of a derivative that moves with the multipliers: the limits in the family's support."""
-    rows = sorted({int(r) for r in np.flatnonzero(np.abs(family).max(axis=1) > 1e-9)})
+    rows = sorted({int(r) for r in np.flatnonzero(np.abs(family).max(axis=1) > 1e-9)
+                   if p.program.row_labels[r][0] != "lambda"})  # a capacity's λ ≥ 0 names no limit  # fmt: skip
     stated = problem()
     said = _listed([reached(stated, p.program.row_labels[r])["message"] for r in rows])
     return (
