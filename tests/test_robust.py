@@ -13,6 +13,7 @@ import sys
 import numpy as np
 import pytest
 from graspopt import solver
+from graspopt.solver import parse_spec
 from graspopt.solver.model.errors import SpecError
 from graspopt.solver.model.examples import example
 from graspopt.solver.quality import evaluate
@@ -103,3 +104,40 @@ def test_the_cli_and_the_service_give_the_robust_block(tmp_path):
         EvaluateResult.model_validate(r.json())
         refused = client.post("/v1/evaluate", json={"spec": spec, "robust": {"friction": 2}})
         assert refused.status_code == 422 and "robust.friction" in refused.text
+
+
+def test_the_position_bound_is_the_first_order_worst_case():
+    """robust.position ε: the best margin less ε Σ_i |∂margin/∂c_i|. Moving each contact by ε
+    against its gradient reaches it to first order (within 2 % of the drop at ε = 0.1 mm), and no
+    point of 200 sampled inside the balls falls further below it than that."""
+    import copy
+
+    spec = example("paper-4.1-preloaded")
+    eps = 1e-4
+    r = evaluate(spec, robust={"friction": 0.1, "position": eps})["robust"]["position"]
+    tight = copy.deepcopy(spec)
+    for c, t in zip(tight["contacts"], tightened(parse_spec(spec), 0.1, 0.0).contacts, strict=True):
+        c["friction"] = t.friction
+    tight["objective"] = {"kind": "max_margin"}
+    best = solver.solve(tight, gradients=True)
+    value, grads = best["objective"]["value"], [np.asarray(c["position"]) for c in best["gradients"]["contacts"]]
+    drop = value - r["margin"]
+    assert drop == pytest.approx(eps * sum(np.linalg.norm(g) for g in grads), rel=1e-12) and drop > 0.1
+
+    def moved(offsets: list[np.ndarray]) -> float:
+        s = copy.deepcopy(tight)
+        for c, o in zip(s["contacts"], offsets, strict=True):
+            c["position"] = (np.asarray(c["position"]) + o).tolist()
+        return solver.solve(s)["objective"]["value"]
+
+    worst = moved([-eps * g / np.linalg.norm(g) for g in grads])
+    assert abs(worst - r["margin"]) <= 0.02 * drop
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        offsets = [eps * rng.uniform() ** (1 / 3) * u / np.linalg.norm(u) for u in rng.standard_normal((3, 3))]
+        assert moved(offsets) >= r["margin"] - 0.02 * drop
+
+
+def test_the_matrix_form_has_no_position_bound_and_says_why():
+    r = evaluate(example("mujoco-three-finger-box"), robust={"position": 1e-3})["robust"]["position"]
+    assert r["margin"] is None and r["margin_reason"] == "the matrix form gives no contact positions to move"

@@ -81,8 +81,8 @@ def _parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     sp.add_argument(
         "--robust", default=None, metavar="JSON",
-        help='also the margin and capacities that hold for μ down to (1 − δ) μ and normals within α: '
-        '{"friction": δ, "normal_angle": α [rad]}',
+        help='also the margin and capacities that hold for μ down to (1 − δ) μ and normals within α, and '
+        'to first order for contact points within ε: {"friction": δ, "normal_angle": α [rad], "position": ε [m]}',
     )  # fmt: skip
     sp.add_argument("--format", choices=["json", "table"], default="json")
 

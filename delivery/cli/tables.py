@@ -187,11 +187,19 @@ def _robust_lines(spec: GraspSpec, robust: dict[str, Any]) -> list[str]:
     held = "held" if robust["base_load_held"] else "NOT held"
     each = ", ".join(f"{c.name} {'-' if mu is None else format(mu, '.4g')}"
                      for c, mu in zip(spec.contacts, robust["contact_friction"], strict=True))  # fmt: skip
-    return [
+    out = [
         f"  robust, μ down to (1 − {robust['friction']:g}) μ and normals within {robust['normal_angle']:g} rad: "
         f"base load {held} (margin {'-' if margin is None else format(margin, '.4g')} N), capacity score {score}",
         f"    tightened μ per contact: {each}",
     ]
+    p = robust.get("position")
+    if p is not None:
+        best = "-" if p["margin"] is None else f"{p['margin']:.4g} N"
+        least = "-" if p["score"] is None else f"{p['score']:.4g}"
+        why = f" ({p['margin_reason']})" if p["margin_reason"] else ""
+        out.append(f"    contact points within {p['epsilon']:g} m, to first order: best margin {best}{why}, "
+                   f"capacity score {least}")  # fmt: skip
+    return out
 
 
 def design_table(spec: GraspSpec, r: dict[str, Any]) -> str:

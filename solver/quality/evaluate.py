@@ -17,7 +17,7 @@ from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array
 from ..model.errors import numerical_failures
-from ..model.spec import CONTACT_MODELS, GraspSpec
+from ..model.spec import CONTACT_MODELS, GraspSpec, Objective
 from ..model.words import listed, unbalanced
 from ..optimisation.problem import load_displacement_of, parameters_of
 from ..results.compiled import CompiledGrasp, compiled_of
@@ -29,7 +29,7 @@ from .capacity import Capacity, CapacityProgram, compiled_capacity, reports, sen
 from .capacity_gradients import capacity_gradients
 from .directions import directions_of
 from .friction import TOLERANCE, min_friction
-from .robust import tightened, uncertainty
+from .robust import first_order, tightened, uncertainty
 
 SUBSPACES = ("active", "internal")
 
@@ -181,12 +181,41 @@ def capacities(spec: GraspSpec, subspace: str = "active", directions: Any = "axe
 
 
 def _robust(spec: GraspSpec, given: Any, rows: Array, names: list[str]) -> dict[str, Any]:
-    """The active capacities of the grasp tightened to the cones every uncertainty allows."""
-    delta, alpha = uncertainty(given)
+    """The active capacities of the grasp tightened to the cones every uncertainty allows; with a
+    position uncertainty ε, their first-order bounds and the best margin's (``position``)."""
+    delta, alpha, epsilon = uncertainty(given)
     tight = tightened(spec, delta, alpha)
-    found = _capacities(tight, decomposition_of(grasp_of(tight)), "active", rows, names)
+    found = _capacities(tight, decomposition_of(grasp_of(tight)), "active", rows, names, gradients=epsilon > 0.0)
     mu = [c.friction if CONTACT_MODELS[c.model].friction else None for c in tight.contacts]
-    return {"friction": delta, "normal_angle": alpha, "contact_friction": mu, **found}
+    out = {"friction": delta, "normal_angle": alpha, "contact_friction": mu, **found}
+    if epsilon > 0.0:
+        out["position"] = _position_bounds(tight, found, epsilon)
+        for r in out["directions"]:
+            r.pop("gradients", None)
+        out.pop("score_gradients", None)
+    return out
+
+
+def _position_bounds(tight: GraspSpec, found: dict[str, Any], epsilon: float) -> dict[str, Any]:
+    """First-order bounds for contact points within ``ε`` [m] of the tightened grasp: its best
+    margin's (max_margin) and each capacity's and the score's."""
+    widest = tight.model_copy(update={"objective": Objective(kind="max_margin")})
+    best = solve_compiled(widest, compiled_of(widest), False, time.perf_counter(), gradients=True)
+    margin, why = first_order(best["objective"]["value"] if best["status"] == "optimal" else None,
+                              best.get("gradients"), epsilon)  # fmt: skip
+    capacities = []
+    for r in found["directions"]:
+        bound, said = first_order(r["capacity"], r.get("gradients"), epsilon)
+        capacities.append({"name": r["name"], "capacity": bound, "reason": said})
+    bounded = [c["capacity"] for c in capacities if c["capacity"] is not None]
+    complete = len(bounded) == sum(r["capacity"] is not None for r in found["directions"])
+    return {
+        "epsilon": epsilon,
+        "margin": margin,
+        "margin_reason": why,
+        "score": min(bounded) if bounded and complete else None,
+        "capacities": capacities,
+    }
 
 
 def _friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: float) -> dict[str, Any]:

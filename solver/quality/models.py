@@ -52,6 +52,10 @@ class Uncertainty(_Model):
     normal_angle: float = Field(
         0.0, ge=0.0, lt=1.5707963267948966, description="α [rad]: each normal may be turned by up to α."
     )
+    position: float = Field(
+        0.0, ge=0.0, lt=1.0,
+        description="ε [m]: each contact point may be off by up to ε; bounded to first order (robust.position).",
+    )  # fmt: skip
 
 
 class EvaluateRequest(_Model):
@@ -185,6 +189,31 @@ class MinFriction(MinFrictionScale):
     internal: MinFrictionScale = Field(description="The same with every internal force free.")
 
 
+class PositionCapacity(_Model):
+    """One direction's capacity, bounded to first order for contact points within ε."""
+
+    name: str = Field(description="The direction's name.")
+    capacity: float | None = Field(description="λ* − ε Σ_i |∂λ*/∂c_i| [units of the direction]; null where reason.")
+    reason: str | None = Field(description="Why there is no bound (a kink in the positions, no capacity); null.")
+
+
+class PositionBounds(_Model):
+    """First-order bounds for contact points within ε of the given ones (each its own way): the
+    value less ε times the sum over contacts of its position gradient's length. First order: exact
+    only as ε → 0."""
+
+    epsilon: float = Field(description="ε, as asked [m].")
+    margin: float | None = Field(
+        description="The best margin (max_margin) of the tightened grasp, less ε Σ_i |∂margin/∂c_i| [N]; null where "
+        "margin_reason."
+    )
+    margin_reason: str | None = Field(description="Why the margin has no bound; null when it has one.")
+    score: float | None = Field(
+        description="The smallest bounded capacity [units of its direction]; null where a capacity has no bound."
+    )
+    capacities: list[PositionCapacity] = Field(description="Per direction, in order.")
+
+
 class Robust(Capacities):
     """The active margin and capacities of the grasp whose cones are the intersections of all the
     cones the uncertainty allows: they hold for every cone in it."""
@@ -195,6 +224,7 @@ class Robust(Capacities):
         description="Each contact's tightened μ′ [-] = tan(atan((1 − δ) μ) − α), 0 where α reaches atan((1 − δ) μ) "
         "(as 1e-12: only a push along the normal is certain); null where the contact has no friction."
     )
+    position: PositionBounds | None = Field(None, description="With robust.position ε: the first-order bounds.")
 
 
 class EvaluateResult(_Model):

@@ -1,5 +1,6 @@
 """Robust margins and capacities: what holds for every friction coefficient down to ``(1 − δ) μ``
-and every normal within ``α`` of the given one (docs/quality.md, robust).
+and every normal within ``α`` of the given one (docs/quality.md, robust), and to first order for
+contact points within ``ε``.
 
 Each contact's friction cone is tightened to the intersection of all the cones allowed, which is
 again a cone, so the margin and the capacity of the tightened grasp are exact robust values, not
@@ -22,17 +23,17 @@ from typing import Any
 from ..model.errors import SpecError
 from ..model.spec import CONTACT_MODELS, GraspSpec
 
-#: The uncertainties one may give, and their ranges.
-FIELDS = {"friction": (0.0, 1.0), "normal_angle": (0.0, math.pi / 2)}
+#: The uncertainties one may give, and their ranges (δ [-], α [rad], ε [m]).
+FIELDS = {"friction": (0.0, 1.0), "normal_angle": (0.0, math.pi / 2), "position": (0.0, 1.0)}
 #: μ′ where no friction is in every cone allowed [-].
 NO_FRICTION = 1e-12
 
 
-def uncertainty(given: Any) -> tuple[float, float]:
-    """``(δ, α)`` from ``{"friction": δ, "normal_angle": α [rad]}`` (each optional, 0 by
-    default), checked: δ in [0, 1), α in [0, π/2)."""
+def uncertainty(given: Any) -> tuple[float, float, float]:
+    """``(δ, α, ε)`` from ``{"friction": δ, "normal_angle": α [rad], "position": ε [m]}`` (each
+    optional, 0 by default), checked: δ in [0, 1), α in [0, π/2), ε in [0, 1)."""
     if not isinstance(given, dict):
-        raise SpecError([("robust", 'give {"friction": δ, "normal_angle": α [rad]}')])
+        raise SpecError([("robust", 'give {"friction": δ, "normal_angle": α [rad], "position": ε [m]}')])
     unknown = sorted(set(given) - set(FIELDS))
     if unknown:
         raise SpecError([(f"robust.{unknown[0]}", f"unknown; give {' and/or '.join(FIELDS)}")])
@@ -42,7 +43,31 @@ def uncertainty(given: Any) -> tuple[float, float]:
         if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v < hi:
             raise SpecError([(f"robust.{name}", f"give a number in [{lo:g}, {hi:.4g})")])
         out.append(float(v))
-    return out[0], out[1]
+    return out[0], out[1], out[2]
+
+
+def first_order(
+    value: float | None, gradients: dict[str, Any] | None, epsilon: float
+) -> tuple[float | None, str | None]:
+    """``value − ε Σ_i |∂value/∂c_i|``: the value's first-order worst case when every contact point
+    may move by up to ``ε`` [m] (each its own way), from its position gradients; ``(None, reason)``
+    where there are none. First order: exact only as ``ε → 0``, and the cones' own curvature in the
+    positions is not in it."""
+    if value is None or gradients is None:
+        return None, "there is no value to bound"
+    contacts = gradients.get("contacts")
+    if contacts is None:
+        return None, gradients.get("reason") or "no derivative in the positions"
+    if all(c["position"] is None for c in contacts):
+        return None, "the matrix form gives no contact positions to move"
+    norms = []
+    for c in contacts:
+        if c["position"] is None:
+            continue  # the matrix form: no positions to move
+        if None in c["position"]:
+            return None, f"contact {c['name']}'s position has a kink: {gradients['reason']}"
+        norms.append(math.hypot(*c["position"]))
+    return value - epsilon * sum(norms), None
 
 
 def tightened_friction(mu: float, delta: float, alpha: float) -> float:
