@@ -123,6 +123,17 @@ def margin(spec: dict[str, Any]) -> float | None:
     """The best worst margin [N] of a new geometry, computed from scratch; None where not covered."""
     if not covered(spec):
         return None
+    P, q, A, b, cones = program(spec)
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    found = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+    # AlmostSolved: within reduced tolerances (seen on random-64), what a user would take too
+    return float(found.x[-1]) if str(found.status) in ("Solved", "AlmostSolved") else None
+
+
+def program(spec: dict[str, Any]) -> tuple[Any, Array, Any, Array, list[Any]]:
+    """The max-margin program of a covered spec in Clarabel's form ``(P, q, A, b, cones)``, stated by
+    hand from the definitions: the bench's ``floor`` is Clarabel alone on it."""
     G, J, K, S, models = matrices(spec)
     GK, E, P = decomposition(G, J, K)
     load = spec.get("load") or {}
@@ -131,10 +142,12 @@ def margin(spec: dict[str, Any]) -> float | None:
     if spec.get("current_forces") is not None:  # its preload part: t = K G^T a + E b + P s
         split = np.linalg.lstsq(np.hstack([K @ G.T, E, P]), np.asarray(spec["current_forces"], float), rcond=None)[0]
         t0 = t0 + P @ split[6 + E.shape[1] :]
-    return _solve(spec, S, models, J, E, t0)
+    return _stated(spec, S, models, J, E, t0)
 
 
-def _solve(spec: dict[str, Any], S: list[Array], models: list[str], J: Array, E: Array, t0: Array) -> float | None:
+def _stated(
+    spec: dict[str, Any], S: list[Array], models: list[str], J: Array, E: Array, t0: Array
+) -> tuple[Any, Array, Any, Array, list[Any]]:
     """max s over ``x = (y, s)`` with ``t = t0 + E y``, in Clarabel's form ``b − A x ∈ K``."""
     e = E.shape[1]
     limits = spec.get("limits") or {}
@@ -182,10 +195,5 @@ def _solve(spec: dict[str, Any], S: list[Array], models: list[str], J: Array, E:
     A = sparse.csc_matrix(-np.vstack(a_all))
     q = np.zeros(e + 1)
     q[e] = -1.0
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    solver = clarabel.DefaultSolver(sparse.csc_matrix((e + 1, e + 1)), q, A, np.concatenate(c_all),
-                                    [clarabel.NonnegativeConeT(len(nonneg)), *cones], settings)  # fmt: skip
-    found = solver.solve()
-    # AlmostSolved: within reduced tolerances (seen on random-64), what a user would take too
-    return float(found.x[e]) if str(found.status) in ("Solved", "AlmostSolved") else None
+    cones_all = [clarabel.NonnegativeConeT(len(nonneg)), *cones]
+    return sparse.csc_matrix((e + 1, e + 1)), q, A, np.concatenate(c_all), cones_all

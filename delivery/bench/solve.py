@@ -12,6 +12,10 @@ For the paper's examples, the Allegro power grasp and random grasps of 3 to 64 c
 ``cold``      the same with every cache cleared: the first solve of a new geometry;
 ``bare_cold`` Clarabel alone, set up from the matrices in its own form (made beforehand) and
               solved: the floor of ``cold``;
+``floor``     Clarabel alone, updated with ``q`` and ``b`` and solved, on the program stated by hand
+              from the definitions (:func:`.pipeline.program`), where the pipeline states it: so that
+              ``bare``, graspopt's own program, is measured against the smallest one too;
+``floor_cold`` the same program, set up (Clarabel's default settings) and solved;
 ``pipeline``  the straightforward numpy/scipy pipeline of a new geometry, from the definitions
               (:mod:`.pipeline`: G, J, K, the SVD decomposition, the same program, Clarabel
               set-up and solve), where it states the spec's program: what ``cold`` replaces;
@@ -67,7 +71,8 @@ BOUNDED = ["paper-4.4-small-motion", "allegro-fingertip"]
 #: A hand's whole-limb grasp: ten contacts on inner links, fingertips and the palm (the export's goal).
 HANDS = ["allegro-power"]
 SIZES = [3, 8, 16, 32, 64]
-METHODS = ["fast", "gradients", "handle", "arrays", "bare", "cold", "bare_cold", "pipeline", "cvxpy", "baseline"]
+METHODS = ["fast", "gradients", "handle", "arrays", "bare", "floor", "cold", "bare_cold", "floor_cold", "pipeline",
+           "cvxpy", "baseline"]  # fmt: skip
 METHODS += ["osqp", "highs"]
 
 
@@ -122,6 +127,25 @@ def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], A
     return update, setup
 
 
+def _floor(specs: list[dict[str, Any]]) -> tuple[Callable[[int], Any], Callable[[int], Any]]:
+    """Clarabel alone on the program stated by hand: ``(update + solve, set-up + solve)``, its data
+    for each load made beforehand (the persistent solver with presolve off, as updates need)."""
+    per_load = [pipeline.program(s) for s in specs]
+    persistent = clarabel.DefaultSolver(*per_load[0], clarabel_.settings(True))
+    plain = clarabel.DefaultSettings()
+    plain.verbose = False
+
+    def update(k: int) -> Any:
+        _, q, _, b, _ = per_load[k % 16]
+        persistent.update(q=q, b=b)
+        return persistent.solve()
+
+    def setup(k: int) -> Any:
+        return clarabel.DefaultSolver(*per_load[k % 16], plain).solve()
+
+    return update, setup
+
+
 def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds: int = 200) -> dict[str, Any]:
     """Time every method on one grasp; return a row of medians [s] and checks."""
     pyramid = spec | {"friction_model": {"kind": "pyramid", "facets": 8}}
@@ -147,9 +171,12 @@ def bench_case(name: str, spec: dict[str, Any], budget: float = 2.0, max_rounds:
         "osqp": lambda k: solve(by["osqp"][k % 16]),
         "highs": lambda k: solve(by["highs"][k % 16]),
     }
-    if not pipeline.covered(spec):
+    if pipeline.covered(spec):
+        runs["floor"], runs["floor_cold"] = _floor(specs)
+    else:
         del runs["pipeline"]
-    row: dict[str, Any] = {"case": name, "contacts": len(spec["contacts"]), "pipeline": None}
+    row: dict[str, Any] = {"case": name, "contacts": len(spec["contacts"]), "pipeline": None, "floor": None,
+                           "floor_cold": None}  # fmt: skip
     for method, times in interleaved(runs, budget, max_rounds).items():
         row[method] = statistics.median(times)
     fast = [solve(_with_load(spec, k)) for k in range(1, 21)]
@@ -267,6 +294,15 @@ def table(rows: list[dict[str, Any]]) -> str:
             f" {r['arrays'] / r['bare']:11.2f}x {export:>12} {r['cold'] / r['bare_cold']:14.1f}x {cold:>14}"
             f" {1e-3 / r['handle']:9.1f} kHz"
         )
+    floored = [r for r in rows if r.get("floor") is not None]
+    if floored:
+        out.append("")
+        out.append("against Clarabel alone on the program stated by hand (the smallest; where the pipeline states it):")
+        names = ("bare/floor", "handle/floor", "arrays/floor", "bare_cold/floor_cold")
+        out.append(f"{'case':<{c}} " + " ".join(f"{name:>20}" for name in names))
+        for r in floored:
+            out.append(f"{r['case']:<{c}} " + " ".join(f"{r[a] / r[b]:19.2f}x" for a, b in
+                                                        (n.split("/") for n in names)))  # fmt: skip
     return "\n".join(out)
 
 
