@@ -31,6 +31,7 @@ from .compiled import CompiledGrasp
 
 #: Two candidates for the length scale within this (relative) of each other tie: a kink.
 TIE = 1e-9
+TIED = "the grasp's length scale, and two of its candidates tie"
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,7 @@ def with_length(lifted: Lifted, at: Point, pull: Callable[[Array], float] | None
     G = direct.G if isinstance(direct.G, np.ndarray) else zeros[0]
     C = direct.compliance if isinstance(direct.compliance, np.ndarray) else zeros[1]
     G, C, tie = _length_scale(m, gL, G, C)
-    kink = direct.kink or (None if tie is None else tie.replace("min_change's metric", "the direction"))
+    kink = direct.kink or (f"the direction scales its moments by {TIED}" if tie else None)
     return replace(at, direct=replace(direct, G=G, compliance=C, kink=kink))
 
 
@@ -228,16 +229,17 @@ def _change(d: Decomposition, t: Array, t_c: Array) -> tuple[Array, _Direct]:
     gG = -(Mi @ Phi.T @ K) + g_M @ G @ K + g_M.T @ G @ K - Gp.T @ Gamma
     gK = -(Phi @ Mi @ G) + G.T @ g_M @ G
     gL = -2.0 * float(v[m.is_moment] @ v[m.is_moment]) / m.length_scale
-    gC, tie = np.zeros_like(K), None
+    gC, tie = np.zeros_like(K), False
     if gL:
         gG, gC, tie = _length_scale(m, gL, gG, gC)
-    return 2.0 * Pi.T @ w, _Direct(G=gG, K=gK, compliance=gC, kink=tie)
+    kink = f"min_change's metric scales moments by {TIED}" if tie else None
+    return 2.0 * Pi.T @ w, _Direct(G=gG, K=gK, compliance=gC, kink=kink)
 
 
-def _length_scale(m, gL: float, gG: Array, gC: Array) -> tuple[Array, Array, str | None]:  # type: ignore[no-untyped-def]
+def _length_scale(m, gL: float, gG: Array, gC: Array) -> tuple[Array, Array, bool]:  # type: ignore[no-untyped-def]
     """Add ``gL dL`` to the adjoints: ``L`` is the longest moment arm of a force column of ``G`` or
     ``sqrt(mean c_linear / mean c_angular)`` (solver/kernels/matrices.pyx), whichever is larger;
-    where two tie, the reason there is no derivative."""
+    and whether two of its candidates tie (a kink)."""
     forces = ~m.is_moment
     arms = np.linalg.norm(m.G[3:], axis=0) * forces
     c = np.diag(m.compliance)
@@ -253,10 +255,7 @@ def _length_scale(m, gL: float, gG: Array, gC: Array) -> tuple[Array, Array, str
         idx = np.arange(len(c))
         gC[idx[forces], idx[forces]] += gL * 0.5 * L / (linear * forces.sum())
         gC[idx[m.is_moment], idx[m.is_moment]] -= gL * 0.5 * L / (angular * m.is_moment.sum())
-    tie = None
-    if int((candidates >= L * (1.0 - TIE)).sum()) > 1:
-        tie = "min_change's metric scales moments by the grasp's length scale, and two of its candidates tie"
-    return gG, gC, tie
+    return gG, gC, int((candidates >= L * (1.0 - TIE)).sum()) > 1
 
 
 def _contact_rows(lifted: Lifted, z: Array, t: Array, normal_sum: float) -> tuple[Array, Array, Array]:
