@@ -221,13 +221,13 @@ def test_a_wrong_sign_breaks_the_agreement(tight, monkeypatch):
     """The comparison can fail: the equalities' multiplier ν with its sign flipped."""
     from graspopt.solver.results import adjoints
 
-    plain = adjoints._equalities
+    plain = adjoints.equalities
 
     def flipped(*args):  # type: ignore[no-untyped-def]
         lam, nu = plain(*args)
         return lam, -nu
 
-    monkeypatch.setattr(adjoints, "_equalities", flipped)
+    monkeypatch.setattr(adjoints, "equalities", flipped)
     with pytest.raises(AssertionError):
         _agrees(example("paper-4.1"))
 
