@@ -185,21 +185,25 @@ def _tightened(mp: pytest.MonkeyPatch) -> None:
     cache.shared.clear()
 
 
-@settings(max_examples=40)
-@given(solve_specs(max_contacts=4))
-def test_at_most_a_quarter_of_random_optima_lack_a_derivative_and_those_say_why(spec):
-    g = solver.solve(spec, gradients=True)
-    _TALLY.append(g["status"] == "optimal" and not g["gradients"]["differentiable"])
-    if not g["gradients"]["differentiable"]:
-        assert g["gradients"]["reason"]
+def test_at_most_a_quarter_of_random_optima_lack_a_derivative_and_those_say_why():
+    """40 seeded random whole-limb grasps (the bench's: fingertip, phalanx and palm contacts, 3 to 8
+    of them, under their weight) at their best margin, and those that hold once more at the least
+    squeeze keeping half of it: of all these optima, at most a quarter have a number without a
+    derivative, and each of those says why."""
+    from graspopt.bench.grasps import random_grasp
 
-
-_TALLY: list[bool] = []
-
-
-def test_the_tally_of_random_optima_without_a_derivative():
-    """Runs after the sampler above (pytest keeps a file's order)."""
-    assert _TALLY and sum(_TALLY) <= len(_TALLY) / 4, (sum(_TALLY), len(_TALLY))
+    optima = []
+    for k in range(40):
+        spec = random_grasp(3 + k % 6, seed=k)
+        best = solver.solve(spec, gradients=True)
+        optima.append(best)
+        if best["status"] == "optimal" and best["margin"] > 0:
+            least = {"kind": "min_force", "margin": 0.5 * best["margin"]}
+            optima.append(solver.solve(spec | {"objective": least}, gradients=True))
+    optima = [r for r in optima if r["status"] == "optimal"]
+    lacking = [r for r in optima if not r["gradients"]["differentiable"]]
+    assert len(optima) >= 30 and len(lacking) <= len(optima) / 4, (len(lacking), len(optima))
+    assert all(r["gradients"]["reason"] for r in lacking)
 
 
 def test_a_planar_grasps_kinks_are_null_and_real(tight):
