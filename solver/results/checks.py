@@ -59,23 +59,19 @@ def _normals(spec: GraspSpec) -> list[dict[str, Any]]:
     normals = np.array([c.normal for c in spec.contacts], dtype=float)
     insides = np.array([spec.reference_point, positions.mean(axis=0)])
     size = max(float(np.abs(positions - insides[0]).max(initial=0.0)), 1e-300)
-    out = []
-    for i, c in enumerate(spec.contacts):
-        towards = insides - positions[i]
-        lengths = np.linalg.norm(towards, axis=1)
-        seen = lengths > 1e-9 * size  # an estimate at the contact itself says nothing
-        if not seen.any():
-            continue
-        cosines = (towards[seen] @ normals[i]) / lengths[seen]
-        if np.all(cosines < AWAY):
-            out.append(
-                {
-                    "field": f"contacts[{i}].normal",
-                    "message": f"contact {c.name}'s normal points away from the object (seen from the reference "
-                    "point and the contacts' centroid): normals point into the object; is its sign flipped?",
-                }
-            )
-    return out
+    towards = insides[None, :, :] - positions[:, None, :]  # (k, 2, 3): from each contact to each estimate
+    lengths = np.linalg.norm(towards, axis=2)
+    seen = lengths > 1e-9 * size  # an estimate at the contact itself says nothing
+    cosines = np.einsum("kij,kj->ki", towards, normals) / np.where(seen, lengths, 1.0)
+    away = seen.any(axis=1) & np.all(~seen | (cosines < AWAY), axis=1)  # every estimate that sees it says so
+    return [
+        {
+            "field": f"contacts[{i}].normal",
+            "message": f"contact {spec.contacts[i].name}'s normal points away from the object (seen from the "
+            "reference point and the contacts' centroid): normals point into the object; is its sign flipped?",
+        }
+        for i in np.flatnonzero(away).tolist()
+    ]
 
 
 def _links(spec: GraspSpec) -> list[dict[str, Any]]:

@@ -67,6 +67,15 @@ def _theta(d: Decomposition, subspace: str, w: Array, forces: Array | list[float
     return np.concatenate([*parameters_of(d, subspace, w, forces), load_displacement_of(d, subspace, w, forces)])
 
 
+def _load_map(d: Decomposition, subspace: str) -> Array:
+    """θ's map over the load without current forces: ``(−G_K^+, 0, (G K G^T)^+)`` (zero rows of ``u_w``
+    in the internal subspace), which is what :func:`_theta` gives at each unit load, column by column
+    (``load_displacement``'s round-off cut is relative to each entry there, so it keeps them all)."""
+    y0 = np.zeros((len(parameters_of(d, subspace, np.zeros(6), None)[1]), 6))
+    u_w = np.zeros((6, 6)) if subspace == "internal" else d.load_to_object
+    return np.vstack([-d.GK_pinv, y0, u_w])
+
+
 def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None = None) -> CompiledGrasp:
     """The compiled grasp of a validated spec, reused when only the load or the forces change
     (``known``: the spec's remembered validation, which keeps its key)."""
@@ -92,8 +101,7 @@ def build(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
         parametric = in_coordinates(parametric, np.hstack([d.active_to_joints, d.fiber]))
     basis = subspace_basis(d, subspace)
     m = d.matrices
-    # θ's map over the load, read off the definitions at the six unit loads (linear without forces)
-    load_map = np.column_stack([_theta(d, subspace, unit, None) for unit in np.eye(6)])
+    load_map = _load_map(d, subspace)
     return CompiledGrasp(
         d,
         subspace,
