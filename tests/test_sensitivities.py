@@ -26,21 +26,10 @@ from tests.strategies import fingertip_specs, solve_specs
 @pytest.fixture
 def tight(monkeypatch):
     """Clarabel at 1e-13 (gap and feasibility), with the compiled grasps built afresh."""
-    plain = clarabel_.settings
-
-    def settings_(*args, **kwargs):
-        s = plain(*args, **kwargs)
-        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-13
-        s.tol_ktratio, s.max_iter = 1e-10, 400
-        return s
-
-    from graspopt.solver import cache
-    from graspopt.solver.quality import capacity
-
-    monkeypatch.setattr(clarabel_, "settings", settings_)
-    monkeypatch.setattr(capacity, "settings", settings_)  # imported by name there
-    cache.shared.clear()
+    _tightened(monkeypatch)
     yield
+    from graspopt.solver import cache
+
     cache.shared.clear()
 
 
@@ -170,8 +159,11 @@ def test_random_whole_limb_grasps_derivatives_are_the_central_differences(spec):
 
 
 def _tightened(mp: pytest.MonkeyPatch) -> None:
-    """The fixture's settings inside a hypothesis example (fixtures run once per test)."""
+    """Clarabel's settings at 1e-13 in the solve's and the capacities' programs (imported by name
+    there), the shared cache cleared: what the fixture does, and a hypothesis example inside its
+    own MonkeyPatch context (fixtures run once per test)."""
     from graspopt.solver import cache
+    from graspopt.solver.quality import capacity
 
     plain = clarabel_.settings
 
@@ -182,6 +174,7 @@ def _tightened(mp: pytest.MonkeyPatch) -> None:
         return s
 
     mp.setattr(clarabel_, "settings", settings_)
+    mp.setattr(capacity, "settings", settings_)
     cache.shared.clear()
 
 

@@ -112,9 +112,22 @@ def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], A
         g = grasp_of(sk)
         q, b, _ = parametric.data_at(c.theta(g.load, g.current_forces))
         per_load.append(clarabel_.clarabel_data(dataclasses.replace(program, q=q, b=b)))
-    P, _, A, _, cones = per_load[0]
+    return _clarabel_alone(per_load, clarabel_.settings(False))
+
+
+def _floor(specs: list[dict[str, Any]]) -> tuple[Callable[[int], Any], Callable[[int], Any]]:
+    """Clarabel alone on the program stated by hand: ``(update + solve, set-up + solve)``, its data
+    for each load made beforehand (the persistent solver with presolve off, as updates need)."""
+    per_load = [pipeline.program(s) for s in specs]
+    plain = clarabel.DefaultSettings()
+    plain.verbose = False
+    return _clarabel_alone(per_load, plain)
+
+
+def _clarabel_alone(per_load: list[Any], cold: Any) -> tuple[Callable[[int], Any], Callable[[int], Any]]:
+    """``(update + solve, set-up + solve)`` of Clarabel alone on each load's ready data: one
+    persistent solver (presolve off, as updates need), and a constructor with ``cold`` settings."""
     persistent = clarabel.DefaultSolver(*per_load[0], clarabel_.settings(True))
-    cold = clarabel_.settings(False)
 
     def update(k: int) -> Any:
         _, q, _, b, _ = per_load[k % 16]
@@ -123,25 +136,6 @@ def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], A
 
     def setup(k: int) -> Any:
         return clarabel.DefaultSolver(*per_load[k % 16], cold).solve()
-
-    return update, setup
-
-
-def _floor(specs: list[dict[str, Any]]) -> tuple[Callable[[int], Any], Callable[[int], Any]]:
-    """Clarabel alone on the program stated by hand: ``(update + solve, set-up + solve)``, its data
-    for each load made beforehand (the persistent solver with presolve off, as updates need)."""
-    per_load = [pipeline.program(s) for s in specs]
-    persistent = clarabel.DefaultSolver(*per_load[0], clarabel_.settings(True))
-    plain = clarabel.DefaultSettings()
-    plain.verbose = False
-
-    def update(k: int) -> Any:
-        _, q, _, b, _ = per_load[k % 16]
-        persistent.update(q=q, b=b)
-        return persistent.solve()
-
-    def setup(k: int) -> Any:
-        return clarabel.DefaultSolver(*per_load[k % 16], plain).solve()
 
     return update, setup
 
