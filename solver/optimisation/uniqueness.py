@@ -15,9 +15,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..linalg import Array
-from .cone import ParametricProgram
+from .cone import ConeProgram, ParametricProgram
 
 #: A slack within this of its cone's boundary (relative to the largest slack, and 1) binds.
 BOUND = 1e-6
@@ -42,77 +43,101 @@ class Multipliers:
     weak: int | None
 
 
-def polished(p: ParametricProgram, theta: Array, x: Array, s: Array) -> Multipliers:
-    """The multipliers of the optimum ``x`` (slacks ``s``) of ``p`` at ``θ``, from its binding rows.
+@dataclass(frozen=True)
+class Binding:
+    """Which limits bind, read from the slacks: nonnegative ``rows``; cones at their ``vertices``
+    and on their ``boundaries`` (each ``(start, dim)``; a boundary's slack ray, unit, in ``rays``)."""
 
-    An interior-point answer leaves every multiplier a little off its limit's: a limit met exactly
-    with a zero multiplier shows one of some 1e-3 of the others at Clarabel's default accuracy.
-    Which limits bind is read from the slacks (within 1e-6 of their scale); their multipliers then
-    solve ``Aᵀz = −(P x + q)`` exactly, in the directions complementarity leaves them."""
-    program = p.program
-    q = p.data_at(theta)[0]
-    grad = q if program.P is None else program.P @ x + q
-    scale = max(1.0, float(np.abs(s).max(initial=0.0)))
-    columns: list[Array] = []
-    signed: list[int] = []
-    vertices: list[tuple[int, int]] = []
-    start = 0  # the directions, which are ≥ 0, the vertex blocks
+    rows: NDArray[np.intp]
+    vertices: tuple[tuple[int, int], ...]
+    boundaries: tuple[tuple[int, int], ...]
+    rays: tuple[Array, ...]
+
+
+def binding(program: ConeProgram, s: Array) -> Binding:
+    """The limits of ``program`` whose slacks ``s`` are on their cones' boundaries (within ``BOUND``
+    of the largest slack, and 1)."""
+    tol = BOUND * max(1.0, float(np.abs(s).max(initial=0.0)))
+    rows, vertices, boundaries, rays, start = [], [], [], [], 0
     for kind, dim in program.cones:
         block = s[start : start + dim]
         if kind == "nonneg":
-            for i in np.flatnonzero(block <= BOUND * scale):
-                signed.append(len(columns))
-                columns.append(_unit(len(s), start + int(i)))
-        elif np.linalg.norm(block) <= BOUND * scale:  # at its vertex: every direction of the cone
-            vertices.append((len(columns), dim))
-            columns += [_unit(len(s), start + i) for i in range(dim)]
-        elif block[0] - np.linalg.norm(block[1:]) <= BOUND * scale:  # on its boundary: z ⊥ s, on the ray
-            ray = np.zeros(len(s))
-            ray[start], ray[start + 1 : start + dim] = 1.0, -block[1:] / np.linalg.norm(block[1:])
-            signed.append(len(columns))
-            columns.append(ray / np.sqrt(2.0))
+            rows.append(start + np.flatnonzero(block <= tol))
+        else:
+            size = float(np.linalg.norm(block))
+            if size <= tol:
+                vertices.append((start, dim))
+            elif block[0] - float(np.linalg.norm(block[1:])) <= tol:
+                boundaries.append((start, dim))
+                rays.append(block / size)
         start += dim
-    if not columns:
-        return Multipliers(np.zeros(len(s)), np.zeros((len(s), 0)), None)
-    B = np.column_stack(columns)
-    alpha = np.linalg.lstsq(program.A.T @ B, -grad, rcond=None)[0]
-    top = max(float(np.abs(alpha).max()), 1e-300)
-    weak = [j for j in signed if alpha[j] <= ZERO * top]
-    for j, dim in vertices:  # strictly inside the dual cone
-        block = np.asarray(alpha[j : j + dim], dtype=float)
-        if block[0] - np.linalg.norm(block[1:]) <= ZERO * top:
-            weak.append(j)
-    first = min((int(np.flatnonzero(B[:, j])[0]) for j in weak), default=None)
-    return Multipliers(B @ alpha, B @ _null(program.A.T @ B), first)
+    found = np.concatenate(rows).astype(np.intp) if rows else np.zeros(0, dtype=np.intp)
+    return Binding(found, tuple(vertices), tuple(boundaries), tuple(rays))
 
 
-def optimal_face(p: ParametricProgram, s: Array) -> Array:
-    """(n, k): an orthonormal basis of the directions the primal can move along and stay optimal
-    (its binding rows read from the slacks ``s``, as :func:`polished` reads them, each with a
-    multiplier), in the variables the program is stated in (:func:`.cone.in_coordinates`'s)."""
+def polished(p: ParametricProgram, theta: Array, x: Array, b: Binding) -> Multipliers:
+    """The multipliers of the optimum ``x`` of ``p`` at ``θ``, from its binding limits ``b``.
+
+    An interior-point answer leaves every multiplier a little off its limit's: a limit met exactly
+    with a zero multiplier shows one of some 1e-3 of the others at Clarabel's default accuracy.
+    Which limits bind is read from the slacks (:func:`binding`); their multipliers then solve
+    ``Aᵀz = −(P x + q)`` exactly, in the directions complementarity leaves them: a nonnegative
+    row's ``≥ 0``, a boundary cone's on the ray opposite its slack, a vertex cone's anywhere."""
     program = p.program
-    A, fixed, start = program.A, [], 0
-    scale = max(1.0, float(np.abs(s).max(initial=0.0)))
-    for kind, dim in program.cones:
-        block, rows = s[start : start + dim], A[start : start + dim]
-        if kind == "nonneg":
-            fixed.append(rows[block <= BOUND * scale])
-        elif np.linalg.norm(block) <= BOUND * scale:  # at its vertex
-            fixed.append(rows)
-        elif block[0] - np.linalg.norm(block[1:]) <= BOUND * scale:  # on its boundary: on the slack's ray
-            ray = block / np.linalg.norm(block)
-            fixed.append(rows - np.outer(ray, ray @ rows))
-        start += dim
+    A, n_rows = program.A, program.A.shape[0]
+    q = p.data_at(theta)[0]
+    grad = q if program.P is None else program.P @ x + q
+    B = _directions(b, n_rows)
+    if not B.shape[1]:
+        return Multipliers(np.zeros(n_rows), np.zeros((n_rows, 0)), None)
+    M = A.T @ B
+    alpha = np.linalg.lstsq(M, -grad, rcond=None)[0]  # the least-norm one where many fit
+    top = max(float(np.abs(alpha).max()), 1e-300)
+    k = len(b.rows)
+    weak = [int(b.rows[j]) for j in range(k) if alpha[j] <= ZERO * top]
+    at = k
+    for start, dim in b.vertices:  # strictly inside the dual cone
+        block = alpha[at : at + dim]
+        if block[0] - float(np.linalg.norm(block[1:])) <= ZERO * top:
+            weak.append(start)
+        at += dim
+    for j, (start, _) in enumerate(b.boundaries):
+        if alpha[at + j] <= ZERO * top:
+            weak.append(start)
+    return Multipliers(B @ alpha, B @ _null(M), min(weak, default=None))
+
+
+def _directions(b: Binding, n_rows: int) -> Array:
+    """(rows, c): the unit directions the binding limits' multipliers may take, in the order
+    nonnegative rows, vertex cones' rows, boundary cones' rays."""
+    width = len(b.rows) + sum(d for _, d in b.vertices) + len(b.boundaries)
+    B = np.zeros((n_rows, width))
+    B[b.rows, np.arange(len(b.rows))] = 1.0
+    at = len(b.rows)
+    for start, dim in b.vertices:
+        B[start : start + dim, at : at + dim] = np.eye(dim)
+        at += dim
+    for (start, dim), ray in zip(b.boundaries, b.rays, strict=True):
+        B[start, at], B[start + 1 : start + dim, at] = 1.0, -ray[1:] / np.linalg.norm(ray[1:])
+        B[start : start + dim, at] /= np.sqrt(2.0)
+        at += 1
+    return B
+
+
+def optimal_face(p: ParametricProgram, b: Binding) -> Array:
+    """(n, k): an orthonormal basis of the directions the primal can move along and stay optimal
+    (every binding limit with a multiplier), in the variables the program is stated in
+    (:func:`.cone.in_coordinates`'s)."""
+    program = p.program
+    A = program.A
+    fixed = [A[b.rows]] + [A[start : start + dim] for start, dim in b.vertices]
+    for (start, dim), ray in zip(b.boundaries, b.rays, strict=True):  # on the slack's ray
+        rows = A[start : start + dim]
+        fixed.append(rows - np.outer(ray, ray @ rows))
     if program.P is not None:
         fixed.append(program.P)
-    F = np.vstack(fixed) if fixed else np.zeros((0, A.shape[1]))
+    F = np.vstack(fixed)
     return _null(F) if len(F) else np.eye(A.shape[1])
-
-
-def _unit(n: int, i: int) -> Array:
-    out = np.zeros(n)
-    out[i] = 1.0
-    return out
 
 
 def _null(M: Array) -> Array:

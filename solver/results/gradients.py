@@ -36,7 +36,7 @@ from ..optimisation.backends import Solution
 from ..optimisation.cone import ParametricProgram
 from ..optimisation.diagnosis import reached
 from ..optimisation.problem import GraspProblem
-from ..optimisation.uniqueness import optimal_face, polished
+from ..optimisation.uniqueness import binding, optimal_face, polished
 from .adjoints import Lifted, Point, adjoints, dual_response, lifted_of, optimum, primal_response, with_length
 from .compiled import CompiledGrasp
 
@@ -124,12 +124,13 @@ def differentiated(
     p, s, x, lifted = solved.program, solved.s, solved.x, solved.lifted
     out: dict[str, Any] = {"load": None, "current_forces": None, "contacts": None, "joints": None,
                            "differentiable": False, "reason": solved.why_not}  # fmt: skip
-    polish = polished(p, solved.theta, x, s)
+    binds = binding(p.program, s)
+    polish = polished(p, solved.theta, x, binds)
     if polish.weak is not None:
         said = reached(problem(), p.program.row_labels[polish.weak])["message"]
         out["reason"] = f"{said} with a zero multiplier: the value has a different derivative on each side"
         return out
-    z, family, face = polish.z, polish.family, optimal_face(p, s)
+    z, family, face = polish.z, polish.family, optimal_face(p, binds)
     at: Point | None = None
     if solved.why_not is None:
         at = with_length(lifted, optimum(lifted, solved.solution, solved.theta, solved.forces, solved.kind, z),
