@@ -9,6 +9,7 @@ so a contact whose object side is geom1 is turned round (:attr:`Touch.sign`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,7 +20,7 @@ from graspopt.solver.kinematics.matrices import grasp_matrices, transmits
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SceneError, SpecError
-from graspopt.solver.model.spec import GraspSpec, Load, load_shape, spec_errors
+from graspopt.solver.model.spec import BLOCK_SIZE, GraspSpec, Load, load_shape, spec_errors
 from graspopt.solver.results.validity import thresholds
 from pydantic import ValidationError
 from pydantic_core import PydanticCustomError
@@ -173,9 +174,10 @@ def touches(
 
 def _frames(data: mujoco.MjData, contacts: list[Touch]) -> tuple[Array, Array, Array]:
     """Positions (k, 3) [m], inward normals (k, 3) and MuJoCo's frames (k, 3, 3) turned to match."""
-    pos = np.array([data.contact[t.index].pos for t in contacts]).reshape(-1, 3)
-    frames = np.array([t.sign * data.contact[t.index].frame.reshape(3, 3) for t in contacts]).reshape(-1, 3, 3)
-    return pos, frames[:, 0, :].copy(), frames
+    at = [t.index for t in contacts]
+    signs = np.array([t.sign for t in contacts]).reshape(-1, 1, 1)
+    frames = signs * data.contact.frame[at].reshape(-1, 3, 3)
+    return data.contact.pos[at].reshape(-1, 3), frames[:, 0, :].copy(), frames
 
 
 def hand_jacobian(
@@ -213,11 +215,14 @@ def normal_stiffness(model: mujoco.MjModel, data: mujoco.MjData, contact: Touch)
     return stiffness
 
 
-def contact_forces(model: mujoco.MjModel, data: mujoco.MjData, contacts: list[Touch]) -> Array:
-    """``t`` (l) of the state: ``mj_contactForce`` per contact, on the object, in the spec's components."""
+def contact_forces(
+    model: mujoco.MjModel, data: mujoco.MjData, contacts: list[Touch], frames: Array | None = None
+) -> Array:
+    """``t`` (l) of the state: ``mj_contactForce`` per contact, on the object, in the spec's
+    components (``frames``: the contacts' as :func:`_frames` turns them, when read already)."""
     out: list[float] = []
     f = np.zeros(6)
-    for t, frame in zip(contacts, _frames(data, contacts)[2], strict=True):
+    for t, frame in zip(contacts, _frames(data, contacts)[2] if frames is None else frames, strict=True):
         mujoco.mj_contactForce(model, data, t.index, f)
         force = frame.T @ f[:3]  # frame is already turned to the object's side
         if t.model == "frictionless":
@@ -229,6 +234,47 @@ def contact_forces(model: mujoco.MjModel, data: mujoco.MjData, contacts: list[To
         else:
             out += [*force.tolist(), *(frame.T @ f[3:6]).tolist()]
     return np.array(out)
+
+
+@dataclass(frozen=True)
+class Measured:
+    """What a control loop reads of a state at each step, without making a spec: the object's
+    contacts, their positions (k, 3) [m] and inward normals (k, 3), and the measured forces
+    ``t`` (l) [N, N·m] in the spec's components."""
+
+    contacts: tuple[Touch, ...]
+    positions: Array
+    normals: Array
+    forces: Array
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self.contacts)
+
+    @property
+    def squeeze(self) -> float:
+        """Σ f_n [N]: each contact's block of ``t`` along its normal."""
+        out, at = 0.0, 0
+        for t, n in zip(self.contacts, self.normals, strict=True):
+            size = BLOCK_SIZE[t.model]
+            out += normal_force(self.forces[at : at + size], n)
+            at += size
+        return out
+
+
+def normal_force(block: Array, normal: Array) -> float:
+    """A contact's normal force [N] from its block of ``t`` (a frictionless one's is the normal force)."""
+    return float(block[0]) if block.size == 1 else float(block[:3] @ normal)
+
+
+def measure(model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], hand: set[int]) -> Measured | None:
+    """The object's contacts and their measured forces in ``data``'s state (after ``mj_forward``);
+    None when it touches nothing."""
+    contacts = touches(model, data, obj, hand, allow_none=True)
+    if not contacts:
+        return None
+    positions, normals, frames = _frames(data, contacts)
+    return Measured(tuple(contacts), positions, normals, contact_forces(model, data, contacts, frames))
 
 
 def object_load(model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], root: int) -> Array:
@@ -251,7 +297,7 @@ def _contact_entry(model: mujoco.MjModel, data: mujoco.MjData, t: Touch, positio
     c = data.contact[t.index]
     entry: dict[str, Any] = {"name": t.name, "position": position.tolist(), "normal": normal.tolist(), "model": t.model}
     if t.model != "frictionless":
-        if not np.isclose(c.friction[0], c.friction[1]):
+        if not math.isclose(c.friction[0], c.friction[1], rel_tol=1e-5, abs_tol=1e-8):
             raise SceneError(f"contact {t.name!r}", "anisotropic friction: the spec's cones are isotropic")
         entry["friction"] = float(c.friction[0])
     if t.model == "soft_finger":

@@ -15,7 +15,7 @@ from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SceneError
 from graspopt.solver.model.spec import BLOCK_SIZE
 
-from .bridge import Grasp, Touch, contact_forces, load_vector, read, touches
+from .bridge import Grasp, Touch, contact_forces, load_vector, normal_force, read, touches
 
 
 @dataclass(frozen=True)
@@ -202,11 +202,6 @@ def _contacts(
         )
         start += size
     return out, sorted(set(now) - {t.name for t in grasp.contacts})
-
-
-def normal_force(block: Array, normal: Array) -> float:
-    """A contact's normal force [N] from its block of ``t`` (a frictionless one's is the normal force)."""
-    return float(block[0]) if block.size == 1 else float(block[:3] @ normal)
 
 
 def end_speed(model: mujoco.MjModel, sim: mujoco.MjData, root: int, window: float) -> float:
