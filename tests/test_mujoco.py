@@ -412,6 +412,58 @@ def test_the_gentle_controller_keeps_its_margin_and_records_each_step(box):
     assert firm._objective == {"kind": "max_margin"}
 
 
+def test_a_step_solves_its_last_linearisation_until_the_grasp_drifts(box):
+    """The geometry is read afresh at the first step, and again only once the grasp has moved
+    beyond the tolerance; in between a step solves the last one with the forces measured now. Read
+    at every step instead, the box ends within 5 % of the same squeeze and 0.1 mm of the same place."""
+    from graspopt.mujoco.control import GraspController
+
+    model, data = box
+    every = mujoco.MjData(model)
+    mujoco.mj_copyData(every, model, data)
+    ctl = GraspController(model, data, "box", rate=100)
+    always = GraspController(model, every, "box", rate=100, relinearise=(0.0, 0.0))
+    _run(ctl, model, data, 1.0)
+    _run(always, model, every, 1.0)
+    fresh = [s.relinearised for s in ctl.record]
+    assert fresh[0] and 0 < sum(fresh) < len(fresh), fresh
+    assert all(always_step.relinearised for always_step in always.record[1:] if always_step.command != (0.0,) * 9)
+    mine, theirs = ctl.record[-1], always.record[-1]
+    assert mine.squeeze == pytest.approx(theirs.squeeze, rel=0.05), (mine, theirs)
+    assert np.linalg.norm(np.subtract(mine.displacement[:3], theirs.displacement[:3])) < 1e-4
+
+
+def test_a_linearisation_drifts_by_its_contacts_normals_points_and_joints(box):
+    """Each of the four tests that end a linearisation, alone, against one that stays."""
+    import dataclasses
+
+    from graspopt.mujoco.bridge import measure, subtree
+    from graspopt.mujoco.control import GraspController, Linearisation
+
+    model, data = box
+    mujoco.mj_forward(model, data)
+    root = model.body("box").id
+    bodies = subtree(model, root)
+    now = measure(model, data, bodies, set(range(1, model.nbody)) - bodies)
+    ctl = GraspController(model, data, "box")
+    q = np.zeros(len(ctl._joints))
+    linear = Linearisation(ctl.spec_now(model, data), now, q)
+    tolerance = (0.01, 0.001, np.full(len(q), 0.01))
+
+    def turned(normals, angle):  # each normal turned by ``angle`` about a direction across it
+        axis = np.cross(normals, [0.0, 0.0, 1.0] if abs(normals[0, 2]) < 0.9 else [1.0, 0.0, 0.0])
+        axis /= np.linalg.norm(axis, axis=1)[:, None]
+        return normals * np.cos(angle) + np.cross(axis, normals) * np.sin(angle)
+
+    assert not linear.drifted(now, q, tolerance)
+    assert not linear.drifted(dataclasses.replace(now, positions=now.positions + 0.0009 / np.sqrt(3)), q, tolerance)
+    assert linear.drifted(dataclasses.replace(now, positions=now.positions + 0.0011 / np.sqrt(3)), q, tolerance)
+    assert not linear.drifted(dataclasses.replace(now, normals=turned(now.normals, 0.009)), q, tolerance)
+    assert linear.drifted(dataclasses.replace(now, normals=turned(now.normals, 0.011)), q, tolerance)
+    assert linear.drifted(now, q + np.eye(len(q))[4] * 0.011, tolerance)
+    assert linear.drifted(dataclasses.replace(now, contacts=now.contacts[:2]), q, tolerance)
+
+
 def test_an_infeasible_step_still_moves_the_hand(box):
     """Limits no grasp meets (every normal force at most 0.1 N): each step is infeasible, and the
     hand moves toward the widened problem's best answer instead of freezing."""
@@ -454,10 +506,10 @@ def test_a_step_whose_program_fails_holds_the_hand_still(box, monkeypatch):
     model, data = box
     before = data.ctrl.copy()
 
-    def failing(spec):
+    def failing(handle, load, current_forces):
         raise SolverError("numerical failure", field="spec")
 
-    monkeypatch.setattr(control, "solve", failing)
+    monkeypatch.setattr(control.CompiledHandle, "solve_arrays", failing)
     ctl = control.GraspController(model, data, "box", rate=100)
     _run(ctl, model, data, 0.05)
     assert {s.status for s in ctl.record} == {"solver_error"} and np.array_equal(data.ctrl, before)

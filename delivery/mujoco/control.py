@@ -2,10 +2,11 @@
 
 An open-loop answer cannot predict a many-contact grasp's tangential forces (MuJoCo's friction,
 like a robot's pads, has no tangential spring), so it mispredicts which contacts slide. The
-controller closes the loop the method allows: at its rate it reads the grasp as it is now (the
-contacts, ``G``, ``J``, ``K`` and the measured forces as ``current_forces``), estimates the load
-from what it measures, solves, and moves the position servos' set-points by the answer's ``Δq``,
-within a trust region so that no single step leaves the linear model (docs/mujoco.md, the loop).
+controller closes the loop the method allows: at its rate it reads the contacts and the forces
+measured now (as ``current_forces``; ``G``, ``J`` and ``K`` too once the grasp has moved, see
+:data:`RELINEARISE`), estimates the load from what it measures, solves, and moves the position
+servos' set-points by the answer's ``Δq``, within a trust region so that no single step leaves
+the linear model (docs/mujoco.md, the loop).
 
     ctl = GraspController(model, data, "ball")            # gentle: least squeeze, 0.5 N margin
     for _ in range(steps):
@@ -15,6 +16,7 @@ within a trust region so that no single step leaves the linear model (docs/mujoc
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -23,12 +25,13 @@ import mujoco
 import numpy as np
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import GraspoptError, SceneError, SpecError
-from graspopt.solver.model.spec import BLOCK_SIZE, Limits, Load, Objective, load_shape, spec_errors
+from graspopt.solver.model.spec import GraspSpec, Limits, Load, Objective, load_shape, spec_errors
+from graspopt.solver.results.handle import CompiledHandle
 from graspopt.solver.results.solve import solve
 from pydantic import ValidationError
 
-from .bridge import body_id, hand_joints, spec_from_mujoco, subtree
-from .simulation import displacement, normal_force, pose
+from .bridge import Measured, body_id, hand_joints, load_vector, measure, object_load, spec_from_mujoco, subtree
+from .simulation import displacement, pose
 
 #: The control objectives by name: gentle (the least squeeze that keeps a margin), hold (the least
 #: change that keeps one), firm (the largest margin). The margin is in N.
@@ -52,6 +55,14 @@ BAND = 0.1
 #: The trust region: the largest set-point change of one control step [rad, m].
 TRUST = (0.01, 0.001)
 
+#: A step reads the geometry afresh (``G``, ``J``, ``K`` and their decomposition: the grasp is
+#: relinearised) once a normal or a hand joint has turned this much [rad], or a contact point or a
+#: slide joint moved this far [m], since the geometry was last read; or when the contacts change.
+#: In between it solves the last linearisation with the forces and the load measured now, and the
+#: feedback corrects what the geometry's drift leaves. The sizes are the trust region's: no answer
+#: is read from a geometry further away than one step's largest command (docs/mujoco.md, the loop).
+RELINEARISE = TRUST
+
 
 @dataclass(frozen=True)
 class ControlStep:
@@ -61,7 +72,8 @@ class ControlStep:
     ``solver_error`` when the step's program failed: the hand then holds still);
     ``margin`` its worst margin [N]; ``squeeze`` Σ f_n of the measured forces [N]; ``displacement``
     the object's from the controller's start, (Δr [m], Δφ [rad]); ``contacts`` their names;
-    ``command`` the set-point change applied (q) [rad or m]; ``seconds`` read + solve + command [s].
+    ``command`` the set-point change applied (q) [rad or m]; ``seconds`` read + solve + command [s];
+    ``relinearised``: the step read the geometry afresh (:data:`RELINEARISE`).
     """
 
     time: float
@@ -72,6 +84,48 @@ class ControlStep:
     contacts: tuple[str, ...]
     command: tuple[float, ...]
     seconds: float
+    relinearised: bool = False
+
+
+@dataclass
+class Linearisation:
+    """The grasp as a control step last read its geometry: that state's spec, where its contacts
+    were and what they measured, the hand's joints ``q`` [rad or m], and a compiled handle per
+    objective kind, made when first asked."""
+
+    spec: GraspSpec
+    read: Measured
+    configuration: Array
+    handles: dict[str, CompiledHandle] = field(default_factory=dict)
+
+    @functools.cached_property
+    def G(self) -> Array:  # noqa: N802 - the paper's name
+        """The grasp matrix (6 × l) of this linearisation."""
+        assert self.spec.matrices is not None
+        return np.asarray(self.spec.matrices.G, dtype=float)
+
+    def handle(self, kind: str) -> CompiledHandle:
+        """The handle that solves this grasp for the objective ``kind``: the spec's, or another at
+        the spec's margin (a gentle controller's hold, ``min_change``)."""
+        if kind not in self.handles:
+            spec, objective = self.spec, self.spec.objective
+            if kind != objective.kind:
+                other = type(objective).model_validate({"kind": kind, "margin": objective.margin})
+                spec = spec.model_copy(update={"objective": other})
+            self.handles[kind] = CompiledHandle(spec)
+        return self.handles[kind]
+
+    def drifted(self, now: Measured, configuration: Array, tolerance: tuple[float, float, Array]) -> bool:
+        """Whether ``now`` is another grasp than this one: other contacts, or a normal turned, a
+        contact point moved or a joint moved beyond ``tolerance`` ([rad], [m], per joint [rad or m])."""
+        if now.names != self.read.names:
+            return True
+        turn, reach, joints = tolerance
+        moved = np.linalg.norm(now.positions - self.read.positions, axis=1).max()
+        cosine = np.einsum("ij,ij->i", now.normals, self.read.normals).min()
+        return bool(
+            moved > reach or cosine < np.cos(turn) or (np.abs(configuration - self.configuration) > joints).any()
+        )
 
 
 @dataclass
@@ -96,6 +150,8 @@ class GraspController:
         spec takes it, added to the weight.
     gain : the part of each step's answer applied; None: the control period over :data:`FOLLOW`
         of the servos' time constant, at most 1.
+    relinearise : how far the grasp may move before a step reads its geometry afresh, (turn [rad],
+        travel [m]) (:data:`RELINEARISE`); ``(0, 0)``: at every step where anything moved.
     """
 
     model: mujoco.MjModel
@@ -108,28 +164,33 @@ class GraspController:
     trust: tuple[float, float] = TRUST
     load: Any = "measured"
     gain: float | None = None
+    relinearise: tuple[float, float] = RELINEARISE
     step_times: list[float] = field(default_factory=list, init=False)
     record: list[ControlStep] = field(default_factory=list, init=False)
 
     def __post_init__(self) -> None:
         self._objective = OBJECTIVES[self.objective] if isinstance(self.objective, str) else self.objective
         _check(self._objective, self.limits)
+        self._extra = None if self.load in ("model", "measured") else load_vector(self.load)
         self._root = body_id(self.model, self.object, "object")
-        obj = subtree(self.model, self._root)
+        self._bodies = subtree(self.model, self._root)
         hand = subtree(self.model, body_id(self.model, self.hand, "hand")) if self.hand else None
-        self._joints = tuple(
-            hand_joints(self.model, hand if hand is not None else set(range(1, self.model.nbody)) - obj)
-        )
+        self._hand = hand if hand is not None else set(range(1, self.model.nbody)) - self._bodies
+        self._joints = tuple(hand_joints(self.model, self._hand))
+        self._qpos = np.array([j.qpos for j in self._joints], dtype=int)
         period = self.model.opt.timestep if self.rate is None else 1.0 / self.rate
         self._every = max(1, round(period / self.model.opt.timestep))
         self._gain = self.gain if self.gain is not None else self._followed()
         self._steps = 0
-        self._floor: float | None = None  # the least squeeze of the start's grasp [N] (see _descended)
+        self._floor: float | None = None  # the least squeeze of the start's grasp [N] (see _kind)
         self._floor_tried = False  # the floor is solved for once, at the first step that reads a grasp
         self._holding = False
+        self._linear: Linearisation | None = None
         self._start = pose(self.data, self._root)
         bound = {j.name: self.trust[1] if j.prismatic else self.trust[0] for j in self._joints}
         self._trust = np.array(list(bound.values()))  # per joint, in their order [rad or m]
+        turn, travel = self.relinearise
+        self._drift = (turn, travel, np.array([travel if j.prismatic else turn for j in self._joints]))
         given = self.limits.get("joint_displacement")
         self._limits = {**self.limits, "joint_displacement": bound if given is None else given}
 
@@ -150,48 +211,66 @@ class GraspController:
         """One control step: read, solve, command (see the class)."""
         mujoco.mj_forward(model, data)  # the contacts and forces of this state
         still = np.zeros(len(self._joints))
-        try:
-            spec = self.spec_now(model, data)
-        except SceneError:  # no contact left, or none the method can read: the hand holds still
+        now = measure(model, data, self._bodies, self._hand)
+        if now is None:  # no contact left: the hand holds still
             return self._step(data, "no_contact", None, 0.0, (), still, start)
-        if not self._floor_tried and spec.objective.kind == "min_force":
-            self._floor, self._floor_tried = _least_squeeze(spec, self.limits), True
-        squeeze, names = _measured_squeeze(spec), tuple(c.name for c in spec.contacts)
-        spec = self._descended(spec, squeeze)
+        fresh = self._linear is None or self._linear.drifted(now, data.qpos[self._qpos], self._drift)
         try:
-            result = solve(spec)
+            linear = self._relinearised(model, data, now) if fresh else self._linear
+        except SceneError:  # a contact the method cannot read (not penetrating): as none
+            return self._step(data, "no_contact", None, 0.0, now.names, still, start, fresh)
+        assert linear is not None
+        squeeze = now.squeeze
+        try:
+            answer = linear.handle(self._kind(squeeze)).solve_arrays(self._load(model, data, linear, now), now.forces)
         except GraspoptError:  # a numerical failure of this state's program: hold still, try the next
-            return self._step(data, "solver_error", None, squeeze, names, still, start)
+            return self._step(data, "solver_error", None, squeeze, now.names, still, start, fresh)
         # an infeasible step moves toward the widened problem's best answer: never a frozen hand
-        dq = np.asarray(result["joint_displacement"] or np.zeros(len(self._joints)), dtype=float)
+        dq = still if answer.joint_displacement is None else answer.joint_displacement
         command = np.clip(self._gain * dq, -self._trust, self._trust)
         for joint, change in zip(self._joints, command, strict=True):
             for a, gear in zip(joint.actuators, joint.gears, strict=True):
                 data.ctrl[a] += gear * change
-        return self._step(data, result["status"], result["margin"], squeeze, names, command, start)
+        return self._step(data, answer.status, answer.margin, squeeze, now.names, command, start, fresh)
 
-    def _descended(self, spec: Any, squeeze: float) -> Any:
-        """The least squeeze is the grasp's the hand has at the start (its ``min_force`` answer,
-        preload included): re-solved from the forces measured later, ``min_force`` would go on
-        draining the preload that slipping contacts release, down to a lost grasp. Once the
-        measured squeeze is at that floor, the steps hold (``min_change``, the same margin) until
-        it is :data:`BAND` above it: without the band, the two objectives take turns step by step
-        and the squeeze chatters. ``squeeze``: the measured one [N]."""
-        if self._floor is None or spec.objective.kind != "min_force":
-            return spec
+    def _relinearised(self, model: mujoco.MjModel, data: mujoco.MjData, now: Measured) -> Linearisation:
+        """The grasp of this state read whole (its spec: :meth:`spec_now`), kept as the one the next
+        steps solve until it drifts."""
+        spec = self.spec_now(model, data)
+        if not self._floor_tried and spec.objective.kind == "min_force":
+            self._floor, self._floor_tried = _least_squeeze(spec, self.limits), True
+        self._linear = Linearisation(spec, now, data.qpos[self._qpos].copy())
+        return self._linear
+
+    def _load(self, model: mujoco.MjModel, data: mujoco.MjData, linear: Linearisation, now: Measured) -> Array:
+        """This step's load on the object [N, N·m]: the one its measured forces balance (through
+        the linearisation's ``G``, so that the program's equilibrium holds them), or the model's."""
+        if self.load == "measured":
+            return -(linear.G @ now.forces)
+        w = object_load(model, data, self._bodies, self._root)
+        return w if self._extra is None else w + self._extra
+
+    def _kind(self, squeeze: float) -> str:
+        """The objective of this step. The least squeeze is the grasp's the hand has at the start
+        (its ``min_force`` answer, preload included): re-solved from the forces measured later,
+        ``min_force`` would go on draining the preload that slipping contacts release, down to a
+        lost grasp. Once the measured squeeze [N] is at that floor, the steps hold (``min_change``,
+        the same margin) until it is :data:`BAND` above it: without the band, the two objectives
+        take turns step by step and the squeeze chatters."""
+        kind = str(self._objective["kind"])
+        if self._floor is None or kind != "min_force":
+            return kind
         self._holding = squeeze <= self._floor * (1.0 + BAND if self._holding else 1.0)
-        if not self._holding:
-            return spec
-        hold = {"kind": "min_change", "margin": spec.objective.margin}
-        return spec.model_copy(update={"objective": type(spec.objective).model_validate(hold)})
+        return "min_change" if self._holding else kind
 
-    def spec_now(self, model: mujoco.MjModel, data: mujoco.MjData) -> Any:
-        """The spec a control step reads in this state (after ``mj_forward``): the contacts, the
-        measured forces, the load, the objective and the trust region's bounds, before the step
-        chooses to hold at its floor."""
+    def spec_now(self, model: mujoco.MjModel, data: mujoco.MjData) -> GraspSpec:
+        """The spec of this state (after ``mj_forward``): the contacts, the measured forces, the
+        load, the objective and the trust region's bounds, before a step chooses to hold at its
+        floor."""
         fields: dict[str, Any] = {"objective": self._objective, "limits": self._limits}
-        given = None if self.load in ("model", "measured") else self.load
-        read_now = spec_from_mujoco(model, data, self.object, self.hand, given, self._joints, **fields)
+        read_now = spec_from_mujoco(
+            model, data, self.object, self.hand, self.load if self._extra is not None else None, self._joints, **fields
+        )
         if self.load != "measured":
             return read_now
         assert read_now.matrices is not None and read_now.current_forces is not None
@@ -200,12 +279,12 @@ class GraspController:
 
     def _step(
         self, data: mujoco.MjData, status: str, margin: float | None, squeeze: float, names: tuple[str, ...],
-        command: Array, start: float,
+        command: Array, start: float, fresh: bool = False,
     ) -> ControlStep:  # fmt: skip
         moved = tuple(displacement(data, self._root, self._start).tolist())
         return ControlStep(
             float(data.time), status, margin, float(squeeze), moved, names,
-            tuple(command.tolist()), time.perf_counter() - start,
+            tuple(command.tolist()), time.perf_counter() - start, fresh,
         )  # fmt: skip
 
 
@@ -221,7 +300,7 @@ def _check(objective: dict[str, Any], limits: dict[str, Any]) -> None:
         raise SpecError([("objective.margin", "required for min_force")])
 
 
-def _least_squeeze(spec: Any, limits: dict[str, Any]) -> float | None:
+def _least_squeeze(spec: GraspSpec, limits: dict[str, Any]) -> float | None:
     """Σ f_n [N] of the ``min_force`` answer over the spec's contacts, preload held, under the user's
     ``limits`` (not the trust region: the floor is what the joints can reach, in any number of
     steps); None when there is none."""
@@ -230,14 +309,3 @@ def _least_squeeze(spec: Any, limits: dict[str, Any]) -> float | None:
     except GraspoptError:
         return None
     return sum(c["normal_force"] for c in result["contacts"]) if result["status"] == "optimal" else None
-
-
-def _measured_squeeze(spec: Any) -> float:
-    """Σ f_n of the spec's measured forces [N]: each contact's block's component along its normal."""
-    t = np.asarray(spec.current_forces, dtype=float)
-    out, at = 0.0, 0
-    for c in spec.contacts:
-        size = BLOCK_SIZE[c.model]
-        out += normal_force(t[at : at + size], np.asarray(c.normal))
-        at += size
-    return out

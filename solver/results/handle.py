@@ -19,6 +19,7 @@ import numpy as np
 
 from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
+from ..linalg import Array
 from ..model.errors import SpecError
 from ..model.spec import GraspSpec, Load
 from .compiled import CompiledGrasp, build
@@ -59,7 +60,7 @@ class CompiledHandle:
         self._grasp = grasp_of(self.spec)
 
     def solve(
-        self, load: Any = None, current_forces: Sequence[float] | None = None, gradients: bool = False
+        self, load: Any = None, current_forces: Sequence[float] | Array | None = None, gradients: bool = False
     ) -> dict[str, Any]:
         """The result for this load (default: the spec's) and current forces [N, N·m] (default: the
         spec's); ``gradients``: with the objective's derivative (:func:`~.solve.solve`'s)."""
@@ -71,12 +72,12 @@ class CompiledHandle:
         call = self._call(load, current_forces)
         return solve_compiled(self.spec, self.compiled, self.bases, start, call, gradients=gradients)
 
-    def solve_arrays(self, load: Any = None, current_forces: Sequence[float] | None = None) -> Arrays:
+    def solve_arrays(self, load: Any = None, current_forces: Sequence[float] | Array | None = None) -> Arrays:
         """:meth:`solve`'s ``t``, ``Δq``, margin, status and holds as arrays and scalars, for a
         control loop that wants the numbers and not the result's dicts (:class:`Arrays`)."""
         return solve_arrays_compiled(self.spec, self.compiled, self._call(load, current_forces))
 
-    def _call(self, load: Any, current_forces: Sequence[float] | None) -> Call:
+    def _call(self, load: Any, current_forces: Sequence[float] | Array | None) -> Call:
         """This call's load and current forces, checked (defaults: the spec's)."""
         w = self._grasp.load if load is None else _wrench(load)
         forces = self._grasp.current_forces
