@@ -146,5 +146,6 @@ def test_the_control_bench_times_the_step_beside_bare_clarabel():
 
     row = control.run(seconds=0.1)
     assert row["case"] == "allegro-power" and row["joints"] == 16 and row["contacts"] >= 8
-    assert 0 < row["bare"] < row["solve"] and 0 < row["read"] < row["step"]
+    assert 0 < row["bare"] < row["solve"] and 0 < row["read"] < row["fresh"] and 0 < row["bare_update"]
+    assert 0 < row["relinearised"] <= 1  # the first step reads the geometry afresh
     assert control.table(row).startswith(f"allegro-power ({row['contacts']} contacts, 16 joints), median ms: step ")

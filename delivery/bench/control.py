@@ -1,11 +1,14 @@
 """The control step benchmark: GraspController on the Allegro power grasp, beside bare Clarabel.
 
 A gentle controller runs on ``graspopt:allegro-power`` (10 contacts, 16 joints) at 100 Hz. Timed:
-``step``, the controller's own control steps as it records them (read + solve + command); then,
-on the states those steps saw, ``read`` (the bridge's :meth:`~GraspController.spec_now`),
-``solve`` (``solver.solve`` of that spec, every cache cleared: each step is a new geometry) and
-``bare`` (Clarabel alone, set up from each step's program in its own form, made beforehand, and
-solved: the floor of the solve, with none of graspopt's Python).
+``step``, the controller's own control steps as it records them (read + solve + command), with
+``reused`` and ``fresh`` the steps that solved their last linearisation and those that read the
+geometry afresh, and ``relinearised`` the share of the latter; then, on the states those steps saw,
+``read`` (the bridge's :meth:`~GraspController.spec_now`), ``solve`` (``solver.solve`` of that
+spec, every cache cleared: each step a new geometry), ``bare`` (Clarabel alone, set up from each
+step's program in its own form, made beforehand, and solved: the floor of a fresh step's solve,
+with none of graspopt's Python) and ``bare_update`` (a set-up Clarabel solver of that program
+updated with its ``q`` and ``b`` and solved: the floor of a reused step's solve).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from .timing import clear_caches
 SCENE, OBJECT, RATE = "graspopt:allegro-power", "ball", 100.0
 
 
-def run(seconds: float = 1.0) -> dict[str, Any]:
+def run(seconds: float = 2.0) -> dict[str, Any]:
     """Medians [s] of the four timings over ``seconds`` of control, and the grasp's size."""
     model, data = initial_state(SCENE)
     with warnings.catch_warnings():
@@ -47,20 +50,32 @@ def run(seconds: float = 1.0) -> dict[str, Any]:
     specs, read = _timed_each(lambda d: ctl.spec_now(model, d), states)
     _, solved = _timed_each(_cold_solve, specs)
     programs = [_program(s) for s in specs]
-    cold = clarabel_.settings(False)
+    cold, warm = clarabel_.settings(False), clarabel_.settings(True)
     _, bare = _timed_each(lambda p: clarabel.DefaultSolver(*p, cold).solve(), programs)
-    spec = specs[-1]
+    ready = [(clarabel.DefaultSolver(*p, warm), p) for p in programs]
+    _, bare_update = _timed_each(lambda s: (s[0].update(q=s[1][1], b=s[1][3]), s[0].solve()), ready)
+    spec, steps = specs[-1], ctl.record
     return {
         "case": "allegro-power", "contacts": len(spec.contacts), "joints": len(spec.matrices.J[0]),
-        "step": statistics.median(s.seconds for s in ctl.record), "read": read, "solve": solved, "bare": bare,
+        "step": _median(steps), "reused": _median([s for s in steps if not s.relinearised]),
+        "fresh": _median([s for s in steps if s.relinearised]),
+        "relinearised": sum(s.relinearised for s in steps) / len(steps),
+        "read": read, "solve": solved, "bare": bare, "bare_update": bare_update,
     }  # fmt: skip
 
 
 def table(row: dict[str, Any]) -> str:
-    """The timings in ms, each with its ratio to bare Clarabel's."""
+    """The timings in ms, each with its ratio to bare Clarabel's set-up and solve, and the share of
+    steps that read the geometry afresh."""
     head = f"{row['case']} ({row['contacts']} contacts, {row['joints']} joints), median ms:"
-    cells = [f"{m} {row[m] * 1e3:.2f} ({row[m] / row['bare']:.1f}x)" for m in ("step", "read", "solve", "bare")]
-    return head + " " + ", ".join(cells)
+    timed = ("step", "reused", "fresh", "read", "solve", "bare", "bare_update")
+    cells = [f"{m} {row[m] * 1e3:.2f} ({row[m] / row['bare']:.1f}x)" for m in timed if row[m] == row[m]]
+    return head + " " + ", ".join(cells) + f"; {row['relinearised']:.0%} of the steps relinearised"
+
+
+def _median(steps: list[Any]) -> float:
+    """The median of the steps' own times [s] (NaN: none)."""
+    return statistics.median(s.seconds for s in steps) if steps else float("nan")
 
 
 def _copy(model: mujoco.MjModel, data: mujoco.MjData) -> mujoco.MjData:
