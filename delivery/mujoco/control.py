@@ -178,6 +178,10 @@ class GraspController:
         self._hand = hand if hand is not None else set(range(1, self.model.nbody)) - self._bodies
         self._joints = tuple(hand_joints(self.model, self._hand))
         self._qpos = np.array([j.qpos for j in self._joints], dtype=int)
+        servos = [
+            (a, gear, i) for i, j in enumerate(self._joints) for a, gear in zip(j.actuators, j.gears, strict=True)
+        ]
+        self._servos, self._gears, self._servo_joint = (np.array(v) for v in zip(*servos, strict=True))
         period = self.model.opt.timestep if self.rate is None else 1.0 / self.rate
         self._every = max(1, round(period / self.model.opt.timestep))
         self._gain = self.gain if self.gain is not None else self._followed()
@@ -228,9 +232,7 @@ class GraspController:
         # an infeasible step moves toward the widened problem's best answer: never a frozen hand
         dq = still if answer.joint_displacement is None else answer.joint_displacement
         command = np.clip(self._gain * dq, -self._trust, self._trust)
-        for joint, change in zip(self._joints, command, strict=True):
-            for a, gear in zip(joint.actuators, joint.gears, strict=True):
-                data.ctrl[a] += gear * change
+        data.ctrl[self._servos] += self._gears * command[self._servo_joint]  # each servo is one joint's
         return self._step(data, answer.status, answer.margin, squeeze, now.names, command, start, fresh)
 
     def _relinearised(self, model: mujoco.MjModel, data: mujoco.MjData, now: Measured) -> Linearisation:
