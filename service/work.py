@@ -19,14 +19,14 @@ from graspopt import solver
 from graspopt.plots.grasp import FORMATS, plot_grasp
 from graspopt.plots.scene import scene_json
 from graspopt.service.statuses import entry_error, error_body, http_status
-from graspopt.solver.design import design_preload
+from graspopt.solver import GraspoptError, GraspSpec, SpecError, design_preload, evaluate
+
+# the remembered validation of request bodies (a body may not name a file, so it is validated
+# with its own function) and the strict JSON reader: the service's own hooks, not the Python API's
 from graspopt.solver.kinematics.resolve import resolved
 from graspopt.solver.model import incremental
-from graspopt.solver.model.errors import GraspoptError, SpecError
 from graspopt.solver.model.incremental import Known
 from graspopt.solver.model.jsontext import strict_json
-from graspopt.solver.model.spec import GraspSpec
-from graspopt.solver.quality import evaluate
 from graspopt.solver.quality.directions import directions_of
 from graspopt.solver.results.solve import solve_parsed
 from pydantic import ValidationError

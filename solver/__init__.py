@@ -2,6 +2,7 @@
 
 Python API: :func:`analyse` and :func:`solve` take a grasp spec (a dict, JSON
 text or :class:`GraspSpec`) and return the JSON-ready result of docs/results.md;
+:func:`evaluate` and :func:`design_preload` those of docs/quality.md and docs/design.md;
 :func:`compile` validates and builds a grasp once for many solves (control
 loops, load sweeps); :func:`example` gives a shipped spec by name.
 
@@ -15,11 +16,13 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the names __getattr__ loads, for type checkers
+    from .design.design import design_preload  # noqa: F401
     from .kinematics.matrices import GraspMatrices, grasp_matrices  # noqa: F401
     from .kinematics.resolve import parse_spec  # noqa: F401
     from .model.errors import GraspoptError, SolverError, SolverNotFound, SpecError  # noqa: F401
     from .model.examples import example, example_names  # noqa: F401
     from .model.spec import GraspSpec  # noqa: F401
+    from .quality.evaluate import evaluate  # noqa: F401
     from .results.analyse import analyse  # noqa: F401
     from .results.handle import CompiledHandle, compile  # noqa: F401
     from .results.solve import solve  # noqa: F401
@@ -43,6 +46,8 @@ _HOMES = {
     "compile": ".results.handle",
     "solve": ".results.solve",
     "analyse": ".results.analyse",
+    "evaluate": ".quality.evaluate",
+    "design_preload": ".design.design",
     "analysis_of": ".subspaces.analysis",
     "Decomposition": ".subspaces.decomposition",
     "decompose": ".subspaces.decomposition",

@@ -11,11 +11,10 @@ responses by their models; the test suite, not each request, holds the results t
 from __future__ import annotations
 
 from fastapi import APIRouter
-from graspopt.solver.design.models import DesignRequest
 from graspopt.solver.model.spec import GraspSpec
-from graspopt.solver.quality.models import EvaluateBatchRequest, EvaluateRequest
 from pydantic import BaseModel
 
+from ..requests import BatchRequest, DesignRequest, EvaluateBatchRequest, EvaluateRequest
 from . import design, evaluate, examples, pictures, solve, viewer
 
 #: The API's routers, in the order of the OpenAPI document; the viewer page's last.
@@ -31,7 +30,7 @@ ROUTERS: tuple[APIRouter, ...] = (
 #: Models the routes refer to by name (their bodies are read raw): the app adds them to the document.
 BODY_MODELS: tuple[type[BaseModel], ...] = (
     GraspSpec,
-    solve.BatchRequest,
+    BatchRequest,
     EvaluateRequest,
     EvaluateBatchRequest,
     DesignRequest,

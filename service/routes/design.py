@@ -5,11 +5,12 @@ from __future__ import annotations
 from typing import Literal
 
 from fastapi import Query, Request, Response
-from graspopt.solver.design.models import DesignRequest, DesignResult
+from graspopt.solver.design.models import DesignResult
 from graspopt.solver.model.spec import GraspSpec
 
 from .. import work
 from ..compute import compute_of
+from ..requests import DesignRequest
 from .shared import BARE, api_router, posted
 
 router = api_router(prefix="/v1", tags=["grasp"])

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from fastapi import Query, Request, Response
 from graspopt.solver.model.spec import GraspSpec
-from graspopt.solver.quality.models import EvaluateBatchRequest, EvaluateRequest, EvaluateResult
+from graspopt.solver.quality.models import EvaluateResult
 from pydantic import BaseModel, Field
 
 from .. import work
 from ..compute import compute_of
+from ..requests import EvaluateBatchRequest, EvaluateRequest
 from .shared import BARE, GRADIENTS, BatchError, api_router, posted
 
 router = api_router(prefix="/v1", tags=["grasp"])

@@ -2,27 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Literal
 
 from fastapi import Request, Response
 from graspopt.solver.model.result import Analysis, SolveResult
 from graspopt.solver.model.spec import GraspSpec
-from graspopt.solver.quality.models import BATCH_SPECS
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
 
 from .. import work
 from ..compute import compute_of
+from ..requests import BatchRequest
 from .shared import BASES, FRAME, GRADIENTS, BatchError, api_router, posted
 
 router = api_router(prefix="/v1", tags=["grasp"])
-
-
-class BatchRequest(BaseModel):
-    """Several specs, each solved on its own."""
-
-    model_config = ConfigDict(extra="forbid")
-
-    specs: list[Any] = Field(description=BATCH_SPECS)
 
 
 class BatchResponse(BaseModel):

@@ -1,81 +1,20 @@
-"""Models of ``design_preload``'s request and result (docs/design.md), for the OpenAPI document
-and for validation: ``design_preload`` returns a plain dict, and tests hold it to these."""
+"""Models of ``design_preload``'s result (docs/design.md), for the OpenAPI document and for
+validation: ``design_preload`` returns a plain dict, and tests hold it to these (the request
+body is the service's, service/requests.py)."""
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, SkipValidation
+from pydantic import BaseModel, ConfigDict, Field
 
 from ..model.result import Validity
-from ..model.schema_rules import given
-from ..model.spec import GraspSpec
 
 Vector = list[float]
-#: A wrench as six numbers, force [N] and moment [N·m].
-Six = Annotated[list[float], Field(min_length=6, max_length=6)]
-Three = Annotated[list[float], Field(min_length=3, max_length=3)]
-#: A rotation: a unit quaternion [w, x, y, z], or a 3×3 matrix as its rows.
-Orientation = (
-    Annotated[list[float], Field(min_length=4, max_length=4)]
-    | Annotated[list[Three], Field(min_length=3, max_length=3)]
-)
-
-
-def min_preload_rule(schema: dict[str, Any]) -> None:
-    """min_preload keeps a stated margin."""
-    schema["if"] = {"required": ["objective"], "properties": {"objective": {"const": "min_preload"}}}
-    schema["then"] = given("margin", type_="number")
 
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid")
-
-
-class Wrench(_Model):
-    force: Three = Field([0.0, 0.0, 0.0], description="Force on the object [N].")
-    moment: Three = Field([0.0, 0.0, 0.0], description="Moment about the reference point [N·m].")
-
-
-class WeightInOrientations(_Model):
-    """The object's weight seen from the hand in each given orientation."""
-
-    weight: float = Field(gt=0, le=1e9, description="m·g [N], along the world's −z.")
-    orientations: list[Orientation] = Field(
-        min_length=1,
-        max_length=256,
-        description="The hand's rotations in the world: 3×3 matrices (rows) or unit quaternions [w, x, y, z] "
-        "(of norm 1 to 1e-6; a matrix orthonormal with determinant +1).",
-    )
-
-
-class WeightSampled(_Model):
-    """The object's weight in uniformly random orientations."""
-
-    weight: float = Field(gt=0, le=1e9, description="m·g [N], along the world's −z.")
-    sample: int = Field(ge=1, le=256, description="How many orientations (a count).")
-    seed: int = Field(0, ge=0, le=2**32 - 1, description="Seed of the draw (a number).")
-
-
-Loads = Annotated[list[Six | Wrench], Field(min_length=1, max_length=256)] | WeightInOrientations | WeightSampled
-
-
-class DesignRequest(_Model):
-    """A grasp, and the loads its one preload must hold. With this body the query gives no options
-    (the query's options go with a bare spec as the body): a rule across the query and the body."""
-
-    model_config = ConfigDict(json_schema_extra=min_preload_rule)
-
-    spec: SkipValidation[GraspSpec] = Field(
-        description="The grasp spec (GraspSpec); current_forces is the current state."
-    )
-    loads: Loads = Field(description="Wrenches (6-vectors [N, N·m] or {force, moment}), or the weight in orientations.")
-    objective: Literal["max_margin", "min_preload"] = Field(
-        "max_margin",
-        description="max_margin: the worst margin over every contact and load, maximised; min_preload: the "
-        "least Σ f_n of the preload with every margin ≥ margin.",
-    )
-    margin: float | None = Field(None, description="The margin every contact keeps, for min_preload [N].")
 
 
 class PreloadContact(_Model):

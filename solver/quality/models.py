@@ -1,85 +1,18 @@
-"""Models of ``evaluate``'s request and result (docs/quality.md), for the OpenAPI document
-and for validation: ``evaluate`` returns a plain dict, and tests hold it to these."""
+"""Models of ``evaluate``'s result (docs/quality.md), for the OpenAPI document and for
+validation: ``evaluate`` returns a plain dict, and tests hold it to these (the request bodies
+are the service's, service/requests.py)."""
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
-
-from pydantic import BaseModel, ConfigDict, Field, SkipValidation
+from pydantic import BaseModel, ConfigDict, Field
 
 from ..model.result import Gradients, Validity
-from ..model.schema_rules import NOT_ZERO
-from ..model.spec import GraspSpec
 
 Vector = list[float]
-#: A direction: six numbers, not all zero (force [N], moment [N·m]).
-Direction = Annotated[
-    list[Annotated[float, Field(ge=-1e9, le=1e9)]], Field(min_length=6, max_length=6, json_schema_extra=NOT_ZERO)
-]
-#: A spec inside a request body: validated on its own, so that its errors are named from the body
-#: (``spec.contacts[0].normal``); documented as the spec it is.
-Spec = SkipValidation[GraspSpec]
-#: A batch's entries: anything, each validated on its own (a bad one gets its error entry, and
-#: the batch answers 200); a GraspSpec is what solves.
-BATCH_SPECS = (
-    "Grasp specs (a list of GraspSpec; more than the service's GRASPOPT_MAX_BATCH, 256 by default, get 413), each "
-    "validated on its own: an entry that is not a valid spec gets its error entry in the results, and the batch "
-    "is answered all the same."
-)
 
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid")
-
-
-class SampledDirections(_Model):
-    """Directions drawn uniformly on the unit sphere of scaled wrenches."""
-
-    sample: int = Field(ge=1, le=1024, description="How many directions (a count).")
-    seed: int = Field(0, ge=0, description="Seed of the draw: the same seed, the same directions (a number).")
-
-
-Directions = Literal["axes"] | SampledDirections | Annotated[list[Direction], Field(min_length=1, max_length=1024)]
-
-
-class Uncertainty(_Model):
-    """What a robust margin holds for: every friction coefficient down to (1 − friction) μ, and
-    every normal within normal_angle of the given one."""
-
-    friction: float = Field(
-        0.0, ge=0.0, lt=1.0, description="δ [-]: the friction coefficients may be as low as (1 − δ) μ."
-    )
-    normal_angle: float = Field(
-        0.0, ge=0.0, lt=1.5707963267948966, description="α [rad]: each normal may be turned by up to α."
-    )
-    position: float = Field(
-        0.0, ge=0.0, lt=1.0,
-        description="ε [m]: each contact point may be off by up to ε; bounded to first order (robust.position).",
-    )  # fmt: skip
-
-
-class EvaluateRequest(_Model):
-    """A grasp to evaluate, and what to ask of it. With this body the query gives no options (the
-    query's options go with a bare spec as the body): a rule across the query and the body."""
-
-    spec: Spec = Field(description="The grasp spec (GraspSpec); its load is the base load.")
-    directions: Directions = Field(
-        "axes",
-        description='"axes" (the 12 ± axis wrenches, moments scaled by the length scale L), '
-        '{"sample": n, "seed": s}, or a list of 6-vectors (force [N], moment [N·m]).',
-    )
-    min_friction: bool = Field(False, description="Also find the smallest friction scale that holds the load.")
-    robust: Uncertainty | None = Field(
-        None, description="Also the margin and capacities that hold under this uncertainty (docs/quality.md, robust)."
-    )
-
-
-class EvaluateBatchRequest(_Model):
-    """Candidate grasps, each evaluated on its own with the same directions."""
-
-    specs: list[Any] = Field(description=BATCH_SPECS)
-    directions: Directions = Field("axes", description="As in EvaluateRequest, for every spec.")
-    min_friction: bool = Field(False, description="As in EvaluateRequest, for every spec.")
 
 
 class LimitReached(_Model):
