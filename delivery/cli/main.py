@@ -11,6 +11,7 @@ import os
 import sys
 from collections.abc import Callable
 from importlib.metadata import version
+from typing import Any
 
 from graspopt.solver.model.errors import GraspoptError, SpecError
 
@@ -33,19 +34,28 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"graspopt {version('graspopt')}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for arguments in COMMANDS:
+        arguments(sub)
+    return p
 
-    def add(
-        name: str, fn: Callable[[argparse.Namespace], str], help: str, computes: bool = True
-    ) -> argparse.ArgumentParser:
-        sp = sub.add_parser(name, help=help, description=help)
-        sp.set_defaults(fn=fn, computes=computes)
-        return sp
 
-    sp = add("analyse", commands.cmd_analyse, "active/preload decomposition of a grasp spec")
+def _command(
+    sub: Any, name: str, fn: Callable[[argparse.Namespace], str], help: str, computes: bool = True
+) -> argparse.ArgumentParser:
+    """The subcommand ``name``, run by ``fn`` (``computes``: it does numerics, so BLAS is held to one thread)."""
+    sp: argparse.ArgumentParser = sub.add_parser(name, help=help, description=help)
+    sp.set_defaults(fn=fn, computes=computes)
+    return sp
+
+
+def _analyse_arguments(sub: Any) -> None:
+    sp = _command(sub, "analyse", commands.cmd_analyse, "active/preload decomposition of a grasp spec")
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
     sp.add_argument("--format", choices=["json", "table"], default="json")
 
-    sp = add("solve", commands.cmd_solve, "optimise the contact forces over the active subspace")
+
+def _solve_arguments(sub: Any) -> None:
+    sp = _command(sub, "solve", commands.cmd_solve, "optimise the contact forces over the active subspace")
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
     sp.add_argument("--format", choices=["json", "table"], default="json")
     sp.add_argument(
@@ -65,7 +75,11 @@ def _parser() -> argparse.ArgumentParser:
         help="add the gradients block: d objective.value / d load, current_forces, contacts, joints",
     )  # fmt: skip
 
-    sp = add("evaluate", commands.cmd_evaluate, "grasp quality: load capacity per direction, and the minimum friction")
+
+def _evaluate_arguments(sub: Any) -> None:
+    sp = _command(
+        sub, "evaluate", commands.cmd_evaluate, "grasp quality: load capacity per direction, and the minimum friction"
+    )
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin (its load is the base load)")
     sp.add_argument(
         "--directions",
@@ -86,8 +100,10 @@ def _parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     sp.add_argument("--format", choices=["json", "table"], default="json")
 
-    sp = add(
-        "design", commands.cmd_design, "the one preload that makes a grasp hold across all the loads it must carry"
+
+def _design_arguments(sub: Any) -> None:
+    sp = _command(
+        sub, "design", commands.cmd_design, "the one preload that makes a grasp hold across all the loads it must carry"
     )
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin (current_forces: the current state)")
     sp.add_argument(
@@ -101,9 +117,10 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--margin", type=float, default=None, help="the margin every contact keeps, for min_preload [N]")
     sp.add_argument("--format", choices=["json", "table"], default="json")
 
-    sp = add(
-        "batch", commands.cmd_batch, "solve (or evaluate) a JSON Lines file of specs into a JSON Lines file, in order"
-    )
+
+def _batch_arguments(sub: Any) -> None:
+    about = "solve (or evaluate) a JSON Lines file of specs into a JSON Lines file, in order"
+    sp = _command(sub, "batch", commands.cmd_batch, about)
     sp.add_argument("input", metavar="IN.jsonl", help="one spec per line")
     sp.add_argument("-o", "--output", required=True, metavar="OUT.jsonl", help="one result or error object per line")
     sp.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
@@ -121,11 +138,10 @@ def _parser() -> argparse.ArgumentParser:
     )
     sp.add_argument("--address", default=None, help="with --engine ray: a cluster to join (auto, ray://host:10001)")
 
-    sp = add(
-        "mujoco",
-        commands.cmd_mujoco,
-        "read a grasp from a MuJoCo scene, solve it, and with --check run the answer in the scene's physics",
-    )
+
+def _mujoco_arguments(sub: Any) -> None:
+    about = "read a grasp from a MuJoCo scene, solve it, and with --check run the answer in the scene's physics"
+    sp = _command(sub, "mujoco", commands.cmd_mujoco, about)
     sp.add_argument(
         "scene",
         help="an MJCF file, or a shipped scene: graspopt:three-finger-box, graspopt:parallel-jaw-soft, "
@@ -165,7 +181,11 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--spec-only", action="store_true", help="print the spec read from the scene instead of solving it")
     sp.add_argument("--format", choices=["json", "table"], default="json")
 
-    sp = add("export", commands.cmd_export, "write a grasp's force program as a C library for real-time controllers")
+
+def _export_arguments(sub: Any) -> None:
+    sp = _command(
+        sub, "export", commands.cmd_export, "write a grasp's force program as a C library for real-time controllers"
+    )
     sp.add_argument("spec", help="grasp spec JSON file, or - for stdin")
     sp.add_argument("-o", "--output", required=True, metavar="DIR", help="the folder to write (created)")
     sp.add_argument("--name", default="grasp", help="the C API's prefix: NAME_solve, NAME.h (default grasp)")
@@ -174,11 +194,17 @@ def _parser() -> argparse.ArgumentParser:
         help="build it with the system's C compiler and compare it with solve() on loads around the spec's",
     )  # fmt: skip
 
-    sp = add("example", commands.cmd_example, "print a shipped example spec (no name: list them)", computes=False)
+
+def _example_arguments(sub: Any) -> None:
+    sp = _command(
+        sub, "example", commands.cmd_example, "print a shipped example spec (no name: list them)", computes=False
+    )
     sp.add_argument("name", nargs="?")
 
-    sp = add(
-        "plot", commands.cmd_plot, "draw a grasp (contacts, cones, limbs, forces to scale) or the benchmark figure"
+
+def _plot_arguments(sub: Any) -> None:
+    sp = _command(
+        sub, "plot", commands.cmd_plot, "draw a grasp (contacts, cones, limbs, forces to scale) or the benchmark figure"
     )
     sp.add_argument("spec", nargs="?", help="grasp spec JSON file, or - for stdin")
     sp.add_argument("-o", "--output", required=True, help="grasp.png or grasp.svg")
@@ -186,7 +212,9 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--parts", action="store_true", help="also draw each force's load / active / preload parts")
     sp.add_argument("--bench", metavar="CSV", help="draw the benchmark's time-against-contacts figure instead")
 
-    sp = add("bench", commands.cmd_bench, "time the fast path against the straightforward alternative")
+
+def _bench_arguments(sub: Any) -> None:
+    sp = _command(sub, "bench", commands.cmd_bench, "time the fast path against the straightforward alternative")
     sp.add_argument("--sizes", type=int, nargs="+", default=[3, 8, 16, 32, 64], help="random grasp sizes")
     sp.add_argument("--out", default="benchmarks/results", help="folder for the CSV and the plot")
     sp.add_argument("--budget", type=float, default=2.0, help="seconds of interleaved rounds per case")
@@ -194,11 +222,10 @@ def _parser() -> argparse.ArgumentParser:
         "--batch-lines", type=int, default=1000, help="random grasps per batch run (1 and 2 workers); 0: no batch line"
     )
 
-    sp = add(
-        "links",
-        commands.cmd_links,
-        "each link's frame of a URDF at a configuration, in the frame of a spec's positions",
-    )
+
+def _links_arguments(sub: Any) -> None:
+    about = "each link's frame of a URDF at a configuration, in the frame of a spec's positions"
+    sp = _command(sub, "links", commands.cmd_links, about)
     sp.add_argument("urdf", metavar="URDF", help="a URDF file, or a shipped robot as graspopt:NAME")
     sp.add_argument(
         "--configuration", metavar="JSON", default=None, help='joint values by name [rad or m], e.g. {"joint_1.0": 0.9}'
@@ -210,11 +237,29 @@ def _parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     sp.add_argument("--format", choices=["json", "table"], default="table")
 
-    sp = add("serve", commands.cmd_serve, "run the REST service (uvicorn)", computes=False)
+
+def _serve_arguments(sub: Any) -> None:
+    sp = _command(sub, "serve", commands.cmd_serve, "run the REST service (uvicorn)", computes=False)
     sp.add_argument("--host", default=None, help="default: GRASPOPT_HOST or 127.0.0.1")
     sp.add_argument("--port", type=int, default=None, help="default: GRASPOPT_PORT or 8000")
     sp.add_argument("--workers", type=int, default=None, help="default: GRASPOPT_WORKERS or 1")
-    return p
+
+
+#: Each command's arguments, in the order ``graspopt --help`` lists them.
+COMMANDS = (
+    _analyse_arguments,
+    _solve_arguments,
+    _evaluate_arguments,
+    _design_arguments,
+    _batch_arguments,
+    _mujoco_arguments,
+    _export_arguments,
+    _example_arguments,
+    _plot_arguments,
+    _bench_arguments,
+    _links_arguments,
+    _serve_arguments,
+)
 
 
 def main(argv: list[str] | None = None) -> int:
