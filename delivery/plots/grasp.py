@@ -171,50 +171,17 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
     ax.view_init(
         elev=float(np.degrees(np.arcsin(np.clip(view[2], -1, 1)))), azim=float(np.degrees(np.arctan2(view[1], view[0])))
     )
-    legend: list[Artist] = []
-
-    for a, b in sc.limbs:
-        ax.plot(*np.stack([a, b]).T, color="0.55", lw=3.0, alpha=0.7, solid_capstyle="round")
-    out.limbs = len(sc.limbs)
-    if sc.limbs:
-        legend.append(Line2D([], [], color="0.55", lw=3, label="limbs"))
-    legend += _joints(ax, sc.joints)
-    out.object_faces = _object(ax, positions)
-    if out.object_faces:
-        legend.append(Patch(facecolor=OBJECT_COLOUR, alpha=0.5, label="object (hull of the contacts)"))
+    legend = _hand(ax, sc, out)
     ax.scatter(*ref, color="k", marker="*", s=70)
     load = _load(ax, spec, ref, metres_per_newton, threshold)
     if load:
         out.load_arrow, label = load
         legend.append(Line2D([], [], color=LOAD_COLOUR, lw=2.2, label=label))
-    models = []
-    for i, c in enumerate(spec.contacts):
-        pos, n, colour = positions[i], m.normals[i], MODEL_COLOURS[c.model]
-        ax.scatter(*pos, color=colour, s=36, depthshade=False)
-        models.append(c.model)
-        if c.model in ("hard_finger", "soft_finger"):
-            _cone(ax, pos, n, m.tangents[i], c.friction or 0.0, 0.22 * size, colour)
-            out.cones.append(c.name)
-        else:
-            ax.plot(*np.stack([pos, pos + 0.12 * size * n]).T, color=colour, lw=1.0, ls=":")
-        rc = r["contacts"][i]
-        if (rc["margin"] is not None and rc["margin"] < 0) or rc["normal_force"] < -threshold:
-            ax.scatter(*pos, s=240, facecolors="none", edgecolors="red", linewidths=2.0, depthshade=False)
-            out.flagged.append(c.name)
-        if np.linalg.norm(forces[i]) > threshold:
-            _arrow(ax, pos, metres_per_newton * forces[i], "navy", lw=2.2)
-            out.total_arrows[c.name] = float(metres_per_newton * np.linalg.norm(forces[i]))
-    legend.append(Line2D([], [], color="navy", lw=2.2, label="contact force on the object"))
-    for part, w in wrench.items():
-        out.force_arrows[part] = []
-        for i, c in enumerate(spec.contacts):
-            if np.linalg.norm(w[i]) > threshold:
-                _arrow(ax, positions[i], metres_per_newton * w[i], PART_COLOURS[part], lw=1.2)
-                out.force_arrows[part].append(c.name)
-        if out.force_arrows[part]:
-            legend.append(Line2D([], [], color=PART_COLOURS[part], lw=1.2, label=f"{part} part"))
+    legend += _contacts(ax, spec, r, m, positions, forces, size, metres_per_newton, threshold, out)
+    legend += _parts(ax, spec, wrench, positions, metres_per_newton, threshold, out)
     if out.cones:
         legend.append(Line2D([], [], color="0.4", lw=0.8, label="friction cones"))
+    models = [c.model for c in spec.contacts]
     legend += [Line2D([], [], color=MODEL_COLOURS[k], marker="o", lw=0, label=k) for k in MODEL_COLOURS if k in models]
     if out.flagged:
         legend.append(Line2D([], [], color="red", marker="o", mfc="none", lw=0, label="slips / pulls"))
@@ -232,20 +199,83 @@ def draw(spec_in: GraspSpec | dict[str, Any], result: dict[str, Any] | None = No
     if biggest > 0:
         out.scale_bar = _scale_bar(ax, lo, hi, view, biggest, metres_per_newton)
         out.newtons_per_metre = 1.0 / metres_per_newton
+    _captioned(fig, ax, out, spec.name, r, legend, view)
+    return out
 
+
+def _hand(ax: Any, sc: Any, out: GraspFigure) -> list[Artist]:
+    """The limbs, the joints and the object's hull, and their legend entries."""
+    legend: list[Artist] = []
+    for a, b in sc.limbs:
+        ax.plot(*np.stack([a, b]).T, color="0.55", lw=3.0, alpha=0.7, solid_capstyle="round")
+    out.limbs = len(sc.limbs)
+    if sc.limbs:
+        legend.append(Line2D([], [], color="0.55", lw=3, label="limbs"))
+    legend += _joints(ax, sc.joints)
+    out.object_faces = _object(ax, sc.positions)
+    if out.object_faces:
+        legend.append(Patch(facecolor=OBJECT_COLOUR, alpha=0.5, label="object (hull of the contacts)"))
+    return legend
+
+
+def _contacts(
+    ax: Any, spec: GraspSpec, r: dict[str, Any], m: Any, positions: Array, forces: Array, size: float,
+    metres_per_newton: float, threshold: float, out: GraspFigure,
+) -> list[Artist]:  # fmt: skip
+    """Each contact: its point, its cone (or its normal), a ring where it slips or pulls, and its
+    force to scale [m/N]; the force's legend entry."""
+    for i, c in enumerate(spec.contacts):
+        pos, n, colour = positions[i], m.normals[i], MODEL_COLOURS[c.model]
+        ax.scatter(*pos, color=colour, s=36, depthshade=False)
+        if c.model in ("hard_finger", "soft_finger"):
+            _cone(ax, pos, n, m.tangents[i], c.friction or 0.0, 0.22 * size, colour)
+            out.cones.append(c.name)
+        else:
+            ax.plot(*np.stack([pos, pos + 0.12 * size * n]).T, color=colour, lw=1.0, ls=":")
+        rc = r["contacts"][i]
+        if (rc["margin"] is not None and rc["margin"] < 0) or rc["normal_force"] < -threshold:
+            ax.scatter(*pos, s=240, facecolors="none", edgecolors="red", linewidths=2.0, depthshade=False)
+            out.flagged.append(c.name)
+        if np.linalg.norm(forces[i]) > threshold:
+            _arrow(ax, pos, metres_per_newton * forces[i], "navy", lw=2.2)
+            out.total_arrows[c.name] = float(metres_per_newton * np.linalg.norm(forces[i]))
+    return [Line2D([], [], color="navy", lw=2.2, label="contact force on the object")]
+
+
+def _parts(
+    ax: Any, spec: GraspSpec, wrench: dict[str, Array], positions: Array, metres_per_newton: float, threshold: float,
+    out: GraspFigure,
+) -> list[Artist]:  # fmt: skip
+    """Each force's load / active / preload parts to scale [m/N], and their legend entries."""
+    legend: list[Artist] = []
+    for part, w in wrench.items():
+        out.force_arrows[part] = []
+        for i, c in enumerate(spec.contacts):
+            if np.linalg.norm(w[i]) > threshold:
+                _arrow(ax, positions[i], metres_per_newton * w[i], PART_COLOURS[part], lw=1.2)
+                out.force_arrows[part].append(c.name)
+        if out.force_arrows[part]:
+            legend.append(Line2D([], [], color=PART_COLOURS[part], lw=1.2, label=f"{part} part"))
+    return legend
+
+
+def _captioned(
+    fig: Figure, ax: Any, out: GraspFigure, title: str, r: dict[str, Any], legend: list[Artist], view: Array
+) -> None:
+    """The title, the caption (red where the grasp does not hold), the legend and the axes' labels
+    (none on an axis seen end-on: its ticks would pile up)."""
     out.caption = _caption(r)
-    fig.suptitle(spec.name, fontsize=10, y=0.97)
+    fig.suptitle(title, fontsize=10, y=0.97)
     fig.text(0.5, 0.02, out.caption, ha="center", fontsize=8.5, color="red" if not r["holds"] else "k", wrap=True)
     fig.legend(handles=legend, loc="center right", fontsize=8, frameon=False)
     out.legend = [str(h.get_label()) for h in legend]
     ax.zaxis.set_rotate_label(False)  # upright, whichever side of the box the z axis is drawn on
     for k, (axis, name) in enumerate(zip([ax.xaxis, ax.yaxis, ax.zaxis], "xyz", strict=True)):
         axis.set_label_text(f"{name} [m]", fontsize=8, rotation=90 if name == "z" else 0)
-        if abs(view[k]) > 0.999:  # seen end-on: its ticks would pile up
+        if abs(view[k]) > 0.999:
             axis.set_ticklabels([])
             axis.set_label_text("")
     ax.tick_params(labelsize=6)
-    return out
 
 
 def _joints(ax: Any, joints: tuple[DrawnJoint, ...]) -> list[Line2D]:
