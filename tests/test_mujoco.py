@@ -462,6 +462,9 @@ def test_a_linearisation_drifts_by_its_contacts_normals_points_and_joints(box):
     assert linear.drifted(dataclasses.replace(now, normals=turned(now.normals, 0.011)), q, tolerance)
     assert linear.drifted(now, q + np.eye(len(q))[4] * 0.011, tolerance)
     assert linear.drifted(dataclasses.replace(now, contacts=now.contacts[:2]), q, tolerance)
+    # by default the tolerance is the trust region's, whatever it is
+    wider = GraspController(model, data, "box", trust=(0.02, 0.002))
+    assert wider._drift[:2] == (0.02, 0.002) and np.all(wider._drift[2] == 0.02)  # its joints are hinges
 
 
 def test_an_infeasible_step_still_moves_the_hand(box):

@@ -4,7 +4,7 @@ An open-loop answer cannot predict a many-contact grasp's tangential forces (MuJ
 like a robot's pads, has no tangential spring), so it mispredicts which contacts slide. The
 controller closes the loop the method allows: at its rate it reads the contacts and the forces
 measured now (as ``current_forces``; ``G``, ``J`` and ``K`` too once the grasp has moved, see
-:data:`RELINEARISE`), estimates the load from what it measures, solves, and moves the position
+``relinearise``), estimates the load from what it measures, solves, and moves the position
 servos' set-points by the answer's ``Δq``, within a trust region so that no single step leaves
 the linear model (docs/mujoco.md, the loop).
 
@@ -55,14 +55,6 @@ BAND = 0.1
 #: The trust region: the largest set-point change of one control step [rad, m].
 TRUST = (0.01, 0.001)
 
-#: A step reads the geometry afresh (``G``, ``J``, ``K`` and their decomposition: the grasp is
-#: relinearised) once a normal or a hand joint has turned this much [rad], or a contact point or a
-#: slide joint moved this far [m], since the geometry was last read; or when the contacts change.
-#: In between it solves the last linearisation with the forces and the load measured now, and the
-#: feedback corrects what the geometry's drift leaves. The sizes are the trust region's: no answer
-#: is read from a geometry further away than one step's largest command (docs/mujoco.md, the loop).
-RELINEARISE = TRUST
-
 
 @dataclass(frozen=True)
 class ControlStep:
@@ -73,7 +65,7 @@ class ControlStep:
     ``margin`` its worst margin [N]; ``squeeze`` Σ f_n of the measured forces [N]; ``displacement``
     the object's from the controller's start, (Δr [m], Δφ [rad]); ``contacts`` their names;
     ``command`` the set-point change applied (q) [rad or m]; ``seconds`` read + solve + command [s];
-    ``relinearised``: the step read the geometry afresh (:data:`RELINEARISE`).
+    ``relinearised``: the step read the geometry afresh (``GraspController.relinearise``).
     """
 
     time: float
@@ -150,8 +142,13 @@ class GraspController:
         spec takes it, added to the weight.
     gain : the part of each step's answer applied; None: the control period over :data:`FOLLOW`
         of the servos' time constant, at most 1.
-    relinearise : how far the grasp may move before a step reads its geometry afresh, (turn [rad],
-        travel [m]) (:data:`RELINEARISE`); ``(0, 0)``: at every step where anything moved.
+    relinearise : how far the grasp may move before a step reads its geometry afresh (``G``,
+        ``J``, ``K``, their decomposition and the program): a normal or a hand joint turned this
+        much [rad], a contact point or a slide joint moved this far [m], since it was last read;
+        and whenever the contacts change. In between a step solves the last linearisation with the
+        forces and the load measured now, and the feedback corrects what the drift leaves. None
+        (default): the trust region's sizes, so that no answer comes from a geometry further away
+        than one step's largest command; ``(0, 0)``: at every step where anything moved.
     """
 
     model: mujoco.MjModel
@@ -164,7 +161,7 @@ class GraspController:
     trust: tuple[float, float] = TRUST
     load: Any = "measured"
     gain: float | None = None
-    relinearise: tuple[float, float] = RELINEARISE
+    relinearise: tuple[float, float] | None = None
     step_times: list[float] = field(default_factory=list, init=False)
     record: list[ControlStep] = field(default_factory=list, init=False)
 
@@ -193,7 +190,7 @@ class GraspController:
         self._start = pose(self.data, self._root)
         bound = {j.name: self.trust[1] if j.prismatic else self.trust[0] for j in self._joints}
         self._trust = np.array(list(bound.values()))  # per joint, in their order [rad or m]
-        turn, travel = self.relinearise
+        turn, travel = self.trust if self.relinearise is None else self.relinearise
         self._drift = (turn, travel, np.array([travel if j.prismatic else turn for j in self._joints]))
         given = self.limits.get("joint_displacement")
         self._limits = {**self.limits, "joint_displacement": bound if given is None else given}
