@@ -48,7 +48,7 @@ print('\n'.join(p['dependencies'] + [r for r in wanted if not r.startswith('gras
 # build (the kernel's import among them: it links scipy's LAPACK when loaded)
 COPY --from=build /wheels /wheels
 RUN pip install --no-deps /wheels/*.whl \
-    && python -c "import pinocchio, graspopt.solver, graspopt.cli, graspopt.service.app, graspopt.solver.kernels.decomposition" \
+    && python -c "import pinocchio, graspopt.solver, graspopt.cli, graspopt.service.app, graspopt.solver.kernels.bases" \
     && rm -rf /wheels
 
 USER graspopt

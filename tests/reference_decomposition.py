@@ -1,5 +1,5 @@
 """The active/preload decomposition in numpy, as graspopt computed it before its compiled kernel
-(solver/kernels/decomposition.pyx): the oracle the kernel is tested against, step for step.
+(solver/kernels/bases.pyx): the oracle the kernel is tested against, step for step.
 
 Every rank is decided from singular values with the tolerance stated: relative to the largest for
 matrices whose columns were equilibrated, absolute for products of orthonormal factors.

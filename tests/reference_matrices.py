@@ -1,5 +1,5 @@
 """``G``, ``J`` and ``K`` in numpy, from their definitions (solver/kinematics/matrices.py): the
-oracle the compiled kernel (solver/kernels/matrices.pyx) is tested against, step for step.
+oracle the compiled kernel (solver/kernels/gjk.pyx) is tested against, step for step.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """The read-out's quantities one by one from their definitions, in numpy: the tests' oracle for
-solver/kernels/readout.pyx (which computes them all in two stacked products, solver/results/readout.py).
+solver/kernels/reader.pyx (which computes them all in two stacked products, solver/results/readout.py).
 
 ``contact_forces``: each contact's wrench, normal and tangential force, normal moment and margin
 of a force vector ``t``; ``displacements``: ``(Δq, Δu)`` of an active change ``y0 → y``, each with

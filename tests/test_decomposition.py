@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from graspopt.solver import SpecError, decompose, grasp_matrices, parse_spec
-from graspopt.solver.kernels import decomposition as kernel
+from graspopt.solver.kernels import bases as kernel
 from graspopt.solver.linalg import probe
 from graspopt.solver.model.examples import example, example_names
 from graspopt.solver.subspaces.decomposition import Decomposition
@@ -266,7 +266,7 @@ def test_the_compiled_kernel_matches_numpy_on_every_shipped_example(name):
 
 def test_the_kernel_refuses_shapes_that_disagree():
     """Its loops read without bounds checks: a G of the wrong height must not be read past."""
-    from graspopt.solver.kernels import decomposition as kernel
+    from graspopt.solver.kernels import bases as kernel
     from graspopt.solver.linalg import probe
 
     with pytest.raises(ValueError, match="shapes disagree"):

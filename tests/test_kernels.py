@@ -11,8 +11,8 @@ import json
 import numpy as np
 import pytest
 from graspopt.solver import SpecError, grasp_matrices, parse_spec
-from graspopt.solver.kernels import matrices as kernel
-from graspopt.solver.kernels import readout as readout_kernel
+from graspopt.solver.kernels import gjk as kernel
+from graspopt.solver.kernels import reader as readout_kernel
 from graspopt.solver.kinematics.matrices import transmits
 from graspopt.solver.model.examples import example, example_names
 from hypothesis import given, settings
@@ -59,7 +59,7 @@ def test_the_kernel_matches_numpy_on_every_shipped_example(name):
 @settings(max_examples=150)
 @given(grasp_specs())
 def test_the_displacement_map_is_its_numpy_formulation(spec):
-    """``Decomposition.displacement_map`` (solver/kernels/readout.pyx ``moves``) against its numpy
+    """``Decomposition.displacement_map`` (solver/kernels/reader.pyx ``moves``) against its numpy
     formulation (tests/reference_decomposition.py): the same entries kept and cut, the gains to
     round-off (numpy may sum a long row pairwise)."""
     from graspopt.solver import decompose
@@ -107,12 +107,13 @@ def test_a_matrix_that_is_not_positive_definite_raises_linalg_error():
 
 def test_the_readout_kernel_refuses_shapes_that_disagree():
     """Its loops read without bounds checks: the maps are checked once, the solution on every read."""
-    from graspopt.solver.kernels import readout
     from graspopt.solver.kernels.records import ReadGains, ReadoutMaps
 
-    def reader_of(parts: tuple | list, *scales: float) -> readout.Reader:
+    def reader_of(parts: tuple | list, *scales: float) -> readout_kernel.Reader:
         """The reader of the flat parts below: six maps, (l, q, b), the names, five gains."""
-        return readout.Reader(ReadoutMaps(*parts[:6]), ReadGains(*parts[10:15]), tuple(parts[6:9]), parts[9], *scales)
+        return readout_kernel.Reader(
+            ReadoutMaps(*parts[:6]), ReadGains(*parts[10:15]), tuple(parts[6:9]), parts[9], *scales
+        )
 
     one, none, bonded = np.ones(1), np.ones(0), np.zeros(1, dtype=np.uint8)
     # l = 1, q = 0, b = 1: first is (4l, 2b + l + 12) = (4, 15), second (12, 1)
@@ -166,7 +167,7 @@ def test_a_library_caller_keeps_its_blas_threads():
         "def blas(): return [i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas']\n"
         "from graspopt.solver import solve\n"
         "from graspopt.solver.model.examples import example\n"
-        "import graspopt.solver.kernels.decomposition\n"
+        "import graspopt.solver.kernels.bases\n"
         "before = blas()\n"
         "solve(example('paper-4.4'))\n"
         "assert blas() == before, (blas(), before)\n"
@@ -224,7 +225,7 @@ def test_the_kernels_are_given_the_table_of_the_contact_models():
 
 def test_the_tie_rule_is_the_kernels_for_contacts_loads_and_directions():
     """grasp_margin (loads, directions) cuts where the read-out (contacts) does: one rule."""
-    from graspopt.solver.kernels.readout import tie_cut
+    from graspopt.solver.kernels.reader import tie_cut
     from graspopt.solver.results.margins import TIE_TOLERANCE, grasp_margin
 
     for smallest in (-1e3, -2.0, -1.0, -1e-3, 0.0, 1e-3, 1.0, 5.0, 1e4):

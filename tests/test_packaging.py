@@ -141,7 +141,7 @@ def test_a_missing_kernel_says_what_to_do(tmp_path):
     (package / "solver" / "kernels" / "__init__.py").write_text(
         (ROOT / "solver" / "kernels" / "__init__.py").read_text()
     )
-    code = "from graspopt.solver.kernels import matrices"
+    code = "from graspopt.solver.kernels import gjk"
     r = subprocess.run(
         [sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(tmp_path)!r}); {code}"],
         capture_output=True,
@@ -149,7 +149,7 @@ def test_a_missing_kernel_says_what_to_do(tmp_path):
         timeout=60,
     )
     assert r.returncode == 1
-    assert "compiled kernel 'matrices' is not built: install graspopt with pip" in r.stderr.splitlines()[-1]
+    assert "compiled kernel 'gjk' is not built: install graspopt with pip" in r.stderr.splitlines()[-1]
 
 
 def test_every_error_graspopt_raises_on_purpose_is_in_the_one_tree():

@@ -15,7 +15,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from graspopt.solver.kernels import matrices as kernel
+from graspopt.solver.kernels import gjk as kernel
 from graspopt.solver.kinematics.matrices import grasp_matrices, transmits
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array

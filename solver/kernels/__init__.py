@@ -5,11 +5,11 @@ there, and the matrices and the decomposition took some two hundred of them. A k
 arrays in, does the arithmetic in C with LAPACK called directly (dense.pxi), and hands arrays
 back; the Python modules around it say what it computes and hold the results:
 
-* ``matrices``: G, J, K and the tangents (solver/kinematics/matrices.py);
-* ``decomposition``: E, P and the maps between them (solver/subspaces/decomposition.py);
+* ``gjk``: G, J, K and the tangents (solver/kinematics/matrices.py);
+* ``bases``: the subspaces' bases, E, P and the maps between them (solver/subspaces/decomposition.py);
 * ``parametric``: the parametric cone program with exact cones, each row labelled with its limit
   (solver/optimisation/assembly.py), which a new geometry pays once;
-* ``readout``: the read-out's maps, and every number of a result from its solution
+* ``reader``: the read-out's maps, and every number of a result from its solution
   (solver/results/readout.py), which a control loop pays on every solve.
 
 tests/ keeps the numpy formulation of the first two and checks that each kernel agrees with
@@ -30,7 +30,7 @@ from __future__ import annotations
 from importlib import import_module
 
 #: The compiled modules (one .pyx each).
-KERNELS = ("decomposition", "matrices", "parametric", "readout")
+KERNELS = ("bases", "gjk", "parametric", "reader")
 
 _held = False
 
@@ -61,7 +61,7 @@ def hold_blas_to_one_thread() -> None:
     if not _held:
         from threadpoolctl import threadpool_limits
 
-        from . import decomposition  # noqa: F401 - loads scipy's BLAS, so that the limit reaches it
+        from . import bases  # noqa: F401 - loads scipy's BLAS, so that the limit reaches it
 
         threadpool_limits(limits=1, user_api="blas")
         _held = True

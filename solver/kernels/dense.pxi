@@ -4,7 +4,7 @@
 # column-major copy; optimal workspace), so that a kernel computes what the numpy formulations in
 # tests/reference_*.py compute, to round-off. At a grasp's size a numpy call's wrapper costs as
 # much as its arithmetic; here only LAPACK's own time is left. Included textually by the kernels
-# that factorise (decomposition.pyx): Cython cannot cimport across this repository's package mapping.
+# that factorise (bases.pyx): Cython cannot cimport across this repository's package mapping.
 
 import numpy as np
 

@@ -1,4 +1,4 @@
-"""The named records the kernels take and return (solver/kernels/parametric.pyx and readout.pyx).
+"""The named records the kernels take and return (solver/kernels/parametric.pyx and reader.pyx).
 
 Arrays are C-contiguous float64 (codes and row starts: C ints), sized by the grasp's contacts
 ``k``, components ``l``, joints ``q`` and the basis's ``e`` columns.
@@ -95,7 +95,7 @@ class ProgramRows(NamedTuple):
 
 
 class ReadoutMaps(NamedTuple):
-    """The read-out's stacked maps (readout.pyx ``maps``; solver/results/readout.py says what each
+    """The read-out's stacked maps (reader.pyx ``maps``; solver/results/readout.py says what each
     row is): ``first`` of ``z = (y, y0, t0, w, u)``, per row the units of the parts and their
     inverses and how far round-off of ``y`` and of ``u`` moves it, and ``second`` of ``t``."""
 

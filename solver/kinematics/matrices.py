@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels import matrices as kernel
+from ..kernels import gjk as kernel
 from ..kernels.records import Transmits
 from ..linalg import Array, Mask
 from ..model.spec import BLOCK_SIZE, CONTACT_MODELS, Contact, GraspSpec, Joint

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from scipy import sparse
 
-from ..kernels import matrices as kernel
+from ..kernels import gjk as kernel
 from ..linalg import Array
 from ..model.spec import Compliance, Contact, GraspSpec
 from .matrices import GraspMatrices, link_point_jacobians, transmits

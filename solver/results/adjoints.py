@@ -238,7 +238,7 @@ def _change(d: Decomposition, t: Array, t_c: Array) -> tuple[Array, _Direct]:
 
 def _length_scale(m, gL: float, gG: Array, gC: Array) -> tuple[Array, Array, bool]:  # type: ignore[no-untyped-def]
     """Add ``gL dL`` to the adjoints: ``L`` is the longest moment arm of a force column of ``G`` or
-    ``sqrt(mean c_linear / mean c_angular)`` (solver/kernels/matrices.pyx), whichever is larger;
+    ``sqrt(mean c_linear / mean c_angular)`` (solver/kernels/gjk.pyx), whichever is larger;
     and whether two of its candidates tie (a kink)."""
     forces = ~m.is_moment
     arms = np.linalg.norm(m.G[3:], axis=0) * forces

@@ -1,7 +1,7 @@
 """The round-off and tie rules of every reported force and margin (docs/results.md, margins).
 
 The margins themselves are read off a solution's forces by the compiled read-out
-(solver/kernels/readout.pyx, ``Reader.contacts``), from ``t`` alone, so that a reported margin
+(solver/kernels/reader.pyx, ``Reader.contacts``), from ``t`` alone, so that a reported margin
 always recomputes from the reported forces; tests/reference_readout.py is their definition in numpy.
 
 Round-off: a reported number within ``ROUND_OFF`` of the result's largest force
@@ -12,7 +12,7 @@ edge of its cone shows ``f_n = 0``, not ``−8e-09 N``.
 
 from __future__ import annotations
 
-from ..kernels.readout import tie_cut
+from ..kernels.reader import tie_cut
 
 #: Relative accuracy of a solved ``t``: an interior-point answer ends a little inside the bounds it
 #: meets (seen: f_n = 1.9e-7 N beside 9 N forces in paper-4.2, for a bound f_n ≥ 0).

@@ -18,7 +18,7 @@ so a :class:`Readout` stacks their maps once per compiled grasp:
   smallest margin and its contact, and the largest displacements the validity block reports.
 
 The maps are stacked, and the arithmetic of both products, the cuts and the writing of the
-result's lists and per-contact dicts run, in compiled calls (solver/kernels/readout.pyx): a
+result's lists and per-contact dicts run, in compiled calls (solver/kernels/reader.pyx): a
 control loop pays the second on every solve, and computed one quantity at a time in numpy the
 same numbers take about sixty calls. The reader is the one production path of these numbers:
 ``Reader.contacts`` gives the contact table of any ``t`` (design's preload) and
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels import readout as kernel
+from ..kernels import reader as kernel
 from ..kernels.records import ReadGains, Reading
 from ..linalg import Array
 from ..subspaces.decomposition import Decomposition

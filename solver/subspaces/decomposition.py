@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels import decomposition as kernel
-from ..kernels import readout as readout_kernel
+from ..kernels import bases as kernel
+from ..kernels import reader as readout_kernel
 from ..kinematics.matrices import GraspMatrices
 from ..linalg import Array, chop, probe
 
@@ -81,7 +81,7 @@ class Decomposition:
         """``(M, g)``: ``(Δq, Δu) = M Δy`` stacked (q + 6, e), and the row sums of ``|M|``, how far
         an error in ``y`` can move each component (for round-off bounds). Entries that are
         round-off of the maps' own scale (1e-12; rotations through L) are zeroed. Compiled
-        (solver/kernels/readout.pyx ``moves``): a new geometry pays it for its read-out."""
+        (solver/kernels/reader.pyx ``moves``): a new geometry pays it for its read-out."""
         return readout_kernel.moves(
             self.active_to_joints, self._still(self.active_to_object), self.matrices.length_scale
         )
@@ -225,7 +225,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
         ``Q``, ``J^T`` and ``Q0``; absolute for ``A B01``, a product of
         orthonormal factors. ``e = h − p`` then follows (see below).
 
-    The steps, in scaled coordinates (the kernel, solver/kernels/decomposition.pyx, carries them
+    The steps, in scaled coordinates (the kernel, solver/kernels/bases.pyx, carries them
     out; its comments follow them):
 
     1. One SVD of the scaled ``G`` gives R(G), ``A~`` (an orthonormal basis of N(G)) and the
