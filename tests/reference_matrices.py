@@ -9,7 +9,8 @@ import numpy as np
 # the joints' paths and the structural compliances are Python's work, not the kernel's: shared
 from graspopt.solver.kinematics.matrices import _on_path, structural_compliance
 from graspopt.solver.linalg import Array, Mask
-from graspopt.solver.model.spec import BLOCK_SIZE, GraspSpec
+from graspopt.solver.model.schema import BLOCK_SIZE
+from graspopt.solver.model.spec import GraspSpec
 
 _EYE3, _EYE6 = np.eye(3), np.eye(6)
 

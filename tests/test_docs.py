@@ -80,10 +80,11 @@ def test_every_relative_link_of_the_docs_exists(md):
 
 def test_the_docs_describe_every_spec_field():
     """docs/spec.md names every field of the spec models (so a new field cannot go undocumented)."""
-    from graspopt.solver.model import spec as models
+    from graspopt.solver.model import schema as models
+    from graspopt.solver.model.spec import GraspSpec
 
     text = (ROOT / "docs" / "spec.md").read_text(encoding="utf-8")
-    classes = [models.GraspSpec, models.Joint, models.Contact, models.Compliance, models.Load, models.Limits]
+    classes = [GraspSpec, models.Joint, models.Contact, models.Compliance, models.Load, models.Limits]
     classes += [models.ObjectDisplacement, models.Objective, models.FrictionModel, models.Matrices, models.Robot]
     classes += [models.LinearModel]
     undocumented = [f"{c.__name__}.{f}" for c in classes for f in c.model_fields if f"`{f}`" not in text]

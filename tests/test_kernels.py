@@ -203,7 +203,7 @@ def test_the_processes_graspopt_runs_hold_blas_to_one_thread(start):
 def test_the_kernels_are_given_the_table_of_the_contact_models():
     """What the kernels are told of each model is read off the spec's table: its block's forces and
     moments, and its flags (the kernels know no model by name or number)."""
-    from graspopt.solver.model.spec import CONTACT_MODELS
+    from graspopt.solver.model.schema import CONTACT_MODELS
 
     names = tuple(CONTACT_MODELS)
     told = transmits(names)

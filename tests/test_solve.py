@@ -486,7 +486,7 @@ def test_a_feasible_program_clarabel_stalls_on_even_with_retries_is_answered():
 
 def test_the_spec_names_every_backend_there_is_and_no_other():
     """The spec's list (the model layer, below the optimiser) and the backends' registry agree."""
-    from graspopt.solver.model.spec import KNOWN_SOLVERS
+    from graspopt.solver.model.schema import KNOWN_SOLVERS
     from graspopt.solver.optimisation.backends import NAMES
 
     assert KNOWN_SOLVERS == NAMES

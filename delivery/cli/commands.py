@@ -46,7 +46,7 @@ def _urdf_beside(data: Any, folder: Path) -> Any:
     robot = data.get("robot") if isinstance(data, dict) else None
     if not isinstance(robot, dict):
         return data
-    from graspopt.solver.model.spec import SHIPPED_ROBOT
+    from graspopt.solver.model.schema import SHIPPED_ROBOT
 
     urdf = robot.get("urdf")
     if not isinstance(urdf, str) or "<robot" in urdf or urdf.startswith(SHIPPED_ROBOT) or Path(urdf).is_absolute():
@@ -261,7 +261,8 @@ def cmd_plot(args: argparse.Namespace) -> str:
 def cmd_links(args: argparse.Namespace) -> str:
     _extra("pinocchio", "urdf", "graspopt links")
     from graspopt.solver.kinematics import urdf
-    from graspopt.solver.model.spec import Robot, spec_errors
+    from graspopt.solver.model.schema import Robot
+    from graspopt.solver.model.spec import spec_errors
     from pydantic import ValidationError
 
     from .tables import links_table
@@ -295,7 +296,7 @@ def cmd_mujoco(args: argparse.Namespace) -> str:
         spec_from_mujoco,
         within_linear_model,
     )
-    from graspopt.solver.model.spec import SHIPPED_ROBOT
+    from graspopt.solver.model.schema import SHIPPED_ROBOT
     from graspopt.solver.results.solve import solve
 
     from .tables import mujoco_table

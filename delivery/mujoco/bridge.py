@@ -20,7 +20,8 @@ from graspopt.solver.kinematics.matrices import grasp_matrices, transmits
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SceneError, SpecError
-from graspopt.solver.model.spec import BLOCK_SIZE, GraspSpec, Load, load_shape, spec_errors
+from graspopt.solver.model.schema import BLOCK_SIZE, Load, load_shape
+from graspopt.solver.model.spec import GraspSpec, spec_errors
 from graspopt.solver.results.validity import thresholds
 from pydantic import ValidationError
 from pydantic_core import PydanticCustomError

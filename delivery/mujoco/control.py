@@ -25,7 +25,8 @@ import mujoco
 import numpy as np
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import GraspoptError, SceneError, SpecError
-from graspopt.solver.model.spec import GraspSpec, Limits, Load, Objective, load_shape, spec_errors
+from graspopt.solver.model.schema import Limits, Load, Objective, load_shape
+from graspopt.solver.model.spec import GraspSpec, spec_errors
 from graspopt.solver.results.handle import CompiledHandle
 from graspopt.solver.results.solve import solve
 from pydantic import ValidationError

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import CreepWarning, SceneError
-from graspopt.solver.model.spec import SHIPPED_ROBOT
+from graspopt.solver.model.schema import SHIPPED_ROBOT
 
 from . import allegro
 from .bridge import subtree

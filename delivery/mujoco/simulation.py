@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SceneError
-from graspopt.solver.model.spec import BLOCK_SIZE
+from graspopt.solver.model.schema import BLOCK_SIZE
 
 from .bridge import Grasp, Touch, contact_forces, load_vector, normal_force, read, touches
 

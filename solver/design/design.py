@@ -19,7 +19,8 @@ from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array, chop
 from ..model.errors import SpecError, numerical_failures
-from ..model.spec import GraspSpec, Objective
+from ..model.schema import Objective
+from ..model.spec import GraspSpec
 from ..model.words import listed, unbalanced
 from ..optimisation.assembly import stated
 from ..optimisation.diagnosis import diagnose

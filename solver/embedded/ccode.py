@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..linalg import Array
-from ..model.spec import CONTACT_MODELS
+from ..model.schema import CONTACT_MODELS
 from .maps import ExportMaps
 
 #: The C identifier an export's ``name`` must be (it prefixes every symbol of the API).

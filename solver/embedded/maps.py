@@ -20,7 +20,8 @@ import numpy as np
 
 from ..linalg import Array
 from ..model.errors import SpecError
-from ..model.spec import CONTACT_MODELS, GraspSpec
+from ..model.schema import CONTACT_MODELS
+from ..model.spec import GraspSpec
 from ..results.compiled import CompiledGrasp, build
 
 
@@ -47,7 +48,7 @@ class ExportMaps:
     E: Array  # (l, e)
     D_y: Array  # (q, e)
     D_t: Array  # (q, l)
-    models: tuple[str, ...]  # per contact, its model (solver/model/spec.py CONTACT_MODELS)
+    models: tuple[str, ...]  # per contact, its model (solver/model/schema.py CONTACT_MODELS)
     normals: Array  # (k, 3)
     friction: Array  # (k,) μ (0: none)
     torsion: Array  # (k,) μ/γ [1/m] (0: none)

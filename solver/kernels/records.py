@@ -16,7 +16,7 @@ Array = NDArray[np.float64]  # as solver/linalg.py's: the kernels import nothing
 
 class Transmits(NamedTuple):
     """Per contact (k,), what its model transmits, read off the one table of the models
-    (CONTACT_MODELS in solver/model/spec.py): the kernels know no model by name or number."""
+    (CONTACT_MODELS in solver/model/schema.py): the kernels know no model by name or number."""
 
     forces: NDArray[np.intc]  # 1: the force along the normal; 3: the whole force
     moments: NDArray[np.intc]  # 0: none; 1: the moment about the normal; 3: the whole moment

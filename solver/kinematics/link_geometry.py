@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..linalg import Array
-from ..model.spec import Robot
+from ..model.schema import Robot
 from .urdf import Kinematics, _base_placement, _pinocchio
 
 

@@ -23,7 +23,8 @@ import numpy as np
 from ..kernels import gjk as kernel
 from ..kernels.records import Transmits
 from ..linalg import Array, Mask
-from ..model.spec import BLOCK_SIZE, CONTACT_MODELS, Contact, GraspSpec, Joint
+from ..model.schema import BLOCK_SIZE, CONTACT_MODELS, Contact, Joint
+from ..model.spec import GraspSpec
 from .resolve import kinematics_of
 
 #: The kernel's code of each contact model.

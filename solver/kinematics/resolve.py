@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..model.checks import joint_errors
 from ..model.errors import SpecError, URDFError
-from ..model.spec import GraspSpec, joint_errors, validate_spec
+from ..model.spec import GraspSpec, validate_spec
 from . import urdf
 
 

@@ -25,7 +25,8 @@ from scipy import sparse
 
 from ..kernels import gjk as kernel
 from ..linalg import Array
-from ..model.spec import Compliance, Contact, GraspSpec
+from ..model.schema import Compliance, Contact
+from ..model.spec import GraspSpec
 from .matrices import GraspMatrices, link_point_jacobians, transmits
 from .resolve import kinematics_of
 

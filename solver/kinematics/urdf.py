@@ -28,11 +28,12 @@ from numpy.typing import NDArray
 
 from ..linalg import Array
 from ..model.errors import URDFError
-from ..model.spec import SHIPPED_ROBOT
+from ..model.schema import SHIPPED_ROBOT
 from .urdf_scan import scan
 
 if TYPE_CHECKING:
-    from ..model.spec import GraspSpec, Robot
+    from ..model.schema import Robot
+    from ..model.spec import GraspSpec
 
 SHIPPED = SHIPPED_ROBOT
 SUPPORTED = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}

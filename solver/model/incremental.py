@@ -30,7 +30,8 @@ from typing import Any
 from pydantic import ValidationError, create_model
 
 from .. import cache
-from .spec import KNOWN_SOLVERS, SHIPPED_ROBOT, GraspSpec, validate_spec
+from .schema import KNOWN_SOLVERS, SHIPPED_ROBOT
+from .spec import GraspSpec, validate_spec
 
 #: Spec fields that vary between calls on the same grasp (a solve's load, forces and labels).
 PER_CALL_FIELDS = ("name", "description", "load", "current_forces", "solver")

@@ -1,6 +1,6 @@
 """What JSON Schema can say of the spec's cross-field rules, for the OpenAPI document.
 
-The models validate with pydantic and :func:`graspopt.solver.model.spec._cross_errors`; these
+The models validate with pydantic and :func:`graspopt.solver.model.checks.cross_errors`; these
 functions only add to the JSON Schema the models publish, so that a client that validates against
 the document refuses what the server refuses wherever JSON Schema (2020-12, OpenAPI 3.1) can say
 it: a field required by another's value (``if``/``then``), a non-zero vector, a number where a list

@@ -17,7 +17,8 @@ from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array
 from ..model.errors import numerical_failures
-from ..model.spec import CONTACT_MODELS, GraspSpec, Objective
+from ..model.schema import CONTACT_MODELS, Objective
+from ..model.spec import GraspSpec
 from ..model.words import listed, unbalanced
 from ..optimisation.problem import load_displacement_of, parameters_of
 from ..results.compiled import CompiledGrasp, compiled_of

@@ -21,7 +21,8 @@ import math
 from typing import Any
 
 from ..model.errors import SpecError
-from ..model.spec import CONTACT_MODELS, GraspSpec
+from ..model.schema import CONTACT_MODELS
+from ..model.spec import GraspSpec
 
 #: The uncertainties one may give, and their ranges (δ [-], α [rad], ε [m]).
 FIELDS = {"friction": (0.0, 1.0), "normal_angle": (0.0, math.pi / 2), "position": (0.0, 1.0)}

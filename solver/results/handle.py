@@ -21,7 +21,8 @@ from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array
 from ..model.errors import SpecError
-from ..model.spec import GraspSpec, Load
+from ..model.schema import Load
+from ..model.spec import GraspSpec
 from .compiled import CompiledGrasp, build
 from .solve import Arrays, Call, solve_arrays_compiled, solve_compiled
 

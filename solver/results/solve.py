@@ -14,7 +14,8 @@ from ..kinematics.resolve import resolved
 from ..linalg import Array
 from ..model import incremental
 from ..model.errors import numerical_failures
-from ..model.spec import GraspSpec, Objective
+from ..model.schema import Objective
+from ..model.spec import GraspSpec
 from ..optimisation.assembly import stated
 from ..optimisation.backends import Solution, backend
 from ..optimisation.diagnosis import diagnose, equilibrium_entry

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..kernels.records import Largest
-from ..model.spec import GraspSpec, LinearModel
+from ..model.schema import LinearModel
+from ..model.spec import GraspSpec
 
 #: Translations up to this fraction of the grasp's length scale count as small.
 TRANSLATION_FRACTION = 0.1
