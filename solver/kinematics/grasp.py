@@ -18,6 +18,7 @@ from functools import cached_property
 import numpy as np
 
 from ..linalg import Array
+from ..model.incremental import PER_CALL_FIELDS
 from ..model.spec import GraspSpec
 from .matrices import GraspMatrices, grasp_matrices
 from .resolve import kinematics_of
@@ -25,6 +26,9 @@ from .resolve import kinematics_of
 #: Spec fields that do not change G, J, K (so not the decomposition). Listed by exclusion: a field
 #: added later counts as geometry until said otherwise.
 NOT_GEOMETRY = {"name", "description", "load", "current_forces", "limits", "objective", "friction_model", "solver"}
+#: Spec fields besides the geometry that shape a program (the limits, the objective, the friction
+#: model): with the geometry, every field but a call's own (PER_CALL_FIELDS).
+PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -73,11 +77,13 @@ class Bounds:
 
 @dataclass(frozen=True)
 class Grasp:
-    """A validated spec's numbers (see the module). ``geometry`` keys the decomposition;
+    """A validated spec's numbers (see the module). ``geometry`` keys the decomposition, and with
+    ``program`` (the limits, objective and friction model as the spec states them) a program's;
     ``facets`` is the pyramids' (None: exact cones); ``load`` (6,) [N, N·m] and
     ``current_forces`` (l,) [N, N·m] or None are the spec's own call data."""
 
     geometry: str
+    program: str
     contact_names: tuple[str, ...]
     joint_names: tuple[str, ...]
     rank_tolerance: float
@@ -125,6 +131,7 @@ def _made(spec: GraspSpec) -> Grasp:
     forces = None if spec.current_forces is None else np.asarray(spec.current_forces, dtype=float)
     return Grasp(
         geometry=spec.model_dump_json(exclude=NOT_GEOMETRY),
+        program=spec.model_dump_json(include=PROGRAM_FIELDS),
         contact_names=tuple(c.name for c in spec.contacts),
         joint_names=tuple(names),
         rank_tolerance=spec.rank_tolerance,

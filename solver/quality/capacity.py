@@ -32,7 +32,6 @@ import numpy as np
 from .. import cache
 from ..kinematics.grasp import grasp_of
 from ..linalg import Array
-from ..model.incremental import PER_CALL_FIELDS
 from ..model.spec import GraspSpec
 from ..model.words import listed
 from ..optimisation.assembly import fiber_rows_of, parametric_of
@@ -167,7 +166,8 @@ class CapacitySolver:
 
 def compiled_capacity(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacitySolver:
     """The capacity solver of a validated spec, reused while its geometry, limits and objective repeat."""
-    key = cache.digest("capacity", subspace, spec.model_dump_json(exclude=set(PER_CALL_FIELDS)))
+    g = grasp_of(spec)  # its keys: the geometry and the program's fields, every field but a call's
+    key = cache.digest("capacity", subspace, g.geometry, g.program)
     return cache.shared.get(key, lambda: CapacitySolver(capacity_program(spec, d, subspace)), _size)
 
 

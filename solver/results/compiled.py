@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 
 from .. import cache
-from ..kinematics.grasp import NOT_GEOMETRY, grasp_of
+from ..kinematics.grasp import grasp_of
 from ..linalg import Array
-from ..model.incremental import PER_CALL_FIELDS, Known
+from ..model.incremental import Known
 from ..model.spec import GraspSpec
 from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import PersistentSolver
@@ -28,9 +28,6 @@ from ..subspaces.decomposition import Decomposition
 from .checks import checks
 from .readout import Readout, readout
 from .validity import ValidityThresholds, validity
-
-#: Spec fields besides the geometry that shape the program (limits, objective, friction model).
-PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -80,9 +77,9 @@ def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None =
     """The compiled grasp of a validated spec, reused when only the load or the forces change
     (``known``: the spec's remembered validation, which keeps its key)."""
     key = known.keys.get(subspace) if known is not None else None
-    if key is None:  # the geometry's JSON, the larger part, is the numeric grasp's, written once
-        geometry = grasp_of(spec).geometry
-        key = cache.digest("compiled", subspace, geometry, spec.model_dump_json(include=PROGRAM_FIELDS))
+    if key is None:  # the numeric grasp's keys, written once per spec
+        g = grasp_of(spec)
+        key = cache.digest("compiled", subspace, g.geometry, g.program)
         if known is not None:
             known.keys[subspace] = key
     return cache.shared.get(key, lambda: build(spec, subspace), _size)
