@@ -84,33 +84,33 @@ def parse(
         offending field.
     """
 
-    def parse_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
+    def prepared(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
         return prepare(validate(data))
 
     if not isinstance(data, dict):
-        return parse_spec(data), None
+        return prepared(data), None
     static = {k: v for k, v in data.items() if k not in PER_CALL_FIELDS}
     try:
         blob = pickle.dumps(static, protocol=pickle.HIGHEST_PROTOCOL)
     except Exception:  # noqa: BLE001 - whatever pickle refuses is validated afresh
-        return parse_spec(data), None
+        return prepared(data), None
     if len(blob) > MAX_BYTES:
-        return parse_spec(data), None
+        return prepared(data), None
     tag = f"spec\0{validate.__module__}.{validate.__qualname__}\0".encode()
     key = hashlib.blake2b(tag + blob, digest_size=32).hexdigest()  # the cache's fixed key size
     fresh: list[GraspSpec] = []
 
     def remember() -> Known | None:
-        fresh.append(parse_spec(data))  # raises for a bad spec: nothing is stored
+        fresh.append(prepared(data))  # raises for a bad spec: nothing is stored
         return Known(fresh[0], BYTES_PER_PICKLED * len(blob), fresh[0].l) if _static(fresh[0]) else None
 
     known = cache.shared.get(key, remember, lambda k: NOT_KEPT_BYTES if k is None else k.size)
     if fresh:  # validated just now, per-call fields included
         return fresh[0], known
     if known is None:  # a URDF file's spec: validated afresh each time
-        return parse_spec(data), None
+        return prepared(data), None
     spec = _with_call(known, data)
-    return (spec, known) if spec is not None else (parse_spec(data), None)
+    return (spec, known) if spec is not None else (prepared(data), None)
 
 
 def _static(spec: GraspSpec) -> bool:
