@@ -52,8 +52,7 @@ def capacity_gradients(
         eq, nu = equalities(lifted, np.zeros(len(t0)), v)
         return np.concatenate([-nu] + ([] if solved.forces is None else [eq]))
 
-    m = compiled.decomposition.matrices
-    return differentiated(spec, solved, loads, lambda: program.problem, sensitivity(spec, m, compiled.memo))
+    return differentiated(spec, solved, loads, lambda: program.problem, sensitivity(spec, compiled))
 
 
 def _lifted(compiled: CompiledGrasp, program: CapacityProgram) -> Lifted:

@@ -90,7 +90,7 @@ def gradients(
     internal_change = compiled.subspace == "internal" and kind == "min_change"
     why = "min_change over every internal force: no derivative in the geometry yet" if internal_change else None
     solved = Solved(lifted_of(compiled), p, theta, x, s, np.asarray(sol.y), kind, forces, why)
-    return differentiated(spec, solved, loads, problem, _sensitivity(spec, compiled))
+    return differentiated(spec, solved, loads, problem, sensitivity(spec, compiled))
 
 
 @dataclass(frozen=True)
@@ -191,16 +191,11 @@ def _block(lifted: Lifted, sensitivity: Sensitivity, loads: Array, at: Point | N
     return np.concatenate([loads, sensitivity.T @ flat(adjoints(lifted, at), m)])
 
 
-def _sensitivity(spec: GraspSpec, compiled: CompiledGrasp) -> Sensitivity:
-    """The geometry's linear map, made once per compiled grasp (which is per geometry)."""
-    return sensitivity(spec, compiled.decomposition.matrices, compiled.memo)
-
-
-def sensitivity(spec: GraspSpec, m: Any, memo: dict[str, Any]) -> Sensitivity:
-    """The geometry's linear map of ``spec`` (matrices ``m``), made once and kept in ``memo``."""
-    made = memo.get("sensitivity")
+def sensitivity(spec: GraspSpec, compiled: CompiledGrasp) -> Sensitivity:
+    """The geometry's linear map of ``spec``, made once per compiled grasp (which is per geometry)."""
+    made = compiled.memo.get("sensitivity")
     if made is None:
-        made = memo.setdefault("sensitivity", sensitivity_of(spec, m))
+        made = compiled.memo.setdefault("sensitivity", sensitivity_of(spec, compiled.decomposition.matrices))
     return made
 
 
@@ -247,10 +242,16 @@ def _listed(messages: list[str]) -> str:
 
 
 def forces_map(compiled: CompiledGrasp) -> Array:
-    """``∂θ/∂t_c`` (l + e + 6, l): how ``θ = (t0, y0, u_w)`` moves with the current forces."""
+    """``∂θ/∂t_c`` (l + e + 6, l): how ``θ = (t0, y0, u_w)`` moves with the current forces (a
+    property of the geometry: made once per compiled grasp)."""
+    made = compiled.memo.get("forces map")
+    if made is not None:
+        return made
     d = compiled.decomposition
     l = len(d.E)
     if compiled.subspace != "active":  # the internal subspace holds no preload: θ is the load's
-        return np.zeros((compiled.load_map.shape[0], l))
-    Y_E, Y_P = d.coordinate_maps
-    return np.vstack([d.P @ Y_P, Y_E, d.load_to_object @ d.matrices.G])
+        made = np.zeros((compiled.load_map.shape[0], l))
+    else:
+        Y_E, Y_P = d.coordinate_maps
+        made = np.vstack([d.P @ Y_P, Y_E, d.load_to_object @ d.matrices.G])
+    return compiled.memo.setdefault("forces map", made)
