@@ -9,7 +9,9 @@ so a contact whose object side is geom1 is turned round (:attr:`Touch.sign`).
 
 from __future__ import annotations
 
+import functools
 import math
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -57,7 +59,7 @@ def subtree(model: mujoco.MjModel, root: int) -> set[int]:
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Touch:
     """One active contact of the object: MuJoCo's index, the other body, and the orientation."""
 
@@ -145,32 +147,51 @@ def touches(
     model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], hand: set[int], allow_none: bool = False
 ) -> list[Touch]:
     """The object's active contacts, in MuJoCo's order; several on one geom pair are numbered."""
+    con = data.contact
+    bodies = model.geom_bodyid[con.geom]  # (ncon, 2): each side's body
+    inside = _members(model, obj)[bodies]  # (ncon, 2): each side in the object
+    active = (con.efc_address >= 0) & (con.exclude == 0) & (inside[:, 0] != inside[:, 1])
     out: list[Touch] = []
     seen: dict[str, int] = {}
-    for i in range(data.ncon):
-        c = data.contact[i]
-        if c.efc_address < 0 or c.exclude:
-            continue
-        b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
-        if (b1 in obj) == (b2 in obj):
-            continue
-        mine, other = (c.geom2, c.geom1) if b2 in obj else (c.geom1, c.geom2)
-        body = int(model.geom_bodyid[other])
+    # as Python lists: a numpy scalar per use, or an array per field selected, costs more
+    names = geom_names(model)
+    geoms, sides, dims, second = con.geom.tolist(), bodies.tolist(), con.dim.tolist(), inside[:, 1].tolist()
+    for i in np.flatnonzero(active).tolist():
+        (g1, g2), (b1, b2), dim = geoms[i], sides[i], dims[i]
+        mine, other, body = (g2, g1, b1) if second[i] else (g1, g2, b2)
         if body not in hand and int(model.body_weldid[body]) != 0:
             raise SceneError(
                 f"contact {name_of(model, _OBJ.mjOBJ_GEOM, other)!r}",
                 f"the object touches body {name_of(model, _OBJ.mjOBJ_BODY, body)!r}, which is neither the hand "
                 "nor fixed to the world: include it in hand=",
             )
-        if int(c.dim) not in CONDIM_MODELS:
-            raise SceneError(f"contact {i}", f"condim {int(c.dim)} is not 1, 3, 4 or 6")
-        pair = f"{name_of(model, _OBJ.mjOBJ_GEOM, other)}/{name_of(model, _OBJ.mjOBJ_GEOM, mine)}"
+        if dim not in CONDIM_MODELS:
+            raise SceneError(f"contact {i}", f"condim {dim} is not 1, 3, 4 or 6")
+        pair = f"{names[other]}/{names[mine]}"
         seen[pair] = seen.get(pair, 0) + 1
         name = pair if seen[pair] == 1 else f"{pair}#{seen[pair]}"
-        out.append(Touch(i, name, body, 1.0 if b2 in obj else -1.0, CONDIM_MODELS[int(c.dim)]))
+        out.append(Touch(i, name, body, 1.0 if second[i] else -1.0, CONDIM_MODELS[dim]))
     if not out and not allow_none:
         raise SceneError("object", "touches nothing in this state (step the simulation until it is grasped)")
     return out
+
+
+#: Each model's geom names, read once (a control loop names its contacts at every step).
+_GEOM_NAMES: weakref.WeakKeyDictionary[mujoco.MjModel, tuple[str, ...]] = weakref.WeakKeyDictionary()
+
+
+def geom_names(model: mujoco.MjModel) -> tuple[str, ...]:
+    """:func:`name_of` each geom of ``model``, in index order."""
+    if model not in _GEOM_NAMES:
+        _GEOM_NAMES[model] = tuple(name_of(model, _OBJ.mjOBJ_GEOM, g) for g in range(model.ngeom))
+    return _GEOM_NAMES[model]
+
+
+def _members(model: mujoco.MjModel, bodies: set[int]) -> np.ndarray:
+    """Per body of the model, whether it is one of ``bodies`` (a mask to index by body)."""
+    mask = np.zeros(model.nbody, dtype=bool)
+    mask[list(bodies)] = True
+    return mask
 
 
 def _frames(data: mujoco.MjData, contacts: list[Touch]) -> tuple[Array, Array, Array]:
@@ -221,20 +242,26 @@ def contact_forces(
 ) -> Array:
     """``t`` (l) of the state: ``mj_contactForce`` per contact, on the object, in the spec's
     components (``frames``: the contacts' as :func:`_frames` turns them, when read already)."""
-    out: list[float] = []
-    f = np.zeros(6)
-    for t, frame in zip(contacts, _frames(data, contacts)[2] if frames is None else frames, strict=True):
-        mujoco.mj_contactForce(model, data, t.index, f)
-        force = frame.T @ f[:3]  # frame is already turned to the object's side
-        if t.model == "frictionless":
-            out.append(float(f[0]))
-        elif t.model == "hard_finger":
-            out += force.tolist()
-        elif t.model == "soft_finger":
-            out += [*force.tolist(), float(f[3])]  # the torsion turns with the frame: on the object about n
-        else:
-            out += [*force.tolist(), *(frame.T @ f[3:6]).tolist()]
-    return np.array(out)
+    frames = _frames(data, contacts)[2] if frames is None else frames
+    local = np.zeros((len(contacts), 6))  # per contact, in its frame: normal, two tangents, torsion, rolling
+    for row, t in zip(local, contacts, strict=True):
+        mujoco.mj_contactForce(model, data, t.index, row)
+    # per contact: (f_n, force (3), torsion, moment (3)); the frames are already turned to the object's side
+    read = np.empty((len(contacts), 8))
+    read[:, 0], read[:, 4] = local[:, 0], local[:, 3]  # the torsion turns with the frame: on the object about n
+    read[:, 1:4] = np.einsum("kji,kj->ki", frames, local[:, :3])
+    read[:, 5:8] = np.einsum("kji,kj->ki", frames, local[:, 3:6])
+    return read.reshape(-1)[_components(tuple(t.model for t in contacts))]
+
+
+#: Which of a contact's (f_n, force (3), torsion, moment (3)) its model's block of ``t`` holds.
+_BLOCKS = {"frictionless": (0,), "hard_finger": (1, 2, 3), "soft_finger": (1, 2, 3, 4), "complete": (1, 2, 3, 5, 6, 7)}
+
+
+@functools.lru_cache(maxsize=64)
+def _components(models: tuple[str, ...]) -> np.ndarray:
+    """Where ``t``'s entries sit in the contacts' rows of 8 (:func:`contact_forces`), flattened."""
+    return np.array([8 * k + c for k, m in enumerate(models) for c in _BLOCKS[m]], dtype=np.intp)
 
 
 @dataclass(frozen=True)
@@ -339,11 +366,16 @@ def read(
     hand_bodies = subtree(model, body_id(model, hand, "hand")) if hand else set(range(1, model.nbody)) - obj
     if hand_bodies & obj:
         raise SceneError("hand", "the hand's subtree contains the object")
-    if model.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
-        raise SceneError("option.cone", 'the bridge reads elliptic cones (cone="elliptic"); pyramidal: not yet')
+    check_cones(model)
     joints = list(known_joints) if known_joints is not None else hand_joints(model, hand_bodies)
     contacts = touches(model, data, obj, hand_bodies)
     return Grasp(root, frozenset(obj), frozenset(hand_bodies), tuple(joints), tuple(contacts))
+
+
+def check_cones(model: mujoco.MjModel) -> None:
+    """Refuse a scene whose friction cones the bridge cannot read as the spec's."""
+    if model.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
+        raise SceneError("option.cone", 'the bridge reads elliptic cones (cone="elliptic"); pyramidal: not yet')
 
 
 def spec_from_mujoco(
