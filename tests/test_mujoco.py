@@ -535,3 +535,18 @@ def test_a_controller_refuses_an_objective_or_limits_no_step_could_use(box, obje
     with pytest.raises(SpecError) as info:
         GraspController(model, data, "box", objective=objective, limits=limits)
     assert info.value.errors[0][0] == field, info.value.errors
+
+
+def test_a_controller_refuses_pyramidal_cones_at_construction(box):
+    """Each step's read of the geometry refuses them; before, a step took that refusal for a
+    contact it could not read and recorded ``no_contact`` at every step."""
+    from graspopt.mujoco.control import GraspController
+
+    model, data = box
+    pyramidal = mujoco.MjModel.from_xml_string(
+        '<mujoco><option cone="pyramidal"/><worldbody><body name="box"><freejoint/><geom size=".1"/></body>'
+        "</worldbody></mujoco>"
+    )
+    with pytest.raises(SceneError, match=r"option.cone: the bridge reads elliptic cones"):
+        GraspController(pyramidal, mujoco.MjData(pyramidal), "box")
+    GraspController(model, data, "box")  # the box scene's are elliptic

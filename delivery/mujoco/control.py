@@ -31,7 +31,17 @@ from graspopt.solver.results.handle import CompiledHandle
 from graspopt.solver.results.solve import solve
 from pydantic import ValidationError
 
-from .bridge import Measured, body_id, hand_joints, load_vector, measure, object_load, spec_from_mujoco, subtree
+from .bridge import (
+    Measured,
+    body_id,
+    check_cones,
+    hand_joints,
+    load_vector,
+    measure,
+    object_load,
+    spec_from_mujoco,
+    subtree,
+)
 from .simulation import displacement, pose
 
 #: The control objectives by name: gentle (the least squeeze that keeps a margin), hold (the least
@@ -169,6 +179,7 @@ class GraspController:
     def __post_init__(self) -> None:
         self._objective = OBJECTIVES[self.objective] if isinstance(self.objective, str) else self.objective
         _check(self._objective, self.limits)
+        check_cones(self.model)  # else each step's read would refuse it, as a contact it cannot read
         self._extra = None if self.load in ("model", "measured") else load_vector(self.load)
         self._root = body_id(self.model, self.object, "object")
         self._bodies = subtree(self.model, self._root)
