@@ -37,10 +37,9 @@ from typing import Any
 
 import pebble
 from graspopt.service.statuses import http_status
-from graspopt.solver import cache
+from graspopt.solver import cache, strict_json
 from graspopt.solver.kernels import hold_blas_to_one_thread
 from graspopt.solver.model.errors import SpecError
-from graspopt.solver.model.jsontext import strict_json
 from pebble import ProcessExpired, ProcessPool
 from starlette.requests import Request
 from starlette.responses import Response

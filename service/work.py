@@ -5,7 +5,8 @@ process (:mod:`service.compute`), so they take bytes and return bytes: the
 body is parsed, validated, computed and the answer serialised wherever the
 work runs, and a worker that is killed for its budget takes nothing with it.
 
-The body is read strictly (:func:`graspopt.solver.model.jsontext.strict_json`).
+The body is read strictly (:func:`graspopt.solver.strict_json`). They call only graspopt.solver's
+public names.
 """
 
 from __future__ import annotations
@@ -19,16 +20,7 @@ from graspopt import solver
 from graspopt.plots.grasp import FORMATS, plot_grasp
 from graspopt.plots.scene import scene_json
 from graspopt.service.statuses import entry_error, error_body, http_status
-from graspopt.solver import GraspoptError, GraspSpec, SpecError, design_preload, evaluate
-
-# the remembered validation of request bodies (a body may not name a file, so it is validated
-# with its own function) and the strict JSON reader: the service's own hooks, not the Python API's
-from graspopt.solver.kinematics.resolve import resolved
-from graspopt.solver.model import incremental
-from graspopt.solver.model.incremental import Known
-from graspopt.solver.model.jsontext import strict_json
-from graspopt.solver.quality.directions import directions_of
-from graspopt.solver.results.solve import solve_parsed
+from graspopt.solver import GraspoptError, GraspSpec, Prepared, SpecError, design_preload, evaluate, strict_json
 from pydantic import ValidationError
 
 
@@ -60,28 +52,25 @@ def is_small(data: Any, max_contacts: int) -> bool:
 max_components = 1024
 
 
-def _body_spec(data: Any) -> GraspSpec:
-    """A request body validated as one (no context): ``robot.urdf`` may not name server files."""
-    return GraspSpec.model_validate(data)
-
-
 def _spec(data: Any, computed: bool = True) -> GraspSpec:
     """The validated spec of a request body; one to be computed (not only drawn) is refused with
     413 past ``max_components``, before any work: it could not be answered within the budget."""
-    return _parsed(data, computed)[0]
+    return _parsed(data, computed).spec
 
 
-def _parsed(data: Any, computed: bool = True) -> tuple[GraspSpec, Known | None]:
-    """:func:`_spec` and its remembered validation: a geometry posted again (a new load, new
-    forces) validates only its per-call fields, as ``solver.solve`` of a dict does."""
-    spec, known = incremental.parse(data, resolved, _body_spec)
+def _parsed(data: Any, computed: bool = True) -> Prepared:
+    """:func:`_spec` with its remembered validation: a geometry posted again (a new load, new
+    forces) validates only its per-call fields, as ``solver.solve`` of a dict does. A body may not
+    name a file (``files=False``)."""
+    prepared = solver.prepare(data, files=False)
+    spec = prepared.spec
     if computed and spec.l > max_components:
         said = (
             f"{spec.l} force components (contacts' sizes: 1 frictionless, 3 hard, 4 soft, 6 complete), over the "
             f"{max_components} this service computes (GRASPOPT_MAX_COMPONENTS)"
         )
         raise SpecError([("contacts", said)], oversized=True)
-    return spec, known
+    return prepared
 
 
 def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -> Reply:
@@ -94,7 +83,7 @@ def _guarded(compute: Callable[[], Any], media_type: str = "application/json") -
 
 
 def solve(data: Any, bases: bool = False, frame: str = "world", gradients: bool = False) -> Reply:
-    return _guarded(lambda: solve_parsed(*_parsed(data), bases=bases, frame=frame, gradients=gradients))
+    return _guarded(lambda: solver.solve(_parsed(data), bases=bases, frame=frame, gradients=gradients))
 
 
 def analyse(data: Any) -> Reply:
@@ -103,7 +92,7 @@ def analyse(data: Any) -> Reply:
 
 def _entry(data: Any, bases: bool, frame: str) -> dict[str, Any]:
     try:
-        return solve_parsed(*_parsed(data), bases=bases, frame=frame)
+        return solver.solve(_parsed(data), bases=bases, frame=frame)
     except (GraspoptError, ValidationError) as exc:
         return entry_error(exc)
 
@@ -225,7 +214,7 @@ def evaluate_batch(
             raise SpecError([("specs", "give a list of specs")])
         if len(body["specs"]) > max_batch:
             raise SpecError([("specs", f"at most {max_batch} specs, got {len(body['specs'])}")], oversized=True)
-        directions_of(directions, 1.0)  # the same for all: refuse it once, not per entry
+        solver.directions_of(directions, 1.0)  # the same for all: refuse it once, not per entry
     except SpecError as exc:
         return error_reply(*http_status(exc))
 

@@ -150,3 +150,34 @@ def test_what_pickle_refuses_is_validated_afresh():
     got, known = incremental.parse(spec, resolved)
     assert known is None
     assert got == parse_spec(spec | {"reference_point": [0.0, 0.0, 0.01]})
+
+
+def test_prepare_refuses_a_file_for_input_from_elsewhere_and_solves_as_solve():
+    """``solver.prepare(data, files=False)`` is a request body's validation: its URDF must be
+    inline or shipped. What it prepares, solve answers as it answers the dict, and a geometry
+    prepared again is remembered."""
+    from graspopt.solver import Prepared, prepare
+
+    robot = example("allegro-fingertip")
+    named = {**robot, "robot": {**robot["robot"], "urdf": "/srv/hand.urdf"}}
+    with pytest.raises(SpecError) as info:
+        prepare(copy.deepcopy(named), files=False)
+    assert info.value.errors == [
+        ("robot.urdf", "give the URDF text or a shipped robot (graspopt:NAME), not a file path")
+    ]
+    spec = example("paper-4.4")
+    prepared = prepare(copy.deepcopy(spec), files=False)
+    assert isinstance(prepared, Prepared) and prepare(prepared) is prepared
+    assert _same(solve(prepared), solve(copy.deepcopy(spec)))
+    again = prepare({**copy.deepcopy(spec), "load": {"force": [0, 0, -2], "moment": [0, 0, 0]}}, files=False)
+    assert again.known is prepared.known is not None  # the static part validated once
+    assert tuple(again.spec.load.force) == (0, 0, -2)
+
+
+def _same(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Two results alike but for the times they took."""
+
+    def untimed(r: dict[str, Any]) -> dict[str, Any]:
+        return {**r, "solver": {k: v for k, v in r["solver"].items() if not k.endswith("_time_s")}}
+
+    return untimed(a) == untimed(b)

@@ -143,6 +143,25 @@ def validate_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
         raise spec_error(exc) from None
 
 
+def validate_body(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
+    """:func:`validate_spec` of input from elsewhere (a request body): ``robot.urdf`` may not
+    name a file, only hold the URDF or name a shipped robot.
+
+    Raises
+    ------
+    SpecError
+        Naming every offending field.
+    """
+    if isinstance(data, GraspSpec):
+        return data
+    try:
+        if isinstance(data, str | bytes):
+            return GraspSpec.model_validate_json(data)
+        return GraspSpec.model_validate(data)
+    except ValidationError as exc:
+        raise spec_error(exc) from None
+
+
 def spec_error(exc: ValidationError) -> SpecError:
     """Our error for pydantic's, marking size-limit violations as oversized."""
     oversized = any(e["type"] == "too_long" and not _is_wrong_length(e) for e in exc.errors(include_url=False))

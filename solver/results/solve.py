@@ -10,9 +10,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..kinematics.grasp import Grasp, grasp_of
-from ..kinematics.resolve import resolved
 from ..linalg import Array
-from ..model import incremental
 from ..model.errors import numerical_failures
 from ..model.schema import Objective
 from ..model.spec import GraspSpec
@@ -25,6 +23,7 @@ from .compiled import CompiledGrasp, compiled_of
 from .frames import add_contact_frames, check_frame
 from .gradients import gradients
 from .messages import check_the_spec, message, outside_linear_model, unbounded_margin
+from .prepared import Prepared, prepare
 
 #: A margin this far below zero [N] is round-off of a grasp at the edge of its cones.
 HOLD_TOLERANCE = 1e-7
@@ -251,7 +250,7 @@ def solve_arrays_compiled(spec: GraspSpec, compiled: CompiledGrasp, call: Call) 
 
 
 def solve(
-    spec: GraspSpec | dict[str, Any] | str | bytes,
+    spec: GraspSpec | dict[str, Any] | str | bytes | Prepared,
     subspace: str = "active",
     bases: bool = False,
     frame: str = "world",
@@ -262,7 +261,8 @@ def solve(
     Parameters
     ----------
     spec
-        A grasp spec (dict, JSON text or :class:`GraspSpec`).
+        A grasp spec (dict, JSON text or :class:`GraspSpec`), or one read already by
+        :func:`~.prepared.prepare` (a caller that validates its own way: a service's request).
     subspace
         ``"active"`` (default: only what the joints control moves, the preload
         is held) or ``"internal"`` (every internal force moves: what an
@@ -289,24 +289,7 @@ def solve(
         The backend is missing, or failed for reasons not of the grasp.
     """
     start = time.perf_counter()
-    s, known = incremental.parse(spec, resolved)
-    return solve_parsed(s, known, subspace, bases, frame, start, gradients)
-
-
-def solve_parsed(
-    s: GraspSpec,
-    known: incremental.Known | None,
-    subspace: str = "active",
-    bases: bool = False,
-    frame: str = "world",
-    start: float | None = None,
-    gradients: bool = False,
-) -> dict[str, Any]:
-    """:func:`solve` of a spec validated by :func:`graspopt.solver.model.incremental.parse` (``known``:
-    its remembered validation, None when it has none), for callers that validate their own way (the
-    service's request bodies); ``start``: the clock the result's time counts from [s]; ``gradients``
-    as :func:`solve`'s."""
-    start = time.perf_counter() if start is None else start
+    s, known = prepare(spec)
     if subspace not in ("active", "internal"):
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     check_frame(frame)
