@@ -132,32 +132,22 @@ def validate_spec(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
     SpecError
         Naming every offending field.
     """
-    if isinstance(data, GraspSpec):
-        return data
-    local = {"urdf_paths": True}  # a local caller may name URDF files
-    try:
-        if isinstance(data, str | bytes):
-            return GraspSpec.model_validate_json(data, context=local)
-        return GraspSpec.model_validate(data, context=local)
-    except ValidationError as exc:
-        raise spec_error(exc) from None
+    return _validated(data, {"urdf_paths": True})  # a local caller may name URDF files
 
 
 def validate_body(data: GraspSpec | dict[str, Any] | str | bytes) -> GraspSpec:
     """:func:`validate_spec` of input from elsewhere (a request body): ``robot.urdf`` may not
-    name a file, only hold the URDF or name a shipped robot.
+    name a file, only hold the URDF or name a shipped robot."""
+    return _validated(data, None)
 
-    Raises
-    ------
-    SpecError
-        Naming every offending field.
-    """
+
+def _validated(data: GraspSpec | dict[str, Any] | str | bytes, context: dict[str, Any] | None) -> GraspSpec:
     if isinstance(data, GraspSpec):
         return data
     try:
         if isinstance(data, str | bytes):
-            return GraspSpec.model_validate_json(data)
-        return GraspSpec.model_validate(data)
+            return GraspSpec.model_validate_json(data, context=context)
+        return GraspSpec.model_validate(data, context=context)
     except ValidationError as exc:
         raise spec_error(exc) from None
 
