@@ -17,15 +17,7 @@ from graspopt.batch.lines import CHUNK
 from graspopt.bench.grasps import random_grasp
 from graspopt.solver.model.examples import example
 
-
-def graspopt(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "graspopt.cli", *args],
-        input=stdin,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+from .cli import graspopt
 
 
 def _untimed(line: str) -> dict:

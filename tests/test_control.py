@@ -4,8 +4,6 @@ the push protocol's verdicts with and without the controller (docs/mujoco.md, pu
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import warnings
 
 import mujoco
@@ -15,6 +13,8 @@ from graspopt.mujoco import initial_state, settle, spec_from_mujoco
 from graspopt.mujoco.allegro import FLEXION
 from graspopt.mujoco.push import DIRECTIONS, opened, push_all
 from graspopt.solver import solve
+
+from .cli import graspopt
 
 
 def _settled(name: str) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -110,19 +110,17 @@ def test_the_hand_opened_to_the_controllers_squeeze_holds_fewer_pushes(fingertip
     assert sum(p.held for p in controlled) == 6 and held < 6, held
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "graspopt.cli", *args], capture_output=True, text=True, timeout=600)
-
-
 def test_the_cli_runs_the_push_protocol_and_plots_it(tmp_path):
     picture = tmp_path / "pushes.png"
-    done = _cli("mujoco", "graspopt:allegro-fingertip", "--control", "--objective", "none", "--plot", str(picture))
+    done = graspopt("mujoco", "graspopt:allegro-fingertip", "--control", "--objective", "none", "--plot",
+                    str(picture), timeout=600)  # fmt: skip
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout)
     assert [p["direction"] for p in out["pushes"]] == list(DIRECTIONS) and out["objective"] is None
     assert all(p["held"] for p in out["pushes"]) and all(m is None for m in out["pushes"][0]["margin"])
     assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    table = _cli("mujoco", "graspopt:allegro-fingertip", "--control", "--objective", "none", "--format", "table")
+    table = graspopt("mujoco", "graspopt:allegro-fingertip", "--control", "--objective", "none", "--format",
+                     "table", timeout=600)  # fmt: skip
     assert table.stdout.rstrip().endswith("held 6 of 6 pushes"), table.stdout
 
 
@@ -137,7 +135,7 @@ def test_the_cli_runs_the_push_protocol_and_plots_it(tmp_path):
     ],
 )
 def test_the_push_protocol_refuses_bad_options_in_one_line(args, message):
-    done = _cli("mujoco", "graspopt:allegro-fingertip", "--control", "--settle", "0", *args)
+    done = graspopt("mujoco", "graspopt:allegro-fingertip", "--control", "--settle", "0", *args)
     assert done.returncode == 2 and done.stderr.strip() == message, done.stderr
 
 

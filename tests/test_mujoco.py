@@ -6,7 +6,6 @@ push in the simulation, and graspopt's answers against what the shipped scenes t
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -18,6 +17,8 @@ from graspopt.mujoco.bridge import read
 from graspopt.solver import SpecError, grasp_matrices, solve
 from graspopt.solver.model.errors import SceneError
 from graspopt.solver.model.examples import example
+
+from .cli import graspopt
 
 ROOT = Path(__file__).resolve().parent.parent
 SIZE = {"frictionless": 1, "hard_finger": 3, "soft_finger": 4, "complete": 6}
@@ -219,18 +220,14 @@ def test_what_the_bridge_cannot_read_is_refused_by_name():
         spec_from_mujoco(unservoed, mujoco.MjData(unservoed), "box")
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "graspopt.cli", *args], capture_output=True, text=True, timeout=300)
-
-
 def test_the_cli_reads_solves_and_checks_a_shipped_scene():
-    done = _cli("mujoco", "graspopt:parallel-jaw-soft", "--load", '{"force": [1, 0, 0]}', "--check",
+    done = graspopt("mujoco", "graspopt:parallel-jaw-soft", "--load", '{"force": [1, 0, 0]}', "--check",
                 "--spec", json.dumps({"limits": LIMITS["parallel-jaw-soft"]}))  # fmt: skip
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout)
     assert out["holds"] and out["simulation"]["held"]
     assert out["scene"]["object"] == "box" and [c["name"] for c in out["contacts"]] == ["left_pad/box", "right_pad/box"]
-    table = _cli("mujoco", "graspopt:three-finger-box", "--check", "--format", "table")
+    table = graspopt("mujoco", "graspopt:three-finger-box", "--check", "--format", "table")
     assert table.returncode == 0 and "simulation: held" in table.stdout, table.stderr
 
 
@@ -246,13 +243,13 @@ def test_the_cli_reads_solves_and_checks_a_shipped_scene():
     ],
 )
 def test_the_cli_refuses_bad_input_in_one_line(args, message):
-    done = _cli("mujoco", *args)
+    done = graspopt("mujoco", *args)
     assert done.returncode == 2 and done.stderr.startswith(message) and len(done.stderr.splitlines()) == 1, done.stderr
 
 
 def test_the_cli_names_where_an_mjcf_is_wrong(tmp_path):
     (tmp_path / "bad.xml").write_text('<mujoco><worldbody><geom size="a"/></worldbody></mujoco>')
-    done = _cli("mujoco", str(tmp_path / "bad.xml"), "--object", "box")
+    done = graspopt("mujoco", str(tmp_path / "bad.xml"), "--object", "box")
     message = "graspopt: error: scene: bad.xml: XML Error: bad format in attribute 'size'; Element 'geom', line 1"
     assert done.returncode == 2 and done.stderr.startswith(message) and len(done.stderr.splitlines()) == 1, done.stderr
 
@@ -328,7 +325,7 @@ def test_a_creeping_scene_is_read_with_a_warning_naming_its_fastest_joint(tmp_pa
         "scene: the scene still moves: after 1 s of settling the fastest is joint index_flex, moving a point at "
         "0.0015 m/s: do the servos hold it?"
     )
-    done = _cli("mujoco", str(creeping), "--object", "box", "--settle", "1", "--spec-only")
+    done = graspopt("mujoco", str(creeping), "--object", "box", "--settle", "1", "--spec-only")
     assert "graspopt: warning: the scene still creeps: after 1 s of settling the fastest is joint index_flex" in (
         done.stderr
     )
@@ -342,13 +339,13 @@ def test_the_bridges_default_answer_stays_inside_the_linear_model():
     model, data = initial_state("graspopt:three-finger-box")
     free = solve(spec_from_mujoco(model, data, "box", **loose))
     assert free["validity"]["linear_model_ok"] is False
-    done = _cli("mujoco", "graspopt:three-finger-box", "--settle", "0", "--spec", json.dumps(loose))
+    done = graspopt("mujoco", "graspopt:three-finger-box", "--settle", "0", "--spec", json.dumps(loose))
     out = json.loads(done.stdout)
     assert out["validity"]["linear_model_ok"] is True and out["holds"]
     assert set(out["scene"]["bounds"]["joint_displacement"].values()) == {0.1}
     assert out["scene"]["bounds"]["object_displacement"]["rotation"] == 0.1
     own = loose | {"limits": loose["limits"] | {"joint_displacement": 0.5}}
-    done = _cli("mujoco", "graspopt:three-finger-box", "--settle", "0", "--spec", json.dumps(own))
+    done = graspopt("mujoco", "graspopt:three-finger-box", "--settle", "0", "--spec", json.dumps(own))
     assert json.loads(done.stdout)["scene"]["bounds"] is None  # the user's own bounds are kept
 
 
