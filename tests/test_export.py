@@ -17,6 +17,7 @@ from graspopt import solver
 from graspopt.solver import SpecError, parse_spec
 from graspopt.solver.embedded.export import Library, check, compile_bench, compile_library, export
 from graspopt.solver.embedded.maps import export_maps, margins
+from graspopt.solver.kinematics.grasp import grasp_of
 from graspopt.solver.optimisation.problem import load_displacement_of, parameters_of
 from graspopt.solver.results.compiled import build
 from hypothesis import HealthCheck, given, settings
@@ -42,7 +43,7 @@ def test_the_maps_are_solves_program_and_read_out(spec, measured):
         maps = export_maps(s)
     except SpecError:  # refused by name: checked below
         return
-    compiled = build(s)
+    compiled = build(grasp_of(s))
     d, pp = compiled.decomposition, compiled.clarabel.parametric
     w, forces = s.wrench(), s.current_forces
     tc = np.asarray(forces) if forces else np.zeros(s.l)

@@ -246,7 +246,7 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     if name == "paper-4.3":
         spec = spec | {"limits": spec.get("limits", {}) | {"object_displacement": {"rotation": 0.3}}}
     s = solver.parse_spec(spec)
-    c = build(s)
+    c = build(grasp_of(s))
     assert c.fiber is not None and c.clarabel.parametric.coordinates is not None
     d = c.decomposition
     g = grasp_of(s)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from graspopt import solver
 from graspopt.solver import decompose, grasp_matrices, parse_spec
+from graspopt.solver.kinematics.grasp import grasp_of
 from graspopt.solver.model.examples import example
 
 MARGIN = ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.4", "allegro-fingertip", "mujoco-three-finger-box"]
@@ -155,7 +156,7 @@ def test_an_answer_not_of_the_compiled_program_is_not_differentiated():
     from graspopt.solver.results.compiled import build
     from graspopt.solver.results.gradients import gradients
 
-    compiled = build(parse_spec(example("paper-4.4")))
+    compiled = build(grasp_of(parse_spec(example("paper-4.4"))))
     n = len(compiled.clarabel.parametric.program.q)
     widened = SimpleNamespace(x=[0.0] * (n + 2), s=[], z=[])
     for sol in (

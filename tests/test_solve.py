@@ -332,7 +332,7 @@ def test_the_readout_equals_the_quantities_computed_one_by_one(spec, subspace, s
     from tests.reference_readout import contact_forces, displacements
 
     s = parse_spec(spec)
-    c = build(s, subspace)
+    c = build(grasp_of(s), subspace)
     d, m = c.decomposition, c.decomposition.matrices
     w = s.wrench()
     forces = np.linspace(-5.0, 5.0, s.l).tolist()  # current forces: y0 away from 0, as a measured grasp has it

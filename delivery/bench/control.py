@@ -89,7 +89,8 @@ def _program(spec: Any) -> tuple[Any, ...]:
     """The step's program in Clarabel's form, its data at the step's parameters (as the solve
     states it)."""
     s = parse_spec(spec)
-    c, g = build(s), grasp_of(s)
+    g = grasp_of(s)
+    c = build(g)
     parametric = c.clarabel.parametric
     q, b, _ = parametric.data_at(c.theta(g.load, g.current_forces))
     return clarabel_.clarabel_data(dataclasses.replace(parametric.program, q=q, b=b))

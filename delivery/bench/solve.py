@@ -103,7 +103,7 @@ def _bare(spec: dict[str, Any]) -> tuple[Callable[[int], Any], Callable[[int], A
     and ``solve``.
     """
     s = parse_spec(spec)
-    c = build(s)
+    c = build(grasp_of(s))
     loaded = [parse_spec(_with_load(spec, k)) for k in range(16)]
     parametric = c.clarabel.parametric
     program = parametric.program

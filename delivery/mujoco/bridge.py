@@ -18,7 +18,8 @@ from typing import Any
 import mujoco
 import numpy as np
 from graspopt.solver.kernels import gjk as kernel
-from graspopt.solver.kinematics.matrices import grasp_matrices, transmits
+from graspopt.solver.kinematics.grasp import grasp_of
+from graspopt.solver.kinematics.matrices import transmits
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.linalg import Array
 from graspopt.solver.model.errors import SceneError, SpecError
@@ -433,7 +434,8 @@ def linear_model_bounds(spec: GraspSpec) -> dict[str, Any]:
     limits of ``spec``: each joint's set-point within its rotation (revolute) or translation
     (prismatic) threshold, the object's displacement within both; so that an answer to apply
     stays where the model describes the hand."""
-    rotation, translation = thresholds(spec, grasp_matrices(spec).length_scale)
+    g = grasp_of(spec)
+    rotation, translation = thresholds(g, g.matrices.length_scale)
     names = spec.joint_names
     kinds = spec.matrices.joint_types if spec.matrices is not None and spec.matrices.joint_types else None
     per_joint = {n: translation if kinds and kinds[i] == "prismatic" else rotation for i, n in enumerate(names)}

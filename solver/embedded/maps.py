@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kinematics.grasp import grasp_of
 from ..linalg import Array
 from ..model.errors import SpecError
 from ..model.schema import CONTACT_MODELS
@@ -69,7 +70,7 @@ def exportable(spec: GraspSpec) -> CompiledGrasp:
     program cannot be generated."""
     if spec.solver != "clarabel":
         raise _refuse("solver", f"{spec.solver!r} is not a cone program; the export generates one (clarabel)")
-    compiled = build(spec)
+    compiled = build(grasp_of(spec))
     if compiled.fiber_width:
         raise _refuse("limits", "redundant joints under displacement bounds move along the fiber (not yet)")
     if compiled.clarabel.parametric.coordinates is not None:

@@ -14,13 +14,16 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
 from ..linalg import Array
 from ..model.incremental import PER_CALL_FIELDS
+from ..model.schema import LinearModel
 from ..model.spec import GraspSpec
 from .matrices import GraspMatrices, grasp_matrices
+from .plausibility import checks_of
 from .resolve import kinematics_of
 
 #: Spec fields that do not change G, J, K (so not the decomposition). Listed by exclusion: a field
@@ -29,6 +32,8 @@ NOT_GEOMETRY = {"name", "description", "load", "current_forces", "limits", "obje
 #: Spec fields besides the geometry that shape a program (the limits, the objective, the friction
 #: model): with the geometry, every field but a call's own (PER_CALL_FIELDS).
 PROGRAM_FIELDS = NOT_GEOMETRY - set(PER_CALL_FIELDS)
+#: The validity thresholds where the spec gives none.
+LINEAR_MODEL = LinearModel()
 
 
 @dataclass(frozen=True)
@@ -79,8 +84,10 @@ class Bounds:
 class Grasp:
     """A validated spec's numbers (see the module). ``geometry`` keys the decomposition, and with
     ``program`` (the limits, objective and friction model as the spec states them) a program's;
-    ``facets`` is the pyramids' (None: exact cones); ``load`` (6,) [N, N·m] and
-    ``current_forces`` (l,) [N, N·m] or None are the spec's own call data."""
+    ``facets`` is the pyramids' (None: exact cones); ``linear_model`` the validity thresholds as
+    given, ``(max_rotation [rad], max_translation [m] or None: a fraction of the length scale)``;
+    ``load`` (6,) [N, N·m] and ``current_forces`` (l,) [N, N·m] or None are the spec's own call
+    data. The matrices and the physical checks are made when first asked."""
 
     geometry: str
     program: str
@@ -90,9 +97,11 @@ class Grasp:
     goal: Goal
     bounds: Bounds
     facets: int | None
+    linear_model: tuple[float, float | None]
     load: Array
     current_forces: Array | None
     _matrices: Callable[[], GraspMatrices] = field(repr=False, compare=False)
+    _checks: Callable[[GraspMatrices], list[dict[str, Any]]] = field(repr=False, compare=False)
 
     def at(self, load: Array, current_forces: Array | None) -> Grasp:
         """The same grasp for another call: ``load`` (6,) [N, N·m] and ``current_forces`` (l,)
@@ -103,6 +112,11 @@ class Grasp:
     def matrices(self) -> GraspMatrices:
         """``G``, ``J``, ``K`` and the contacts' data, built when first asked."""
         return self._matrices()
+
+    def checks(self, m: GraspMatrices) -> list[dict[str, Any]]:
+        """The grasp's physical checks (:mod:`.plausibility`), with its matrices ``m`` (made once:
+        the decomposition's)."""
+        return self._checks(m)
 
 
 def grasp_of(spec: GraspSpec) -> Grasp:
@@ -115,9 +129,10 @@ def grasp_of(spec: GraspSpec) -> Grasp:
 
 
 def _made(spec: GraspSpec) -> Grasp:
+    position, configuration = _position_bounds(spec)
+    checked = checks_of(spec)
     obj, lim, names = spec.objective, spec.limits, spec.joint_names
     weights = None if obj.joint_weights is None else np.asarray(obj.joint_weights, dtype=float)
-    position, configuration = _position_bounds(spec)
     f_max, moved = lim.normal_force[1], lim.object_displacement
     bounds = Bounds(
         (float(lim.normal_force[0]), np.inf if f_max is None else float(f_max)),
@@ -129,6 +144,7 @@ def _made(spec: GraspSpec) -> Grasp:
         None if moved is None else moved.rotation,
     )
     forces = None if spec.current_forces is None else np.asarray(spec.current_forces, dtype=float)
+    lm = spec.linear_model or LINEAR_MODEL
     return Grasp(
         geometry=spec.model_dump_json(exclude=NOT_GEOMETRY),
         program=spec.model_dump_json(include=PROGRAM_FIELDS),
@@ -138,9 +154,11 @@ def _made(spec: GraspSpec) -> Grasp:
         goal=Goal(obj.kind, obj.norm, float(obj.margin or 0.0), weights),
         bounds=bounds,
         facets=spec.friction_model.facets if spec.friction_model.kind == "pyramid" else None,
+        linear_model=(lm.max_rotation, lm.max_translation),
         load=spec.wrench(),
         current_forces=forces,
         _matrices=lambda: grasp_matrices(spec),
+        _checks=checked,
     )
 
 

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .. import cache
-from ..kinematics.grasp import grasp_of
+from ..kinematics.grasp import Grasp, grasp_of
 from ..linalg import Array
 from ..model.incremental import Known
 from ..model.spec import GraspSpec
@@ -25,7 +25,6 @@ from ..optimisation.least_motion import FiberRows
 from ..optimisation.problem import fiber_width, load_displacement_of, parameters_of, subspace_basis
 from ..subspaces.analysis import AnalysisBlock, analysis, decomposition_of
 from ..subspaces.decomposition import Decomposition
-from .checks import checks
 from .readout import Readout, readout
 from .validity import ValidityThresholds, validity
 
@@ -41,7 +40,7 @@ class CompiledGrasp:
     readout: Readout
     validity: ValidityThresholds
     analysis: AnalysisBlock
-    checks: tuple[dict[str, Any], ...]  # the spec's physical sanity (solver/results/checks.py)
+    checks: tuple[dict[str, Any], ...]  # the spec's physical sanity (solver/kinematics/plausibility.py)
     load_map: Array  # (l + e + 6, 6): θ of a load without current forces (see theta)
     fiber: FiberRows | None = None  # where a displacement is bounded: the program's z, r of them
     # what some calls make once and keep (the gradients' linear map of the geometry), by name
@@ -82,13 +81,12 @@ def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None =
         key = cache.digest("compiled", subspace, g.geometry, g.program)
         if known is not None:
             known.keys[subspace] = key
-    return cache.shared.get(key, lambda: build(spec, subspace), _size)
+    return cache.shared.get(key, lambda: build(grasp_of(spec), subspace), _size)
 
 
-def build(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
-    """Decompose a validated spec and set its fast-path solver up (uncached but for the
+def build(g: Grasp, subspace: str = "active") -> CompiledGrasp:
+    """Decompose a numeric grasp and set its fast-path solver up (uncached but for the
     decomposition)."""
-    g = grasp_of(spec)
     d = decomposition_of(g)
     r = fiber_width(g, d, subspace)
     parametric, rows = parametric_of(g, d, subspace), None
@@ -104,9 +102,9 @@ def build(spec: GraspSpec, subspace: str = "active") -> CompiledGrasp:
         subspace,
         PersistentSolver(parametric),
         readout(d, basis, subspace == "active", list(g.contact_names), r),
-        validity(spec, m.length_scale, m.servo_compliance is not None),
+        validity(g, m.length_scale, m.servo_compliance is not None),
         analysis(d, g.joint_names),
-        tuple(checks(spec, m)),
+        tuple(g.checks(m)),
         np.ascontiguousarray(load_map),
         rows,
     )

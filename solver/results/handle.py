@@ -57,8 +57,8 @@ class CompiledHandle:
         self.spec = parse_spec(spec)
         self.subspace = subspace
         self.bases = bases
-        self.compiled: CompiledGrasp = build(self.spec, subspace)
         self._grasp = grasp_of(self.spec)
+        self.compiled: CompiledGrasp = build(self._grasp, subspace)
 
     def solve(
         self, load: Any = None, current_forces: Sequence[float] | Array | None = None, gradients: bool = False

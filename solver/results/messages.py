@@ -69,5 +69,5 @@ def outside_linear_model(
 
 
 def check_the_spec(checks: tuple[dict[str, Any], ...]) -> str:
-    """The prefix of a message whose spec fails a physical check (solver/results/checks.py)."""
+    """The prefix of a message whose spec fails a physical check (solver/kinematics/plausibility.py)."""
     return f"check the spec ({listed([c['field'] for c in checks])}; see checks). Computed as given: "

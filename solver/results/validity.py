@@ -21,8 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..kernels.records import Largest
-from ..model.schema import LinearModel
-from ..model.spec import GraspSpec
+from ..kinematics.grasp import Grasp
 
 #: Translations up to this fraction of the grasp's length scale count as small.
 TRANSLATION_FRACTION = 0.1
@@ -33,15 +32,11 @@ SLACK = 1e-6
 
 _XYZ = ("x", "y", "z")
 
-#: The thresholds when a spec sets none.
-DEFAULTS = LinearModel()
 
-
-def thresholds(spec: GraspSpec, length_scale: float) -> tuple[float, float]:
+def thresholds(g: Grasp, length_scale: float) -> tuple[float, float]:
     """``(max_rotation [rad], max_translation [m])`` of the small-displacement model."""
-    lm = spec.linear_model or DEFAULTS
-    translation = lm.max_translation if lm.max_translation is not None else TRANSLATION_FRACTION * length_scale
-    return lm.max_rotation, translation
+    rotation, translation = g.linear_model
+    return rotation, translation if translation is not None else TRANSLATION_FRACTION * length_scale
 
 
 @dataclass(frozen=True)
@@ -102,8 +97,8 @@ class ValidityThresholds:
         }
 
 
-def validity(spec: GraspSpec, length_scale: float, motion: bool) -> ValidityThresholds:
+def validity(g: Grasp, length_scale: float, motion: bool) -> ValidityThresholds:
     """The validity check of a grasp's results (``length_scale`` [m]; ``motion``: the servos'
     compliance is known, so the joints' motion is judged)."""
-    rotation, translation = thresholds(spec, length_scale)
-    return ValidityThresholds(rotation, translation, tuple(spec.joint_names), motion)
+    rotation, translation = thresholds(g, length_scale)
+    return ValidityThresholds(rotation, translation, g.joint_names, motion)
