@@ -188,6 +188,97 @@ cdef tuple quadratic(
     return full_[:e, :e].copy(), full_[:e, e:].copy(), full_[e:, e:].copy()
 
 
+cdef class Statement:
+    """What the program is written from, read off the records once and their shapes checked: the
+    contacts' maps, friction and torsion, ``J``, the moves ``M_q`` (q, e) and ``M_u`` (6, e) where
+    ``active``, the objective and the limits (a ``has_…`` flag per bound given)."""
+
+    cdef const double[:, ::1] basis, wrench_map, normals, J, Mq, Mu
+    cdef const double[:, :, ::1] tangents
+    cdef const int[::1] forces, starts
+    cdef const unsigned char[::1] frictional, twisting, bonded
+    cdef const double[::1] friction, torsion, tau, dq, lower, upper
+    cdef int code
+    cdef Py_ssize_t moving, l, e, k, q
+    cdef double margin, f_min, f_max, tb, rb
+    cdef bint active, has_tau, has_dq, has_pos
+
+    def __init__(self, const double[:, ::1] basis, contacts, const double[:, ::1] J, moves, objective, limits):
+        transmits = contacts.transmits
+        self.basis, self.J, self.wrench_map, self.normals = basis, J, contacts.wrench_map, contacts.normals
+        self.tangents, self.forces, self.starts = contacts.tangents, transmits.forces, contacts.starts
+        self.frictional, self.twisting, self.bonded = transmits.friction, transmits.torsion, transmits.bonded
+        self.friction, self.torsion = contacts.friction, contacts.torsion
+        self.code, self.moving, self.margin = objective.code, objective.moving, objective.margin
+        self.f_min, self.f_max = limits.f_min, limits.f_max
+        self.l, self.e, self.k, self.q = basis.shape[0], basis.shape[1], self.normals.shape[0], J.shape[1]
+        self._contacts_checked()
+        self.active = moves is not None
+        if self.active:
+            self.Mq, self.Mu = moves[0], moves[1]
+            if (self.Mq.shape[0], self.Mq.shape[1], self.Mu.shape[0], self.Mu.shape[1]) != (self.q, self.e, 6, self.e):
+                raise ValueError("program: the moves' shape")
+        self._bounds(limits)
+
+    cdef void _contacts_checked(self) except *:
+        cdef Py_ssize_t l = self.l, k = self.k, i
+        if (self.wrench_map.shape[0], self.wrench_map.shape[1], self.tangents.shape[0], self.tangents.shape[1],
+                self.tangents.shape[2], self.normals.shape[1], self.forces.shape[0], self.starts.shape[0],
+                self.friction.shape[0], self.torsion.shape[0], self.J.shape[0], self.frictional.shape[0],
+                self.twisting.shape[0], self.bonded.shape[0]) != (6 * k, l, k, 2, 3, 3, k, k, k, k, l, k, k, k):
+            raise ValueError("program: shapes disagree")
+        if not 0 <= self.moving <= self.e:
+            raise ValueError("program: the moving coordinates")
+        for i in range(k):
+            if not 0 <= self.starts[i] < l:
+                raise ValueError("program: a contact's start")
+
+    cdef void _bounds(self, limits) except *:
+        """The boxes' bounds: the torques', and where the coordinates move the joints (``active``)
+        the displacements', the positions' and the object's (NaN: none)."""
+        q = self.q
+        self.has_tau = limits.torque is not None
+        self.has_dq = self.active and limits.displacement is not None
+        self.has_pos = self.active and limits.positions is not None
+        if self.has_tau:
+            self.tau = limits.torque
+        if self.has_dq:
+            self.dq = limits.displacement
+        if self.has_pos:
+            self.lower, self.upper = limits.positions[0], limits.positions[1]
+        if (self.has_tau and self.tau.shape[0] != q) or (self.has_dq and self.dq.shape[0] != q) or (
+                self.has_pos and (self.lower.shape[0], self.upper.shape[0]) != (q, q)):
+            raise ValueError("program: a bound's length")
+        self.tb = limits.translation if self.active else float("nan")
+        self.rb = limits.rotation if self.active else float("nan")
+
+    cdef bint maximises(self) noexcept:
+        """Whether the program maximises a margin ``s`` (max_margin with a contact that has one)."""
+        cdef Py_ssize_t i
+        for i in range(self.k):
+            if self.code == MAX_MARGIN and not self.bonded[i]:
+                return True
+        return False
+
+    cdef Py_ssize_t count(self) noexcept:
+        """The program's rows: per contact its margin's and its normal force's, then each finite
+        side of each box (a joint left out of a keyed bound has none)."""
+        cdef Py_ssize_t count = 0, i
+        cdef bint bounded = isfinite(self.f_max)
+        for i in range(self.k):
+            # the margin's: none (bonded), f_n alone, or a cone (μ f_n − s, f·o1, f·o2 [, (μ/γ) m_n])
+            count += 0 if self.bonded[i] else (3 + self.twisting[i] if self.frictional[i] else 1)
+            count += (0 if self.bonded[i] else 1) + (1 if bounded else 0)
+        for i in range(self.q):
+            if self.has_tau:
+                count += 2 * isfinite(self.tau[i])
+            if self.has_dq:
+                count += 2 * isfinite(self.dq[i])
+            if self.has_pos:
+                count += isfinite(self.upper[i]) + isfinite(self.lower[i])
+        return count + (6 if isfinite(self.tb) else 0) + (6 if isfinite(self.rb) else 0)
+
+
 def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, moves, objective, limits):
     """The :class:`~.records.ProgramRows` of the program over ``basis`` (l, e) that
     ``build_problem(…, parametric=True)`` states (tests/reference_program.py writes the same rows
@@ -198,155 +289,114 @@ def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, mov
     None in the internal subspace (no displacement boxes); ``objective``: an
     :class:`~.records.Objective`; ``limits``: the :class:`~.records.Limits` (solver/kernels/records.py).
     """
-    cdef const double[:, ::1] wrench_map = contacts.wrench_map, normals = contacts.normals
-    cdef const double[:, :, ::1] tangents = contacts.tangents
-    transmits = contacts.transmits
-    cdef const int[::1] forces = transmits.forces, starts = contacts.starts
-    cdef const unsigned char[::1] frictional = transmits.friction, twisting = transmits.torsion
-    cdef const unsigned char[::1] bonded = transmits.bonded
-    cdef const double[::1] friction = contacts.friction, torsion = contacts.torsion
-    cdef int code = objective.code
-    cdef Py_ssize_t moving = objective.moving
-    cdef double margin = objective.margin, f_min = limits.f_min, f_max = limits.f_max
-    torque_bound, displacement_bound, position_bounds = limits.torque, limits.displacement, limits.positions
-    translation_bound, rotation_bound = limits.translation, limits.rotation
-    cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], k = normals.shape[0], q = J.shape[1], i, a
-    if (wrench_map.shape[0], wrench_map.shape[1], tangents.shape[0], tangents.shape[1], tangents.shape[2],
-            normals.shape[1], forces.shape[0], starts.shape[0], friction.shape[0], torsion.shape[0],
-            J.shape[0], frictional.shape[0], twisting.shape[0], bonded.shape[0]) != (6 * k, l, k, 2, 3, 3, k, k, k, k, l, k, k, k):
-        raise ValueError("program: shapes disagree")
-    if not 0 <= moving <= e:
-        raise ValueError("program: the moving coordinates")
-    for i in range(k):
-        if not 0 <= starts[i] < l:
-            raise ValueError("program: a contact's start")
-    cdef const double[:, ::1] Mq
-    cdef const double[:, ::1] Mu
-    cdef bint active = moves is not None
-    if active:
-        Mq, Mu = moves[0], moves[1]
-        if (Mq.shape[0], Mq.shape[1], Mu.shape[0], Mu.shape[1]) != (q, e, 6, e):
-            raise ValueError("program: the moves' shape")
-    cdef const double[::1] tau, dq, lower, upper
-    cdef bint has_tau = torque_bound is not None, has_dq = active and displacement_bound is not None
-    cdef bint has_pos = active and position_bounds is not None
-    if has_tau:
-        tau = torque_bound
-    if has_dq:
-        dq = displacement_bound
-    if has_pos:
-        lower, upper = position_bounds[0], position_bounds[1]
-    if (has_tau and tau.shape[0] != q) or (has_dq and dq.shape[0] != q) or (
-            has_pos and (lower.shape[0], upper.shape[0]) != (q, q)):
-        raise ValueError("program: a bound's length")
-    cdef double tb = translation_bound if active else float("nan")
-    cdef double rb = rotation_bound if active else float("nan")
-
-    rt_, ry_ = np.zeros((k, 4, l)), np.zeros((k, 4, e))
-    ty_, tt_ = np.zeros((q, e)), np.zeros((q, l))
+    cdef Statement s = Statement(basis, contacts, J, moves, objective, limits)
+    cdef Py_ssize_t l = s.l, e = s.e
+    rt_, ry_ = np.zeros((s.k, 4, l)), np.zeros((s.k, 4, e))
+    ty_, tt_ = np.zeros((s.q, e)), np.zeros((s.q, l))
     cdef double[:, :, ::1] rt = rt_, ry = ry_
     cdef double[:, ::1] ty = ty_, tt = tt_
-    contact_rows(basis, wrench_map, tangents, normals, forces, starts, torsion, rt, ry)
+    contact_rows(basis, s.wrench_map, s.tangents, s.normals, s.forces, s.starts, s.torsion, rt, ry)
     torque_map(J, basis, ty, tt)
-
-    cdef bint maximise = False
-    for i in range(k):
-        maximise = maximise or (code == MAX_MARGIN and not bonded[i])
-    cdef Py_ssize_t n = e + 1 if maximise else e
-    cdef bint bounded = isfinite(f_max)
-    cdef Py_ssize_t count = 0  # the rows, counted to size the arrays, then written
-    for i in range(k):
-        # the margin's: none (bonded), f_n alone, or a cone (μ f_n − s, f·o1, f·o2 [, (μ/γ) m_n])
-        count += 0 if bonded[i] else (3 + twisting[i] if frictional[i] else 1)
-        count += (0 if bonded[i] else 1) + (1 if bounded else 0)
-    for i in range(q):  # a bound's infinite sides (a joint left out of a keyed bound) have no row
-        if has_tau:
-            count += 2 * isfinite(tau[i])
-        if has_dq:
-            count += 2 * isfinite(dq[i])
-        if has_pos:
-            count += isfinite(upper[i]) + isfinite(lower[i])
-    count += (6 if isfinite(tb) else 0) + (6 if isfinite(rb) else 0)
+    cdef bint maximise = s.maximises()
+    cdef Py_ssize_t n = e + 1 if maximise else e, count = s.count()
     A_, At_, b_, L_ = np.zeros((count, n)), np.zeros((count, l + e + 6)), np.zeros(count), np.zeros((count, 3), np.intc)
     cdef Rows rows = Rows(A_, At_, b_, L_, e)
+    margin_rows(rows, s, rt, ry, maximise)
+    normal_force_rows(rows, s, rt, ry)
+    box_rows(rows, s, ty, tt)
+    if rows.r != count:
+        raise AssertionError("program: rows counted and written disagree")
+    return objective_rows(s, rows, A_, b_, L_, At_, rt, ry, ty, tt, maximise)
 
-    # friction: margin_i ≥ s (maximised) or ≥ m; without friction a contact's margin is f_n
-    cdef double s_const = 0.0 if maximise else margin, mu
-    cdef Py_ssize_t j, first
-    for i in range(k):
-        if bonded[i]:
+
+cdef void margin_rows(Rows rows, Statement s, double[:, :, ::1] rt, double[:, :, ::1] ry, bint maximise):
+    """Friction: each contact's ``margin_i ≥ s`` (maximised) or ``≥ m``; without friction a
+    contact's margin is ``f_n``; a bonded contact has none."""
+    cdef double s_const = 0.0 if maximise else s.margin, mu
+    cdef Py_ssize_t i, a, j, first
+    for i in range(s.k):
+        if s.bonded[i]:
             continue
         first = rows.r
-        mu = friction[i] if frictional[i] else 1.0
+        mu = s.friction[i] if s.frictional[i] else 1.0
         put(rows, &ry[i, 2, 0], mu, &rt[i, 2, 0], mu, NULL, 0.0, -1.0 if maximise else 0.0, 0.0 - s_const)
-        if not frictional[i]:
+        if not s.frictional[i]:
             rows.cone("nonneg", 1)
             rows.label(first, MARGIN, i, 0)
             continue
-        for a in range(2 + twisting[i]):  # (f·o1, f·o2 [, (μ/γ) m_n])
+        for a in range(2 + s.twisting[i]):  # (f·o1, f·o2 [, (μ/γ) m_n])
             j = a if a < 2 else 3
             put(rows, &ry[i, j, 0], 1.0, &rt[i, j, 0], 1.0, NULL, 0.0, 0.0, 0.0)
-        rows.cone("soc", 3 + twisting[i])
+        rows.cone("soc", 3 + s.twisting[i])
         rows.label(first, MARGIN, i, 0)
 
-    # f_n − f_min ≥ 0 (not on a bonded contact) and f_max − f_n ≥ 0, contact by contact
-    cdef Py_ssize_t start = rows.r
-    for i in range(k):
-        if not bonded[i]:
-            put(rows, &ry[i, 2, 0], 1.0, &rt[i, 2, 0], 1.0, NULL, 0.0, 0.0, 0.0 - f_min)
+
+cdef void normal_force_rows(Rows rows, Statement s, double[:, :, ::1] rt, double[:, :, ::1] ry):
+    """``f_n − f_min ≥ 0`` (not on a bonded contact) and ``f_max − f_n ≥ 0``, contact by contact."""
+    cdef Py_ssize_t start = rows.r, i
+    cdef bint bounded = isfinite(s.f_max)
+    for i in range(s.k):
+        if not s.bonded[i]:
+            put(rows, &ry[i, 2, 0], 1.0, &rt[i, 2, 0], 1.0, NULL, 0.0, 0.0, 0.0 - s.f_min)
             rows.label(rows.r - 1, NORMAL_FORCE_MIN, i, 0)
         if bounded:
-            put(rows, &ry[i, 2, 0], -1.0, &rt[i, 2, 0], -1.0, NULL, 0.0, 0.0, f_max)
+            put(rows, &ry[i, 2, 0], -1.0, &rt[i, 2, 0], -1.0, NULL, 0.0, 0.0, s.f_max)
             rows.label(rows.r - 1, NORMAL_FORCE_MAX, i, 0)
     rows.cone("nonneg", rows.r - start)
 
-    # the boxes, in problem._boxes's order (each present one counted in ``box``, as the problem
-    # lists them): τ = (τ_y, τ_t); Δq = M_q (y − y0); Δu = M_u (y − y0)
-    cdef Py_ssize_t box = 0
-    if has_tau:
-        start = rows.r
-        for i in range(q):
-            pair(rows, &ty[i, 0], &tt[i, 0], NULL, tau[i], -tau[i], 0, box, i)
-        rows.cone("nonneg", rows.r - start)
-        box += 1
-    if has_dq:
-        start = rows.r
-        for i in range(q):
-            pair(rows, &Mq[i, 0], NULL, &Mq[i, 0], dq[i], -dq[i], 1, box, i)
-        rows.cone("nonneg", rows.r - start)
-        box += 1
-    if has_pos:
-        start = rows.r
-        for i in range(q):
-            pair(rows, &Mq[i, 0], NULL, &Mq[i, 0], upper[i], lower[i], 2, box, i)
-        rows.cone("nonneg", rows.r - start)
-        box += 1
+
+cdef void box_rows(Rows rows, Statement s, double[:, ::1] ty, double[:, ::1] tt):
+    """The boxes, in ``problem._boxes``'s order (each present one counted in ``box``, as the
+    problem lists them): ``τ = (τ_y, τ_t)``; ``Δq = M_q (y − y0)``; ``Δu = M_u (y − y0)``."""
+    cdef Py_ssize_t box = 0, start, i, a, l = s.l, e = s.e
     cdef double bound
+    if s.has_tau:
+        start = rows.r
+        for i in range(s.q):
+            pair(rows, &ty[i, 0], &tt[i, 0], NULL, s.tau[i], -s.tau[i], 0, box, i)
+        rows.cone("nonneg", rows.r - start)
+        box += 1
+    if s.has_dq:
+        start = rows.r
+        for i in range(s.q):
+            pair(rows, &s.Mq[i, 0], NULL, &s.Mq[i, 0], s.dq[i], -s.dq[i], 1, box, i)
+        rows.cone("nonneg", rows.r - start)
+        box += 1
+    if s.has_pos:
+        start = rows.r
+        for i in range(s.q):
+            pair(rows, &s.Mq[i, 0], NULL, &s.Mq[i, 0], s.upper[i], s.lower[i], 2, box, i)
+        rows.cone("nonneg", rows.r - start)
+        box += 1
     for a in range(2):  # the object's translation (Δr: rows 0–2 of Δu), then its rotation (Δφ)
-        bound = tb if a == 0 else rb
+        bound = s.tb if a == 0 else s.rb
         if isfinite(bound):
             start = rows.r
             for i in range(3 * a, 3 * a + 3):  # Δu_i = u_w,i + M_u (y − y0): u_w enters as t0 does
-                pair(rows, &Mu[i, 0], NULL, &Mu[i, 0], bound, -bound, 3 + a, box, i - 3 * a)
+                pair(rows, &s.Mu[i, 0], NULL, &s.Mu[i, 0], bound, -bound, 3 + a, box, i - 3 * a)
                 rows.At[rows.r - 2, l + e + i], rows.At[rows.r - 1, l + e + i] = 1.0, -1.0
             rows.cone("nonneg", rows.r - start)
             box += 1
-    if rows.r != count:
-        raise AssertionError("program: rows counted and written disagree")
 
-    # the objective: −s, Σ f_n over every contact (in order), or a square
+
+cdef objective_rows(
+    Statement s, Rows rows, A_, b_, L_, At_, double[:, :, ::1] rt, double[:, :, ::1] ry, double[:, ::1] ty,
+    double[:, ::1] tt, bint maximise,
+):
+    """The :class:`~.records.ProgramRows` with the objective: ``−s``, ``Σ f_n`` over every contact
+    (in order), or a square (:func:`quadratic`)."""
+    cdef Py_ssize_t l = s.l, e = s.e, n = A_.shape[1], i, c
     q0_, qt_ = np.zeros(n), np.zeros(l + e + 6)
     cdef double[::1] q0 = q0_, qt = qt_
-    cdef Py_ssize_t c
     if maximise:
         q0[e] = -1.0
         return ProgramRows(None, q0_, A_, b_, rows.cones, L_, e, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
-    if code == NORMAL_SUM:
-        for i in range(k):
+    if s.code == NORMAL_SUM:
+        for i in range(s.k):
             for c in range(e):
                 q0[c] = q0[c] + ry[i, 2, c]
             for c in range(l):
                 qt[c] = qt[c] + rt[i, 2, c]
         return ProgramRows(None, q0_, A_, b_, rows.cones, L_, None, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
-    P, P_t, P_tt = quadratic(code, moving, basis, ty, tt)
+    P, P_t, P_tt = quadratic(s.code, s.moving, s.basis, ty, tt)
     return ProgramRows(P, q0_, A_, b_, rows.cones, L_, None, At_, P_t, qt_, P_tt)
