@@ -24,7 +24,7 @@ from ..linalg import Array
 from ..subspaces.decomposition import Decomposition
 from .cone import ConeProgram, ParametricProgram
 from .least_motion import FiberRows
-from .problem import GraspProblem, build_problem, fiber_width, load_displacement_of, subspace_basis
+from .problem import GraspProblem, build_problem, fiber_width, subspace_basis, theta_of
 from .program import pyramids
 
 #: The kernel's code of each objective (``min_force`` by its norm).
@@ -93,8 +93,9 @@ def stated(
     problem = build_problem(g, d, subspace)
     if objective is not None:
         problem = replace(problem, kind=objective[0], margin=objective[1])
-    u_w = load_displacement_of(d, subspace, g.load, g.current_forces)
-    return replace(problem, program=parametric_of(g, d, subspace, objective).at(problem.t0, problem.y0, u_w))
+    return replace(
+        problem, program=parametric_of(g, d, subspace, objective).at(*theta_of(d, subspace, g.load, g.current_forces))
+    )
 
 
 def _padded(m: Array, basis: Array) -> Array:

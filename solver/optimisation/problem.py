@@ -207,6 +207,16 @@ def load_displacement_of(d: Decomposition, subspace: str, w: Array, forces: Arra
     return d.load_displacement(w, None if forces is None else np.asarray(forces, dtype=float))
 
 
+def theta_of(
+    d: Decomposition, subspace: str, w: Array, forces: Array | Sequence[float] | None
+) -> tuple[Array, Array, Array]:
+    """The program's parameters ``θ = (t0, y0, u_w)`` for a load ``w`` [N, N·m] and current forces
+    (None: none): :func:`parameters_of` and :func:`load_displacement_of`, the one place they are
+    put together."""
+    t0, y0 = parameters_of(d, subspace, w, forces)
+    return t0, y0, load_displacement_of(d, subspace, w, forces)
+
+
 def fiber_width(g: Grasp, d: Decomposition, subspace: str) -> int:
     """``r``, the fiber's coordinates ``z`` the program optimises over, or 0: joint motions that move
     no force matter only where a displacement is bounded (docs/method.md, the joint displacements)."""
@@ -300,14 +310,13 @@ def build_problem(
         along = Affine(np.hstack([np.zeros((r, free)), np.eye(r), np.zeros((r, l + free + 6))]), np.zeros(r))
         loaded = Affine(np.hstack([np.zeros((6, e + l + free)), np.eye(6)]), np.zeros(6))
     else:
-        w, forces = g.load, g.current_forces
-        t0, y0 = parameters_of(d, subspace, w, forces)
+        t0, y0, u_w = theta_of(d, subspace, g.load, g.current_forces)
         # y − y0 of the basis's coordinates, but of a designable one only the first d.e (a chosen
         # preload moves no joint)
         moving = d.e if subspace == "designable" else free
         change = Affine(np.eye(moving, e), -y0[:moving])
         along = Affine(np.eye(e)[free:], np.zeros(r))
-        loaded = Affine(np.zeros((6, e)), load_displacement_of(d, subspace, w, forces))
+        loaded = Affine(np.zeros((6, e)), u_w)
     JT = m.J.T
     # entries that are round-off of the factors' size are zeroed (exact zeros keep torques exact)
     torque_map = chop(JT @ basis, 1e-13 * float(np.linalg.norm(JT) * np.linalg.norm(basis)))

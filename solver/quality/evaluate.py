@@ -20,7 +20,7 @@ from ..model.errors import numerical_failures
 from ..model.schema import CONTACT_MODELS, Objective
 from ..model.spec import GraspSpec
 from ..model.words import listed, unbalanced
-from ..optimisation.problem import load_displacement_of, parameters_of
+from ..optimisation.problem import load_displacement_of, theta_of
 from ..results.compiled import CompiledGrasp, compiled_of
 from ..results.margins import ROUND_OFF, grasp_margin
 from ..results.solve import HOLD_TOLERANCE, solve_compiled
@@ -115,8 +115,7 @@ def _capacities(
         return out
     solver = compiled_capacity(spec, d, subspace)
     g = grasp_of(spec)
-    t0, y0 = parameters_of(d, subspace, g.load, g.current_forces)
-    u0 = load_displacement_of(d, subspace, g.load, g.current_forces)
+    t0, y0, u0 = theta_of(d, subspace, g.load, g.current_forces)
     balanced = []
     for k, row in enumerate(rows):
         outside = d.unbalanced_load(row)

@@ -30,7 +30,7 @@ from ..model.spec import GraspSpec
 from ..optimisation.assembly import parametric_of
 from ..optimisation.backends.clarabel_ import solve_program
 from ..optimisation.cone import ParametricProgram
-from ..optimisation.problem import load_displacement_of, parameters_of
+from ..optimisation.problem import theta_of
 from ..subspaces.decomposition import Decomposition
 
 #: Relative tolerance of κ* by default [-].
@@ -63,8 +63,7 @@ def min_friction(spec: GraspSpec, d: Decomposition, subspace: str, tolerance: fl
     g = grasp_of(spec)
     if d.unbalanced_load(g.load).any():  # the programs project it away: say so instead
         return MinFriction(None, 0, "the load has a component no contact can balance, whatever the friction")
-    t0, y0 = parameters_of(d, subspace, g.load, g.current_forces)
-    theta = (t0, y0, load_displacement_of(d, subspace, g.load, g.current_forces))
+    theta = theta_of(d, subspace, g.load, g.current_forces)
     required = ("min_change", g.goal.margin)  # μ and γ scale alike: μ/γ is kept
     steps = 0
 

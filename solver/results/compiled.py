@@ -22,7 +22,7 @@ from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import PersistentSolver
 from ..optimisation.cone import in_coordinates
 from ..optimisation.least_motion import FiberRows
-from ..optimisation.problem import fiber_width, load_displacement_of, parameters_of, subspace_basis
+from ..optimisation.problem import fiber_width, parameters_of, subspace_basis, theta_of
 from ..subspaces.analysis import AnalysisBlock, analysis, decomposition_of
 from ..subspaces.decomposition import Decomposition
 from .readout import Readout, readout
@@ -53,14 +53,14 @@ class CompiledGrasp:
 
     def theta(self, w: Array, forces: Array | list[float] | None) -> Array:
         """The program's parameters ``θ = (t0, y0, u_w)`` [N, N·m; -; m, rad] for the load ``w``
-        [N, N·m] and current forces (None: none): :func:`.problem.parameters_of` and
-        :func:`.problem.load_displacement_of`. Without forces they are linear in ``w``, and one
-        product with their map gives the same numbers (row for row the same sums)."""
+        [N, N·m] and current forces (None: none): :func:`.problem.theta_of`. Without forces they
+        are linear in ``w``, and one product with their map gives the same numbers (row for row
+        the same sums)."""
         return self.load_map @ w if forces is None else _theta(self.decomposition, self.subspace, w, forces)
 
 
 def _theta(d: Decomposition, subspace: str, w: Array, forces: Array | list[float] | None) -> Array:
-    return np.concatenate([*parameters_of(d, subspace, w, forces), load_displacement_of(d, subspace, w, forces)])
+    return np.concatenate(theta_of(d, subspace, w, forces))
 
 
 def _load_map(d: Decomposition, subspace: str) -> Array:
