@@ -217,12 +217,21 @@ def solve_specs(draw: st.DrawFn, max_contacts: int = 6) -> dict[str, Any]:
 
 def opposed_frictionless(force: list[float]) -> dict[str, Any]:
     """Two frictionless palm contacts pressing along ±y at y = ∓5 cm, under a load ``force`` [N]."""
-    comp = {"linear": 1e-4, "angular": 0.1}
-    contact = {"link": None, "model": "frictionless", "compliance": comp}
+    return opposed(force)
+
+
+def opposed(
+    force: list[float], model: str = "frictionless", half_width: float = 0.05, names: tuple[str, str] = ("a", "b")
+) -> dict[str, Any]:
+    """Two contacts of ``model`` (friction 0.5 where it has one) pressing along ±y at
+    y = ∓``half_width`` [m], under a load ``force`` [N]."""
+    contact: dict[str, Any] = {"link": None, "model": model, "compliance": {"linear": 1e-4, "angular": 0.1}}
+    if model != "frictionless":
+        contact["friction"] = 0.5
     return {
         "contacts": [
-            contact | {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0]},
-            contact | {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0]},
+            contact | {"name": names[0], "position": [0, -half_width, 0], "normal": [0, 1, 0]},
+            contact | {"name": names[1], "position": [0, half_width, 0], "normal": [0, -1, 0]},
         ],
         "load": {"force": force},
     }

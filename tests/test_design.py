@@ -53,12 +53,17 @@ def _loads(draw: st.DrawFn) -> list[list[float]]:
     return [[draw(st.integers(-8, 8)) / 4 for _ in range(3)] + [0.0, 0.0, 0.0] for _ in range(k)]
 
 
+def _designed(spec: dict[str, Any], data: st.DataObject) -> tuple[dict[str, Any], list[list[float]], dict[str, Any]]:
+    """A drawn spec made plain, a few loads drawn, and the preload designed for them."""
+    spec = _plain(spec, data.draw)
+    loads = _loads(data.draw)
+    return spec, loads, design_preload(spec, loads)
+
+
 @settings(max_examples=50, deadline=None)
 @given(solve_specs(max_contacts=4), st.data())
 def test_the_design_agrees_with_a_cvxpy_formulation(spec, data):
-    spec = _plain(spec, data.draw)
-    loads = _loads(data.draw)
-    r = design_preload(spec, loads)
+    spec, loads, r = _designed(spec, data)
     status, worst = reference_design(spec, np.array(loads))
     if r["status"] == "optimal" and status == cp.OPTIMAL:
         assert r["worst_margin"] == pytest.approx(worst, rel=1e-5, abs=1e-6)
@@ -70,9 +75,7 @@ def test_the_design_agrees_with_a_cvxpy_formulation(spec, data):
 @settings(max_examples=40, deadline=None)
 @given(solve_specs(max_contacts=4), st.data())
 def test_solve_with_the_designed_preload_reaches_each_design_margin(spec, data):
-    spec = _plain(spec, data.draw)
-    loads = _loads(data.draw)
-    r = design_preload(spec, loads)
+    spec, loads, r = _designed(spec, data)
     assume(r["status"] == "optimal")
     held = r["preload"]["current_forces"]
     # the solver's accuracy on forces of the preload's size: two bonded contacts side by side can

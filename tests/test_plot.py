@@ -16,6 +16,8 @@ from graspopt.plots.grasp import draw, plot_grasp, render, view_direction
 from graspopt.service.app import app
 from graspopt.solver.model.examples import example, example_names
 
+from tests.strategies import opposed
+
 
 def png_size(data: bytes) -> tuple[int, int]:
     assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
@@ -84,15 +86,7 @@ def test_arrows_are_to_one_scale_from_the_grasps_size_and_labels_stand_apart(nam
 
 
 def test_a_two_jaw_squeeze_is_drawn_as_two_arrows_that_do_not_cross():
-    jaw = {"link": None, "model": "hard_finger", "friction": 0.5, "compliance": {"linear": 1e-4, "angular": 0.1}}
-    spec = {
-        "contacts": [
-            jaw | {"name": "left", "position": [0, -0.03, 0], "normal": [0, 1, 0]},
-            jaw | {"name": "right", "position": [0, 0.03, 0], "normal": [0, -1, 0]},
-        ],
-        "load": {"force": [0, 0, -9.81]},
-        "current_forces": [0, 40, 0, 0, -40, 0],
-    }
+    spec = opposed([0, 0, -9.81], "hard_finger", 0.03, ("left", "right")) | {"current_forces": [0, 40, 0, 0, -40, 0]}
     g = draw(spec)
     assert g.flagged == [] and "holds" in g.caption
     assert g.total_arrows["left"] + g.total_arrows["right"] < 0.06  # each stops short of the middle

@@ -20,7 +20,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from tests.references import NoWord, held_constraints, reference_held, reference_min_friction
-from tests.strategies import fingertip_specs, opposed_frictionless, solve_specs
+from tests.strategies import fingertip_specs, opposed, opposed_frictionless, solve_specs
 
 
 def reference_capacity(spec: dict[str, Any], direction: np.ndarray, subspace: str) -> tuple[str, float | None]:
@@ -57,12 +57,17 @@ def _lighter(spec: dict[str, Any], draw: st.DrawFn) -> dict[str, Any]:
     return spec | {"load": {"force": [k * x for x in load["force"]], "moment": [k * x for x in load["moment"]]}}
 
 
+def _evaluated(spec: dict[str, Any], data: st.DataObject) -> tuple[dict[str, Any], list[list[float]], dict[str, Any]]:
+    """The spec with its load drawn lighter, a few directions drawn, and its evaluation along them."""
+    spec = _lighter(spec, data.draw)
+    rows = _directions(data.draw)
+    return spec, rows, evaluate(spec, directions=rows)
+
+
 @settings(max_examples=60, deadline=None)
 @given(solve_specs(max_contacts=4), st.data())
 def test_capacity_agrees_with_a_cvxpy_formulation(spec, data):
-    spec = _lighter(_exact(spec), data.draw)
-    rows = _directions(data.draw)
-    out = evaluate(spec, directions=rows)
+    spec, rows, out = _evaluated(_exact(spec), data)
     for subspace, block in (("active", out), ("internal", out["internal"])):
         if not block["base_load_held"]:
             continue
@@ -138,9 +143,7 @@ def _with_load(spec: dict[str, Any], w: np.ndarray) -> dict[str, Any]:
 @settings(max_examples=40, deadline=None)
 @given(solve_specs(max_contacts=4), st.data())
 def test_the_load_at_capacity_holds_and_a_little_more_does_not(spec, data):
-    spec = _lighter(_no_margin_no_minimum(spec), data.draw)
-    rows = _directions(data.draw)
-    out = evaluate(spec, directions=rows)
+    spec, rows, out = _evaluated(_no_margin_no_minimum(spec), data)
     w0 = parse_spec(spec).wrench()
     for row, found in zip(rows, out["directions"], strict=True):
         lam = found["capacity"]
@@ -225,14 +228,7 @@ def test_a_soft_finger_pinch_needs_friction_for_its_torsion():
 def test_a_squeeze_with_no_bound_meets_any_friction_and_says_so():
     """Two hard fingers holding a weight with no maximum normal force: every κ > 0 holds by
     squeezing harder, κ = 0 does not; the scale is the smallest tried, an upper bound."""
-    contact = {"link": None, "model": "hard_finger", "friction": 0.5, "compliance": {"linear": 1e-4, "angular": 0.1}}
-    spec = {
-        "contacts": [
-            contact | {"name": "a", "position": [0, -0.05, 0], "normal": [0, 1, 0]},
-            contact | {"name": "b", "position": [0, 0.05, 0], "normal": [0, -1, 0]},
-        ],
-        "load": {"force": [0, 0, -1]},
-    }
+    spec = opposed([0, 0, -1], "hard_finger")
     found = evaluate(spec, directions=[[1, 0, 0, 0, 0, 0]], min_friction=True)["min_friction"]["internal"]
     assert found["scale"] == MIN_SCALE and "upper bound" in found["reason"]
 
