@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import math
 import weakref
+from collections.abc import Sequence, Set
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,7 +86,7 @@ class HandJoint:
     torque_bound: float | None  # [N·m or N]: the servos' force ranges through their gears; None: unlimited
 
 
-def hand_joints(model: mujoco.MjModel, hand: set[int]) -> list[HandJoint]:
+def hand_joints(model: mujoco.MjModel, hand: Set[int]) -> list[HandJoint]:
     """The hand's joints in MuJoCo's order, refusing what the method cannot take."""
     out = []
     for j in range(model.njnt):
@@ -145,7 +146,7 @@ def _position_gain(model: mujoco.MjModel, a: int) -> float | None:
 
 
 def touches(
-    model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], hand: set[int], allow_none: bool = False
+    model: mujoco.MjModel, data: mujoco.MjData, obj: Set[int], hand: Set[int], allow_none: bool = False
 ) -> list[Touch]:
     """The object's active contacts, in MuJoCo's order; several on one geom pair are numbered."""
     con = data.contact
@@ -188,14 +189,14 @@ def geom_names(model: mujoco.MjModel) -> tuple[str, ...]:
     return _GEOM_NAMES[model]
 
 
-def _members(model: mujoco.MjModel, bodies: set[int]) -> np.ndarray:
+def _members(model: mujoco.MjModel, bodies: Set[int]) -> np.ndarray:
     """Per body of the model, whether it is one of ``bodies`` (a mask to index by body)."""
     mask = np.zeros(model.nbody, dtype=bool)
     mask[list(bodies)] = True
     return mask
 
 
-def _frames(data: mujoco.MjData, contacts: list[Touch]) -> tuple[Array, Array, Array]:
+def _frames(data: mujoco.MjData, contacts: Sequence[Touch]) -> tuple[Array, Array, Array]:
     """Positions (k, 3) [m], inward normals (k, 3) and MuJoCo's frames (k, 3, 3) turned to match."""
     at = [t.index for t in contacts]
     signs = np.array([t.sign for t in contacts]).reshape(-1, 1, 1)
@@ -239,7 +240,7 @@ def normal_stiffness(model: mujoco.MjModel, data: mujoco.MjData, contact: Touch)
 
 
 def contact_forces(
-    model: mujoco.MjModel, data: mujoco.MjData, contacts: list[Touch], frames: Array | None = None
+    model: mujoco.MjModel, data: mujoco.MjData, contacts: Sequence[Touch], frames: Array | None = None
 ) -> Array:
     """``t`` (l) of the state: ``mj_contactForce`` per contact, on the object, in the spec's
     components (``frames``: the contacts' as :func:`_frames` turns them, when read already)."""
@@ -296,17 +297,20 @@ def normal_force(block: Array, normal: Array) -> float:
     return float(block[0]) if block.size == 1 else float(block[:3] @ normal)
 
 
-def measure(model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], hand: set[int]) -> Measured | None:
+def measure(model: mujoco.MjModel, data: mujoco.MjData, obj: Set[int], hand: Set[int]) -> Measured | None:
     """The object's contacts and their measured forces in ``data``'s state (after ``mj_forward``);
     None when it touches nothing."""
     contacts = touches(model, data, obj, hand, allow_none=True)
-    if not contacts:
-        return None
+    return measured(model, data, contacts) if contacts else None
+
+
+def measured(model: mujoco.MjModel, data: mujoco.MjData, contacts: Sequence[Touch]) -> Measured:
+    """The positions, normals and forces of ``contacts`` in ``data``'s state."""
     positions, normals, frames = _frames(data, contacts)
     return Measured(tuple(contacts), positions, normals, contact_forces(model, data, contacts, frames))
 
 
-def object_load(model: mujoco.MjModel, data: mujoco.MjData, obj: set[int], root: int) -> Array:
+def object_load(model: mujoco.MjModel, data: mujoco.MjData, obj: Set[int], root: int) -> Array:
     """The object's weight plus its bodies' ``xfrc_applied``, about its centre of mass (6) [N, N·m]."""
     com = data.subtree_com[root]
     w = np.zeros(6)
@@ -343,40 +347,42 @@ def _contact_entry(model: mujoco.MjModel, data: mujoco.MjData, t: Touch, positio
 
 
 @dataclass(frozen=True)
-class Grasp:
-    """What the bridge reads of a scene for one object: its bodies, the hand's, joints and contacts."""
+class Parts:
+    """What the bridge reads of a scene for one object whatever its state: the object's body and
+    its subtree, the hand's bodies and its joints."""
 
     root: int  # the object's body
     bodies: frozenset[int]  # the object's subtree
     hand: frozenset[int]
     joints: tuple[HandJoint, ...]
+
+
+@dataclass(frozen=True)
+class Grasp(Parts):
+    """The parts, and the object's contacts in one state."""
+
     contacts: tuple[Touch, ...]
 
 
-def read(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    object: str,  # noqa: A002
-    hand: str | None = None,
-    known_joints: tuple[HandJoint, ...] | None = None,
-) -> Grasp:
-    """The grasp of ``object`` in ``data``'s state (see :func:`spec_from_mujoco`; ``known_joints``:
-    the hand's, read before: they depend on the model alone, and a control loop reads them once)."""
+def parts_of(model: mujoco.MjModel, object: str, hand: str | None = None) -> Parts:  # noqa: A002
+    """The :class:`Parts` of ``object`` (see :func:`spec_from_mujoco`), refusing what the bridge
+    cannot read: they depend on the model alone, and a control loop reads them once."""
     root = body_id(model, object, "object")
     obj = subtree(model, root)
     hand_bodies = subtree(model, body_id(model, hand, "hand")) if hand else set(range(1, model.nbody)) - obj
     if hand_bodies & obj:
         raise SceneError("hand", "the hand's subtree contains the object")
-    check_cones(model)
-    joints = list(known_joints) if known_joints is not None else hand_joints(model, hand_bodies)
-    contacts = touches(model, data, obj, hand_bodies)
-    return Grasp(root, frozenset(obj), frozenset(hand_bodies), tuple(joints), tuple(contacts))
-
-
-def check_cones(model: mujoco.MjModel) -> None:
-    """Refuse a scene whose friction cones the bridge cannot read as the spec's."""
     if model.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
         raise SceneError("option.cone", 'the bridge reads elliptic cones (cone="elliptic"); pyramidal: not yet')
+    return Parts(root, frozenset(obj), frozenset(hand_bodies), tuple(hand_joints(model, hand_bodies)))
+
+
+def read(model: mujoco.MjModel, data: mujoco.MjData, object: str, hand: str | None = None) -> Grasp:  # noqa: A002
+    """The grasp of ``object`` in ``data``'s state (see :func:`spec_from_mujoco`)."""
+    parts = parts_of(model, object, hand)
+    return Grasp(
+        parts.root, parts.bodies, parts.hand, parts.joints, tuple(touches(model, data, parts.bodies, parts.hand))
+    )
 
 
 def spec_from_mujoco(
@@ -385,7 +391,6 @@ def spec_from_mujoco(
     object: str,  # noqa: A002 - the issue's and MuJoCo users' word
     hand: str | None = None,
     load: Any = None,
-    known_joints: tuple[HandJoint, ...] | None = None,
     **fields: Any,
 ) -> GraspSpec:
     """The grasp of ``data``'s state as a spec (matrix form, the joints' stiffness given).
@@ -397,16 +402,29 @@ def spec_from_mujoco(
         Contacts with bodies fixed to the world (a table, a palm welded to it) are base contacts.
     load : an extra load on the object, as the spec takes it (dict or 6-vector, about its centre
         of mass) [N, N·m], added to its weight and ``xfrc_applied``.
-    known_joints : the hand's joints as :func:`hand_joints` reads them, when read before (a loop's).
     fields : any other spec fields (``limits``, ``objective``, ``name``, …). ``limits`` are merged
         with the servos' torque bounds the bridge reads (``forcerange`` times ``gear``).
 
     Call ``mujoco.mj_forward`` (or step) first: the contacts and their forces are the state's.
     """
-    grasp = read(model, data, object, hand, known_joints)
-    contacts, joints = list(grasp.contacts), list(grasp.joints)
-    positions, normals, _ = _frames(data, contacts)
-    reference = data.subtree_com[grasp.root].copy()
+    grasp = read(model, data, object, hand)
+    return spec_of(model, data, object, grasp, measured(model, data, grasp.contacts), load, **fields)
+
+
+def spec_of(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    object: str,  # noqa: A002
+    parts: Parts,
+    now: Measured,
+    load: Any = None,
+    **fields: Any,
+) -> GraspSpec:
+    """:func:`spec_from_mujoco` of the object's ``parts`` and what was measured ``now`` in
+    ``data``'s state (a control loop reads both once)."""
+    contacts, joints = list(now.contacts), list(parts.joints)
+    positions, normals = now.positions, now.normals
+    reference = data.subtree_com[parts.root].copy()
     spec = {
         "name": f"mujoco-{object}",
         "description": f"MuJoCo state of body {object!r} at t = {data.time:.4g} s (graspopt.mujoco)",
@@ -421,8 +439,8 @@ def spec_from_mujoco(
             "joint_types": ["prismatic" if j.prismatic else "revolute" for j in joints],
             "joint_stiffness": [j.stiffness for j in joints],
         },
-        "load": (object_load(model, data, set(grasp.bodies), grasp.root) + load_vector(load)).tolist(),
-        "current_forces": contact_forces(model, data, contacts).tolist(),
+        "load": (object_load(model, data, parts.bodies, parts.root) + load_vector(load)).tolist(),
+        "current_forces": now.forces.tolist(),
     }
     torques = {j.name: j.torque_bound for j in joints if j.torque_bound is not None}
     limits = {"joint_torque": torques} if torques else {}

@@ -31,17 +31,7 @@ from graspopt.solver.results.handle import CompiledHandle
 from graspopt.solver.results.solve import solve
 from pydantic import ValidationError
 
-from .bridge import (
-    Measured,
-    body_id,
-    check_cones,
-    hand_joints,
-    load_vector,
-    measure,
-    object_load,
-    spec_from_mujoco,
-    subtree,
-)
+from .bridge import Measured, load_vector, measure, measured, object_load, parts_of, spec_of, touches
 from .simulation import displacement, pose
 
 #: The control objectives by name: gentle (the least squeeze that keeps a margin), hold (the least
@@ -179,13 +169,11 @@ class GraspController:
     def __post_init__(self) -> None:
         self._objective = OBJECTIVES[self.objective] if isinstance(self.objective, str) else self.objective
         _check(self._objective, self.limits)
-        check_cones(self.model)  # else each step's read would refuse it, as a contact it cannot read
         self._extra = None if self.load in ("model", "measured") else load_vector(self.load)
-        self._root = body_id(self.model, self.object, "object")
-        self._bodies = subtree(self.model, self._root)
-        hand = subtree(self.model, body_id(self.model, self.hand, "hand")) if self.hand else None
-        self._hand = hand if hand is not None else set(range(1, self.model.nbody)) - self._bodies
-        self._joints = tuple(hand_joints(self.model, self._hand))
+        # what every step's read would refuse (pyramidal cones, a joint without a servo) is refused now
+        self._parts = parts_of(self.model, self.object, self.hand)
+        self._root, self._bodies, self._hand = self._parts.root, self._parts.bodies, self._parts.hand
+        self._joints = self._parts.joints
         self._qpos = np.array([j.qpos for j in self._joints], dtype=int)
         servos = [
             (a, gear, i) for i, j in enumerate(self._joints) for a, gear in zip(j.actuators, j.gears, strict=True)
@@ -247,7 +235,7 @@ class GraspController:
     def _relinearised(self, model: mujoco.MjModel, data: mujoco.MjData, now: Measured) -> Linearisation:
         """The grasp of this state read whole (its spec: :meth:`spec_now`), kept as the one the next
         steps solve until it drifts."""
-        spec = self.spec_now(model, data)
+        spec = self.spec_now(model, data, now)
         if not self._floor_tried and spec.objective.kind == "min_force":
             self._floor, self._floor_tried = _least_squeeze(spec, self.limits), True
         self._linear = Linearisation(spec, now, data.qpos[self._qpos].copy())
@@ -274,14 +262,15 @@ class GraspController:
         self._holding = squeeze <= self._floor * (1.0 + BAND if self._holding else 1.0)
         return "min_change" if self._holding else kind
 
-    def spec_now(self, model: mujoco.MjModel, data: mujoco.MjData) -> GraspSpec:
+    def spec_now(self, model: mujoco.MjModel, data: mujoco.MjData, now: Measured | None = None) -> GraspSpec:
         """The spec of this state (after ``mj_forward``): the contacts, the measured forces, the
         load, the objective and the trust region's bounds, before a step chooses to hold at its
-        floor."""
+        floor (``now``: the state's contacts and forces, when measured already)."""
+        if now is None:
+            now = measured(model, data, touches(model, data, self._bodies, self._hand))
         fields: dict[str, Any] = {"objective": self._objective, "limits": self._limits}
-        read_now = spec_from_mujoco(
-            model, data, self.object, self.hand, self.load if self._extra is not None else None, self._joints, **fields
-        )
+        extra = self.load if self._extra is not None else None
+        read_now = spec_of(model, data, self.object, self._parts, now, extra, **fields)
         if self.load != "measured":
             return read_now
         assert read_now.matrices is not None and read_now.current_forces is not None
