@@ -22,6 +22,7 @@ from ..model.spec import GraspSpec
 from ..model.words import listed, unbalanced
 from ..optimisation.problem import load_displacement_of, theta_of
 from ..results.compiled import CompiledGrasp, compiled_of
+from ..results.gradients import no_gradients
 from ..results.margins import ROUND_OFF, grasp_margin
 from ..results.solve import HOLD_TOLERANCE, solve_compiled
 from ..subspaces.analysis import decomposition_of
@@ -109,9 +110,9 @@ def _capacities(
         for r in found:
             r["limited_by"] = "the base load is not held"
             if gradients:
-                r["gradients"] = _no_gradients("the base load is not held: there is no capacity")
+                r["gradients"] = no_gradients("the base load is not held: there is no capacity")
         if gradients:
-            out["score_gradients"] = {"direction": None} | _no_gradients("the base load is not held")
+            out["score_gradients"] = {"direction": None} | no_gradients("the base load is not held")
         return out
     solver = compiled_capacity(spec, d, subspace)
     g = grasp_of(spec)
@@ -150,26 +151,21 @@ def _capacity_block(
 ) -> dict[str, Any]:  # fmt: skip
     """A direction's gradients block, or the reason it has none."""
     if c.status != "optimal" or c.x is None:
-        return _no_gradients(f"there is no finite capacity to differentiate ({c.status})")
+        return no_gradients(f"there is no finite capacity to differentiate ({c.status})")
     if spec.solver != "clarabel":
-        return _no_gradients("gradients come from Clarabel's multipliers: solver clarabel")
+        return no_gradients("gradients come from Clarabel's multipliers: solver clarabel")
     return capacity_gradients(spec, compiled, program, c, base, direction, scaled)
-
-
-def _no_gradients(reason: str) -> dict[str, Any]:
-    return {"load": None, "current_forces": None, "contacts": None, "joints": None, "differentiable": False,
-            "reason": reason}  # fmt: skip
 
 
 def _score_block(found: list[dict[str, Any]], tied: list[str]) -> dict[str, Any]:
     """The score's gradients: its weakest direction's, named; a tie of directions is a kink."""
     if not tied:
-        return {"direction": None} | _no_gradients("no direction has a capacity")
+        return {"direction": None} | no_gradients("no direction has a capacity")
     if len(tied) > 1:
         said = ", ".join(tied)
-        return {"direction": None} | _no_gradients(f"directions {said} tie for the smallest capacity: a kink")
+        return {"direction": None} | no_gradients(f"directions {said} tie for the smallest capacity: a kink")
     entry = next(r for r in found if r["name"] == tied[0])
-    block = entry.get("gradients") or _no_gradients(str(entry["limited_by"]))
+    block = entry.get("gradients") or no_gradients(str(entry["limited_by"]))
     return {"direction": tied[0]} | block
 
 

@@ -50,6 +50,12 @@ _FACE = (
 )
 
 
+def no_gradients(reason: str | None) -> dict[str, Any]:
+    """A gradients block with no numbers: not differentiable, for ``reason`` (None: not yet said)."""
+    return {"load": None, "current_forces": None, "contacts": None, "joints": None, "differentiable": False,
+            "reason": reason}  # fmt: skip
+
+
 def gradients(
     spec: GraspSpec, compiled: CompiledGrasp, sol: Solution, theta: Array, forces: Array | None,
     problem: Callable[[], GraspProblem], why_not: str | None,
@@ -60,10 +66,7 @@ def gradients(
     ``forces``: the call's current forces (None: none); ``problem`` states the call's problem (to
     name a degenerate limit); ``why_not``: a reason found before (no optimum, an unbalanced load,
     another backend)."""
-    out: dict[str, Any] = {
-        "load": None, "current_forces": None, "contacts": None, "joints": None, "differentiable": False,
-        "reason": why_not,
-    }  # fmt: skip
+    out = no_gradients(why_not)
     if why_not is not None:
         return out
     raw, p = sol.raw, compiled.clarabel.parametric
@@ -122,8 +125,7 @@ def differentiated(
     numbers of the ``"optimum"`` (``v`` its multipliers), of a ``"family"``'s ``ζ`` and of a
     ``"face"`` move (``v`` the step, in the program's stated variables)."""
     p, s, x, lifted = solved.program, solved.s, solved.x, solved.lifted
-    out: dict[str, Any] = {"load": None, "current_forces": None, "contacts": None, "joints": None,
-                           "differentiable": False, "reason": solved.why_not}  # fmt: skip
+    out = no_gradients(solved.why_not)
     binds = binding(p.program, s)
     polish = polished(p, solved.theta, x, binds)
     if polish.weak is not None:
