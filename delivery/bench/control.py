@@ -34,20 +34,17 @@ SCENE, OBJECT, RATE = "graspopt:allegro-power", "ball", 100.0
 
 
 def run(seconds: float = 2.0) -> dict[str, Any]:
-    """Medians [s] of the four timings over ``seconds`` of control, and the grasp's size."""
-    model, data = initial_state(SCENE)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the grasp creeps; the bridge's tests hold the warning
-        settle(model, data, OBJECT)
-    ctl = GraspController(model, data, OBJECT, rate=RATE)
-    states: list[mujoco.MjData] = []
-    every = round(1.0 / (RATE * model.opt.timestep))  # simulation steps per control step
-    for step in range(round(seconds / model.opt.timestep)):
-        if step % every == 0:
-            states.append(_copy(model, data))
-        ctl(model, data)
-        mujoco.mj_step(model, data)
-    specs, read = _timed_each(lambda d: ctl.spec_now(model, d), states)
+    """Medians [s] of the four timings over ``seconds`` of control, and the grasp's size.
+
+    The steps are timed in the user's loop alone (``ctl``, then ``mj_step``). The states they saw
+    come from the same run made again: simulation and controller are deterministic, and copying
+    a state between the timed steps would time the copy's traffic through the caches too."""
+    ctl, _ = _controlled(seconds, keep=False)
+    again, states = _controlled(seconds, keep=True)
+    if [s.squeeze for s in again.record] != [s.squeeze for s in ctl.record]:
+        raise RuntimeError("the control run did not repeat: its states are not the timed steps'")
+    model = again.model
+    specs, read = _timed_each(lambda d: again.spec_now(model, d), states)
     _, solved = _timed_each(_cold_solve, specs)
     programs = [_program(s) for s in specs]
     cold, warm = clarabel_.settings(False), clarabel_.settings(True)
@@ -62,6 +59,24 @@ def run(seconds: float = 2.0) -> dict[str, Any]:
         "relinearised": sum(s.relinearised for s in steps) / len(steps),
         "read": read, "solve": solved, "bare": bare, "bare_update": bare_update,
     }  # fmt: skip
+
+
+def _controlled(seconds: float, keep: bool) -> tuple[GraspController, list[mujoco.MjData]]:
+    """A gentle controller run for ``seconds`` from the settled grasp, and (``keep``) a copy of
+    the state each control step saw."""
+    model, data = initial_state(SCENE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the grasp creeps; the bridge's tests hold the warning
+        settle(model, data, OBJECT)
+    ctl = GraspController(model, data, OBJECT, rate=RATE)
+    states: list[mujoco.MjData] = []
+    every = round(1.0 / (RATE * model.opt.timestep))  # simulation steps per control step
+    for step in range(round(seconds / model.opt.timestep)):
+        if keep and step % every == 0:
+            states.append(_copy(model, data))
+        ctl(model, data)
+        mujoco.mj_step(model, data)
+    return ctl, states
 
 
 def table(row: dict[str, Any]) -> str:
