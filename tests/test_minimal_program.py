@@ -17,7 +17,7 @@ CONE = {"frictionless": 1, "hard_finger": 3, "soft_finger": 4, "complete": 0}
 def _implied(spec) -> tuple[int, int]:  # type: ignore[no-untyped-def]
     """(rows, columns) of the active program from the spec's limits and objective."""
     g = grasp_of(spec)
-    c = compiled_of(spec)
+    c = compiled_of(g)
     b, models = g.bounds, [x.model for x in spec.contacts]
     facets = g.facets
     rows = 0
@@ -39,7 +39,7 @@ def _implied(spec) -> tuple[int, int]:  # type: ignore[no-untyped-def]
 @pytest.mark.parametrize("name", example_names(well_formed=True))
 def test_each_examples_program_has_the_rows_its_limits_imply_and_none_dead(name):
     spec = parse_spec(example(name))
-    p = compiled_of(spec).clarabel.parametric
+    p = compiled_of(grasp_of(spec)).clarabel.parametric
     A, A_t = p.program.A, p.A_t
     assert A.shape == _implied(spec), (A.shape, _implied(spec))
     assert (np.abs(A).max(axis=0) > 0).all(), "a variable no row holds"
@@ -48,4 +48,4 @@ def test_each_examples_program_has_the_rows_its_limits_imply_and_none_dead(name)
 
 def test_a_pyramid_has_its_facets_rows_instead_of_the_cones():
     spec = parse_spec(example("paper-4.4") | {"friction_model": {"kind": "pyramid", "facets": 8}})
-    assert compiled_of(spec).clarabel.parametric.program.A.shape == _implied(spec)
+    assert compiled_of(grasp_of(spec)).clarabel.parametric.program.A.shape == _implied(spec)

@@ -72,9 +72,10 @@ def _turned(spec: dict[str, Any], i: int, toward: np.ndarray, h: float) -> float
 
 def _pairs(spec: dict[str, Any], g: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """Every number of the geometry's block that is given, and its central difference."""
+    from graspopt.solver.kinematics.grasp import grasp_of
     from graspopt.solver.results.compiled import compiled_of
 
-    m = compiled_of(parse_spec(spec), _SUBSPACE[0]).decomposition.matrices
+    m = compiled_of(grasp_of(parse_spec(spec)), _SUBSPACE[0]).decomposition.matrices
     got, want = [], []
     for i, c in enumerate(g["contacts"]):
         given = spec["contacts"][i]

@@ -50,9 +50,10 @@ def _per_load(spec: GraspSpec, loads: Array, current: list[float]) -> tuple[Comp
     grasp of the shared cache: what ``solve`` answers for that load and those forces; and that
     compiled grasp."""
     spec = spec.model_copy(update={"objective": Objective(kind="max_margin"), "current_forces": current})
-    compiled = compiled_of(spec, "active")
+    g = grasp_of(spec)
+    compiled = compiled_of(g, "active")
     start, held = time.perf_counter(), np.asarray(current, dtype=float)
-    return compiled, [solve_compiled(spec, compiled, False, start, Call(w, held)) for w in loads]
+    return compiled, [solve_compiled(g, compiled, False, start, Call(w, held)) for w in loads]
 
 
 def _load_entry(name: str, w: Array, r: dict[str, Any]) -> dict[str, Any]:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from scipy import sparse
 
+from ..kinematics.grasp import grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array
 from ..model.errors import CliError, SpecError
@@ -191,7 +192,8 @@ def check(spec: GraspSpec | dict[str, Any] | str, exported: Exported, cases: int
     from ..results.solve import Call, solve, solve_compiled
 
     s = parse_spec(spec)
-    compiled = compiled_of(s)
+    g = grasp_of(s)
+    compiled = compiled_of(g)
     lib = Library(compile_library(exported), exported)
     maps, rng = exported.maps, np.random.default_rng(seed)
     unique = _unique(maps, maps.E.shape[1])
@@ -207,7 +209,7 @@ def check(spec: GraspSpec | dict[str, Any] | str, exported: Exported, cases: int
         w = s.wrench() + factor * rng.normal(size=6) * scale_w
         forces = measured if (k % 2 and measured is not None) else None
         call = Call(w, None if forces is None else np.asarray(forces, dtype=float))
-        want = solve_compiled(s, compiled, False, time.perf_counter(), call)
+        want = solve_compiled(g, compiled, False, time.perf_counter(), call)
         got = lib.solve(w, forces)
         expected = want["status"] if want["status"] in ("optimal", "infeasible", "unbalanced") else "infeasible"
         if got["status"] != expected:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..linalg import Array
-from ..model.incremental import PER_CALL_FIELDS
+from ..model.incremental import PER_CALL_FIELDS, Known
 from ..model.schema import LinearModel
 from ..model.spec import GraspSpec
 from .matrices import GraspMatrices, grasp_matrices
@@ -87,7 +87,8 @@ class Grasp:
     ``facets`` is the pyramids' (None: exact cones); ``linear_model`` the validity thresholds as
     given, ``(max_rotation [rad], max_translation [m] or None: a fraction of the length scale)``;
     ``load`` (6,) [N, N·m] and ``current_forces`` (l,) [N, N·m] or None are the spec's own call
-    data. The matrices and the physical checks are made when first asked."""
+    data, with its ``name`` and the ``solver`` it names. The matrices and the physical checks are
+    made when first asked."""
 
     geometry: str
     program: str
@@ -100,6 +101,8 @@ class Grasp:
     linear_model: tuple[float, float | None]
     load: Array
     current_forces: Array | None
+    name: str
+    solver: str
     _matrices: Callable[[], GraspMatrices] = field(repr=False, compare=False)
     _checks: Callable[[GraspMatrices], list[dict[str, Any]]] = field(repr=False, compare=False)
 
@@ -119,13 +122,26 @@ class Grasp:
         return self._checks(m)
 
 
-def grasp_of(spec: GraspSpec) -> Grasp:
-    """The numeric grasp of a resolved spec, made once and kept on it."""
+def grasp_of(spec: GraspSpec, known: Known | None = None) -> Grasp:
+    """The numeric grasp of a resolved spec, made once and kept on it (``known``: the spec's
+    remembered validation, which keeps the grasp of its static part: a spec that differs from it
+    only in a call's fields takes that grasp with its own call data, and none is made afresh)."""
+    if known is not None and known.grasp is not None:
+        return _for_call(known.grasp, spec)
     made: Grasp | None = spec._grasp
     if made is None:
         made = _made(spec)
         spec._grasp = made
+    if known is not None:
+        known.grasp = made
     return made
+
+
+def _for_call(static: Grasp, spec: GraspSpec) -> Grasp:
+    """``static`` (the grasp of a spec equal to ``spec`` but in :data:`PER_CALL_FIELDS`) with
+    ``spec``'s own call fields."""
+    forces = None if spec.current_forces is None else np.asarray(spec.current_forces, dtype=float)
+    return replace(static, load=spec.wrench(), current_forces=forces, name=spec.name, solver=spec.solver)
 
 
 def _made(spec: GraspSpec) -> Grasp:
@@ -157,6 +173,8 @@ def _made(spec: GraspSpec) -> Grasp:
         linear_model=(lm.max_rotation, lm.max_translation),
         load=spec.wrench(),
         current_forces=forces,
+        name=spec.name,
+        solver=spec.solver,
         _matrices=lambda: grasp_matrices(spec),
         _checks=checked,
     )

@@ -57,12 +57,15 @@ _PerCall = create_model(  # type: ignore[call-overload]
 
 @dataclass
 class Known:
-    """A validated spec and what solves have derived from its static part (cache keys by name)."""
+    """A validated spec and what solves have derived from its static part: cache keys by name, and
+    the numeric grasp (:mod:`..kinematics.grasp`, made by the first solve; a call's own data are
+    replaced in it)."""
 
     spec: GraspSpec
     size: int  # [bytes] it holds, estimated from its pickle
     l: int  # noqa: E741 - the spec's l (components of t), checked against current_forces on every call
     keys: dict[str, str] = field(default_factory=dict)
+    grasp: Any = None
 
 
 def parse(

@@ -39,7 +39,7 @@ SUBSPACES = ("active", "internal")
 def _base(spec: GraspSpec, compiled: CompiledGrasp, margin: float) -> dict[str, Any]:
     """Whether the base load is held (every margin ≥ m, every limit met), from the solve of it
     (an unbounded objective is a feasible one: held)."""
-    r = solve_compiled(spec, compiled, False, time.perf_counter())
+    r = solve_compiled(grasp_of(spec), compiled, False, time.perf_counter())
     ok = r["status"] == "unbounded" or (
         r["status"] == "optimal" and (r["margin"] is None or r["margin"] >= margin - HOLD_TOLERANCE)
     )
@@ -100,7 +100,7 @@ def _capacities(
     """One subspace's capacities (``scaled``: the directions' moments are the length scale times a
     unit, which the gradients differentiate too)."""
     margin = spec.objective.margin or 0.0
-    compiled = compiled_of(spec, subspace)
+    compiled = compiled_of(grasp_of(spec), subspace)
     base = _base(spec, compiled, margin)
     out: dict[str, Any] = {"base_load_held": base["held"], "base": base, "score": None, "weakest_direction": None,
                            "weakest_directions": [], "resisted_score": None, "unresisted_directions": []}  # fmt: skip
@@ -196,7 +196,8 @@ def _position_bounds(tight: GraspSpec, found: dict[str, Any], epsilon: float) ->
     """First-order bounds for contact points within ``ε`` [m] of the tightened grasp: its best
     margin's (max_margin) and each capacity's and the score's."""
     widest = tight.model_copy(update={"objective": Objective(kind="max_margin")})
-    best = solve_compiled(widest, compiled_of(widest), False, time.perf_counter(), gradients=True)
+    g = grasp_of(widest)
+    best = solve_compiled(g, compiled_of(g), False, time.perf_counter(), gradients=widest)
     margin, why = first_order(best["objective"]["value"] if best["status"] == "optimal" else None,
                               best.get("gradients"), epsilon)  # fmt: skip
     capacities = []

@@ -14,10 +14,9 @@ from typing import Any
 import numpy as np
 
 from .. import cache
-from ..kinematics.grasp import Grasp, grasp_of
+from ..kinematics.grasp import Grasp
 from ..linalg import Array
 from ..model.incremental import Known
-from ..model.spec import GraspSpec
 from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import PersistentSolver
 from ..optimisation.cone import in_coordinates
@@ -72,16 +71,15 @@ def _load_map(d: Decomposition, subspace: str) -> Array:
     return np.vstack([-d.GK_pinv, y0, u_w])
 
 
-def compiled_of(spec: GraspSpec, subspace: str = "active", known: Known | None = None) -> CompiledGrasp:
-    """The compiled grasp of a validated spec, reused when only the load or the forces change
-    (``known``: the spec's remembered validation, which keeps its key)."""
+def compiled_of(g: Grasp, subspace: str = "active", known: Known | None = None) -> CompiledGrasp:
+    """The compiled grasp of a numeric grasp, reused when only the load or the forces change
+    (``known``: the remembered validation of the spec ``g`` is of, which keeps its key)."""
     key = known.keys.get(subspace) if known is not None else None
     if key is None:  # the numeric grasp's keys, written once per spec
-        g = grasp_of(spec)
         key = cache.digest("compiled", subspace, g.geometry, g.program)
         if known is not None:
             known.keys[subspace] = key
-    return cache.shared.get(key, lambda: build(grasp_of(spec), subspace), _size)
+    return cache.shared.get(key, lambda: build(g, subspace), _size)
 
 
 def build(g: Grasp, subspace: str = "active") -> CompiledGrasp:

@@ -66,17 +66,18 @@ class CompiledHandle:
         """The result for this load (default: the spec's) and current forces [N, N·m] (default: the
         spec's); ``gradients``: with the objective's derivative (:func:`~.solve.solve`'s)."""
         start = time.perf_counter()
+        asked = self.spec if gradients else None
         if load is None and current_forces is None:
-            return solve_compiled(self.spec, self.compiled, self.bases, start, gradients=gradients)
+            return solve_compiled(self._grasp, self.compiled, self.bases, start, gradients=asked)
         # the call's data travel as arrays: a problem stated afresh (another backend, the
         # infeasibility diagnosis) takes the numeric grasp at them, never a spec copy
         call = self._call(load, current_forces)
-        return solve_compiled(self.spec, self.compiled, self.bases, start, call, gradients=gradients)
+        return solve_compiled(self._grasp, self.compiled, self.bases, start, call, gradients=asked)
 
     def solve_arrays(self, load: Any = None, current_forces: Sequence[float] | Array | None = None) -> Arrays:
         """:meth:`solve`'s ``t``, ``Δq``, margin, status and holds as arrays and scalars, for a
         control loop that wants the numbers and not the result's dicts (:class:`Arrays`)."""
-        return solve_arrays_compiled(self.spec, self.compiled, self._call(load, current_forces))
+        return solve_arrays_compiled(self._grasp, self.compiled, self._call(load, current_forces))
 
     def _call(self, load: Any, current_forces: Sequence[float] | Array | None) -> Call:
         """This call's load and current forces, checked (defaults: the spec's)."""

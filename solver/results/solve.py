@@ -9,10 +9,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..kinematics.grasp import Grasp, grasp_of
+from ..kinematics.grasp import Goal, Grasp, grasp_of
 from ..linalg import Array
 from ..model.errors import numerical_failures
-from ..model.schema import Objective
 from ..model.spec import GraspSpec
 from ..optimisation.assembly import stated
 from ..optimisation.backends import Solution, backend
@@ -100,14 +99,14 @@ class _Answer(NamedTuple):
     theta: Array  # the program's parameters (t0, y0, u_w) at this call
 
 
-def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call, arrays: bool = False) -> _Answer:
+def _answer(g: Grasp, compiled: CompiledGrasp, call: Call, arrays: bool = False) -> _Answer:
     """Optimise and read the solution off: the part :func:`_result` and :func:`solve_arrays_compiled`
     share (``arrays``: read as ``Readout.read_arrays``, the same numbers without the result's dicts)."""
     d, w = compiled.decomposition, call.wrench
     theta = compiled.theta(w, call.forces)
     l, e = len(d.E), len(theta) - len(d.E) - 6  # θ = (t0, y0, u_w), read as views
     t0, y0, u_w = theta[:l], theta[l : l + e], theta[l + e :]
-    sol, y, report = _optimise(lambda: grasp_of(spec).at(w, call.forces), spec.solver, compiled, theta, y0)
+    sol, y, report = _optimise(lambda: g.at(w, call.forces), g.solver, compiled, theta, y0)
     y, y0_read = _with_fiber(compiled, y, y0, t0, u_w, feasible=sol.status == "optimal" and not report)
     unbalanced = d.unbalanced_load(w)
     off = unbalanced.tolist()  # any() on the list: numpy's any() on 6 numbers costs more than the list
@@ -120,20 +119,20 @@ def _answer(spec: GraspSpec, compiled: CompiledGrasp, call: Call, arrays: bool =
 
 
 def _result(
-    spec: GraspSpec,
+    g: Grasp,
     compiled: CompiledGrasp,
     bases: bool,
     call: Call | None,
     frame: str,
-    unbounded: Objective | None = None,
-    derivative: bool = False,
+    unbounded: Goal | None = None,
+    derivative: GraspSpec | None = None,
 ) -> dict[str, Any]:
-    """The result of one solve (``unbounded``: the objective whose margin grows without bound, of
-    which this solve, the least squeeze, is the representative answer; ``derivative``: add the
-    ``gradients`` block)."""
+    """The result of one solve of ``g`` (``unbounded``: the objective whose margin grows without
+    bound, of which this solve, the least squeeze, is the representative answer; ``derivative``:
+    the spec to add the ``gradients`` block of, by its fields)."""
     d = compiled.decomposition
-    call = call or _own_call(spec)
-    sol, report, r, status, off, y, y0, theta = _answer(spec, compiled, call)
+    call = call or Call(g.load, g.current_forces)
+    sol, report, r, status, off, y, y0, theta = _answer(g, compiled, call)
     contacts, margin, weakest = r.contacts, r.margin, r.weakest
     if status == "unbalanced":  # then no margin means anything: none is shown
         for c in contacts:
@@ -145,20 +144,20 @@ def _result(
     dq, du = r.joint_displacement, r.object_displacement
     valid = compiled.validity.report(r.largest)
     said = message(status, holds, margin, weakest, report)
-    objective = {"kind": spec.objective.kind, "value": None if status == "unbalanced" else sol.value}
+    objective = {"kind": g.goal.kind, "value": None if status == "unbalanced" else sol.value}
     if unbounded is not None and status == "optimal":
         squeeze = sum(c["normal_force"] for c in contacts)
-        said = unbounded_margin(squeeze, spec.objective.margin or 0.0)
+        said = unbounded_margin(squeeze, g.goal.margin)
         status, objective = "unbounded", {"kind": unbounded.kind, "value": None}
     if valid["linear_model_ok"] is False:
-        lim = spec.limits
+        lim = g.bounds
         small = dq is not None and compiled.validity.set_points_small(dq, d.matrices.prismatic)
-        bounded = lim.joint_displacement is not None, lim.object_displacement is not None
+        bounded = lim.joint_displacement is not None, lim.translation is not None or lim.rotation is not None
         said = outside_linear_model(valid, bounded[0], small, bounded[1]) + said
     if compiled.checks:
         said = check_the_spec(compiled.checks) + said
     out = {
-        "name": spec.name,
+        "name": g.name,
         "status": status,
         "holds": holds,
         "margin": margin,
@@ -188,21 +187,14 @@ def _result(
             "solve_time_s": sol.solve_time,
         },
     }
-    if derivative:
-        why_not = _not_differentiable(spec.solver, status, report, unbounded is not None)
+    if derivative is not None:
+        why_not = _not_differentiable(g.solver, status, report, unbounded is not None)
 
         def problem() -> GraspProblem:
-            return stated(grasp_of(spec).at(call.wrench, call.forces), d, compiled.subspace)
+            return stated(g.at(call.wrench, call.forces), d, compiled.subspace)
 
-        out["gradients"] = gradients(spec, compiled, sol, theta, call.forces, problem, why_not)
+        out["gradients"] = gradients(derivative, compiled, sol, theta, call.forces, problem, why_not)
     return out
-
-
-def _own_call(spec: GraspSpec) -> Call:
-    """The spec's own load and current forces as a call (read off the spec: a warm solve makes
-    no numeric grasp, its compiled one is cached)."""
-    forces = spec.current_forces
-    return Call(spec.wrench(), None if forces is None else np.asarray(forces, dtype=float))
 
 
 def _not_differentiable(solver: str, status: str, report: list[dict[str, Any]], unbounded: bool) -> str | None:
@@ -232,12 +224,12 @@ class Arrays(NamedTuple):
     holds: bool
 
 
-def solve_arrays_compiled(spec: GraspSpec, compiled: CompiledGrasp, call: Call) -> Arrays:
+def solve_arrays_compiled(g: Grasp, compiled: CompiledGrasp, call: Call) -> Arrays:
     """What :func:`_result` gives of ``t``, ``Δq``, the margin and the status, with none of the
     rest: no contact entries' dicts, no validity report, no message."""
-    answer = _answer(spec, compiled, call, arrays=True)
-    if answer.status == "unbounded" and spec.objective.kind == "max_margin":  # as solve(): the least squeeze
-        least = _least_squeeze_of(spec)
+    answer = _answer(g, compiled, call, arrays=True)
+    if answer.status == "unbounded" and g.goal.kind == "max_margin":  # as solve(): the least squeeze
+        least = _least_squeeze_of(g)
         answer = _answer(least, compiled_of(least, compiled.subspace), call, arrays=True)
         if answer.status == "optimal":
             t, dq, margin = answer.reading
@@ -294,40 +286,35 @@ def solve(
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     check_frame(frame)
     with numerical_failures():
-        compiled = compiled_of(s, subspace, known)
-    return solve_compiled(s, compiled, bases, start, frame=frame, gradients=gradients)
+        g = grasp_of(s, known)
+        compiled = compiled_of(g, subspace, known)
+    return solve_compiled(g, compiled, bases, start, frame=frame, gradients=s if gradients else None)
 
 
 def solve_compiled(
-    spec: GraspSpec,
+    g: Grasp,
     compiled: CompiledGrasp,
     bases: bool,
     start: float,
     call: Call | None = None,
     frame: str = "world",
-    gradients: bool = False,
+    gradients: GraspSpec | None = None,
 ) -> dict[str, Any]:
-    """:func:`solve` on a validated spec whose compiled grasp is at hand (``start``: its clock [s];
-    ``call``: this solve's load and forces, when not the spec's; ``gradients`` as :func:`solve`'s)."""
+    """:func:`solve` of a numeric grasp whose compiled grasp is at hand (``start``: its clock [s];
+    ``call``: this solve's load and forces, when not the grasp's own; ``gradients``: the spec ``g``
+    is of, to add the gradients block by its fields; None: none)."""
     with numerical_failures():
-        result = _result(spec, compiled, bases, call, frame, derivative=gradients)
-        if result["status"] == "unbounded" and spec.objective.kind == "max_margin":
-            result = _least_squeeze(spec, compiled.subspace, bases, call, frame, gradients)
+        result = _result(g, compiled, bases, call, frame, derivative=gradients)
+        if result["status"] == "unbounded" and g.goal.kind == "max_margin":
+            least = _least_squeeze_of(g)
+            result = _result(least, compiled_of(least, compiled.subspace), bases, call, frame, g.goal, gradients)
     result["solver"]["total_time_s"] = time.perf_counter() - start
     return result
 
 
-def _least_squeeze(
-    spec: GraspSpec, subspace: str, bases: bool, call: Call | None, frame: str, derivative: bool
-) -> dict[str, Any]:
+def _least_squeeze_of(g: Grasp) -> Grasp:
     """The answer to a max_margin whose margin grows without bound (squeezing harder always adds
-    margin, nothing caps the forces): the grasp holds, and the forces shown are a stated
-    representative, the least squeeze Σ f_n that keeps every margin ≥ the required one."""
-    least = _least_squeeze_of(spec)
-    return _result(least, compiled_of(least, subspace), bases, call, frame, spec.objective, derivative)
-
-
-def _least_squeeze_of(spec: GraspSpec) -> GraspSpec:
-    """The spec of the least squeeze Σ f_n that keeps the required margin."""
-    objective = Objective(kind="min_force", margin=spec.objective.margin or 0.0, norm="normal_sum")
-    return spec.model_copy(update={"objective": objective})
+    margin, nothing caps the forces) is a stated representative: the grasp of the least squeeze
+    Σ f_n that keeps every margin ≥ the required one, this one."""
+    goal = Goal("min_force", "normal_sum", g.goal.margin, None)
+    return dataclasses.replace(g, goal=goal, program=f"{g.program}\0{goal.kind} {goal.norm} {goal.margin!r}")
