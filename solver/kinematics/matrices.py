@@ -210,11 +210,12 @@ def _robot_matrices(spec: GraspSpec, selections: Array) -> tuple[Array, Array, A
     return (G, J, *_stiffness(spec, J, servo))
 
 
-def _prismatic(spec: GraspSpec) -> Mask:
+def _prismatic(spec: GraspSpec, q: int) -> Mask:
+    """Which of the ``q`` joints are prismatic."""
     if spec.robot is not None:
         return np.asarray(kinematics_of(spec).prismatic, dtype=bool)
     if spec.matrices is not None:
-        types = spec.matrices.joint_types or ["revolute"] * spec.q
+        types = spec.matrices.joint_types or ["revolute"] * q
         return np.array([t == "prismatic" for t in types], dtype=bool)
     return np.array([j.type == "prismatic" for j in spec.joints], dtype=bool)
 
@@ -230,7 +231,7 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         G, J, K, compliance, servo = _robot_matrices(spec, selections)
     elif spec.matrices is not None:
         G = np.asarray(spec.matrices.G, dtype=float)
-        J = np.asarray(spec.matrices.J, dtype=float).reshape(spec.l, spec.q)
+        J = np.asarray(spec.matrices.J, dtype=float)  # checked l × q (l ≥ 1)
         if spec.matrices.K is not None:
             (K, compliance), servo = _symmetric_and_inverse(spec.matrices.K), None
         else:  # the spec check requires joint_stiffness and every contact's compliance
@@ -256,7 +257,7 @@ def grasp_matrices(spec: GraspSpec) -> GraspMatrices:
         friction=np.array([c.mu for c in contacts]),
         torsion=np.array([c.torsion_gain for c in contacts]),
         bonded=np.array([CONTACT_MODELS[c.model].bonded for c in contacts]),
-        prismatic=_prismatic(spec),
+        prismatic=_prismatic(spec, J.shape[1]),
         servo_compliance=servo,
         is_moment=is_moment,
         length_scale=kernel.length_scale(G, is_moment.view(np.uint8), compliance),
