@@ -2,7 +2,7 @@
 solver/optimisation/assembly.py's kernel rows and solver/optimisation/program.py's programs made
 from them are tested against (tests/test_assembly.py).
 
-Each contact's terms and each box come from :func:`build_problem` (solver/optimisation/problem.py:
+Each contact's terms and each box come from :func:`statement_of` (solver/optimisation/statement.py:
 every quantity an affine function of ``y``); the rows are written here one limit at a time, in the
 order the kernel writes them, with the same labels. This was graspopt's own assembly before the
 kernel wrote every program.
@@ -14,7 +14,7 @@ import numpy as np
 from graspopt.solver.linalg import Array, Mask
 from graspopt.solver.optimisation.cone import ConeProgram, ParametricProgram
 from graspopt.solver.optimisation.least_motion import FiberRows
-from graspopt.solver.optimisation.problem import Affine, GraspProblem
+from graspopt.solver.optimisation.statement import Affine, Statement
 
 #: Boxes that bound a displacement (and so involve z); torques do not depend on z.
 MOVES = ("joint_displacement", "joint_position", "object_translation", "object_rotation")
@@ -69,7 +69,7 @@ def _facet_directions(m: int) -> Array:
     return np.stack([np.cos(th), np.sin(th)], axis=1)
 
 
-def _friction(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
+def _friction(rows: _Rows, p: Statement, n: int, s_const: float, s_var: dict[int, float]) -> None:
     """``margin_i ≥ s`` per contact, with ``s = s_const + Σ_j s_var[j] x_j``."""
     if p.pyramid_facets is not None:
         _pyramids(rows, p, n, s_const, s_var)
@@ -93,7 +93,7 @@ def _friction(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[
     rows.block(a, k, cones, labels)
 
 
-def _pyramids(rows: _Rows, p: GraspProblem, n: int, s_const: float, s_var: dict[int, float]) -> None:
+def _pyramids(rows: _Rows, p: Statement, n: int, s_const: float, s_var: dict[int, float]) -> None:
     """:func:`_friction` with each cone's inscribed polytope: the gauge of the m-gon on
     ``(f·o1, f·o2)``, plus ``|(μ/γ) m_n|`` for a soft finger."""
     assert p.pyramid_facets is not None
@@ -126,7 +126,7 @@ def _pairs(a: Array, c_first: Array, c_second: Array, first: Mask, second: Mask)
     return rows, np.stack([c_first, c_second], axis=1).ravel(), np.stack([first, second], axis=1).ravel()
 
 
-def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, int, int]] | None) -> None:
+def _limits(rows: _Rows, p: Statement, n: int, slack_vars: list[tuple[str, int, int]] | None) -> None:
     """Normal-force and box limits, widened by ``p.slack``; with ``slack_vars``, each
     limit row gets its own fresh slack variable (the violation program), labelled
     ``(kind, contact or box index, row)``."""
@@ -158,7 +158,7 @@ def _limits(rows: _Rows, p: GraspProblem, n: int, slack_vars: list[tuple[str, in
         add(a2, c2, keep, labels)
 
 
-def _objective(p: GraspProblem, n: int) -> tuple[Array | None, Array, float]:
+def _objective(p: Statement, n: int) -> tuple[Array | None, Array, float]:
     """``(P, q, offset)`` of the objective over ``x = (y, …)``."""
     q = np.zeros(n)
     w = p.width
@@ -169,7 +169,7 @@ def _objective(p: GraspProblem, n: int) -> tuple[Array | None, Array, float]:
         q[:w] = sum((c.normal.a for c in p.contacts), np.zeros(w))
         return None, q, float(sum(c.normal.c for c in p.contacts))
     if p.kind == "min_force":
-        M, r = p.E, p.t0
+        M, r = p.t.a, p.t.c
     elif p.kind == "min_effort":
         M, r = p.torque.a, p.torque.c
     else:  # min_change, and max_margin with no contact that has a margin
@@ -180,7 +180,7 @@ def _objective(p: GraspProblem, n: int) -> tuple[Array | None, Array, float]:
     return P, q, float(r @ r)
 
 
-def cone_program(p: GraspProblem) -> ConeProgram:
+def cone_program(p: Statement) -> ConeProgram:
     """The optimisation program of ``p`` (its objective, margins and limits)."""
     w = p.width
     n = w + (1 if p.maximises_margin else 0)
@@ -195,7 +195,7 @@ def cone_program(p: GraspProblem) -> ConeProgram:
     return ConeProgram(P, q, A, b, cones, w, offset, w if p.maximises_margin else None, row_labels=tuple(rows.labels))
 
 
-def violation_program(p: GraspProblem) -> ConeProgram:
+def violation_program(p: Statement) -> ConeProgram:
     """Least total widening of the limits (and of a required margin) that makes ``p`` feasible.
 
     Each limit row ``g(y) ≥ 0`` becomes ``g(y) + v ≥ 0, v ≥ 0``; minimise ``Σ v``
@@ -221,13 +221,13 @@ def violation_program(p: GraspProblem) -> ConeProgram:
     return ConeProgram(None, q, A, b, cones, n, slack_labels=tuple(labels))
 
 
-def _count_limits(p: GraspProblem) -> int:
+def _count_limits(p: Statement) -> int:
     n = sum(1 for c in p.contacts if c.model != "complete")
     n += len(p.contacts) if p.f_max is not None else 0
     return n + sum(int(np.isfinite(b.lower).sum() + np.isfinite(b.upper).sum()) for b in p.boxes)
 
 
-def parametric_program(p: GraspProblem) -> ParametricProgram:
+def parametric_program(p: Statement) -> ParametricProgram:
     """Split the program of a problem stated with ``n_param`` parameter columns."""
     full = cone_program(p)
     e, w = p.e, p.width
@@ -247,7 +247,7 @@ def parametric_program(p: GraspProblem) -> ParametricProgram:
     return ParametricProgram(program, full.A[:, e:w], P[keep, e:w], full.q[e:w], P[e:w, e:w])
 
 
-def fiber_rows(problem: GraspProblem, r: int) -> FiberRows:
+def fiber_rows(problem: Statement, r: int) -> FiberRows:
     """The displacement boxes of a problem whose variables end in the fiber's ``r`` coordinates
     (before any parameter columns)."""
     e, width = problem.e, problem.width

@@ -18,8 +18,9 @@ from graspopt.solver.model.errors import GraspoptError
 from graspopt.solver.model.examples import example, example_names
 from graspopt.solver.optimisation.assembly import fiber_rows_of, parametric_of, stated
 from graspopt.solver.optimisation.cone import ConeProgram, ParametricProgram
-from graspopt.solver.optimisation.problem import GraspProblem, Slack, build_problem, fiber_width
+from graspopt.solver.optimisation.problem import GraspProblem, Slack, fiber_width
 from graspopt.solver.optimisation.program import relaxed, violation_program
+from graspopt.solver.optimisation.statement import statement_of
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -29,7 +30,7 @@ from tests.strategies import redundant_specs, solve_specs
 
 def _definition(spec, d, subspace: str) -> ParametricProgram:
     """Over y, and the fiber's z where a displacement is bounded and joints are redundant."""
-    return reference.parametric_program(build_problem(grasp_of(spec), d, subspace, parametric=True))
+    return reference.parametric_program(statement_of(grasp_of(spec), d, subspace, parametric=True))
 
 
 def _close(name: str, a: np.ndarray, b: np.ndarray) -> None:
@@ -70,11 +71,11 @@ def _slack(p: GraspProblem, seed: int) -> Slack:
 
 def _at_the_load(s, d, subspace: str) -> None:
     """The program at the spec's load, widened, and its violation program."""
-    got, problem = stated(grasp_of(s), d, subspace), build_problem(grasp_of(s), d, subspace)
+    got, problem = stated(grasp_of(s), d, subspace), statement_of(grasp_of(s), d, subspace)
     assert got.program is not None
     _same_program(got.program, reference.cone_program(problem))
     _same_program(violation_program(got), reference.violation_program(problem))
-    slack = _slack(problem, len(problem.t0))
+    slack = _slack(problem, len(problem.t.c))
     wider = relaxed(got, slack)
     assert wider.program is not None
     _same_program(wider.program, reference.cone_program(dataclasses.replace(problem, slack=slack)))
@@ -131,7 +132,7 @@ def _check(s, d, subspace: str) -> None:
     if r:
         rows, want = (
             fiber_rows_of(got, r),
-            reference.fiber_rows(build_problem(grasp_of(s), d, subspace, parametric=True), r),
+            reference.fiber_rows(statement_of(grasp_of(s), d, subspace, parametric=True), r),
         )
         assert rows.free == want.free
         for a, b in ((rows.F_x, want.F_x), (rows.F_z, want.F_z), (rows.h, want.h)):
@@ -192,7 +193,7 @@ def test_one_load_of_a_preload_design_is_the_definitions(spec):
     for objective in [("max_margin", 0.0), ("min_change", 0.3)]:
         got = stated(grasp_of(s), d, "designable", objective)
         problem = dataclasses.replace(
-            build_problem(grasp_of(s), d, "designable"), kind=objective[0], margin=objective[1]
+            statement_of(grasp_of(s), d, "designable"), kind=objective[0], margin=objective[1]
         )
         assert got.program is not None
         _same_program(got.program, reference.cone_program(problem))
@@ -206,7 +207,7 @@ def test_a_scaled_friction_is_the_definitions(spec, kappa):
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
     required = ("min_change", s.objective.margin or 0.0)
-    problem = build_problem(grasp_of(s), d, parametric=True)
+    problem = statement_of(grasp_of(s), d, parametric=True)
     scaled = tuple(dataclasses.replace(c, friction=kappa * c.friction) for c in problem.contacts)
     want = dataclasses.replace(problem, contacts=scaled, kind="min_change", margin=required[1])
     _same(parametric_of(grasp_of(s), d, "active", required, kappa), reference.parametric_program(want))

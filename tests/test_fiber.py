@@ -237,7 +237,8 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     definition's optimum (the max-margin optimum need not be unique: its value is compared)."""
     from graspopt.solver.kinematics.grasp import grasp_of
     from graspopt.solver.optimisation.backends import clarabel_
-    from graspopt.solver.optimisation.problem import build_problem, load_displacement_of, parameters_of
+    from graspopt.solver.optimisation.problem import load_displacement_of, parameters_of
+    from graspopt.solver.optimisation.statement import statement_of
     from graspopt.solver.results.compiled import build
 
     from tests.reference_program import cone_program
@@ -252,7 +253,7 @@ def test_the_program_over_joint_coordinates_solves_to_the_definitions_y(name):
     g = grasp_of(s)
     t0, y0 = parameters_of(d, "active", g.load, g.current_forces)
     fast = c.clarabel.solve(np.concatenate([t0, y0, load_displacement_of(d, "active", g.load, g.current_forces)]))
-    program = cone_program(build_problem(g, d, "active"))
+    program = cone_program(statement_of(g, d, "active"))
     plain = clarabel_.solve_program(program)
     assert fast.status == plain.status == "optimal"
     assert fast.value == pytest.approx(plain.value, rel=1e-6)

@@ -53,7 +53,7 @@ from graspopt.solver.kinematics.matrices import grasp_matrices
 from graspopt.solver.kinematics.resolve import parse_spec
 from graspopt.solver.model.examples import example
 from graspopt.solver.optimisation.backends import clarabel_, cvxpy_
-from graspopt.solver.optimisation.problem import build_problem
+from graspopt.solver.optimisation.statement import statement_of
 from graspopt.solver.results.compiled import build
 from graspopt.solver.results.handle import compile as compile_grasp
 from graspopt.solver.results.solve import solve
@@ -86,7 +86,7 @@ def _baseline(spec: dict[str, Any]) -> float | None:
     """Decompose afresh, then state and solve the program in cvxpy."""
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
-    return cvxpy_.solve(build_problem(grasp_of(s), d)).value
+    return cvxpy_.solve(statement_of(grasp_of(s), d)).value
 
 
 def _with_load(spec: dict[str, Any], k: int) -> dict[str, Any]:

@@ -29,7 +29,7 @@ from ..linalg import Array
 from ..model.spec import GraspSpec
 from ..optimisation.assembly import parametric_of
 from ..optimisation.backends.clarabel_ import CONES, answered, settings, status_of
-from ..optimisation.problem import GraspProblem, build_problem, coordinates_of, load_displacement_of
+from ..optimisation.problem import GraspProblem, coordinates_of, load_displacement_of, problem_of
 from ..subspaces.decomposition import Decomposition
 
 OBJECTIVES = ("max_margin", "min_preload")
@@ -68,13 +68,13 @@ def design_program(
     """The design program of a validated spec for the loads (K, 6) [N, N·m]."""
     kind = "max_margin" if objective == "max_margin" else "min_change"
     g = grasp_of(spec)
-    problem = build_problem(g, d, "active", parametric=True)
+    problem = problem_of(g, d, "active", parametric=True)
     problem = dataclasses.replace(problem, kind=kind, margin=0.0 if objective == "max_margin" else margin)
     if kind == "max_margin" and not problem.maximises_margin:  # no contact has a margin: limits only
         problem = dataclasses.replace(problem, kind="min_change")
     full = parametric_of(g, d, "active", (kind, problem.margin))
     prog = full.program
-    e, l, K = prog.n_y, len(problem.t0), len(loads)
+    e, l, K = prog.n_y, d.matrices.G.shape[1], len(loads)
     A_y = prog.A[:, :e]
     A_t, A_y0, A_u = full.theta_blocks(l)
     y0, _ = coordinates_of(d, g.current_forces)
@@ -92,8 +92,8 @@ def design_program(
     if has_margin:
         q[-1] = -1.0  # maximise s_min
     elif objective == "min_preload":
-        # Σ_i f_n,i of the preload: each contact's normal force as a function of t0, through P
-        q[: d.p] = sum((c.normal.a[e : e + l] for c in problem.contacts), np.zeros(l)) @ d.P
+        # Σ_i f_n,i of the preload: the least squeeze's objective over t0 (its rows' θ part), through P
+        q[: d.p] = parametric_of(g, d, "active", ("normal_sum", margin)).q_t[:l] @ d.P
     return DesignProgram(
         q, sparse.hstack(column_blocks, format="csc"), b, prog.cones * K, d.p, e, K, has_margin, problem
     )

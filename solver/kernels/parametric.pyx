@@ -1,8 +1,8 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
 """The parametric cone program of a grasp with exact friction cones, assembled in one call.
 
-solver/optimisation/problem.py states the problem (``build_problem(…, parametric=True)``): its
-docstrings say what each row means. This kernel writes its rows, with the cones and each row's
+solver/optimisation/statement.py states the problem term by term (``statement_of(…,
+parametric=True)``): its docstrings say what each row means. This kernel writes its rows, with the cones and each row's
 label (the limit it states, as ``ConeProgram.row_labels``), straight from the grasp's matrices:
 written from the statement in Python, a new geometry's program is some four hundred numpy calls
 on rows of a dozen numbers. Every program graspopt solves is made from these rows
@@ -135,7 +135,7 @@ cdef void contact_rows(
 
 cdef void torque_map(const double[:, ::1] J, const double[:, ::1] basis, double[:, ::1] ty, double[:, ::1] tt) noexcept:
     """``τ = J^T t`` over y (``ty``, (q, e)) and t0 (``tt``, (q, l)), entries of round-off of the
-    factors' size (1e-13 of ``‖J‖ ‖(basis, I)‖``) zeroed, as ``problem.build_problem`` does."""
+    factors' size (1e-13 of ``‖J‖ ‖(basis, I)‖``) zeroed, as ``statement.statement_of`` does."""
     cdef Py_ssize_t l = basis.shape[0], e = basis.shape[1], q = J.shape[1], i, j, c
     cdef double norm_J = 0.0, norm_B = <double> l, cut, acc
     for j in range(l):
@@ -281,7 +281,7 @@ cdef class Statement:
 
 def parametric(const double[:, ::1] basis, contacts, const double[:, ::1] J, moves, objective, limits):
     """The :class:`~.records.ProgramRows` of the program over ``basis`` (l, e) that
-    ``build_problem(…, parametric=True)`` states (tests/reference_program.py writes the same rows
+    ``statement_of(…, parametric=True)`` states (tests/reference_program.py writes the same rows
     from it; offsets are 0), each row labelled.
 
     ``contacts``: a :class:`~.records.ContactRows`; ``J`` (l, q); ``moves``: ``(Δq map (q, e),

@@ -24,7 +24,7 @@ from ..linalg import Array
 from ..subspaces.decomposition import Decomposition
 from .cone import ConeProgram, ParametricProgram
 from .least_motion import FiberRows
-from .problem import GraspProblem, build_problem, fiber_width, subspace_basis, theta_of
+from .problem import GraspProblem, fiber_width, problem_of, subspace_basis, theta_of
 from .program import pyramids
 
 #: The kernel's code of each objective (``min_force`` by its norm).
@@ -54,10 +54,11 @@ def parametric_of(
     objective: tuple[str, float] | None = None,
     friction: float = 1.0,
 ) -> ParametricProgram:
-    """The parametric program of a grasp over ``subspace`` (see :func:`.problem.build_problem`),
+    """The parametric program of a grasp over ``subspace`` (see :func:`.problem.problem_of`),
     its variables ``(y, z)`` where a displacement is bounded (:func:`.problem.fiber_width`).
-    ``objective``: ``(kind, margin [N])`` instead of the grasp's, ``kind`` ``max_margin`` or
-    ``min_change`` (which states the margins ``≥ margin`` and the limits alone); ``friction``: a
+    ``objective``: ``(kind, margin [N])`` instead of the grasp's, ``kind`` ``max_margin``,
+    ``min_change`` (which states the margins ``≥ margin`` and the limits alone) or ``normal_sum``
+    (the least squeeze, whose objective row the preload design reads); ``friction``: a
     scale ``κ`` of every μ (the soft fingers' μ/γ kept: docs/quality.md, minimum friction). Its
     program's ``row_labels`` name each row's limit."""
     basis = subspace_basis(d, subspace)
@@ -88,14 +89,13 @@ def parametric_of(
 def stated(
     g: Grasp, d: Decomposition, subspace: str = "active", objective: tuple[str, float] | None = None
 ) -> GraspProblem:
-    """The problem of a grasp at its load and current forces (:func:`.problem.build_problem`,
+    """The problem of a grasp at its load and current forces (:func:`.problem.problem_of`,
     ``objective`` as in :func:`parametric_of`), with its program: these rows at its ``θ``."""
-    problem = build_problem(g, d, subspace)
+    problem = problem_of(g, d, subspace)
     if objective is not None:
         problem = replace(problem, kind=objective[0], margin=objective[1])
-    return replace(
-        problem, program=parametric_of(g, d, subspace, objective).at(*theta_of(d, subspace, g.load, g.current_forces))
-    )
+    rows = parametric_of(g, d, subspace, objective).at(*theta_of(d, subspace, g.load, g.current_forces))
+    return replace(problem, program=rows, source=(g, d, subspace))
 
 
 def _padded(m: Array, basis: Array) -> Array:

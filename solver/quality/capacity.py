@@ -38,7 +38,7 @@ from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import CONES, Csc, Data, answered, csc, settings, status_of
 from ..optimisation.diagnosis import reached
 from ..optimisation.least_motion import FiberRows
-from ..optimisation.problem import GraspProblem, build_problem, fiber_width
+from ..optimisation.problem import GraspProblem, fiber_width, problem_of
 from ..subspaces.decomposition import Decomposition
 
 #: Shares of the dual sum within this of the largest (relative) are a tie, and each such limit is
@@ -91,11 +91,12 @@ def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> Capaci
     """The capacity program of a validated spec (its load and current forces are data)."""
     # min_change with the required margin: margins ≥ m, no margin variable (its objective is dropped)
     g = grasp_of(spec)
-    p = dataclasses.replace(build_problem(g, d, subspace, parametric=True), kind="min_change")
+    p = dataclasses.replace(problem_of(g, d, subspace, parametric=True), kind="min_change")
     full = parametric_of(g, d, subspace, ("min_change", p.margin))
     prog, r = full.program, fiber_width(g, d, subspace)
     rows = fiber_rows_of(full, r) if r else None
-    return CapacityProgram(p, prog.A, *full.theta_blocks(len(p.t0)), prog.b, prog.cones, prog.row_labels, rows)
+    l = d.matrices.G.shape[1]  # noqa: E741 - the paper's name
+    return CapacityProgram(p, prog.A, *full.theta_blocks(l), prog.b, prog.cones, prog.row_labels, rows)
 
 
 class CapacitySolver:

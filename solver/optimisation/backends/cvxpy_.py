@@ -1,8 +1,8 @@
 """The reference formulation, written the way the mathematics reads, in cvxpy.
 
-It states docs/method.md, the optimisation from the :class:`GraspProblem` directly (``t = t0 + E y``,
-one cone per contact), independently of the rows the kernel writes
-(:mod:`solver.optimisation.assembly`): tests hold the fast path against it, and it is the
+It states docs/method.md, the optimisation from the problem's affine terms directly (``t = t0 + E y``,
+one cone per contact: :mod:`solver.optimisation.statement`), independently of the rows the kernel
+writes (:mod:`solver.optimisation.assembly`): tests hold the fast path against it, and it is the
 place to try an objective before it is assembled by hand. Rebuilt per call.
 """
 
@@ -14,7 +14,8 @@ from collections.abc import Callable
 import cvxpy as cp
 import numpy as np
 
-from ..problem import Affine, ContactTerms, GraspProblem
+from ..problem import GraspProblem
+from ..statement import Affine, ContactTerms, Statement, statement_of
 from . import Solution
 
 _STATUS = {
@@ -47,7 +48,13 @@ def _sum_squares(v: cp.Expression) -> cp.Expression | float:
 
 
 def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]:
-    """The cvxpy problem, its ``y`` and (for ``max_margin``) its margin variable."""
+    """The cvxpy problem, its ``y`` and (for ``max_margin``) its margin variable: the objective,
+    margin and slack are ``p``'s, the terms its statement's."""
+    if isinstance(p, Statement):
+        st = p
+    else:
+        assert p.source is not None, "a problem stated for no load (assembly.stated states one)"
+        st = statement_of(*p.source)
     y = cp.Variable(max(p.e, 1))  # cvxpy has no empty variables; with e = 0 it stays unused
 
     def at(f: Affine) -> cp.Expression:
@@ -57,15 +64,16 @@ def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]
     sl = p.slack
     s = cp.Variable() if p.maximises_margin else p.margin - (sl.margin if sl else 0.0)
     cons = []
-    for c in p.margin_contacts:
-        cons += _margin_constraint(c, at, s, p.pyramid_facets)
-    for i, c in enumerate(p.contacts):
+    for c in st.contacts:
+        if c.has_margin:
+            cons += _margin_constraint(c, at, s, p.pyramid_facets)
+    for i, c in enumerate(st.contacts):
         fn = at(c.normal)
         if c.model != "complete":
             cons.append(fn >= p.f_min - (sl.lower[i] if sl else 0.0))
         if p.f_max is not None:
             cons.append(fn <= p.f_max + (sl.upper[i] if sl else 0.0))
-    for b, box in enumerate(p.boxes):  # lower ≤ f(y) ≤ upper, widened by the slack
+    for b, box in enumerate(st.boxes):  # lower ≤ f(y) ≤ upper, widened by the slack
         f = at(box.f)
         lower = box.lower - (sl.boxes[b][0] if sl else 0.0)
         upper = box.upper + (sl.boxes[b][1] if sl else 0.0)
@@ -78,13 +86,13 @@ def build(p: GraspProblem) -> tuple[cp.Problem, cp.Variable, cp.Variable | None]
     if p.maximises_margin:
         objective = cp.Maximize(s)
     elif p.kind == "min_force" and p.norm == "normal_sum":
-        objective = cp.Minimize(sum(at(c.normal) for c in p.contacts))
+        objective = cp.Minimize(sum(at(c.normal) for c in st.contacts))
     elif p.kind == "min_force":
-        objective = cp.Minimize(_sum_squares(at(Affine(p.E, p.t0))))  # ‖t‖²
+        objective = cp.Minimize(_sum_squares(at(st.t)))  # ‖t‖²
     elif p.kind == "min_effort":
-        objective = cp.Minimize(_sum_squares(at(p.torque)))  # ‖J^T t‖²
+        objective = cp.Minimize(_sum_squares(at(st.torque)))  # ‖J^T t‖²
     else:
-        objective = cp.Minimize(_sum_squares(at(p.change)))  # ‖y − y0‖²
+        objective = cp.Minimize(_sum_squares(at(st.change)))  # ‖y − y0‖²
     return cp.Problem(objective, cons), y, s if isinstance(s, cp.Variable) else None
 
 
