@@ -9,9 +9,9 @@ import warnings
 import mujoco
 import numpy as np
 import pytest
-from graspopt.mujoco import initial_state, settle, spec_from_mujoco
+from graspopt.mujoco import GraspController, initial_state, settle, spec_from_mujoco
 from graspopt.mujoco.allegro import FLEXION
-from graspopt.mujoco.push import DIRECTIONS, opened, push_all
+from graspopt.mujoco.push import DIRECTIONS, opened, push, push_all
 from graspopt.solver import solve
 
 from .cli import graspopt
@@ -81,6 +81,30 @@ def test_the_gentle_controller_holds_the_fingertip_pushes_with_a_fraction_of_the
     assert np.mean(ratios) <= 0.30 and max(ratios) <= 0.35, ratios
     assert all(p.contacts == 4 for p in pushes)
     assert all(np.nanmin(p.margin) >= 0.5 - 1e-6 for p in pushes)  # the required margin, every step
+
+
+def test_under_the_downward_push_the_fingertip_squeeze_is_the_least_the_margins_allow(fingertip):
+    """Along gravity the push and the weight (3.2 N) hang on the tips' friction, and a 0.5 N margin
+    at each of them needs more than 30 % of the fixed squeeze: at the run's end graspopt's own
+    min_force answer for that state is 10.08 N of the fixed 30.4 N (33 %), and the controller
+    holds within 2 % of it. Measured at 100 Hz: 10.12 N at the end, a mean of 9.6 N over the run
+    (32 %)."""
+    model, data = fingertip
+    made = []
+
+    def control(m: mujoco.MjModel, d: mujoco.MjData) -> GraspController:
+        made.append(GraspController(m, d, "ball", objective="gentle", rate=100))
+        return made[-1]
+
+    pushed = push(model, data, "ball", "-z", 2.0, 2.0, control, lead=2.0)
+    fixed = push(model, data, "ball", "-z", 2.0, 2.0, None).mean_squeeze
+    ctl = made[-1]
+    mujoco.mj_forward(ctl.model, ctl.data)
+    least = solve(ctl.spec_now(ctl.model, ctl.data))
+    floor = sum(c["normal_force"] for c in least["contacts"])
+    assert pushed.held and least["status"] == "optimal"
+    assert floor > 0.30 * fixed, (floor, fixed)
+    assert abs(pushed.squeeze[-1] - floor) <= 0.02 * floor, (pushed.squeeze[-1], floor)
 
 
 def test_the_gentle_controller_holds_the_power_pushes_near_the_least_squeeze(power):
