@@ -181,3 +181,25 @@ def _same(a: dict[str, Any], b: dict[str, Any]) -> bool:
         return {**r, "solver": {k: v for k, v in r["solver"].items() if not k.endswith("_time_s")}}
 
     return untimed(a) == untimed(b)
+
+
+def test_a_remembered_spec_takes_its_grasp_with_its_own_call_data():
+    """The numeric grasp a hit takes (the static part's, with the call's fields) is the one a
+    fresh spec makes, field by field."""
+    import dataclasses
+
+    import numpy as np
+    from graspopt.solver.kinematics.grasp import _made, grasp_of
+
+    cache.shared.clear()  # the first call remembers: another test may have solved this geometry
+    first = example("paper-4.4")
+    spec, known = incremental.parse(first, resolved)
+    assert known is not None and grasp_of(spec, known) is known.grasp
+    second = first | {"name": "again", "solver": "cvxpy", "load": {"force": [0.1, 0.2, -1.0], "moment": [0, 0, 0.01]}}
+    second["current_forces"] = solve(first)["t"]
+    taken, fresh = grasp_of(incremental.parse(second, resolved)[0], known), _made(parse_spec(second))
+    for f in dataclasses.fields(fresh):
+        if not f.name.startswith("_"):  # the matrices and checks are made by functions of equal specs
+            a, b = getattr(taken, f.name), getattr(fresh, f.name)
+            assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b, f.name
+    assert taken.name == "again" and taken.solver == "cvxpy" and known.grasp.name != "again"

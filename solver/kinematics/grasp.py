@@ -116,6 +116,15 @@ class Grasp:
         """``G``, ``J``, ``K`` and the contacts' data, built when first asked."""
         return self._matrices()
 
+    def called(self, load: Array, current_forces: Array | None, name: str, solver: str) -> Grasp:
+        """This grasp for another call of a spec equal to its own but in the call's fields: its load
+        (6,) [N, N·m], current forces (l,) [N, N·m] or None, name and solver. Its matrices, once
+        built, are shared. (Its fields copied with these four set: ``dataclasses.replace`` runs
+        ``__init__`` over all fifteen, twice the time, on every warm solve.)"""
+        out = object.__new__(Grasp)
+        out.__dict__.update(self.__dict__, load=load, current_forces=current_forces, name=name, solver=solver)
+        return out
+
     def checks(self, m: GraspMatrices) -> list[dict[str, Any]]:
         """The grasp's physical checks (:mod:`.plausibility`), with its matrices ``m`` (made once:
         the decomposition's)."""
@@ -141,7 +150,7 @@ def _for_call(static: Grasp, spec: GraspSpec) -> Grasp:
     """``static`` (the grasp of a spec equal to ``spec`` but in :data:`PER_CALL_FIELDS`) with
     ``spec``'s own call fields."""
     forces = None if spec.current_forces is None else np.asarray(spec.current_forces, dtype=float)
-    return replace(static, load=spec.wrench(), current_forces=forces, name=spec.name, solver=spec.solver)
+    return static.called(spec.wrench(), forces, spec.name, spec.solver)
 
 
 def _made(spec: GraspSpec) -> Grasp:
