@@ -30,9 +30,8 @@ import clarabel
 import numpy as np
 
 from .. import cache
-from ..kinematics.grasp import grasp_of
+from ..kinematics.grasp import Grasp
 from ..linalg import Array
-from ..model.spec import GraspSpec
 from ..model.words import listed
 from ..optimisation.assembly import fiber_rows_of, parametric_of
 from ..optimisation.backends.clarabel_ import CONES, Csc, Data, answered, csc, settings, status_of
@@ -87,10 +86,9 @@ class CapacityProgram:
         return self.A_t @ t_d + self.A_u @ u_d
 
 
-def capacity_program(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacityProgram:
-    """The capacity program of a validated spec (its load and current forces are data)."""
+def capacity_program(g: Grasp, d: Decomposition, subspace: str) -> CapacityProgram:
+    """The capacity program of a numeric grasp (its load and current forces are data)."""
     # min_change with the required margin: margins ≥ m, no margin variable (its objective is dropped)
-    g = grasp_of(spec)
     p = dataclasses.replace(problem_of(g, d, subspace, parametric=True), kind="min_change")
     full = parametric_of(g, d, subspace, ("min_change", p.margin))
     prog, r = full.program, fiber_width(g, d, subspace)
@@ -165,11 +163,11 @@ class CapacitySolver:
         return Capacity(status, max(float(x[-1]), 0.0), x[:-1], limits, x, np.asarray(sol.s), column)
 
 
-def compiled_capacity(spec: GraspSpec, d: Decomposition, subspace: str) -> CapacitySolver:
-    """The capacity solver of a validated spec, reused while its geometry, limits and objective repeat."""
-    g = grasp_of(spec)  # its keys: the geometry and the program's fields, every field but a call's
+def compiled_capacity(g: Grasp, d: Decomposition, subspace: str) -> CapacitySolver:
+    """The capacity solver of a numeric grasp, reused while its geometry, limits and objective
+    repeat (its keys: every field of its spec but a call's)."""
     key = cache.digest("capacity", subspace, g.geometry, g.program)
-    return cache.shared.get(key, lambda: CapacitySolver(capacity_program(spec, d, subspace)), _size)
+    return cache.shared.get(key, lambda: CapacitySolver(capacity_program(g, d, subspace)), _size)
 
 
 def _size(c: CapacitySolver) -> int:

@@ -114,8 +114,8 @@ def _capacities(
         if gradients:
             out["score_gradients"] = {"direction": None} | no_gradients("the base load is not held")
         return out
-    solver = compiled_capacity(spec, d, subspace)
     g = grasp_of(spec)
+    solver = compiled_capacity(g, d, subspace)
     t0, y0, u0 = theta_of(d, subspace, g.load, g.current_forces)
     balanced = []
     for k, row in enumerate(rows):
