@@ -20,7 +20,7 @@ import numpy as np
 from ..kinematics.grasp import Grasp
 from ..linalg import Array, chop
 from ..subspaces.decomposition import Decomposition
-from .problem import Box, Contact, GraspProblem, fiber_width, problem_of, subspace_basis, theta_of
+from .problem import Box, Contact, GraspProblem, problem_of, subspace_basis, theta_of
 
 
 @dataclass(frozen=True)
@@ -76,10 +76,10 @@ def statement_of(
     p = problem_of(g, d, subspace, parametric, fiber)
     # the variables: the coordinates of the basis (y, and the preload's for "designable"), then
     # the fiber's z where a displacement is bounded; z moves joints and the object, no force
-    r = fiber_width(g, d, subspace) if fiber else 0
     basis = subspace_basis(d, subspace)
     l, free = basis.shape
-    e = free + r
+    e = p.e
+    r = e - free
     basis = np.hstack([basis, np.zeros((l, r))])
     if parametric:  # columns (y, z, t0, y0, u_w): the parameters are t0, the current y, u_w
         t0, y0 = np.zeros(l), np.zeros(free)
