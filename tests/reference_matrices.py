@@ -173,3 +173,15 @@ def geometry(spec: GraspSpec) -> dict[str, object]:
         "length_scale": length_scale(G, is_moment, C),
         "is_moment": is_moment,
     }
+
+
+def facing_away(positions: Array, normals: Array, reference: Array, away: float) -> list[int]:
+    """The contacts whose normal points away from the object, seen from the reference point and the
+    contacts' centroid (solver/kinematics/plausibility.py), in numpy: the kernel's oracle."""
+    insides = np.array([reference, positions.mean(axis=0)])
+    size = max(float(np.abs(positions - insides[0]).max(initial=0.0)), 1e-300)
+    towards = insides[None, :, :] - positions[:, None, :]  # (k, 2, 3): from each contact to each estimate
+    lengths = np.linalg.norm(towards, axis=2)
+    seen = lengths > 1e-9 * size  # an estimate at the contact itself says nothing
+    cosines = np.einsum("kij,kj->ki", towards, normals) / np.where(seen, lengths, 1.0)
+    return np.flatnonzero(seen.any(axis=1) & np.all(~seen | (cosines < away), axis=1)).tolist()

@@ -14,8 +14,10 @@ from graspopt.solver import SpecError, grasp_matrices, parse_spec
 from graspopt.solver.kernels import gjk as kernel
 from graspopt.solver.kernels import reader as readout_kernel
 from graspopt.solver.kinematics.matrices import transmits
+from graspopt.solver.kinematics.plausibility import AWAY
 from graspopt.solver.model.examples import example, example_names
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tests import reference_matrices as numpy_matrices
 from tests.strategies import grasp_specs
@@ -72,6 +74,35 @@ def test_the_displacement_map_is_its_numpy_formulation(spec):
     want_M, want_g = displacement_map(d.active_to_joints, d.active_to_object, d.matrices.length_scale)
     np.testing.assert_array_equal(M, want_M)
     np.testing.assert_allclose(g, want_g, rtol=1e-14, atol=0)
+
+
+@settings(max_examples=300)
+@given(st.integers(1, 12), st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.3, 1.0]))
+def test_the_normals_check_is_its_numpy_formulation(k, seed, on_contact):
+    """``gjk.facing_away`` against tests/reference_matrices.py on random contacts: normals drawn
+    near the threshold's cosine, and (``on_contact``) a contact placed on the reference point or
+    on the centroid, where that estimate says nothing."""
+    rng = np.random.default_rng(seed)
+    positions = rng.normal(size=(k, 3))
+    if on_contact:
+        positions[0] = 0.0 if on_contact < 1 else positions[1:].mean(axis=0) if k > 1 else 0.0
+    reference = np.zeros(3)
+    # each normal drawn about the direction to one of the two estimates, so that they disagree
+    target = np.where(rng.random((k, 1)) < 0.5, reference, positions.mean(axis=0)) - positions
+    towards = target / np.maximum(np.linalg.norm(target, axis=1), 1e-300)[:, None]
+    normals = towards * rng.choice([-1.0, -0.1, 0.1, 1.0], size=(k, 1)) + 0.3 * rng.normal(size=(k, 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    want = numpy_matrices.facing_away(positions, normals, reference, AWAY)
+    assert kernel.facing_away(positions, normals, reference, AWAY) == want
+
+
+def test_the_normals_check_names_the_flipped_contact():
+    """Two jaws, the second's normal flipped: it alone is named, whichever estimate sits beside it."""
+    positions = np.array([[0.05, 0.0, 0.0], [-0.05, 0.0, 0.0]])
+    normals = np.array([[-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert kernel.facing_away(positions, normals, np.zeros(3), AWAY) == [1]
+    assert kernel.facing_away(positions, -normals, np.zeros(3), AWAY) == [0]
+    assert kernel.facing_away(positions, normals * [[1], [-1]], np.zeros(3), AWAY) == []
 
 
 def test_a_normal_through_the_reference_point_has_an_exactly_zero_arm():

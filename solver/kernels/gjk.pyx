@@ -237,3 +237,47 @@ def length_scale(const double[:, ::1] G, const unsigned char[::1] is_moment, con
     if moments and forces:
         top = max(top, sqrt((linear / forces) / (angular / moments)))
     return top if top > 0.0 else 1.0
+
+
+def facing_away(const double[:, ::1] positions, const double[:, ::1] normals, const double[::1] reference,
+                double away):
+    """The contacts (indices, ascending) whose normal points away from the object as seen from
+    both the ``reference`` point and the contacts' centroid: every one of the two that is not at
+    the contact itself (within 1e-9 of the grasp's size, the largest coordinate from the reference)
+    sees the cosine between the normal and the direction to it below ``away``, and one at least
+    does (solver/kinematics/plausibility.py says why two)."""
+    cdef Py_ssize_t k = positions.shape[0], i, j, a
+    cdef double inside[2][3]
+    cdef double towards[3]
+    cdef double size = 0.0, length, dot
+    cdef bint seen_any, all_away
+    same(positions.shape[1], 3, "positions' columns"), same(normals.shape[0], k, "normals")
+    same(normals.shape[1], 3, "normals' columns"), same(reference.shape[0], 3, "reference point")
+    out = []
+    if k == 0:
+        return out
+    for j in range(3):
+        inside[0][j] = reference[j]
+        inside[1][j] = 0.0
+        for i in range(k):
+            inside[1][j] += positions[i, j]
+        inside[1][j] = inside[1][j] / k
+    for i in range(k):
+        for j in range(3):
+            size = max(size, fabs(positions[i, j] - reference[j]))
+    size = max(size, 1e-300)
+    for i in range(k):
+        seen_any, all_away = False, True
+        for a in range(2):
+            for j in range(3):
+                towards[j] = inside[a][j] - positions[i, j]
+            length = sqrt(towards[0] * towards[0] + towards[1] * towards[1] + towards[2] * towards[2])
+            if length <= 1e-9 * size:  # an estimate at the contact itself says nothing
+                continue
+            seen_any = True
+            dot = towards[0] * normals[i, 0] + towards[1] * normals[i, 1] + towards[2] * normals[i, 2]
+            if not dot / length < away:
+                all_away = False
+        if seen_any and all_away:
+            out.append(i)
+    return out

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ..kernels import gjk
 from ..linalg import Array
 from ..model.schema import Robot
 from ..model.spec import GraspSpec
@@ -101,23 +102,18 @@ def checks(read: Read, m: GraspMatrices) -> list[dict[str, Any]]:
 
 def _normals(read: Read) -> list[dict[str, Any]]:
     """A contact whose normal points away from the object, judged from the reference point and
-    from the contacts' centroid (both must say so: either alone can sit beside the contact)."""
-    positions = read.positions
-    assert positions is not None
-    insides = np.array([read.reference, positions.mean(axis=0)])
-    size = max(float(np.abs(positions - insides[0]).max(initial=0.0)), 1e-300)
-    towards = insides[None, :, :] - positions[:, None, :]  # (k, 2, 3): from each contact to each estimate
-    lengths = np.linalg.norm(towards, axis=2)
-    seen = lengths > 1e-9 * size  # an estimate at the contact itself says nothing
-    cosines = np.einsum("kij,kj->ki", towards, read.normals) / np.where(seen, lengths, 1.0)
-    away = seen.any(axis=1) & np.all(~seen | (cosines < AWAY), axis=1)  # every estimate that sees it says so
+    from the contacts' centroid (both must say so: either alone can sit beside the contact). The
+    arithmetic is compiled (``gjk.facing_away``): a new geometry pays it once, and in numpy the
+    same dozen products cost as much as the grasp's matrices."""
+    assert read.positions is not None
+    away = gjk.facing_away(read.positions, read.normals, read.reference, AWAY)
     return [
         {
             "field": f"contacts[{i}].normal",
             "message": f"contact {read.names[i]}'s normal points away from the object (seen from the "
             "reference point and the contacts' centroid): normals point into the object; is its sign flipped?",
         }
-        for i in np.flatnonzero(away).tolist()
+        for i in away
     ]
 
 
