@@ -247,6 +247,11 @@ def _assert_kernel_matches_numpy(m) -> None:
     for mine, theirs in zip(kernel_maps, (to_joints, to_object), strict=True):
         expected = theirs @ turn
         np.testing.assert_allclose(mine, expected, rtol=0, atol=1e-8 * max(1.0, np.abs(expected).max(initial=0.0)))
+    # the load's displacement map: the kernel's (G K G^T)^-1 at rank 6, else the least-norm solve;
+    # against the least-norm solution of its definition K G^T X = G_K^+, in scaled wrench units
+    sw = np.array([1.0, 1.0, 1.0, m.length_scale, m.length_scale, m.length_scale])
+    X = np.linalg.lstsq(m.K @ m.G.T, got.GK_pinv, rcond=None)[0] * sw[:, None] * sw
+    np.testing.assert_allclose(got.load_to_object * sw[:, None] * sw, X, rtol=0, atol=1e-10 * np.abs(X).max())
 
 
 @SETTINGS

@@ -66,18 +66,27 @@ cdef Mat canonical(Arena* ar, Mat basis, object probe) except *:
     return Q
 
 
-cdef Mat k_weighted_pinv(Arena* ar, Mat G, Mat K, const double* sw, int keep) except *:
-    """``K G^T (G K G^T)^+`` (l×6), the inverse cut at rank G (``keep``) in scaled wrench units."""
+cdef Mat k_weighted_pinv(Arena* ar, Mat G, Mat K, const double* sw, int keep, Mat* inverse) except *:
+    """``K G^T (G K G^T)^+`` (l×6), the inverse cut at rank G (``keep``) in scaled wrench units; and
+    in ``inverse`` that ``(G K G^T)^+`` itself, in physical units, entries within 1e-12 of its
+    largest (in scaled units) set to 0."""
     cdef Mat kg = scaled(ar, matmul(ar, K, transpose(ar, G)), sw, False, True)
-    cdef Mat V, kept = new(ar, 6, keep), weighted = new(ar, 6, keep)
+    cdef Mat V, M, kept = new(ar, 6, keep), weighted = new(ar, 6, keep)
     cdef double* w
+    cdef double top = 0.0
     eigh(ar, matmul(ar, scaled(ar, G, sw, True, True), kg), &w, &V)
     cdef int i, c
     for c in range(keep):  # ascending eigenvalues: the largest ``keep`` are the last, largest first
         for i in range(6):
             kept.a[i * keep + c] = V.a[i * 6 + 5 - c]
             weighted.a[i * keep + c] = V.a[i * 6 + 5 - c] / w[5 - c]
-    return scaled(ar, matmul(ar, kg, matmul(ar, weighted, transpose(ar, kept))), sw, False, True)
+    M = matmul(ar, weighted, transpose(ar, kept))
+    for i in range(36):
+        top = max(top, fabs(M.a[i]))
+    inverse[0] = new(ar, 6, 6)
+    for i in range(36):
+        inverse[0].a[i] = 0.0 if fabs(M.a[i]) <= 1e-12 * top else M.a[i] / (sw[i // 6] * sw[i % 6])
+    return scaled(ar, matmul(ar, kg, M), sw, False, True)
 
 
 cdef Mat negated(Arena* ar, Mat m) except *:
@@ -136,6 +145,7 @@ cdef tuple _decompose(Arena* ar, object G_, object J_, object K_, object unit_sc
         for j in range(e):
             lift.a[i * e + j] = Vt.a[j * Vt.c + i] / sv[j] * flips[j]
     cdef Mat unresisted = scaled(ar, canonical(ar, free, probe), sw, True, True)
+    cdef Mat inverse
     cdef double top
     for j in range(unresisted.c):
         top = 0.0
@@ -148,11 +158,12 @@ cdef tuple _decompose(Arena* ar, object G_, object J_, object K_, object unit_sc
         to_array(scaled(ar, A_s, s, True, False)),
         to_array(scaled(ar, E_s, s, True, False)),
         to_array(scaled(ar, P_s, s, True, False)),
-        to_array(k_weighted_pinv(ar, G, K, sw, r)),
+        to_array(k_weighted_pinv(ar, G, K, sw, r, &inverse)),
         to_array(matmul(ar, row_block(ar, B, h, h + q), lift)),
         to_array(scaled(ar, matmul(ar, row_block(ar, B, h + q, B.r), lift), sw, True, True)),
         to_array(unresisted),
         to_array(range_G),
+        to_array(inverse),
     )
 
 
@@ -161,7 +172,8 @@ def decompose(G, J, K, unit_scale, double L, double tol, probe):
 
     ``unit_scale`` (l,): 1 on force components, L on moment ones; ``tol``: the rank tolerance;
     ``probe(n, k)``: the fixed directions that make a basis canonical. Returns ``(rank_G, A, E, P,
-    GK_pinv, active_to_joints, active_to_object, unresisted, range_G)`` in physical units.
+    GK_pinv, active_to_joints, active_to_object, unresisted, range_G, GKGt_pinv)`` in physical units
+    (the last ``(G K G^T)^+``, cut at rank G in scaled wrench units).
     """
     cdef Arena ar
     ar.blocks, ar.n, ar.cap = NULL, 0, 0

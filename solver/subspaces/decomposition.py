@@ -68,6 +68,7 @@ class Decomposition:
     range_G: Array
     tolerance: float
     matrices: GraspMatrices
+    GKGt_pinv: Array | None = None  # (6, 6) the kernel's (G K G^T)^+ on its way to G_K^+ (load_to_object)
 
     @functools.cached_property
     def reported(self) -> Reported:
@@ -131,12 +132,15 @@ class Decomposition:
     def load_to_object(self) -> Array:
         """(6, 6) ``(G K G^T)^+``: the object's displacement ``Δu`` (``Δr`` [m], ``Δφ`` [rad]) under a
         load change ``Δw`` [N, N·m] with the joints' set-points held, the ``X`` with
-        ``K G^T X = G_K^+`` (unique when G has rank 6; else the least-norm one, no motion along
-        the twists no contact resists)."""
+        ``K G^T X = G_K^+``. Unique when G has rank 6: ``(G K G^T)^{-1}``, which the decomposition
+        made on its way to ``G_K^+``; else the least-norm one, no motion along the twists no
+        contact resists. Entries that are round-off of the map's own scale (1e-12 of it, in metres
+        per newton: rotations and moments through L) are 0: an object that cannot move so is
+        reported still."""
+        if self.rank_G == 6 and self.GKGt_pinv is not None:
+            return self.GKGt_pinv
         KGt = self.matrices.K @ self.matrices.G.T
         X = np.asarray(np.linalg.lstsq(KGt, self.GK_pinv, rcond=None)[0])
-        # entries that are round-off of the map's own scale (1e-12 of it, in metres per newton:
-        # rotations and moments through L) are 0: an object that cannot move so is reported still
         s = self._wrench_scale
         return chop(X, 1e-12 * float(np.abs(s[:, None] * X * s).max(initial=0.0)) / (s[:, None] * s))
 
@@ -240,7 +244,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
        coefficients give ``Δq = B2 lift Δy`` and ``Δu = B3 lift Δy``.
     4. ``G_K^+ = K G^T (G K G^T)^+``, the inverse cut at rank G in scaled wrench units.
     """
-    rank_G, A, E, P, GK_pinv, to_joints, to_object, unresisted, range_G = kernel.decompose(
+    rank_G, A, E, P, GK_pinv, to_joints, to_object, unresisted, range_G, inverse = kernel.decompose(
         m.G, m.J, m.K, m.unit_scale, m.length_scale, tol, probe
     )
     fiber, fiber_to_object = joint_fiber(m, GK_pinv, E.shape[1])
@@ -261,6 +265,7 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
         range_G=range_G,
         tolerance=tol,
         matrices=m,
+        GKGt_pinv=inverse,
     )
 
 
