@@ -128,12 +128,15 @@ def decompose(G, J, K, unit_scale, L, tol=1e-9):
     )
 
 
-def displacement_map(joints: Array, obj: Array, L: float) -> tuple[Array, Array]:
-    """``Decomposition.displacement_map`` in numpy: ``(M, g)``, ``(Δq, Δu) = M Δy`` stacked, the
-    entries of round-off of the maps' own scale (1e-12; rotations through L) zeroed, and ``g`` the
-    row sums of ``|M|``."""
-    joints = chop(joints, 1e-12 * largest(np.abs(joints)))
+def displacement_map(joints: Array, obj: Array, L: float, prismatic: Array) -> tuple[Array, Array]:
+    """``Decomposition.displacement_map`` in numpy: ``(M, g)``, ``(Δq, Δu) = M Δy`` stacked; the
+    object's entries of round-off of both maps' scale (1e-12, in metres per unit: rotations and
+    revolute joints through L) zeroed, then each map's of its own (1e-12; rotations through L);
+    and ``g`` the row sums of ``|M|``."""
     unit = np.array([1.0, 1.0, 1.0, L, L, L])[:, None]
+    by_joint = np.where(prismatic, 1.0, L)[:, None]
+    obj = chop(obj, 1e-12 * max(largest(np.abs(joints * by_joint)), largest(np.abs(obj * unit))) / unit)
+    joints = chop(joints, 1e-12 * largest(np.abs(joints)))
     obj = chop(obj, 1e-12 * largest(np.abs(obj * unit)) / unit)
     M = np.vstack([joints, obj])
     return M, np.abs(M).sum(axis=1)

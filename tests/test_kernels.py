@@ -71,7 +71,8 @@ def test_the_displacement_map_is_its_numpy_formulation(spec):
     s = parse_spec(spec)
     d = decompose(grasp_matrices(s), s.rank_tolerance)
     M, g = d.displacement_map
-    want_M, want_g = displacement_map(d.active_to_joints, d.active_to_object, d.matrices.length_scale)
+    m = d.matrices
+    want_M, want_g = displacement_map(d.active_to_joints, d.active_to_object, m.length_scale, m.prismatic)
     np.testing.assert_array_equal(M, want_M)
     np.testing.assert_allclose(g, want_g, rtol=1e-14, atol=0)
 
@@ -122,7 +123,8 @@ def test_a_normal_through_the_reference_point_has_an_exactly_zero_arm():
         ),
         lambda: kernel.compliance(np.ones(3), np.ones((3, 2)), np.ones(1)),
         lambda: kernel.inverse_spd(np.ones((2, 3))),
-        lambda: readout_kernel.moves(np.ones((2, 3)), np.ones((6, 2)), 1.0),
+        lambda: readout_kernel.moves(np.ones((2, 3)), np.ones((6, 2)), 1.0, np.zeros(2, dtype=np.uint8)),
+        lambda: readout_kernel.moves(np.ones((2, 3)), np.ones((6, 3)), 1.0, np.zeros(3, dtype=np.uint8)),
         lambda: kernel.hand_jacobian(transmits(("frictionless",)), np.ones((1, 3)), np.ones((2, 6, 1))),
     ],
 )

@@ -1,7 +1,12 @@
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from ..linalg import Array
 from .records import ReadGains, Reading, ReadoutMaps
+
+Bytes = NDArray[np.uint8]
 
 def tie_cut(smallest: float, tie: float) -> float: ...
 
@@ -23,7 +28,7 @@ class Reader:
     def contacts(self, t: Array) -> list[dict[str, Any]]: ...
     def joint_displacement(self, y: Array, y0: Array) -> list[float] | None: ...
 
-def moves(joints: Array, obj: Array, length_scale: float) -> tuple[Array, Array]: ...
+def moves(joints: Array, obj: Array, length_scale: float, prismatic: Bytes) -> tuple[Array, Array]: ...
 def maps(
     basis: Array,
     load_map: Array,

@@ -317,18 +317,37 @@ cdef class Reader:
         return out
 
 
-def moves(const double[:, ::1] joints, const double[:, ::1] obj, double length_scale):
+def moves(const double[:, ::1] joints, const double[:, ::1] obj, double length_scale,
+          const unsigned char[::1] prismatic):
     """``(M, g)`` of ``Decomposition.displacement_map`` (solver/subspaces/decomposition.py says
-    why): ``(Δq, Δu) = M Δy`` stacked (q + 6, e), entries of round-off of the maps' own scale
-    (1e-12; rotations through L) zeroed, and ``g`` the row sums of ``|M|``."""
+    why): ``(Δq, Δu) = M Δy`` stacked (q + 6, e), and ``g`` the row sums of ``|M|``. Round-off is
+    cut in two steps: the object's entries within 1e-12 of the largest of both maps, in metres per
+    unit (rotations and revolute joints through L, ``prismatic`` (q,) 1 on a slide joint: where the
+    joints move and the object cannot, it is reported still); then each map's entries within 1e-12
+    of its own largest."""
     cdef Py_ssize_t q = joints.shape[0], e = joints.shape[1], i, j
-    if obj.shape[0] != 6 or obj.shape[1] != e:
+    if obj.shape[0] != 6 or obj.shape[1] != e or prismatic.shape[0] != q:
         raise ValueError("read-out moves: shapes disagree")
     cdef double top = 0.0, cut, a, unit
     M_ = np.empty((q + 6, e))
     g_ = np.zeros(q + 6)
     cdef double[:, ::1] M = M_
     cdef double[::1] g = g_
+    for i in range(q):  # the object's motion that is round-off of the joints' or its own scale
+        unit = 1.0 if prismatic[i] else length_scale
+        for j in range(e):
+            top = fabs(joints[i, j] * unit) if fabs(joints[i, j] * unit) > top else top
+    for i in range(6):
+        unit = 1.0 if i < 3 else length_scale
+        for j in range(e):
+            top = fabs(obj[i, j] * unit) if fabs(obj[i, j] * unit) > top else top
+    for i in range(6):
+        unit = 1.0 if i < 3 else length_scale
+        cut = 1e-12 * top / unit
+        for j in range(e):
+            a = obj[i, j]
+            M[q + i, j] = 0.0 if fabs(a) <= cut else a
+    top = 0.0
     for i in range(q):
         for j in range(e):
             top = fabs(joints[i, j]) if fabs(joints[i, j]) > top else top
@@ -342,12 +361,12 @@ def moves(const double[:, ::1] joints, const double[:, ::1] obj, double length_s
     for i in range(6):
         unit = 1.0 if i < 3 else length_scale
         for j in range(e):
-            top = fabs(obj[i, j] * unit) if fabs(obj[i, j] * unit) > top else top
+            top = fabs(M[q + i, j] * unit) if fabs(M[q + i, j] * unit) > top else top
     for i in range(6):
         unit = 1.0 if i < 3 else length_scale
         cut = 1e-12 * top / unit
         for j in range(e):
-            a = obj[i, j]
+            a = M[q + i, j]
             M[q + i, j] = 0.0 if fabs(a) <= cut else a
             g[q + i] += fabs(M[q + i, j])
     return M_, g_

@@ -81,31 +81,22 @@ class Decomposition:
     def displacement_map(self) -> tuple[Array, Array]:
         """``(M, g)``: ``(Δq, Δu) = M Δy`` stacked (q + 6, e), and the row sums of ``|M|``, how far
         an error in ``y`` can move each component (for round-off bounds). Entries that are
-        round-off of the maps' own scale (1e-12; rotations through L) are zeroed. Compiled
-        (solver/kernels/reader.pyx ``moves``): a new geometry pays it for its read-out."""
-        return readout_kernel.moves(
-            self.active_to_joints, self._still(self.active_to_object), self.matrices.length_scale
-        )
+        round-off are zeroed: the object's within 1e-12 of both maps' scale, in metres per unit
+        (rotations and revolute joints through L), so that where the joints move and the object
+        cannot, it is reported still, not moved by 1e-18; then each map's within 1e-12 of its own.
+        Compiled (solver/kernels/reader.pyx ``moves``): a new geometry pays it for its read-out."""
+        return self._moves(self.active_to_joints, self.active_to_object)
 
     @functools.cached_property
     def fiber_displacement_map(self) -> tuple[Array, Array]:
         """:attr:`displacement_map` of ``(Δy, z)``: ``Δq = M_q Δy + N z``, ``Δu = M_u Δy + X z``
         (q + 6, e + r), for programs that also move along the fiber."""
         joints = np.hstack([self.active_to_joints, self.fiber])
-        obj = np.hstack([self.active_to_object, self.fiber_to_object])
-        return readout_kernel.moves(joints, self._still(obj, joints), self.matrices.length_scale)
+        return self._moves(joints, np.hstack([self.active_to_object, self.fiber_to_object]))
 
-    def _still(self, obj: Array, joints: Array | None = None) -> Array:
-        """An object-motion map (6, ·) with the entries that are round-off of the joints' map
-        ``joints`` (default: ``active_to_joints``) set to 0, both in metres per unit (rotations
-        through L): where the joints move and the object cannot, it is reported still, not moved
-        by 1e-18 (the object map's own scale, which the kernel cuts by, is then round-off)."""
-        joints = self.active_to_joints if joints is None else joints
-        L = self.matrices.length_scale
-        by_joint = np.where(self.matrices.prismatic, 1.0, L)[:, None]
-        by_axis = self._wrench_scale[:, None]
-        top = max(float(np.abs(joints * by_joint).max(initial=0.0)), float(np.abs(obj * by_axis).max(initial=0.0)))
-        return chop(obj, 1e-12 * top / by_axis)
+    def _moves(self, joints: Array, obj: Array) -> tuple[Array, Array]:
+        m = self.matrices
+        return readout_kernel.moves(joints, obj, m.length_scale, m.prismatic.astype(np.uint8))
 
     def weighted(self, weights: Array) -> Decomposition:
         """The decomposition whose ``Δq`` maps give the least ``‖W Δq‖`` (``W = diag(weights)``,
