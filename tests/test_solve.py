@@ -445,6 +445,8 @@ def test_the_csc_clarabel_reads_is_scipys(rows, cols, density, seed):
     assert got.shape == want.shape and got.nnz == want.nnz and got.has_canonical_format
     assert np.array_equal(got.data, want.data) and np.array_equal(got.indices, want.indices)
     assert np.array_equal(got.indptr, want.indptr)
+    by_columns = csc(np.asfortranarray(m))  # a program's A made by products may be stored so
+    assert np.array_equal(by_columns.data, got.data) and np.array_equal(by_columns.indices, got.indices)
     empty = Csc.zeros(rows, cols)
     assert empty.nnz == 0 and np.array_equal(empty.indptr, np.zeros(cols + 1))
 

@@ -1,3 +1,5 @@
+import numpy as np
+
 from ..linalg import Array
 from .records import ContactRows, LimitRows, ObjectiveRows, ProgramRows
 
@@ -9,3 +11,4 @@ def parametric(
     objective: ObjectiveRows,
     limits: LimitRows,
 ) -> ProgramRows: ...
+def csc(m: Array) -> tuple[Array, np.ndarray, np.ndarray]: ...

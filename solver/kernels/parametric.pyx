@@ -400,3 +400,29 @@ cdef objective_rows(
         return ProgramRows(None, q0_, A_, b_, rows.cones, L_, None, At_, np.zeros((n, l + e + 6)), qt_, np.zeros((l + e + 6, l + e + 6)))
     P, P_t, P_tt = quadratic(s.code, s.moving, s.basis, ty, tt)
     return ProgramRows(P, q0_, A_, b_, rows.cones, L_, None, At_, P_t, qt_, P_tt)
+
+
+def csc(const double[:, ::1] m):
+    """``(data, indices, indptr)``: the dense ``m`` in compressed-sparse-column form, exact zeros
+    dropped, each column's rows ascending (what Clarabel's constructor reads: the program's ``A``
+    and ``P`` are made dense, by rows, and set up once per geometry)."""
+    cdef Py_ssize_t rows = m.shape[0], cols = m.shape[1], i, j, n = 0
+    indptr_ = np.zeros(cols + 1, dtype=np.int64)
+    cdef long long[::1] indptr = indptr_
+    for j in range(cols):
+        for i in range(rows):
+            if m[i, j] != 0.0:
+                n += 1
+        indptr[j + 1] = n
+    data_ = np.empty(n)
+    indices_ = np.empty(n, dtype=np.int64)
+    cdef double[::1] data = data_
+    cdef long long[::1] indices = indices_
+    n = 0
+    for j in range(cols):
+        for i in range(rows):
+            if m[i, j] != 0.0:
+                data[n] = m[i, j]
+                indices[n] = i
+                n += 1
+    return data_, indices_, indptr_

@@ -18,6 +18,7 @@ import daqp
 import numpy as np
 from scipy import sparse
 
+from ...kernels import parametric as kernel
 from ...linalg import Array
 from ..cone import ConeProgram, ParametricProgram
 from ..problem import GraspProblem
@@ -178,11 +179,10 @@ def _scipy(m: Any) -> sparse.csc_matrix:
 
 
 def csc(m: Array) -> Csc:
-    """Dense → CSC straight from the nonzero pattern (exact zeros dropped)."""
-    rows, cols = np.nonzero(m.T)  # column-major order: (column, row) pairs, rows ascending
-    indptr = np.zeros(m.shape[1] + 1, dtype=np.int64)
-    np.cumsum(np.bincount(rows, minlength=m.shape[1]), out=indptr[1:])
-    return Csc(m.T[rows, cols], cols, indptr, m.shape)
+    """Dense → CSC straight from the nonzero pattern (exact zeros dropped), in one compiled call: a
+    new geometry's set-up pays it for ``A`` and ``P``, and in numpy it is six calls."""
+    data, indices, indptr = kernel.csc(np.ascontiguousarray(m, dtype=float))
+    return Csc(data, indices, indptr, m.shape)
 
 
 def _in_cones(z: Array, cones: tuple[tuple[str, int], ...], tol: float = 1e-9) -> bool:
