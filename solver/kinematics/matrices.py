@@ -42,10 +42,11 @@ def _on_path(contacts: list[Contact], joints: list[Joint]) -> Mask:
                 break
             k = joints[index[k.parent]]
         path[j.name] = chain
-    mask = np.zeros((len(contacts), len(joints)), dtype=bool)
-    for i, c in enumerate(contacts):
-        mask[i, path[c.link]] = True
-    return mask
+    rows = [[False] * len(joints) for _ in contacts]  # lists, then one array: per-row fancy indexing costs more
+    for row, c in zip(rows, contacts, strict=True):
+        for at in path[c.link]:
+            row[at] = True
+    return np.array(rows, dtype=bool).reshape(len(contacts), len(joints))
 
 
 def link_point_jacobians(contacts: list[Contact], joints: list[Joint], positions: Array) -> Array:
