@@ -74,7 +74,7 @@ def analysis(d: Decomposition, joint_names: tuple[str, ...]) -> AnalysisBlock:
         "fiber": None,
         "rank_tolerance": d.tolerance,
         "length_scale": d.matrices.length_scale,
-        "unresisted_object_motions": rows(d.reported.unresisted.T),
+        "unresisted_object_motions": rows(d.reported_unresisted.T),
         "load_balanced": None,
         "unbalanced_load": None,
         "joint_names": list(joint_names),

@@ -27,11 +27,10 @@ from ..linalg import Array, chop, probe
 
 @dataclass(frozen=True)
 class Reported:
-    """``E``, ``P`` and the unresisted motions (largest entry 1) with round-off entries set to 0."""
+    """``E`` and ``P`` with round-off entries set to 0 (a result's bases, when asked for)."""
 
     E: Array
     P: Array
-    unresisted: Array
 
 
 @dataclass(frozen=True)
@@ -73,9 +72,14 @@ class Decomposition:
     @functools.cached_property
     def reported(self) -> Reported:
         """The bases as results report them: round-off (1e-12 of their unit scale) as 0."""
-        m = self.matrices
-        unit = 1e-12 * m.unit_scale[:, None]
-        return Reported(chop(self.E, unit), chop(self.P, unit), chop(self.unresisted, 1e-12))
+        unit = 1e-12 * self.matrices.unit_scale[:, None]
+        return Reported(chop(self.E, unit), chop(self.P, unit))
+
+    @functools.cached_property
+    def reported_unresisted(self) -> Array:
+        """The unresisted motions (largest entry 1) with round-off entries set to 0: every result's
+        analysis block has them, and only some its bases (:attr:`reported`)."""
+        return chop(self.unresisted, 1e-12)
 
     @functools.cached_property
     def displacement_map(self) -> tuple[Array, Array]:
