@@ -145,11 +145,13 @@ def _null(M: Array) -> Array:
     free)."""
     norms = np.linalg.norm(M, axis=0)
     free = norms == 0.0
-    unit = M[:, ~free] / norms[~free]
+    unit = M[:, ~free] / norms[~free] if free.any() else M / norms
     basis = np.zeros((M.shape[1], 0))
     if unit.shape[1]:
         _, sv, Vt = np.linalg.svd(unit, full_matrices=True)
         rank = int((sv > RANK * sv[0]).sum()) if len(sv) and sv[0] > 0 else 0
+        if rank == M.shape[1]:  # no free column and full rank: the common case, unique multipliers
+            return basis  # or optimum (two calls a differentiable solve), and nothing to orthonormalise
         inner = Vt[rank:].T / norms[~free][:, None]  # back from unit columns
         basis = np.zeros((M.shape[1], inner.shape[1]))
         basis[~free] = inner
