@@ -140,3 +140,27 @@ def displacement_map(joints: Array, obj: Array, L: float, prismatic: Array) -> t
     obj = chop(obj, 1e-12 * largest(np.abs(obj * unit)) / unit)
     M = np.vstack([joints, obj])
     return M, np.abs(M).sum(axis=1)
+
+
+def joint_fiber(m, GK_pinv: Array, e: int) -> tuple[Array, Array]:
+    """The bases kernel's fiber in numpy (its oracle): ``(N, X)``, an orthonormal basis of the
+    joint motions that change no contact force, and the object's motion along each.
+
+    ``M = (I − G_K^+ G) K J`` maps ``Δq`` to ``Δt`` with ``Δu`` from equilibrium; its range is
+    R(E), so its null space has dimension ``r = q − e``, taken as the last ``r`` right singular
+    vectors (rows in scaled units, moments divided by ``L``). Along them ``J N = G^T X``: the
+    object follows the hand rigidly, ``X`` the least-squares solution (no free-motion part).
+    """
+    J, K, G = m.J, m.K, m.G
+    q = J.shape[1]
+    if q == e:  # every joint motion changes the forces (the paper's examples)
+        return np.zeros((q, 0)), np.zeros((6, 0))
+    KJ = K @ J
+    M = (KJ - GK_pinv @ (G @ KJ)) / m.unit_scale[:, None]
+    N = np.linalg.svd(M, full_matrices=True)[2][e:].T
+    # a basis of the subspace alone (an SVD's rotates with round-off): the Q factor of its
+    # projector applied to fixed directions, each column's largest entry positive
+    N = np.linalg.qr(N @ (N.T @ probe(q, q - e)))[0]
+    N = N * np.where(N[np.abs(N).argmax(axis=0), np.arange(q - e)] < 0.0, -1.0, 1.0)
+    X = np.linalg.lstsq(G.T, J @ N, rcond=None)[0]
+    return N, X

@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from graspopt.solver import SpecError, decompose, grasp_matrices, parse_spec
-from graspopt.solver.kernels import bases as kernel
-from graspopt.solver.linalg import probe
 from graspopt.solver.model.examples import example, example_names
 from graspopt.solver.subspaces.decomposition import Decomposition
 from hypothesis import assume, given, settings
@@ -241,11 +239,16 @@ def _assert_kernel_matches_numpy(m) -> None:
         assert_same_span(mine, theirs, tol=1e-9)
     assert_same_span(scaled(got, got.E), scaled(got, E), tol=1e-9)
     turn = _coefficients(scaled(got, E), scaled(got, got.E))  # got.E = E turn
-    # the kernel's own maps (decompose() then takes their part along the fiber out, in numpy;
-    # test_the_joint_map_is_the_least_norm_one_… holds that step against the pseudo-inverse)
-    kernel_maps = kernel.decompose(m.G, m.J, m.K, m.unit_scale, m.length_scale, got.tolerance, probe)[5:7]
-    for mine, theirs in zip(kernel_maps, (to_joints, to_object), strict=True):
-        expected = theirs @ turn
+    # the fiber, canonical (a basis of the subspace alone, signs fixed): entry by entry
+    N, X = numpy_decomposition.joint_fiber(m, got.GK_pinv, got.e)
+    assert got.fiber.shape == N.shape
+    np.testing.assert_allclose(got.fiber, N, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(got.fiber_to_object, X, rtol=0, atol=1e-9 * max(1.0, np.abs(X).max(initial=0.0)))
+    # the Δq maps, the least-norm ones: the numpy maps turned alongside E, their part along the
+    # fiber taken out (test_the_joint_map_is_the_least_norm_one_… holds that against the pseudo-inverse)
+    joints, obj = to_joints @ turn, to_object @ turn
+    along = N.T @ joints
+    for mine, expected in [(got.active_to_joints, joints - N @ along), (got.active_to_object, obj - X @ along)]:
         np.testing.assert_allclose(mine, expected, rtol=0, atol=1e-8 * max(1.0, np.abs(expected).max(initial=0.0)))
     # the load's displacement map: the kernel's (G K G^T)^-1 at rank 6, else the least-norm solve;
     # against the least-norm solution of its definition K G^T X = G_K^+, in scaled wrench units

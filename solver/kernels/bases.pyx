@@ -97,6 +97,41 @@ cdef Mat negated(Arena* ar, Mat m) except *:
     return out
 
 
+cdef int joint_fiber(Arena* ar, Mat G, Mat J, Mat K, Mat GK, const double* s, int e, object probe,
+                     Mat* N, Mat* X) except -1:
+    """``(N, X)``: an orthonormal basis of the joint motions that change no contact force, and the
+    object's motion along each (docs/method.md, the fiber).
+
+    ``M = (I − G_K^+ G) K J`` maps ``Δq`` to ``Δt`` with ``Δu`` from equilibrium; its range is R(E),
+    so its null space has dimension ``r = q − e``, taken as the last ``r`` right singular vectors
+    (rows in scaled units: moments divided by L), then made canonical (a basis of the subspace
+    alone, each column's largest entry positive). Along them ``J N = G^T X``: the object follows
+    the hand rigidly, ``X`` the least-squares solution (no free-motion part)."""
+    cdef int l = J.r, q = J.c, i
+    if q == e:  # every joint motion changes the forces (the paper's examples)
+        N[0], X[0] = new(ar, q, 0), new(ar, 6, 0)
+        return 0
+    cdef Mat KJ = matmul(ar, K, J)
+    cdef Mat M = matmul(ar, GK, matmul(ar, G, KJ))
+    for i in range(l * q):
+        M.a[i] = KJ.a[i] - M.a[i]
+    cdef Mat U, Vt
+    cdef double* sv
+    svd(ar, scaled(ar, M, s, True, True), &U, &sv, &Vt)
+    N[0] = signed(ar, canonical(ar, transpose(ar, row_block(ar, Vt, e, q)), probe))
+    X[0] = lstsq(ar, transpose(ar, G), matmul(ar, J, N[0]))
+    return 0
+
+
+cdef Mat minus(Arena* ar, Mat a, Mat b) except *:
+    """``a − b`` (the same shapes)."""
+    cdef Mat out = new(ar, a.r, a.c)
+    cdef int i
+    for i in range(a.r * a.c):
+        out.a[i] = a.a[i] - b.a[i]
+    return out
+
+
 cdef tuple _decompose(Arena* ar, object G_, object J_, object K_, object unit_scale, double L, double tol, object probe):
     cdef Mat G = from_array(ar, G_), J = from_array(ar, J_), K = from_array(ar, K_)
     cdef int l = J.r, q = J.c, r, h, p, e, i, j
@@ -145,7 +180,15 @@ cdef tuple _decompose(Arena* ar, object G_, object J_, object K_, object unit_sc
         for j in range(e):
             lift.a[i * e + j] = Vt.a[j * Vt.c + i] / sv[j] * flips[j]
     cdef Mat unresisted = scaled(ar, canonical(ar, free, probe), sw, True, True)
-    cdef Mat inverse
+    cdef Mat inverse, fiber, fiber_to_object, along
+    cdef Mat GK = k_weighted_pinv(ar, G, K, sw, r, &inverse)
+    cdef Mat to_joints = matmul(ar, row_block(ar, B, h, h + q), lift)
+    cdef Mat to_object = scaled(ar, matmul(ar, row_block(ar, B, h + q, B.r), lift), sw, True, True)
+    joint_fiber(ar, G, J, K, GK, s, e, probe, &fiber, &fiber_to_object)
+    if fiber.c:  # the least-norm Δq: the maps' part along the fiber moves no force
+        along = matmul(ar, transpose(ar, fiber), to_joints)
+        to_joints = minus(ar, to_joints, matmul(ar, fiber, along))
+        to_object = minus(ar, to_object, matmul(ar, fiber_to_object, along))
     cdef double top
     for j in range(unresisted.c):
         top = 0.0
@@ -158,12 +201,14 @@ cdef tuple _decompose(Arena* ar, object G_, object J_, object K_, object unit_sc
         to_array(scaled(ar, A_s, s, True, False)),
         to_array(scaled(ar, E_s, s, True, False)),
         to_array(scaled(ar, P_s, s, True, False)),
-        to_array(k_weighted_pinv(ar, G, K, sw, r, &inverse)),
-        to_array(matmul(ar, row_block(ar, B, h, h + q), lift)),
-        to_array(scaled(ar, matmul(ar, row_block(ar, B, h + q, B.r), lift), sw, True, True)),
+        to_array(GK),
+        to_array(to_joints),
+        to_array(to_object),
         to_array(unresisted),
         to_array(range_G),
         to_array(inverse),
+        to_array(fiber),
+        to_array(fiber_to_object),
     )
 
 
@@ -172,8 +217,9 @@ def decompose(G, J, K, unit_scale, double L, double tol, probe):
 
     ``unit_scale`` (l,): 1 on force components, L on moment ones; ``tol``: the rank tolerance;
     ``probe(n, k)``: the fixed directions that make a basis canonical. Returns ``(rank_G, A, E, P,
-    GK_pinv, active_to_joints, active_to_object, unresisted, range_G, GKGt_pinv)`` in physical units
-    (the last ``(G K G^T)^+``, cut at rank G in scaled wrench units).
+    GK_pinv, active_to_joints, active_to_object, unresisted, range_G, GKGt_pinv, fiber,
+    fiber_to_object)`` in physical units (``GKGt_pinv``: ``(G K G^T)^+``, cut at rank G in scaled
+    wrench units; the ``Δq`` maps the least-norm ones, orthogonal to the fiber).
     """
     cdef Arena ar
     ar.blocks, ar.n, ar.cap = NULL, 0, 0

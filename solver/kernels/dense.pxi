@@ -1,6 +1,6 @@
 # Dense matrices the kernels share: row-major C buffers from an arena freed in one go, and the
 # BLAS and LAPACK routines scipy links (its OpenBLAS), each the one numpy's wrapper calls for the
-# same job (gemm; gesdd with jobz 'A', syevd on the lower triangle, geqrf + orgqr, on a
+# same job (gemm; gesdd with jobz 'A', syevd on the lower triangle, geqrf + orgqr, gelsd, on a
 # column-major copy; optimal workspace), so that a kernel computes what the numpy formulations in
 # tests/reference_*.py compute, to round-off. At a grasp's size a numpy call's wrapper costs as
 # much as its arithmetic; here only LAPACK's own time is left. Included textually by the kernels
@@ -12,7 +12,7 @@ from libc.math cimport fabs, isfinite, sqrt
 from libc.stdlib cimport free, malloc, realloc
 from libc.string cimport memcpy, memset
 from scipy.linalg.cython_blas cimport dgemm
-from scipy.linalg.cython_lapack cimport dgeqrf, dgesdd, dorgqr, dsyevd
+from scipy.linalg.cython_lapack cimport dgelsd, dgeqrf, dgesdd, dorgqr, dsyevd
 
 
 cdef struct Mat:
@@ -266,3 +266,34 @@ cdef int qr(Arena* ar, Mat m, Mat* Q, double** diagonal) except -1:
     dorgqr(&r, &c, &c, f.a, &r, tau, work, &lwork, &info)
     Q[0] = transpose(ar, f)
     return 0
+
+
+cdef Mat lstsq(Arena* ar, Mat a, Mat b) except *:
+    """The least-norm least-squares ``X`` (c×k) of ``a X ≈ b`` (a r×c, b r×k), as
+    ``np.linalg.lstsq(a, b, rcond=None)`` computes it: gelsd, singular values below
+    ``eps · max(r, c)`` of the largest taken as zero."""
+    if a.r != b.r:
+        raise ValueError(f"lstsq: shapes ({a.r}, {a.c}) and ({b.r}, {b.c}) do not align")
+    cdef int m = a.r, n = a.c, nrhs = b.c, ldb = max(1, max(m, n)), found = 0, info = 0, lwork = -1
+    cdef int iquery = 0, liwork, i, j
+    cdef double rcond = 2.220446049250313e-16 * max(m, n), query = 0.0
+    cdef Mat X = zeros(ar, n, nrhs)
+    if m == 0 or n == 0 or nrhs == 0:
+        return X
+    cdef Mat f = transpose(ar, a)  # the column-major copy gelsd overwrites
+    cdef double* rhs = vector(ar, ldb * nrhs)  # column-major, ldb rows
+    for j in range(nrhs):
+        for i in range(ldb):
+            rhs[j * ldb + i] = b.a[i * nrhs + j] if i < m else 0.0
+    cdef double* s = vector(ar, min(m, n))
+    dgelsd(&m, &n, &nrhs, f.a, &m, rhs, &ldb, s, &rcond, &found, &query, &lwork, &iquery, &info)
+    lwork, liwork = max(<int>query, 1), max(iquery, 1)
+    cdef double* work = vector(ar, lwork)
+    cdef int* iwork = <int*>grab(ar, liwork * sizeof(int))
+    dgelsd(&m, &n, &nrhs, f.a, &m, rhs, &ldb, s, &rcond, &found, work, &lwork, iwork, &info)
+    if info != 0:
+        raise np.linalg.LinAlgError("SVD did not converge in Linear Least Squares")
+    for i in range(n):
+        for j in range(nrhs):
+            X.a[i * nrhs + j] = rhs[j * ldb + i]
+    return X

@@ -238,14 +238,14 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
        (deciding both ranks separately can count a borderline direction twice). The same
        coefficients give ``Δq = B2 lift Δy`` and ``Δu = B3 lift Δy``.
     4. ``G_K^+ = K G^T (G K G^T)^+``, the inverse cut at rank G in scaled wrench units.
+    5. Where ``q > e``, the fiber: the joint motions that change no contact force, ``N`` an
+       orthonormal basis of the null space of ``M = (I − G_K^+ G) K J`` (rows in scaled units),
+       made canonical, and the object's motion ``X`` along them (``J N = G^T X``, least squares);
+       the ``Δq`` maps then lose their part along it (the least-norm ones). docs/method.md, the
+       fiber.
     """
-    rank_G, A, E, P, GK_pinv, to_joints, to_object, unresisted, range_G, inverse = kernel.decompose(
-        m.G, m.J, m.K, m.unit_scale, m.length_scale, tol, probe
-    )
-    fiber, fiber_to_object = joint_fiber(m, GK_pinv, E.shape[1])
-    if fiber.shape[1]:  # the least-norm Δq: the maps' part along the fiber moves no force
-        along = fiber.T @ to_joints
-        to_joints, to_object = to_joints - fiber @ along, to_object - fiber_to_object @ along
+    made = kernel.decompose(m.G, m.J, m.K, m.unit_scale, m.length_scale, tol, probe)
+    rank_G, A, E, P, GK_pinv, to_joints, to_object, unresisted, range_G, inverse, fiber, fiber_to_object = made
     return Decomposition(
         rank_G=rank_G,
         A=A,
@@ -262,27 +262,3 @@ def decompose(m: GraspMatrices, tol: float = 1e-9) -> Decomposition:
         matrices=m,
         GKGt_pinv=inverse,
     )
-
-
-def joint_fiber(m: GraspMatrices, GK_pinv: Array, e: int) -> tuple[Array, Array]:
-    """``(N, X)``: an orthonormal basis of the joint motions that change no contact force, and the
-    object's motion along each (docs/method.md, the fiber).
-
-    ``M = (I − G_K^+ G) K J`` maps ``Δq`` to ``Δt`` with ``Δu`` from equilibrium; its range is
-    R(E), so its null space has dimension ``r = q − e``, taken as the last ``r`` right singular
-    vectors (rows in scaled units, moments divided by ``L``). Along them ``J N = G^T X``: the
-    object follows the hand rigidly, ``X`` the least-squares solution (no free-motion part).
-    """
-    J, K, G = m.J, m.K, m.G
-    q = J.shape[1]
-    if q == e:  # every joint motion changes the forces (the paper's examples)
-        return np.zeros((q, 0)), np.zeros((6, 0))
-    KJ = K @ J
-    M = (KJ - GK_pinv @ (G @ KJ)) / m.unit_scale[:, None]
-    N = np.linalg.svd(M, full_matrices=True)[2][e:].T
-    # a basis of the subspace alone (an SVD's rotates with round-off): the Q factor of its
-    # projector applied to fixed directions, each column's largest entry positive
-    N = np.linalg.qr(N @ (N.T @ probe(q, q - e)))[0]
-    N = N * np.where(N[np.abs(N).argmax(axis=0), np.arange(q - e)] < 0.0, -1.0, 1.0)
-    X = np.linalg.lstsq(G.T, J @ N, rcond=None)[0]
-    return N, X
