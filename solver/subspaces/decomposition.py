@@ -67,7 +67,7 @@ class Decomposition:
     range_G: Array
     tolerance: float
     matrices: GraspMatrices
-    GKGt_pinv: Array | None = None  # (6, 6) the kernel's (G K G^T)^+ on its way to G_K^+ (load_to_object)
+    GKGt_pinv: Array  # (6, 6) the kernel's (G K G^T)^+, made on its way to G_K^+ (load_to_object)
 
     @functools.cached_property
     def reported(self) -> Reported:
@@ -132,7 +132,7 @@ class Decomposition:
         contact resists. Entries that are round-off of the map's own scale (1e-12 of it, in metres
         per newton: rotations and moments through L) are 0: an object that cannot move so is
         reported still."""
-        if self.rank_G == 6 and self.GKGt_pinv is not None:
+        if self.rank_G == 6:
             return self.GKGt_pinv
         KGt = self.matrices.K @ self.matrices.G.T
         X = np.asarray(np.linalg.lstsq(KGt, self.GK_pinv, rcond=None)[0])
