@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..kinematics.grasp import grasp_of
+from ..kinematics.grasp import Grasp, grasp_of
 from ..kinematics.resolve import parse_spec
 from ..linalg import Array
 from ..model.errors import numerical_failures
@@ -36,10 +36,11 @@ from .robust import first_order, tightened, uncertainty
 SUBSPACES = ("active", "internal")
 
 
-def _base(spec: GraspSpec, compiled: CompiledGrasp, margin: float) -> dict[str, Any]:
-    """Whether the base load is held (every margin ≥ m, every limit met), from the solve of it
-    (an unbounded objective is a feasible one: held)."""
-    r = solve_compiled(grasp_of(spec), compiled, False, time.perf_counter())
+def _base(g: Grasp, compiled: CompiledGrasp) -> dict[str, Any]:
+    """Whether the base load is held (every margin ≥ the required one, every limit met), from the
+    solve of it (an unbounded objective is a feasible one: held)."""
+    margin = g.goal.margin
+    r = solve_compiled(g, compiled, False, time.perf_counter())
     ok = r["status"] == "unbounded" or (
         r["status"] == "optimal" and (r["margin"] is None or r["margin"] >= margin - HOLD_TOLERANCE)
     )
@@ -99,9 +100,9 @@ def _capacities(
 ) -> dict[str, Any]:
     """One subspace's capacities (``scaled``: the directions' moments are the length scale times a
     unit, which the gradients differentiate too)."""
-    margin = spec.objective.margin or 0.0
-    compiled = compiled_of(grasp_of(spec), subspace)
-    base = _base(spec, compiled, margin)
+    g = grasp_of(spec)
+    compiled = compiled_of(g, subspace)
+    base = _base(g, compiled)
     out: dict[str, Any] = {"base_load_held": base["held"], "base": base, "score": None, "weakest_direction": None,
                            "weakest_directions": [], "resisted_score": None, "unresisted_directions": []}  # fmt: skip
     found = [_entry(n, r) for r, n in zip(rows, names, strict=True)]
@@ -114,7 +115,6 @@ def _capacities(
         if gradients:
             out["score_gradients"] = {"direction": None} | no_gradients("the base load is not held")
         return out
-    g = grasp_of(spec)
     solver = compiled_capacity(g, d, subspace)
     t0, y0, u0 = theta_of(d, subspace, g.load, g.current_forces)
     balanced = []
